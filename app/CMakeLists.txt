@@ -1,0 +1,8 @@
+add_executable(relume-cli cli/main.cpp cli/commands.cpp cli/json_writer.cpp)
+target_link_libraries(relume-cli PRIVATE relume_core)
+target_compile_options(relume-cli PRIVATE ${RELUME_WARNINGS})
+install(TARGETS relume-cli RUNTIME DESTINATION bin)
+
+if(RELUME_BUILD_UI AND EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/studio/CMakeLists.txt)
+  add_subdirectory(studio)
+endif()

@@ -1,0 +1,9 @@
+# relume_core: Qt-free library. Every source of the codec, the bundle and the relighting engine.
+file(GLOB RELUME_CORE_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/src/*.cpp)
+add_library(relume_core STATIC ${RELUME_CORE_SOURCES})
+target_include_directories(relume_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
+target_link_libraries(relume_core PUBLIC Eigen3::Eigen Threads::Threads PRIVATE PkgConfig::OIIO)
+target_compile_options(relume_core PRIVATE ${RELUME_WARNINGS})
+target_compile_definitions(relume_core PUBLIC RELUME_VERSION="${PROJECT_VERSION}"
+                           EIGEN_DONT_PARALLELIZE)
+set_target_properties(relume_core PROPERTIES POSITION_INDEPENDENT_CODE ON)

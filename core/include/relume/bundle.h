@@ -1,0 +1,44 @@
+// Bundle container: chunk framing, checksums, and whole-bundle encode/decode of a Model.
+#pragma once
+
+#include "relume/model.h"
+#include "relume/status.h"
+
+#include <cstdint>
+#include <string>
+#include <vector>
+
+namespace relume {
+
+struct Chunk {
+    uint32_t tag = 0;
+    std::vector<uint8_t> payload;
+};
+
+std::vector<uint8_t> writeChunks(const std::vector<Chunk>& chunks);
+// Validates magic, version, sizes (against the input length, before allocating) and checksums.
+Result<std::vector<Chunk>> readChunks(const uint8_t* data, size_t size);
+
+// Settings recorded in a bundle (for info and re-encoding).
+struct BundleSettings {
+    double rateEigen = 3.0;
+    double rateCoeff = 4.0;
+    double rateMean = 3.0;
+    uint8_t solver = 2;
+};
+
+struct BundleInfo {
+    Model header; // layout, counts, names and directions; no planes or coefficients
+    BundleSettings settings;
+    size_t fileBytes = 0;
+    std::vector<std::pair<std::string, size_t>> chunkBytes; // tag name, payload bytes
+};
+
+// Header-only read (META chunk), for `info`.
+Result<BundleInfo> readBundleInfo(const std::vector<uint8_t>& bytes);
+// Full decode into a Model with RGB planes built. threads <= 0: all cores.
+Result<Model> decodeBundle(const std::vector<uint8_t>& bytes, int threads = 0);
+// Reads the file and decodes it; errors name the file.
+Result<Model> loadBundle(const std::string& path, int threads = 0);
+
+} // namespace relume

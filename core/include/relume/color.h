@@ -1,0 +1,26 @@
+// Colour: linear RGB <-> YCrCb (BT.601 weights, no offset: Cr and Cb are centred on 0, which
+// keeps the transform linear so light sums stay sums) and the sRGB transfer curve.
+#pragma once
+
+#include <cstdint>
+
+namespace relume {
+
+inline void rgbToYcc(float r, float g, float b, float& y, float& cr, float& cb) {
+    y = 0.299f * r + 0.587f * g + 0.114f * b;
+    cr = 0.713f * (r - y);
+    cb = 0.564f * (b - y);
+}
+
+inline void yccToRgb(float y, float cr, float cb, float& r, float& g, float& b) {
+    r = y + cr / 0.713f;
+    b = y + cb / 0.564f;
+    g = (y - 0.299f * r - 0.114f * b) / 0.587f;
+}
+
+float srgbToLinear(float v);       // v in [0, 1]
+float linearToSrgb(float v);       // clamps to [0, 1]
+uint8_t linearToSrgb8(float v);    // rounded
+uint8_t linearTo8(float v);        // clamped, rounded, no curve
+
+} // namespace relume

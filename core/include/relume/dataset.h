@@ -1,0 +1,71 @@
+// A relighting data set: m images of one view, image i lit by light direction i.
+#pragma once
+
+#include "relume/image.h"
+#include "relume/light_grid.h"
+#include "relume/progress.h"
+#include "relume/status.h"
+
+#include <Eigen/Core>
+#include <string>
+#include <vector>
+
+namespace relume {
+
+// The m images as stored in their files (8-bit, 16-bit or float), always 3 channels (grey is
+// replicated, alpha dropped), image-major and interleaved. Keeping the stored format bounds the
+// memory of a large stack to its file size; linear() converts a value on the fly.
+class ImageStack {
+public:
+    int width = 0;
+    int height = 0;
+    int count = 0;
+    SampleFormat format = SampleFormat::UInt8;
+    Transfer transfer = Transfer::SRGB;
+
+    void allocate(int w, int h, int m, SampleFormat f, Transfer t);
+    // Linear radiance of image i at (x, y), channel c (x, y clamped to the image).
+    float linear(int i, int x, int y, int c) const;
+    // Linear RGB of a whole image.
+    ImageF linearImage(int i) const;
+    // 8-bit sRGB (or 8-bit of the stored transfer for 8-bit data) as a person sees it: the exact
+    // stored bytes for 8-bit input; for 16-bit/float input the 8-bit quantisation of the stored
+    // value (float: sRGB-encoded, clamped). This is what PSNR is measured on.
+    std::vector<uint8_t> display8(int i) const;
+
+    uint8_t* u8Image(int i) { return u8.data() + size_t(i) * width * height * 3; }
+    uint16_t* u16Image(int i) { return u16.data() + size_t(i) * width * height * 3; }
+    float* f32Image(int i) { return f32.data() + size_t(i) * width * height * 3; }
+
+    std::vector<uint8_t> u8;
+    std::vector<uint16_t> u16;
+    std::vector<float> f32;
+
+private:
+    std::vector<float> lut_; // stored value -> linear, for 8- and 16-bit data
+};
+
+struct DataSet {
+    std::string source;                 // the .lp path (or "sample")
+    std::vector<std::string> names;     // image file names as written in the .lp
+    std::vector<Eigen::Vector3d> directions;
+    LightGrid grid;
+    ImageStack stack;
+
+    int count() const { return stack.count; }
+};
+
+enum class TransferOption { Auto, Linear, SRGB }; // Auto: sRGB for integer files, linear for float
+
+struct LoadOptions {
+    TransferOption transfer = TransferOption::Auto;
+    int threads = 0; // 0: all cores
+};
+
+// Reads a .lp (or a folder holding one) and every image it names. Errors name the file (and the
+// .lp line): missing or unreadable image, size or channel-count mismatch, NaN or Inf in a float
+// image (file and pixel), plus every .lp error.
+Result<DataSet> loadDataSet(const std::string& input, const LoadOptions& options = {},
+                            const ProgressFn& progress = {});
+
+} // namespace relume

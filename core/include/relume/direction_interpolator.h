@@ -1,0 +1,41 @@
+// Weights of the captured samples for an arbitrary light direction.
+//  - grid: bilinear in (theta, phi) over the <= 4 neighbouring samples, phi wrapping around when
+//    the grid covers the circle, theta clamped at the ends;
+//  - scattered: Delaunay triangulation of the directions (stereographic projection from the
+//    point opposite their mean direction), barycentric weights in the containing triangle; a
+//    direction outside the hull takes the nearest point of the hull.
+#pragma once
+
+#include "relume/light_grid.h"
+
+#include <Eigen/Core>
+#include <vector>
+
+namespace relume {
+
+struct SampleWeight {
+    int sample = 0;
+    double weight = 0.0;
+};
+
+class DirectionInterpolator {
+public:
+    DirectionInterpolator() = default;
+    DirectionInterpolator(const std::vector<Eigen::Vector3d>& dirs, const LightGrid& grid);
+
+    // Weights are >= 0 and sum to 1; at most 4 entries (grid) or 3 (scattered).
+    std::vector<SampleWeight> weights(const Eigen::Vector3d& dir) const;
+
+    bool isGrid() const { return grid_.isGrid; }
+    const std::vector<Eigen::Vector3i>& triangles() const { return triangles_; }
+
+private:
+    std::vector<Eigen::Vector3d> dirs_;
+    LightGrid grid_;
+    // scattered only
+    std::vector<Eigen::Vector2d> projected_;
+    std::vector<Eigen::Vector3i> triangles_;
+    Eigen::Matrix3d frame_ = Eigen::Matrix3d::Identity();
+};
+
+} // namespace relume

@@ -1,0 +1,73 @@
+// The encoder: data set -> bundle, with stats of every part and phase.
+#pragma once
+
+#include "relume/bundle.h"
+#include "relume/dataset.h"
+#include "relume/metrics.h"
+#include "relume/model.h"
+#include "relume/pca.h"
+#include "relume/progress.h"
+#include "relume/status.h"
+
+#include <cstdint>
+#include <string>
+#include <vector>
+
+namespace relume {
+
+struct EncodeSettings {
+    int k = 9;               // components kept per block (per channel when Separated)
+    double rateEigen = 3.0;  // R_B, bits per eigenimage pixel averaged over Y, Cr, Cb (2:1:1)
+    double rateCoeff = 4.0;  // R_A, bits per relighting coefficient
+    double rateMean = 3.0;   // bits per mean-image pixel averaged over Y, Cr, Cb (2:1:1)
+    int block = 16;          // 8, 16 or 32
+    ColorMode color = ColorMode::Mixed;
+    PcaOptions pca;
+    int threads = 0;         // 0: all cores
+    bool evaluate = true;    // compute PSNR figures against the input (one decode pass)
+};
+
+Status validateSettings(const EncodeSettings& s);
+
+struct PhaseTime {
+    std::string name;
+    double seconds = 0;
+};
+
+// Per block position (tile), what the inspector shows.
+struct TileStats {
+    std::vector<float> singular; // leading singular values found, descending
+    double energy = 0;           // ||M_b||_F^2 (mean removed)
+    double discarded = 0;        // energy not captured by the kept components
+    double bytes = 0;            // estimated bytes spent on this tile (eigenimages + coefficients)
+};
+
+struct EncodeStats {
+    uint64_t inputBytes = 0;   // m * W * H * 3 at 8 bits
+    uint64_t bundleBytes = 0;
+    double ratio = 0;
+    uint64_t metaBytes = 0, meanBytes = 0, eigenBytes = 0, coeffBytes = 0;
+
+    double pcaMse = 0;         // of the unquantised rank-k model, linear [0,1] units, per value
+    double eigenPlaneMse = 0;  // quantisation error of the eigenimage planes (per pixel)
+    double meanPlaneMse = 0;
+    double coeffMse = 0;
+    std::vector<double> eigenPlaneRates;  // per coded plane: comp*3 + channel
+    std::vector<TileStats> tiles;
+
+    bool evaluated = false;
+    StackMetrics metrics;      // when evaluated
+    std::vector<PhaseTime> phases;
+    double totalSeconds = 0;
+};
+
+struct EncodeResult {
+    std::vector<uint8_t> bundle;
+    EncodeStats stats;
+    Model model; // decoded from `bundle`: exactly what a reader of the file gets
+};
+
+Result<EncodeResult> encodeDataSet(const DataSet& data, const EncodeSettings& settings,
+                                   const ProgressFn& progress = {});
+
+} // namespace relume

@@ -1,0 +1,57 @@
+// The decoded (or encoder-reconstructed) compressed representation, laid out for relighting.
+#pragma once
+
+#include "relume/block_layout.h"
+#include "relume/image.h"
+#include "relume/light_grid.h"
+
+#include <Eigen/Core>
+#include <string>
+#include <vector>
+
+namespace relume {
+
+enum class ColorMode : uint8_t {
+    Mixed = 0,     // one PCA per block over Y, Cr and Cb together (n = 3 B^2)
+    Separated = 1, // one PCA per block and channel (n = B^2 each, 3k components)
+};
+
+const char* colorModeName(ColorMode m);
+
+struct Model {
+    BlockLayout layout;
+    int count = 0;  // m, the number of light samples
+    int k = 0;      // components kept per PCA
+    ColorMode color = ColorMode::Mixed;
+    Transfer transfer = Transfer::SRGB;          // of the source images (for output)
+    SampleFormat sourceFormat = SampleFormat::UInt8;
+    std::vector<std::string> names;              // one per sample, as in the .lp
+    std::vector<Eigen::Vector3d> directions;     // one per sample
+    LightGrid grid;
+
+    // Components: k (mixed) or 3k (separated: Y components, then Cr, then Cb).
+    int components() const { return color == ColorMode::Mixed ? k : 3 * k; }
+    size_t planeSize() const { return size_t(layout.paddedWidth) * layout.paddedHeight; }
+
+    // Tiled eigenimages, YCrCb planes: eigenYcc[(comp * 3 + channel) * planeSize() + y * pw + x].
+    std::vector<float> eigenYcc;
+    // Mean image, YCrCb planes: meanYcc[channel * planeSize() + y * pw + x].
+    std::vector<float> meanYcc;
+    // The same in linear RGB, interleaved per pixel (converted once at load time):
+    // eigenRgb[((comp * ph + y) * pw + x) * 3 + c], meanRgb[(y * pw + x) * 3 + c].
+    std::vector<float> eigenRgb;
+    std::vector<float> meanRgb;
+    // Relighting coefficients: coeff[(sample * components() + comp) * blocks + block], so one
+    // relighting pass reads the blocks of one order of one sample contiguously.
+    std::vector<float> coeff;
+
+    float coefficient(int sample, int comp, int block) const {
+        return coeff[(size_t(sample) * components() + comp) * layout.count() + block];
+    }
+    // Fills eigenRgb and meanRgb from the YCrCb planes.
+    void buildRgb();
+    // Image `sample` rebuilt: linear RGB, width x height (padding cropped).
+    ImageF reconstruct(int sample) const;
+};
+
+} // namespace relume

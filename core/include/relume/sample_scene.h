@@ -1,0 +1,52 @@
+// The built-in procedural sample scene: a textured table top seen from above with several
+// objects (glossy spheres, a box, a cylinder), cast shadows, highlights and a flat backdrop, lit
+// by one directional light of unit intensity. Rendered in linear radiance, orthographic camera
+// looking down -z; directions use the .lp convention (x right, y up, z toward the camera).
+#pragma once
+
+#include "relume/dataset.h"
+#include "relume/image.h"
+#include "relume/progress.h"
+#include "relume/status.h"
+
+#include <Eigen/Core>
+#include <memory>
+#include <string>
+#include <vector>
+
+namespace relume {
+
+struct SampleSceneOptions {
+    int width = 512;
+    int height = 512;
+    int thetaCount = 30; // p: theta_i = (i + 0.5) / p * 90 degrees
+    int phiCount = 40;   // q: phi_j = j / q * 360 degrees
+};
+
+class SampleScene {
+public:
+    SampleScene(int width, int height);
+    ~SampleScene();
+    SampleScene(SampleScene&&) noexcept;
+    SampleScene& operator=(SampleScene&&) noexcept;
+
+    int width() const;
+    int height() const;
+    // Linear RGB radiance under one directional light of unit intensity (any direction).
+    ImageF render(const Eigen::Vector3d& lightDir) const;
+
+    static std::vector<Eigen::Vector3d> gridDirections(int thetaCount, int phiCount);
+
+private:
+    struct Impl;
+    std::unique_ptr<Impl> impl_;
+};
+
+// Renders the grid and writes OUT_DIR/img_TTT_PPP.png (8-bit sRGB) and OUT_DIR/lights.lp.
+Status writeSampleDataSet(const std::string& outDir, const SampleSceneOptions& options,
+                          const ProgressFn& progress = {});
+
+// The same data set in memory (no files), for tests and benchmarks.
+DataSet makeSampleDataSet(const SampleSceneOptions& options);
+
+} // namespace relume

@@ -1,0 +1,19 @@
+find_package(GTest REQUIRED)
+include(GoogleTest)
+
+# Core unit suites: one executable, one file per module (tests/core/test_<module>.cpp).
+file(GLOB RELUME_CORE_TESTS CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/core/*.cpp)
+add_executable(relume_core_tests ${RELUME_CORE_TESTS})
+target_link_libraries(relume_core_tests PRIVATE relume_core GTest::gtest GTest::gtest_main)
+target_compile_options(relume_core_tests PRIVATE ${RELUME_WARNINGS})
+target_compile_definitions(relume_core_tests PRIVATE
+    RELUME_TEST_DATA_DIR="${CMAKE_CURRENT_SOURCE_DIR}/data")
+gtest_discover_tests(relume_core_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 300)
+
+# Command-line contract tests (drive the relume-cli executable).
+if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/cli/CMakeLists.txt)
+  add_subdirectory(cli)
+endif()
+if(RELUME_BUILD_UI AND EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/ui/CMakeLists.txt)
+  add_subdirectory(ui)
+endif()
