@@ -76,6 +76,13 @@ public:
         pos_ += n;
         return s;
     }
+    void skip(size_t n) {
+        if (failed_ || n > remaining()) {
+            failed_ = true;
+            return;
+        }
+        pos_ += n;
+    }
     size_t remaining() const { return size_ - pos_; }
     size_t position() const { return pos_; }
     bool failed() const { return failed_; }

@@ -30,7 +30,10 @@ public:
     ImageF linearImage(int i) const;
     // 8-bit sRGB (or 8-bit of the stored transfer for 8-bit data) as a person sees it: the exact
     // stored bytes for 8-bit input; for 16-bit/float input the 8-bit quantisation of the stored
-    // value (float: sRGB-encoded, clamped). This is what PSNR is measured on.
+    // value (float: sRGB-encoded, clamped). This is what PSNR is measured on. Precisely:
+    //   UInt8: the stored bytes, whatever the transfer;
+    //   UInt16 SRGB: round(v * 255 / 65535);      UInt16 Linear: linearToSrgb8(v / 65535);
+    //   Float Linear: linearToSrgb8(v);           Float SRGB (sRGB-encoded floats): linearTo8(v).
     std::vector<uint8_t> display8(int i) const;
 
     uint8_t* u8Image(int i) { return u8.data() + size_t(i) * width * height * 3; }

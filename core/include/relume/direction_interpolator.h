@@ -3,7 +3,9 @@
 //    the grid covers the circle, theta clamped at the ends;
 //  - scattered: Delaunay triangulation of the directions (stereographic projection from the
 //    point opposite their mean direction), barycentric weights in the containing triangle; a
-//    direction outside the hull takes the nearest point of the hull.
+//    direction outside the hull takes the nearest point of the hull. One sample: weight 1 on it;
+//    two samples, or all on one line in the projection: linear along the nearest segment.
+// A zero or non-finite query direction is taken as the zenith +z.
 #pragma once
 
 #include "relume/light_grid.h"
@@ -36,6 +38,13 @@ private:
     std::vector<Eigen::Vector2d> projected_;
     std::vector<Eigen::Vector3i> triangles_;
     Eigen::Matrix3d frame_ = Eigen::Matrix3d::Identity();
+    std::vector<Eigen::Vector2i> hullEdges_; // triangulation boundary, for queries outside it
+    std::vector<int> lineOrder_; // degenerate sets: distinct samples sorted along their line
+
+    Eigen::Vector2d project(const Eigen::Vector3d& dir) const;
+    void buildScattered();
+    std::vector<SampleWeight> gridWeights(const Eigen::Vector3d& dir) const;
+    std::vector<SampleWeight> scatteredWeights(const Eigen::Vector3d& dir) const;
 };
 
 } // namespace relume

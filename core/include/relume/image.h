@@ -1,6 +1,7 @@
 // Float images and the sample formats the data set keeps.
 #pragma once
 
+#include <cstddef>
 #include <cstdint>
 #include <vector>
 

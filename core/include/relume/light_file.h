@@ -2,6 +2,10 @@
 //   line 1: N
 //   then N lines: imagefile x y z      (x right, y up, z toward the camera; paths relative to
 //                                       the .lp file; blank lines and lines starting with # skip)
+// A file name holding spaces must be written in double quotes ("my image.png 0 0 1"); names may
+// not contain a double quote. Windows separators (\) are read as /. A name that does not exist
+// beside the .lp while its last path component does (a dome's absolute Windows path) resolves to
+// that component in the .lp's folder.
 #pragma once
 
 #include "relume/status.h"

@@ -58,6 +58,10 @@ public:
     // Returns the symbol, or -1 (and the decoder's failed flag) on corrupt input.
     int decode(RangeDecoder& dec);
     int symbols() const { return n_; }
+    // Current count of a symbol and the total: the next coding of `symbol` costs
+    // log2(total() / frequency(symbol)) bits.
+    uint32_t frequency(int symbol) const { return freq_[size_t(symbol)]; }
+    uint32_t total() const { return total_; }
 
 private:
     int n_;

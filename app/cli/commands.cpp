@@ -1,0 +1,375 @@
+#include "commands.h"
+
+#include "args.h"
+#include "json_writer.h"
+#include "report.h"
+
+#include "relume/bundle.h"
+#include "relume/color.h"
+#include "relume/dataset.h"
+#include "relume/encoder.h"
+#include "relume/file_util.h"
+#include "relume/image_io.h"
+#include "relume/light_file.h"
+#include "relume/metrics.h"
+#include "relume/relight.h"
+#include "relume/sample_scene.h"
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <filesystem>
+#include <memory>
+#include <unistd.h>
+
+namespace fs = std::filesystem;
+
+namespace relume::cli {
+
+namespace {
+
+int usage(const std::string& cmd, const std::string& message) {
+    std::fprintf(stderr, "relume-cli %s: %s (see relume-cli --help)\n", cmd.c_str(),
+                 message.c_str());
+    return 2;
+}
+
+int failure(const std::string& cmd, const Status& s) {
+    std::fprintf(stderr, "relume-cli %s: %s\n", cmd.c_str(), s.message().c_str());
+    return 1;
+}
+
+double seconds(std::chrono::steady_clock::time_point since) {
+    return std::chrono::duration<double>(std::chrono::steady_clock::now() - since).count();
+}
+
+// Progress on stderr, only when it is a terminal.
+ProgressFn terminalProgress() {
+    if (!isatty(fileno(stderr)))
+        return {};
+    return [](std::string_view stage, double f) {
+        std::fprintf(stderr, "\r%-12.*s %5.1f%%", int(stage.size()), stage.data(), f * 100.0);
+        if (f >= 1.0)
+            std::fprintf(stderr, "\r%30s\r", "");
+        std::fflush(stderr);
+        return true;
+    };
+}
+
+bool parseTransfer(const std::string& s, TransferOption& out) {
+    if (s == "auto")
+        out = TransferOption::Auto;
+    else if (s == "srgb")
+        out = TransferOption::SRGB;
+    else if (s == "linear")
+        out = TransferOption::Linear;
+    else
+        return false;
+    return true;
+}
+
+Result<DataSet> loadInput(const std::string& input, const Args& a, double& readSeconds) {
+    LoadOptions lo;
+    if (a.has("--transfer") && !parseTransfer(a.get("--transfer"), lo.transfer))
+        return Status::error(ErrorCode::InvalidArgument,
+                             "--transfer must be auto, srgb or linear");
+    const auto t0 = std::chrono::steady_clock::now();
+    auto data = loadDataSet(input, lo, terminalProgress());
+    readSeconds = seconds(t0);
+    return data;
+}
+
+// A bundle's stored names are written under OUT_DIR; refuse anything that would escape it.
+std::string safeName(const std::string& name) {
+    fs::path p(name);
+    if (p.is_absolute() || name.find("..") != std::string::npos)
+        return p.filename().string();
+    return name;
+}
+
+} // namespace
+
+void printUsage(std::FILE* to) {
+    std::fprintf(to, R"(relume-cli %s - compressed image-based relighting (block-wise PCA)
+
+usage:
+  relume-cli sample OUT_DIR [--size N] [--theta T] [--phi P]
+      Render the built-in sample scene (N x N, T x P light grid; default 512, 30 x 40) to
+      OUT_DIR/img_TTT_PPP.png and OUT_DIR/lights.lp.
+  relume-cli encode INPUT -o OUT.relume [--k K] [--rb R] [--ra R] [--rmean R] [--block B]
+      [--color mixed|separated] [--solver randomized|gram|exact] [--transfer auto|srgb|linear]
+      [--threads N] [--no-eval] [--json]
+      INPUT is a .lp file or a folder holding one. Defaults: k 9, R_B 3.0, R_A 4.0, mean 3.0,
+      block 16, mixed colour, randomized solver.
+  relume-cli decode BUNDLE -o OUT_DIR [--threads N]
+      Rebuild every sample image (same file names as the .lp) and OUT_DIR/lights.lp.
+  relume-cli relight BUNDLE -o OUT.png --light X,Y,Z[,INTENSITY[,R,G,B]] [--light ...]
+      [--exposure EV] [--threads N]
+      Relight under one or more directional lights (x right, y up, z toward the camera).
+      OUT.exr writes linear float radiance; other extensions 8-bit with the source's transfer.
+  relume-cli info BUNDLE [--json]
+  relume-cli eval INPUT BUNDLE [--json] [--transfer ...] [--threads N]
+      Error of the bundle against the original stack.
+  relume-cli --version | --help
+
+Exit status: 0 success, 1 bad input or failure, 2 usage error.
+)",
+                 RELUME_VERSION);
+}
+
+int cmdSample(const std::vector<std::string>& argv) {
+    Args a(argv, {}, {"--size", "--theta", "--phi", "--width", "--height"});
+    SampleSceneOptions o;
+    int size = 512;
+    if (!a.ok() || !a.getInt("--size", size, 1, 8192) ||
+        !a.getInt("--theta", o.thetaCount, 1, 1000) || !a.getInt("--phi", o.phiCount, 1, 1000))
+        return usage("sample", a.error());
+    o.width = o.height = size;
+    if (!a.getInt("--width", o.width, 1, 8192) || !a.getInt("--height", o.height, 1, 8192))
+        return usage("sample", a.error());
+    if (a.positional().size() != 1)
+        return usage("sample", "expected one OUT_DIR");
+    const auto t0 = std::chrono::steady_clock::now();
+    Status s = writeSampleDataSet(a.positional()[0], o, terminalProgress());
+    if (!s)
+        return failure("sample", s);
+    std::printf("wrote %d images of %dx%d and %s in %.2f s\n", o.thetaCount * o.phiCount,
+                o.width, o.height, (fs::path(a.positional()[0]) / "lights.lp").c_str(),
+                seconds(t0));
+    return 0;
+}
+
+int cmdEncode(const std::vector<std::string>& argv) {
+    Args a(argv, {"--json", "--no-eval"},
+           {"-o", "--output", "--k", "--rb", "--ra", "--rmean", "--block", "--color", "--solver",
+            "--transfer", "--threads"});
+    EncodeSettings s;
+    if (!a.ok() || !a.getInt("--k", s.k, 0, 256) || !a.getDouble("--rb", s.rateEigen, 0, 16) ||
+        !a.getDouble("--ra", s.rateCoeff, 0, 16) || !a.getDouble("--rmean", s.rateMean, 0, 16) ||
+        !a.getInt("--block", s.block, 8, 32) || !a.getInt("--threads", s.threads, 0, 256))
+        return usage("encode", a.error());
+    if (a.positional().size() != 1)
+        return usage("encode", "expected one INPUT (.lp file or folder)");
+    const std::string out = a.get("-o", a.get("--output"));
+    if (out.empty())
+        return usage("encode", "missing -o OUT.relume");
+    if (s.block != 8 && s.block != 16 && s.block != 32)
+        return usage("encode", "--block must be 8, 16 or 32");
+    if (a.has("--color")) {
+        const std::string c = a.get("--color");
+        if (c == "mixed")
+            s.color = ColorMode::Mixed;
+        else if (c == "separated")
+            s.color = ColorMode::Separated;
+        else
+            return usage("encode", "--color must be mixed or separated");
+    }
+    if (a.has("--solver") && !parsePcaSolver(a.get("--solver"), s.pca.solver))
+        return usage("encode", "--solver must be randomized, gram or exact");
+    s.evaluate = !a.has("--no-eval");
+
+    double readSeconds = 0;
+    auto data = loadInput(a.positional()[0], a, readSeconds);
+    if (!data)
+        return data.status().code() == ErrorCode::InvalidArgument
+                   ? usage("encode", data.status().message())
+                   : failure("encode", data.status());
+    auto result = encodeDataSet(*data, s, terminalProgress());
+    if (!result)
+        return failure("encode", result.status());
+    const auto t0 = std::chrono::steady_clock::now();
+    Status w = writeFileAtomic(out, result->bundle);
+    if (!w)
+        return failure("encode", w);
+    EncodeStats& st = result->stats;
+    st.phases.insert(st.phases.begin(), {"read", readSeconds});
+    st.phases.push_back({"write", seconds(t0)});
+    Report r{&*data, &result->model, &st, nullptr, out, s};
+    if (a.has("--json"))
+        std::fputs(reportJson(r).c_str(), stdout);
+    else
+        std::fputs(reportText(r).c_str(), stdout);
+    return 0;
+}
+
+int cmdDecode(const std::vector<std::string>& argv) {
+    Args a(argv, {}, {"-o", "--output", "--threads"});
+    int threads = 0;
+    if (!a.ok() || !a.getInt("--threads", threads, 0, 256))
+        return usage("decode", a.error());
+    if (a.positional().size() != 1)
+        return usage("decode", "expected one BUNDLE");
+    const std::string outDir = a.get("-o", a.get("--output"));
+    if (outDir.empty())
+        return usage("decode", "missing -o OUT_DIR");
+    const auto t0 = std::chrono::steady_clock::now();
+    auto model = loadBundle(a.positional()[0], threads);
+    if (!model)
+        return failure("decode", model.status());
+    const double loadSeconds = seconds(t0);
+    std::error_code ec;
+    fs::create_directories(outDir, ec);
+    if (ec)
+        return failure("decode", Status::error(ErrorCode::IoError,
+                                               outDir + ": cannot create folder: " + ec.message()));
+    const Model& m = *model;
+    std::vector<std::string> files;
+    for (int i = 0; i < m.count; ++i) {
+        const std::string name = safeName(m.names[size_t(i)]);
+        const fs::path path = fs::path(outDir) / name;
+        fs::create_directories(path.parent_path(), ec);
+        const ImageF img = m.reconstruct(i);
+        Status s;
+        if (m.sourceFormat == SampleFormat::UInt8) {
+            s = writeImage8(path.string(), img, m.transfer);
+        } else {
+            RawImage raw;
+            raw.info = {img.width, img.height, 3, m.sourceFormat};
+            if (m.sourceFormat == SampleFormat::UInt16) {
+                raw.u16.resize(img.data.size());
+                for (size_t j = 0; j < img.data.size(); ++j) {
+                    float v = std::clamp(img.data[j], 0.0f, 1.0f);
+                    if (m.transfer == Transfer::SRGB)
+                        v = linearToSrgb(v);
+                    raw.u16[j] = uint16_t(std::lround(v * 65535.0f));
+                }
+            } else {
+                raw.f32 = img.data;
+            }
+            s = writeImage(path.string(), raw);
+        }
+        if (!s)
+            return failure("decode", s);
+        files.push_back(name);
+    }
+    Status s = writeLightFile((fs::path(outDir) / "lights.lp").string(), files, m.directions);
+    if (!s)
+        return failure("decode", s);
+    std::printf("decoded %d images of %dx%d into %s (bundle load %.3f s, total %.2f s)\n",
+                m.count, m.layout.width, m.layout.height, outDir.c_str(), loadSeconds,
+                seconds(t0));
+    return 0;
+}
+
+int cmdRelight(const std::vector<std::string>& argv) {
+    Args a(argv, {}, {"-o", "--output", "--light", "--exposure", "--threads"});
+    int threads = 0;
+    double exposure = 0;
+    if (!a.ok() || !a.getInt("--threads", threads, 0, 256) ||
+        !a.getDouble("--exposure", exposure, -30, 30))
+        return usage("relight", a.error());
+    if (a.positional().size() != 1)
+        return usage("relight", "expected one BUNDLE");
+    const std::string out = a.get("-o", a.get("--output"));
+    if (out.empty())
+        return usage("relight", "missing -o OUT.png");
+    std::vector<Light> lights;
+    for (const std::string& text : a.all("--light")) {
+        Light l;
+        std::string err;
+        if (!parseLight(text, l, err))
+            return usage("relight", err);
+        lights.push_back(l);
+    }
+    if (lights.empty())
+        return usage("relight", "give at least one --light X,Y,Z");
+    const auto t0 = std::chrono::steady_clock::now();
+    auto model = loadBundle(a.positional()[0], threads);
+    if (!model)
+        return failure("relight", model.status());
+    const double loadSeconds = seconds(t0);
+    auto shared = std::make_shared<const Model>(std::move(*model));
+    RelightEngine engine(shared);
+    const auto t1 = std::chrono::steady_clock::now();
+    ImageF img = engine.relight(lights, threads);
+    const double relightSeconds = seconds(t1);
+    const float gain = float(std::exp2(exposure));
+    for (float& v : img.data)
+        v *= gain;
+    Status s;
+    const std::string ext = fs::path(out).extension().string();
+    if (ext == ".exr" || ext == ".EXR") {
+        RawImage raw;
+        raw.info = {img.width, img.height, 3, SampleFormat::Float};
+        raw.f32 = img.data;
+        s = writeImage(out, raw);
+    } else {
+        s = writeImage8(out, img, shared->transfer);
+    }
+    if (!s)
+        return failure("relight", s);
+    std::printf("relit %s under %zu light(s): %dx%d, load %.3f s, relight %.4f s\n", out.c_str(),
+                lights.size(), img.width, img.height, loadSeconds, relightSeconds);
+    return 0;
+}
+
+int cmdInfo(const std::vector<std::string>& argv) {
+    Args a(argv, {"--json"}, {});
+    if (!a.ok())
+        return usage("info", a.error());
+    if (a.positional().size() != 1)
+        return usage("info", "expected one BUNDLE");
+    const std::string path = a.positional()[0];
+    auto bytes = readFile(path);
+    if (!bytes)
+        return failure("info", bytes.status());
+    auto info = readBundleInfo(*bytes);
+    if (!info)
+        return failure("info", Status::error(info.status().code(),
+                                             path + ": " + info.status().message()));
+    std::fputs((a.has("--json") ? infoJson(*info, path) : infoText(*info, path)).c_str(), stdout);
+    return 0;
+}
+
+int cmdEval(const std::vector<std::string>& argv) {
+    Args a(argv, {"--json"}, {"--transfer", "--threads"});
+    int threads = 0;
+    if (!a.ok() || !a.getInt("--threads", threads, 0, 256))
+        return usage("eval", a.error());
+    if (a.positional().size() != 2)
+        return usage("eval", "expected INPUT and BUNDLE");
+    double readSeconds = 0;
+    auto data = loadInput(a.positional()[0], a, readSeconds);
+    if (!data)
+        return data.status().code() == ErrorCode::InvalidArgument
+                   ? usage("eval", data.status().message())
+                   : failure("eval", data.status());
+    const auto t0 = std::chrono::steady_clock::now();
+    const std::string bundlePath = a.positional()[1];
+    auto bytes = readFile(bundlePath);
+    if (!bytes)
+        return failure("eval", bytes.status());
+    auto model = decodeBundle(*bytes, threads);
+    if (!model)
+        return failure("eval", Status::error(model.status().code(),
+                                             bundlePath + ": " + model.status().message()));
+    const double loadSeconds = seconds(t0);
+    const auto t1 = std::chrono::steady_clock::now();
+    auto metrics = evaluateModel(*data, *model, threads);
+    if (!metrics)
+        return failure("eval", metrics.status());
+    EncodeStats st;
+    st.inputBytes = uint64_t(data->count()) * data->stack.width * data->stack.height * 3;
+    st.bundleBytes = bytes->size();
+    st.ratio = double(st.inputBytes) / double(st.bundleBytes);
+    st.metrics = *metrics;
+    st.evaluated = true;
+    st.phases = {{"read", readSeconds}, {"decode", loadSeconds}, {"evaluate", seconds(t1)}};
+    auto info = readBundleInfo(*bytes);
+    EncodeSettings s;
+    if (info) {
+        s.k = info->header.k;
+        s.block = info->header.layout.block;
+        s.color = info->header.color;
+        s.rateEigen = info->settings.rateEigen;
+        s.rateCoeff = info->settings.rateCoeff;
+        s.rateMean = info->settings.rateMean;
+        s.pca.solver = PcaSolver(info->settings.solver);
+    }
+    Report r{&*data, &*model, &st, info ? &*info : nullptr, bundlePath, s};
+    std::fputs((a.has("--json") ? reportJson(r) : reportText(r)).c_str(), stdout);
+    return 0;
+}
+
+} // namespace relume::cli

@@ -1,0 +1,20 @@
+// The relume-cli commands. Each returns the process exit code: 0 success, 1 bad input or
+// failure (one line on stderr), 2 usage error.
+#pragma once
+
+#include <cstdio>
+#include <string>
+#include <vector>
+
+namespace relume::cli {
+
+int cmdSample(const std::vector<std::string>& args);
+int cmdEncode(const std::vector<std::string>& args);
+int cmdDecode(const std::vector<std::string>& args);
+int cmdRelight(const std::vector<std::string>& args);
+int cmdInfo(const std::vector<std::string>& args);
+int cmdEval(const std::vector<std::string>& args);
+
+void printUsage(std::FILE* to);
+
+} // namespace relume::cli

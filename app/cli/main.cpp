@@ -1,0 +1,39 @@
+// relume-cli: the batch front end over the Relume core.
+#include "commands.h"
+
+#include <cstdio>
+#include <cstring>
+#include <string>
+#include <vector>
+
+int main(int argc, char** argv) {
+    using namespace relume::cli;
+    if (argc < 2) {
+        printUsage(stderr);
+        return 2;
+    }
+    const std::string cmd = argv[1];
+    std::vector<std::string> rest(argv + 2, argv + argc);
+    if (cmd == "--help" || cmd == "-h" || cmd == "help") {
+        printUsage(stdout);
+        return 0;
+    }
+    if (cmd == "--version") {
+        std::printf("relume-cli %s\n", RELUME_VERSION);
+        return 0;
+    }
+    if (cmd == "sample")
+        return cmdSample(rest);
+    if (cmd == "encode")
+        return cmdEncode(rest);
+    if (cmd == "decode")
+        return cmdDecode(rest);
+    if (cmd == "relight")
+        return cmdRelight(rest);
+    if (cmd == "info")
+        return cmdInfo(rest);
+    if (cmd == "eval")
+        return cmdEval(rest);
+    std::fprintf(stderr, "relume-cli: unknown command '%s' (see relume-cli --help)\n", cmd.c_str());
+    return 2;
+}

@@ -1,0 +1,198 @@
+#include "report.h"
+
+#include "json_writer.h"
+
+#include "relume/pca.h"
+
+#include <cstdarg>
+#include <cstdio>
+
+namespace relume::cli {
+
+namespace {
+
+std::string format(const char* fmt, ...) {
+    char buf[1024];
+    va_list ap;
+    va_start(ap, fmt);
+    std::vsnprintf(buf, sizeof buf, fmt, ap);
+    va_end(ap);
+    return buf;
+}
+
+const char* formatName(SampleFormat f) {
+    switch (f) {
+    case SampleFormat::UInt8: return "8-bit";
+    case SampleFormat::UInt16: return "16-bit";
+    case SampleFormat::Float: return "float";
+    }
+    return "?";
+}
+
+std::string tileName(const Model& m, int tile) {
+    return format("(%d, %d) at pixel (%d, %d)", tile % m.layout.blocksX, tile / m.layout.blocksX,
+                  (tile % m.layout.blocksX) * m.layout.block,
+                  (tile / m.layout.blocksX) * m.layout.block);
+}
+
+} // namespace
+
+std::string reportText(const Report& r) {
+    const EncodeStats& s = *r.stats;
+    const Model& m = *r.model;
+    std::string o;
+    o += format("input        %d images of %dx%d (%s), %llu bytes at 8 bits\n", m.count,
+                m.layout.width, m.layout.height, formatName(m.sourceFormat),
+                (unsigned long long)s.inputBytes);
+    o += format("settings     k %d, R_B %.2f, R_A %.2f, mean %.2f bits, block %d, %s, %s\n",
+                r.settings.k, r.settings.rateEigen, r.settings.rateCoeff, r.settings.rateMean,
+                r.settings.block, colorModeName(r.settings.color),
+                pcaSolverName(r.settings.pca.solver));
+    o += format("bundle       %s: %llu bytes\n", r.bundlePath.c_str(),
+                (unsigned long long)s.bundleBytes);
+    if (s.eigenBytes)
+        o += format("  parts      header+meta %llu, mean %llu, eigenimages %llu, coefficients "
+                    "%llu\n",
+                    (unsigned long long)s.metaBytes, (unsigned long long)s.meanBytes,
+                    (unsigned long long)s.eigenBytes, (unsigned long long)s.coeffBytes);
+    o += format("ratio        %.1f:1\n", s.ratio);
+    if (s.evaluated) {
+        const StackMetrics& e = s.metrics;
+        o += format("PSNR         %.2f dB over the stack (R %.2f, G %.2f, B %.2f; MSE %.3f)\n",
+                    e.psnr, e.psnrChannel[0], e.psnrChannel[1], e.psnrChannel[2], e.mse);
+        o += format("worst image  %s: %.2f dB\n", m.names[size_t(e.worstImage)].c_str(),
+                    e.psnrPerImage[size_t(e.worstImage)]);
+        o += format("worst tile   %s: %.2f dB\n", tileName(m, e.worstTile).c_str(),
+                    e.worstTilePsnr);
+    }
+    o += "time        ";
+    double total = 0;
+    for (const auto& p : s.phases) {
+        o += format(" %s %.2f s,", p.name.c_str(), p.seconds);
+        total += p.seconds;
+    }
+    o += format(" total %.2f s\n", total);
+    return o;
+}
+
+std::string reportJson(const Report& r) {
+    const EncodeStats& s = *r.stats;
+    const Model& m = *r.model;
+    JsonWriter j;
+    j.beginObject();
+    j.beginObject("input")
+        .value("images", m.count)
+        .value("width", m.layout.width)
+        .value("height", m.layout.height)
+        .value("format", formatName(m.sourceFormat))
+        .value("bytes", (unsigned long long)s.inputBytes)
+        .endObject();
+    j.beginObject("settings")
+        .value("k", r.settings.k)
+        .value("rb", r.settings.rateEigen)
+        .value("ra", r.settings.rateCoeff)
+        .value("rmean", r.settings.rateMean)
+        .value("block", r.settings.block)
+        .value("color", colorModeName(r.settings.color))
+        .value("solver", pcaSolverName(r.settings.pca.solver))
+        .endObject();
+    j.beginObject("bundle")
+        .value("path", r.bundlePath)
+        .value("bytes", (unsigned long long)s.bundleBytes);
+    if (s.eigenBytes)
+        j.value("meta_bytes", (unsigned long long)s.metaBytes)
+            .value("mean_bytes", (unsigned long long)s.meanBytes)
+            .value("eigen_bytes", (unsigned long long)s.eigenBytes)
+            .value("coeff_bytes", (unsigned long long)s.coeffBytes);
+    j.endObject();
+    j.value("ratio", s.ratio);
+    if (s.evaluated) {
+        const StackMetrics& e = s.metrics;
+        j.value("psnr", e.psnr).value("mse", e.mse);
+        j.beginArray("psnr_rgb");
+        for (double v : e.psnrChannel)
+            j.value(nullptr, v);
+        j.endArray();
+        j.beginObject("worst_image")
+            .value("index", e.worstImage)
+            .value("name", m.names[size_t(e.worstImage)])
+            .value("psnr", e.psnrPerImage[size_t(e.worstImage)])
+            .endObject();
+        j.beginObject("worst_tile")
+            .value("index", e.worstTile)
+            .value("x", e.worstTile % m.layout.blocksX)
+            .value("y", e.worstTile / m.layout.blocksX)
+            .value("psnr", e.worstTilePsnr)
+            .endObject();
+        j.beginArray("psnr_per_image");
+        for (double v : e.psnrPerImage)
+            j.value(nullptr, v);
+        j.endArray();
+    }
+    if (s.eigenBytes)
+        j.value("pca_mse", s.pcaMse)
+            .value("eigen_plane_mse", s.eigenPlaneMse)
+            .value("mean_plane_mse", s.meanPlaneMse)
+            .value("coeff_mse", s.coeffMse);
+    j.beginObject("seconds");
+    double total = 0;
+    for (const auto& p : s.phases) {
+        j.value(p.name.c_str(), p.seconds);
+        total += p.seconds;
+    }
+    j.value("total", total);
+    j.endObject();
+    j.endObject();
+    return j.str();
+}
+
+std::string infoText(const BundleInfo& info, const std::string& path) {
+    const Model& h = info.header;
+    std::string o;
+    o += format("bundle       %s, %zu bytes, format version 1\n", path.c_str(), info.fileBytes);
+    o += format("images       %d of %dx%d (%s source, %s transfer)\n", h.count, h.layout.width,
+                h.layout.height, formatName(h.sourceFormat),
+                h.transfer == Transfer::SRGB ? "sRGB" : "linear");
+    if (h.grid.isGrid)
+        o += format("lights       %d x %d (theta x phi) grid%s\n", h.grid.p(), h.grid.q(),
+                    h.grid.phiWraps ? ", phi wraps around" : "");
+    else
+        o += format("lights       %d scattered directions\n", h.count);
+    o += format("codec        k %d, block %d (%d x %d blocks), %s colour, R_B %.2f, R_A %.2f, "
+                "mean %.2f, solver %s\n",
+                h.k, h.layout.block, h.layout.blocksX, h.layout.blocksY, colorModeName(h.color),
+                info.settings.rateEigen, info.settings.rateCoeff, info.settings.rateMean,
+                pcaSolverName(PcaSolver(info.settings.solver)));
+    o += "chunks      ";
+    for (const auto& [name, bytes] : info.chunkBytes)
+        o += format(" %s %zu", name.c_str(), bytes);
+    o += "\n";
+    return o;
+}
+
+std::string infoJson(const BundleInfo& info, const std::string& path) {
+    const Model& h = info.header;
+    JsonWriter j;
+    j.beginObject();
+    j.value("path", path).value("bytes", (unsigned long long)info.fileBytes).value("version", 1);
+    j.value("images", h.count).value("width", h.layout.width).value("height", h.layout.height);
+    j.value("source_format", formatName(h.sourceFormat))
+        .value("transfer", h.transfer == Transfer::SRGB ? "srgb" : "linear");
+    j.beginObject("lights").value("grid", h.grid.isGrid);
+    if (h.grid.isGrid)
+        j.value("theta", h.grid.p()).value("phi", h.grid.q());
+    j.endObject();
+    j.value("k", h.k).value("block", h.layout.block).value("color", colorModeName(h.color));
+    j.value("rb", info.settings.rateEigen)
+        .value("ra", info.settings.rateCoeff)
+        .value("rmean", info.settings.rateMean)
+        .value("solver", pcaSolverName(PcaSolver(info.settings.solver)));
+    j.beginObject("chunks");
+    for (const auto& [name, bytes] : info.chunkBytes)
+        j.value(name.c_str(), (unsigned long long)bytes);
+    j.endObject();
+    j.endObject();
+    return j.str();
+}
+
+} // namespace relume::cli

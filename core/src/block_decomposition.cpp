@@ -1,0 +1,141 @@
+#include "block_decomposition.h"
+
+#include "relume/color.h"
+#include "relume/parallel.h"
+#include "relume/pca.h"
+
+#include <Eigen/Core>
+#include <algorithm>
+
+namespace relume::detail {
+
+namespace {
+
+// Linear radiance of the stored samples, through a table for integer formats.
+class LinearSource {
+public:
+    explicit LinearSource(const ImageStack& s) : s_(s) {
+        auto curve = [&](double v) {
+            return s.transfer == Transfer::SRGB ? srgbToLinear(float(v)) : float(v);
+        };
+        if (s.format == SampleFormat::UInt8) {
+            lut_.resize(256);
+            for (int i = 0; i < 256; ++i)
+                lut_[size_t(i)] = curve(i / 255.0);
+        } else if (s.format == SampleFormat::UInt16) {
+            lut_.resize(65536);
+            for (int i = 0; i < 65536; ++i)
+                lut_[size_t(i)] = curve(i / 65535.0);
+        }
+    }
+    // RGB of pixel (x, y) of image i, already clamped.
+    void rgb(int i, int x, int y, float out[3]) const {
+        const size_t at = ((size_t(i) * s_.height + y) * s_.width + x) * 3;
+        switch (s_.format) {
+        case SampleFormat::UInt8:
+            for (int c = 0; c < 3; ++c)
+                out[c] = lut_[s_.u8[at + c]];
+            break;
+        case SampleFormat::UInt16:
+            for (int c = 0; c < 3; ++c)
+                out[c] = lut_[s_.u16[at + c]];
+            break;
+        case SampleFormat::Float:
+            for (int c = 0; c < 3; ++c) {
+                const float v = s_.f32[at + c];
+                out[c] = s_.transfer == Transfer::SRGB ? srgbToLinear(v) : v;
+            }
+            break;
+        }
+    }
+
+private:
+    const ImageStack& s_;
+    std::vector<float> lut_;
+};
+
+} // namespace
+
+Decomposition decomposeBlocks(const DataSet& data, const Model& h, const EncodeSettings& settings,
+                              const std::function<bool()>& onBlockDone, bool& cancelled) {
+    const BlockLayout& L = h.layout;
+    const int B = L.block, B2 = B * B, n = 3 * B2;
+    const int m = h.count, nc = h.components(), blocks = L.count();
+    const int pw = L.paddedWidth;
+    const size_t ps = h.planeSize();
+    const bool mixed = h.color == ColorMode::Mixed;
+
+    Decomposition d;
+    d.meanYcc.assign(ps * 3, 0.0f);
+    d.eigenYcc.assign(ps * 3 * size_t(nc), 0.0f);
+    d.coeff.assign(size_t(m) * nc * blocks, 0.0f);
+    d.tiles.resize(size_t(blocks));
+    std::vector<double> discarded(size_t(blocks), 0.0);
+    const LinearSource src(data.stack);
+    std::atomic<bool> stop{false};
+
+    parallelFor(blocks, settings.threads, [&](int b, int) {
+        if (stop)
+            return;
+        const int bx = b % L.blocksX, by = b / L.blocksX;
+        Eigen::MatrixXd X(m, n);
+        for (int i = 0; i < m; ++i) {
+            for (int yy = 0; yy < B; ++yy) {
+                const int y = std::min(by * B + yy, L.height - 1);
+                for (int xx = 0; xx < B; ++xx) {
+                    const int x = std::min(bx * B + xx, L.width - 1);
+                    float rgb[3], ycc[3];
+                    src.rgb(i, x, y, rgb);
+                    rgbToYcc(rgb[0], rgb[1], rgb[2], ycc[0], ycc[1], ycc[2]);
+                    const int p = yy * B + xx;
+                    X(i, p) = ycc[0];
+                    X(i, B2 + p) = ycc[1];
+                    X(i, 2 * B2 + p) = ycc[2];
+                }
+            }
+        }
+        const Eigen::RowVectorXd mean = X.colwise().mean();
+        X.rowwise() -= mean;
+        auto pixelIndex = [&](int p) {
+            return size_t(by * B + p / B) * pw + size_t(bx * B + p % B);
+        };
+        for (int c = 0; c < 3; ++c)
+            for (int p = 0; p < B2; ++p)
+                d.meanYcc[size_t(c) * ps + pixelIndex(p)] = float(mean(c * B2 + p));
+
+        TileStats& tile = d.tiles[size_t(b)];
+        const int groups = mixed ? 1 : 3;
+        for (int g = 0; g < groups; ++g) {
+            const int col0 = mixed ? 0 : g * B2, cols = mixed ? n : B2;
+            PcaResult r = mixed ? computePca(X, settings.k, settings.pca)
+                               : computePca(Eigen::MatrixXd(X.middleCols(col0, cols)),
+                                            settings.k, settings.pca);
+            tile.energy += r.totalEnergy;
+            tile.discarded += r.discardedEnergy;
+            for (Eigen::Index s = 0; s < r.singular.size(); ++s)
+                tile.singular.push_back(float(r.singular(s)));
+            for (int j = 0; j < int(r.A.cols()); ++j) {
+                const int comp = g * settings.k + j;
+                for (int i = 0; i < m; ++i)
+                    d.coeff[(size_t(i) * nc + comp) * blocks + b] = float(r.A(i, j));
+                for (int col = 0; col < cols; ++col) {
+                    const int v = col0 + col; // index in the mixed vector
+                    const int ch = v / B2, p = v % B2;
+                    d.eigenYcc[(size_t(comp) * 3 + ch) * ps + pixelIndex(p)] =
+                        float(r.B(j, col));
+                }
+            }
+        }
+        if (!mixed)
+            std::sort(tile.singular.begin(), tile.singular.end(), std::greater<float>());
+        discarded[size_t(b)] = tile.discarded;
+        if (!onBlockDone())
+            stop = true;
+    });
+    cancelled = stop;
+    for (double v : discarded)
+        d.discardedEnergy += v;
+    return d;
+}
+
+} // namespace relume::detail

@@ -1,0 +1,29 @@
+// Stage 1 of the encoder: per block position, the m x n data matrix (Y, Cr, Cb of every image's
+// block), its mean and its PCA, scattered into tiled planes and the coefficient table.
+#pragma once
+
+#include "relume/dataset.h"
+#include "relume/encoder.h"
+#include "relume/model.h"
+
+#include <atomic>
+#include <functional>
+#include <vector>
+
+namespace relume::detail {
+
+struct Decomposition {
+    std::vector<float> meanYcc;  // 3 planes
+    std::vector<float> eigenYcc; // components * 3 planes
+    std::vector<float> coeff;    // Model::coeff layout
+    std::vector<TileStats> tiles;
+    double discardedEnergy = 0;  // sum over blocks
+};
+
+// Runs the PCA of every block; onBlockDone() is called after each block (from worker threads)
+// and returns false to stop early (then the result is incomplete and `cancelled` is set).
+Decomposition decomposeBlocks(const DataSet& data, const Model& header,
+                              const EncodeSettings& settings,
+                              const std::function<bool()>& onBlockDone, bool& cancelled);
+
+} // namespace relume::detail

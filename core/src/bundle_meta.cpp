@@ -1,0 +1,131 @@
+#include "bundle_meta.h"
+
+#include "relume/bundle_format.h"
+#include "relume/byte_io.h"
+
+#include <cmath>
+
+namespace relume::detail {
+
+namespace {
+constexpr uint32_t kMetaRevision = 1;
+}
+
+std::vector<uint8_t> writeMeta(const Model& h, const BundleSettings& s) {
+    ByteWriter w;
+    w.u32(kMetaRevision);
+    w.u32(uint32_t(h.layout.width));
+    w.u32(uint32_t(h.layout.height));
+    w.u32(uint32_t(h.layout.block));
+    w.u32(uint32_t(h.count));
+    w.u32(uint32_t(h.k));
+    w.u8(uint8_t(h.color));
+    w.u8(uint8_t(h.transfer));
+    w.u8(uint8_t(h.sourceFormat));
+    w.u8(s.solver);
+    w.f64(s.rateEigen);
+    w.f64(s.rateCoeff);
+    w.f64(s.rateMean);
+    for (int i = 0; i < h.count; ++i) {
+        w.str(h.names[size_t(i)]);
+        const auto& d = h.directions[size_t(i)];
+        w.f64(d.x());
+        w.f64(d.y());
+        w.f64(d.z());
+    }
+    return w.take();
+}
+
+Status readMeta(std::span<const uint8_t> payload, Model& h, BundleSettings& s) {
+    ByteReader r(payload);
+    auto bad = [](const std::string& what) {
+        return Status::error(ErrorCode::FormatError, "META chunk: " + what);
+    };
+    const uint32_t revision = r.u32();
+    if (!r.failed() && revision != kMetaRevision)
+        return bad("unknown revision " + std::to_string(revision));
+    const uint32_t width = r.u32(), height = r.u32(), block = r.u32(), count = r.u32(),
+                   k = r.u32();
+    const uint8_t color = r.u8(), transfer = r.u8(), format = r.u8();
+    s.solver = r.u8();
+    s.rateEigen = r.f64();
+    s.rateCoeff = r.f64();
+    s.rateMean = r.f64();
+    if (r.failed())
+        return bad("truncated");
+    if (width == 0 || height == 0 || width > uint32_t(bundle::kMaxSide) ||
+        height > uint32_t(bundle::kMaxSide) ||
+        uint64_t(width) * height > bundle::kMaxPixels)
+        return bad("image size " + std::to_string(width) + "x" + std::to_string(height) +
+                   " out of range");
+    if (block != 8 && block != 16 && block != 32)
+        return bad("block size " + std::to_string(block) + " is not 8, 16 or 32");
+    if (count == 0 || count > uint32_t(bundle::kMaxSamples))
+        return bad("sample count " + std::to_string(count) + " out of range");
+    if (k > uint32_t(bundle::kMaxK))
+        return bad("k = " + std::to_string(k) + " out of range");
+    if (color > 1 || transfer > 1 || format > 2)
+        return bad("unknown colour mode, transfer or sample format");
+    // Each sample needs at least 4 + 24 bytes: reject absurd counts before allocating.
+    if (uint64_t(count) * 28 > r.remaining())
+        return bad("sample table truncated");
+    if (!std::isfinite(s.rateEigen) || !std::isfinite(s.rateCoeff) || !std::isfinite(s.rateMean))
+        return bad("non-finite rate");
+    h.layout = BlockLayout(int(width), int(height), int(block));
+    h.count = int(count);
+    h.k = int(k);
+    h.color = ColorMode(color);
+    h.transfer = Transfer(transfer);
+    h.sourceFormat = SampleFormat(format);
+    const uint64_t coeffs = uint64_t(count) * uint64_t(h.components()) * h.layout.count();
+    if (coeffs > bundle::kMaxCoefficients)
+        return bad("coefficient table too large");
+    h.names.resize(count);
+    h.directions.resize(count);
+    for (uint32_t i = 0; i < count; ++i) {
+        h.names[i] = r.str(1024);
+        const double x = r.f64(), y = r.f64(), z = r.f64();
+        if (r.failed())
+            return bad("sample table truncated");
+        const double n = std::sqrt(x * x + y * y + z * z);
+        if (!std::isfinite(n) || n < 1e-12)
+            return bad("sample " + std::to_string(i) + " has an invalid direction");
+        h.directions[i] = Eigen::Vector3d(x, y, z) / n;
+    }
+    if (r.remaining() != 0)
+        return bad("unexpected trailing bytes");
+    h.grid = detectGrid(h.directions);
+    return Status::ok();
+}
+
+std::vector<uint8_t> writeParts(const std::vector<std::vector<uint8_t>>& parts) {
+    ByteWriter w;
+    w.u32(uint32_t(parts.size()));
+    for (const auto& p : parts)
+        w.blob(p);
+    return w.take();
+}
+
+Status readParts(std::span<const uint8_t> payload, size_t expected,
+                 std::vector<std::span<const uint8_t>>& parts, const char* what) {
+    ByteReader r(payload);
+    const uint32_t n = r.u32();
+    if (r.failed() || n != expected)
+        return Status::error(ErrorCode::FormatError,
+                             std::string(what) + " chunk: expected " + std::to_string(expected) +
+                                 " parts, found " + std::to_string(n));
+    parts.clear();
+    parts.reserve(n);
+    for (uint32_t i = 0; i < n; ++i) {
+        parts.push_back(r.blob());
+        if (r.failed())
+            return Status::error(ErrorCode::FormatError, std::string(what) + " chunk: part " +
+                                                             std::to_string(i) + " truncated");
+    }
+    if (r.remaining() != 0)
+        return Status::error(ErrorCode::FormatError,
+                             std::string(what) + " chunk: unexpected trailing bytes");
+    return Status::ok();
+}
+
+} // namespace relume::detail

@@ -1,0 +1,212 @@
+// Image file I/O through OpenImageIO 2.4. No other Relume file includes OIIO.
+#include "relume/image_io.h"
+
+#include "relume/color.h"
+#include "relume/file_util.h"
+
+#include <OpenImageIO/imageio.h>
+
+#include <cerrno>
+#include <cstdio>
+#include <cstring>
+#include <filesystem>
+#include <system_error>
+
+namespace relume {
+
+namespace {
+
+// The largest image Relume will allocate for (values, not bytes): 2^31 floats = 8 GiB.
+constexpr size_t kMaxValues = size_t(1) << 31;
+
+std::string oiioError(const std::string& fromObject) {
+    std::string message = fromObject.empty() ? OIIO::geterror() : fromObject;
+    while (!message.empty() && (message.back() == '\n' || message.back() == ' '))
+        message.pop_back();
+    return message.empty() ? std::string("unknown OpenImageIO error") : message;
+}
+
+SampleFormat formatOf(const OIIO::TypeDesc& type) {
+    if (type == OIIO::TypeDesc::UINT8)
+        return SampleFormat::UInt8;
+    if (type == OIIO::TypeDesc::UINT16)
+        return SampleFormat::UInt16;
+    return SampleFormat::Float;
+}
+
+OIIO::TypeDesc typeOf(SampleFormat format) {
+    switch (format) {
+    case SampleFormat::UInt8:
+        return OIIO::TypeDesc::UINT8;
+    case SampleFormat::UInt16:
+        return OIIO::TypeDesc::UINT16;
+    default:
+        return OIIO::TypeDesc::FLOAT;
+    }
+}
+
+Status missingFileStatus(const std::string& path) {
+    std::error_code ec;
+    if (!std::filesystem::exists(path, ec))
+        return Status::error(ErrorCode::BadInput, "cannot read " + path + ": no such file");
+    if (std::filesystem::is_directory(path, ec))
+        return Status::error(ErrorCode::BadInput, "cannot read " + path + ": it is a folder");
+    return Status::ok();
+}
+
+// Opens the file and validates the header. Alpha stays unassociated (as PNG stores it): Relume
+// drops alpha, and premultiplying it into the colour would darken translucent pixels.
+Result<ImageInfo> openInput(const std::string& path, std::unique_ptr<OIIO::ImageInput>& in) {
+    RELUME_TRY(missingFileStatus(path));
+    OIIO::ImageSpec config;
+    config.attribute("oiio:UnassociatedAlpha", 1);
+    in = OIIO::ImageInput::open(path, &config);
+    if (!in)
+        return Status::error(ErrorCode::BadInput,
+                             "cannot read " + path + ": " + oiioError(std::string()));
+    const OIIO::ImageSpec& spec = in->spec();
+    if (spec.deep)
+        return Status::error(ErrorCode::Unsupported,
+                             "cannot read " + path + ": deep images are not supported");
+    if (spec.width <= 0 || spec.height <= 0 || spec.nchannels <= 0 || spec.depth > 1)
+        return Status::error(ErrorCode::BadInput,
+                             "cannot read " + path + ": invalid image size " +
+                                 std::to_string(spec.width) + "x" + std::to_string(spec.height) +
+                                 " with " + std::to_string(spec.nchannels) + " channels");
+    if (size_t(spec.width) * size_t(spec.height) * size_t(spec.nchannels) > kMaxValues)
+        return Status::error(ErrorCode::BadInput, "cannot read " + path + ": image " +
+                                                      std::to_string(spec.width) + "x" +
+                                                      std::to_string(spec.height) +
+                                                      " is too large");
+    ImageInfo info;
+    info.width = spec.width;
+    info.height = spec.height;
+    info.channels = spec.nchannels;
+    info.format = formatOf(spec.format);
+    return info;
+}
+
+} // namespace
+
+Result<ImageInfo> readImageInfo(const std::string& path) {
+    std::unique_ptr<OIIO::ImageInput> in;
+    auto info = openInput(path, in);
+    if (in)
+        in->close();
+    return info;
+}
+
+Result<RawImage> readImage(const std::string& path) {
+    std::unique_ptr<OIIO::ImageInput> in;
+    auto info = openInput(path, in);
+    if (!info)
+        return info.status();
+    RawImage image;
+    image.info = *info;
+    const size_t values = size_t(info->width) * info->height * info->channels;
+    void* data = nullptr;
+    try {
+        switch (info->format) {
+        case SampleFormat::UInt8:
+            image.u8.resize(values);
+            data = image.u8.data();
+            break;
+        case SampleFormat::UInt16:
+            image.u16.resize(values);
+            data = image.u16.data();
+            break;
+        case SampleFormat::Float:
+            image.f32.resize(values);
+            data = image.f32.data();
+            break;
+        }
+    } catch (const std::bad_alloc&) {
+        return Status::error(ErrorCode::BadInput,
+                             "cannot read " + path + ": not enough memory for the image");
+    }
+    if (!in->read_image(0, 0, 0, info->channels, typeOf(info->format), data)) {
+        std::string message = oiioError(in->geterror());
+        return Status::error(ErrorCode::BadInput, "cannot read " + path + ": " + message);
+    }
+    in->close();
+    return image;
+}
+
+Status writeImage(const std::string& path, const RawImage& image) {
+    const ImageInfo& info = image.info;
+    if (info.width <= 0 || info.height <= 0 || info.channels <= 0)
+        return Status::error(ErrorCode::InvalidArgument,
+                             "cannot write " + path + ": empty image");
+    const size_t values = size_t(info.width) * info.height * info.channels;
+    const void* data = nullptr;
+    size_t have = 0;
+    switch (info.format) {
+    case SampleFormat::UInt8:
+        data = image.u8.data();
+        have = image.u8.size();
+        break;
+    case SampleFormat::UInt16:
+        data = image.u16.data();
+        have = image.u16.size();
+        break;
+    case SampleFormat::Float:
+        data = image.f32.data();
+        have = image.f32.size();
+        break;
+    }
+    if (have != values)
+        return Status::error(ErrorCode::InvalidArgument,
+                             "cannot write " + path + ": the pixel buffer holds " +
+                                 std::to_string(have) + " values, the image needs " +
+                                 std::to_string(values));
+
+    // The temporary name keeps the extension, so OIIO picks the writer of the target's format.
+    const std::string temp = temporaryPathFor(path);
+    auto out = OIIO::ImageOutput::create(temp);
+    if (!out)
+        return Status::error(ErrorCode::InvalidArgument,
+                             "cannot write " + path + ": no image writer for its extension (" +
+                                 oiioError(std::string()) + ")");
+    auto fail = [&](const std::string& what) {
+        out.reset(); // closes the file before it is removed
+        std::remove(temp.c_str());
+        return Status::error(ErrorCode::IoError, "cannot write " + path + ": " + what);
+    };
+    OIIO::ImageSpec spec(info.width, info.height, info.channels, typeOf(info.format));
+    spec.attribute("oiio:UnassociatedAlpha", 1); // write the given values, do not un-premultiply
+    if (!out->open(temp, spec))
+        return fail(oiioError(out->geterror()));
+    if (!out->write_image(typeOf(info.format), data))
+        return fail(oiioError(out->geterror()));
+    if (!out->close())
+        return fail(oiioError(out->geterror()));
+    out.reset();
+    if (std::rename(temp.c_str(), path.c_str()) != 0) {
+        std::string reason = std::strerror(errno);
+        std::remove(temp.c_str());
+        return Status::error(ErrorCode::IoError, "cannot write " + path + ": rename failed (" +
+                                                     reason + ")");
+    }
+    return Status::ok();
+}
+
+Status writeImage8(const std::string& path, const ImageF& linear, Transfer transfer) {
+    if (linear.width <= 0 || linear.height <= 0 || linear.channels <= 0 ||
+        linear.data.size() != size_t(linear.width) * linear.height * linear.channels)
+        return Status::error(ErrorCode::InvalidArgument,
+                             "cannot write " + path + ": empty or inconsistent image");
+    RawImage raw;
+    raw.info = {linear.width, linear.height, linear.channels, SampleFormat::UInt8};
+    raw.u8.resize(linear.data.size());
+    // Alpha (the 2nd of 2 or 4th of 4 channels) is coverage, not radiance: no curve on it.
+    const int alpha = (linear.channels == 2 || linear.channels == 4) ? linear.channels - 1 : -1;
+    for (size_t i = 0; i < linear.data.size(); ++i) {
+        const int c = int(i % size_t(linear.channels));
+        const float v = linear.data[i];
+        raw.u8[i] =
+            (transfer == Transfer::SRGB && c != alpha) ? linearToSrgb8(v) : linearTo8(v);
+    }
+    return writeImage(path, raw);
+}
+
+} // namespace relume

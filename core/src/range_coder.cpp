@@ -1,0 +1,201 @@
+// Range coder after LZMA's: a 33-bit low with a one-byte cache and a count of pending 0xFF
+// bytes resolves carries; range is renormalised a byte at a time below 2^24.
+//
+// Stream conventions (see CODED_STREAMS.md): the first byte LZMA would write is always 0 and is
+// not stored; the flush picks the value with the most trailing zero bytes inside the final
+// interval and drops up to kMaxOverread trailing zero bytes, which the decoder reads back as 0.
+#include "relume/range_coder.h"
+
+#include <algorithm>
+
+namespace relume {
+
+namespace {
+constexpr uint32_t kTop = 1u << 24;
+// Bytes the decoder may read past the end of its input (as zeros) before it reports failure.
+constexpr size_t kMaxOverread = 4;
+} // namespace
+
+void RangeEncoder::shiftLow() {
+    if (uint32_t(low_) < 0xFF000000u || (low_ >> 32) != 0) {
+        const uint8_t carry = uint8_t(low_ >> 32);
+        uint8_t temp = cache_;
+        do {
+            out_.push_back(uint8_t(temp + carry));
+            temp = 0xFF;
+        } while (--cacheSize_ != 0);
+        cache_ = uint8_t(low_ >> 24);
+    }
+    ++cacheSize_;
+    low_ = (low_ & 0x00FFFFFFu) << 8;
+}
+
+void RangeEncoder::encode(uint32_t cumFreq, uint32_t freq, uint32_t totFreq) {
+    const uint32_t r = range_ / totFreq;
+    low_ += uint64_t(r) * cumFreq;
+    range_ = r * freq;
+    while (range_ < kTop) {
+        range_ <<= 8;
+        shiftLow();
+    }
+}
+
+std::vector<uint8_t> RangeEncoder::finish() {
+    // Any value in [low, low + range) identifies the stream; take the one with the most
+    // trailing zero bits so that the flushed tail is mostly zero bytes.
+    const uint64_t hi = low_ + range_; // exclusive
+    for (int bits = 32; bits >= 0; --bits) {
+        const uint64_t mask = (uint64_t(1) << bits) - 1;
+        const uint64_t v = (low_ + mask) & ~mask;
+        if (v < hi) {
+            low_ = v;
+            break;
+        }
+    }
+    for (int i = 0; i < 5; ++i)
+        shiftLow();
+    std::vector<uint8_t> bytes = std::move(out_);
+    // bytes[0] is the initial cache byte, always 0: a carry into it would mean a code value
+    // >= 1, outside every interval.
+    bytes.erase(bytes.begin());
+    size_t trimmed = 0;
+    while (!bytes.empty() && bytes.back() == 0 && trimmed < kMaxOverread) {
+        bytes.pop_back();
+        ++trimmed;
+    }
+    low_ = 0;
+    range_ = 0xFFFFFFFFu;
+    cache_ = 0;
+    cacheSize_ = 1;
+    out_.clear();
+    return bytes;
+}
+
+RangeDecoder::RangeDecoder(const uint8_t* data, size_t size) : data_(data), size_(size) {
+    for (int i = 0; i < 4; ++i)
+        code_ = (code_ << 8) | nextByte();
+}
+
+uint8_t RangeDecoder::nextByte() {
+    if (pos_ < size_)
+        return data_[pos_++];
+    if (++pos_ - size_ > kMaxOverread)
+        failed_ = true;
+    return 0;
+}
+
+uint32_t RangeDecoder::decodeFreq(uint32_t totFreq) {
+    if (totFreq == 0 || totFreq > RangeEncoder::kMaxTotal) {
+        failed_ = true;
+        lastRangeDiv_ = range_; // consume() then keeps a consistent state
+        return 0;
+    }
+    lastRangeDiv_ = range_ / totFreq;
+    const uint32_t v = code_ / lastRangeDiv_;
+    if (v >= totFreq) {
+        // Only corrupt input lands in the unused top of the range.
+        failed_ = true;
+        return totFreq - 1;
+    }
+    return v;
+}
+
+void RangeDecoder::consume(uint32_t cumFreq, uint32_t freq) {
+    const uint32_t r = lastRangeDiv_;
+    const uint64_t start = uint64_t(r) * cumFreq;
+    const uint64_t size = uint64_t(r) * freq;
+    if (freq == 0 || start > code_ || code_ - start >= size || start + size > range_) {
+        // Not the interval decodeFreq found: keep going from a valid state, but flag it.
+        failed_ = true;
+        code_ = 0;
+        range_ = std::max<uint32_t>(r, kTop);
+    } else {
+        code_ -= uint32_t(start);
+        range_ = uint32_t(size);
+    }
+    while (range_ < kTop) {
+        code_ = (code_ << 8) | nextByte();
+        range_ <<= 8;
+    }
+}
+
+// ---------------------------------------------------------------------------------------------
+
+AdaptiveModel::AdaptiveModel(int symbols, uint32_t increment)
+    : n_(std::clamp(symbols, 1, 1 << 15)), increment_(std::clamp<uint32_t>(increment, 1, 1u << 14)),
+      freq_(size_t(n_), 1), tree_(size_t(n_) + 1, 0) {
+    while (topBit_ * 2 <= n_)
+        topBit_ *= 2;
+    rebuild();
+}
+
+void AdaptiveModel::rebuild() {
+    total_ = 0;
+    for (int i = 0; i < n_; ++i) {
+        tree_[size_t(i) + 1] = freq_[size_t(i)];
+        total_ += freq_[size_t(i)];
+    }
+    for (int i = 1; i <= n_; ++i) {
+        const int parent = i + (i & -i);
+        if (parent <= n_)
+            tree_[size_t(parent)] += tree_[size_t(i)];
+    }
+}
+
+uint32_t AdaptiveModel::cumulative(int symbol) const {
+    uint32_t sum = 0;
+    for (int i = symbol; i > 0; i -= i & -i)
+        sum += tree_[size_t(i)];
+    return sum;
+}
+
+int AdaptiveModel::find(uint32_t target, uint32_t& cumOut) const {
+    // Largest pos with cumulative(pos) <= target; the symbol is pos (0-based).
+    int pos = 0;
+    uint32_t cum = 0;
+    for (int step = topBit_; step > 0; step >>= 1) {
+        const int next = pos + step;
+        if (next <= n_ && cum + tree_[size_t(next)] <= target) {
+            pos = next;
+            cum += tree_[size_t(next)];
+        }
+    }
+    cumOut = cum;
+    return pos;
+}
+
+void AdaptiveModel::add(int symbol, uint32_t delta) {
+    freq_[size_t(symbol)] += delta;
+    total_ += delta;
+    for (int i = symbol + 1; i <= n_; i += i & -i)
+        tree_[size_t(i)] += delta;
+}
+
+void AdaptiveModel::update(int symbol) {
+    if (total_ + increment_ > RangeEncoder::kMaxTotal) {
+        do {
+            for (uint32_t& f : freq_)
+                f = (f + 1) / 2; // stays >= 1
+            rebuild();
+        } while (total_ + increment_ > RangeEncoder::kMaxTotal);
+    }
+    add(symbol, increment_);
+}
+
+void AdaptiveModel::encode(RangeEncoder& enc, int symbol) {
+    enc.encode(cumulative(symbol), freq_[size_t(symbol)], total_);
+    update(symbol);
+}
+
+int AdaptiveModel::decode(RangeDecoder& dec) {
+    const uint32_t target = dec.decodeFreq(total_);
+    uint32_t cum = 0;
+    const int symbol = find(target, cum);
+    dec.consume(cum, freq_[size_t(symbol)]);
+    if (dec.failed())
+        return -1;
+    update(symbol);
+    return symbol;
+}
+
+} // namespace relume

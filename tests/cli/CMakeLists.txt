@@ -1,0 +1,4 @@
+add_test(NAME cli_contract
+         COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/test_cli.sh $<TARGET_FILE:relume-cli>
+                 ${CMAKE_CURRENT_BINARY_DIR}/work)
+set_tests_properties(cli_contract PROPERTIES TIMEOUT 300)

@@ -1,0 +1,65 @@
+#!/usr/bin/env bash
+# The relume-cli contract: commands, exit codes, messages, outputs. Usage: test_cli.sh CLI WORKDIR
+set -u
+CLI=$1
+W=$2
+rm -rf "$W" && mkdir -p "$W"
+pass=0 fail=0
+ok() { pass=$((pass + 1)); }
+bad() { fail=$((fail + 1)); echo "FAIL: $*"; }
+# expect CODE PATTERN -- command...: exit code and a pattern in stdout+stderr
+expect() {
+  local code=$1 pat=$2; shift 3
+  local out rc
+  out=$("$@" 2>&1); rc=$?
+  if [ "$rc" -ne "$code" ]; then bad "'$*' exited $rc, expected $code: $out"; return; fi
+  if [ -n "$pat" ] && ! grep -qE -- "$pat" <<<"$out"; then bad "'$*' output lacks /$pat/: $out"; return; fi
+  ok
+}
+
+expect 2 "usage" -- "$CLI"
+expect 0 "relume-cli sample" -- "$CLI" --help
+expect 0 "^relume-cli [0-9]" -- "$CLI" --version
+expect 2 "unknown command" -- "$CLI" frobnicate
+expect 2 "unknown option --bogus" -- "$CLI" encode x -o y --bogus
+expect 2 "--k must be an integer" -- "$CLI" encode x -o y --k many
+expect 2 "missing -o" -- "$CLI" encode x
+
+expect 0 "wrote 20 images" -- "$CLI" sample "$W/s" --size 40 --theta 4 --phi 5
+[ "$(head -n1 "$W/s/lights.lp")" = "20" ] && ok || bad "lights.lp does not start with 20"
+
+expect 0 "PSNR +[0-9.]+ dB" -- "$CLI" encode "$W/s" -o "$W/s.relume"
+[ -s "$W/s.relume" ] && ok || bad "no bundle written"
+json=$("$CLI" encode "$W/s/lights.lp" -o "$W/s2.relume" --k 6 --rb 2.5 --json)
+psnr=$(sed -n 's/^  "psnr": \([0-9.]*\),*$/\1/p' <<<"$json")
+if awk -v p="$psnr" 'BEGIN { exit !(p > 26) }'; then ok; else bad "json psnr '$psnr' not > 26: $json"; fi
+grep -q '"ratio"' <<<"$json" && grep -q '"worst_tile"' <<<"$json" && ok || bad "json lacks fields"
+
+expect 0 "k 9, block 16" -- "$CLI" info "$W/s.relume"
+expect 0 '"k": 6' -- "$CLI" info "$W/s2.relume" --json
+expect 0 "decoded 20 images" -- "$CLI" decode "$W/s.relume" -o "$W/dec"
+[ -s "$W/dec/img_000_000.png" ] && [ -s "$W/dec/lights.lp" ] && ok || bad "decode outputs missing"
+expect 0 "PSNR +[0-9.]+ dB" -- "$CLI" eval "$W/s" "$W/s.relume"
+# eval of a decoded stack against its own bundle is near-lossless (same 8-bit images).
+expect 0 "PSNR +(99|[5-9][0-9])" -- "$CLI" eval "$W/dec" "$W/s.relume"
+expect 0 "relit" -- "$CLI" relight "$W/s.relume" -o "$W/relit.png" --light 0.3,0.2,0.9 \
+  --light -0.5,0,0.8,0.5,1,0.5,0.5
+[ -s "$W/relit.png" ] && ok || bad "no relit image"
+expect 2 "zero vector" -- "$CLI" relight "$W/s.relume" -o "$W/r.png" --light 0,0,0
+
+# Bad input: each names the file (and line) and writes nothing.
+mkdir -p "$W/broken" && cp "$W"/s/*.png "$W/broken/" && sed '3s/img_000_001/missing_file/' "$W/s/lights.lp" >"$W/broken/lights.lp"
+expect 1 "missing_file.*" -- "$CLI" encode "$W/broken" -o "$W/broken.relume"
+[ ! -e "$W/broken.relume" ] && ok || bad "a failed encode left an output file"
+ls "$W" | grep -q '\.tmp' && bad "temporary file left behind" || ok
+expect 1 "lights.lp" -- "$CLI" encode "$W/nothing/lights.lp" -o "$W/x.relume"
+head -c 1000 "$W/s.relume" >"$W/cut.relume"
+expect 1 "cut.relume: .*truncated" -- "$CLI" info "$W/cut.relume"
+expect 1 "cut.relume" -- "$CLI" decode "$W/cut.relume" -o "$W/cutdec"
+echo "not a bundle" >"$W/text.relume"
+expect 1 "not a Relume bundle" -- "$CLI" relight "$W/text.relume" -o "$W/r.png" --light 0,0,1
+"$CLI" sample "$W/small" --size 24 --theta 4 --phi 5 >/dev/null
+expect 1 "does not match" -- "$CLI" eval "$W/small" "$W/s.relume"
+
+echo "$pass passed, $fail failed"
+[ "$fail" -eq 0 ]

@@ -1,0 +1,44 @@
+// Helpers shared by the core suites: small data sets built in memory.
+#pragma once
+
+#include "relume/dataset.h"
+#include "relume/light_grid.h"
+#include "relume/sample_scene.h"
+
+#include <cmath>
+#include <functional>
+#include <string>
+
+namespace relume::test {
+
+// A small sample scene data set (8-bit sRGB stack), as `relume-cli sample` would write it.
+inline DataSet smallSample(int size = 64, int theta = 6, int phi = 8) {
+    SampleSceneOptions o;
+    o.width = o.height = size;
+    o.thetaCount = theta;
+    o.phiCount = phi;
+    return makeSampleDataSet(o);
+}
+
+// m images of w x h, 8-bit, pixel value from fn(image, x, y, channel) in [0, 255].
+inline DataSet syntheticU8(int w, int h, int m,
+                           const std::function<int(int, int, int, int)>& fn,
+                           Transfer transfer = Transfer::SRGB) {
+    DataSet d;
+    d.source = "synthetic";
+    d.stack.allocate(w, h, m, SampleFormat::UInt8, transfer);
+    for (int i = 0; i < m; ++i) {
+        uint8_t* img = d.stack.u8Image(i);
+        for (int y = 0; y < h; ++y)
+            for (int x = 0; x < w; ++x)
+                for (int c = 0; c < 3; ++c)
+                    img[(size_t(y) * w + x) * 3 + c] = uint8_t(fn(i, x, y, c));
+        d.names.push_back("img_" + std::to_string(i) + ".png");
+        const double theta = 0.2 + 1.2 * (i + 0.5) / m, phi = 2.4 * i;
+        d.directions.push_back(anglesToDirection(theta, phi));
+    }
+    d.grid = detectGrid(d.directions);
+    return d;
+}
+
+} // namespace relume::test

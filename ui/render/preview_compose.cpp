@@ -1,0 +1,78 @@
+#include "render/preview_compose.h"
+
+#include "relume/color.h"
+
+#include <algorithm>
+#include <cmath>
+
+namespace relume::ui {
+
+float encodeDisplay(float linear, relume::Transfer transfer) {
+    const float v = std::clamp(std::isfinite(linear) ? linear : 0.0f, 0.0f, 1.0f);
+    return transfer == relume::Transfer::SRGB ? relume::linearToSrgb(v) : v;
+}
+
+float decodeDisplay(float display, relume::Transfer transfer) {
+    return transfer == relume::Transfer::SRGB ? relume::srgbToLinear(display) : display;
+}
+
+static inline int to8(float v) { return int(std::lround(std::clamp(v, 0.0f, 1.0f) * 255.0f)); }
+
+QImage linearToImage(const relume::ImageF& linear, relume::Transfer transfer, double ev) {
+    QImage out(linear.width, linear.height, QImage::Format_RGB888);
+    const float gain = float(std::exp2(ev));
+    const int ch = linear.channels;
+    for (int y = 0; y < linear.height; ++y) {
+        uchar* row = out.scanLine(y);
+        for (int x = 0; x < linear.width; ++x)
+            for (int c = 0; c < 3; ++c) {
+                const float v = ch >= 3 ? linear.at(x, y, c) : linear.at(x, y, 0);
+                row[x * 3 + c] = uchar(to8(encodeDisplay(v * gain, transfer)));
+            }
+    }
+    return out;
+}
+
+QImage composePreview(const relume::ImageF& relit, const ComposeParams& p) {
+    QImage lit = linearToImage(relit, p.transfer, p.exposureEv);
+    if (p.mode == PreviewMode::Relit || p.original.isNull())
+        return lit;
+    const QImage orig = p.original.convertToFormat(QImage::Format_RGB888);
+    const int w = std::min(lit.width(), orig.width());
+    const int h = std::min(lit.height(), orig.height());
+    const float gain = float(std::exp2(p.exposureEv));
+    // The original under the chosen light's intensity and colour, at the same exposure.
+    QImage shown(w, h, QImage::Format_RGB888);
+    for (int y = 0; y < h; ++y) {
+        const uchar* src = orig.constScanLine(y);
+        uchar* dst = shown.scanLine(y);
+        for (int x = 0; x < w; ++x)
+            for (int c = 0; c < 3; ++c) {
+                const float lin = decodeDisplay(src[x * 3 + c] / 255.0f, p.transfer);
+                dst[x * 3 + c] =
+                    uchar(to8(encodeDisplay(lin * p.originalScale[c] * gain, p.transfer)));
+            }
+    }
+    if (p.mode == PreviewMode::Difference) {
+        QImage diff(w, h, QImage::Format_RGB888);
+        for (int y = 0; y < h; ++y) {
+            const uchar* a = lit.constScanLine(y);
+            const uchar* b = shown.constScanLine(y);
+            uchar* d = diff.scanLine(y);
+            for (int i = 0; i < w * 3; ++i)
+                d[i] = uchar(to8(std::abs(a[i] - b[i]) / 255.0f * kDifferenceGain));
+        }
+        return diff;
+    }
+    QImage both(lit.width() + kSideBySideGap + w, std::max(lit.height(), h),
+                QImage::Format_RGB888);
+    both.fill(QColor(40, 40, 40));
+    for (int y = 0; y < lit.height(); ++y)
+        std::copy_n(lit.constScanLine(y), lit.width() * 3, both.scanLine(y));
+    for (int y = 0; y < h; ++y)
+        std::copy_n(shown.constScanLine(y), w * 3,
+                    both.scanLine(y) + (lit.width() + kSideBySideGap) * 3);
+    return both;
+}
+
+} // namespace relume::ui

@@ -1,0 +1,107 @@
+// Immutable values the worker hands to the GUI thread. Everything here is built on the worker
+// and never changed afterwards, so the GUI may read it while the worker keeps its own copies.
+#pragma once
+
+#include "relume/encoder.h"
+#include "relume/model.h"
+#include "relume/relight.h"
+
+#include <QMetaType>
+#include <QString>
+
+#include <Eigen/Core>
+#include <cstdint>
+#include <memory>
+#include <vector>
+
+namespace relume::ui {
+
+// What was opened.
+struct DataInfo {
+    QString source;          // the path as opened, or "sample"
+    QString title;           // short name for the window title
+    bool fromBundle = false; // a .relume bundle: no source images
+    bool hasImages = false;  // re-encoding, PSNR and comparisons need the source images
+    int width = 0, height = 0, count = 0;
+    bool isGrid = false;
+    int p = 0, q = 0;
+    QString format;          // e.g. "8-bit sRGB"
+    uint64_t inputBytes = 0; // m * W * H * 3 at 8 bits
+    double loadSeconds = 0;
+    std::vector<Eigen::Vector3d> directions;
+};
+
+// One tiled plane of the model: a mean channel or one eigenimage channel.
+struct PlaneSummary {
+    bool mean = false;
+    int comp = 0;     // component (eigenimages only)
+    int channel = 0;  // 0 Y, 1 Cr, 2 Cb
+    double energy = 0;       // sum of squares of the plane (an eigenimage: sum of s_j over tiles)
+    double meanSingular = 0; // mean over tiles of the singular value of this order
+    double rate = 0;         // bits per pixel it was coded with (0: unknown)
+    float maxAbs = 0;        // for the colour map
+};
+
+// The result of one encode (or of opening a bundle).
+struct EncodeSnapshot {
+    int serial = 0;
+    relume::EncodeSettings settings;
+    bool fromBundle = false;
+    std::shared_ptr<const relume::EncodeResult> result;
+    std::shared_ptr<const relume::Model> model;          // aliases result->model
+    std::shared_ptr<const relume::RelightEngine> engine; // over model
+    double encodeSeconds = 0;  // wall time of the encode (decode time for a bundle)
+    double relightSeconds = 0; // one CPU frame with one light, all threads
+    std::vector<PlaneSummary> planes; // mean Y, Cr, Cb, then every component's planes
+
+    const relume::EncodeStats& stats() const { return result->stats; }
+    bool evaluated() const { return result && result->stats.evaluated; }
+    double psnr() const { return evaluated() ? result->stats.metrics.psnr : 0.0; }
+};
+using SnapshotPtr = std::shared_ptr<const EncodeSnapshot>;
+
+enum class SweepAxis { K = 0, RateEigen = 1, RateCoeff = 2 };
+constexpr int kSweepAxes = 3;
+
+// One background encode of the error plots.
+struct SweepPoint {
+    SweepAxis axis = SweepAxis::K;
+    double value = 0;
+    relume::EncodeSettings settings;
+    double psnr = 0;
+    uint64_t bytes = 0;
+    double ratio = 0;
+    double encodeSeconds = 0;
+};
+
+// One encode the user asked for (the error-against-time plot and the history).
+struct HistoryEntry {
+    relume::EncodeSettings settings;
+    double psnr = 0;
+    uint64_t bytes = 0;
+    double ratio = 0;
+    double encodeSeconds = 0;
+    double relightSeconds = 0;
+};
+
+// Eigenimages before quantisation, same layout as Model::eigenYcc.
+struct EigenReference {
+    QString key; // settingsKey() of the PCA part of the settings
+    int components = 0;
+    int paddedWidth = 0, paddedHeight = 0;
+    std::vector<float> eigenYcc;
+};
+using EigenReferencePtr = std::shared_ptr<const EigenReference>;
+
+// A canonical string of the settings (cache key).
+QString settingsKey(const relume::EncodeSettings& s);
+// The PCA part only: what the unquantised eigenimages depend on.
+QString pcaKey(const relume::EncodeSettings& s);
+// Readable one-line description.
+QString describeSettings(const relume::EncodeSettings& s);
+HistoryEntry historyEntryOf(const EncodeSnapshot& snap);
+
+} // namespace relume::ui
+
+Q_DECLARE_METATYPE(relume::ui::SnapshotPtr)
+Q_DECLARE_METATYPE(relume::ui::EigenReferencePtr)

@@ -1,0 +1,202 @@
+#include "session/snapshot_builder.h"
+
+#include "relume/bundle.h"
+
+#include <QElapsedTimer>
+#include <QFileInfo>
+#include <QImage>
+
+#include <algorithm>
+#include <cmath>
+
+namespace relume::ui {
+
+std::vector<PlaneSummary> summarisePlanes(const relume::Model& model,
+                                          const relume::EncodeStats* stats,
+                                          const relume::EncodeSettings& settings) {
+    std::vector<PlaneSummary> out;
+    const size_t plane = model.planeSize();
+    auto summarise = [&](const float* p, PlaneSummary s) {
+        double e = 0;
+        float mx = 0;
+        for (size_t i = 0; i < plane; ++i) {
+            e += double(p[i]) * p[i];
+            mx = std::max(mx, std::abs(p[i]));
+        }
+        s.energy = e;
+        s.maxAbs = mx;
+        out.push_back(s);
+    };
+    // Y : Cr : Cb = 2 : 1 : 1 around the overall rate.
+    const double split[3] = {1.5, 0.75, 0.75};
+    if (model.meanYcc.size() >= 3 * plane)
+        for (int c = 0; c < 3; ++c) {
+            PlaneSummary s;
+            s.mean = true;
+            s.channel = c;
+            s.rate = settings.rateMean * split[c];
+            summarise(model.meanYcc.data() + size_t(c) * plane, s);
+        }
+    const int comps = model.components();
+    if (model.eigenYcc.size() < size_t(comps) * 3 * plane)
+        return out;
+    const bool mixed = model.color == relume::ColorMode::Mixed;
+    for (int comp = 0; comp < comps; ++comp) {
+        // Separated: components 0..k-1 are Y, then Cr, then Cb; each has one non-zero plane.
+        const int cFirst = mixed ? 0 : comp / std::max(1, model.k);
+        const int cLast = mixed ? 2 : cFirst;
+        for (int c = cFirst; c <= cLast; ++c) {
+            PlaneSummary s;
+            s.comp = comp;
+            s.channel = c;
+            const size_t idx = size_t(comp) * 3 + c;
+            if (stats && idx < stats->eigenPlaneRates.size())
+                s.rate = stats->eigenPlaneRates[idx];
+            if (stats && mixed && !stats->tiles.empty()) {
+                double sum = 0;
+                for (const auto& t : stats->tiles)
+                    if (size_t(comp) < t.singular.size())
+                        sum += t.singular[size_t(comp)];
+                s.meanSingular = sum / double(stats->tiles.size());
+            }
+            summarise(model.eigenYcc.data() + idx * plane, s);
+        }
+    }
+    return out;
+}
+
+static double timeOneFrame(const relume::RelightEngine& engine) {
+    relume::Light light;
+    light.dir = Eigen::Vector3d(0.3, 0.3, 0.9).normalized();
+    const relume::Light lights[1] = {light};
+    QElapsedTimer t;
+    t.start();
+    const auto img = engine.relight(lights, 0);
+    (void)img;
+    return double(t.nsecsElapsed()) * 1e-9;
+}
+
+static SnapshotPtr finish(std::shared_ptr<relume::EncodeResult> result, EncodeSnapshot snap) {
+    snap.result = result;
+    snap.model = std::shared_ptr<const relume::Model>(result, &result->model);
+    auto engine = std::make_shared<relume::RelightEngine>(snap.model);
+    snap.relightSeconds = timeOneFrame(*engine);
+    snap.engine = std::move(engine);
+    snap.planes = summarisePlanes(result->model, snap.fromBundle ? nullptr : &result->stats,
+                                  snap.settings);
+    return std::make_shared<const EncodeSnapshot>(std::move(snap));
+}
+
+SnapshotPtr buildSnapshot(relume::EncodeResult result, const relume::EncodeSettings& settings,
+                          int serial, double encodeSeconds) {
+    EncodeSnapshot snap;
+    snap.serial = serial;
+    snap.settings = settings;
+    snap.encodeSeconds = encodeSeconds;
+    return finish(std::make_shared<relume::EncodeResult>(std::move(result)), std::move(snap));
+}
+
+relume::Result<SnapshotPtr> buildBundleSnapshot(const QString& path, std::vector<uint8_t> bytes,
+                                                int serial, DataInfo& info) {
+    const std::string name = path.toStdString();
+    auto header = relume::readBundleInfo(bytes);
+    if (!header)
+        return header.status();
+    QElapsedTimer t;
+    t.start();
+    auto model = relume::decodeBundle(bytes, 0);
+    if (!model)
+        return relume::Status::error(model.status().code(),
+                                     name + ": " + model.status().message());
+    const double seconds = double(t.nsecsElapsed()) * 1e-9;
+
+    auto result = std::make_shared<relume::EncodeResult>();
+    result->model = std::move(model.value());
+    const relume::Model& m = result->model;
+    auto& st = result->stats;
+    st.inputBytes = uint64_t(m.count) * m.layout.width * m.layout.height * 3;
+    st.bundleBytes = bytes.size();
+    st.ratio = st.bundleBytes ? double(st.inputBytes) / double(st.bundleBytes) : 0.0;
+    for (const auto& [tag, n] : header->chunkBytes) {
+        if (tag == "META")
+            st.metaBytes = n;
+        else if (tag == "MEAN")
+            st.meanBytes = n;
+        else if (tag == "EIGN")
+            st.eigenBytes = n;
+        else if (tag == "COEF")
+            st.coeffBytes = n;
+    }
+    st.totalSeconds = seconds;
+    result->bundle = std::move(bytes);
+
+    EncodeSnapshot snap;
+    snap.serial = serial;
+    snap.fromBundle = true;
+    snap.encodeSeconds = seconds;
+    snap.settings.k = m.k;
+    snap.settings.block = m.layout.block;
+    snap.settings.color = m.color;
+    snap.settings.rateEigen = header->settings.rateEigen;
+    snap.settings.rateCoeff = header->settings.rateCoeff;
+    snap.settings.rateMean = header->settings.rateMean;
+    snap.settings.pca.solver = relume::PcaSolver(header->settings.solver);
+
+    info = DataInfo{};
+    info.source = path;
+    info.title = QFileInfo(path).fileName();
+    info.fromBundle = true;
+    info.hasImages = false;
+    info.width = m.layout.width;
+    info.height = m.layout.height;
+    info.count = m.count;
+    info.isGrid = m.grid.isGrid;
+    info.p = m.grid.p();
+    info.q = m.grid.q();
+    info.format = m.transfer == relume::Transfer::SRGB ? QStringLiteral("bundle, sRGB")
+                                                       : QStringLiteral("bundle, linear");
+    info.inputBytes = st.inputBytes;
+    info.loadSeconds = seconds;
+    info.directions = m.directions;
+    return finish(std::move(result), std::move(snap));
+}
+
+DataInfo describeDataSet(const relume::DataSet& data, const QString& source, double seconds) {
+    DataInfo info;
+    info.source = source;
+    info.title = source == QLatin1String("sample") ? QStringLiteral("Sample scene")
+                                                   : QFileInfo(source).fileName();
+    info.hasImages = true;
+    info.width = data.stack.width;
+    info.height = data.stack.height;
+    info.count = data.count();
+    info.isGrid = data.grid.isGrid;
+    info.p = data.grid.p();
+    info.q = data.grid.q();
+    const char* fmt = data.stack.format == relume::SampleFormat::UInt8    ? "8-bit"
+                      : data.stack.format == relume::SampleFormat::UInt16 ? "16-bit"
+                                                                          : "float";
+    info.format = QStringLiteral("%1 %2").arg(QLatin1String(fmt),
+                                              data.stack.transfer == relume::Transfer::SRGB
+                                                  ? QStringLiteral("sRGB")
+                                                  : QStringLiteral("linear"));
+    info.inputBytes = uint64_t(info.count) * info.width * info.height * 3;
+    info.loadSeconds = seconds;
+    info.directions = data.directions;
+    return info;
+}
+
+QImage originalImage(const relume::DataSet& data, int sample) {
+    if (sample < 0 || sample >= data.count())
+        return {};
+    const auto bytes = data.stack.display8(sample);
+    const int w = data.stack.width, h = data.stack.height;
+    if (bytes.size() < size_t(w) * h * 3)
+        return {};
+    QImage img(w, h, QImage::Format_RGB888);
+    for (int y = 0; y < h; ++y)
+        std::copy_n(bytes.data() + size_t(y) * w * 3, w * 3, img.scanLine(y));
+    return img;
+}
+
+} // namespace relume::ui

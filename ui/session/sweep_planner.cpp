@@ -1,0 +1,119 @@
+#include "session/sweep_planner.h"
+
+#include <algorithm>
+#include <cmath>
+
+namespace relume::ui {
+
+std::vector<double> sweepValues(SweepAxis axis, int maxK) {
+    switch (axis) {
+    case SweepAxis::K: {
+        std::vector<double> v;
+        for (int k : {1, 2, 3, 4, 6, 8, 10, 12, 16, 20, 24, 32})
+            if (k <= maxK)
+                v.push_back(k);
+        return v;
+    }
+    case SweepAxis::RateEigen:
+        return {0.5, 1.0, 1.5, 2.0, 2.5, 3.0, 4.0, 5.0, 6.0};
+    case SweepAxis::RateCoeff:
+        return {1.0, 2.0, 3.0, 4.0, 5.0, 6.0, 8.0};
+    }
+    return {};
+}
+
+double axisValue(const relume::EncodeSettings& s, SweepAxis axis) {
+    switch (axis) {
+    case SweepAxis::K:
+        return s.k;
+    case SweepAxis::RateEigen:
+        return s.rateEigen;
+    case SweepAxis::RateCoeff:
+        return s.rateCoeff;
+    }
+    return 0;
+}
+
+relume::EncodeSettings withAxisValue(relume::EncodeSettings s, SweepAxis axis, double value) {
+    switch (axis) {
+    case SweepAxis::K:
+        s.k = int(std::lround(value));
+        break;
+    case SweepAxis::RateEigen:
+        s.rateEigen = value;
+        break;
+    case SweepAxis::RateCoeff:
+        s.rateCoeff = value;
+        break;
+    }
+    return s;
+}
+
+const char* axisName(SweepAxis axis) {
+    switch (axis) {
+    case SweepAxis::K:
+        return "k";
+    case SweepAxis::RateEigen:
+        return "R_B";
+    case SweepAxis::RateCoeff:
+        return "R_A";
+    }
+    return "";
+}
+
+std::vector<int> coarseToFineOrder(int n) {
+    std::vector<int> order;
+    if (n <= 0)
+        return order;
+    std::vector<bool> seen(size_t(n), false);
+    auto add = [&](int i) {
+        if (i >= 0 && i < n && !seen[size_t(i)]) {
+            seen[size_t(i)] = true;
+            order.push_back(i);
+        }
+    };
+    add(0);
+    add(n - 1);
+    // Breadth-first bisection of the intervals between visited points.
+    std::vector<std::pair<int, int>> spans{{0, n - 1}};
+    while (!spans.empty()) {
+        std::vector<std::pair<int, int>> next;
+        for (auto [a, b] : spans) {
+            if (b - a < 2)
+                continue;
+            const int mid = (a + b) / 2;
+            add(mid);
+            next.push_back({a, mid});
+            next.push_back({mid, b});
+        }
+        spans = std::move(next);
+    }
+    return order;
+}
+
+std::optional<PlannedPoint> nextSweepPoint(const relume::EncodeSettings& current, int maxK,
+                                           const std::function<bool(const QString&)>& done) {
+    // Per axis: how many points are done and the first missing one in coarse-to-fine order.
+    std::optional<PlannedPoint> best;
+    int bestDone = 1 << 30;
+    for (int a = 0; a < kSweepAxes; ++a) {
+        const auto axis = SweepAxis(a);
+        const auto values = sweepValues(axis, maxK);
+        int doneCount = 0;
+        std::optional<PlannedPoint> first;
+        for (int i : coarseToFineOrder(int(values.size()))) {
+            auto s = withAxisValue(current, axis, values[size_t(i)]);
+            if (done(settingsKey(s)))
+                ++doneCount;
+            else if (!first)
+                first = PlannedPoint{axis, values[size_t(i)], s};
+        }
+        if (first && doneCount < bestDone) {
+            best = first;
+            bestDone = doneCount;
+        }
+    }
+    return best;
+}
+
+} // namespace relume::ui
