@@ -1,4 +1,4 @@
-add_executable(relume-cli cli/main.cpp cli/commands.cpp cli/args.cpp cli/json_writer.cpp cli/report.cpp)
+add_executable(relume-cli cli/main.cpp cli/commands.cpp cli/args.cpp cli/json_writer.cpp cli/report.cpp cli/bench.cpp)
 target_link_libraries(relume-cli PRIVATE relume_core)
 target_compile_options(relume-cli PRIVATE ${RELUME_WARNINGS})
 install(TARGETS relume-cli RUNTIME DESTINATION bin)

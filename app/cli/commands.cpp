@@ -111,6 +111,9 @@ usage:
   relume-cli info BUNDLE [--json]
   relume-cli eval INPUT BUNDLE [--json] [--transfer ...] [--threads N]
       Error of the bundle against the original stack.
+  relume-cli bench [INPUT] -o DIR [--quick] [--size N --theta T --phi P] [--threads N]
+      The method's experiments, peers at matched PSNR and performance goals on the sample
+      scene (or INPUT): DIR/report.md, DIR/*.csv, DIR/*.png, DIR/bench.json.
   relume-cli --version | --help
 
 Exit status: 0 success, 1 bad input or failure, 2 usage error.

@@ -14,6 +14,7 @@ int cmdDecode(const std::vector<std::string>& args);
 int cmdRelight(const std::vector<std::string>& args);
 int cmdInfo(const std::vector<std::string>& args);
 int cmdEval(const std::vector<std::string>& args);
+int cmdBench(const std::vector<std::string>& args); // app/cli/bench.cpp
 
 void printUsage(std::FILE* to);
 

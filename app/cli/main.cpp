@@ -34,6 +34,8 @@ int main(int argc, char** argv) {
         return cmdInfo(rest);
     if (cmd == "eval")
         return cmdEval(rest);
+    if (cmd == "bench")
+        return cmdBench(rest);
     std::fprintf(stderr, "relume-cli: unknown command '%s' (see relume-cli --help)\n", cmd.c_str());
     return 2;
 }

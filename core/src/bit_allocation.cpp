@@ -6,14 +6,16 @@
 
 namespace relume {
 
-std::vector<double> allocateBits(std::span<const double> variances,
-                                 std::span<const double> alphas, double meanRate) {
+std::vector<double> allocateBits(std::span<const double> variances, std::span<const double> alphas,
+                                 double meanRate) {
     const size_t count = variances.size();
     std::vector<double> rates(count, 0.0);
     if (count == 0 || !(meanRate > 0) || !std::isfinite(meanRate))
         return rates;
     // alphas: one per source, or a single value for all (a shorter list repeats its last).
-    auto alpha = [&](size_t i) { return alphas.empty() ? 1.0 : alphas[std::min(i, alphas.size() - 1)]; };
+    auto alpha = [&](size_t i) {
+        return alphas.empty() ? 1.0 : alphas[std::min(i, alphas.size() - 1)];
+    };
 
     std::vector<double> logTerm(count, 0.0);
     std::vector<bool> active(count, false);

@@ -42,8 +42,7 @@ float decode(SampleFormat format, Transfer transfer, float v) {
 }
 
 // Copies a file's pixels into a 3-channel slot: grey replicated, channels past RGB dropped.
-template <class T>
-void copyToRgb(const std::vector<T>& src, int channels, size_t pixels, T* dst) {
+template <class T> void copyToRgb(const std::vector<T>& src, int channels, size_t pixels, T* dst) {
     for (size_t p = 0; p < pixels; ++p) {
         const T* s = src.data() + p * channels;
         T* d = dst + p * 3;
@@ -65,8 +64,8 @@ void ImageStack::allocate(int w, int h, int m, SampleFormat f, Transfer t) {
     count = m;
     format = f;
     transfer = t;
-    const size_t values = size_t(std::max(w, 0)) * size_t(std::max(h, 0)) *
-                          size_t(std::max(m, 0)) * 3;
+    const size_t values =
+        size_t(std::max(w, 0)) * size_t(std::max(h, 0)) * size_t(std::max(m, 0)) * 3;
     u8.clear();
     u16.clear();
     f32.clear();
@@ -85,6 +84,7 @@ void ImageStack::allocate(int w, int h, int m, SampleFormat f, Transfer t) {
         break;
     }
     lut_.clear();
+    lutTransfer_ = t;
     if (f != SampleFormat::Float) {
         const int levels = f == SampleFormat::UInt8 ? 256 : 65536;
         lut_.resize(size_t(levels));
@@ -93,48 +93,62 @@ void ImageStack::allocate(int w, int h, int m, SampleFormat f, Transfer t) {
     }
 }
 
+bool ImageStack::lutFits() const {
+    // The fields are public: a stack filled by hand, or whose transfer was changed after
+    // allocate(), falls back to the curve instead of reading a stale table.
+    const size_t levels = format == SampleFormat::UInt8 ? 256 : 65536;
+    return format != SampleFormat::Float && lut_.size() == levels && lutTransfer_ == transfer;
+}
+
 float ImageStack::linear(int i, int x, int y, int c) const {
+    if (i < 0 || i >= count || width <= 0 || height <= 0 || c < 0 || c > 2)
+        return 0.0f;
     x = std::clamp(x, 0, width - 1);
     y = std::clamp(y, 0, height - 1);
     const size_t k = ((size_t(i) * height + y) * width + x) * 3 + c;
+    if (k >= storedValues())
+        return 0.0f; // a stack whose buffer does not match its size fields
     switch (format) {
     case SampleFormat::UInt8:
-        // The table is built by allocate(); a stack filled by hand falls back to the curve.
-        return lut_.size() == 256 ? lut_[u8[k]] : decode(format, transfer, float(u8[k]));
+        return lutFits() ? lut_[u8[k]] : decode(format, transfer, float(u8[k]));
     case SampleFormat::UInt16:
-        return lut_.size() == 65536 ? lut_[u16[k]] : decode(format, transfer, float(u16[k]));
+        return lutFits() ? lut_[u16[k]] : decode(format, transfer, float(u16[k]));
     default:
         return transfer == Transfer::SRGB ? srgbToLinear(f32[k]) : f32[k];
     }
 }
 
 ImageF ImageStack::linearImage(int i) const {
+    if (i < 0 || i >= count || width <= 0 || height <= 0)
+        return {};
     ImageF img(width, height, 3);
     const size_t n = size_t(width) * height * 3;
     const size_t base = size_t(i) * n;
-    const bool haveLut = format == SampleFormat::UInt8   ? lut_.size() == 256
-                         : format == SampleFormat::UInt16 ? lut_.size() == 65536
-                                                          : false;
+    if (base + n > storedValues())
+        return {};
+    const bool haveLut = lutFits();
     for (size_t k = 0; k < n; ++k) {
         switch (format) {
         case SampleFormat::UInt8:
             img.data[k] = haveLut ? lut_[u8[base + k]] : decode(format, transfer, u8[base + k]);
             break;
         case SampleFormat::UInt16:
-            img.data[k] =
-                haveLut ? lut_[u16[base + k]] : decode(format, transfer, u16[base + k]);
+            img.data[k] = haveLut ? lut_[u16[base + k]] : decode(format, transfer, u16[base + k]);
             break;
         default:
-            img.data[k] =
-                transfer == Transfer::SRGB ? srgbToLinear(f32[base + k]) : f32[base + k];
+            img.data[k] = transfer == Transfer::SRGB ? srgbToLinear(f32[base + k]) : f32[base + k];
         }
     }
     return img;
 }
 
 std::vector<uint8_t> ImageStack::display8(int i) const {
+    if (i < 0 || i >= count || width <= 0 || height <= 0)
+        return {};
     const size_t n = size_t(width) * height * 3;
     const size_t base = size_t(i) * n;
+    if (base + n > storedValues())
+        return {};
     std::vector<uint8_t> out(n);
     switch (format) {
     case SampleFormat::UInt8:
@@ -188,9 +202,9 @@ Result<DataSet> loadDataSet(const std::string& input, const LoadOptions& options
     try {
         set.stack.allocate(ref.width, ref.height, m, ref.format, transfer);
     } catch (const std::bad_alloc&) {
-        return Status::error(ErrorCode::BadInput,
-                             "not enough memory for " + std::to_string(m) + " images of " +
-                                 describe(ref) + " (" + *lp + ")");
+        return Status::error(ErrorCode::BadInput, "not enough memory for " + std::to_string(m) +
+                                                      " images of " + describe(ref) + " (" + *lp +
+                                                      ")");
     }
     const size_t pixels = size_t(ref.width) * ref.height;
 
@@ -206,15 +220,14 @@ Result<DataSet> loadDataSet(const std::string& input, const LoadOptions& options
         Status status = [&]() -> Status {
             auto image = readImage(entries[size_t(i)].path);
             if (!image)
-                return Status::error(image.status().code(),
-                                     where(i) + image.status().message());
+                return Status::error(image.status().code(), where(i) + image.status().message());
             const ImageInfo& info = image->info;
             if (info.width != ref.width || info.height != ref.height ||
                 info.channels != ref.channels || info.format != ref.format)
                 return Status::error(ErrorCode::BadInput,
-                                     where(i) + entries[size_t(i)].path + " is " +
-                                         describe(info) + " but " + entries[0].path + " is " +
-                                         describe(ref) + "; every image must match");
+                                     where(i) + entries[size_t(i)].path + " is " + describe(info) +
+                                         " but " + entries[0].path + " is " + describe(ref) +
+                                         "; every image must match");
             switch (ref.format) {
             case SampleFormat::UInt8:
                 copyToRgb(image->u8, info.channels, pixels, stack.u8Image(i));

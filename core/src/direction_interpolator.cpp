@@ -33,9 +33,8 @@ std::vector<SampleWeight> tidy(std::vector<SampleWeight> in) {
         sum += w.weight;
     if (out.empty() || !(sum > 0.0)) {
         // Cannot happen for valid input; keep the contract (sum 1) with the strongest entry.
-        auto best = std::max_element(in.begin(), in.end(), [](auto& a, auto& b) {
-            return a.weight < b.weight;
-        });
+        auto best = std::max_element(in.begin(), in.end(),
+                                     [](auto& a, auto& b) { return a.weight < b.weight; });
         return best == in.end() ? std::vector<SampleWeight>{}
                                 : std::vector<SampleWeight>{{best->sample, 1.0}};
     }
@@ -116,8 +115,7 @@ std::vector<Eigen::Vector3i> delaunay(std::vector<Eigen::Vector2d> pts,
                 if (orient <= 1e-14 * scale) {
                     // The new triangle would be flat or inverted: take in the neighbour too.
                     for (int t = 0; t < int(tris.size()) && grow < 0; ++t) {
-                        if (!tris[t].alive ||
-                            std::find(bad.begin(), bad.end(), t) != bad.end())
+                        if (!tris[t].alive || std::find(bad.begin(), bad.end(), t) != bad.end())
                             continue;
                         for (int k = 0; k < 3; ++k)
                             if (tris[t].v[k] == b && tris[t].v[(k + 1) % 3] == a)
@@ -203,10 +201,10 @@ void DirectionInterpolator::buildScattered() {
     Eigen::Vector3d sum = Eigen::Vector3d::Zero();
     for (const auto& d : dirs_)
         sum += d;
-    Eigen::Vector3d centre = sum.norm() > 1e-9 * m ? Eigen::Vector3d(sum.normalized())
-                                                   : Eigen::Vector3d(0, 0, 1);
+    Eigen::Vector3d centre =
+        sum.norm() > 1e-9 * m ? Eigen::Vector3d(sum.normalized()) : Eigen::Vector3d(0, 0, 1);
     if (worst(centre) < 0.05) {
-        std::vector<Eigen::Vector3d> candidates{centre, {1, 0, 0}, {-1, 0, 0}, {0, 1, 0},
+        std::vector<Eigen::Vector3d> candidates{centre,     {1, 0, 0}, {-1, 0, 0}, {0, 1, 0},
                                                 {0, -1, 0}, {0, 0, 1}, {0, 0, -1}};
         for (int i = 0; i < std::min(m, 64); ++i)
             candidates.push_back(dirs_[i]);

@@ -15,7 +15,9 @@ namespace relume {
 
 namespace {
 
-std::string errnoText() { return std::strerror(errno); }
+std::string errnoText() {
+    return std::strerror(errno);
+}
 
 // Writes every byte, retrying on short writes and EINTR.
 bool writeAll(int fd, const uint8_t* data, size_t size) {
@@ -53,9 +55,9 @@ Status writeFileAtomic(const std::string& path, std::span<const uint8_t> bytes) 
     const std::string temp = temporaryPathFor(path);
     int fd = ::open(temp.c_str(), O_WRONLY | O_CREAT | O_EXCL | O_CLOEXEC, 0644);
     if (fd < 0)
-        return Status::error(ErrorCode::IoError,
-                             "cannot write " + path + ": cannot create a temporary file (" +
-                                 errnoText() + ")");
+        return Status::error(ErrorCode::IoError, "cannot write " + path +
+                                                     ": cannot create a temporary file (" +
+                                                     errnoText() + ")");
     auto fail = [&](const std::string& what) {
         std::string message = "cannot write " + path + ": " + what + " (" + errnoText() + ")";
         if (fd >= 0)
@@ -84,8 +86,8 @@ Status writeTextFileAtomic(const std::string& path, const std::string& text) {
 Result<std::vector<uint8_t>> readFile(const std::string& path, size_t maxBytes) {
     int fd = ::open(path.c_str(), O_RDONLY | O_CLOEXEC);
     if (fd < 0) {
-        ErrorCode code = (errno == ENOENT || errno == ENOTDIR) ? ErrorCode::BadInput
-                                                               : ErrorCode::IoError;
+        ErrorCode code =
+            (errno == ENOENT || errno == ENOTDIR) ? ErrorCode::BadInput : ErrorCode::IoError;
         return Status::error(code, "cannot read " + path + ": " + errnoText());
     }
     struct stat st {};
@@ -98,10 +100,9 @@ Result<std::vector<uint8_t>> readFile(const std::string& path, size_t maxBytes) 
     }
     if (S_ISREG(st.st_mode) && size_t(st.st_size) > maxBytes) {
         ::close(fd);
-        return Status::error(ErrorCode::BadInput, "cannot read " + path + ": file is " +
-                                                      std::to_string(st.st_size) +
-                                                      " bytes, more than the limit of " +
-                                                      std::to_string(maxBytes));
+        return Status::error(ErrorCode::BadInput,
+                             "cannot read " + path + ": file is " + std::to_string(st.st_size) +
+                                 " bytes, more than the limit of " + std::to_string(maxBytes));
     }
     std::vector<uint8_t> bytes;
     if (S_ISREG(st.st_mode))

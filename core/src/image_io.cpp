@@ -6,6 +6,7 @@
 
 #include <OpenImageIO/imageio.h>
 
+#include <algorithm>
 #include <cerrno>
 #include <cstdio>
 #include <cstring>
@@ -19,10 +20,17 @@ namespace {
 // The largest image Relume will allocate for (values, not bytes): 2^31 floats = 8 GiB.
 constexpr size_t kMaxValues = size_t(1) << 31;
 
-std::string oiioError(const std::string& fromObject) {
+// OIIO's message on one line; the temporary file's name, if any, reads as the target's.
+std::string oiioError(const std::string& fromObject, const std::string& temp = {},
+                      const std::string& target = {}) {
     std::string message = fromObject.empty() ? OIIO::geterror() : fromObject;
     while (!message.empty() && (message.back() == '\n' || message.back() == ' '))
         message.pop_back();
+    for (size_t at; (at = message.find('\n')) != std::string::npos;)
+        message.replace(at, 1, "; ");
+    if (!temp.empty())
+        for (size_t at; (at = message.find(temp)) != std::string::npos;)
+            message.replace(at, temp.size(), target);
     return message.empty() ? std::string("unknown OpenImageIO error") : message;
 }
 
@@ -69,15 +77,14 @@ Result<ImageInfo> openInput(const std::string& path, std::unique_ptr<OIIO::Image
         return Status::error(ErrorCode::Unsupported,
                              "cannot read " + path + ": deep images are not supported");
     if (spec.width <= 0 || spec.height <= 0 || spec.nchannels <= 0 || spec.depth > 1)
-        return Status::error(ErrorCode::BadInput,
-                             "cannot read " + path + ": invalid image size " +
-                                 std::to_string(spec.width) + "x" + std::to_string(spec.height) +
-                                 " with " + std::to_string(spec.nchannels) + " channels");
-    if (size_t(spec.width) * size_t(spec.height) * size_t(spec.nchannels) > kMaxValues)
-        return Status::error(ErrorCode::BadInput, "cannot read " + path + ": image " +
+        return Status::error(ErrorCode::BadInput, "cannot read " + path + ": invalid image size " +
                                                       std::to_string(spec.width) + "x" +
-                                                      std::to_string(spec.height) +
-                                                      " is too large");
+                                                      std::to_string(spec.height) + " with " +
+                                                      std::to_string(spec.nchannels) + " channels");
+    if (size_t(spec.width) * size_t(spec.height) * size_t(spec.nchannels) > kMaxValues)
+        return Status::error(ErrorCode::BadInput,
+                             "cannot read " + path + ": image " + std::to_string(spec.width) + "x" +
+                                 std::to_string(spec.height) + " is too large");
     ImageInfo info;
     info.width = spec.width;
     info.height = spec.height;
@@ -133,10 +140,13 @@ Result<RawImage> readImage(const std::string& path) {
 }
 
 Status writeImage(const std::string& path, const RawImage& image) {
+    return writeImage(path, image, WriteOptions{});
+}
+
+Status writeImage(const std::string& path, const RawImage& image, const WriteOptions& options) {
     const ImageInfo& info = image.info;
     if (info.width <= 0 || info.height <= 0 || info.channels <= 0)
-        return Status::error(ErrorCode::InvalidArgument,
-                             "cannot write " + path + ": empty image");
+        return Status::error(ErrorCode::InvalidArgument, "cannot write " + path + ": empty image");
     const size_t values = size_t(info.width) * info.height * info.channels;
     const void* data = nullptr;
     size_t have = 0;
@@ -160,32 +170,45 @@ Status writeImage(const std::string& path, const RawImage& image) {
                                  std::to_string(have) + " values, the image needs " +
                                  std::to_string(values));
 
-    // The temporary name keeps the extension, so OIIO picks the writer of the target's format.
-    const std::string temp = temporaryPathFor(path);
-    auto out = OIIO::ImageOutput::create(temp);
+    std::error_code ec;
+    const std::filesystem::path folder = std::filesystem::path(path).parent_path();
+    if (!folder.empty() && !std::filesystem::is_directory(folder, ec))
+        return Status::error(ErrorCode::IoError, "cannot write " + path + ": the folder " +
+                                                     folder.string() + " does not exist");
+    // The writer is chosen by the target's extension; the temporary name keeps it too.
+    auto out = OIIO::ImageOutput::create(path);
     if (!out)
         return Status::error(ErrorCode::InvalidArgument,
                              "cannot write " + path + ": no image writer for its extension (" +
                                  oiioError(std::string()) + ")");
+    const std::string temp = temporaryPathFor(path);
     auto fail = [&](const std::string& what) {
         out.reset(); // closes the file before it is removed
         std::remove(temp.c_str());
-        return Status::error(ErrorCode::IoError, "cannot write " + path + ": " + what);
+        return Status::error(ErrorCode::IoError,
+                             "cannot write " + path + ": " + oiioError(what, temp, path));
     };
     OIIO::ImageSpec spec(info.width, info.height, info.channels, typeOf(info.format));
     spec.attribute("oiio:UnassociatedAlpha", 1); // write the given values, do not un-premultiply
+    if (options.quality > 0) {
+        const int q = std::min(options.quality, 100);
+        spec.attribute("Compression", "jpeg:" + std::to_string(q));
+        spec.attribute("CompressionQuality", q);
+    }
+    // zlib level 4 instead of OIIO's 6: 2.5x faster for ~6% larger files (data sets are big).
+    spec.attribute("png:compressionLevel", 4);
     if (!out->open(temp, spec))
-        return fail(oiioError(out->geterror()));
+        return fail(out->geterror());
     if (!out->write_image(typeOf(info.format), data))
-        return fail(oiioError(out->geterror()));
+        return fail(out->geterror());
     if (!out->close())
-        return fail(oiioError(out->geterror()));
+        return fail(out->geterror());
     out.reset();
     if (std::rename(temp.c_str(), path.c_str()) != 0) {
         std::string reason = std::strerror(errno);
         std::remove(temp.c_str());
-        return Status::error(ErrorCode::IoError, "cannot write " + path + ": rename failed (" +
-                                                     reason + ")");
+        return Status::error(ErrorCode::IoError,
+                             "cannot write " + path + ": rename failed (" + reason + ")");
     }
     return Status::ok();
 }
@@ -203,8 +226,7 @@ Status writeImage8(const std::string& path, const ImageF& linear, Transfer trans
     for (size_t i = 0; i < linear.data.size(); ++i) {
         const int c = int(i % size_t(linear.channels));
         const float v = linear.data[i];
-        raw.u8[i] =
-            (transfer == Transfer::SRGB && c != alpha) ? linearToSrgb8(v) : linearTo8(v);
+        raw.u8[i] = (transfer == Transfer::SRGB && c != alpha) ? linearToSrgb8(v) : linearTo8(v);
     }
     return writeImage(path, raw);
 }

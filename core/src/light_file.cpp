@@ -26,7 +26,9 @@ std::string lower(std::string s) {
     return s;
 }
 
-bool isSpace(char c) { return c == ' ' || c == '\t' || c == '\r' || c == '\f' || c == '\v'; }
+bool isSpace(char c) {
+    return c == ' ' || c == '\t' || c == '\r' || c == '\f' || c == '\v';
+}
 
 // Splits a line into fields; a field may be a double-quoted string (without the quotes).
 // Returns false for an unterminated quote.
@@ -108,8 +110,8 @@ Result<std::string> findLightFile(const std::string& input) {
             found.push_back(it->path().string());
     }
     if (ec)
-        return Status::error(ErrorCode::IoError, input + ": cannot list the folder (" +
-                                                     ec.message() + ")");
+        return Status::error(ErrorCode::IoError,
+                             input + ": cannot list the folder (" + ec.message() + ")");
     if (found.empty())
         return Status::error(ErrorCode::BadInput, input + ": the folder holds no .lp light file");
     if (found.size() > 1) {
@@ -190,8 +192,8 @@ Result<std::vector<LightEntry>> parseLightFile(const std::string& lpPath) {
         }
         const double norm = entry.dir.norm();
         if (!(norm > 1e-12) || !std::isfinite(norm))
-            return lineError(lpPath, lineNo, "the light direction of " + entry.file +
-                                                 " is the zero vector");
+            return lineError(lpPath, lineNo,
+                             "the light direction of " + entry.file + " is the zero vector");
         entry.dir /= norm;
         entry.path = resolvePath(folder, entry.file);
         entries.push_back(std::move(entry));
@@ -216,8 +218,9 @@ Result<std::vector<LightEntry>> parseLightFile(const std::string& lpPath) {
         const LightEntry& a = entries[order[k - 1]];
         const LightEntry& b = entries[order[k]];
         if (a.path == b.path)
-            return lineError(lpPath, b.line, "duplicate image " + b.file + " (also on line " +
-                                                 std::to_string(a.line) + ")");
+            return lineError(lpPath, b.line,
+                             "duplicate image " + b.file + " (also on line " +
+                                 std::to_string(a.line) + ")");
     }
     std::sort(order.begin(), order.end(),
               [&](size_t a, size_t b) { return entries[a].dir.x() < entries[b].dir.x(); });
@@ -231,8 +234,9 @@ Result<std::vector<LightEntry>> parseLightFile(const std::string& lpPath) {
                 const LightEntry& later = a.line > b.line ? a : b;
                 const LightEntry& earlier = a.line > b.line ? b : a;
                 return lineError(lpPath, later.line,
-                                 "duplicate light direction: " + later.file + " has the direction of " +
-                                     earlier.file + " (line " + std::to_string(earlier.line) + ")");
+                                 "duplicate light direction: " + later.file +
+                                     " has the direction of " + earlier.file + " (line " +
+                                     std::to_string(earlier.line) + ")");
             }
         }
     }
@@ -252,12 +256,12 @@ Status writeLightFile(const std::string& lpPath, const std::vector<std::string>&
     for (size_t i = 0; i < files.size(); ++i) {
         const std::string& f = files[i];
         if (f.empty() || f.find_first_of("\"\n\r") != std::string::npos)
-            return Status::error(ErrorCode::InvalidArgument,
-                                 "cannot write " + lpPath + ": invalid image file name '" + f +
-                                     "'");
-        if (!dirs[i].allFinite() || !(dirs[i].norm() > 1e-12))
             return Status::error(ErrorCode::InvalidArgument, "cannot write " + lpPath +
-                                                                 ": invalid direction for " + f);
+                                                                 ": invalid image file name '" + f +
+                                                                 "'");
+        if (!dirs[i].allFinite() || !(dirs[i].norm() > 1e-12))
+            return Status::error(ErrorCode::InvalidArgument,
+                                 "cannot write " + lpPath + ": invalid direction for " + f);
         const bool quote = std::any_of(f.begin(), f.end(), isSpace) || f[0] == '#';
         text += quote ? "\"" + f + "\"" : f;
         for (int k = 0; k < 3; ++k) {

@@ -18,7 +18,8 @@ std::vector<double> cluster(const std::vector<double>& values, std::vector<int>&
     std::vector<size_t> order(values.size());
     for (size_t i = 0; i < order.size(); ++i)
         order[i] = i;
-    std::sort(order.begin(), order.end(), [&](size_t a, size_t b) { return values[a] < values[b]; });
+    std::sort(order.begin(), order.end(),
+              [&](size_t a, size_t b) { return values[a] < values[b]; });
     std::vector<double> means;
     groupOf.assign(values.size(), -1);
     double sum = 0.0;

@@ -15,7 +15,9 @@ int hardwareThreads() {
     return n == 0 ? 1 : int(n);
 }
 
-int resolveThreads(int threads) { return threads <= 0 ? hardwareThreads() : threads; }
+int resolveThreads(int threads) {
+    return threads <= 0 ? hardwareThreads() : threads;
+}
 
 void parallelFor(int n, int threads, const std::function<void(int index, int slot)>& fn) {
     if (n <= 0)

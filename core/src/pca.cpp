@@ -28,9 +28,9 @@ constexpr int kMaxPowerIterations = 64;
 
 // The leading k' singular triplets a solver found, before scaling and sign fixing.
 struct Triplets {
-    MatrixXd U;      // m x k'
-    MatrixXd V;      // n x k'
-    VectorXd all;    // every singular value found, descending; the first k' belong to U, V
+    MatrixXd U;   // m x k'
+    MatrixXd V;   // n x k'
+    VectorXd all; // every singular value found, descending; the first k' belong to U, V
 };
 
 // SplitMix64: a tiny generator with a fixed, documented output sequence.
@@ -82,8 +82,8 @@ void gramFromLeft(const Mat& X, Index kk, MatrixXd& P, MatrixXd& Q, VectorXd& al
     const VectorXd& lambda = eig.eigenvalues(); // ascending
     const double lambdaMax = std::max(lambda(dim - 1), 0.0);
     // Eigenvalues below the rounding level of G carry no direction: treat them as zero.
-    const double lambdaFloor = lambdaMax * static_cast<double>(dim) *
-                               std::numeric_limits<double>::epsilon();
+    const double lambdaFloor =
+        lambdaMax * static_cast<double>(dim) * std::numeric_limits<double>::epsilon();
     const double sMax = std::sqrt(lambdaMax);
 
     P.resize(dim, kk);
@@ -212,7 +212,8 @@ PcaResult computePca(const Eigen::MatrixXd& M, int k, const PcaOptions& options)
     r.A = MatrixXd::Zero(m, kk);
     r.B = MatrixXd::Zero(kk, n);
     r.singular = VectorXd::Zero(kk);
-    r.totalEnergy = M.squaredNorm();
+    // Per column, then over the columns: one running sum of m*n squares would lose ~1e-13.
+    r.totalEnergy = M.colwise().squaredNorm().sum();
     if (!std::isfinite(r.totalEnergy)) {
         // NaN or infinite entries, or an energy that overflows: nothing meaningful to factor.
         r.totalEnergy = r.discardedEnergy = std::numeric_limits<double>::infinity();

@@ -2,6 +2,8 @@
 // adaptive model per source in one range-coded stream. Layout: CODED_STREAMS.md, "Plane".
 #include "relume/plane_codec.h"
 
+#include "plane_codebook.h"
+
 #include "relume/bit_allocation.h"
 #include "relume/dct.h"
 #include "relume/quantizers.h"
@@ -17,111 +19,19 @@ namespace relume {
 namespace {
 
 constexpr int kSources = 64;
-constexpr int kMaxLevels = 4096;
-// Codebook levels are stored on a grid of (max - min) / ((L - 1) * kGridPerGap): a mean gap
-// between levels is kGridPerGap grid steps, so deltas mostly fit one varint byte.
-constexpr double kGridPerGap = 32;
-constexpr uint32_t kMaxLevelDelta = 1u << 21; // three varint bytes
 
-// A source's stored codebook, exactly as the decoder rebuilds it.
-struct Codebook {
-    int count = 0;             // 0: not sent (all zero); 1: constant; >= 2: coded indices
-    std::vector<float> levels; // ascending
-};
-
-float gridLevel(float lo, float grid, uint64_t q) { return float(double(lo) + double(grid) * double(q)); }
-
-void putVarint(ByteWriter& out, uint32_t v) {
-    while (v >= 0x80) {
-        out.u8(uint8_t(v | 0x80));
-        v >>= 7;
-    }
-    out.u8(uint8_t(v));
-}
-
-uint32_t getVarint(ByteReader& in) {
-    uint32_t v = 0;
-    for (int shift = 0; shift < 21; shift += 7) {
-        const uint8_t b = in.u8();
-        v |= uint32_t(b & 0x7F) << shift;
-        if (!(b & 0x80))
-            return v;
-    }
-    in.fail(); // longer than any delta the encoder writes
-    return 0;
-}
-
-// Rounds a designed codebook to its stored form and writes it.
-Codebook storeCodebook(const std::vector<float>& designed, ByteWriter& out) {
-    Codebook book;
-    book.count = int(designed.size());
-    out.u16(uint16_t(book.count));
-    if (book.count == 1) {
-        out.f32(designed[0]);
-        book.levels = designed;
-        return book;
-    }
-    const float lo = designed.front();
-    const double span = double(designed.back()) - lo;
-    float grid = float(span / ((book.count - 1) * kGridPerGap));
-    if (!(grid > 0) || !std::isfinite(grid))
-        grid = 0;
-    out.f32(lo);
-    out.f32(grid);
-    uint32_t prev = 0;
-    for (float level : designed) {
-        uint32_t q = grid > 0 ? uint32_t(std::lround((double(level) - lo) / grid)) : 0;
-        q = std::clamp(q, prev, prev + kMaxLevelDelta - 1);
-        putVarint(out, q - prev);
-        prev = q;
-        book.levels.push_back(gridLevel(lo, grid, q));
-    }
-    return book;
-}
-
-Status readCodebook(ByteReader& in, int source, Codebook& book) {
-    auto bad = [&](const std::string& what) {
-        return Status::error(ErrorCode::FormatError,
-                             "plane: source " + std::to_string(source) + ": " + what);
-    };
-    book.count = in.u16();
-    book.levels.clear();
-    if (in.failed())
-        return bad("truncated codebook");
-    if (book.count > kMaxLevels)
-        return bad(std::to_string(book.count) + " levels (at most " + std::to_string(kMaxLevels) +
-                   ")");
-    if (book.count == 1) {
-        const float v = in.f32();
-        if (in.failed() || !std::isfinite(v))
-            return bad("bad constant level");
-        book.levels = {v};
-    } else if (book.count >= 2) {
-        const float lo = in.f32(), grid = in.f32();
-        if (in.failed() || !std::isfinite(lo) || !std::isfinite(grid) || grid < 0)
-            return bad("bad codebook scale");
-        uint64_t q = 0; // at most 4096 deltas below 2^21: no overflow
-        book.levels.resize(size_t(book.count));
-        for (int i = 0; i < book.count; ++i) {
-            q += getVarint(in);
-            const float level = gridLevel(lo, grid, q);
-            if (!std::isfinite(level))
-                return bad("codebook level out of range");
-            book.levels[size_t(i)] = level;
-        }
-        if (in.failed())
-            return bad("truncated codebook");
-    }
-    return Status::ok();
-}
+// Index models count from 1 with an increment of 1 (a Laplace estimator): Lloyd-Max indices are
+// close to equiprobable and a source has few samples per level, so a fast-adapting model
+// (larger increment) only adds noise. Measured on smooth, noisy and edge planes.
+constexpr uint32_t kIndexIncrement = 1;
 
 // Dequantises one block's indices (idx[mu] for coded sources) and writes the inverse DCT into
 // the plane. The encoder's reconstruction goes through here too, so it matches the decoder.
-void synthesizeBlock(const std::array<Codebook, kSources>& books, const int* idx, float* plane,
+void synthesizeBlock(const std::array<PlaneCodebook, kSources>& books, const int* idx, float* plane,
                      int w, int bx, int by) {
     float coef[64], pixels[64];
     for (int mu = 0; mu < kSources; ++mu) {
-        const Codebook& b = books[size_t(mu)];
+        const PlaneCodebook& b = books[size_t(mu)];
         coef[mu] = b.count == 0 ? 0.0f : b.levels[size_t(b.count == 1 ? 0 : idx[mu])];
     }
     inverseDct8x8(coef, pixels);
@@ -139,8 +49,8 @@ Status checkSize(int w, int h) {
 
 int levelsForRate(double rate) {
     if (rate >= 12)
-        return kMaxLevels;
-    return std::clamp(int(std::lround(std::exp2(rate))), 2, kMaxLevels);
+        return kMaxCodebookLevels;
+    return std::clamp(int(std::lround(std::exp2(rate))), 2, kMaxCodebookLevels);
 }
 
 } // namespace
@@ -189,6 +99,18 @@ Status encodePlane(const float* plane, int w, int h, double rate, ByteWriter& ou
         variance[size_t(mu)] = var / double(blocks);
         alpha[size_t(mu)] = mu == 0 ? kAlphaGaussian : kAlphaLaplacian;
     }
+    // Below 1e-12 of the plane's energy a source is float rounding noise of the DCT (e.g. the
+    // AC of a constant plane): neither coded nor kept as a mean.
+    double energy = 0;
+    for (size_t i = 0; i < pixels; ++i)
+        energy += double(plane[i]) * plane[i];
+    const double negligible = 1e-12 * energy / double(pixels);
+    for (int mu = 0; mu < kSources; ++mu) {
+        if (variance[size_t(mu)] <= negligible)
+            variance[size_t(mu)] = 0;
+        if (mean[size_t(mu)] * mean[size_t(mu)] <= negligible)
+            mean[size_t(mu)] = 0;
+    }
     const std::vector<double> rates = allocateBits(variance, alpha, rate);
     // The distortion every coded source is allotted (alpha sigma^2 2^-2R, equal for all of
     // them); a source not coded keeps its mean when that error exceeds a quarter of it.
@@ -199,9 +121,8 @@ Status encodePlane(const float* plane, int w, int h, double rate, ByteWriter& ou
             break;
         }
 
-    std::array<Codebook, kSources> books;
+    std::array<PlaneCodebook, kSources> books;
     std::array<LloydMaxQuantizer, kSources> quantizers;
-    int coded = 0;
     for (int mu = 0; mu < kSources; ++mu) {
         const double m = mean[size_t(mu)];
         std::vector<float> designed;
@@ -209,26 +130,30 @@ Status encodePlane(const float* plane, int w, int h, double rate, ByteWriter& ou
             designed = designLloydMax({coef.data() + size_t(mu) * blocks, blocks},
                                       levelsForRate(rates[size_t(mu)]))
                            .levels;
-            ++coded;
         } else if (rate > 0 && m != 0 && m * m > 0.25 * allotted) {
             designed = {float(m)};
         }
-        books[size_t(mu)] = storeCodebook(designed, out);
+        // Quantise with the stored (rounded) codebook, so the encoder sees what the decoder will.
+        books[size_t(mu)] = makePlaneCodebook(designed);
         quantizers[size_t(mu)].levels = books[size_t(mu)].levels;
+        writeCodebookHeader(out, books[size_t(mu)]);
     }
 
-    // Indices, block-major; each coded source has its own adaptive model.
+    RangeEncoder enc;
+    ExpGolombModel stepModel = makeCodebookStepModel();
     std::vector<AdaptiveModel> models;
     std::vector<int> codedSources;
     for (int mu = 0; mu < kSources; ++mu)
         if (books[size_t(mu)].count >= 2) {
-            models.emplace_back(books[size_t(mu)].count);
+            encodeCodebookSteps(enc, stepModel, books[size_t(mu)]);
+            models.emplace_back(books[size_t(mu)].count, kIndexIncrement);
             codedSources.push_back(mu);
         }
+    const int coded = int(codedSources.size());
+    // Indices, block-major; each coded source has its own adaptive model.
     if (bitsPer8x8 && bitsPer8x8->size() != blocks)
         bitsPer8x8->assign(blocks, 0.0);
     std::vector<float> recon(pixels);
-    RangeEncoder enc;
     int idx[64] = {};
     for (int by = 0; by < bh; ++by)
         for (int bx = 0; bx < bw; ++bx) {
@@ -248,11 +173,10 @@ Status encodePlane(const float* plane, int w, int h, double rate, ByteWriter& ou
     out.blob(enc.finish());
 
     if (stats) {
-        double err = 0, energy = 0;
+        double err = 0;
         for (size_t i = 0; i < pixels; ++i) {
             const double d = double(plane[i]) - recon[i];
             err += d * d;
-            energy += double(plane[i]) * plane[i];
         }
         stats->rate = rate;
         stats->sourcesSent = coded;
@@ -269,22 +193,27 @@ Status decodePlane(ByteReader& in, int w, int h, float* out) {
     RELUME_TRY(checkSize(w, h));
     if (!out)
         return Status::error(ErrorCode::InvalidArgument, "plane: no output buffer given");
-    std::array<Codebook, kSources> books;
+    std::array<PlaneCodebook, kSources> books;
     for (int mu = 0; mu < kSources; ++mu)
-        RELUME_TRY(readCodebook(in, mu, books[size_t(mu)]));
+        RELUME_TRY(readCodebookHeader(in, mu, books[size_t(mu)]));
     const std::span<const uint8_t> stream = in.blob();
     if (in.failed())
         return Status::error(ErrorCode::FormatError,
-                             "plane: index stream length exceeds the remaining data");
+                             "plane: coded stream length exceeds the remaining data");
 
+    RangeDecoder dec(stream.data(), stream.size());
+    ExpGolombModel stepModel = makeCodebookStepModel();
     std::vector<AdaptiveModel> models;
     std::vector<int> codedSources;
     for (int mu = 0; mu < kSources; ++mu)
         if (books[size_t(mu)].count >= 2) {
-            models.emplace_back(books[size_t(mu)].count);
+            if (!decodeCodebookSteps(dec, stepModel, books[size_t(mu)]))
+                return Status::error(ErrorCode::FormatError,
+                                     "plane: source " + std::to_string(mu) +
+                                         ": codebook is corrupt or truncated");
+            models.emplace_back(books[size_t(mu)].count, kIndexIncrement);
             codedSources.push_back(mu);
         }
-    RangeDecoder dec(stream.data(), stream.size());
     const int bw = w / 8, bh = h / 8;
     int idx[64] = {};
     for (int by = 0; by < bh; ++by)

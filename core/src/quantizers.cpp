@@ -105,7 +105,8 @@ LloydMaxQuantizer designLloydMax(std::span<const float> samples, int levels, int
         }
         double total = 0;
         for (size_t i = 0; i < L; ++i) {
-            cellDist[i] = start[i] < start[i + 1] ? data.distortion(start[i], start[i + 1], level[i]) : 0;
+            cellDist[i] =
+                start[i] < start[i + 1] ? data.distortion(start[i], start[i + 1], level[i]) : 0;
             total += cellDist[i];
         }
         // Centroid update; empty cells are re-seeded by splitting the worst cell in two.
@@ -146,7 +147,8 @@ LloydMaxQuantizer designLloydMax(std::span<const float> samples, int levels, int
         if (cells.size() == L)
             for (size_t i = 0; i < L; ++i)
                 level[i] = data.centroid(cells[i].a, cells[i].b);
-        if (empty == 0 && (total == 0 || (previous - total) <= 1e-6 * previous))
+        if (empty == 0 &&
+            (total == 0 || (std::isfinite(previous) && previous - total <= 1e-6 * previous)))
             break;
         previous = total;
     }
@@ -165,7 +167,8 @@ UniformQuantizer UniformQuantizer::forRate(double maxAbs, double rate) {
     if (!(maxAbs > 0) || !std::isfinite(maxAbs) || !(rate > 0))
         return u; // step 1, maxIndex 0: everything quantises to 0
     // 2^R levels per side; past the index cap the step grows so the range still covers maxAbs.
-    const double perSide = rate >= 14 ? double(kMaxIndex) : std::min(std::exp2(rate), double(kMaxIndex));
+    const double perSide =
+        rate >= 14 ? double(kMaxIndex) : std::min(std::exp2(rate), double(kMaxIndex));
     u.maxIndex = std::min(kMaxIndex, int(std::ceil(perSide)));
     u.step = maxAbs / perSide;
     if (!(u.step > 0) || !std::isfinite(u.step)) {

@@ -123,21 +123,25 @@ void RangeDecoder::consume(uint32_t cumFreq, uint32_t freq) {
 
 AdaptiveModel::AdaptiveModel(int symbols, uint32_t increment)
     : n_(std::clamp(symbols, 1, 1 << 15)), increment_(std::clamp<uint32_t>(increment, 1, 1u << 14)),
-      freq_(size_t(n_), 1), tree_(size_t(n_) + 1, 0) {
-    while (topBit_ * 2 <= n_)
+      freq_(size_t(n_), 1) {
+    // The tree spans a power of two (padding symbols have count 0 and are never found), so the
+    // descent in find() needs no bounds test.
+    while (topBit_ < n_)
         topBit_ *= 2;
+    tree_.assign(size_t(topBit_) + 1, 0);
     rebuild();
 }
 
 void AdaptiveModel::rebuild() {
     total_ = 0;
+    std::fill(tree_.begin(), tree_.end(), 0);
     for (int i = 0; i < n_; ++i) {
         tree_[size_t(i) + 1] = freq_[size_t(i)];
         total_ += freq_[size_t(i)];
     }
-    for (int i = 1; i <= n_; ++i) {
+    for (int i = 1; i <= topBit_; ++i) {
         const int parent = i + (i & -i);
-        if (parent <= n_)
+        if (parent <= topBit_)
             tree_[size_t(parent)] += tree_[size_t(i)];
     }
 }
@@ -153,11 +157,11 @@ int AdaptiveModel::find(uint32_t target, uint32_t& cumOut) const {
     // Largest pos with cumulative(pos) <= target; the symbol is pos (0-based).
     int pos = 0;
     uint32_t cum = 0;
-    for (int step = topBit_; step > 0; step >>= 1) {
-        const int next = pos + step;
-        if (next <= n_ && cum + tree_[size_t(next)] <= target) {
-            pos = next;
-            cum += tree_[size_t(next)];
+    for (int step = topBit_ / 2; step > 0; step >>= 1) {
+        const uint32_t c = cum + tree_[size_t(pos + step)];
+        if (c <= target) {
+            pos += step;
+            cum = c;
         }
     }
     cumOut = cum;
@@ -167,7 +171,7 @@ int AdaptiveModel::find(uint32_t target, uint32_t& cumOut) const {
 void AdaptiveModel::add(int symbol, uint32_t delta) {
     freq_[size_t(symbol)] += delta;
     total_ += delta;
-    for (int i = symbol + 1; i <= n_; i += i & -i)
+    for (int i = symbol + 1; i <= topBit_; i += i & -i)
         tree_[size_t(i)] += delta;
 }
 

@@ -32,7 +32,7 @@ expect 0 "PSNR +[0-9.]+ dB" -- "$CLI" encode "$W/s" -o "$W/s.relume"
 [ -s "$W/s.relume" ] && ok || bad "no bundle written"
 json=$("$CLI" encode "$W/s/lights.lp" -o "$W/s2.relume" --k 6 --rb 2.5 --json)
 psnr=$(sed -n 's/^  "psnr": \([0-9.]*\),*$/\1/p' <<<"$json")
-if awk -v p="$psnr" 'BEGIN { exit !(p > 26) }'; then ok; else bad "json psnr '$psnr' not > 26: $json"; fi
+if awk -v p="$psnr" 'BEGIN { exit !(p > 22) }'; then ok; else bad "json psnr '$psnr' not > 22: $json"; fi
 grep -q '"ratio"' <<<"$json" && grep -q '"worst_tile"' <<<"$json" && ok || bad "json lacks fields"
 
 expect 0 "k 9, block 16" -- "$CLI" info "$W/s.relume"

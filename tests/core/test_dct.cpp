@@ -3,6 +3,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <numbers>
 #include <random>
 
 using namespace relume;
@@ -52,7 +53,7 @@ TEST(Dct, BasisLayoutIsRowMajorVerticalThenHorizontal) {
     float in[64], freq[64];
     for (int y = 0; y < 8; ++y)
         for (int x = 0; x < 8; ++x)
-            in[y * 8 + x] = float(std::cos((2 * x + 1) * M_PI / 16));
+            in[y * 8 + x] = float(std::cos((2 * x + 1) * std::numbers::pi / 16));
     forwardDct8x8(in, freq);
     for (int i = 0; i < 64; ++i)
         EXPECT_NEAR(freq[i], i == 1 ? float(2 * std::sqrt(8.0)) : 0.0f, 1e-5f) << i;

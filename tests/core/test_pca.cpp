@@ -82,8 +82,8 @@ TEST(Pca, ReconstructionErrorEqualsDiscardedEnergy) {
         for (const MatrixXd* M : {&tall, &wide}) {
             for (int k : {1, 5, 9}) {
                 const PcaResult r = computePca(*M, k, withSolver(s));
-                const std::string what = std::string(pcaSolverName(s)) + " k=" +
-                                         std::to_string(k) + " rows=" + std::to_string(M->rows());
+                const std::string what = std::string(pcaSolverName(s)) + " k=" + std::to_string(k) +
+                                         " rows=" + std::to_string(M->rows());
                 ASSERT_EQ(r.A.rows(), M->rows());
                 ASSERT_EQ(r.A.cols(), k);
                 ASSERT_EQ(r.B.rows(), k);

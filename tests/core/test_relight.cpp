@@ -34,6 +34,7 @@ struct Fixture {
         data = makeSampleDataSet(o);
         EncodeSettings s;
         s.evaluate = false;
+        s.k = 16;
         s.rateEigen = 4;
         s.rateCoeff = 6;
         auto r = encodeDataSet(data, s);
@@ -75,7 +76,17 @@ TEST(Relight, BetweenGridSamplesMatchesTheSceneRenderedThere) {
         l.dir = anglesToDirection(theta, phi);
         ImageF relit = engine.relight(std::span(&l, 1));
         ImageF truth = scene.render(l.dir);
-        EXPECT_GT(psnr8(relit, truth), 26.0) << "theta row " << t;
+        // The floor is interpolating the original images with the same weights (shadows
+        // move between samples); compression may cost little on top of that.
+        ImageF blend(truth.width, truth.height, 3);
+        for (const SampleWeight& w : engine.interpolator().weights(l.dir)) {
+            const ImageF orig = f.data.stack.linearImage(w.sample);
+            for (size_t j = 0; j < blend.data.size(); ++j)
+                blend.data[j] += float(w.weight) * orig.data[j];
+        }
+        const double floor = psnr8(blend, truth), got = psnr8(relit, truth);
+        EXPECT_GT(got, floor - 3.0) << "theta row " << t << ", interpolation floor " << floor;
+        EXPECT_GT(got, 22.0) << "theta row " << t;
     }
 }
 

@@ -104,4 +104,7 @@ HistoryEntry historyEntryOf(const EncodeSnapshot& snap);
 } // namespace relume::ui
 
 Q_DECLARE_METATYPE(relume::ui::SnapshotPtr)
+Q_DECLARE_METATYPE(relume::ui::DataInfo)
+Q_DECLARE_METATYPE(relume::ui::SweepPoint)
+Q_DECLARE_METATYPE(relume::ui::HistoryEntry)
 Q_DECLARE_METATYPE(relume::ui::EigenReferencePtr)

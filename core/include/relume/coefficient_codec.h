@@ -18,9 +18,15 @@ struct CoefficientStats {
 
 // coeff is laid out as Model::coeff: [(sample * sources + source) * blocks + block].
 // reconstructed (optional) receives the dequantised table, same layout.
+// rowLength: when the samples are the rows of a light grid in order (sample s at row
+// s / rowLength, column s % rowLength; e.g. LightGrid::q() when sampleAt is the identity), the
+// entropy coder may predict each value from its neighbours in both directions; 0 = the samples'
+// order is all that is known (prediction from the previous sample only). It never changes the
+// quantised values, only their cost.
 Status encodeCoefficients(const std::vector<float>& coeff, int samples, int sources, int blocks,
                           double rate, int threads, ByteWriter& out,
-                          std::vector<float>* reconstructed, CoefficientStats* stats);
+                          std::vector<float>* reconstructed, CoefficientStats* stats,
+                          int rowLength = 0);
 Status decodeCoefficients(ByteReader& in, int samples, int sources, int blocks, int threads,
                           std::vector<float>& coeff);
 

@@ -46,6 +46,13 @@ public:
 
 private:
     std::vector<float> lut_; // stored value -> linear, for 8- and 16-bit data
+    Transfer lutTransfer_ = Transfer::SRGB; // the transfer lut_ was built for
+    bool lutFits() const;    // lut_ matches the current format and transfer
+    size_t storedValues() const { // values held by the vector of the current format
+        return format == SampleFormat::UInt8    ? u8.size()
+               : format == SampleFormat::UInt16 ? u16.size()
+                                                : f32.size();
+    }
 };
 
 struct DataSet {

@@ -5,7 +5,10 @@
 //    point opposite their mean direction), barycentric weights in the containing triangle; a
 //    direction outside the hull takes the nearest point of the hull. One sample: weight 1 on it;
 //    two samples, or all on one line in the projection: linear along the nearest segment.
-// A zero or non-finite query direction is taken as the zenith +z.
+// A zero or non-finite query direction is taken as the zenith +z. The projection suits sets
+// within a hemisphere or so (light domes); samples near the projection centre (a set around the
+// whole sphere) map far out and get long, thin triangles. A non-wrapping grid clamps phi to the
+// nearer end of its arc (measured around the circle).
 #pragma once
 
 #include "relume/light_grid.h"

@@ -17,24 +17,36 @@ enum class PcaSolver : uint8_t {
 const char* pcaSolverName(PcaSolver s);
 bool parsePcaSolver(const std::string& name, PcaSolver& out);
 
+// Defaults measured with tests/bench/pca_solvers.cpp on 1200 x 768 blocks, k = 4, 9, 16: the
+// cheapest (oversampling, powerIterations) whose PSNR loss against Exact stays < 0.01 dB
+// (q = 2, p = 8: <= 0.001 dB, ~30x faster than Exact).
 struct PcaOptions {
     PcaSolver solver = PcaSolver::Randomized;
-    int oversampling = 8;   // randomized only
-    int powerIterations = 2; // randomized only
-    uint64_t seed = 0x5eed; // randomized only: the output is a function of the input and seed
+    int oversampling = 8;    // randomized only; negative counts as 0
+    int powerIterations = 2; // randomized only; clamped to [0, 64]
+    uint64_t seed = 0x5eed;  // randomized only: the output is a function of the input and seed
 };
 
 struct PcaResult {
-    Eigen::MatrixXd A; // m x k' (k' = min(k, rank-limited size); columns beyond the rank are 0)
-    Eigen::MatrixXd B; // k' x n
-    Eigen::VectorXd singular;  // the leading singular values found (>= k' of them), descending
-    double totalEnergy = 0;    // ||M||_F^2
-    double discardedEnergy = 0; // ||M||_F^2 - sum_{i<k'} s_i^2, clamped to >= 0
+    Eigen::MatrixXd A; // m x k' (k' = min(k, m, n)); columns beyond the numerical rank are 0
+    Eigen::MatrixXd B; // k' x n; rows beyond the numerical rank are 0
+    // The singular values found, descending: min(m, n) of them for Exact and Gram,
+    // min(k' + oversampling, m, n) for Randomized (k' zeros for a zero or non-finite M).
+    // Values beyond the numerical rank are 0.
+    Eigen::VectorXd singular;
+    double totalEnergy = 0;     // ||M||_F^2
+    double discardedEnergy = 0; // ||M||_F^2 - sum_{i<k'} s_i^2 = ||M - A B||_F^2, clamped >= 0
 };
 
-// k' = min(k, m, n). Sign convention: each column of A has a non-negative sum (ties: its entry
-// of largest magnitude is positive), so the output does not depend on the solver's internals.
-// Constant or zero M gives zero A and B and no NaN.
+// k' = min(k, m, n), 0 for k <= 0. A^T A = B B^T = diag(s_0 .. s_{k'-1}).
+// Numerical rank: s_i <= 1e-12 s_0 counts as zero (for Gram also s_i^2 <= dim * eps * s_0^2,
+// what the squared matrix can resolve); such components are exactly zero in A and B.
+// Sign convention: each column of A has a non-negative sum (ties, |sum| <= 1e-12 of the
+// column's 1-norm: its first entry of largest magnitude is positive), applied to A's column and
+// B's row together, so the output does not depend on the solver's internals.
+// Zero M (e.g. a constant block after mean subtraction) gives zero A and B and no NaN.
+// M with NaN or infinite entries, or whose energy overflows: zero A and B, zero singular values,
+// totalEnergy = discardedEnergy = +infinity. Thread-safe; deterministic for the same input.
 PcaResult computePca(const Eigen::MatrixXd& M, int k, const PcaOptions& options = {});
 
 } // namespace relume

@@ -11,11 +11,11 @@
 namespace relume {
 
 struct PlaneStats {
-    double rate = 0;        // requested bits per pixel
-    int sourcesSent = 0;    // of 64
-    size_t bytes = 0;       // payload bytes of this plane
-    double mse = 0;         // of the reconstruction against the input plane
-    double variance = 0;    // of the input plane (energy per pixel about 0)
+    double rate = 0;     // requested bits per pixel
+    int sourcesSent = 0; // of 64 sources, those quantised and coded (not constants)
+    size_t bytes = 0;    // payload bytes of this plane
+    double mse = 0;      // of the reconstruction against the input plane
+    double variance = 0; // of the input plane (energy per pixel about 0)
 };
 
 // Appends the coded plane to out. If reconstructed is given it receives the decoded plane

@@ -2,6 +2,8 @@
 // objects (glossy spheres, a box, a cylinder), cast shadows, highlights and a flat backdrop, lit
 // by one directional light of unit intensity. Rendered in linear radiance, orthographic camera
 // looking down -z; directions use the .lp convention (x right, y up, z toward the camera).
+// Every image also holds a constant fill term (3% of the albedo, the same whatever the light)
+// so that shadows are not pure black: a sum of n rendered images holds it n times.
 #pragma once
 
 #include "relume/dataset.h"
@@ -34,6 +36,8 @@ public:
     int height() const;
     // Linear RGB radiance under one directional light of unit intensity (any direction).
     ImageF render(const Eigen::Vector3d& lightDir) const;
+    // The same with a thread count (<= 0: all cores; 1 when the caller parallelises over images).
+    ImageF render(const Eigen::Vector3d& lightDir, int threads) const;
 
     static std::vector<Eigen::Vector3d> gridDirections(int thetaCount, int phiCount);
 

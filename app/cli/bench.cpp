@@ -1,0 +1,955 @@
+// relume-cli bench [INPUT] [--quick] -o DIR: the experiments of the method on one data set (the
+// built-in sample scene unless INPUT is given), written as DIR/report.md, DIR/*.csv,
+// DIR/bench.json and DIR/*.png. The sweeps themselves live in the core (bench_*.h).
+#include "bench.h"
+
+#include "args.h"
+#include "json_writer.h"
+
+#include "relume/bench_peers.h"
+#include "relume/bench_plot.h"
+#include "relume/bench_sweeps.h"
+#include "relume/bench_table.h"
+#include "relume/bundle.h"
+#include "relume/encoder.h"
+#include "relume/file_util.h"
+#include "relume/image_io.h"
+#include "relume/light_file.h"
+#include "relume/parallel.h"
+#include "relume/sample_scene.h"
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <map>
+#include <memory>
+#include <sys/resource.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+namespace fs = std::filesystem;
+
+namespace relume::cli {
+
+namespace {
+
+using Clock = std::chrono::steady_clock;
+
+double since(Clock::time_point t0) {
+    return std::chrono::duration<double>(Clock::now() - t0).count();
+}
+
+std::string fmt(const char* f, double v) {
+    char buf[64];
+    std::snprintf(buf, sizeof buf, f, v);
+    return buf;
+}
+std::string num(double v, int d) {
+    return fixed(v, d);
+}
+std::string integer(uint64_t v) {
+    return std::to_string(v);
+}
+
+// What to run. --quick: a small stack and short sweeps (the CI test); otherwise the paper's
+// setting (512 x 512, 30 x 40 lights) and denser sweeps.
+struct Plan {
+    bool quick = false;
+    SampleSceneOptions sample;
+    int kMax = 20;
+    std::vector<double> ratesEigen, ratesCoeff;
+    std::vector<int> rdK;
+    std::vector<double> rdRb, rdRa;
+    std::vector<std::pair<PcaSolver, std::vector<int>>> solvers;
+    std::vector<int> jpegQ, crf;
+    std::vector<int> hshOrders, shOrders;
+    std::vector<double> basisRates;
+    std::vector<int> relightLights{1, 4, 16};
+    std::vector<int> frameSizes{512, 2048};
+    std::vector<int> frameLights{1, 8};
+    SampleSceneOptions goalSample; // the 512^2 set of the goals when the main set is smaller
+    int runs = 5;
+};
+
+Plan makePlan(bool quick) {
+    Plan p;
+    p.quick = quick;
+    if (quick) {
+        p.sample = {128, 128, 8, 12};
+        p.ratesEigen = {0.1, 0.5, 1, 2, 3, 4, 5};
+        p.ratesCoeff = {0.1, 0.5, 1, 2, 3, 4, 5, 6};
+        p.rdK = {3, 6, 9, 12};
+        p.rdRb = {1, 2, 3, 4};
+        p.rdRa = {2, 4, 6};
+        p.solvers = {{PcaSolver::Exact, {1, 4, 9, 16}},
+                     {PcaSolver::Gram, {1, 4, 9, 16}},
+                     {PcaSolver::Randomized, {1, 4, 9, 16}}};
+        p.jpegQ = {5, 10, 20, 30, 50, 70, 85, 95};
+        p.crf = {12, 22, 32, 42};
+        p.hshOrders = {2, 3, 4};
+        p.shOrders = {3, 4};
+        p.basisRates = {2, 4, 6, 8};
+        p.goalSample = {512, 512, 4, 6};
+        p.runs = 3;
+    } else {
+        p.sample = {512, 512, 30, 40};
+        p.ratesEigen = {0.1, 0.25, 0.5, 1, 1.5, 2, 2.5, 3, 3.5, 4, 5};
+        p.ratesCoeff = {0.1, 0.25, 0.5, 1, 2, 3, 4, 5, 6};
+        p.rdK = {3, 6, 9, 12};
+        p.rdRb = {1, 2, 3, 4};
+        p.rdRa = {2, 4, 6};
+        p.solvers = {{PcaSolver::Randomized, {1, 3, 6, 9, 12, 16, 20}},
+                     {PcaSolver::Gram, {3, 9, 16}},
+                     {PcaSolver::Exact, {9}}};
+        p.jpegQ = {5, 10, 20, 30, 50, 70, 85, 95};
+        p.crf = {12, 20, 28, 36, 44};
+        p.hshOrders = {3, 4, 5};
+        p.shOrders = {4, 5};
+        p.basisRates = {3, 5, 8};
+        p.goalSample = p.sample;
+        p.runs = 7;
+    }
+    return p;
+}
+
+struct FrameRow {
+    int size = 0, lights = 0;
+    double seconds = 0, stream = 0;
+    size_t bytes = 0;
+};
+
+struct Context {
+    Plan plan;
+    std::string outDir, tmpDir;
+    int threads = 0;
+    DataSet data;
+    std::unique_ptr<SampleScene> scene; // ground truth at any light (sample scene only)
+    std::string dataLabel;
+    double prepareSeconds = 0;
+    EncodeSettings defaults;
+    EncodeResult relume; // the method's suggested setting on the data set
+    double relumeSeconds = 0;
+    std::string relumeBundle;
+    FfmpegInfo ffmpeg;
+
+    std::vector<BenchTable> tables;
+    std::vector<std::string> plots;
+    std::string report; // Markdown body
+    struct Goal {
+        std::string name, measured, limit, ratio;
+        bool met = false;
+        std::string note;
+    };
+    std::vector<Goal> goals;
+    std::map<std::string, double> seconds; // per section
+    std::vector<PeerPoint> relumeGrid;     // section 3's settings, for section 5
+    std::vector<FrameRow> frameRows;       // section 6's rows, for the goals
+
+    void section(const std::string& title) {
+        report += "\n## " + title + "\n\n";
+        std::fprintf(stderr, "bench: %s\n", title.c_str());
+    }
+    void text(const std::string& t) { report += t + "\n"; }
+    void table(const BenchTable& t, const std::string& caption = {}) {
+        tables.push_back(t);
+        if (!caption.empty())
+            report += caption + "\n\n";
+        report += t.markdown() + "\n(`" + t.name + ".csv`)\n\n";
+    }
+    Status plot(const std::string& file, const PlotSpec& spec) {
+        RELUME_TRY(writePlotPng((fs::path(outDir) / file).string(), spec));
+        plots.push_back(file);
+        report += "![" + spec.title + "](" + file + ")\n\n";
+        return Status::ok();
+    }
+    double inputBytes() const {
+        return double(data.count()) * data.stack.width * data.stack.height * 3;
+    }
+};
+
+// --- 1. PSNR against k ------------------------------------------------------------------------
+Status runComponents(Context& c) {
+    c.section("1. PSNR against k, before quantisation (mixed vs separated channels)");
+    const int kMax = std::min(c.plan.kMax, c.data.count());
+    auto mixed = sweepComponents(c.data, ColorMode::Mixed, kMax, c.defaults.pca, c.threads);
+    if (!mixed)
+        return mixed.status();
+    auto sep = sweepComponents(c.data, ColorMode::Separated, kMax, c.defaults.pca, c.threads);
+    if (!sep)
+        return sep.status();
+    BenchTable t{"psnr_vs_k",
+                 {"k", "mixed_psnr_db", "mixed_mse8", "mixed_mse_linear", "separated_psnr_db",
+                  "separated_mse8", "separated_mse_linear", "mixed_coeffs_per_block",
+                  "separated_coeffs_per_block"},
+                 {}};
+    PlotSeries a, b;
+    for (size_t i = 0; i < mixed->size() && i < sep->size(); ++i) {
+        const ComponentRow &x = (*mixed)[i], &y = (*sep)[i];
+        t.add({std::to_string(x.k), num(x.psnr, 2), num(x.mse8, 3), fmt("%.3e", x.mseLinear),
+               num(y.psnr, 2), num(y.mse8, 3), fmt("%.3e", y.mseLinear), std::to_string(x.k),
+               std::to_string(3 * y.k)});
+        a.x.push_back(x.k);
+        a.y.push_back(x.psnr);
+        b.x.push_back(y.k);
+        b.y.push_back(y.psnr);
+    }
+    c.table(t, "PSNR over the stack (8-bit, as `decode` writes it) of the unquantised rank-k "
+               "model; MSE in 8-bit units and in linear YCrCb ([0,1]) units. Separated keeps k "
+               "components per channel, i.e. 3k coefficients per block and sample.");
+    PlotSpec s;
+    s.title = "PSNR against k (unquantised PCA)";
+    s.xLabel = "k (components per block; separated: per channel)";
+    s.yLabel = "PSNR (dB)";
+    a.name = "mixed channels (k coefficients)";
+    b.name = "separated channels (3k coefficients)";
+    s.series = {a, b};
+    return c.plot("psnr_vs_k.png", s);
+}
+
+// --- 2. error against R_B and R_A ------------------------------------------------------------
+Status runStageRates(Context& c) {
+    c.section("2. Error against R_B (eigenimages) and R_A (coefficients), other stage exact");
+    auto exact = unquantizedModel(c.data, c.defaults);
+    if (!exact)
+        return exact.status();
+    auto eig = sweepEigenRate(c.data, *exact, c.plan.ratesEigen, c.threads);
+    if (!eig)
+        return eig.status();
+    auto coe = sweepCoeffRate(c.data, *exact, c.plan.ratesCoeff, c.threads);
+    if (!coe)
+        return coe.status();
+    auto rowsOf = [](const std::string& name, const std::vector<StageRow>& rows,
+                     const std::string& what) {
+        BenchTable t{
+            name, {what, "stage_bytes", "stage_mse", "stage_psnr_db_peak1", "stack_psnr_db"}, {}};
+        for (const StageRow& r : rows)
+            t.add({num(r.rate, 2), integer(r.bytes), fmt("%.3e", r.stageMse), num(r.stagePsnr, 2),
+                   num(r.psnr, 2)});
+        return t;
+    };
+    const int k = exact->k;
+    c.table(
+        rowsOf("psnr_vs_rb", *eig, "rate_eigen_bits"),
+        "k = " + std::to_string(k) +
+            ", mean and coefficients unquantised. Stage MSE per "
+            "eigenimage-plane pixel; stage PSNR with peak 1 (entries of B mostly lie in [-1, 1]).");
+    c.table(rowsOf("psnr_vs_ra", *coe, "rate_coeff_bits"),
+            "k = " + std::to_string(k) +
+                ", mean and eigenimages unquantised. Stage MSE per "
+                "coefficient.");
+    for (int which = 0; which < 2; ++which) {
+        const auto& rows = which == 0 ? *eig : *coe;
+        PlotSeries stack, stage;
+        for (const StageRow& r : rows) {
+            stack.x.push_back(r.rate);
+            stack.y.push_back(r.psnr);
+            stage.x.push_back(r.rate);
+            stage.y.push_back(r.stagePsnr);
+        }
+        PlotSpec s;
+        s.title = which == 0 ? "PSNR against the eigenimage rate R_B (coefficients exact)"
+                             : "PSNR against the coefficient rate R_A (eigenimages exact)";
+        s.xLabel = which == 0 ? "R_B (bits per eigenimage pixel)" : "R_A (bits per coefficient)";
+        s.yLabel = "PSNR (dB)";
+        stack.name = "stack PSNR (8-bit images)";
+        stage.name = which == 0 ? "eigenimage PSNR (peak 1)" : "coefficient PSNR (peak 1)";
+        s.series = {stack, stage};
+        RELUME_TRY(c.plot(which == 0 ? "psnr_vs_rb.png" : "psnr_vs_ra.png", s));
+    }
+    return Status::ok();
+}
+
+// --- 3. rate-distortion -----------------------------------------------------------------------
+Status runRateDistortion(Context& c) {
+    c.section("3. Rate-distortion of the whole codec over (k, R_B, R_A)");
+    auto rows = sweepRateDistortion(c.data, c.plan.rdK, c.plan.rdRb, c.plan.rdRa,
+                                    c.defaults.rateMean, c.defaults.pca, c.threads);
+    if (!rows)
+        return rows.status();
+    BenchTable t{"rate_distortion",
+                 {"k", "rate_eigen", "rate_coeff", "rate_mean", "bundle_bytes", "ratio", "psnr_db",
+                  "on_front"},
+                 {}};
+    c.relumeGrid.clear();
+    for (const RdRow& r : *rows) {
+        PeerPoint p;
+        p.peer = "Relume";
+        p.setting = "k " + std::to_string(r.k) + " R_B " + num(r.rateEigen, 1) + " R_A " +
+                    num(r.rateCoeff, 1);
+        p.bytes = r.bytes;
+        p.ratio = r.ratio;
+        p.psnr = r.psnr;
+        c.relumeGrid.push_back(p);
+    }
+    const std::vector<PeerPoint> front = paretoFront(c.relumeGrid);
+    auto onFront = [&](const PeerPoint& p) {
+        for (const auto& f : front)
+            if (f.setting == p.setting)
+                return true;
+        return false;
+    };
+    for (size_t i = 0; i < rows->size(); ++i) {
+        const RdRow& r = (*rows)[i];
+        t.add({std::to_string(r.k), num(r.rateEigen, 2), num(r.rateCoeff, 2), num(r.rateMean, 2),
+               integer(r.bytes), num(r.ratio, 1), num(r.psnr, 2),
+               onFront(c.relumeGrid[i]) ? "yes" : ""});
+    }
+    c.table(t, "Every bundle size is exactly what `encode` writes for the setting (header, META "
+               "and framing included); PSNR over the stack. `on_front`: no other setting has a "
+               "higher ratio at a higher PSNR.");
+    PlotSpec s;
+    s.title = "Rate-distortion of Relume over (k, R_B, R_A)";
+    s.xLabel = "PSNR (dB)";
+    s.yLabel = "compression ratio (8-bit input : bundle)";
+    s.logY = true;
+    for (size_t ki = 0; ki < c.plan.rdK.size(); ++ki) {
+        const int k = c.plan.rdK[ki];
+        for (size_t ai = 0; ai < c.plan.rdRa.size(); ++ai) {
+            const double ra = c.plan.rdRa[ai];
+            PlotSeries se;
+            se.color = plotColor(int(ki)); // colour: k; marker: R_A
+            se.marker = int(ai);
+            se.name = "k " + std::to_string(k) + ", R_A " + num(ra, 0) + " (R_B " +
+                      num(c.plan.rdRb.front(), 0) + ".." + num(c.plan.rdRb.back(), 0) + ")";
+            for (const RdRow& r : *rows)
+                if (r.k == k && r.rateCoeff == ra) {
+                    se.x.push_back(r.psnr);
+                    se.y.push_back(r.ratio);
+                }
+            s.series.push_back(se);
+        }
+    }
+    return c.plot("rd_relume.png", s);
+}
+
+// --- 5. peers ---------------------------------------------------------------------------------
+Status runPeers(Context& c) {
+    c.section("5. Peers at matched PSNR");
+    std::vector<PeerPoint> points;
+    std::vector<std::string> notes;
+    const std::string work = (fs::path(c.tmpDir) / "peers").string();
+    for (int q : c.plan.jpegQ) {
+        auto p = jpegPeer(c.data, q, work, c.threads);
+        if (!p)
+            return p.status();
+        points.push_back(*p);
+    }
+    for (const char* enc : {"libx264", "libx265"}) {
+        const bool have = std::string(enc) == "libx264" ? c.ffmpeg.x264 : c.ffmpeg.x265;
+        const std::string name = std::string(enc) == "libx264" ? "H.264" : "H.265";
+        if (!c.ffmpeg.found || !have) {
+            notes.push_back(name + ": " +
+                            (c.ffmpeg.found ? "ffmpeg has no " + std::string(enc) + " encoder"
+                                            : std::string("ffmpeg is not installed")) +
+                            " (install Debian's ffmpeg package); row skipped.");
+            continue;
+        }
+        for (int crf : c.plan.crf) {
+            auto p = videoPeer(c.data, c.ffmpeg, enc, crf, work, c.threads);
+            if (!p) {
+                notes.push_back(name + " crf " + std::to_string(crf) + ": " + p.status().message());
+                continue;
+            }
+            points.push_back(*p);
+        }
+    }
+    auto basisPeer = [&](BasisKind kind, int order) -> Status {
+        auto fit = fitBasis(c.data, kind, order, c.threads);
+        if (!fit)
+            return fit.status();
+        for (double r : c.plan.basisRates) {
+            auto p = codeBasisFit(c.data, *fit, r, c.threads);
+            if (!p)
+                return p.status();
+            points.push_back(*p);
+        }
+        auto f = codeBasisFit(c.data, *fit, -1, c.threads); // the fit's own ceiling
+        if (!f)
+            return f.status();
+        points.push_back(*f);
+        return Status::ok();
+    };
+    for (int o : c.plan.hshOrders)
+        RELUME_TRY(basisPeer(BasisKind::HemisphericalHarmonics, o));
+    for (int o : c.plan.shOrders)
+        RELUME_TRY(basisPeer(BasisKind::SphericalHarmonics, o));
+    RELUME_TRY(basisPeer(BasisKind::Ptm, 2));
+
+    BenchTable all{"peers", {"peer", "setting", "bytes", "ratio", "psnr_db", "seconds"}, {}};
+    for (const PeerPoint& p : points)
+        all.add({p.peer, p.setting, integer(p.bytes), num(p.ratio, 2), num(p.psnr, 2),
+                 secondsText(p.seconds)});
+
+    const double target = c.relume.stats.metrics.psnr;
+    const double relumeRatio = c.relume.stats.ratio;
+    BenchTable m{"matched",
+                 {"peer", "target_psnr_db", "found", "ratio_at_target", "relume_ratio",
+                  "relume_advantage", "psnr_below_db", "ratio_below", "setting_below",
+                  "psnr_above_db", "ratio_above", "setting_above", "note"},
+                 {}};
+    std::vector<std::string> peerNames;
+    for (const PeerPoint& p : points)
+        if (std::find(peerNames.begin(), peerNames.end(), p.peer) == peerNames.end())
+            peerNames.push_back(p.peer);
+    PlotSpec s;
+    s.title = "Compression ratio against PSNR: Relume and its peers";
+    s.xLabel = "PSNR (dB)";
+    s.yLabel = "compression ratio (8-bit input : coded)";
+    s.logY = true;
+    {
+        PlotSeries r;
+        r.name = "Relume (best of the k, R_B, R_A grid)";
+        for (const auto& p : paretoFront(c.relumeGrid)) {
+            r.x.push_back(p.psnr);
+            r.y.push_back(p.ratio);
+        }
+        PlotSeries d;
+        d.name = "Relume default (k 9, R_B 3, R_A 4)";
+        d.x = {target};
+        d.y = {relumeRatio};
+        d.line = false;
+        d.color = 0x000000;
+        s.series.push_back(r);
+        s.series.push_back(d);
+    }
+    for (const std::string& name : peerNames) {
+        std::vector<PeerPoint> mine;
+        for (const PeerPoint& p : points)
+            if (p.peer == name && p.quality >= 0) // quantised settings only
+                mine.push_back(p);
+        const MatchedRatio mr = ratioAtPsnr(mine, target);
+        m.add({name, num(target, 2), mr.found ? "yes" : "no", mr.found ? num(mr.ratio, 2) : "",
+               num(relumeRatio, 2), mr.found ? num(relumeRatio / mr.ratio, 2) + "x" : "",
+               mr.found || mr.below.bytes ? num(mr.below.psnr, 2) : "",
+               mr.found || mr.below.bytes ? num(mr.below.ratio, 2) : "", mr.below.setting,
+               mr.found || mr.above.bytes ? num(mr.above.psnr, 2) : "",
+               mr.found || mr.above.bytes ? num(mr.above.ratio, 2) : "", mr.above.setting,
+               mr.note});
+        PlotSeries se;
+        se.name = name;
+        for (const auto& p : paretoFront(mine)) {
+            se.x.push_back(p.psnr);
+            se.y.push_back(p.ratio);
+        }
+        s.series.push_back(se);
+    }
+    s.guides.push_back({true, target, "Relume " + num(target, 1) + " dB"});
+    c.text("Relume at its suggested setting (k 9, R_B 3, R_A 4, mean 3): **" + num(relumeRatio, 1) +
+           ":1 at " + num(target, 2) + " dB** (" + integer(c.relume.stats.bundleBytes) +
+           " bytes). Each peer's quality is swept; its "
+           "ratio at Relume's PSNR is interpolated (log ratio linear in PSNR) between the two "
+           "settings of its Pareto front that bracket the target, never extrapolated: a peer "
+           "whose settings do not bracket the target gets no ratio and says why.\n");
+    c.table(m, "Peers: JPEG per image (OpenImageIO/libjpeg, 4:2:0), H.264 and H.265 (ffmpeg "
+               "libx264/libx265, preset medium, 4:4:4, CRF swept, frames theta-major then phi), "
+               "hemispherical and spherical harmonics and PTM (biquadratic, 6 terms per channel) "
+               "fitted per pixel in linear YCrCb by least squares and quantised with Relume's "
+               "coefficient coder (bit allocation, uniform quantiser, arithmetic coding).");
+    for (const std::string& n : notes)
+        c.text("- " + n);
+    if (!notes.empty())
+        c.text("");
+    c.table(all, "Every measured peer setting (`float`: the fit unquantised, its ceiling).");
+    return c.plot("rd_curves.png", s);
+}
+
+// --- 4. error against run time ----------------------------------------------------------------
+Status runRunTime(Context& c) {
+    c.section("4. Error against run time");
+    std::vector<PcaSolver> order;
+    BenchTable t{
+        "solvers", {"solver", "k", "encode_seconds", "pca_seconds", "psnr_db", "bundle_bytes"}, {}};
+    PlotSpec s;
+    s.title = "Encode: PSNR against encode time per PCA solver (points labelled by k)";
+    s.xLabel = "encode time (s, log)";
+    s.yLabel = "PSNR (dB)";
+    s.logX = true;
+    for (const auto& [solver, ks] : c.plan.solvers) {
+        std::vector<int> use;
+        for (int k : ks)
+            if (k <= c.data.count())
+                use.push_back(k);
+        auto rows = sweepSolvers(c.data, {solver}, use, c.defaults);
+        if (!rows)
+            return rows.status();
+        PlotSeries se;
+        se.name = pcaSolverName(solver);
+        for (const SolverRow& r : *rows) {
+            t.add({pcaSolverName(r.solver), std::to_string(r.k), secondsText(r.encodeSeconds),
+                   secondsText(r.pcaSeconds), num(r.psnr, 2), integer(r.bytes)});
+            se.x.push_back(r.encodeSeconds);
+            se.y.push_back(r.psnr);
+            se.labels.push_back("k" + std::to_string(r.k));
+        }
+        s.series.push_back(se);
+    }
+    c.table(t, "Whole encode (`encodeDataSet` without its evaluation pass: PCA, planes, "
+               "coefficients, bundle, the decode check) at R_B 3, R_A 4, mean 3; " +
+                   std::to_string(resolveThreads(c.threads)) + " threads.");
+    RELUME_TRY(c.plot("error_vs_time.png", s));
+
+    // Decoding: bundle load, then relighting frames against ground truth.
+    const double load =
+        medianSeconds([&] { (void)loadBundle(c.relumeBundle, c.threads); }, c.plan.runs);
+    auto model = loadBundle(c.relumeBundle, c.threads);
+    if (!model)
+        return model.status();
+    auto shared = std::make_shared<const Model>(std::move(*model));
+    RelightEngine engine(shared);
+    TruthFn truth;
+    std::vector<RelightRow> rows;
+    const std::vector<int>& counts = c.plan.relightLights;
+    auto onGridTruth = [&](const std::vector<Light>& l) { return truthFromSamples(c.data, l); };
+    rows = timeRelighting(engine, counts, true, onGridTruth, c.plan.runs, c.threads);
+    if (c.scene) {
+        auto rendered = [&](const std::vector<Light>& lights) {
+            ImageF sum(c.scene->width(), c.scene->height(), 3);
+            for (const Light& l : lights) {
+                const ImageF img = c.scene->render(l.dir, c.threads);
+                for (size_t v = 0; v < img.data.size(); ++v)
+                    sum.data[v] += float(l.intensity * l.color[int(v % 3)]) * img.data[v];
+            }
+            return sum;
+        };
+        auto off = timeRelighting(engine, counts, false, rendered, c.plan.runs, c.threads);
+        rows.insert(rows.end(), off.begin(), off.end());
+    }
+    BenchTable d{"decode",
+                 {"operation", "lights", "lights_at", "seconds", "combine_seconds", "psnr_db"},
+                 {}};
+    d.add({"load bundle (read + decode + RGB planes)", "", "", secondsText(load), "", ""});
+    PlotSpec rs;
+    rs.title = "Relighting one frame: error against time (points labelled by light count)";
+    rs.xLabel = "time per frame (ms)";
+    rs.yLabel = "PSNR against ground truth (dB)";
+    PlotSeries on, offs;
+    on.name = "lights at captured directions";
+    offs.name = "lights between them (rendered truth)";
+    on.line = offs.line = false;
+    for (const RelightRow& r : rows) {
+        d.add({"relight one frame", std::to_string(r.lights),
+               r.onGrid ? "captured directions" : "between samples (rendered truth)",
+               secondsText(r.seconds), secondsText(r.combineSeconds),
+               r.psnr > 0 ? num(r.psnr, 2) : ""});
+        PlotSeries& se = r.onGrid ? on : offs;
+        se.x.push_back(r.seconds * 1000);
+        se.y.push_back(r.psnr);
+        se.labels.push_back(std::to_string(r.lights) + (r.lights == 1 ? " light" : " lights"));
+    }
+    c.table(d, "Decoding the suggested-setting bundle (" + integer(c.relume.stats.bundleBytes) +
+                   " bytes) and relighting one frame " + std::to_string(shared->layout.width) +
+                   "x" + std::to_string(shared->layout.height) +
+                   " under 1, 4 and 16 white lights (intensities summing to 1), median of " +
+                   std::to_string(c.plan.runs) +
+                   " runs. Error against the input images (captured directions) or against "
+                   "the sample scene rendered at the same lights (between samples: includes "
+                   "the bilinear light interpolation).");
+    rs.series = {on};
+    if (!offs.x.empty())
+        rs.series.push_back(offs);
+    return c.plot("relight_error_vs_time.png", rs);
+}
+
+// --- 6. frame rate ----------------------------------------------------------------------------
+
+Status runFrameRate(Context& c) {
+    c.section("6. Relighting frame rate");
+    BenchTable t{"frame_rate",
+                 {"engine", "size", "k", "lights", "seconds_per_frame", "fps", "frame_bytes",
+                  "memcpy_seconds", "frame_over_memcpy"},
+                 {}};
+    c.frameRows.clear();
+    for (int size : c.plan.frameSizes) {
+        auto model = std::make_shared<const Model>(syntheticModel(size, size, 9, 6, 8, 42));
+        RelightEngine engine(model);
+        const size_t bytes = frameBytes(*model);
+        const double stream = streamSeconds(bytes, c.plan.runs, c.threads);
+        for (int n : c.plan.frameLights) {
+            const auto lights = benchLights(*model, n, false, 99);
+            const double sec =
+                medianSeconds([&] { (void)engine.relight(lights, c.threads); }, c.plan.runs);
+            c.frameRows.push_back({size, n, sec, stream, bytes});
+            t.add({"CPU (RelightEngine)", std::to_string(size) + "^2", "9", std::to_string(n),
+                   secondsText(sec), num(1.0 / sec, 1), integer(bytes), secondsText(stream),
+                   num(sec / stream, 2)});
+        }
+    }
+    for (int size : c.plan.frameSizes)
+        for (int n : c.plan.frameLights)
+            t.add({"OpenGL preview", std::to_string(size) + "^2", "9", std::to_string(n),
+                   "n/a in relume-cli (see the studio's GL test/benchmark)", "", "", "", ""});
+    c.table(t, "Frame cost of the CPU engine on models of the given size with k = 9 (random "
+               "content: the cost does not depend on it), " +
+                   std::to_string(resolveThreads(c.threads)) + " threads, median of " +
+                   std::to_string(c.plan.runs) +
+                   " runs; the memcpy streams the same bytes (RGB eigenimages and mean) over the "
+                   "same threads. relume-cli has no OpenGL context.");
+    return Status::ok();
+}
+
+// --- performance goals ------------------------------------------------------------------------
+// Runs `relume-cli encode` in a child process: its wall time and peak resident memory.
+struct ChildRun {
+    bool ok = false;
+    double seconds = 0;
+    double peakBytes = 0;
+    std::string error;
+};
+
+ChildRun runChildEncode(const std::string& lp, const std::string& bundle,
+                        const std::string& logPath, int threads) {
+    ChildRun r;
+    std::vector<std::string> args = {
+        "relume-cli", "encode",    lp,          "-o",
+        bundle,       "--no-eval", "--threads", std::to_string(threads)};
+    std::vector<char*> argv;
+    for (auto& a : args)
+        argv.push_back(a.data());
+    argv.push_back(nullptr);
+    const auto t0 = Clock::now();
+    std::fflush(nullptr);
+    const pid_t pid = fork();
+    if (pid < 0) {
+        r.error = "fork failed";
+        return r;
+    }
+    if (pid == 0) {
+        FILE* log = std::fopen(logPath.c_str(), "w");
+        if (log) {
+            dup2(fileno(log), 1);
+            dup2(fileno(log), 2);
+        }
+        execv("/proc/self/exe", argv.data());
+        _exit(127);
+    }
+    int status = 0;
+    struct rusage ru {};
+    if (wait4(pid, &status, 0, &ru) < 0) {
+        r.error = "wait4 failed";
+        return r;
+    }
+    r.seconds = since(t0);
+    r.peakBytes = double(ru.ru_maxrss) * 1024.0;
+    r.ok = WIFEXITED(status) && WEXITSTATUS(status) == 0;
+    if (!r.ok)
+        r.error = "encode exited with status " + std::to_string(WEXITSTATUS(status)) + " (" +
+                  logPath + ")";
+    return r;
+}
+
+Status writeStack(const DataSet& d, const std::string& dir, int threads) {
+    std::error_code ec;
+    fs::create_directories(dir, ec);
+    std::vector<Status> st(static_cast<size_t>(d.count()));
+    std::vector<std::string> files(static_cast<size_t>(d.count()));
+    parallelFor(d.count(), threads, [&](int i, int) {
+        files[size_t(i)] = "img_" + std::to_string(i) + ".png";
+        RawImage raw;
+        raw.info = {d.stack.width, d.stack.height, 3, SampleFormat::UInt8};
+        raw.u8 = d.stack.display8(i);
+        st[size_t(i)] = writeImage((fs::path(dir) / files[size_t(i)]).string(), raw);
+    });
+    for (const Status& s : st)
+        if (!s)
+            return s;
+    return writeLightFile((fs::path(dir) / "lights.lp").string(), files, d.directions);
+}
+
+Status runGoals(Context& c, const std::string& inputLp) {
+    c.section("Performance goals");
+    // The goals' data: the main set when it is at least 512^2 (or given), else a 512^2 sample.
+    std::string lp = inputLp;
+    std::string label;
+    if (lp.empty()) {
+        const bool mainIsBig = c.data.stack.width >= 512 && c.data.stack.height >= 512;
+        DataSet goalSet;
+        const DataSet* set = &c.data;
+        if (!mainIsBig) {
+            goalSet = makeSampleDataSet(c.plan.goalSample);
+            set = &goalSet;
+        }
+        const std::string dir = (fs::path(c.tmpDir) / "goal_input").string();
+        RELUME_TRY(writeStack(*set, dir, c.threads));
+        lp = (fs::path(dir) / "lights.lp").string();
+        label = "sample scene " + std::to_string(set->stack.width) + "x" +
+                std::to_string(set->stack.height) + ", " + std::to_string(set->count()) +
+                " images, written as PNG";
+    } else {
+        label = "the given data set (" + lp + ")";
+    }
+    // Reading alone (the floor), warm cache: best of two.
+    double read = 1e300;
+    DataSet loaded;
+    for (int i = 0; i < 2; ++i) {
+        LoadOptions lo;
+        lo.threads = c.threads;
+        const auto t0 = Clock::now();
+        auto d = loadDataSet(lp, lo);
+        read = std::min(read, since(t0));
+        if (!d)
+            return d.status();
+        if (i == 1)
+            loaded = std::move(*d);
+    }
+    const double inputBytes = double(loaded.count()) * loaded.stack.width * loaded.stack.height * 3;
+    const std::string bundle = (fs::path(c.tmpDir) / "goal.relume").string();
+    const ChildRun enc = runChildEncode(
+        lp, bundle, (fs::path(c.tmpDir) / "goal_encode.log").string(), resolveThreads(c.threads));
+    if (!enc.ok)
+        return Status::error(ErrorCode::Internal, "goal encode failed: " + enc.error);
+    const double load = medianSeconds([&] { (void)loadBundle(bundle, c.threads); }, c.plan.runs);
+    auto model = loadBundle(bundle, c.threads);
+    if (!model)
+        return model.status();
+    auto shared = std::make_shared<const Model>(std::move(*model));
+    RelightEngine engine(shared);
+    const size_t bytes = frameBytes(*shared);
+    const double stream = streamSeconds(bytes, c.plan.runs, c.threads);
+    const auto light1 = benchLights(*shared, 1, false, 5);
+    const auto light8 = benchLights(*shared, 8, false, 6);
+    const double f1 = medianSeconds([&] { (void)engine.relight(light1, c.threads); }, c.plan.runs);
+    const double f8 = medianSeconds([&] { (void)engine.relight(light8, c.threads); }, c.plan.runs);
+
+    auto goal = [&](const std::string& name, double value, double limit, const std::string& unit,
+                    const std::string& note) {
+        Context::Goal g;
+        g.name = name;
+        g.measured = unit == "s" ? secondsText(value) + " s" : num(value / 1048576.0, 1) + " MiB";
+        g.limit = unit == "s" ? secondsText(limit) + " s" : num(limit / 1048576.0, 1) + " MiB";
+        g.ratio = num(value / limit, 2);
+        g.met = value <= limit;
+        g.note = note;
+        c.goals.push_back(g);
+    };
+    goal("encode wall time <= 2x reading the input", enc.seconds, 2 * read, "s",
+         "`relume-cli encode --no-eval` in a child process (process start, read, PCA, coding, "
+         "write) against `loadDataSet` of the same files (read + PNG decode): " +
+             secondsText(read) + " s");
+    const bool is512 = shared->layout.width == 512 && shared->layout.height == 512;
+    goal("load a " + std::to_string(shared->layout.width) + "^2 k=" + std::to_string(shared->k) +
+             " bundle <= 100 ms",
+         load, 0.1, "s",
+         std::string(is512 ? "" : "(not 512^2) ") + "loadBundle: read, decode, RGB planes; " +
+             std::to_string(shared->count) + " samples; median of " + std::to_string(c.plan.runs));
+    goal("encode peak memory <= 1.5x the 8-bit input", enc.peakBytes, 1.5 * inputBytes, "B",
+         "peak RSS (wait4 ru_maxrss) of the encode child, including the executable and "
+         "libraries; 8-bit input " +
+             num(inputBytes / 1048576.0, 1) + " MiB");
+    goal("CPU relight, 1 light <= 2x streaming the eigenimages", f1, 2 * stream, "s",
+         "memcpy of the " + num(bytes / 1048576.0, 1) +
+             " MiB of RGB eigenimages and mean: " + secondsText(stream) + " s");
+    goal("CPU relight, 8 lights <= 2x streaming the eigenimages", f8, 2 * stream, "s",
+         "lights summed in coefficient space: " + secondsText(f8) + " s vs " + secondsText(f1) +
+             " s for one light");
+    for (const FrameRow& r : c.frameRows)
+        goal("CPU relight " + std::to_string(r.size) + "^2 synthetic, " + std::to_string(r.lights) +
+                 " light(s) <= 2x memcpy",
+             r.seconds, 2 * r.stream, "s", "section 6");
+
+    BenchTable t{"goals", {"goal", "measured", "limit", "measured_over_limit", "met", "how"}, {}};
+    for (const auto& g : c.goals)
+        t.add({g.name, g.measured, g.limit, g.ratio, g.met ? "yes" : "NO", g.note});
+    c.table(t, "Measured in this run on " + label + ", " +
+                   std::to_string(resolveThreads(c.threads)) + " threads.");
+    return Status::ok();
+}
+
+// --- output -----------------------------------------------------------------------------------
+bool isNumber(const std::string& s) {
+    if (s.empty())
+        return false;
+    char* end = nullptr;
+    const double v = std::strtod(s.c_str(), &end);
+    return end && *end == '\0' && std::isfinite(v);
+}
+
+std::string benchJson(const Context& c) {
+    JsonWriter j;
+    j.beginObject();
+    j.beginObject("data")
+        .value("source", c.dataLabel)
+        .value("images", c.data.count())
+        .value("width", c.data.stack.width)
+        .value("height", c.data.stack.height)
+        .value("quick", c.plan.quick)
+        .value("threads", resolveThreads(c.threads))
+        .endObject();
+    j.beginObject("relume")
+        .value("k", c.defaults.k)
+        .value("rate_eigen", c.defaults.rateEigen)
+        .value("rate_coeff", c.defaults.rateCoeff)
+        .value("rate_mean", c.defaults.rateMean)
+        .value("bundle_bytes", (unsigned long long)c.relume.stats.bundleBytes)
+        .value("ratio", c.relume.stats.ratio)
+        .value("psnr", c.relume.stats.metrics.psnr)
+        .value("encode_seconds", c.relumeSeconds)
+        .endObject();
+    j.beginObject("ffmpeg")
+        .value("found", c.ffmpeg.found)
+        .value("x264", c.ffmpeg.x264)
+        .value("x265", c.ffmpeg.x265)
+        .value("version", c.ffmpeg.version)
+        .endObject();
+    j.beginObject("tables");
+    for (const BenchTable& t : c.tables) {
+        j.beginArray(t.name.c_str());
+        for (const auto& r : t.rows) {
+            j.beginObject();
+            for (size_t i = 0; i < t.columns.size() && i < r.size(); ++i) {
+                if (isNumber(r[i]))
+                    j.value(t.columns[i].c_str(), std::strtod(r[i].c_str(), nullptr));
+                else
+                    j.value(t.columns[i].c_str(), r[i]);
+            }
+            j.endObject();
+        }
+        j.endArray();
+    }
+    j.endObject();
+    j.beginObject("section_seconds");
+    for (const auto& [k, v] : c.seconds)
+        j.value(k.c_str(), v);
+    j.endObject();
+    j.endObject();
+    return j.str();
+}
+
+int usage(const std::string& m) {
+    std::fprintf(stderr, "relume-cli bench: %s (see relume-cli --help)\n", m.c_str());
+    return 2;
+}
+
+int failure(const Status& s) {
+    std::fprintf(stderr, "relume-cli bench: %s\n", s.message().c_str());
+    return 1;
+}
+
+} // namespace
+
+int cmdBench(const std::vector<std::string>& argv) {
+    Args a(argv, {"--quick", "--keep-temp"},
+           {"-o", "--output", "--threads", "--size", "--theta", "--phi"});
+    Context c;
+    c.plan = makePlan(a.has("--quick"));
+    int size = c.plan.sample.width;
+    if (!a.ok() || !a.getInt("--threads", c.threads, 0, 256) ||
+        !a.getInt("--size", size, 16, 8192) ||
+        !a.getInt("--theta", c.plan.sample.thetaCount, 2, 200) ||
+        !a.getInt("--phi", c.plan.sample.phiCount, 2, 200))
+        return usage(a.error());
+    c.plan.sample.width = c.plan.sample.height = size;
+    if (a.positional().size() > 1)
+        return usage("expected at most one INPUT (.lp file or folder)");
+    c.outDir = a.get("-o", a.get("--output"));
+    if (c.outDir.empty())
+        return usage("missing -o DIR");
+    std::error_code ec;
+    fs::create_directories(c.outDir, ec);
+    if (ec || !fs::is_directory(c.outDir))
+        return failure(Status::error(ErrorCode::IoError, c.outDir + ": cannot create folder"));
+    c.tmpDir = (fs::path(c.outDir) / "tmp").string();
+    fs::create_directories(c.tmpDir, ec);
+
+    const auto tAll = Clock::now();
+    auto t0 = Clock::now();
+    std::string inputLp;
+    if (!a.positional().empty()) {
+        auto lp = findLightFile(a.positional()[0]);
+        if (!lp)
+            return failure(lp.status());
+        inputLp = *lp;
+        LoadOptions lo;
+        lo.threads = c.threads;
+        auto d = loadDataSet(inputLp, lo);
+        if (!d)
+            return failure(d.status());
+        c.data = std::move(*d);
+        c.dataLabel = inputLp;
+    } else {
+        c.data = makeSampleDataSet(c.plan.sample);
+        c.scene = std::make_unique<SampleScene>(c.plan.sample.width, c.plan.sample.height);
+        c.dataLabel = "sample scene " + std::to_string(c.plan.sample.width) + "x" +
+                      std::to_string(c.plan.sample.height) + ", " +
+                      std::to_string(c.plan.sample.thetaCount) + " x " +
+                      std::to_string(c.plan.sample.phiCount) + " lights";
+    }
+    c.prepareSeconds = since(t0);
+    if (c.data.count() < 2)
+        return failure(Status::error(ErrorCode::BadInput, "the bench needs at least 2 images"));
+    c.defaults.threads = c.threads;
+    c.ffmpeg = probeFfmpeg();
+
+    // The method's suggested setting: the reference every section compares with.
+    t0 = Clock::now();
+    auto enc = encodeDataSet(c.data, c.defaults);
+    if (!enc)
+        return failure(enc.status());
+    c.relume = std::move(*enc);
+    c.relumeSeconds = since(t0);
+    c.relumeBundle = (fs::path(c.tmpDir) / "relume.relume").string();
+    if (Status s = writeFileAtomic(c.relumeBundle, c.relume.bundle); !s)
+        return failure(s);
+
+    c.report = "# Relume benchmark\n\n";
+    c.report += "Data: " + c.dataLabel + " (" + std::to_string(c.data.count()) + " images, " +
+                num(c.inputBytes() / 1048576.0, 1) +
+                " MiB at 8 bits). Mode: " + (c.plan.quick ? "--quick" : "full") +
+                ". Threads: " + std::to_string(resolveThreads(c.threads)) +
+                ". ffmpeg: " + (c.ffmpeg.found ? c.ffmpeg.version : std::string("not found")) +
+                ".\n\n";
+    c.report += "Relume at k 9, R_B 3, R_A 4, mean 3: " + integer(c.relume.stats.bundleBytes) +
+                " bytes, ratio " + num(c.relume.stats.ratio, 1) + ":1, PSNR " +
+                num(c.relume.stats.metrics.psnr, 2) + " dB, encode " +
+                secondsText(c.relumeSeconds) +
+                " s (with evaluation). PSNR everywhere: 8-bit "
+                "images against the 8-bit input, peak 255, over all images and RGB channels.\n";
+
+    struct Step {
+        const char* name;
+        std::function<Status()> run;
+    };
+    const std::vector<Step> steps = {
+        {"components", [&] { return runComponents(c); }},
+        {"stage_rates", [&] { return runStageRates(c); }},
+        {"rate_distortion", [&] { return runRateDistortion(c); }},
+        {"run_time", [&] { return runRunTime(c); }},
+        {"peers", [&] { return runPeers(c); }},
+        {"frame_rate", [&] { return runFrameRate(c); }},
+        {"goals", [&] { return runGoals(c, inputLp); }},
+    };
+    for (const Step& s : steps) {
+        t0 = Clock::now();
+        Status st = s.run();
+        c.seconds[s.name] = since(t0);
+        std::fprintf(stderr, "bench:   %s took %.1f s\n", s.name, c.seconds[s.name]);
+        if (!st)
+            return failure(st);
+    }
+    c.seconds["total"] = since(tAll);
+    c.report += "\n## Run\n\nSections took (s): ";
+    for (const auto& [k, v] : c.seconds)
+        c.report += k + " " + secondsText(v) + ", ";
+    c.report += "data preparation " + secondsText(c.prepareSeconds) + ".\n";
+
+    for (const BenchTable& t : c.tables)
+        if (Status s =
+                writeTextFileAtomic((fs::path(c.outDir) / (t.name + ".csv")).string(), t.csv());
+            !s)
+            return failure(s);
+    if (Status s = writeTextFileAtomic((fs::path(c.outDir) / "bench.json").string(), benchJson(c));
+        !s)
+        return failure(s);
+    if (Status s = writeTextFileAtomic((fs::path(c.outDir) / "report.md").string(), c.report); !s)
+        return failure(s);
+    if (!a.has("--keep-temp"))
+        fs::remove_all(c.tmpDir, ec);
+    std::fputs(c.report.c_str(), stdout);
+    std::printf("\nwrote %s/report.md, %zu CSV tables, %zu plots, bench.json in %.1f s\n",
+                c.outDir.c_str(), c.tables.size(), c.plots.size(), c.seconds["total"]);
+    return 0;
+}
+
+} // namespace relume::cli

@@ -1,0 +1,105 @@
+// relume: the desktop studio. Everything but argument parsing lives in relume_ui.
+#include "automation/automation.h"
+#include "main_window.h"
+#include "render/gl_probe.h"
+#include "util/app_icon.h"
+
+#include <QApplication>
+#include <QCommandLineParser>
+#include <QScreen>
+#include <QTimer>
+
+#include <cstdio>
+
+int main(int argc, char** argv) {
+    // Before the application exists: the GL format and context sharing of QOpenGLWidget.
+    relume::ui::setDefaultGlFormat();
+    QApplication::setAttribute(Qt::AA_ShareOpenGLContexts);
+    QApplication app(argc, argv);
+    QApplication::setOrganizationName(QStringLiteral("Relume"));
+    QApplication::setApplicationName(QStringLiteral("Relume Studio"));
+    QApplication::setApplicationVersion(QStringLiteral(RELUME_VERSION));
+    QApplication::setWindowIcon(relume::ui::appIcon());
+
+    QCommandLineParser cli;
+    cli.setApplicationDescription(
+        QStringLiteral("Relume Studio: tune the compression of image-based relighting data."));
+    cli.addHelpOption();
+    cli.addVersionOption();
+    const QCommandLineOption open(QStringLiteral("open"),
+                                  QStringLiteral("Open a .lp file, a folder, a .relume bundle, or "
+                                                 "'sample' (the built-in scene, 128x128, 10x12 "
+                                                 "lights)."),
+                                  QStringLiteral("PATH"));
+    const QCommandLineOption shot(QStringLiteral("screenshot"),
+                                  QStringLiteral("When encoding and preview are done, save a "
+                                                 "screenshot of the whole window."),
+                                  QStringLiteral("OUT.png"));
+    const QCommandLineOption quit(QStringLiteral("quit"),
+                                  QStringLiteral("Quit when done (exit 1 on error, 2 on timeout)."));
+    const QCommandLineOption view(QStringLiteral("view"),
+                                  QStringLiteral("Panel to raise first: preview, settings, lights, "
+                                                 "eigen, tiles, plots, stats, start."),
+                                  QStringLiteral("NAME"));
+    const QCommandLineOption mode(QStringLiteral("preview-mode"),
+                                  QStringLiteral("Preview view: relit, side, diff."),
+                                  QStringLiteral("MODE"));
+    const QCommandLineOption compare(QStringLiteral("compare"),
+                                     QStringLiteral("Eigenimage view: after, before, side, diff."),
+                                     QStringLiteral("MODE"));
+    const QCommandLineOption overlay(QStringLiteral("overlay"),
+                                     QStringLiteral("Tile overlay: none, error, bytes."),
+                                     QStringLiteral("MAP"));
+    const QCommandLineOption plane(QStringLiteral("plane"),
+                                   QStringLiteral("Eigenimage panel row to select."),
+                                   QStringLiteral("ROW"));
+    const QCommandLineOption tile(QStringLiteral("tile"), QStringLiteral("Tile to select."),
+                                  QStringLiteral("INDEX"));
+    const QCommandLineOption sweeps(QStringLiteral("wait-sweeps"),
+                                    QStringLiteral("Also wait for the background plot sweeps."));
+    const QCommandLineOption size(QStringLiteral("size"),
+                                  QStringLiteral("Window size, e.g. 1366x768 (default layout)."),
+                                  QStringLiteral("WxH"));
+    const QCommandLineOption timeout(QStringLiteral("timeout"),
+                                     QStringLiteral("Seconds to wait before giving up (600)."),
+                                     QStringLiteral("S"));
+    cli.addOptions({open, shot, quit, view, mode, compare, overlay, plane, tile, sweeps, size,
+                    timeout});
+    cli.process(app);
+
+    relume::ui::MainWindow window;
+    if (cli.isSet(size)) {
+        const QStringList wh = cli.value(size).split(QLatin1Char('x'));
+        const int w = wh.value(0).toInt(), h = wh.value(1).toInt();
+        if (w < 320 || h < 240) {
+            std::fprintf(stderr, "relume: --size wants WxH, e.g. 1366x768\n");
+            return 64;
+        }
+        window.resize(w, h);
+        window.resetLayout();
+    }
+    window.show();
+
+    const bool automated = cli.isSet(open) || cli.isSet(shot) || cli.isSet(quit);
+    if (!automated)
+        return app.exec();
+
+    relume::ui::AutomationOptions o;
+    o.open = cli.value(open);
+    o.screenshot = cli.value(shot);
+    o.quit = cli.isSet(quit);
+    o.view = cli.value(view);
+    o.previewMode = cli.value(mode);
+    o.compare = cli.value(compare);
+    o.overlay = cli.value(overlay);
+    o.plane = cli.isSet(plane) ? cli.value(plane).toInt() : -1;
+    o.tile = cli.isSet(tile) ? cli.value(tile).toInt() : -1;
+    o.waitSweeps = cli.isSet(sweeps);
+    if (cli.isSet(timeout))
+        o.timeoutSeconds = std::max(1, cli.value(timeout).toInt());
+    relume::ui::AutomationRunner runner(&window, o);
+    QObject::connect(&runner, &relume::ui::AutomationRunner::finished, &app,
+                     [&app](int code) { QTimer::singleShot(0, &app, [&app, code] { app.exit(code); }); });
+    QTimer::singleShot(0, &runner, &relume::ui::AutomationRunner::start);
+    return app.exec();
+}

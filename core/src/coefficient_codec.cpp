@@ -1,0 +1,340 @@
+// Relighting coefficients: one source per component (all samples, all blocks), bit allocation,
+// a uniform quantiser per source, one range-coded stream per source so that sources code and
+// decode in parallel. Each stream predicts a value from the same block's values at earlier
+// samples (the coefficients vary smoothly with the light direction) and codes the residual
+// under a context of the local activity; the encoder keeps, per source, the predictor that
+// codes smallest. Layout: CODED_STREAMS.md, "Coefficients".
+#include "relume/coefficient_codec.h"
+
+#include "signed_index_coder.h"
+
+#include "relume/bit_allocation.h"
+#include "relume/parallel.h"
+#include "relume/quantizers.h"
+#include "relume/range_coder.h"
+
+#include <algorithm>
+#include <atomic>
+#include <bit>
+#include <cmath>
+#include <cstdlib>
+#include <new>
+#include <span>
+#include <string>
+
+namespace relume {
+
+namespace {
+
+constexpr int kContexts = 10;
+constexpr uint64_t kMaxValues = uint64_t(1) << 31;
+constexpr int kMaxIndex = 16383; // UniformQuantizer::forRate's cap
+
+enum Predictor : uint8_t {
+    kNone = 0,     // the value itself; context: the same block's value at the previous sample
+    kPrevious = 1, // the same block at the previous sample
+    kPlanar = 2,   // left + up - up-left on the light grid (rows of rowLength samples)
+    kPredictorCount = 3,
+};
+
+int activityClass(int v) {
+    return v == 0 ? 0 : std::min(kContexts - 1, int(std::bit_width(unsigned(v))));
+}
+
+struct Prediction {
+    int value;
+    int context;
+};
+
+// q holds the indices of one source, [sample * blocks + block]; only samples before s are read.
+inline Prediction predict(Predictor p, const int16_t* q, int s, size_t b, size_t blocks, int row,
+                          int maxIndex) {
+    const auto at = [&](int sample) { return int(q[size_t(sample) * blocks + b]); };
+    const int left = s >= 1 ? at(s - 1) : 0;
+    if (p == kNone)
+        return {0, activityClass(std::abs(left))};
+    if (p == kPlanar && s > row) {
+        const int up = at(s - row), upLeft = at(s - row - 1);
+        const int value = std::clamp(left + up - upLeft, -maxIndex, maxIndex);
+        return {value, activityClass((std::abs(left - upLeft) + std::abs(up - upLeft) + 1) / 2)};
+    }
+    const int leftLeft = s >= 2 ? at(s - 2) : left;
+    return {left, activityClass(std::abs(left - leftLeft))};
+}
+
+int residualRange(Predictor p, int maxIndex) {
+    return p == kNone ? maxIndex : 2 * maxIndex;
+}
+
+std::vector<uint8_t> encodeSource(const std::vector<int16_t>& q, int samples, size_t blocks,
+                                  int maxIndex, Predictor p, int row) {
+    SignedIndexCoder coder(residualRange(p, maxIndex), kContexts);
+    RangeEncoder enc;
+    for (int s = 0; s < samples; ++s)
+        for (size_t b = 0; b < blocks; ++b) {
+            const Prediction pr = predict(p, q.data(), s, b, blocks, row, maxIndex);
+            coder.encode(enc, q[size_t(s) * blocks + b] - pr.value, pr.context);
+        }
+    return enc.finish();
+}
+
+bool decodeSource(std::span<const uint8_t> stream, int samples, size_t blocks, int maxIndex,
+                  Predictor p, int row, int16_t* q) {
+    SignedIndexCoder coder(residualRange(p, maxIndex), kContexts);
+    RangeDecoder dec(stream.data(), stream.size());
+    for (int s = 0; s < samples; ++s)
+        for (size_t b = 0; b < blocks; ++b) {
+            const Prediction pr = predict(p, q, s, b, blocks, row, maxIndex);
+            int residual = 0;
+            if (!coder.decode(dec, pr.context, residual))
+                return false;
+            const int v = pr.value + residual;
+            if (v < -maxIndex || v > maxIndex)
+                return false;
+            q[size_t(s) * blocks + b] = int16_t(v);
+        }
+    return !dec.failed();
+}
+
+// The one dequantisation both sides use.
+inline float dequantize(int index, double step) {
+    return float(index * step);
+}
+
+size_t valueIndex(int s, int sources, int j, size_t blocks, size_t b) {
+    return (size_t(s) * size_t(sources) + size_t(j)) * blocks + b;
+}
+
+Status checkSizes(int samples, int sources, int blocks, size_t* total) {
+    if (samples < 0 || sources < 0 || blocks < 0)
+        return Status::error(ErrorCode::InvalidArgument,
+                             "coefficients: negative table size " + std::to_string(samples) +
+                                 " x " + std::to_string(sources) + " x " + std::to_string(blocks));
+    const uint64_t n = uint64_t(samples) * uint64_t(sources) * uint64_t(blocks);
+    if (samples > (1 << 24) || sources > (1 << 16) || blocks > (1 << 24) || n > kMaxValues)
+        return Status::error(ErrorCode::InvalidArgument,
+                             "coefficients: table of " + std::to_string(samples) + " x " +
+                                 std::to_string(sources) + " x " + std::to_string(blocks) +
+                                 " values is too large");
+    *total = size_t(n);
+    return Status::ok();
+}
+
+constexpr size_t kSentHeaderBytes = 2 + 8 + 1 + 4, kUnsentHeaderBytes = 2;
+
+} // namespace
+
+Status encodeCoefficients(const std::vector<float>& coeff, int samples, int sources, int blocks,
+                          double rate, int threads, ByteWriter& out,
+                          std::vector<float>* reconstructed, CoefficientStats* stats,
+                          int rowLength) {
+    size_t total = 0;
+    RELUME_TRY(checkSizes(samples, sources, blocks, &total));
+    if (coeff.size() != total)
+        return Status::error(ErrorCode::InvalidArgument,
+                             "coefficients: table holds " + std::to_string(coeff.size()) +
+                                 " values, expected " + std::to_string(total));
+    if (!std::isfinite(rate) || rate < 0)
+        return Status::error(ErrorCode::InvalidArgument,
+                             "coefficients: rate " + std::to_string(rate) + " is not finite >= 0");
+    for (size_t i = 0; i < total; ++i)
+        if (!std::isfinite(coeff[i]))
+            return Status::error(ErrorCode::InvalidArgument, "coefficients: value " +
+                                                                 std::to_string(i) +
+                                                                 " is NaN or infinite");
+    if (rowLength < 0 || rowLength > (1 << 24))
+        return Status::error(ErrorCode::InvalidArgument, "coefficients: row length " +
+                                                             std::to_string(rowLength) +
+                                                             " out of range");
+    const bool planar = rowLength >= 2 && rowLength < samples;
+    const size_t nb = size_t(blocks);
+
+    // Variance about 0 and maximum magnitude per source.
+    std::vector<double> variance(size_t(sources), 0.0), maxAbs(size_t(sources), 0.0);
+    for (int s = 0; s < samples; ++s)
+        for (int j = 0; j < sources; ++j) {
+            const float* v = coeff.data() + valueIndex(s, sources, j, nb, 0);
+            double sum = 0, mx = maxAbs[size_t(j)];
+            for (size_t b = 0; b < nb; ++b) {
+                sum += double(v[b]) * v[b];
+                mx = std::max(mx, double(std::abs(v[b])));
+            }
+            variance[size_t(j)] += sum;
+            maxAbs[size_t(j)] = mx;
+        }
+    const double perSource = double(samples) * double(blocks);
+    for (double& v : variance)
+        v = perSource > 0 ? v / perSource : 0;
+    const std::vector<double> alphas{kAlphaLaplacian};
+    const std::vector<double> rates = allocateBits(variance, alphas, rate);
+
+    std::vector<UniformQuantizer> quantizers(static_cast<size_t>(sources));
+    std::vector<std::vector<int16_t>> indices(static_cast<size_t>(sources));
+    for (int j = 0; j < sources; ++j) {
+        UniformQuantizer& u = quantizers[size_t(j)];
+        u = UniformQuantizer::forRate(maxAbs[size_t(j)], rates[size_t(j)]);
+        if (u.maxIndex == 0 || samples == 0 || blocks == 0)
+            u = UniformQuantizer{};
+    }
+    parallelFor(sources, threads, [&](int j, int) {
+        const UniformQuantizer& u = quantizers[size_t(j)];
+        if (u.maxIndex == 0)
+            return;
+        std::vector<int16_t>& q = indices[size_t(j)];
+        q.resize(size_t(samples) * nb);
+        for (int s = 0; s < samples; ++s) {
+            const float* v = coeff.data() + valueIndex(s, sources, j, nb, 0);
+            for (size_t b = 0; b < nb; ++b)
+                q[size_t(s) * nb + b] = int16_t(u.quantize(v[b]));
+        }
+    });
+
+    // Every predictor of every source is one job; the smallest stream per source is kept.
+    std::vector<std::vector<uint8_t>> trial(size_t(sources) * kPredictorCount);
+    parallelFor(sources * kPredictorCount, threads, [&](int job, int) {
+        const int j = job / kPredictorCount;
+        const auto p = Predictor(job % kPredictorCount);
+        const int maxIndex = quantizers[size_t(j)].maxIndex;
+        if (maxIndex == 0 || (p == kPlanar && !planar))
+            return;
+        trial[size_t(job)] = encodeSource(indices[size_t(j)], samples, nb, maxIndex, p, rowLength);
+    });
+    std::vector<Predictor> chosen(size_t(sources), kNone);
+    for (int j = 0; j < sources; ++j)
+        for (int p = 1; p < kPredictorCount; ++p) {
+            const auto& candidate = trial[size_t(j) * kPredictorCount + size_t(p)];
+            const auto& best = trial[size_t(j) * kPredictorCount + chosen[size_t(j)]];
+            if (!candidate.empty() && candidate.size() < best.size())
+                chosen[size_t(j)] = Predictor(p);
+        }
+
+    out.u32(uint32_t(rowLength));
+    for (int j = 0; j < sources; ++j) {
+        const UniformQuantizer& u = quantizers[size_t(j)];
+        out.u16(uint16_t(u.maxIndex));
+        if (u.maxIndex == 0)
+            continue;
+        out.f64(u.step);
+        out.u8(chosen[size_t(j)]);
+    }
+    for (int j = 0; j < sources; ++j)
+        if (quantizers[size_t(j)].maxIndex > 0)
+            out.blob(trial[size_t(j) * kPredictorCount + chosen[size_t(j)]]);
+
+    if (reconstructed || stats) {
+        std::vector<float> local;
+        std::vector<float>& recon = reconstructed ? *reconstructed : local;
+        recon.assign(total, 0.0f);
+        double err = 0;
+        for (int s = 0; s < samples; ++s)
+            for (int j = 0; j < sources; ++j) {
+                const UniformQuantizer& u = quantizers[size_t(j)];
+                const size_t base = valueIndex(s, sources, j, nb, 0);
+                for (size_t b = 0; b < nb; ++b) {
+                    const float r =
+                        u.maxIndex == 0
+                            ? 0.0f
+                            : dequantize(indices[size_t(j)][size_t(s) * nb + b], u.step);
+                    recon[base + b] = r;
+                    err += (double(coeff[base + b]) - r) * (double(coeff[base + b]) - r);
+                }
+            }
+        if (stats) {
+            stats->rates.assign(size_t(sources), 0.0);
+            stats->bytes.assign(size_t(sources), kUnsentHeaderBytes);
+            for (int j = 0; j < sources; ++j)
+                if (quantizers[size_t(j)].maxIndex > 0) {
+                    stats->rates[size_t(j)] = rates[size_t(j)];
+                    stats->bytes[size_t(j)] =
+                        kSentHeaderBytes +
+                        trial[size_t(j) * kPredictorCount + chosen[size_t(j)]].size();
+                }
+            stats->mse = total > 0 ? err / double(total) : 0;
+        }
+    }
+    return Status::ok();
+}
+
+Status decodeCoefficients(ByteReader& in, int samples, int sources, int blocks, int threads,
+                          std::vector<float>& coeff) {
+    size_t total = 0;
+    RELUME_TRY(checkSizes(samples, sources, blocks, &total));
+    auto bad = [](const std::string& what) {
+        return Status::error(ErrorCode::FormatError, "coefficients: " + what);
+    };
+    struct Source {
+        int maxIndex = 0;
+        double step = 0;
+        Predictor predictor = kNone;
+        std::span<const uint8_t> stream;
+    };
+    const uint32_t rowLength = in.u32();
+    if (in.failed())
+        return bad("truncated header");
+    std::vector<Source> src(static_cast<size_t>(sources));
+    for (int j = 0; j < sources; ++j) {
+        Source& c = src[size_t(j)];
+        c.maxIndex = in.u16();
+        if (c.maxIndex > 0) {
+            c.step = in.f64();
+            c.predictor = Predictor(in.u8());
+        }
+        const std::string name = "source " + std::to_string(j) + ": ";
+        if (in.failed())
+            return bad(name + "truncated header");
+        if (c.maxIndex > kMaxIndex)
+            return bad(name + "index range " + std::to_string(c.maxIndex) + " exceeds " +
+                       std::to_string(kMaxIndex));
+        if (c.maxIndex > 0 &&
+            !(std::isfinite(c.step) && c.step > 0 && std::isfinite(c.step * c.maxIndex)))
+            return bad(name + "quantiser step is not a positive finite number");
+        if (c.predictor >= kPredictorCount)
+            return bad(name + "unknown predictor " + std::to_string(int(c.predictor)));
+        if (c.predictor == kPlanar && !(rowLength >= 2 && rowLength < uint32_t(samples)))
+            return bad(name + "grid prediction with row length " + std::to_string(rowLength) +
+                       " for " + std::to_string(samples) + " samples");
+    }
+    for (int j = 0; j < sources; ++j)
+        if (src[size_t(j)].maxIndex > 0) {
+            src[size_t(j)].stream = in.blob();
+            if (in.failed())
+                return bad("source " + std::to_string(j) +
+                           ": stream length exceeds the remaining data");
+        }
+
+    const size_t nb = size_t(blocks);
+    std::atomic<int> firstBad{sources};
+    try {
+        coeff.assign(total, 0.0f);
+        parallelFor(sources, threads, [&](int j, int) {
+            const Source& c = src[size_t(j)];
+            if (c.maxIndex == 0 || total == 0)
+                return;
+            std::vector<int16_t> q(size_t(samples) * nb);
+            if (!decodeSource(c.stream, samples, nb, c.maxIndex, c.predictor, int(rowLength),
+                              q.data())) {
+                int expected = firstBad.load();
+                while (j < expected && !firstBad.compare_exchange_weak(expected, j)) {
+                }
+                return;
+            }
+            for (int s = 0; s < samples; ++s) {
+                float* v = coeff.data() + valueIndex(s, sources, j, nb, 0);
+                for (size_t b = 0; b < nb; ++b)
+                    v[b] = dequantize(q[size_t(s) * nb + b], c.step);
+            }
+        });
+    } catch (const std::bad_alloc&) {
+        coeff.clear();
+        return Status::error(ErrorCode::Internal, "coefficients: out of memory decoding " +
+                                                      std::to_string(total) + " values");
+    }
+    if (firstBad.load() < sources) {
+        coeff.assign(total, 0.0f);
+        return bad("source " + std::to_string(firstBad.load()) +
+                   ": stream is corrupt or truncated");
+    }
+    return Status::ok();
+}
+
+} // namespace relume

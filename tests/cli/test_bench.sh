@@ -1,0 +1,90 @@
+#!/usr/bin/env bash
+# relume-cli bench --quick: finishes in time, writes the report, tables and plots, and its figures
+# are sane (PSNR rises with k and with bits; peers are matched by interpolation, never
+# extrapolated). Usage: test_bench.sh CLI WORKDIR
+# RELUME_BENCH_MAX_SECONDS overrides the time limit (120 s, the issue's budget on 2 cores).
+set -u
+CLI=$1
+W=$2
+MAX=${RELUME_BENCH_MAX_SECONDS:-120}
+rm -rf "$W" && mkdir -p "$W"
+pass=0 fail=0
+ok() { pass=$((pass + 1)); }
+bad() { fail=$((fail + 1)); echo "FAIL: $*"; }
+
+# Usage errors first (cheap).
+"$CLI" bench >/dev/null 2>&1; [ $? -eq 2 ] && ok || bad "bench without -o should exit 2"
+out=$("$CLI" bench -o "$W/x" --bogus 2>&1); [ $? -eq 2 ] && grep -q "unknown option --bogus" <<<"$out" && ok ||
+  bad "unknown option not reported: $out"
+out=$("$CLI" bench "$W/missing.lp" -o "$W/x" 2>&1); [ $? -eq 1 ] && grep -q "missing.lp" <<<"$out" && ok ||
+  bad "missing input not reported: $out"
+
+D=$W/quick
+start=$(date +%s)
+"$CLI" bench --quick -o "$D" >"$W/stdout.txt" 2>"$W/stderr.txt"
+rc=$?
+elapsed=$(($(date +%s) - start))
+[ "$rc" -eq 0 ] && ok || { bad "bench --quick exited $rc: $(tail -5 "$W/stderr.txt")"; echo "passed $pass, failed $fail"; exit 1; }
+[ "$elapsed" -le "$MAX" ] && ok || bad "bench --quick took ${elapsed} s (limit ${MAX} s)"
+echo "bench --quick: ${elapsed} s"
+
+# Structure.
+for f in report.md bench.json psnr_vs_k.csv psnr_vs_rb.csv psnr_vs_ra.csv rate_distortion.csv \
+  solvers.csv decode.csv peers.csv matched.csv frame_rate.csv goals.csv; do
+  [ -s "$D/$f" ] && ok || bad "missing $f"
+done
+for f in psnr_vs_k.png psnr_vs_rb.png psnr_vs_ra.png rd_relume.png rd_curves.png \
+  error_vs_time.png relight_error_vs_time.png; do
+  if [ "$(head -c 8 "$D/$f" 2>/dev/null | od -An -tx1 | tr -d ' \n')" = "89504e470d0a1a0a" ] &&
+    [ "$(wc -c <"$D/$f")" -gt 2000 ]; then ok; else bad "$f is not a PNG plot"; fi
+done
+for h in "^# Relume benchmark" "^## 1\. PSNR against k" "^## 2\. Error against R_B" \
+  "^## 3\. Rate-distortion" "^## 4\. Error against run time" "^## 5\. Peers at matched PSNR" \
+  "^## 6\. Relighting frame rate" "^## Performance goals" "OpenGL preview"; do
+  grep -qE "$h" "$D/report.md" && ok || bad "report.md lacks /$h/"
+done
+grep -q '^| goal | measured | limit | measured_over_limit | met | how |' "$D/report.md" && ok ||
+  bad "goal table missing"
+[ -z "$(find "$D" -name tmp)" ] && ok || bad "temporary folder left behind"
+
+# Non-decreasing column COL (1-based) of a CSV, within TOL.
+rises() {
+  awk -F, -v c="$2" -v t="$3" 'NR > 1 { if (NR > 2 && $c + t < prev) { print "row " NR ": " $c " < " prev; bad = 1 } prev = $c }
+    END { exit bad }' "$1"
+}
+rises "$D/psnr_vs_k.csv" 2 1e-9 && ok || bad "mixed PSNR does not rise with k"
+rises "$D/psnr_vs_k.csv" 5 1e-9 && ok || bad "separated PSNR does not rise with k"
+rises "$D/psnr_vs_rb.csv" 5 0.05 && ok || bad "stack PSNR does not rise with R_B"
+rises "$D/psnr_vs_ra.csv" 5 0.05 && ok || bad "stack PSNR does not rise with R_A"
+rises "$D/psnr_vs_rb.csv" 2 0 && ok || bad "eigenimage bytes do not rise with R_B"
+# Whole codec: for each (k, R_A), PSNR rises with R_B; for each (k, R_B), with R_A.
+awk -F, 'NR > 1 { key = $1 "/" $3; if ((key in last) && $7 + 0.05 < last[key]) { print "k/R_A " key; bad = 1 } last[key] = $7 }
+  END { exit bad }' "$D/rate_distortion.csv" && ok || bad "RD PSNR does not rise with R_B"
+# Mixed channels at k = 9 > 25 dB on the sample; the suggested setting within 3 dB of unquantised.
+awk -F, 'NR == 10 { exit !($2 > 25) }' "$D/psnr_vs_k.csv" && ok || bad "k = 9 PSNR not > 25 dB"
+
+# Peers: a found ratio lies between its bracketing points (PSNR and ratio), others carry a note.
+awk -F, 'NR > 1 {
+    if ($3 == "yes") {
+      if (!($7 <= $2 + 1e-9 && $2 <= $10 + 1e-9)) { print $1 ": target " $2 " outside [" $7 ", " $10 "]"; bad = 1 }
+      if (!($11 <= $4 + 1e-6 && $4 <= $8 + 1e-6)) { print $1 ": ratio " $4 " outside [" $11 ", " $8 "]"; bad = 1 }
+      found++
+    } else if ($4 != "" || $13 == "") { print $1 ": unmatched row without a note"; bad = 1 }
+  } END { if (found < 1) { print "no peer matched"; bad = 1 } exit bad }' "$D/matched.csv" && ok ||
+  bad "matched.csv is not an interpolation between bracketing points"
+grep -q '^JPEG,' "$D/matched.csv" && grep -q '^PTM,' "$D/matched.csv" && grep -qE '^(HSH|SH),' "$D/matched.csv" &&
+  ok || bad "matched.csv lacks JPEG, PTM or harmonics"
+if command -v ffmpeg >/dev/null 2>&1 && ffmpeg -hide_banner -encoders 2>/dev/null | grep -q libx264; then
+  grep -q '^H.264,' "$D/peers.csv" && ok || bad "ffmpeg present but no H.264 rows"
+else
+  grep -q "H.264: ffmpeg" "$D/report.md" && ok || bad "ffmpeg missing but the report does not say so"
+fi
+# Encode time per solver is positive and PSNR rises with k for each solver.
+awk -F, 'NR > 1 { if (!($3 > 0)) bad = 1; if (($1 in last) && $5 + 0.05 < last[$1]) bad = 1; last[$1] = $5 }
+  END { exit bad }' "$D/solvers.csv" && ok || bad "solver rows not sane"
+# Relighting error against ground truth measured for 1, 4 and 16 lights.
+[ "$(grep -c '^relight one frame,' "$D/decode.csv")" -ge 3 ] && ok || bad "decode.csv lacks relight rows"
+grep -q '"tables"' "$D/bench.json" && grep -q '"matched"' "$D/bench.json" && ok || bad "bench.json lacks tables"
+
+echo "passed $pass, failed $fail"
+[ "$fail" -eq 0 ]

@@ -1,0 +1,378 @@
+// The benchmark's pieces: the plotter, the matching of peers at equal PSNR, the per-pixel basis
+// peers, and the stage sweeps (which must equal what the encoder writes).
+#include "relume/bench_peers.h"
+#include "relume/bench_plot.h"
+#include "relume/bench_sweeps.h"
+#include "relume/bench_table.h"
+#include "relume/encoder.h"
+#include "relume/metrics.h"
+
+#include "test_util.h"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <filesystem>
+#include <numbers>
+#include <unistd.h>
+
+namespace relume {
+namespace {
+
+// --- plotter ----------------------------------------------------------------------------------
+
+TEST(BenchPlot, NiceTicksCoverTheRangeWithRoundSteps) {
+    const auto t = niceTicks(0.13, 9.7, 6);
+    ASSERT_GE(t.size(), 3u);
+    const double step = t[1] - t[0];
+    EXPECT_NEAR(step, 2.0, 1e-12);
+    EXPECT_GE(t.front(), 0.13);
+    EXPECT_LE(t.back(), 9.7);
+    for (size_t i = 1; i < t.size(); ++i)
+        EXPECT_NEAR(t[i] - t[i - 1], step, 1e-9);
+    EXPECT_EQ(niceTicks(3, 3).size(), 1u);
+    EXPECT_TRUE(niceTicks(NAN, 1).empty());
+    const auto neg = niceTicks(-0.5, 0.5, 4);
+    EXPECT_NE(std::find(neg.begin(), neg.end(), 0.0), neg.end()); // exactly 0, not 1e-17
+}
+
+TEST(BenchPlot, LogTicksAreDecadesAndTickLabelsMatchTheStep) {
+    const auto t = logTicks(3, 4000);
+    EXPECT_NE(std::find(t.begin(), t.end(), 10.0), t.end());
+    EXPECT_NE(std::find(t.begin(), t.end(), 1000.0), t.end());
+    for (double v : t) {
+        EXPECT_GE(v, 3);
+        EXPECT_LE(v, 4000);
+    }
+    EXPECT_TRUE(logTicks(-1, 10).empty());
+    EXPECT_EQ(formatTick(2.5, 0.5), "2.5");
+    EXPECT_EQ(formatTick(30, 10), "30");
+    EXPECT_EQ(formatTick(0.02, 0.01), "0.02");
+}
+
+int countColor(const RawImage& img, uint32_t c) {
+    int n = 0;
+    for (size_t p = 0; p + 2 < img.u8.size(); p += 3)
+        n += img.u8[p] == uint8_t(c >> 16) && img.u8[p + 1] == uint8_t(c >> 8) &&
+             img.u8[p + 2] == uint8_t(c);
+    return n;
+}
+
+TEST(BenchPlot, RendersSeriesInTheirColoursInsideTheFrame) {
+    PlotSpec s;
+    s.title = "t";
+    s.xLabel = "x";
+    s.yLabel = "y";
+    s.width = 400;
+    s.height = 300;
+    PlotSeries a;
+    a.name = "a";
+    a.x = {1, 2, 3};
+    a.y = {10, 20, 15};
+    a.color = 0x123456;
+    PlotSeries b;
+    b.name = "b";
+    b.x = {1, 2, NAN};
+    b.y = {5, 5, 5};
+    b.color = 0xab0000;
+    s.series = {a, b};
+    const RawImage img = renderPlot(s);
+    ASSERT_EQ(img.info.width, 400);
+    ASSERT_EQ(img.info.height, 300);
+    ASSERT_EQ(img.u8.size(), size_t(400 * 300 * 3));
+    EXPECT_GT(countColor(img, 0x123456), 50);
+    EXPECT_GT(countColor(img, 0xab0000), 20);
+    EXPECT_GT(countColor(img, 0x000000), 200); // frame, ticks and text
+    EXPECT_GT(countColor(img, 0xffffff), 400 * 300 / 2);
+
+    // An empty plot (or only non-finite data, or log axes with non-positive data) still renders.
+    PlotSpec e;
+    e.logX = e.logY = true;
+    PlotSeries z;
+    z.x = {0, -1};
+    z.y = {NAN, 2};
+    e.series = {z};
+    const RawImage empty = renderPlot(e);
+    EXPECT_EQ(empty.u8.size(), size_t(e.width) * e.height * 3);
+}
+
+TEST(BenchPlot, TextUsesTheBuiltInFont) {
+    RawImage img;
+    img.info = {60, 20, 3, SampleFormat::UInt8};
+    img.u8.assign(60 * 20 * 3, 255);
+    drawText(img, 0, 0, "A1", 0x000000);
+    const int dark = countColor(img, 0);
+    EXPECT_GT(dark, 10);
+    EXPECT_LT(dark, 2 * 6 * 13);
+    EXPECT_EQ(textWidth("abc"), 18);
+}
+
+// --- matching at equal PSNR -----------------------------------------------------------------
+
+PeerPoint pt(double psnr, double ratio, const std::string& s = "") {
+    PeerPoint p;
+    p.peer = "x";
+    p.setting = s;
+    p.psnr = psnr;
+    p.ratio = ratio;
+    p.bytes = 1;
+    return p;
+}
+
+TEST(BenchMatch, ParetoFrontDropsDominatedPoints) {
+    const auto f = paretoFront(
+        {pt(30, 10, "a"), pt(32, 12, "b"), pt(35, 5, "c"), pt(31, 4, "d"), pt(NAN, 100, "nan")});
+    ASSERT_EQ(f.size(), 2u);
+    EXPECT_EQ(f[0].setting, "b");
+    EXPECT_EQ(f[1].setting, "c");
+}
+
+TEST(BenchMatch, InterpolatesLogRatioBetweenTheBracketingPoints) {
+    const std::vector<PeerPoint> pts = {pt(30, 100, "lo"), pt(40, 10, "hi"), pt(20, 1000, "x")};
+    const MatchedRatio m = ratioAtPsnr(pts, 35);
+    ASSERT_TRUE(m.found);
+    EXPECT_NEAR(m.ratio, std::sqrt(1000.0), 1e-9); // geometric midpoint of 100 and 10
+    EXPECT_EQ(m.below.setting, "lo");
+    EXPECT_EQ(m.above.setting, "hi");
+    EXPECT_LE(m.below.psnr, 35);
+    EXPECT_GE(m.above.psnr, 35);
+    const MatchedRatio exact = ratioAtPsnr(pts, 40);
+    ASSERT_TRUE(exact.found);
+    EXPECT_DOUBLE_EQ(exact.ratio, 10);
+}
+
+TEST(BenchMatch, NeverExtrapolates) {
+    const std::vector<PeerPoint> pts = {pt(30, 100), pt(40, 10)};
+    const MatchedRatio high = ratioAtPsnr(pts, 41);
+    EXPECT_FALSE(high.found);
+    EXPECT_NE(high.note.find("not reached"), std::string::npos);
+    const MatchedRatio low = ratioAtPsnr(pts, 29);
+    EXPECT_FALSE(low.found);
+    EXPECT_NE(low.note.find("above"), std::string::npos);
+    EXPECT_FALSE(ratioAtPsnr({}, 30).found);
+}
+
+// --- basis peers ------------------------------------------------------------------------------
+
+TEST(BenchBasis, HarmonicsAreOrthonormalOnTheirDomain) {
+    // Midpoint quadrature in (cos theta, phi).
+    for (BasisKind kind : {BasisKind::SphericalHarmonics, BasisKind::HemisphericalHarmonics}) {
+        const int order = 3, T = basisTerms(kind, order);
+        ASSERT_EQ(T, 9);
+        const bool hemi = kind == BasisKind::HemisphericalHarmonics;
+        const int nz = 200, np = 200;
+        const double z0 = hemi ? 0 : -1, dz = (1 - z0) / nz, dp = 2 * std::numbers::pi / np;
+        std::vector<double> gram(static_cast<size_t>(T) * T, 0.0), v(static_cast<size_t>(T));
+        for (int i = 0; i < nz; ++i)
+            for (int j = 0; j < np; ++j) {
+                const double z = z0 + (i + 0.5) * dz, p = (j + 0.5) * dp;
+                const double s = std::sqrt(1 - z * z);
+                evaluateBasis(kind, order, {s * std::cos(p), s * std::sin(p), z}, v.data());
+                for (int a = 0; a < T; ++a)
+                    for (int b = 0; b < T; ++b)
+                        gram[size_t(a) * T + b] += v[size_t(a)] * v[size_t(b)] * dz * dp;
+            }
+        for (int a = 0; a < T; ++a)
+            for (int b = 0; b < T; ++b)
+                EXPECT_NEAR(gram[size_t(a) * T + b], a == b ? 1.0 : 0.0, 2e-3)
+                    << basisName(kind) << " " << a << "," << b;
+    }
+}
+
+TEST(BenchBasis, PtmIsBiquadraticInTheProjectedDirection) {
+    double v[6];
+    evaluateBasis(BasisKind::Ptm, 2, Eigen::Vector3d(0.6, 0, 0.8), v);
+    EXPECT_NEAR(v[0], 0.36, 1e-12);
+    EXPECT_NEAR(v[1], 0, 1e-12);
+    EXPECT_NEAR(v[3], 0.6, 1e-12);
+    EXPECT_NEAR(v[5], 1, 1e-12);
+    EXPECT_EQ(basisTerms(BasisKind::Ptm, 7), 6);
+}
+
+TEST(BenchBasis, FitRecoversAStackThatIsExactlyBiquadratic) {
+    // Linear-transfer 8-bit stack whose pixels are biquadratic in (lx, ly): PTM fits it.
+    DataSet d = test::syntheticU8(
+        16, 16, 24,
+        [](int i, int x, int y, int c) {
+            const double t = 0.2 + 1.2 * (i + 0.5) / 24, p = 2.4 * i;
+            const double lx = std::sin(t) * std::cos(p), ly = std::sin(t) * std::sin(p);
+            return int(
+                std::lround(100 + 40 * lx + 30 * ly * (x / 16.0) + 20 * lx * lx + 10 * c + y));
+        },
+        Transfer::Linear);
+    auto fit = fitBasis(d, BasisKind::Ptm, 2);
+    ASSERT_TRUE(fit) << fit.status().message();
+    auto exact = codeBasisFit(d, *fit, -1);
+    ASSERT_TRUE(exact);
+    EXPECT_GT(exact->psnr, 45); // only the 8-bit rounding of the input remains
+    auto coarse = codeBasisFit(d, *fit, 2);
+    auto fine = codeBasisFit(d, *fit, 8);
+    ASSERT_TRUE(coarse && fine);
+    EXPECT_LT(coarse->bytes, fine->bytes);
+    EXPECT_LT(coarse->psnr, fine->psnr);
+    EXPECT_NEAR(fine->ratio, 16.0 * 16 * 3 * 24 / double(fine->bytes), 1e-9);
+}
+
+// --- sweeps -----------------------------------------------------------------------------------
+
+TEST(BenchSweeps, StagesCodedAloneEqualTheEncoderBundle) {
+    const DataSet d = test::smallSample(32, 4, 5);
+    EncodeSettings s;
+    s.k = 4;
+    s.evaluate = true;
+    auto enc = encodeDataSet(d, s);
+    ASSERT_TRUE(enc) << enc.status().message();
+    auto exact = unquantizedModel(d, s);
+    ASSERT_TRUE(exact) << exact.status().message();
+    auto mean = codeMeanStage(*exact, s.rateMean);
+    auto eigen = codeEigenStage(*exact, s.rateEigen);
+    auto coeff = codeCoefficientStage(*exact, s.rateCoeff);
+    ASSERT_TRUE(mean && eigen && coeff);
+    BundleSettings bs;
+    bs.rateEigen = s.rateEigen;
+    bs.rateCoeff = s.rateCoeff;
+    bs.rateMean = s.rateMean;
+    bs.solver = uint8_t(s.pca.solver);
+    EXPECT_EQ(bundleBytesFor(*exact, bs, *mean, *eigen, *coeff), enc->stats.bundleBytes);
+    const Model coded = withStages(*exact, &*mean, &*eigen, &*coeff);
+    auto err = stackError(d, coded);
+    ASSERT_TRUE(err);
+    EXPECT_NEAR(err->psnr, enc->stats.metrics.psnr, 1e-6);
+    // stackError is evaluateModel's figure.
+    auto ref = evaluateModel(d, enc->model);
+    auto mine = stackError(d, enc->model);
+    ASSERT_TRUE(ref && mine);
+    EXPECT_NEAR(mine->psnr, ref->psnr, 1e-9);
+    EXPECT_NEAR(mine->mse8, ref->mse, 1e-9);
+}
+
+TEST(BenchSweeps, PsnrRisesWithKAndIsExactAtFullRank) {
+    const DataSet d = test::smallSample(32, 3, 4); // 12 images
+    for (ColorMode mode : {ColorMode::Mixed, ColorMode::Separated}) {
+        auto rows = sweepComponents(d, mode, 12, PcaOptions{});
+        ASSERT_TRUE(rows) << rows.status().message();
+        ASSERT_EQ(rows->size(), 12u);
+        for (size_t i = 1; i < rows->size(); ++i) {
+            EXPECT_GE((*rows)[i].psnr, (*rows)[i - 1].psnr - 1e-9) << i;
+            EXPECT_LE((*rows)[i].mseLinear, (*rows)[i - 1].mseLinear * (1 + 1e-9) + 1e-15);
+        }
+        // m components reconstruct every image (up to float rounding of the 8-bit view).
+        EXPECT_GT(rows->back().psnr, 55);
+        EXPECT_LT(rows->back().mseLinear, 1e-9);
+    }
+    // Truncating a k = 6 model to 3 gives the k = 3 sweep point.
+    EncodeSettings s;
+    s.k = 6;
+    auto m6 = unquantizedModel(d, s);
+    ASSERT_TRUE(m6);
+    auto rows = sweepComponents(d, ColorMode::Mixed, 6, PcaOptions{});
+    auto e3 = stackError(d, truncateComponents(*m6, 3));
+    ASSERT_TRUE(rows && e3);
+    EXPECT_NEAR(e3->psnr, (*rows)[2].psnr, 1e-6);
+}
+
+TEST(BenchSweeps, StageErrorFallsWithRate) {
+    const DataSet d = test::smallSample(32, 4, 5);
+    EncodeSettings s;
+    s.k = 4;
+    auto exact = unquantizedModel(d, s);
+    ASSERT_TRUE(exact);
+    auto eig = sweepEigenRate(d, *exact, {0.5, 2, 5});
+    auto coe = sweepCoeffRate(d, *exact, {0.5, 2, 5});
+    ASSERT_TRUE(eig && coe);
+    for (const auto* rows : {&*eig, &*coe})
+        for (size_t i = 1; i < rows->size(); ++i) {
+            EXPECT_LT((*rows)[i].stageMse, (*rows)[i - 1].stageMse);
+            EXPECT_GT((*rows)[i].bytes, (*rows)[i - 1].bytes);
+            EXPECT_GE((*rows)[i].psnr, (*rows)[i - 1].psnr - 0.05);
+        }
+}
+
+TEST(BenchSweeps, LightsAndTruthFromSamples) {
+    const DataSet d = test::smallSample(16, 3, 4);
+    EncodeSettings s;
+    s.k = 2;
+    auto m = unquantizedModel(d, s);
+    ASSERT_TRUE(m);
+    for (bool onGrid : {true, false}) {
+        const auto lights = benchLights(*m, 4, onGrid, 1);
+        ASSERT_EQ(lights.size(), 4u);
+        double sum = 0;
+        for (const Light& l : lights) {
+            sum += l.intensity;
+            EXPECT_NEAR(l.dir.norm(), 1, 1e-9);
+        }
+        EXPECT_NEAR(sum, 1, 1e-12);
+        const ImageF truth = truthFromSamples(d, lights);
+        EXPECT_EQ(truth.empty(), !onGrid); // off-grid lights have no truth in the input
+    }
+    Light one;
+    one.dir = d.directions[5];
+    const ImageF t = truthFromSamples(d, {one});
+    const ImageF img = d.stack.linearImage(5);
+    ASSERT_EQ(t.data.size(), img.data.size());
+    for (size_t v = 0; v < t.data.size(); v += 97)
+        EXPECT_FLOAT_EQ(t.data[v], img.data[v]);
+}
+
+TEST(BenchSweeps, VideoFramesAreThetaMajor) {
+    const DataSet d = test::smallSample(16, 3, 4);
+    const auto order = videoFrameOrder(d);
+    ASSERT_EQ(order.size(), 12u);
+    double prevTheta = -1, prevPhi = -1;
+    for (int f = 0; f < 12; ++f) {
+        double t, p;
+        directionToAngles(d.directions[size_t(order[size_t(f)])], t, p);
+        if (f % 4 == 0) {
+            EXPECT_GT(t, prevTheta);
+        } else {
+            EXPECT_NEAR(t, prevTheta, 1e-9);
+            EXPECT_GT(p, prevPhi);
+        }
+        prevTheta = t;
+        prevPhi = p;
+    }
+}
+
+TEST(BenchPeers, JpegQualityTradesBytesForError) {
+    const DataSet d = test::smallSample(32, 2, 3);
+    const std::string dir =
+        (std::filesystem::temp_directory_path() / ("relume_bench_jpeg_" + std::to_string(getpid())))
+            .string();
+    auto lo = jpegPeer(d, 10, dir);
+    auto hi = jpegPeer(d, 95, dir);
+    std::filesystem::remove_all(dir);
+    ASSERT_TRUE(lo) << lo.status().message();
+    ASSERT_TRUE(hi) << hi.status().message();
+    EXPECT_LT(lo->bytes, hi->bytes);
+    EXPECT_LT(lo->psnr, hi->psnr);
+    EXPECT_GT(hi->psnr, 30);
+}
+
+TEST(BenchTable, CsvQuotesAndMarkdownEscapes) {
+    BenchTable t{"x", {"a", "b"}, {}};
+    t.add({"1,5", "say \"hi\""});
+    t.add({"p|q", fixed(NAN, 2)});
+    EXPECT_EQ(t.csv(), "a,b\n\"1,5\",\"say \"\"hi\"\"\"\np|q,\n");
+    const std::string md = t.markdown();
+    EXPECT_NE(md.find("| a | b |\n|---|---|\n"), std::string::npos);
+    EXPECT_NE(md.find("p\\|q"), std::string::npos);
+    EXPECT_EQ(fixed(1.26, 1), "1.3");
+    EXPECT_EQ(secondsText(12.34), "12.3");
+}
+
+TEST(BenchSweeps, SyntheticModelAndStream) {
+    const Model m = syntheticModel(40, 24, 3, 2, 3, 7);
+    EXPECT_EQ(m.count, 6);
+    EXPECT_EQ(m.layout.paddedWidth, 48);
+    EXPECT_EQ(frameBytes(m), (size_t(3) * 48 * 32 * 3 + 48 * 32 * 3) * sizeof(float));
+    RelightEngine engine(std::make_shared<const Model>(m));
+    const auto rows = timeRelighting(engine, {1, 4}, true, {}, 1);
+    ASSERT_EQ(rows.size(), 2u);
+    EXPECT_GT(rows[0].seconds, 0);
+    EXPECT_EQ(rows[0].psnr, 0); // no truth
+    EXPECT_GT(streamSeconds(1 << 20, 2), 0);
+}
+
+} // namespace
+} // namespace relume

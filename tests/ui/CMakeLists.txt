@@ -1,0 +1,59 @@
+# QtTest suites of the studio. Model and widget suites run on the offscreen platform; the GL
+# suite runs under xvfb-run (Mesa) when it is installed and skips itself when no GL context can
+# be made. QSettings go to a scratch folder so that the suites never touch the user's.
+set(RELUME_UI_TEST_ENV
+    "QT_QPA_PLATFORM=offscreen"
+    "XDG_CONFIG_HOME=${CMAKE_CURRENT_BINARY_DIR}/config"
+    "XDG_RUNTIME_DIR=${CMAKE_CURRENT_BINARY_DIR}/runtime")
+file(MAKE_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR}/runtime)
+
+add_library(relume_ui_test_support STATIC support/test_support.cpp)
+target_include_directories(relume_ui_test_support PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
+target_link_libraries(relume_ui_test_support PUBLIC relume_ui Qt6::Test)
+
+function(relume_ui_suite name)
+  add_executable(${name} ${name}.cpp)
+  target_link_libraries(${name} PRIVATE relume_ui_test_support)
+  target_compile_options(${name} PRIVATE ${RELUME_WARNINGS})
+endfunction()
+
+relume_ui_suite(test_ui_worker)
+relume_ui_suite(test_ui_models)
+relume_ui_suite(test_ui_widgets)
+relume_ui_suite(test_ui_gl)
+
+add_test(NAME ui_worker COMMAND test_ui_worker)
+add_test(NAME ui_models COMMAND test_ui_models)
+add_test(NAME ui_widgets COMMAND test_ui_widgets)
+set_tests_properties(ui_worker ui_models ui_widgets PROPERTIES
+    ENVIRONMENT "${RELUME_UI_TEST_ENV}" TIMEOUT 300)
+
+# relume --open sample --screenshot ... --quit, on the CPU preview.
+add_test(NAME ui_app_screenshot_cpu
+         COMMAND relume --open sample --screenshot ${CMAKE_CURRENT_BINARY_DIR}/shot_cpu.png
+                 --quit --size 1366x768 --timeout 120)
+set_tests_properties(ui_app_screenshot_cpu PROPERTIES
+    ENVIRONMENT "${RELUME_UI_TEST_ENV}" TIMEOUT 180
+    PASS_REGULAR_EXPRESSION "relume: screenshot .*shot_cpu.png \\(1366x768\\)")
+
+find_program(RELUME_XVFB_RUN xvfb-run)
+set(RELUME_GL_ENV
+    "XDG_CONFIG_HOME=${CMAKE_CURRENT_BINARY_DIR}/config"
+    "XDG_RUNTIME_DIR=${CMAKE_CURRENT_BINARY_DIR}/runtime"
+    "LIBGL_ALWAYS_SOFTWARE=1")
+if(RELUME_XVFB_RUN)
+  set(RELUME_GL_WRAP ${RELUME_XVFB_RUN} -a -s "-screen 0 1920x1200x24")
+  add_test(NAME ui_gl COMMAND ${RELUME_GL_WRAP} $<TARGET_FILE:test_ui_gl>)
+  add_test(NAME ui_app_screenshot_gl
+           COMMAND ${RELUME_GL_WRAP} $<TARGET_FILE:relume> --open sample
+                   --screenshot ${CMAKE_CURRENT_BINARY_DIR}/shot_gl.png --quit --size 1366x768
+                   --timeout 120)
+  set_tests_properties(ui_app_screenshot_gl PROPERTIES
+      ENVIRONMENT "${RELUME_GL_ENV}" TIMEOUT 180
+      PASS_REGULAR_EXPRESSION "preview OpenGL")
+else()
+  # Without Xvfb the suite starts on offscreen and skips itself with a message.
+  add_test(NAME ui_gl COMMAND test_ui_gl)
+  list(APPEND RELUME_GL_ENV "QT_QPA_PLATFORM=offscreen")
+endif()
+set_tests_properties(ui_gl PROPERTIES ENVIRONMENT "${RELUME_GL_ENV}" TIMEOUT 300)

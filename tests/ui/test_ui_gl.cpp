@@ -1,0 +1,182 @@
+// The OpenGL preview, read back: a lit pixel where a light shines, the GL result equal to the
+// CPU engine's within a small tolerance (float read-back and the 8-bit frame), moving a light
+// changes the image, the side-by-side view shows the original. Run under xvfb-run (Mesa);
+// skipped with a message when no OpenGL context can be made.
+#include "main_window.h"
+#include "panels/preview/gl_preview.h"
+#include "panels/preview/preview_panel.h"
+#include "render/gl_probe.h"
+#include "render/preview_compose.h"
+#include "session/studio_session.h"
+#include "support/test_support.h"
+
+#include "relume/metrics.h"
+
+#include <QApplication>
+#include <QtTest>
+
+#include <cmath>
+
+using namespace relume::ui;
+
+class GlTest : public QObject {
+    Q_OBJECT
+    std::shared_ptr<const relume::DataSet> data_;
+    SnapshotPtr snap_;
+
+    static relume::Light lightFrom(double x, double y, double z, double intensity = 1.0) {
+        relume::Light l;
+        l.dir = Eigen::Vector3d(x, y, z).normalized();
+        l.intensity = intensity;
+        return l;
+    }
+
+    // A preview exactly the model's size, so that screen pixels are image pixels.
+    std::unique_ptr<GlPreview> makePreview(const std::vector<relume::Light>& lights,
+                                           PreviewMode mode = PreviewMode::Relit,
+                                           QImage original = {}) {
+        auto gl = std::make_unique<GlPreview>();
+        const QSize size(snap_->model->layout.width * (mode == PreviewMode::SideBySide ? 2 : 1) +
+                             (mode == PreviewMode::SideBySide ? kSideBySideGap : 0),
+                         snap_->model->layout.height);
+        gl->setFixedSize(size);
+        PreviewState s;
+        s.snapshot = snap_;
+        s.lights = lights;
+        s.mode = mode;
+        s.original = original;
+        gl->setState(s);
+        gl->show();
+        if (!QTest::qWaitForWindowExposed(gl.get()))
+            return nullptr;
+        return gl;
+    }
+
+private slots:
+    void initTestCase() {
+        test::setTestApplicationNames();
+        const GlProbe& probe = probeOpenGL();
+        if (!probe.ok)
+            QSKIP(qPrintable(QStringLiteral("No OpenGL context can be made here (%1); run under "
+                                            "xvfb-run with Mesa to test the GL preview")
+                                 .arg(probe.reason)));
+        qInfo("OpenGL: %s", qPrintable(probe.renderer));
+        data_ = test::tinyData(64, 48, 5, 8);
+        snap_ = test::encodeSnapshot(*data_, test::quickSettings(6));
+        QVERIFY(snap_);
+    }
+
+    void aLightLightsPixels() {
+        auto gl = makePreview({lightFrom(0.2, 0.3, 0.93)});
+        QVERIFY(gl);
+        QTRY_VERIFY_WITH_TIMEOUT(gl->upToDate(), 10000);
+        QVERIFY2(!gl->failed(), "the GL preview reported a failure");
+        const QImage lit = gl->grabFramebuffer();
+        QCOMPARE(lit.size(), QSize(64, 48) * gl->devicePixelRatio());
+        // The CPU engine's brightest pixel is bright on screen too.
+        const auto cpu = snap_->engine->relight(std::vector{lightFrom(0.2, 0.3, 0.93)}, 1);
+        int bx = 0, by = 0;
+        float best = -1;
+        for (int y = 0; y < cpu.height; ++y)
+            for (int x = 0; x < cpu.width; ++x) {
+                const float v = cpu.at(x, y, 0) + cpu.at(x, y, 1) + cpu.at(x, y, 2);
+                if (v > best) {
+                    best = v;
+                    bx = x;
+                    by = y;
+                }
+            }
+        QVERIFY(qGray(lit.pixel(bx, by)) > 100);
+        // No light at all: black.
+        PreviewState dark;
+        dark.snapshot = snap_;
+        dark.lights = {lightFrom(0.2, 0.3, 0.93, 0.0)};
+        gl->setState(dark);
+        QTRY_VERIFY_WITH_TIMEOUT(gl->upToDate(), 10000);
+        QCOMPARE(qGray(gl->grabFramebuffer().pixel(bx, by)), 0);
+    }
+
+    void glEqualsTheCpuEngine() {
+        const std::vector<relume::Light> lights{lightFrom(0.4, -0.2, 0.9),
+                                                lightFrom(-0.5, 0.1, 0.86, 0.7)};
+        auto gl = makePreview(lights);
+        QVERIFY(gl);
+        QTRY_VERIFY_WITH_TIMEOUT(gl->upToDate(), 10000);
+        const relume::ImageF g = gl->renderLinear();
+        const relume::ImageF c = snap_->engine->relight(lights, 1);
+        QCOMPARE(g.width, c.width);
+        QCOMPARE(g.height, c.height);
+        double worst = 0;
+        for (size_t i = 0; i < c.data.size(); ++i)
+            worst = std::max(worst, double(std::abs(g.data[i] - c.data[i])));
+        QVERIFY2(worst < 1e-4, qPrintable(QStringLiteral("max |GL - CPU| = %1").arg(worst)));
+        // The 8-bit frame on screen matches the CPU composition within one level.
+        ComposeParams p;
+        p.transfer = snap_->model->transfer;
+        const QImage cpu8 = composePreview(c, p);
+        const QImage gl8 = gl->grabFramebuffer();
+        int worst8 = 0;
+        for (int y = 0; y < cpu8.height(); ++y)
+            for (int x = 0; x < cpu8.width(); ++x) {
+                const QRgb a = cpu8.pixel(x, y), b = gl8.pixel(x, y);
+                worst8 = std::max({worst8, std::abs(qRed(a) - qRed(b)),
+                                   std::abs(qGreen(a) - qGreen(b)), std::abs(qBlue(a) - qBlue(b))});
+            }
+        QVERIFY2(worst8 <= 1, qPrintable(QStringLiteral("max 8-bit difference %1").arg(worst8)));
+    }
+
+    void movingALightChangesTheImage() {
+        auto gl = makePreview({lightFrom(0.6, 0.0, 0.8)});
+        QVERIFY(gl);
+        QTRY_VERIFY_WITH_TIMEOUT(gl->upToDate(), 10000);
+        const QImage before = gl->grabFramebuffer();
+        PreviewState s;
+        s.snapshot = snap_;
+        s.lights = {lightFrom(-0.6, 0.0, 0.8)};
+        gl->setState(s);
+        QTRY_VERIFY_WITH_TIMEOUT(gl->upToDate(), 10000);
+        const QImage after = gl->grabFramebuffer();
+        double diff = 0;
+        for (int y = 0; y < before.height(); ++y)
+            for (int x = 0; x < before.width(); ++x)
+                diff += std::abs(qGray(before.pixel(x, y)) - qGray(after.pixel(x, y)));
+        diff /= before.width() * before.height();
+        QVERIFY2(diff > 2.0, qPrintable(QStringLiteral("mean change %1").arg(diff)));
+    }
+
+    void sideBySideShowsTheOriginal() {
+        QImage original(64, 48, QImage::Format_RGB888);
+        original.fill(QColor(200, 40, 90));
+        auto gl = makePreview({lightFrom(0, 0, 1)}, PreviewMode::SideBySide, original);
+        QVERIFY(gl);
+        QTRY_VERIFY_WITH_TIMEOUT(gl->upToDate(), 10000);
+        const QImage img = gl->grabFramebuffer();
+        const QRgb right = img.pixel(64 + kSideBySideGap + 10, 20);
+        QVERIFY2(std::abs(qRed(right) - 200) <= 1 && std::abs(qGreen(right) - 40) <= 1 &&
+                     std::abs(qBlue(right) - 90) <= 1,
+                 qPrintable(QStringLiteral("%1 %2 %3").arg(qRed(right)).arg(qGreen(right)).arg(qBlue(right))));
+    }
+
+    void theStudioUsesOpenGl() {
+        MainWindow w;
+        w.setQuiet(true);
+        w.session()->setSweepsEnabled(false);
+        w.session()->setRequestedSettings(test::quickSettings(3));
+        w.resize(1200, 800);
+        w.show();
+        w.session()->openDataSet(data_, QStringLiteral("tiny"));
+        QTRY_VERIFY_WITH_TIMEOUT(w.ready(), 30000);
+        QVERIFY(w.previewPanel()->usingGl());
+        QVERIFY(w.previewPanel()->notice().isEmpty());
+        QVERIFY(!w.grab().isNull());
+    }
+};
+
+int main(int argc, char** argv) {
+    setDefaultGlFormat();
+    QApplication::setAttribute(Qt::AA_ShareOpenGLContexts);
+    QApplication app(argc, argv);
+    GlTest t;
+    return QTest::qExec(&t, argc, argv);
+}
+#include "test_ui_gl.moc"

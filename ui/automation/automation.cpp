@@ -1,0 +1,136 @@
+#include "automation/automation.h"
+
+#include "export/exporter.h"
+#include "main_window.h"
+#include "panels/eigen/eigen_panel.h"
+#include "panels/preview/preview_panel.h"
+#include "panels/tiles/tile_panel.h"
+#include "session/studio_session.h"
+#include "util/format.h"
+
+#include <QDateTime>
+#include <QTextStream>
+
+#include <cstdio>
+
+namespace relume::ui {
+
+AutomationRunner::AutomationRunner(MainWindow* window, AutomationOptions options, QObject* parent)
+    : QObject(parent), window_(window), options_(std::move(options)) {
+    poll_.setInterval(100);
+    connect(&poll_, &QTimer::timeout, this, &AutomationRunner::poll);
+    connect(window_, &MainWindow::errorOccurred, this, [this](const QString& message) {
+        std::fprintf(stderr, "relume: %s\n", qPrintable(message));
+        if (!window_->session()->isOpen()) { // opening failed: nothing will become ready
+            poll_.stop();
+            if (!options_.screenshot.isEmpty())
+                capture();
+            if (options_.quit)
+                emit finished(1);
+        }
+    });
+}
+
+void AutomationRunner::start() {
+    startedMs_ = QDateTime::currentMSecsSinceEpoch();
+    window_->setQuiet(true);
+    if (!options_.open.isEmpty())
+        window_->openPath(options_.open);
+    poll_.start();
+}
+
+void AutomationRunner::applyViewOptions() {
+    if (!options_.view.isEmpty() && !window_->showView(options_.view))
+        std::fprintf(stderr, "relume: unknown view '%s'\n", qPrintable(options_.view));
+    auto* preview = window_->previewPanel();
+    if (options_.previewMode == QLatin1String("side"))
+        preview->setMode(PreviewMode::SideBySide);
+    else if (options_.previewMode == QLatin1String("diff"))
+        preview->setMode(PreviewMode::Difference);
+    auto* eigen = window_->eigenPanel();
+    if (options_.plane >= 0)
+        eigen->selectPlane(options_.plane);
+    if (options_.compare == QLatin1String("before"))
+        eigen->setCompare(EigenPanel::Compare::Before);
+    else if (options_.compare == QLatin1String("side"))
+        eigen->setCompare(EigenPanel::Compare::SideBySide);
+    else if (options_.compare == QLatin1String("diff"))
+        eigen->setCompare(EigenPanel::Compare::Difference);
+    auto* tiles = window_->tilePanel();
+    if (options_.overlay == QLatin1String("none"))
+        tiles->setOverlay(TilePanel::Overlay::None);
+    else if (options_.overlay == QLatin1String("bytes"))
+        tiles->setOverlay(TilePanel::Overlay::Bytes);
+    if (options_.tile >= 0)
+        tiles->selectTile(options_.tile);
+}
+
+bool AutomationRunner::conditionsMet() const {
+    if (!window_->ready())
+        return false;
+    auto* session = window_->session();
+    if (options_.waitSweeps && !session->sweepsComplete())
+        return false;
+    if (!options_.compare.isEmpty() && options_.compare != QLatin1String("after") &&
+        session->info().hasImages && window_->eigenPanel()->comparePsnr() <= 0)
+        return false;
+    return true;
+}
+
+void AutomationRunner::poll() {
+    const qint64 elapsed = QDateTime::currentMSecsSinceEpoch() - startedMs_;
+    if (elapsed > qint64(options_.timeoutSeconds) * 1000) {
+        poll_.stop();
+        std::fprintf(stderr, "relume: timed out after %d s waiting for the encode and preview\n",
+                     options_.timeoutSeconds);
+        if (!options_.screenshot.isEmpty())
+            capture();
+        if (options_.quit)
+            emit finished(2);
+        return;
+    }
+    if (!window_->ready()) {
+        stableTicks_ = 0;
+        return;
+    }
+    if (!viewApplied_) {
+        viewApplied_ = true;
+        applyViewOptions();
+        stableTicks_ = 0;
+        return;
+    }
+    // Ready for a few ticks in a row: the panels have repainted.
+    if (!conditionsMet()) {
+        stableTicks_ = 0;
+        return;
+    }
+    if (++stableTicks_ < 4)
+        return;
+    poll_.stop();
+    const auto snap = window_->session()->current();
+    std::printf("relume: %s: %s, bundle %s, ratio %s, PSNR %s, preview %s\n",
+                qPrintable(window_->session()->info().title),
+                qPrintable(describeSettings(snap->settings)),
+                qPrintable(formatBytes(snap->stats().bundleBytes)),
+                qPrintable(formatRatio(snap->stats().ratio)),
+                qPrintable(snap->evaluated() ? formatDb(snap->psnr()) : QStringLiteral("n/a")),
+                qPrintable(window_->previewPanel()->usingGl() ? QStringLiteral("OpenGL")
+                                                              : QStringLiteral("CPU")));
+    if (!options_.screenshot.isEmpty())
+        capture();
+    std::fflush(stdout);
+    if (options_.quit)
+        emit finished(0);
+}
+
+void AutomationRunner::capture() {
+    const QImage shot = window_->grab().toImage();
+    const QString err = saveImageAtomic(shot, options_.screenshot);
+    if (err.isEmpty())
+        std::printf("relume: screenshot %s (%dx%d)\n", qPrintable(options_.screenshot),
+                    shot.width(), shot.height());
+    else
+        std::fprintf(stderr, "relume: %s\n", qPrintable(err));
+}
+
+} // namespace relume::ui

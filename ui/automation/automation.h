@@ -1,0 +1,53 @@
+// `relume --open PATH [--screenshot OUT.png] [--quit]`: opens a data set or bundle, waits until
+// the encode and the preview are done (and optionally the plot sweeps or the eigenimage
+// comparison), saves a screenshot of the whole window and quits. Used to look at the app and to
+// test it.
+#pragma once
+
+#include <QObject>
+#include <QSize>
+#include <QString>
+#include <QTimer>
+
+namespace relume::ui {
+
+class MainWindow;
+
+struct AutomationOptions {
+    QString open;          // a path, or "sample"
+    QString screenshot;    // PNG path; empty: none
+    bool quit = false;
+    QString view;          // panel to raise: preview, eigen, tiles, plots, stats, lights, start
+    QString previewMode;   // relit, side, diff
+    QString compare;       // eigen comparison: after, before, side, diff
+    QString overlay;       // tiles overlay: none, error, bytes
+    int plane = -1;        // eigen panel row
+    int tile = -1;         // tiles panel tile
+    bool waitSweeps = false;
+    int timeoutSeconds = 600;
+};
+
+class AutomationRunner : public QObject {
+    Q_OBJECT
+public:
+    AutomationRunner(MainWindow* window, AutomationOptions options, QObject* parent = nullptr);
+    void start();
+    // What the run waits for, now.
+    bool conditionsMet() const;
+
+signals:
+    void finished(int exitCode);
+
+private:
+    void poll();
+    void capture();
+    void applyViewOptions();
+    MainWindow* window_;
+    AutomationOptions options_;
+    QTimer poll_;
+    qint64 startedMs_ = 0;
+    bool viewApplied_ = false;
+    int stableTicks_ = 0;
+};
+
+} // namespace relume::ui

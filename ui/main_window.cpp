@@ -1,0 +1,303 @@
+#include "main_window.h"
+
+#include "models/history_model.h"
+#include "models/lights_model.h"
+#include "models/plane_model.h"
+#include "models/stats_model.h"
+#include "models/sweep_model.h"
+#include "models/tile_model.h"
+#include "panels/eigen/eigen_panel.h"
+#include "panels/lights/lights_panel.h"
+#include "panels/plots/plots_panel.h"
+#include "panels/preview/preview_panel.h"
+#include "panels/settings/settings_panel.h"
+#include "panels/start/start_page.h"
+#include "panels/stats/stats_panel.h"
+#include "panels/tiles/tile_panel.h"
+#include "session/studio_session.h"
+#include "util/app_icon.h"
+#include "util/app_settings.h"
+#include "util/format.h"
+
+#include <QApplication>
+#include <QCloseEvent>
+#include <QDockWidget>
+#include <QLabel>
+#include <QMessageBox>
+#include <QProgressBar>
+#include <QPushButton>
+#include <QScreen>
+#include <QScrollArea>
+#include <QStackedWidget>
+#include <QStatusBar>
+
+namespace relume::ui {
+
+MainWindow::MainWindow(QWidget* parent) : QMainWindow(parent) {
+    setWindowTitle(tr("Relume Studio"));
+    setWindowIcon(appIcon());
+    setAcceptDrops(true);
+    setDockOptions(AnimatedDocks | AllowTabbedDocks | AllowNestedDocks);
+    setObjectName(QStringLiteral("RelumeMainWindow"));
+
+    session_ = new StudioSession(this);
+    statsModel_ = new StatsModel(this);
+    tileModel_ = new TileModel(this);
+    planeModel_ = new PlaneModel(this);
+    lightsModel_ = new LightsModel(this);
+    sweepModel_ = new SweepModel(this);
+    historyModel_ = new HistoryModel(this);
+    relume::Light light;
+    light.dir = Eigen::Vector3d(0.35, 0.3, 0.89).normalized();
+    lightsModel_->setLights({light});
+
+    start_ = new StartPage(this);
+    preview_ = new PreviewPanel(session_, lightsModel_, this);
+    central_ = new QStackedWidget(this);
+    central_->addWidget(start_);
+    central_->addWidget(preview_);
+    setCentralWidget(central_);
+
+    settings_ = new SettingsPanel(this);
+    lightsPanel_ = new LightsPanel(lightsModel_, this);
+    eigen_ = new EigenPanel(session_, planeModel_, this);
+    tiles_ = new TilePanel(tileModel_, this);
+    plots_ = new PlotsPanel(sweepModel_, historyModel_, this);
+    stats_ = new StatsPanel(statsModel_, historyModel_, this);
+    // The settings panel scrolls rather than squeezes its sliders on a small screen.
+    auto* settingsScroll = new QScrollArea(this);
+    settingsScroll->setWidget(settings_);
+    settingsScroll->setWidgetResizable(true);
+    settingsScroll->setFrameShape(QFrame::NoFrame);
+    settingsScroll->setHorizontalScrollBarPolicy(Qt::ScrollBarAlwaysOff);
+    addPanel(QStringLiteral("settings"), tr("Compression"), settingsScroll, Qt::LeftDockWidgetArea);
+    addPanel(QStringLiteral("lights"), tr("Lights"), lightsPanel_, Qt::LeftDockWidgetArea);
+    addPanel(QStringLiteral("eigen"), tr("Eigenimages"), eigen_, Qt::RightDockWidgetArea);
+    addPanel(QStringLiteral("tiles"), tr("Tiles"), tiles_, Qt::RightDockWidgetArea);
+    addPanel(QStringLiteral("plots"), tr("Error plots"), plots_, Qt::RightDockWidgetArea);
+    addPanel(QStringLiteral("stats"), tr("Statistics"), stats_, Qt::RightDockWidgetArea);
+
+    summary_ = new QLabel(this);
+    summary_->setObjectName(QStringLiteral("summaryLabel"));
+    sweepLabel_ = new QLabel(this);
+    progress_ = new QProgressBar(this);
+    progress_->setRange(0, 1000);
+    progress_->setMaximumWidth(220);
+    progress_->setTextVisible(true);
+    progress_->hide();
+    cancel_ = new QPushButton(tr("Cancel"), this);
+    cancel_->setToolTip(tr("Stop the running job (Esc)"));
+    cancel_->hide();
+    statusBar()->addPermanentWidget(sweepLabel_);
+    statusBar()->addPermanentWidget(progress_);
+    statusBar()->addPermanentWidget(cancel_);
+    statusBar()->addPermanentWidget(summary_);
+    connect(cancel_, &QPushButton::clicked, session_, &StudioSession::cancel);
+
+    createActions();
+    defaultLayout();
+    connectSession();
+
+    session_->setSweepsEnabled(AppSettings::sweepsEnabled());
+    const auto saved = AppSettings::encodeSettings();
+    session_->setRequestedSettings(saved);
+    settings_->setSettings(saved);
+    settings_->setEditable(false, tr("Open a data set to encode it."));
+    preview_->setExposure(AppSettings::exposure());
+    plots_->setCurrentSettings(saved);
+    start_->setRecentFiles(AppSettings::recentFiles());
+    updateSummary();
+
+    if (!restoreGeometry(AppSettings::windowGeometry())) {
+        const QRect avail = screen() ? screen()->availableGeometry() : QRect(0, 0, 1366, 768);
+        resize(std::min(avail.width(), std::max(1024, avail.width() * 9 / 10)),
+               std::min(avail.height(), std::max(700, avail.height() * 9 / 10)));
+    }
+    restoreState(AppSettings::windowState());
+}
+
+MainWindow::~MainWindow() = default;
+
+QDockWidget* MainWindow::addPanel(const QString& name, const QString& title, QWidget* panel,
+                                  Qt::DockWidgetArea area) {
+    auto* dock = new QDockWidget(title, this);
+    dock->setObjectName(QStringLiteral("dock_") + name);
+    dock->setWidget(panel);
+    dock->setFeatures(QDockWidget::DockWidgetMovable | QDockWidget::DockWidgetFloatable |
+                      QDockWidget::DockWidgetClosable);
+    addDockWidget(area, dock);
+    docks_.insert(name, dock);
+    return dock;
+}
+
+void MainWindow::defaultLayout() {
+    for (auto* d : docks_)
+        d->setFloating(false);
+    addDockWidget(Qt::LeftDockWidgetArea, docks_[QStringLiteral("settings")]);
+    splitDockWidget(docks_[QStringLiteral("settings")], docks_[QStringLiteral("lights")],
+                    Qt::Vertical);
+    QDockWidget* first = docks_[QStringLiteral("eigen")];
+    addDockWidget(Qt::RightDockWidgetArea, first);
+    for (const char* n : {"tiles", "plots", "stats"})
+        tabifyDockWidget(first, docks_[QString::fromLatin1(n)]);
+    for (auto* d : docks_)
+        d->show();
+    first->raise();
+    const int w = std::max(width(), 1024);
+    resizeDocks({docks_[QStringLiteral("settings")]}, {std::clamp(w / 4, 300, 380)},
+                Qt::Horizontal);
+    resizeDocks({first}, {std::clamp(w * 2 / 5, 380, 900)}, Qt::Horizontal);
+}
+
+bool MainWindow::showView(const QString& name) {
+    if (name == QLatin1String("start")) {
+        central_->setCurrentWidget(start_);
+        return true;
+    }
+    if (name == QLatin1String("preview")) {
+        central_->setCurrentWidget(preview_);
+        return true;
+    }
+    auto it = docks_.find(name);
+    if (it == docks_.end())
+        return false;
+    (*it)->show();
+    (*it)->raise();
+    return true;
+}
+
+void MainWindow::connectSession() {
+    connect(settings_, &SettingsPanel::settingsChanged, this, &MainWindow::onSettingsChanged);
+    connect(stats_, &StatsPanel::applySettings, this, [this](const relume::EncodeSettings& s) {
+        settings_->setSettings(s);
+        onSettingsChanged(s);
+    });
+    connect(lightsPanel_, &LightsPanel::currentLightChanged, preview_,
+            &PreviewPanel::setCurrentLight);
+    connect(preview_, &PreviewPanel::exposureChanged, this, &AppSettings::setExposure);
+    connect(start_, &StartPage::openFileRequested, this, &MainWindow::openDialog);
+    connect(start_, &StartPage::openFolderRequested, this, &MainWindow::openFolderDialog);
+    connect(start_, &StartPage::openSampleRequested, this, &MainWindow::openSample);
+    connect(start_, &StartPage::openPathRequested, this, &MainWindow::openPath);
+
+    connect(session_, &StudioSession::opening, this, [this](const QString& source) {
+        statusBar()->showMessage(tr("Opening %1…").arg(source));
+        statsModel_->clear();
+        sweepModel_->clear();
+        historyModel_->clear();
+        settings_->clearFigures();
+        lastError_.clear();
+        updateSummary();
+    });
+    connect(session_, &StudioSession::opened, this, &MainWindow::onOpened);
+    connect(session_, &StudioSession::encodeStarted, this, [this] { settings_->setEncoding(true); });
+    connect(session_, &StudioSession::encoded, this, &MainWindow::onEncoded);
+    connect(session_, &StudioSession::historyAdded, historyModel_, &HistoryModel::add);
+    connect(session_, &StudioSession::sweepPointReady, sweepModel_, &SweepModel::addPoint);
+    connect(session_, &StudioSession::sweepProgress, this, [this](int done, int total) {
+        plots_->setSweepProgress(done, total);
+        sweepLabel_->setText(done < total ? tr("plots %1/%2").arg(done).arg(total) : QString());
+    });
+    connect(session_, &StudioSession::failed, this, &MainWindow::showError);
+    connect(session_, &StudioSession::progressed, this, [this](const QString& stage, double f) {
+        progress_->setValue(int(f * 1000));
+        progress_->setFormat(QStringLiteral("%1 %p%").arg(stage));
+    });
+    connect(session_, &StudioSession::busyChanged, this, [this](bool busy) {
+        progress_->setVisible(busy);
+        cancel_->setVisible(busy);
+        if (!busy)
+            progress_->setValue(0);
+    });
+}
+
+void MainWindow::onOpened(const DataInfo& info) {
+    setWindowTitle(tr("%1 — Relume Studio").arg(info.title));
+    central_->setCurrentWidget(preview_);
+    lightsPanel_->setSamples(info.directions);
+    settings_->setMaxK(session_->maxK());
+    settings_->setEditable(info.hasImages,
+                           info.hasImages ? QString()
+                                          : tr("A bundle holds no source images: it can be "
+                                               "inspected and relit but not re-encoded."));
+    if (info.hasImages)
+        settings_->setSettings(session_->requestedSettings());
+    if (!info.source.isEmpty() && info.source != QLatin1String("sample")) {
+        AppSettings::addRecentFile(info.source);
+        updateRecentMenu();
+        start_->setRecentFiles(AppSettings::recentFiles());
+    }
+    statusBar()->showMessage(tr("Opened %1: %2 × %3, %4 images (%5)")
+                                 .arg(info.title)
+                                 .arg(info.width)
+                                 .arg(info.height)
+                                 .arg(info.count)
+                                 .arg(formatSeconds(info.loadSeconds)),
+                             8000);
+}
+
+void MainWindow::onEncoded(const SnapshotPtr& snap) {
+    statsModel_->setData(session_->info(), snap);
+    tileModel_->setSnapshot(snap);
+    planeModel_->setSnapshot(snap);
+    settings_->showSnapshot(snap);
+    if (snap->fromBundle) {
+        settings_->setMaxK(snap->settings.k);
+        settings_->setSettings(snap->settings);
+    }
+    updateSummary();
+}
+
+void MainWindow::onSettingsChanged(const relume::EncodeSettings& s) {
+    AppSettings::setEncodeSettings(s);
+    plots_->setCurrentSettings(s);
+    session_->requestEncode(s);
+}
+
+void MainWindow::updateSummary() {
+    const auto snap = session_->current();
+    if (!snap) {
+        summary_->setText(session_->isOpen() ? tr("encoding…") : tr("nothing open"));
+        return;
+    }
+    const auto& st = snap->stats();
+    summary_->setText(tr("<b>%1</b> · <b>%2</b> · PSNR <b>%3</b>")
+                          .arg(formatBytes(st.bundleBytes), formatRatio(st.ratio),
+                               snap->evaluated() ? formatDb(snap->psnr()) : tr("n/a")));
+}
+
+void MainWindow::showError(const QString& what, const QString& message) {
+    lastError_ = QStringLiteral("%1: %2").arg(what, message);
+    statusBar()->showMessage(lastError_, 15000);
+    emit errorOccurred(lastError_);
+    if (quiet_)
+        return;
+    auto* box = new QMessageBox(QMessageBox::Warning, what, message, QMessageBox::Ok, this);
+    box->setAttribute(Qt::WA_DeleteOnClose);
+    box->open(); // not exec(): the event loop (and the worker's results) keep running
+}
+
+bool MainWindow::ready() const {
+    return session_->isOpen() && !session_->loading() && !session_->encodePending() &&
+           session_->current() != nullptr && preview_->upToDate();
+}
+
+void MainWindow::openPath(const QString& path) {
+    if (path == QLatin1String("sample")) {
+        openSample(128, 128, 10, 12);
+        return;
+    }
+    session_->openPath(path);
+}
+
+void MainWindow::openSample(int width, int height, int thetas, int phis) {
+    session_->openSample(width, height, thetas, phis);
+}
+
+void MainWindow::closeEvent(QCloseEvent* e) {
+    AppSettings::setWindow(saveGeometry(), saveState());
+    session_->cancel();
+    e->accept();
+}
+
+} // namespace relume::ui

@@ -1,0 +1,115 @@
+#include "models/stats_model.h"
+
+#include "util/format.h"
+
+#include <QFont>
+
+namespace relume::ui {
+
+StatsModel::StatsModel(QObject* parent) : QAbstractTableModel(parent) {}
+
+void StatsModel::clear() {
+    beginResetModel();
+    rows_.clear();
+    endResetModel();
+}
+
+void StatsModel::setData(const DataInfo& info, const SnapshotPtr& snap) {
+    beginResetModel();
+    rows_.clear();
+    auto section = [&](const QString& name) { rows_.push_back({name, {}, {}, true}); };
+    auto row = [&](const QString& name, const QString& value, const QString& tip = {}) {
+        rows_.push_back({name, value, tip, false});
+    };
+    section(tr("Data set"));
+    row(tr("Source"), info.source);
+    row(tr("Images"), QStringLiteral("%1 x %2, %3 lights").arg(info.width).arg(info.height).arg(
+                          info.count));
+    row(tr("Light grid"), info.isGrid ? QStringLiteral("%1 x %2 (theta x phi)").arg(info.p).arg(
+                                            info.q)
+                                      : tr("scattered"));
+    row(tr("Format"), info.format);
+    row(tr("Input size"), formatBytes(info.inputBytes), tr("m x W x H x 3 at 8 bits"));
+    if (snap && snap->result) {
+        const auto& s = snap->stats();
+        section(snap->fromBundle ? tr("Bundle") : tr("Encode"));
+        row(tr("Settings"), describeSettings(snap->settings));
+        row(tr("Bundle size"), formatBytes(s.bundleBytes));
+        row(tr("Ratio"), formatRatio(s.ratio));
+        row(tr("  header"), formatBytes(s.metaBytes));
+        row(tr("  mean images"), formatBytes(s.meanBytes));
+        row(tr("  eigenimages"), formatBytes(s.eigenBytes));
+        row(tr("  coefficients"), formatBytes(s.coeffBytes));
+        if (s.evaluated) {
+            const auto& m = s.metrics;
+            row(tr("PSNR"), formatDb(m.psnr), tr("over all images, on the 8-bit view"));
+            row(tr("PSNR R / G / B"), QStringLiteral("%1 / %2 / %3")
+                                          .arg(m.psnrChannel[0], 0, 'f', 2)
+                                          .arg(m.psnrChannel[1], 0, 'f', 2)
+                                          .arg(m.psnrChannel[2], 0, 'f', 2));
+            if (!m.psnrPerImage.empty() && m.worstImage >= 0 &&
+                size_t(m.worstImage) < m.psnrPerImage.size())
+                row(tr("Worst image"), QStringLiteral("#%1 (%2)")
+                                           .arg(m.worstImage)
+                                           .arg(formatDb(m.psnrPerImage[size_t(m.worstImage)])));
+            row(tr("Worst tile"),
+                QStringLiteral("#%1 (%2)").arg(m.worstTile).arg(formatDb(m.worstTilePsnr)));
+        } else {
+            row(tr("PSNR"), tr("n/a"), tr("needs the source images"));
+        }
+        if (!snap->fromBundle) {
+            row(tr("PCA MSE"), QString::number(s.pcaMse, 'g', 4), tr("linear units, unquantised"));
+            row(tr("Eigenimage MSE"), QString::number(s.eigenPlaneMse, 'g', 4));
+            row(tr("Mean image MSE"), QString::number(s.meanPlaneMse, 'g', 4));
+            row(tr("Coefficient MSE"), QString::number(s.coeffMse, 'g', 4));
+        }
+        section(tr("Time"));
+        row(snap->fromBundle ? tr("Decode") : tr("Encode"), formatSeconds(snap->encodeSeconds));
+        for (const auto& ph : s.phases)
+            row(QStringLiteral("  ") + QString::fromStdString(ph.name), formatSeconds(ph.seconds));
+        row(tr("Relight (CPU, 1 frame)"), formatSeconds(snap->relightSeconds));
+    }
+    endResetModel();
+}
+
+int StatsModel::rowCount(const QModelIndex& parent) const {
+    return parent.isValid() ? 0 : int(rows_.size());
+}
+
+int StatsModel::columnCount(const QModelIndex& parent) const { return parent.isValid() ? 0 : 2; }
+
+QVariant StatsModel::data(const QModelIndex& index, int role) const {
+    if (!index.isValid() || index.row() >= int(rows_.size()))
+        return {};
+    const Row& r = rows_[size_t(index.row())];
+    switch (role) {
+    case Qt::DisplayRole:
+        return index.column() == 0 ? r.name : r.value;
+    case Qt::ToolTipRole:
+        return r.tip.isEmpty() ? QVariant() : QVariant(r.tip);
+    case Qt::FontRole:
+        if (r.header) {
+            QFont f;
+            f.setBold(true);
+            return f;
+        }
+        return {};
+    default:
+        return {};
+    }
+}
+
+QVariant StatsModel::headerData(int section, Qt::Orientation o, int role) const {
+    if (o != Qt::Horizontal || role != Qt::DisplayRole)
+        return {};
+    return section == 0 ? tr("Quantity") : tr("Value");
+}
+
+QString StatsModel::value(const QString& name) const {
+    for (const auto& r : rows_)
+        if (r.name == name)
+            return r.value;
+    return {};
+}
+
+} // namespace relume::ui

@@ -1,0 +1,332 @@
+#include "panels/preview/gl_preview.h"
+
+#include <QElapsedTimer>
+#include <QFile>
+#include <QOpenGLBuffer>
+#include <QOpenGLContext>
+#include <QOpenGLFramebufferObject>
+#include <QOpenGLShaderProgram>
+#include <QOpenGLVertexArrayObject>
+
+#include <algorithm>
+
+namespace relume::ui {
+
+namespace {
+QString readResource(const QString& path) {
+    QFile f(path);
+    if (!f.open(QIODevice::ReadOnly))
+        return {};
+    return QString::fromUtf8(f.readAll());
+}
+} // namespace
+
+GlPreview::GlPreview(QWidget* parent) : QOpenGLWidget(parent) {
+    setMinimumSize(200, 150);
+    connect(this, &QOpenGLWidget::frameSwapped, this, &GlPreview::frameReady);
+}
+
+GlPreview::~GlPreview() {
+    if (context()) {
+        makeCurrent();
+        cleanupGl();
+        doneCurrent();
+    }
+}
+
+QString GlPreview::rendererName() const {
+    return renderer_.isEmpty() ? QStringLiteral("OpenGL") : QStringLiteral("OpenGL: ") + renderer_;
+}
+
+void GlPreview::fail(const QString& reason) {
+    if (!error_.isEmpty())
+        return;
+    error_ = reason;
+    emit glFailed(reason);
+}
+
+void GlPreview::setState(const PreviewState& s) {
+    const auto model = s.snapshot ? s.snapshot->model : nullptr;
+    if (model != uploadedModel_)
+        modelDirty_ = true;
+    coeffDirty_ = true; // combine() is cheap; the lights usually changed
+    if (s.original.cacheKey() != state_.original.cacheKey())
+        originalDirty_ = true;
+    state_ = s;
+    ++stateSerial_;
+    update();
+}
+
+bool GlPreview::upToDate() const {
+    return error_.isEmpty() && glReady_ && drawnSerial_ == stateSerial_ && !modelDirty_;
+}
+
+void GlPreview::initializeGL() {
+    initializeOpenGLFunctions();
+    connect(context(), &QOpenGLContext::aboutToBeDestroyed, this, [this] {
+        makeCurrent();
+        cleanupGl();
+        doneCurrent();
+    });
+    renderer_ = QString::fromLatin1(reinterpret_cast<const char*>(glGetString(GL_RENDERER)));
+    program_ = std::make_unique<QOpenGLShaderProgram>();
+    const QString vs = readResource(QStringLiteral(":/relume/shaders/relight.vert"));
+    const QString fs = readResource(QStringLiteral(":/relume/shaders/relight.frag"));
+    if (vs.isEmpty() || fs.isEmpty()) {
+        fail(tr("the preview shaders are missing from the resources"));
+        return;
+    }
+    if (!program_->addShaderFromSourceCode(QOpenGLShader::Vertex, vs) ||
+        !program_->addShaderFromSourceCode(QOpenGLShader::Fragment, fs) || !program_->link()) {
+        fail(tr("the preview shaders did not compile: %1").arg(program_->log()));
+        return;
+    }
+    vao_ = std::make_unique<QOpenGLVertexArrayObject>();
+    vao_->create();
+    vao_->bind();
+    vbo_ = std::make_unique<QOpenGLBuffer>(QOpenGLBuffer::VertexBuffer);
+    vbo_->create();
+    vbo_->bind();
+    const float corners[8] = {0, 0, 1, 0, 0, 1, 1, 1};
+    vbo_->allocate(corners, sizeof(corners));
+    glEnableVertexAttribArray(0);
+    glVertexAttribPointer(0, 2, GL_FLOAT, GL_FALSE, 0, nullptr);
+    vao_->release();
+    GLuint tex[4];
+    glGenTextures(4, tex);
+    texEigen_ = tex[0];
+    texCoeff_ = tex[1];
+    texMean_ = tex[2];
+    texOriginal_ = tex[3];
+    for (GLuint t : {texEigen_, texCoeff_}) {
+        glBindTexture(GL_TEXTURE_2D_ARRAY, t);
+        glTexParameteri(GL_TEXTURE_2D_ARRAY, GL_TEXTURE_MIN_FILTER, GL_NEAREST);
+        glTexParameteri(GL_TEXTURE_2D_ARRAY, GL_TEXTURE_MAG_FILTER, GL_NEAREST);
+    }
+    for (GLuint t : {texMean_, texOriginal_}) {
+        glBindTexture(GL_TEXTURE_2D, t);
+        glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_MIN_FILTER, GL_NEAREST);
+        glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_MAG_FILTER, GL_NEAREST);
+    }
+    modelDirty_ = coeffDirty_ = originalDirty_ = true;
+    uploadedModel_.reset();
+    glReady_ = glGetError() == GL_NO_ERROR;
+    if (!glReady_)
+        fail(tr("OpenGL setup failed"));
+}
+
+void GlPreview::cleanupGl() {
+    if (!glReady_)
+        return;
+    const GLuint tex[4] = {texEigen_, texCoeff_, texMean_, texOriginal_};
+    glDeleteTextures(4, tex);
+    texEigen_ = texCoeff_ = texMean_ = texOriginal_ = 0;
+    vbo_.reset();
+    vao_.reset();
+    program_.reset();
+    uploadedModel_.reset();
+    glReady_ = false;
+}
+
+bool GlPreview::uploadModel() {
+    modelDirty_ = false;
+    uploadedModel_ = state_.snapshot ? state_.snapshot->model : nullptr;
+    if (!uploadedModel_)
+        return false;
+    const auto& m = *uploadedModel_;
+    const int pw = m.layout.paddedWidth, ph = m.layout.paddedHeight, comps = m.components();
+    GLint maxSize = 0, maxLayers = 0;
+    glGetIntegerv(GL_MAX_TEXTURE_SIZE, &maxSize);
+    glGetIntegerv(GL_MAX_ARRAY_TEXTURE_LAYERS, &maxLayers);
+    if (pw > maxSize || ph > maxSize || comps > maxLayers) {
+        fail(tr("the model (%1 x %2, %3 components) exceeds this GPU's texture limits (%4, %5 "
+                "layers)")
+                 .arg(pw)
+                 .arg(ph)
+                 .arg(comps)
+                 .arg(maxSize)
+                 .arg(maxLayers));
+        return false;
+    }
+    if (m.eigenRgb.size() < size_t(comps) * pw * ph * 3 || m.meanRgb.size() < size_t(pw) * ph * 3) {
+        fail(tr("the model has no RGB planes"));
+        return false;
+    }
+    glPixelStorei(GL_UNPACK_ALIGNMENT, 4);
+    glBindTexture(GL_TEXTURE_2D_ARRAY, texEigen_);
+    glTexImage3D(GL_TEXTURE_2D_ARRAY, 0, GL_RGB32F, pw, ph, std::max(1, comps), 0, GL_RGB, GL_FLOAT,
+                 comps > 0 ? m.eigenRgb.data() : nullptr);
+    glBindTexture(GL_TEXTURE_2D, texMean_);
+    glTexImage2D(GL_TEXTURE_2D, 0, GL_RGB32F, pw, ph, 0, GL_RGB, GL_FLOAT, m.meanRgb.data());
+    if (glGetError() != GL_NO_ERROR) {
+        fail(tr("uploading the model to the GPU failed (out of memory?)"));
+        return false;
+    }
+    coeffDirty_ = true;
+    return true;
+}
+
+void GlPreview::uploadCoefficients() {
+    coeffDirty_ = false;
+    if (!state_.snapshot || !state_.snapshot->engine)
+        return;
+    const auto& m = *uploadedModel_;
+    const auto comb = state_.snapshot->engine->combine(state_.lights);
+    const int comps = m.components(), blocks = m.layout.count();
+    std::copy_n(comb.meanWeight, 3, meanWeight_);
+    // [(channel * comps + comp) * blocks + block] -> layer comp, texel block, RGB.
+    std::vector<float> tex(size_t(std::max(1, comps)) * blocks * 3, 0.0f);
+    if (comb.coeff.size() >= size_t(3) * comps * blocks)
+        for (int c = 0; c < 3; ++c)
+            for (int j = 0; j < comps; ++j) {
+                const float* src = comb.coeff.data() + (size_t(c) * comps + j) * blocks;
+                float* dst = tex.data() + size_t(j) * blocks * 3 + c;
+                for (int b = 0; b < blocks; ++b)
+                    dst[size_t(b) * 3] = src[b];
+            }
+    glPixelStorei(GL_UNPACK_ALIGNMENT, 4);
+    glBindTexture(GL_TEXTURE_2D_ARRAY, texCoeff_);
+    glTexImage3D(GL_TEXTURE_2D_ARRAY, 0, GL_RGB32F, m.layout.blocksX, m.layout.blocksY,
+                 std::max(1, comps), 0, GL_RGB, GL_FLOAT, tex.data());
+}
+
+void GlPreview::uploadOriginal() {
+    originalDirty_ = false;
+    haveOriginal_ = false;
+    if (state_.original.isNull())
+        return;
+    const QImage img = state_.original.convertToFormat(QImage::Format_RGB888);
+    std::vector<uchar> packed(size_t(img.width()) * img.height() * 3);
+    for (int y = 0; y < img.height(); ++y)
+        std::copy_n(img.constScanLine(y), img.width() * 3, packed.data() + size_t(y) * img.width() * 3);
+    glPixelStorei(GL_UNPACK_ALIGNMENT, 1);
+    glBindTexture(GL_TEXTURE_2D, texOriginal_);
+    glTexImage2D(GL_TEXTURE_2D, 0, GL_RGB8, img.width(), img.height(), 0, GL_RGB, GL_UNSIGNED_BYTE,
+                 packed.data());
+    glPixelStorei(GL_UNPACK_ALIGNMENT, 4);
+    haveOriginal_ = true;
+}
+
+void GlPreview::drawQuad(const QRectF& r, QSize vp, int mode) {
+    // Pixel rect (y down) -> normalised device coordinates (y up).
+    const float x0 = float(2.0 * r.left() / vp.width() - 1.0);
+    const float x1 = float(2.0 * r.right() / vp.width() - 1.0);
+    const float y0 = float(1.0 - 2.0 * r.bottom() / vp.height());
+    const float y1 = float(1.0 - 2.0 * r.top() / vp.height());
+    program_->setUniformValue("uRect", x0, y0, x1, y1);
+    program_->setUniformValue("uMode", mode);
+    glDrawArrays(GL_TRIANGLE_STRIP, 0, 4);
+}
+
+void GlPreview::paintGL() {
+    QElapsedTimer timer;
+    timer.start();
+    glClearColor(0.16f, 0.16f, 0.17f, 1.0f);
+    glClear(GL_COLOR_BUFFER_BIT);
+    if (!glReady_ || !error_.isEmpty())
+        return;
+    if (modelDirty_ && !uploadModel()) {
+        drawnSerial_ = stateSerial_;
+        return;
+    }
+    if (!uploadedModel_) {
+        drawnSerial_ = stateSerial_;
+        return;
+    }
+    if (coeffDirty_)
+        uploadCoefficients();
+    if (originalDirty_)
+        uploadOriginal();
+    const auto& m = *uploadedModel_;
+    const QSize image(m.layout.width, m.layout.height);
+    const qreal dpr = devicePixelRatioF();
+    const QSize vp(int(width() * dpr), int(height() * dpr));
+    const bool needOriginal = state_.mode != PreviewMode::Relit && haveOriginal_;
+    const PreviewMode mode = needOriginal ? state_.mode : PreviewMode::Relit;
+    const auto rects = previewRects(vp, image, mode, haveOriginal_);
+
+    program_->bind();
+    vao_->bind();
+    glActiveTexture(GL_TEXTURE0);
+    glBindTexture(GL_TEXTURE_2D_ARRAY, texEigen_);
+    glActiveTexture(GL_TEXTURE1);
+    glBindTexture(GL_TEXTURE_2D_ARRAY, texCoeff_);
+    glActiveTexture(GL_TEXTURE2);
+    glBindTexture(GL_TEXTURE_2D, texMean_);
+    glActiveTexture(GL_TEXTURE3);
+    glBindTexture(GL_TEXTURE_2D, texOriginal_);
+    program_->setUniformValue("uEigen", 0);
+    program_->setUniformValue("uCoeff", 1);
+    program_->setUniformValue("uMean", 2);
+    program_->setUniformValue("uOriginal", 3);
+    program_->setUniformValue("uMeanWeight", meanWeight_[0], meanWeight_[1], meanWeight_[2]);
+    program_->setUniformValue("uComponents", m.components());
+    program_->setUniformValue("uBlock", m.layout.block);
+    glUniform2i(program_->uniformLocation("uSize"), image.width(), image.height());
+    program_->setUniformValue("uGain", float(std::exp2(state_.exposureEv)));
+    program_->setUniformValue("uSrgb", m.transfer == relume::Transfer::SRGB ? 1 : 0);
+    program_->setUniformValue("uOriginalScale", state_.originalScale.x(), state_.originalScale.y(),
+                              state_.originalScale.z());
+    program_->setUniformValue("uDiffGain", kDifferenceGain);
+    if (!rects.empty()) {
+        drawQuad(rects[0], vp, mode == PreviewMode::Difference ? 2 : 0);
+        if (rects.size() > 1)
+            drawQuad(rects[1], vp, 1);
+    }
+    vao_->release();
+    program_->release();
+    frameSeconds_ = double(timer.nsecsElapsed()) * 1e-9;
+    drawnSerial_ = stateSerial_;
+}
+
+relume::ImageF GlPreview::renderLinear() {
+    relume::ImageF out;
+    if (!isValid() || !glReady_)
+        return out;
+    makeCurrent();
+    if (modelDirty_)
+        uploadModel();
+    if (!uploadedModel_ || !error_.isEmpty()) {
+        doneCurrent();
+        return out;
+    }
+    if (coeffDirty_)
+        uploadCoefficients();
+    const auto& m = *uploadedModel_;
+    const int w = m.layout.width, h = m.layout.height;
+    QOpenGLFramebufferObjectFormat fmt;
+    fmt.setInternalTextureFormat(GL_RGBA32F);
+    QOpenGLFramebufferObject fbo(w, h, fmt);
+    fbo.bind();
+    glViewport(0, 0, w, h);
+    program_->bind();
+    vao_->bind();
+    glActiveTexture(GL_TEXTURE0);
+    glBindTexture(GL_TEXTURE_2D_ARRAY, texEigen_);
+    glActiveTexture(GL_TEXTURE1);
+    glBindTexture(GL_TEXTURE_2D_ARRAY, texCoeff_);
+    glActiveTexture(GL_TEXTURE2);
+    glBindTexture(GL_TEXTURE_2D, texMean_);
+    program_->setUniformValue("uEigen", 0);
+    program_->setUniformValue("uCoeff", 1);
+    program_->setUniformValue("uMean", 2);
+    program_->setUniformValue("uMeanWeight", meanWeight_[0], meanWeight_[1], meanWeight_[2]);
+    program_->setUniformValue("uComponents", m.components());
+    program_->setUniformValue("uBlock", m.layout.block);
+    glUniform2i(program_->uniformLocation("uSize"), w, h);
+    drawQuad(QRectF(0, 0, w, h), QSize(w, h), 3);
+    std::vector<float> rgba(size_t(w) * h * 4);
+    glReadPixels(0, 0, w, h, GL_RGBA, GL_FLOAT, rgba.data());
+    vao_->release();
+    program_->release();
+    fbo.release();
+    doneCurrent();
+    out = relume::ImageF(w, h, 3);
+    for (int y = 0; y < h; ++y) // GL rows start at the bottom
+        for (int x = 0; x < w; ++x)
+            for (int c = 0; c < 3; ++c)
+                out.at(x, y, c) = rgba[(size_t(h - 1 - y) * w + x) * 4 + c];
+    return out;
+}
+
+} // namespace relume::ui

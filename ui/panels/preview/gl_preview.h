@@ -1,0 +1,73 @@
+// The OpenGL relighting preview. The model's eigenimages (linear RGB) live in a texture array,
+// the mean in a texture, the light combination's per-block coefficients in a second texture
+// array; the fragment shader sums them in float. Changing the lights re-uploads only the small
+// coefficient array.
+#pragma once
+
+#include "panels/preview/preview_surface.h"
+
+#include <QOpenGLExtraFunctions>
+#include <QOpenGLWidget>
+
+#include <memory>
+
+class QOpenGLShaderProgram;
+class QOpenGLVertexArrayObject;
+class QOpenGLBuffer;
+
+namespace relume::ui {
+
+class GlPreview : public QOpenGLWidget, protected QOpenGLExtraFunctions, public PreviewSurface {
+    Q_OBJECT
+public:
+    explicit GlPreview(QWidget* parent = nullptr);
+    ~GlPreview() override;
+
+    QWidget* widget() override { return this; }
+    void setState(const PreviewState& state) override;
+    bool upToDate() const override;
+    QString rendererName() const override;
+    double lastFrameSeconds() const override { return frameSeconds_; }
+
+    // Renders the current state's relit image, unclamped linear RGB, at the model's size into a
+    // float framebuffer and reads it back (tests compare it with the CPU engine).
+    relume::ImageF renderLinear();
+    bool failed() const { return !error_.isEmpty(); }
+
+    QSize sizeHint() const override { return {640, 480}; }
+    QSize minimumSizeHint() const override { return {200, 150}; }
+
+signals:
+    void frameReady();
+    // Shaders, textures or limits failed: the panel switches to the CPU preview.
+    void glFailed(const QString& reason);
+
+protected:
+    void initializeGL() override;
+    void paintGL() override;
+
+private:
+    void cleanupGl();
+    bool uploadModel();
+    void uploadCoefficients();
+    void uploadOriginal();
+    void fail(const QString& reason);
+    void drawQuad(const QRectF& rect, QSize viewport, int mode);
+
+    PreviewState state_;
+    std::shared_ptr<const relume::Model> uploadedModel_;
+    bool modelDirty_ = true, coeffDirty_ = true, originalDirty_ = true;
+    float meanWeight_[3] = {0, 0, 0};
+    quint64 stateSerial_ = 0, drawnSerial_ = 0;
+    double frameSeconds_ = 0;
+    QString error_, renderer_;
+
+    bool glReady_ = false;
+    std::unique_ptr<QOpenGLShaderProgram> program_;
+    std::unique_ptr<QOpenGLVertexArrayObject> vao_;
+    std::unique_ptr<QOpenGLBuffer> vbo_;
+    GLuint texEigen_ = 0, texCoeff_ = 0, texMean_ = 0, texOriginal_ = 0;
+    bool haveOriginal_ = false;
+};
+
+} // namespace relume::ui

@@ -1,0 +1,294 @@
+#include "panels/tiles/tile_panel.h"
+
+#include "models/tile_model.h"
+#include "util/color_maps.h"
+#include "util/format.h"
+#include "widgets/adaptive_splitter.h"
+#include "widgets/image_view.h"
+#include "widgets/plot_widget.h"
+
+#include "relume/light_grid.h"
+
+#include <QComboBox>
+#include <QHBoxLayout>
+#include <QHeaderView>
+#include <QItemSelectionModel>
+#include <QLabel>
+#include <QPainter>
+#include <QSortFilterProxyModel>
+#include <QSplitter>
+#include <QTableView>
+#include <QVBoxLayout>
+
+#include <algorithm>
+#include <cmath>
+#include <numbers>
+
+namespace relume::ui {
+
+TilePanel::TilePanel(TileModel* tiles, QWidget* parent) : QWidget(parent), tiles_(tiles) {
+    view_ = new ImageView(this);
+    view_->setPlaceholder(tr("Open a data set, then click a tile"));
+    overlay_ = new QComboBox(this);
+    overlay_->addItem(tr("No overlay"), int(Overlay::None));
+    overlay_->addItem(tr("Error per tile (PSNR)"), int(Overlay::Error));
+    overlay_->addItem(tr("Bytes per tile"), int(Overlay::Bytes));
+    overlay_->setCurrentIndex(1);
+    legend_ = new QLabel(this);
+    legend_->setFixedHeight(12);
+    legend_->setScaledContents(true);
+    legend_->setPixmap(QPixmap::fromImage(legendImage(false, 256, 1)));
+    legendText_ = new QLabel(this);
+    detail_ = new QLabel(this);
+    detail_->setWordWrap(true);
+    detail_->setTextInteractionFlags(Qt::TextSelectableByMouse);
+    detail_->setAlignment(Qt::AlignTop | Qt::AlignLeft);
+    spectrum_ = new PlotWidget(this);
+    spectrum_->setTitle(tr("Singular values"));
+    spectrum_->setAxisLabels(tr("order"), tr("singular value"));
+    spectrum_->setLogY(true);
+    spectrum_->setEmptyText(tr("Click a tile"));
+    curves_ = new PlotWidget(this);
+    curves_->setTitle(tr("Coefficients over the light grid"));
+    curves_->setAxisLabels(tr("light sample (θ-major, φ-minor)"), tr("coefficient"));
+    curves_->setEmptyText(tr("Click a tile"));
+    proxy_ = new QSortFilterProxyModel(this);
+    proxy_->setSourceModel(tiles_);
+    proxy_->setSortRole(TileModel::SortRole);
+    table_ = new QTableView(this);
+    table_->setModel(proxy_);
+    table_->setSortingEnabled(true);
+    table_->setSelectionBehavior(QAbstractItemView::SelectRows);
+    table_->setSelectionMode(QAbstractItemView::SingleSelection);
+    table_->verticalHeader()->hide();
+    table_->verticalHeader()->setDefaultSectionSize(table_->fontMetrics().height() + 4);
+    table_->horizontalHeader()->setSectionResizeMode(QHeaderView::ResizeToContents);
+    table_->sortByColumn(TileModel::Psnr, Qt::AscendingOrder);
+
+    auto* left = new QWidget(this);
+    auto* ll = new QVBoxLayout(left);
+    ll->setContentsMargins(0, 0, 0, 0);
+    ll->addWidget(overlay_);
+    ll->addWidget(view_, 1);
+    ll->addWidget(legend_);
+    ll->addWidget(legendText_);
+    // Details: the text over the table on one side, the two plots on the other.
+    auto* textAndTable = new QWidget(this);
+    auto* tl = new QVBoxLayout(textAndTable);
+    tl->setContentsMargins(0, 0, 0, 0);
+    tl->addWidget(detail_);
+    tl->addWidget(table_, 1);
+    auto* plotsBox = new QSplitter(Qt::Vertical, this);
+    plotsBox->addWidget(spectrum_);
+    plotsBox->addWidget(curves_);
+    auto* info = new QSplitter(Qt::Vertical, this);
+    info->addWidget(plotsBox);
+    info->addWidget(textAndTable);
+    auto* split = new AdaptiveSplitter(this);
+    split->addWidget(left);
+    split->addWidget(info);
+    split->setInner(info);
+    split->setStretchFactor(0, 3);
+    split->setStretchFactor(1, 2);
+    auto* top = new QVBoxLayout(this);
+    top->setContentsMargins(4, 4, 4, 4);
+    top->addWidget(split);
+
+    connect(overlay_, &QComboBox::currentIndexChanged, this, [this] { updateOverlay(); });
+    connect(view_, &ImageView::clicked, this, [this](QPoint p) {
+        if (!snap_)
+            return;
+        selectTile(snap_->model->layout.blockOf(p.x(), p.y()));
+    });
+    connect(table_->selectionModel(), &QItemSelectionModel::currentRowChanged, this,
+            [this](const QModelIndex& cur) {
+                if (!cur.isValid())
+                    return;
+                const int t = proxy_->mapToSource(cur).row();
+                if (t != tile_)
+                    selectTile(t);
+            });
+    connect(tiles_, &QAbstractItemModel::modelReset, this, &TilePanel::onSnapshot);
+}
+
+void TilePanel::onSnapshot() {
+    snap_ = tiles_->snapshot();
+    base_ = baseImage();
+    view_->setImage(base_);
+    view_->setGrid(snap_ ? snap_->model->layout.block : 0);
+    if (snap_ && (tile_ < 0 || tile_ >= tiles_->tileCount())) {
+        const auto& st = snap_->stats();
+        tile_ = st.evaluated ? std::clamp(st.metrics.worstTile, 0, tiles_->tileCount() - 1) : 0;
+    }
+    if (!snap_)
+        tile_ = -1;
+    updateOverlay();
+    selectTile(tile_);
+}
+
+QImage TilePanel::baseImage() const {
+    if (!snap_)
+        return {};
+    const auto& m = *snap_->model;
+    if (m.meanRgb.size() < m.planeSize() * 3)
+        return {};
+    return rgbImage(m.meanRgb.data(), m.layout.paddedWidth, m.layout.width, m.layout.height,
+                    m.transfer);
+}
+
+std::vector<double> TilePanel::overlayValues(Overlay o) const {
+    std::vector<double> v;
+    const int n = tiles_->tileCount();
+    if (o == Overlay::None || n == 0)
+        return v;
+    v.resize(size_t(n));
+    for (int t = 0; t < n; ++t)
+        v[size_t(t)] = o == Overlay::Error ? tiles_->tilePsnr(t) : tiles_->tileBytes(t);
+    return v;
+}
+
+QImage TilePanel::heatMapImage(Overlay o) const {
+    const auto v = overlayValues(o);
+    if (v.empty() || !snap_)
+        return {};
+    const auto& L = snap_->model->layout;
+    const auto [lo, hi] = std::minmax_element(v.begin(), v.end());
+    const double range = std::max(*hi - *lo, 1e-12);
+    QImage img(L.blocksX, L.blocksY, QImage::Format_ARGB32);
+    for (int t = 0; t < int(v.size()); ++t) {
+        // Error: the worst (lowest PSNR) tile is the hottest.
+        double u = (v[size_t(t)] - *lo) / range;
+        if (o == Overlay::Error)
+            u = 1.0 - u;
+        img.setPixel(t % L.blocksX, t / L.blocksX, heatColor(float(u)));
+    }
+    return img;
+}
+
+void TilePanel::setOverlay(Overlay o) { overlay_->setCurrentIndex(overlay_->findData(int(o))); }
+TilePanel::Overlay TilePanel::overlay() const { return Overlay(overlay_->currentData().toInt()); }
+
+void TilePanel::updateOverlay() {
+    const Overlay o = overlay();
+    const auto v = overlayValues(o);
+    const bool noError = o == Overlay::Error && snap_ && !snap_->evaluated();
+    if (v.empty() || noError) {
+        view_->setOverlay({});
+        legend_->setVisible(false);
+        legendText_->setText(noError ? tr("No per-tile error: a bundle has no source images")
+                                     : QString());
+        return;
+    }
+    const auto& L = snap_->model->layout;
+    view_->setOverlay(heatMapImage(o), 0.55,
+                      QSize(L.blocksX * L.block, L.blocksY * L.block));
+    const auto [lo, hi] = std::minmax_element(v.begin(), v.end());
+    legend_->setVisible(true);
+    legendText_->setText(o == Overlay::Error
+                             ? tr("dark: best %1   ·   bright: worst %2").arg(formatDb(*hi), formatDb(*lo))
+                             : tr("dark: %1 bytes   ·   bright: %2 bytes")
+                                   .arg(*lo, 0, 'f', 0)
+                                   .arg(*hi, 0, 'f', 0));
+}
+
+void TilePanel::selectTile(int tile) {
+    if (!snap_ || tile < 0 || tile >= tiles_->tileCount()) {
+        tile_ = -1;
+        view_->setHighlight({});
+        updateDetail();
+        return;
+    }
+    tile_ = tile;
+    const auto& L = snap_->model->layout;
+    view_->setHighlight(QRect((tile % L.blocksX) * L.block, (tile / L.blocksX) * L.block, L.block,
+                              L.block));
+    const QModelIndex src = tiles_->index(tile, 0);
+    const QModelIndex idx = proxy_->mapFromSource(src);
+    if (idx.isValid() && table_->currentIndex().row() != idx.row()) {
+        table_->selectRow(idx.row());
+        table_->scrollTo(idx);
+    }
+    updateDetail();
+    emit tileSelected(tile);
+}
+
+QString TilePanel::detailText() const { return detail_->text(); }
+
+void TilePanel::updateDetail() {
+    if (!snap_ || tile_ < 0) {
+        detail_->setText(tr("No tile selected."));
+        spectrum_->setSeries({});
+        curves_->setSeries({});
+        return;
+    }
+    const auto& m = *snap_->model;
+    const auto& L = m.layout;
+    const auto& tiles = snap_->stats().tiles;
+    const TileStats* ts = size_t(tile_) < tiles.size() ? &tiles[size_t(tile_)] : nullptr;
+    const int k = tiles_->tileK(tile_);
+    detail_->setText(
+        tr("<b>Tile %1</b> at (%2, %3), %4×%4 px<br>k = %5 · %6 bytes · PSNR %7 · energy kept %8")
+            .arg(tile_)
+            .arg((tile_ % L.blocksX) * L.block)
+            .arg((tile_ / L.blocksX) * L.block)
+            .arg(L.block)
+            .arg(k)
+            .arg(ts ? QString::number(ts->bytes, 'f', 0) : QStringLiteral("-"))
+            .arg(formatDb(tiles_->tilePsnr(tile_)))
+            .arg(ts ? QStringLiteral("%1 %").arg(tiles_->captured(tile_) * 100.0, 0, 'f', 3)
+                    : QStringLiteral("-")));
+    // Spectrum: kept orders in colour, the rest in grey.
+    std::vector<PlotSeries> spec;
+    if (ts && !ts->singular.empty()) {
+        PlotSeries kept{tr("kept"), QColor(220, 110, 30), {}, true, true, false, false};
+        PlotSeries rest{tr("discarded"), QColor(150, 150, 150), {}, true, true, false, true};
+        for (size_t i = 0; i < ts->singular.size(); ++i) {
+            const double s = std::max(double(ts->singular[i]), 1e-12);
+            PlotPoint pt{double(i + 1), s, tr("order %1: s = %2").arg(i + 1).arg(s, 0, 'g', 4)};
+            (int(i) < snap_->settings.k ? kept : rest).points.push_back(pt);
+        }
+        if (!rest.points.empty() && !kept.points.empty())
+            rest.points.insert(rest.points.begin(), kept.points.back());
+        spec.push_back(std::move(kept));
+        if (rest.points.size() > 1)
+            spec.push_back(std::move(rest));
+    }
+    spectrum_->setSeries(std::move(spec));
+    spectrum_->setMarkers({{double(snap_->settings.k) + 0.5, tr("k = %1").arg(snap_->settings.k)}});
+    // Coefficient curves of the first components, samples in grid order.
+    std::vector<int> order;
+    if (m.grid.isGrid && m.grid.sampleAt.size() == size_t(m.count))
+        order = m.grid.sampleAt;
+    else
+        for (int i = 0; i < m.count; ++i)
+            order.push_back(i);
+    const QColor palette[6] = {QColor(31, 119, 180), QColor(255, 127, 14), QColor(44, 160, 44),
+                               QColor(214, 39, 40),  QColor(148, 103, 189), QColor(140, 86, 75)};
+    std::vector<PlotSeries> curves;
+    const int shown = std::min(6, m.components());
+    constexpr double deg = 180.0 / std::numbers::pi;
+    if (m.coeff.size() >= size_t(m.count) * m.components() * L.count())
+        for (int j = 0; j < shown; ++j) {
+            PlotSeries s;
+            s.name = tr("a%1").arg(j + 1);
+            s.color = palette[j];
+            s.markers = order.size() <= 60;
+            for (size_t pos = 0; pos < order.size(); ++pos) {
+                const int i = order[pos];
+                double t = 0, ph = 0;
+                relume::directionToAngles(m.directions[size_t(i)], t, ph);
+                const double a = m.coefficient(i, j, tile_);
+                s.points.push_back({double(pos), a,
+                                    tr("sample #%1 (θ %2°, φ %3°)\na%4 = %5")
+                                        .arg(i)
+                                        .arg(t * deg, 0, 'f', 1)
+                                        .arg(ph * deg, 0, 'f', 1)
+                                        .arg(j + 1)
+                                        .arg(a, 0, 'g', 4)});
+            }
+            curves.push_back(std::move(s));
+        }
+    curves_->setSeries(std::move(curves));
+}
+
+} // namespace relume::ui

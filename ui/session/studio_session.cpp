@@ -1,0 +1,431 @@
+#include "session/studio_session.h"
+
+#include "session/eigen_reference.h"
+#include "session/snapshot_builder.h"
+#include "session/sweep_planner.h"
+
+#include "relume/bundle_format.h"
+#include "relume/dataset.h"
+#include "relume/file_util.h"
+#include "relume/sample_scene.h"
+
+#include <QElapsedTimer>
+#include <QFile>
+#include <QPointer>
+
+#include <algorithm>
+#include <cstring>
+
+namespace relume::ui {
+
+// Only tasks (the worker thread) read or write this.
+struct StudioSession::WorkerState {
+    std::shared_ptr<const relume::DataSet> data;
+};
+
+namespace {
+const QString kTagOpen = QStringLiteral("open");
+const QString kTagEncode = QStringLiteral("encode");
+const QString kTagRelight = QStringLiteral("relight");
+const QString kTagOriginal = QStringLiteral("original");
+const QString kTagReference = QStringLiteral("reference");
+const QString kTagSweep = QStringLiteral("sweep");
+
+bool isForeground(const QString& tag) { return tag != kTagSweep && tag != kTagRelight; }
+
+double secondsSince(const QElapsedTimer& t) { return double(t.nsecsElapsed()) * 1e-9; }
+
+bool looksLikeBundle(const QString& path) {
+    QFile f(path);
+    if (!f.open(QIODevice::ReadOnly))
+        return path.endsWith(QLatin1String(".relume"));
+    const QByteArray head = f.read(8);
+    return head.size() == 8 && std::memcmp(head.constData(), relume::bundle::kMagic, 8) == 0;
+}
+} // namespace
+
+StudioSession::StudioSession(QObject* parent)
+    : QObject(parent), state_(std::make_shared<WorkerState>()),
+      runner_(std::make_unique<TaskRunner>()) {
+    qRegisterMetaType<SnapshotPtr>();
+    qRegisterMetaType<EigenReferencePtr>();
+    qRegisterMetaType<DataInfo>();
+    qRegisterMetaType<SweepPoint>();
+    qRegisterMetaType<HistoryEntry>();
+    connect(runner_.get(), &TaskRunner::progressed, this,
+            [this](const QString& tag, const QString& stage, double f) {
+                if (isForeground(tag))
+                    emit progressed(stage, f);
+            });
+    connect(runner_.get(), &TaskRunner::started, this, [this](const QString& tag) {
+        if (isForeground(tag))
+            ++foregroundRunning_;
+        updateBusy();
+    });
+    connect(runner_.get(), &TaskRunner::finished, this, &StudioSession::onTaskFinished);
+    connect(runner_.get(), &TaskRunner::idle, this, &StudioSession::scheduleSweep);
+}
+
+StudioSession::~StudioSession() {
+    runner_.reset(); // joins the worker before anything it could deliver to goes away
+}
+
+template <class F> void StudioSession::w_deliver(int generation, F&& fn) {
+    QPointer<StudioSession> guard(this);
+    QMetaObject::invokeMethod(
+        this,
+        [guard, generation, fn = std::forward<F>(fn)]() mutable {
+            if (guard && guard->generation_ == generation)
+                fn();
+        },
+        Qt::QueuedConnection);
+}
+
+void StudioSession::beginOpen(const QString& source) {
+    ++generation_;
+    runner_->cancelAll();
+    runner_->cancelTag(kTagSweep);
+    open_ = false;
+    loading_ = true;
+    current_.reset();
+    reference_.reset();
+    known_.clear();
+    sweepQueued_ = false;
+    encodePending_ = false;
+    info_ = DataInfo{};
+    emit opening(source);
+    updateBusy();
+}
+
+void StudioSession::finishOpen(const DataInfo& info, const SnapshotPtr& bundleSnapshot) {
+    info_ = info;
+    open_ = true;
+    loading_ = false;
+    emit opened(info_);
+    if (bundleSnapshot) {
+        current_ = bundleSnapshot;
+        requested_.k = bundleSnapshot->settings.k;
+        emit encoded(current_);
+    } else if (info_.hasImages) {
+        requested_.k = std::clamp(requested_.k, 1, maxK());
+        requestEncode(requested_);
+    }
+    updateBusy();
+}
+
+void StudioSession::openPath(const QString& path) {
+    beginOpen(path);
+    const int gen = generation_;
+    auto state = state_;
+    runner_->post(kTagOpen, [this, gen, state, path](TaskContext& ctx) {
+        QElapsedTimer t;
+        t.start();
+        state->data.reset();
+        if (looksLikeBundle(path)) {
+            ctx.progress("read bundle", 0.0);
+            auto bytes = relume::readFile(path.toStdString());
+            if (!bytes) {
+                const QString msg = QString::fromStdString(bytes.status().message());
+                w_deliver(gen, [this, msg] {
+                    loading_ = false;
+                    emit failed(tr("Opening"), msg);
+                    updateBusy();
+                });
+                return;
+            }
+            DataInfo info;
+            auto snap = buildBundleSnapshot(path, std::move(bytes.value()), 0, info);
+            ctx.progress("read bundle", 1.0);
+            if (!snap) {
+                const QString msg = QString::fromStdString(snap.status().message());
+                w_deliver(gen, [this, msg] {
+                    loading_ = false;
+                    emit failed(tr("Opening"), msg);
+                    updateBusy();
+                });
+                return;
+            }
+            w_deliver(gen, [this, info, s = snap.value()] { finishOpen(info, s); });
+            return;
+        }
+        auto data = relume::loadDataSet(path.toStdString(), {}, ctx.progressFn());
+        if (!data) {
+            const bool cancelled = data.status().code() == relume::ErrorCode::Cancelled;
+            const QString msg = QString::fromStdString(data.status().message());
+            w_deliver(gen, [this, msg, cancelled] {
+                loading_ = false;
+                if (!cancelled)
+                    emit failed(tr("Opening"), msg);
+                updateBusy();
+            });
+            return;
+        }
+        auto shared = std::make_shared<const relume::DataSet>(std::move(data.value()));
+        state->data = shared;
+        const DataInfo info = describeDataSet(*shared, path, secondsSince(t));
+        w_deliver(gen, [this, info] { finishOpen(info, nullptr); });
+    });
+}
+
+void StudioSession::openSample(int width, int height, int thetas, int phis) {
+    beginOpen(QStringLiteral("sample"));
+    const int gen = generation_;
+    auto state = state_;
+    runner_->post(kTagOpen, [this, gen, state, width, height, thetas, phis](TaskContext& ctx) {
+        QElapsedTimer t;
+        t.start();
+        ctx.progress("render sample", 0.0);
+        relume::SampleSceneOptions opt;
+        opt.width = width;
+        opt.height = height;
+        opt.thetaCount = thetas;
+        opt.phiCount = phis;
+        auto shared = std::make_shared<const relume::DataSet>(relume::makeSampleDataSet(opt));
+        ctx.progress("render sample", 1.0);
+        state->data = shared;
+        DataInfo info = describeDataSet(*shared, QStringLiteral("sample"), secondsSince(t));
+        info.title = tr("Sample scene %1x%2, %3x%4 lights")
+                         .arg(width)
+                         .arg(height)
+                         .arg(thetas)
+                         .arg(phis);
+        w_deliver(gen, [this, info] { finishOpen(info, nullptr); });
+    });
+}
+
+void StudioSession::openDataSet(std::shared_ptr<const relume::DataSet> data, const QString& title) {
+    beginOpen(title);
+    const int gen = generation_;
+    auto state = state_;
+    runner_->post(kTagOpen, [this, gen, state, data, title](TaskContext&) {
+        state->data = data;
+        DataInfo info = describeDataSet(*data, title, 0.0);
+        info.title = title;
+        w_deliver(gen, [this, info] { finishOpen(info, nullptr); });
+    });
+}
+
+int StudioSession::maxK() const {
+    if (current_ && current_->fromBundle)
+        return current_->settings.k;
+    return std::max(1, std::min(info_.count, 64));
+}
+
+void StudioSession::requestEncode(const relume::EncodeSettings& settings) {
+    requested_ = settings;
+    if (!open_ || !info_.hasImages)
+        return;
+    sweepsPaused_ = false;
+    const int serial = ++serial_;
+    const int gen = generation_;
+    encodePending_ = true;
+    emit encodeStarted(settings);
+    auto state = state_;
+    runner_->post(kTagEncode, [this, gen, state, settings, serial](TaskContext& ctx) {
+        if (!state->data)
+            return;
+        QElapsedTimer t;
+        t.start();
+        auto result = relume::encodeDataSet(*state->data, settings, ctx.progressFn());
+        const double seconds = secondsSince(t);
+        if (!result) {
+            const bool cancelled = result.status().code() == relume::ErrorCode::Cancelled;
+            const QString msg = QString::fromStdString(result.status().message());
+            w_deliver(gen, [this, msg, cancelled, serial] {
+                if (serial == serial_)
+                    encodePending_ = false;
+                if (!cancelled)
+                    emit failed(tr("Encoding"), msg);
+                updateBusy();
+            });
+            return;
+        }
+        auto snap = buildSnapshot(std::move(result.value()), settings, serial, seconds);
+        w_deliver(gen, [this, snap] { onEncoded(snap); });
+    });
+    updateBusy();
+}
+
+void StudioSession::onEncoded(const SnapshotPtr& snap) {
+    current_ = snap;
+    if (snap->serial == serial_)
+        encodePending_ = false;
+    const HistoryEntry entry = historyEntryOf(*snap);
+    const QString key = settingsKey(snap->settings);
+    emit encoded(snap);
+    emit historyAdded(entry);
+    if (snap->evaluated() && !known_.contains(key)) {
+        known_.insert(key);
+        SweepPoint p;
+        p.settings = snap->settings;
+        p.value = snap->settings.k;
+        p.psnr = entry.psnr;
+        p.bytes = entry.bytes;
+        p.ratio = entry.ratio;
+        p.encodeSeconds = entry.encodeSeconds;
+        emit sweepPointReady(p);
+    }
+    updateBusy();
+}
+
+void StudioSession::requestRelight(RelightRequest request) {
+    if (!request.snapshot || !request.snapshot->engine)
+        return;
+    const int gen = generation_;
+    runner_->post(kTagRelight, [this, gen, request](TaskContext& ctx) {
+        QElapsedTimer t;
+        t.start();
+        const auto& engine = *request.snapshot->engine;
+        const auto combination = engine.combine(request.lights);
+        if (ctx.cancelled())
+            return;
+        const relume::ImageF lit = engine.render(combination, 0);
+        const double seconds = secondsSince(t);
+        if (ctx.cancelled())
+            return;
+        QImage img = composePreview(lit, request.compose);
+        w_deliver(gen, [this, id = request.id, img, seconds] { emit relit(id, img, seconds); });
+    });
+}
+
+void StudioSession::requestOriginal(int sample) {
+    if (!info_.hasImages)
+        return;
+    const int gen = generation_;
+    auto state = state_;
+    runner_->post(kTagOriginal, [this, gen, state, sample](TaskContext&) {
+        if (!state->data)
+            return;
+        QImage img = originalImage(*state->data, sample);
+        w_deliver(gen, [this, sample, img] { emit originalReady(sample, img); });
+    });
+}
+
+void StudioSession::requestEigenReference() {
+    if (!current_ || !info_.hasImages)
+        return;
+    const relume::EncodeSettings s = current_->settings;
+    if (reference_ && reference_->key == pcaKey(s)) {
+        emit eigenReferenceReady(reference_);
+        return;
+    }
+    const int gen = generation_;
+    auto state = state_;
+    runner_->post(kTagReference, [this, gen, state, s](TaskContext& ctx) {
+        if (!state->data)
+            return;
+        auto ref = computeEigenReference(*state->data, s, ctx.progressFn());
+        if (!ref) {
+            const bool cancelled = ref.status().code() == relume::ErrorCode::Cancelled;
+            const QString msg = QString::fromStdString(ref.status().message());
+            w_deliver(gen, [this, msg, cancelled] {
+                if (!cancelled)
+                    emit failed(tr("Eigenimage reference"), msg);
+            });
+            return;
+        }
+        auto shared = std::make_shared<const EigenReference>(std::move(ref.value()));
+        w_deliver(gen, [this, shared] {
+            reference_ = shared;
+            emit eigenReferenceReady(shared);
+        });
+    });
+}
+
+void StudioSession::cancel() {
+    runner_->cancelAll();
+    runner_->cancelTag(kTagSweep);
+    sweepQueued_ = false;
+    sweepsPaused_ = true;
+    if (loading_)
+        loading_ = false;
+    encodePending_ = false;
+    updateBusy();
+}
+
+void StudioSession::setSweepsEnabled(bool enabled) {
+    sweepsEnabled_ = enabled;
+    if (!enabled)
+        runner_->cancelTag(kTagSweep);
+    else
+        scheduleSweep();
+}
+
+bool StudioSession::sweepsComplete() const {
+    if (!open_ || !info_.hasImages)
+        return true;
+    return !nextSweepPoint(requested_, maxK(),
+                           [this](const QString& key) { return known_.contains(key); });
+}
+
+void StudioSession::onTaskFinished(const QString& tag, bool cancelled) {
+    if (isForeground(tag))
+        foregroundRunning_ = std::max(0, foregroundRunning_ - 1);
+    if (tag == kTagSweep && cancelled)
+        sweepQueued_ = false;
+    updateBusy();
+}
+
+void StudioSession::scheduleSweep() {
+    if (!sweepsEnabled_ || sweepsPaused_ || sweepQueued_ || !open_ || !info_.hasImages ||
+        encodePending_ || !current_)
+        return;
+    auto isKnown = [this](const QString& key) { return known_.contains(key); };
+    const auto next = nextSweepPoint(requested_, maxK(), isKnown);
+    int total = 0, done = 0;
+    for (int a = 0; a < kSweepAxes; ++a)
+        for (double v : sweepValues(SweepAxis(a), maxK())) {
+            ++total;
+            done += isKnown(settingsKey(withAxisValue(requested_, SweepAxis(a), v))) ? 1 : 0;
+        }
+    emit sweepProgress(done, total);
+    if (!next)
+        return;
+    sweepQueued_ = true;
+    const int gen = generation_;
+    auto state = state_;
+    const PlannedPoint plan = *next;
+    runner_->post(
+        kTagSweep,
+        [this, gen, state, plan](TaskContext& ctx) {
+            if (!state->data)
+                return;
+            QElapsedTimer t;
+            t.start();
+            auto r = relume::encodeDataSet(*state->data, plan.settings, ctx.progressFn());
+            const double seconds = secondsSince(t);
+            if (!r) {
+                const bool cancelled = r.status().code() == relume::ErrorCode::Cancelled;
+                w_deliver(gen, [this, key = settingsKey(plan.settings), cancelled] {
+                    sweepQueued_ = false;
+                    if (!cancelled)
+                        known_.insert(key); // an invalid point: do not retry it forever
+                });
+                return;
+            }
+            SweepPoint p;
+            p.axis = plan.axis;
+            p.value = plan.value;
+            p.settings = plan.settings;
+            p.psnr = r->stats.evaluated ? r->stats.metrics.psnr : 0.0;
+            p.bytes = r->stats.bundleBytes;
+            p.ratio = r->stats.ratio;
+            p.encodeSeconds = seconds;
+            w_deliver(gen, [this, p] {
+                sweepQueued_ = false;
+                known_.insert(settingsKey(p.settings));
+                emit sweepPointReady(p);
+            });
+        },
+        TaskPriority::Background);
+}
+
+void StudioSession::updateBusy() {
+    const bool busy = loading_ || encodePending_ || foregroundRunning_ > 0;
+    if (busy != busy_) {
+        busy_ = busy;
+        emit busyChanged(busy_);
+    }
+}
+
+} // namespace relume::ui

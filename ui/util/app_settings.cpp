@@ -1,0 +1,97 @@
+#include "util/app_settings.h"
+
+#include <QDir>
+#include <QFileInfo>
+#include <QSettings>
+
+#include <algorithm>
+#include <cmath>
+
+namespace relume::ui {
+
+namespace {
+double finiteOr(const QVariant& v, double fallback, double lo, double hi) {
+    bool ok = false;
+    const double d = v.toDouble(&ok);
+    return ok && std::isfinite(d) ? std::clamp(d, lo, hi) : fallback;
+}
+} // namespace
+
+relume::EncodeSettings AppSettings::encodeSettings() {
+    QSettings q;
+    relume::EncodeSettings s;
+    q.beginGroup(QStringLiteral("encode"));
+    s.k = std::clamp(q.value(QStringLiteral("k"), s.k).toInt(), 1, 256);
+    s.rateEigen = finiteOr(q.value(QStringLiteral("rateEigen"), s.rateEigen), 3.0, 0.25, 8.0);
+    s.rateCoeff = finiteOr(q.value(QStringLiteral("rateCoeff"), s.rateCoeff), 4.0, 0.5, 10.0);
+    s.rateMean = finiteOr(q.value(QStringLiteral("rateMean"), s.rateMean), 3.0, 0.5, 8.0);
+    const int block = q.value(QStringLiteral("block"), s.block).toInt();
+    s.block = (block == 8 || block == 16 || block == 32) ? block : 16;
+    s.color = q.value(QStringLiteral("color"), 0).toInt() == 1 ? relume::ColorMode::Separated
+                                                               : relume::ColorMode::Mixed;
+    q.endGroup();
+    return s;
+}
+
+void AppSettings::setEncodeSettings(const relume::EncodeSettings& s) {
+    QSettings q;
+    q.beginGroup(QStringLiteral("encode"));
+    q.setValue(QStringLiteral("k"), s.k);
+    q.setValue(QStringLiteral("rateEigen"), s.rateEigen);
+    q.setValue(QStringLiteral("rateCoeff"), s.rateCoeff);
+    q.setValue(QStringLiteral("rateMean"), s.rateMean);
+    q.setValue(QStringLiteral("block"), s.block);
+    q.setValue(QStringLiteral("color"), int(s.color));
+    q.endGroup();
+}
+
+QStringList AppSettings::recentFiles() {
+    QStringList files = QSettings().value(QStringLiteral("recentFiles")).toStringList();
+    files.removeIf([](const QString& f) { return f.isEmpty(); });
+    return files.mid(0, kMaxRecent);
+}
+
+void AppSettings::addRecentFile(const QString& path) {
+    if (path.isEmpty() || path == QLatin1String("sample"))
+        return;
+    const QString abs = QFileInfo(path).absoluteFilePath();
+    QStringList files = recentFiles();
+    files.removeAll(abs);
+    files.prepend(abs);
+    QSettings().setValue(QStringLiteral("recentFiles"), files.mid(0, kMaxRecent));
+}
+
+QString AppSettings::lastFolder() {
+    return QSettings().value(QStringLiteral("lastFolder"), QDir::homePath()).toString();
+}
+void AppSettings::setLastFolder(const QString& folder) {
+    QSettings().setValue(QStringLiteral("lastFolder"), folder);
+}
+
+double AppSettings::exposure() {
+    return finiteOr(QSettings().value(QStringLiteral("preview/exposure"), 0.0), 0.0, -6.0, 6.0);
+}
+void AppSettings::setExposure(double ev) {
+    QSettings().setValue(QStringLiteral("preview/exposure"), ev);
+}
+
+bool AppSettings::sweepsEnabled() {
+    return QSettings().value(QStringLiteral("plots/sweeps"), true).toBool();
+}
+void AppSettings::setSweepsEnabled(bool on) {
+    QSettings().setValue(QStringLiteral("plots/sweeps"), on);
+}
+
+QByteArray AppSettings::windowGeometry() {
+    return QSettings().value(QStringLiteral("window/geometry")).toByteArray();
+}
+QByteArray AppSettings::windowState() {
+    return QSettings().value(QStringLiteral("window/state")).toByteArray();
+}
+void AppSettings::setWindow(const QByteArray& geometry, const QByteArray& state) {
+    QSettings q;
+    q.setValue(QStringLiteral("window/geometry"), geometry);
+    q.setValue(QStringLiteral("window/state"), state);
+}
+
+} // namespace relume::ui

@@ -1,0 +1,32 @@
+// What the studio remembers between runs (QSettings): encode settings, recent files, the last
+// folder, exposure, window geometry and dock layout.
+#pragma once
+
+#include "relume/encoder.h"
+
+#include <QByteArray>
+#include <QString>
+#include <QStringList>
+
+namespace relume::ui {
+
+class AppSettings {
+public:
+    static constexpr int kMaxRecent = 10;
+
+    static relume::EncodeSettings encodeSettings();
+    static void setEncodeSettings(const relume::EncodeSettings& s);
+    static QStringList recentFiles();
+    static void addRecentFile(const QString& path); // most recent first, no duplicates
+    static QString lastFolder();
+    static void setLastFolder(const QString& folder);
+    static double exposure();
+    static void setExposure(double ev);
+    static bool sweepsEnabled();
+    static void setSweepsEnabled(bool on);
+    static QByteArray windowGeometry();
+    static QByteArray windowState();
+    static void setWindow(const QByteArray& geometry, const QByteArray& state);
+};
+
+} // namespace relume::ui
