@@ -17,3 +17,9 @@ endif()
 if(RELUME_BUILD_UI AND EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/ui/CMakeLists.txt)
   add_subdirectory(ui)
 endif()
+
+# ---- Hardening (packaging/fuzzing helper): libFuzzer targets, package and output tests ----
+option(RELUME_FUZZ "Build the libFuzzer targets in tests/fuzz (clang only)" OFF)
+if(RELUME_FUZZ)
+  add_subdirectory(fuzz)
+endif()

@@ -28,6 +28,7 @@
 #include <QPushButton>
 #include <QScreen>
 #include <QScrollArea>
+#include <QScrollBar>
 #include <QStackedWidget>
 #include <QStatusBar>
 
@@ -70,6 +71,8 @@ MainWindow::MainWindow(QWidget* parent) : QMainWindow(parent) {
     settingsScroll->setWidgetResizable(true);
     settingsScroll->setFrameShape(QFrame::NoFrame);
     settingsScroll->setHorizontalScrollBarPolicy(Qt::ScrollBarAlwaysOff);
+    settingsScroll->setMinimumWidth(settings_->minimumSizeHint().width() +
+                                    settingsScroll->verticalScrollBar()->sizeHint().width() + 4);
     addPanel(QStringLiteral("settings"), tr("Compression"), settingsScroll, Qt::LeftDockWidgetArea);
     addPanel(QStringLiteral("lights"), tr("Lights"), lightsPanel_, Qt::LeftDockWidgetArea);
     addPanel(QStringLiteral("eigen"), tr("Eigenimages"), eigen_, Qt::RightDockWidgetArea);
@@ -146,7 +149,12 @@ void MainWindow::defaultLayout() {
     const int w = std::max(width(), 1024);
     resizeDocks({docks_[QStringLiteral("settings")]}, {std::clamp(w / 4, 300, 380)},
                 Qt::Horizontal);
-    resizeDocks({first}, {std::clamp(w * 2 / 5, 380, 900)}, Qt::Horizontal);
+    resizeDocks({first}, {std::clamp(w * 9 / 25, 380, 900)}, Qt::Horizontal);
+    // The compression controls get their full height, the lights the rest.
+    const int h = std::max(height(), 600);
+    const int want = settings_->sizeHint().height() + 30;
+    resizeDocks({docks_[QStringLiteral("settings")], docks_[QStringLiteral("lights")]},
+                {std::min(want, h * 3 / 5), std::max(200, h - want)}, Qt::Vertical);
 }
 
 bool MainWindow::showView(const QString& name) {

@@ -63,6 +63,7 @@ struct Plan {
     std::vector<double> ratesEigen, ratesCoeff;
     std::vector<int> rdK;
     std::vector<double> rdRb, rdRa;
+    std::vector<int> rdAdaptiveK; // caps of the adaptive-rank grid
     std::vector<std::pair<PcaSolver, std::vector<int>>> solvers;
     std::vector<int> jpegQ, crf;
     std::vector<int> hshOrders, shOrders;
@@ -82,8 +83,9 @@ Plan makePlan(bool quick) {
         p.ratesEigen = {0.1, 0.5, 1, 2, 3, 4, 5};
         p.ratesCoeff = {0.1, 0.5, 1, 2, 3, 4, 5, 6};
         p.rdK = {3, 6, 9, 12};
-        p.rdRb = {1, 2, 3, 4};
-        p.rdRa = {2, 4, 6};
+        p.rdRb = {1, 2, 4};
+        p.rdRa = {2, 5};
+        p.rdAdaptiveK = {9};
         p.solvers = {{PcaSolver::Exact, {1, 4, 9, 16}},
                      {PcaSolver::Gram, {1, 4, 9, 16}},
                      {PcaSolver::Randomized, {1, 4, 9, 16}}};
@@ -101,6 +103,7 @@ Plan makePlan(bool quick) {
         p.rdK = {3, 6, 9, 12};
         p.rdRb = {1, 2, 3, 4};
         p.rdRa = {2, 4, 6};
+        p.rdAdaptiveK = {9, 16};
         p.solvers = {{PcaSolver::Randomized, {1, 3, 6, 9, 12, 16, 20}},
                      {PcaSolver::Gram, {3, 9, 16}},
                      {PcaSolver::Exact, {9}}};
@@ -265,20 +268,31 @@ Status runStageRates(Context& c) {
 // --- 3. rate-distortion -----------------------------------------------------------------------
 Status runRateDistortion(Context& c) {
     c.section("3. Rate-distortion of the whole codec over (k, R_B, R_A)");
-    auto rows = sweepRateDistortion(c.data, c.plan.rdK, c.plan.rdRb, c.plan.rdRa,
-                                    c.defaults.rateMean, c.defaults.pca, c.threads);
-    if (!rows)
-        return rows.status();
+    std::vector<RdRow> rows;
+    EncodeSettings fixedRank = c.defaults;
+    fixedRank.rank = RankMode::Fixed;
+    auto fixedRows = sweepRateDistortion(c.data, c.plan.rdK, c.plan.rdRb, c.plan.rdRa, fixedRank);
+    if (!fixedRows)
+        return fixedRows.status();
+    rows = *fixedRows;
+    EncodeSettings adaptiveRank = c.defaults;
+    adaptiveRank.rank = RankMode::Adaptive;
+    auto adaptiveRows =
+        sweepRateDistortion(c.data, c.plan.rdAdaptiveK, c.plan.rdRb, c.plan.rdRa, adaptiveRank);
+    if (!adaptiveRows)
+        return adaptiveRows.status();
+    rows.insert(rows.end(), adaptiveRows->begin(), adaptiveRows->end());
+
     BenchTable t{"rate_distortion",
-                 {"k", "rate_eigen", "rate_coeff", "rate_mean", "bundle_bytes", "ratio", "psnr_db",
-                  "on_front"},
+                 {"k", "rank", "rate_eigen", "rate_coeff", "rate_mean", "mean_rank", "bundle_bytes",
+                  "ratio", "psnr_db", "encode_seconds", "on_front"},
                  {}};
     c.relumeGrid.clear();
-    for (const RdRow& r : *rows) {
+    for (const RdRow& r : rows) {
         PeerPoint p;
         p.peer = "Relume";
-        p.setting = "k " + std::to_string(r.k) + " R_B " + num(r.rateEigen, 1) + " R_A " +
-                    num(r.rateCoeff, 1);
+        p.setting = std::string(rankModeName(r.rank)) + " k " + std::to_string(r.k) + " R_B " +
+                    num(r.rateEigen, 1) + " R_A " + num(r.rateCoeff, 1);
         p.bytes = r.bytes;
         p.ratio = r.ratio;
         p.psnr = r.psnr;
@@ -291,35 +305,42 @@ Status runRateDistortion(Context& c) {
                 return true;
         return false;
     };
-    for (size_t i = 0; i < rows->size(); ++i) {
-        const RdRow& r = (*rows)[i];
-        t.add({std::to_string(r.k), num(r.rateEigen, 2), num(r.rateCoeff, 2), num(r.rateMean, 2),
-               integer(r.bytes), num(r.ratio, 1), num(r.psnr, 2),
-               onFront(c.relumeGrid[i]) ? "yes" : ""});
+    for (size_t i = 0; i < rows.size(); ++i) {
+        const RdRow& r = rows[i];
+        t.add({std::to_string(r.k), rankModeName(r.rank), num(r.rateEigen, 2), num(r.rateCoeff, 2),
+               num(r.rateMean, 2), num(r.meanRank, 2), integer(r.bytes), num(r.ratio, 1),
+               num(r.psnr, 2), secondsText(r.seconds), onFront(c.relumeGrid[i]) ? "yes" : ""});
     }
-    c.table(t, "Every bundle size is exactly what `encode` writes for the setting (header, META "
-               "and framing included); PSNR over the stack. `on_front`: no other setting has a "
-               "higher ratio at a higher PSNR.");
+    c.table(t, "Each row is the encoder's own bundle for the setting (one `EncoderSession` per "
+               "k: the PCA runs once, the rates vary); PSNR of the decoded bundle over the stack. "
+               "`fixed`: k components in every block (the paper); `adaptive`: k is a cap, each "
+               "block keeps the rank that pays for itself (the encoder's default). `on_front`: "
+               "no other row has a higher ratio at a higher PSNR.");
     PlotSpec s;
     s.title = "Rate-distortion of Relume over (k, R_B, R_A)";
     s.xLabel = "PSNR (dB)";
     s.yLabel = "compression ratio (8-bit input : bundle)";
     s.logY = true;
-    for (size_t ki = 0; ki < c.plan.rdK.size(); ++ki) {
-        const int k = c.plan.rdK[ki];
-        for (size_t ai = 0; ai < c.plan.rdRa.size(); ++ai) {
-            const double ra = c.plan.rdRa[ai];
-            PlotSeries se;
-            se.color = plotColor(int(ki)); // colour: k; marker: R_A
-            se.marker = int(ai);
-            se.name = "k " + std::to_string(k) + ", R_A " + num(ra, 0) + " (R_B " +
-                      num(c.plan.rdRb.front(), 0) + ".." + num(c.plan.rdRb.back(), 0) + ")";
-            for (const RdRow& r : *rows)
-                if (r.k == k && r.rateCoeff == ra) {
-                    se.x.push_back(r.psnr);
-                    se.y.push_back(r.ratio);
-                }
-            s.series.push_back(se);
+    int group = 0;
+    for (RankMode mode : {RankMode::Fixed, RankMode::Adaptive}) {
+        const auto& ks = mode == RankMode::Fixed ? c.plan.rdK : c.plan.rdAdaptiveK;
+        for (int k : ks) {
+            for (size_t ai = 0; ai < c.plan.rdRa.size(); ++ai) {
+                const double ra = c.plan.rdRa[ai];
+                PlotSeries se;
+                se.color = plotColor(group); // colour: k and rank mode; marker: R_A
+                se.marker = int(ai);
+                se.name = std::string(rankModeName(mode)) + " k " + std::to_string(k) + ", R_A " +
+                          num(ra, 0) + " (R_B " + num(c.plan.rdRb.front(), 0) + ".." +
+                          num(c.plan.rdRb.back(), 0) + ")";
+                for (const RdRow& r : rows)
+                    if (r.rank == mode && r.k == k && r.rateCoeff == ra) {
+                        se.x.push_back(r.psnr);
+                        se.y.push_back(r.ratio);
+                    }
+                s.series.push_back(se);
+            }
+            ++group;
         }
     }
     return c.plot("rd_relume.png", s);
@@ -401,13 +422,15 @@ Status runPeers(Context& c) {
     s.logY = true;
     {
         PlotSeries r;
-        r.name = "Relume (best of the k, R_B, R_A grid)";
+        r.name = "Relume (best of the section 3 grid)";
         for (const auto& p : paretoFront(c.relumeGrid)) {
             r.x.push_back(p.psnr);
             r.y.push_back(p.ratio);
         }
         PlotSeries d;
-        d.name = "Relume default (k 9, R_B 3, R_A 4)";
+        d.name = "Relume default (k " + std::to_string(c.defaults.k) + " " +
+                 rankModeName(c.defaults.rank) + ", R_B " + num(c.defaults.rateEigen, 0) +
+                 ", R_A " + num(c.defaults.rateCoeff, 0) + ")";
         d.x = {target};
         d.y = {relumeRatio};
         d.line = false;
@@ -437,8 +460,11 @@ Status runPeers(Context& c) {
         s.series.push_back(se);
     }
     s.guides.push_back({true, target, "Relume " + num(target, 1) + " dB"});
-    c.text("Relume at its suggested setting (k 9, R_B 3, R_A 4, mean 3): **" + num(relumeRatio, 1) +
-           ":1 at " + num(target, 2) + " dB** (" + integer(c.relume.stats.bundleBytes) +
+    c.text("Relume at the encoder's defaults (k " + std::to_string(c.defaults.k) + " " +
+           rankModeName(c.defaults.rank) + ", R_B " + num(c.defaults.rateEigen, 1) + ", R_A " +
+           num(c.defaults.rateCoeff, 1) + ", mean " + num(c.defaults.rateMean, 1) + "): **" +
+           num(relumeRatio, 1) + ":1 at " + num(target, 2) + " dB** (" +
+           integer(c.relume.stats.bundleBytes) +
            " bytes). Each peer's quality is swept; its "
            "ratio at Relume's PSNR is interpolated (log ratio linear in PSNR) between the two "
            "settings of its Pareto front that bracket the target, never extrapolated: a peer "
@@ -472,7 +498,9 @@ Status runRunTime(Context& c) {
         for (int k : ks)
             if (k <= c.data.count())
                 use.push_back(k);
-        auto rows = sweepSolvers(c.data, {solver}, use, c.defaults);
+        EncodeSettings base = c.defaults;
+        base.rank = RankMode::Fixed; // k means k here
+        auto rows = sweepSolvers(c.data, {solver}, use, base);
         if (!rows)
             return rows.status();
         PlotSeries se;
@@ -487,7 +515,7 @@ Status runRunTime(Context& c) {
         s.series.push_back(se);
     }
     c.table(t, "Whole encode (`encodeDataSet` without its evaluation pass: PCA, planes, "
-               "coefficients, bundle, the decode check) at R_B 3, R_A 4, mean 3; " +
+               "coefficients, bundle, the decode check) at fixed rank k, R_B 3, R_A 4, mean 3; " +
                    std::to_string(resolveThreads(c.threads)) + " threads.");
     RELUME_TRY(c.plot("error_vs_time.png", s));
 
@@ -569,8 +597,10 @@ Status runFrameRate(Context& c) {
         const double stream = streamSeconds(bytes, c.plan.runs, c.threads);
         for (int n : c.plan.frameLights) {
             const auto lights = benchLights(*model, n, false, 99);
+            // Large frames are slow and steady: fewer runs in --quick.
+            const int runs = c.plan.quick && size > 1024 ? 2 : c.plan.runs;
             const double sec =
-                medianSeconds([&] { (void)engine.relight(lights, c.threads); }, c.plan.runs);
+                medianSeconds([&] { (void)engine.relight(lights, c.threads); }, runs);
             c.frameRows.push_back({size, n, sec, stream, bytes});
             t.add({"CPU (RelightEngine)", std::to_string(size) + "^2", "9", std::to_string(n),
                    secondsText(sec), num(1.0 / sec, 1), integer(bytes), secondsText(stream),
@@ -681,8 +711,7 @@ Status runGoals(Context& c, const std::string& inputLp) {
         label = "the given data set (" + lp + ")";
     }
     // Reading alone (the floor), warm cache: best of two.
-    double read = 1e300;
-    DataSet loaded;
+    double read = 1e300, inputBytes = 0;
     for (int i = 0; i < 2; ++i) {
         LoadOptions lo;
         lo.threads = c.threads;
@@ -691,10 +720,8 @@ Status runGoals(Context& c, const std::string& inputLp) {
         read = std::min(read, since(t0));
         if (!d)
             return d.status();
-        if (i == 1)
-            loaded = std::move(*d);
-    }
-    const double inputBytes = double(loaded.count()) * loaded.stack.width * loaded.stack.height * 3;
+        inputBytes = double(d->count()) * d->stack.width * d->stack.height * 3;
+    } // the stack is freed before the encode child runs
     const std::string bundle = (fs::path(c.tmpDir) / "goal.relume").string();
     const ChildRun enc = runChildEncode(
         lp, bundle, (fs::path(c.tmpDir) / "goal_encode.log").string(), resolveThreads(c.threads));
@@ -900,10 +927,13 @@ int cmdBench(const std::vector<std::string>& argv) {
                 ". Threads: " + std::to_string(resolveThreads(c.threads)) +
                 ". ffmpeg: " + (c.ffmpeg.found ? c.ffmpeg.version : std::string("not found")) +
                 ".\n\n";
-    c.report += "Relume at k 9, R_B 3, R_A 4, mean 3: " + integer(c.relume.stats.bundleBytes) +
-                " bytes, ratio " + num(c.relume.stats.ratio, 1) + ":1, PSNR " +
-                num(c.relume.stats.metrics.psnr, 2) + " dB, encode " +
-                secondsText(c.relumeSeconds) +
+    c.report += "Relume at the encoder's defaults (k " + std::to_string(c.defaults.k) + ", " +
+                rankModeName(c.defaults.rank) + " rank, mean rank " +
+                num(c.relume.stats.meanRank, 2) + ", R_B " + num(c.defaults.rateEigen, 1) +
+                ", R_A " + num(c.defaults.rateCoeff, 1) + ", mean " + num(c.defaults.rateMean, 1) +
+                "): " + integer(c.relume.stats.bundleBytes) + " bytes, ratio " +
+                num(c.relume.stats.ratio, 1) + ":1, PSNR " + num(c.relume.stats.metrics.psnr, 2) +
+                " dB, encode " + secondsText(c.relumeSeconds) +
                 " s (with evaluation). PSNR everywhere: 8-bit "
                 "images against the 8-bit input, peak 255, over all images and RGB channels.\n";
 

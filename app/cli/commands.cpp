@@ -12,6 +12,7 @@
 #include "relume/image_io.h"
 #include "relume/light_file.h"
 #include "relume/metrics.h"
+#include "relume/rate_control.h"
 #include "relume/relight.h"
 #include "relume/sample_scene.h"
 
@@ -21,6 +22,7 @@
 #include <cstdio>
 #include <filesystem>
 #include <memory>
+#include <optional>
 #include <unistd.h>
 
 namespace fs = std::filesystem;
@@ -80,6 +82,26 @@ Result<DataSet> loadInput(const std::string& input, const Args& a, double& readS
     return data;
 }
 
+bool parseBytes(const std::string& text, double& out) {
+    try {
+        size_t used = 0;
+        double v = std::stod(text, &used);
+        const std::string suffix = text.substr(used);
+        if (suffix == "K" || suffix == "k")
+            v *= 1024;
+        else if (suffix == "M" || suffix == "m")
+            v *= 1024 * 1024;
+        else if (!suffix.empty())
+            return false;
+        if (!std::isfinite(v) || v < 64)
+            return false;
+        out = v;
+        return true;
+    } catch (...) {
+        return false;
+    }
+}
+
 // A bundle's stored names are written under OUT_DIR; refuse anything that would escape it.
 std::string safeName(const std::string& name) {
     fs::path p(name);
@@ -98,10 +120,14 @@ usage:
       Render the built-in sample scene (N x N, T x P light grid; default 512, 30 x 40) to
       OUT_DIR/img_TTT_PPP.png and OUT_DIR/lights.lp.
   relume-cli encode INPUT -o OUT.relume [--k K] [--rb R] [--ra R] [--rmean R] [--block B]
-      [--color mixed|separated] [--solver randomized|gram|exact] [--transfer auto|srgb|linear]
+      [--rank adaptive|fixed] [--color mixed|separated] [--solver randomized|gram|exact]
+      [--transfer auto|srgb|linear] [--target-psnr DB | --target-size BYTES[K|M]]
       [--threads N] [--no-eval] [--json]
       INPUT is a .lp file or a folder holding one. Defaults: k 9, R_B 3.0, R_A 4.0, mean 3.0,
-      block 16, mixed colour, randomized solver.
+      block 16, mixed colour, randomized solver, adaptive rank (k is then the cap per block;
+      --rank fixed keeps k everywhere). --target-psnr finds the smallest bundle within
+      0.3 dB of the target; --target-size the best PSNR within 3% under the size; both shift
+      R_B, R_A and the mean rate together and say how many trial encodes they needed.
   relume-cli decode BUNDLE -o OUT_DIR [--threads N]
       Rebuild every sample image (same file names as the .lp) and OUT_DIR/lights.lp.
   relume-cli relight BUNDLE -o OUT.png --light X,Y,Z[,INTENSITY[,R,G,B]] [--light ...]
@@ -146,7 +172,7 @@ int cmdSample(const std::vector<std::string>& argv) {
 int cmdEncode(const std::vector<std::string>& argv) {
     Args a(argv, {"--json", "--no-eval"},
            {"-o", "--output", "--k", "--rb", "--ra", "--rmean", "--block", "--color", "--solver",
-            "--transfer", "--threads"});
+            "--transfer", "--threads", "--rank", "--target-psnr", "--target-size"});
     EncodeSettings s;
     if (!a.ok() || !a.getInt("--k", s.k, 0, 256) || !a.getDouble("--rb", s.rateEigen, 0, 16) ||
         !a.getDouble("--ra", s.rateCoeff, 0, 16) || !a.getDouble("--rmean", s.rateMean, 0, 16) ||
@@ -168,9 +194,24 @@ int cmdEncode(const std::vector<std::string>& argv) {
         else
             return usage("encode", "--color must be mixed or separated");
     }
+    if (a.has("--rank") && !parseRankMode(a.get("--rank"), s.rank))
+        return usage("encode", "--rank must be adaptive or fixed");
     if (a.has("--solver") && !parsePcaSolver(a.get("--solver"), s.pca.solver))
         return usage("encode", "--solver must be randomized, gram or exact");
     s.evaluate = !a.has("--no-eval");
+    std::optional<RateTarget> target;
+    if (a.has("--target-psnr") && a.has("--target-size"))
+        return usage("encode", "give --target-psnr or --target-size, not both");
+    if (a.has("--target-psnr")) {
+        target = RateTarget{RateTarget::Kind::Psnr, 0};
+        if (!a.getDouble("--target-psnr", target->value, 1, 98))
+            return usage("encode", a.error());
+    }
+    if (a.has("--target-size")) {
+        target = RateTarget{RateTarget::Kind::Size, 0};
+        if (!parseBytes(a.get("--target-size"), target->value))
+            return usage("encode", "--target-size must be a byte count (suffix K or M allowed)");
+    }
 
     double readSeconds = 0;
     auto data = loadInput(a.positional()[0], a, readSeconds);
@@ -178,7 +219,30 @@ int cmdEncode(const std::vector<std::string>& argv) {
         return data.status().code() == ErrorCode::InvalidArgument
                    ? usage("encode", data.status().message())
                    : failure("encode", data.status());
-    auto result = encodeDataSet(*data, s, terminalProgress());
+    EncoderSession session(*data);
+    std::string rateNote;
+    Result<EncodeResult> result = Status::error(ErrorCode::Internal, "not encoded");
+    if (target) {
+        auto rc = encodeToTarget(session, s, *target, terminalProgress());
+        if (!rc)
+            return failure("encode", rc.status());
+        char what[64];
+        if (target->kind == RateTarget::Kind::Psnr)
+            std::snprintf(what, sizeof what, "to %.2f dB", target->value);
+        else
+            std::snprintf(what, sizeof what, "under %.0f bytes", target->value);
+        char buf[512];
+        std::snprintf(buf, sizeof buf,
+                      "rate control %s: %zu trial encodes, chose R_B %.2f, R_A %.2f, mean %.2f%s%s\n",
+                      what, rc->trials.size(), rc->settings.rateEigen, rc->settings.rateCoeff,
+                      rc->settings.rateMean, rc->reached ? "" : "; not reached: ",
+                      rc->note.c_str());
+        rateNote = buf;
+        s = rc->settings;
+        result = std::move(rc->result);
+    } else {
+        result = session.encode(s, terminalProgress());
+    }
     if (!result)
         return failure("encode", result.status());
     const auto t0 = std::chrono::steady_clock::now();
@@ -189,10 +253,12 @@ int cmdEncode(const std::vector<std::string>& argv) {
     st.phases.insert(st.phases.begin(), {"read", readSeconds});
     st.phases.push_back({"write", seconds(t0)});
     Report r{&*data, &result->model, &st, nullptr, out, s};
-    if (a.has("--json"))
+    if (a.has("--json")) {
         std::fputs(reportJson(r).c_str(), stdout);
-    else
+    } else {
+        std::fputs(rateNote.c_str(), stdout);
         std::fputs(reportText(r).c_str(), stdout);
+    }
     return 0;
 }
 
@@ -363,6 +429,7 @@ int cmdEval(const std::vector<std::string>& argv) {
     EncodeSettings s;
     if (info) {
         s.k = info->header.k;
+        s.rank = RankMode(info->settings.rankMode);
         s.block = info->header.layout.block;
         s.color = info->header.color;
         s.rateEigen = info->settings.rateEigen;

@@ -44,10 +44,13 @@ std::string reportText(const Report& r) {
     o += format("input        %d images of %dx%d (%s), %llu bytes at 8 bits\n", m.count,
                 m.layout.width, m.layout.height, formatName(m.sourceFormat),
                 (unsigned long long)s.inputBytes);
-    o += format("settings     k %d, R_B %.2f, R_A %.2f, mean %.2f bits, block %d, %s, %s\n",
-                r.settings.k, r.settings.rateEigen, r.settings.rateCoeff, r.settings.rateMean,
-                r.settings.block, colorModeName(r.settings.color),
-                pcaSolverName(r.settings.pca.solver));
+    o += format("settings     k %d (%s rank), R_B %.2f, R_A %.2f, mean %.2f bits, block %d, %s, "
+                "%s\n",
+                r.settings.k, rankModeName(r.settings.rank), r.settings.rateEigen,
+                r.settings.rateCoeff, r.settings.rateMean, r.settings.block,
+                colorModeName(r.settings.color), pcaSolverName(r.settings.pca.solver));
+    if (s.eigenBytes)
+        o += format("rank         %.2f components per block on average\n", s.meanRank);
     o += format("bundle       %s: %llu bytes\n", r.bundlePath.c_str(),
                 (unsigned long long)s.bundleBytes);
     if (s.eigenBytes)
@@ -89,6 +92,7 @@ std::string reportJson(const Report& r) {
         .endObject();
     j.beginObject("settings")
         .value("k", r.settings.k)
+        .value("rank", rankModeName(r.settings.rank))
         .value("rb", r.settings.rateEigen)
         .value("ra", r.settings.rateCoeff)
         .value("rmean", r.settings.rateMean)
@@ -133,7 +137,9 @@ std::string reportJson(const Report& r) {
         j.value("pca_mse", s.pcaMse)
             .value("eigen_plane_mse", s.eigenPlaneMse)
             .value("mean_plane_mse", s.meanPlaneMse)
-            .value("coeff_mse", s.coeffMse);
+            .value("coeff_mse", s.coeffMse)
+            .value("mean_rank", s.meanRank)
+            .value("coding_passes", s.codingPasses);
     j.beginObject("seconds");
     double total = 0;
     for (const auto& p : s.phases) {

@@ -76,7 +76,9 @@ int main(int argc, char** argv) {
             return 64;
         }
         window.resize(w, h);
-        window.resetLayout();
+        window.show();
+        // Default dock sizes for this window size, once it is laid out.
+        QTimer::singleShot(0, &window, [&window] { window.resetLayout(); });
     }
     window.show();
 

@@ -422,8 +422,9 @@ FfmpegInfo probeFfmpeg() {
         return info;
     info.found = true;
     info.path = path;
-    info.version = firstLine(runCapture(shellQuote(path) + " -hide_banner -version 2>/dev/null"));
-    const std::string enc = runCapture(shellQuote(path) + " -hide_banner -encoders 2>/dev/null");
+    // One start of ffmpeg (it loads many libraries): the banner's first line is the version.
+    const std::string enc = runCapture(shellQuote(path) + " -encoders 2>&1");
+    info.version = firstLine(enc);
     info.x264 = enc.find(" libx264 ") != std::string::npos;
     info.x265 = enc.find(" libx265 ") != std::string::npos;
     return info;

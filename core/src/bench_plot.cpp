@@ -257,6 +257,11 @@ void dataRange(const PlotSpec& s, bool xAxis, bool log, double& lo, double& hi) 
             lo = std::min(lo, g.value);
             hi = std::max(hi, g.value);
         }
+    // Point labels are drawn right of their markers: leave room for them on the x axis.
+    bool labels = false;
+    for (const auto& se : s.series)
+        labels = labels || !se.labels.empty();
+    const double padHi = xAxis && labels ? 0.16 : 0.0;
     if (!(lo <= hi)) {
         lo = log ? 1 : 0;
         hi = log ? 10 : 1;
@@ -270,7 +275,7 @@ void dataRange(const PlotSpec& s, bool xAxis, bool log, double& lo, double& hi) 
         }
         const double pad = 0.05 * (b - a);
         lo = std::pow(10.0, a - pad);
-        hi = std::pow(10.0, b + pad);
+        hi = std::pow(10.0, b + pad + padHi * (b - a));
     } else {
         if (hi - lo < 1e-12 * std::max(1.0, std::abs(hi))) {
             const double d = std::max(std::abs(hi) * 0.1, 0.5);
@@ -278,8 +283,9 @@ void dataRange(const PlotSpec& s, bool xAxis, bool log, double& lo, double& hi) 
             hi += d;
         }
         const double pad = 0.06 * (hi - lo);
+        const double extra = padHi * (hi - lo);
         lo -= pad;
-        hi += pad;
+        hi += pad + extra;
     }
 }
 

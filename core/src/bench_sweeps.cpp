@@ -4,8 +4,6 @@
 #include "relume/bench_sweeps.h"
 
 #include "block_decomposition.h"
-#include "bundle_meta.h"
-#include "relume/bundle_format.h"
 #include "relume/coefficient_codec.h"
 #include "relume/color.h"
 #include "relume/light_grid.h"
@@ -326,22 +324,6 @@ Model withStages(const Model& exact, const CodedStage* mean, const CodedStage* e
     return m;
 }
 
-uint64_t bundleBytesFor(const Model& header, const BundleSettings& settings, const CodedStage& mean,
-                        const CodedStage& eigen, const CodedStage& coeff) {
-    auto partsBytes = [](const CodedStage& s) {
-        uint64_t b = 4; // part count
-        for (const auto& p : s.payloads)
-            b += 4 + p.size();
-        return b;
-    };
-    uint64_t coeffBytes = 0;
-    for (const auto& p : coeff.payloads)
-        coeffBytes += p.size();
-    return bundle::kHeaderSize + 4 * uint64_t(bundle::kChunkOverhead) +
-           detail::writeMeta(header, settings).size() + partsBytes(mean) + partsBytes(eigen) +
-           coeffBytes;
-}
-
 namespace {
 
 Result<std::vector<StageRow>> sweepStage(const DataSet& data, const Model& exact,
@@ -385,59 +367,44 @@ Result<std::vector<StageRow>> sweepCoeffRate(const DataSet& data, const Model& e
 Result<std::vector<RdRow>> sweepRateDistortion(const DataSet& data, const std::vector<int>& ks,
                                                const std::vector<double>& ratesEigen,
                                                const std::vector<double>& ratesCoeff,
-                                               double rateMean, const PcaOptions& pca, int threads,
+                                               const EncodeSettings& base,
                                                const ProgressFn& progress) {
     SafeProgress rep(progress);
     std::vector<RdRow> rows;
-    const double inputBytes = double(data.count()) * data.stack.width * data.stack.height * 3;
     const size_t total = ks.size() * ratesEigen.size() * ratesCoeff.size();
     size_t done = 0;
     for (int k : ks) {
-        EncodeSettings s;
-        s.k = k;
-        s.pca = pca;
-        s.threads = threads;
-        s.rateMean = rateMean;
-        auto exact = unquantizedModel(data, s);
-        if (!exact)
-            return exact.status();
-        auto mean = codeMeanStage(*exact, rateMean, threads);
-        if (!mean)
-            return mean.status();
-        std::vector<CodedStage> coeffs;
-        for (double ra : ratesCoeff) {
-            auto c = codeCoefficientStage(*exact, ra, threads);
-            if (!c)
-                return c.status();
-            coeffs.push_back(std::move(*c));
-        }
-        for (double rb : ratesEigen) {
-            auto eigen = codeEigenStage(*exact, rb, threads);
-            if (!eigen)
-                return eigen.status();
-            for (size_t ci = 0; ci < ratesCoeff.size(); ++ci) {
-                const Model m = withStages(*exact, &*mean, &*eigen, &coeffs[ci]);
-                auto err = stackError(data, m, threads);
+        EncoderSession session(data);
+        for (double rb : ratesEigen)
+            for (double ra : ratesCoeff) {
+                EncodeSettings s = base;
+                s.k = k;
+                s.rateEigen = rb;
+                s.rateCoeff = ra;
+                s.evaluate = false; // stackError gives evaluateModel's figure, cheaper
+                const auto t0 = std::chrono::steady_clock::now();
+                auto r = session.encode(s);
+                const double seconds = secondsSince(t0);
+                if (!r)
+                    return r.status();
+                auto err = stackError(data, r->model, base.threads);
                 if (!err)
                     return err.status();
-                BundleSettings bs;
-                bs.rateEigen = rb;
-                bs.rateCoeff = ratesCoeff[ci];
-                bs.rateMean = rateMean;
-                bs.solver = uint8_t(pca.solver);
                 RdRow row;
                 row.k = k;
+                row.rank = s.rank;
                 row.rateEigen = rb;
-                row.rateCoeff = ratesCoeff[ci];
-                row.rateMean = rateMean;
-                row.bytes = bundleBytesFor(*exact, bs, *mean, *eigen, coeffs[ci]);
-                row.ratio = inputBytes / double(row.bytes);
+                row.rateCoeff = ra;
+                row.rateMean = s.rateMean;
+                row.meanRank = r->stats.meanRank;
+                row.bytes = r->stats.bundleBytes;
+                row.ratio = r->stats.ratio;
                 row.psnr = err->psnr;
+                row.seconds = seconds;
                 rows.push_back(row);
                 if (!rep("rate-distortion", double(++done) / double(total)))
                     return cancelled();
             }
-        }
     }
     return rows;
 }

@@ -70,6 +70,8 @@ Decomposition decomposeBlocks(const DataSet& data, const Model& h, const EncodeS
     d.eigenYcc.assign(ps * 3 * size_t(nc), 0.0f);
     d.coeff.assign(size_t(m) * nc * blocks, 0.0f);
     d.tiles.resize(size_t(blocks));
+    d.k = settings.k;
+    d.singular.assign(size_t(mixed ? 1 : 3) * blocks * settings.k, 0.0f);
     std::vector<double> discarded(size_t(blocks), 0.0);
     const LinearSource src(data.stack);
     std::atomic<bool> stop{false};
@@ -84,7 +86,7 @@ Decomposition decomposeBlocks(const DataSet& data, const Model& h, const EncodeS
                 const int y = std::min(by * B + yy, L.height - 1);
                 for (int xx = 0; xx < B; ++xx) {
                     const int x = std::min(bx * B + xx, L.width - 1);
-                    float rgb[3], ycc[3];
+                    float rgb[3] = {0, 0, 0}, ycc[3];
                     src.rgb(i, x, y, rgb);
                     rgbToYcc(rgb[0], rgb[1], rgb[2], ycc[0], ycc[1], ycc[2]);
                     const int p = yy * B + xx;
@@ -116,6 +118,8 @@ Decomposition decomposeBlocks(const DataSet& data, const Model& h, const EncodeS
                 tile.singular.push_back(float(r.singular(s)));
             for (int j = 0; j < int(r.A.cols()); ++j) {
                 const int comp = g * settings.k + j;
+                d.singular[(size_t(g) * blocks + b) * settings.k + j] =
+                    j < r.singular.size() ? float(r.singular(j)) : 0.0f;
                 for (int i = 0; i < m; ++i)
                     d.coeff[(size_t(i) * nc + comp) * blocks + b] = float(r.A(i, j));
                 for (int col = 0; col < cols; ++col) {

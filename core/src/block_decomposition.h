@@ -17,6 +17,10 @@ struct Decomposition {
     std::vector<float> eigenYcc; // components * 3 planes
     std::vector<float> coeff;    // Model::coeff layout
     std::vector<TileStats> tiles;
+    // Singular values of the kept components: singular[(group * blocks + block) * k + j]
+    // (0 beyond a block's numerical rank).
+    std::vector<float> singular;
+    int k = 0;
     double discardedEnergy = 0;  // sum over blocks
 };
 

@@ -116,6 +116,9 @@ Result<BundleInfo> readBundleInfo(const std::vector<uint8_t>& bytes) {
     BundleInfo info;
     RELUME_TRY(readHeader(*chunks, info.header, info.settings));
     info.fileBytes = bytes.size();
+    if (const Chunk* rank = findChunk(*chunks, bundle::kTagRank))
+        if (rank->payload.size() == size_t(info.header.groups()) * info.header.layout.count())
+            info.header.rank = rank->payload;
     for (const auto& c : *chunks)
         info.chunkBytes.emplace_back(tagName(c.tag), c.payload.size());
     return info;
@@ -133,6 +136,18 @@ Result<Model> decodeBundle(const std::vector<uint8_t>& bytes, int threads) {
     const Chunk* coeff = findChunk(*chunks, bundle::kTagCoeff);
     if (!mean || !eigen || !coeff)
         return formatError("bundle lacks a MEAN, EIGN or COEF chunk");
+
+    if (const Chunk* rank = findChunk(*chunks, bundle::kTagRank)) {
+        const size_t units = size_t(m.groups()) * m.layout.count();
+        if (rank->payload.size() != units)
+            return formatError("RANK chunk: " + std::to_string(rank->payload.size()) +
+                               " entries for " + std::to_string(units) + " blocks");
+        for (uint8_t r : rank->payload)
+            if (r > m.k)
+                return formatError("RANK chunk: rank " + std::to_string(r) +
+                                   " exceeds k = " + std::to_string(m.k));
+        m.rank = rank->payload;
+    }
 
     const int pw = m.layout.paddedWidth, ph = m.layout.paddedHeight;
     const size_t ps = m.planeSize();

@@ -23,6 +23,7 @@ std::vector<uint8_t> writeMeta(const Model& h, const BundleSettings& s) {
     w.u8(uint8_t(h.transfer));
     w.u8(uint8_t(h.sourceFormat));
     w.u8(s.solver);
+    w.u8(s.rankMode);
     w.f64(s.rateEigen);
     w.f64(s.rateCoeff);
     w.f64(s.rateMean);
@@ -48,6 +49,7 @@ Status readMeta(std::span<const uint8_t> payload, Model& h, BundleSettings& s) {
                    k = r.u32();
     const uint8_t color = r.u8(), transfer = r.u8(), format = r.u8();
     s.solver = r.u8();
+    s.rankMode = r.u8();
     s.rateEigen = r.f64();
     s.rateCoeff = r.f64();
     s.rateMean = r.f64();
@@ -64,7 +66,7 @@ Status readMeta(std::span<const uint8_t> payload, Model& h, BundleSettings& s) {
         return bad("sample count " + std::to_string(count) + " out of range");
     if (k > uint32_t(bundle::kMaxK))
         return bad("k = " + std::to_string(k) + " out of range");
-    if (color > 1 || transfer > 1 || format > 2)
+    if (color > 1 || transfer > 1 || format > 2 || s.rankMode > 1)
         return bad("unknown colour mode, transfer or sample format");
     // Each sample needs at least 4 + 24 bytes: reject absurd counts before allocating.
     if (uint64_t(count) * 28 > r.remaining())

@@ -29,6 +29,10 @@ namespace {
 constexpr int kContexts = 10;
 constexpr uint64_t kMaxValues = uint64_t(1) << 31;
 constexpr int kMaxIndex = 16383; // UniformQuantizer::forRate's cap
+// Inputs beyond kMaxValueMagnitude are rejected; a decoder accepts steps whose largest value
+// stays below kMaxReconstruction (so every value decoded is a finite float).
+constexpr float kMaxValueMagnitude = 1e30f;
+constexpr double kMaxReconstruction = 1e32;
 
 enum Predictor : uint8_t {
     kNone = 0,     // the value itself; context: the same block's value at the previous sample
@@ -138,10 +142,10 @@ Status encodeCoefficients(const std::vector<float>& coeff, int samples, int sour
         return Status::error(ErrorCode::InvalidArgument,
                              "coefficients: rate " + std::to_string(rate) + " is not finite >= 0");
     for (size_t i = 0; i < total; ++i)
-        if (!std::isfinite(coeff[i]))
-            return Status::error(ErrorCode::InvalidArgument, "coefficients: value " +
-                                                                 std::to_string(i) +
-                                                                 " is NaN or infinite");
+        if (!(std::abs(coeff[i]) <= kMaxValueMagnitude))
+            return Status::error(ErrorCode::InvalidArgument,
+                                 "coefficients: value " + std::to_string(i) +
+                                     " is NaN, infinite or beyond 1e30 in magnitude");
     if (rowLength < 0 || rowLength > (1 << 24))
         return Status::error(ErrorCode::InvalidArgument, "coefficients: row length " +
                                                              std::to_string(rowLength) +
@@ -285,9 +289,8 @@ Status decodeCoefficients(ByteReader& in, int samples, int sources, int blocks, 
         if (c.maxIndex > kMaxIndex)
             return bad(name + "index range " + std::to_string(c.maxIndex) + " exceeds " +
                        std::to_string(kMaxIndex));
-        if (c.maxIndex > 0 &&
-            !(std::isfinite(c.step) && c.step > 0 && std::isfinite(c.step * c.maxIndex)))
-            return bad(name + "quantiser step is not a positive finite number");
+        if (c.maxIndex > 0 && !(c.step > 0 && c.step * c.maxIndex <= kMaxReconstruction))
+            return bad(name + "quantiser step is not positive with step * range <= 1e32");
         if (c.predictor >= kPredictorCount)
             return bad(name + "unknown predictor " + std::to_string(int(c.predictor)));
         if (c.predictor == kPlanar && !(rowLength >= 2 && rowLength < uint32_t(samples)))

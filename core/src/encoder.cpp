@@ -2,6 +2,7 @@
 
 #include "block_decomposition.h"
 #include "bundle_meta.h"
+#include "rank_allocation.h"
 #include "relume/bundle_format.h"
 #include "relume/coefficient_codec.h"
 #include "relume/parallel.h"
@@ -11,6 +12,7 @@
 #include <chrono>
 #include <cmath>
 #include <mutex>
+#include <optional>
 
 namespace relume {
 
@@ -60,16 +62,26 @@ struct CodedPlanes {
     std::vector<std::vector<uint8_t>> payloads;
     std::vector<PlaneStats> stats;
     std::vector<std::vector<double>> bits; // per plane, per 8x8 block
+    std::vector<float> reconstructed;      // all planes, when asked for
+};
+
+struct CodedParts {
+    CodedPlanes mean, eigen;
+    std::vector<uint8_t> coeff;
+    CoefficientStats coeffStats;
+    std::vector<float> coeffReconstructed;
 };
 
 Result<CodedPlanes> codePlanes(const std::vector<float>& planes, int count, int pw, int ph,
-                               double rate, int threads, Reporter& rep, const char* stage,
-                               double f0, double f1) {
+                               double rate, bool keepReconstruction, int threads, Reporter& rep,
+                               const char* stage, double f0, double f1) {
     const size_t ps = size_t(pw) * ph;
     CodedPlanes out;
     out.payloads.resize(size_t(count));
     out.stats.resize(size_t(count));
     out.bits.resize(size_t(count));
+    if (keepReconstruction)
+        out.reconstructed.assign(ps * size_t(count), 0.0f);
     std::mutex m;
     Status first;
     std::atomic<int> done{0};
@@ -78,14 +90,17 @@ Result<CodedPlanes> codePlanes(const std::vector<float>& planes, int count, int 
             return;
         ByteWriter w;
         out.bits[size_t(i)].assign(ps / 64, 0.0);
-        Status s = encodePlane(planes.data() + size_t(i) * ps, pw, ph,
-                               rate * kChannelRateFactor[i % 3], w, nullptr,
-                               &out.stats[size_t(i)], &out.bits[size_t(i)]);
+        std::vector<float> recon;
+        Status s = encodePlane(
+            planes.data() + size_t(i) * ps, pw, ph, rate * kChannelRateFactor[i % 3], w,
+            keepReconstruction ? &recon : nullptr, &out.stats[size_t(i)], &out.bits[size_t(i)]);
         if (!s) {
             std::lock_guard lock(m);
             if (first)
                 first = s;
         }
+        if (keepReconstruction && recon.size() == ps)
+            std::copy(recon.begin(), recon.end(), out.reconstructed.begin() + long(i * ps));
         out.payloads[size_t(i)] = w.take();
         rep.report(stage, f0 + (f1 - f0) * (++done) / count);
     });
@@ -96,6 +111,33 @@ Result<CodedPlanes> codePlanes(const std::vector<float>& planes, int count, int 
     return out;
 }
 
+Result<CodedParts> codeAll(const Model& h, const std::vector<float>& meanYcc,
+                           const std::vector<float>& eigenYcc, const std::vector<float>& coeff,
+                           const EncodeSettings& s, bool keepReconstruction, Reporter& rep,
+                           double f0, double f1) {
+    const int pw = h.layout.paddedWidth, ph = h.layout.paddedHeight, nc = h.components();
+    const double span = f1 - f0;
+    CodedParts parts;
+    auto mean = codePlanes(meanYcc, 3, pw, ph, s.rateMean, false, s.threads, rep, "mean", f0,
+                           f0 + 0.1 * span);
+    if (!mean)
+        return mean.status();
+    parts.mean = std::move(*mean);
+    auto eigen = codePlanes(eigenYcc, nc * 3, pw, ph, s.rateEigen, keepReconstruction, s.threads,
+                            rep, "eigenimages", f0 + 0.1 * span, f0 + 0.8 * span);
+    if (!eigen)
+        return eigen.status();
+    parts.eigen = std::move(*eigen);
+    ByteWriter w;
+    RELUME_TRY(encodeCoefficients(coeff, h.count, nc, h.layout.count(), s.rateCoeff, s.threads, w,
+                                  keepReconstruction ? &parts.coeffReconstructed : nullptr,
+                                  &parts.coeffStats));
+    parts.coeff = w.take();
+    if (!rep.report("coefficients", f1))
+        return cancelledStatus();
+    return parts;
+}
+
 double meanMse(const std::vector<PlaneStats>& stats) {
     double s = 0;
     for (const auto& p : stats)
@@ -103,7 +145,125 @@ double meanMse(const std::vector<PlaneStats>& stats) {
     return stats.empty() ? 0 : s / double(stats.size());
 }
 
+// Calls fn(planeIndex, pixelIndex) for every pixel of block b's tile in one plane.
+template <class Fn> void forTilePixels(const BlockLayout& L, int b, Fn fn) {
+    const int bx = b % L.blocksX, by = b / L.blocksX;
+    for (int y = 0; y < L.block; ++y)
+        for (int x = 0; x < L.block; ++x)
+            fn(size_t(by * L.block + y) * L.paddedWidth + size_t(bx * L.block + x));
+}
+
+// The adaptive-rank problem from a first coding pass at full rank: the energy of each
+// component, the quantisation noise it brings and the bits it costs, then the global slope.
+std::vector<uint8_t> adaptiveRanks(const Model& h, const detail::Decomposition& dec,
+                                   const CodedParts& pass) {
+    const BlockLayout& L = h.layout;
+    const int blocks = L.count(), nc = h.components(), k = h.k, m = h.count;
+    const size_t ps = h.planeSize();
+    const int per = L.block / 8, dctW = L.paddedWidth / 8;
+    detail::RankProblem p;
+    p.units = h.groups() * blocks;
+    p.k = k;
+    p.gain.assign(size_t(p.units) * k, 0.0);
+    p.bits.assign(size_t(p.units) * k, 0.0);
+    double noise = 0;
+    for (int c = 0; c < nc; ++c) {
+        const int g = c / k, j = c % k;
+        const double coeffBitsPerBlock =
+            8.0 * double(pass.coeffStats.bytes.empty() ? 0 : pass.coeffStats.bytes[size_t(c)]) /
+            blocks;
+        for (int b = 0; b < blocks; ++b) {
+            const double s = dec.singular[(size_t(g) * blocks + b) * k + j];
+            double dB = 0, bits = coeffBitsPerBlock;
+            for (int ch = 0; ch < 3; ++ch) {
+                const size_t plane = size_t(c) * 3 + ch;
+                const float* orig = dec.eigenYcc.data() + plane * ps;
+                const float* rec = pass.eigen.reconstructed.data() + plane * ps;
+                forTilePixels(L, b, [&](size_t at) {
+                    const double d = double(rec[at]) - orig[at];
+                    dB += d * d;
+                });
+                const auto& pb = pass.eigen.bits[plane];
+                const int bx = b % L.blocksX, by = b / L.blocksX;
+                for (int dy = 0; dy < per; ++dy)
+                    for (int dx = 0; dx < per; ++dx)
+                        bits += pb[size_t(by * per + dy) * dctW + size_t(bx * per + dx)];
+            }
+            double dA = 0;
+            for (int i = 0; i < m; ++i) {
+                const size_t at = (size_t(i) * nc + c) * blocks + b;
+                const double d = double(pass.coeffReconstructed[at]) - dec.coeff[at];
+                dA += d * d;
+            }
+            // ||a|| ^ 2 = ||b|| ^ 2 = s: the error of a_hat b_hat^T about a b^T.
+            const double q = s * (dA + dB);
+            const size_t at = (size_t(g) * blocks + b) * k + j;
+            p.gain[at] = s * s - q;
+            p.bits[at] = bits;
+            noise += q;
+        }
+    }
+    const double coded = double(m) * blocks * nc + 3.0 * nc * double(ps);
+    return detail::chooseRanks(p, detail::quantiserSlope(noise, coded));
+}
+
+// Numerical rank capped at k: what a fixed-rank encode keeps.
+std::vector<uint8_t> fixedRanks(const Model& h, const detail::Decomposition& dec) {
+    const int units = h.groups() * h.layout.count();
+    std::vector<uint8_t> r(size_t(units), 0);
+    for (int u = 0; u < units; ++u)
+        for (int j = 0; j < h.k; ++j)
+            if (dec.singular[size_t(u) * h.k + j] > 0)
+                r[size_t(u)] = uint8_t(j + 1);
+    return r;
+}
+
+// Zeroes every component at or beyond its block's rank, in the planes and the coefficients.
+void applyRanks(const Model& h, const std::vector<uint8_t>& ranks, std::vector<float>& eigenYcc,
+                std::vector<float>& coeff) {
+    const int blocks = h.layout.count(), nc = h.components();
+    const size_t ps = h.planeSize();
+    for (int c = 0; c < nc; ++c) {
+        const int g = c / h.k, j = c % h.k;
+        for (int b = 0; b < blocks; ++b) {
+            if (j < ranks[size_t(g) * blocks + b])
+                continue;
+            for (int i = 0; i < h.count; ++i)
+                coeff[(size_t(i) * nc + c) * blocks + b] = 0.0f;
+            for (int ch = 0; ch < 3; ++ch) {
+                float* plane = eigenYcc.data() + (size_t(c) * 3 + ch) * ps;
+                forTilePixels(h.layout, b, [&](size_t at) { plane[at] = 0.0f; });
+            }
+        }
+    }
+}
+
+struct DecompositionKey {
+    int block = 0, k = -1;
+    ColorMode color = ColorMode::Mixed;
+    PcaOptions pca;
+    bool operator==(const DecompositionKey& o) const {
+        return block == o.block && k == o.k && color == o.color && pca.solver == o.pca.solver &&
+               pca.oversampling == o.pca.oversampling &&
+               pca.powerIterations == o.pca.powerIterations && pca.seed == o.pca.seed;
+    }
+};
+
 } // namespace
+
+const char* rankModeName(RankMode m) {
+    return m == RankMode::Fixed ? "fixed" : "adaptive";
+}
+
+bool parseRankMode(const std::string& name, RankMode& out) {
+    if (name == "fixed")
+        out = RankMode::Fixed;
+    else if (name == "adaptive")
+        out = RankMode::Adaptive;
+    else
+        return false;
+    return true;
+}
 
 Status validateSettings(const EncodeSettings& s) {
     auto bad = [](const std::string& m) { return Status::error(ErrorCode::InvalidArgument, m); };
@@ -117,9 +277,23 @@ Status validateSettings(const EncodeSettings& s) {
     return Status::ok();
 }
 
-Result<EncodeResult> encodeDataSet(const DataSet& data, const EncodeSettings& settings,
-                                   const ProgressFn& progress) {
+struct EncoderSession::Impl {
+    const DataSet& data;
+    std::optional<DecompositionKey> key;
+    detail::Decomposition dec;
+    explicit Impl(const DataSet& d) : data(d) {}
+};
+
+EncoderSession::EncoderSession(const DataSet& data) : impl_(std::make_unique<Impl>(data)) {}
+EncoderSession::~EncoderSession() = default;
+const DataSet& EncoderSession::data() const {
+    return impl_->data;
+}
+
+Result<EncodeResult> EncoderSession::encode(const EncodeSettings& settings,
+                                            const ProgressFn& progress) {
     RELUME_TRY(validateSettings(settings));
+    const DataSet& data = impl_->data;
     const ImageStack& st = data.stack;
     if (st.count <= 0 || st.width <= 0 || st.height <= 0)
         return Status::error(ErrorCode::BadInput, "the data set holds no images");
@@ -143,43 +317,65 @@ Result<EncodeResult> encodeDataSet(const DataSet& data, const EncodeSettings& se
     const int nc = h.components(), blocks = h.layout.count();
     const int pw = h.layout.paddedWidth, ph = h.layout.paddedHeight;
 
-    // 1. PCA per block.
-    std::atomic<int> blocksDone{0};
-    bool cancelled = false;
-    detail::Decomposition dec = detail::decomposeBlocks(
-        data, h, settings,
-        [&] { return rep.report("pca", 0.75 * (++blocksDone) / blocks); }, cancelled);
-    if (cancelled || rep.cancelled())
-        return cancelledStatus();
-    stats.tiles = std::move(dec.tiles);
+    // 1. PCA per block (kept for the next call when its key is unchanged).
+    const DecompositionKey key{settings.block, settings.k, settings.color, settings.pca};
+    const bool adaptive = settings.rank == RankMode::Adaptive;
+    const double pcaEnd = impl_->key && *impl_->key == key ? 0.0 : 0.7;
+    const double passEnd = adaptive ? pcaEnd + (0.9 - pcaEnd) / 2 : pcaEnd;
+    if (pcaEnd > 0) {
+        impl_->key.reset();
+        std::atomic<int> blocksDone{0};
+        bool cancelled = false;
+        impl_->dec = detail::decomposeBlocks(
+            data, h, settings, [&] { return rep.report("pca", pcaEnd * (++blocksDone) / blocks); },
+            cancelled);
+        if (cancelled || rep.cancelled())
+            return cancelledStatus();
+        impl_->key = key;
+    } else {
+        stats.pcaReused = true;
+    }
+    const detail::Decomposition& dec = impl_->dec;
+    stats.tiles = dec.tiles;
     stats.pcaMse = dec.discardedEnergy / (double(h.count) * pw * ph * 3);
     stats.phases.push_back({"pca", clock.lap()});
 
-    // 2. Mean and eigenimage planes.
-    auto mean = codePlanes(dec.meanYcc, 3, pw, ph, settings.rateMean, settings.threads, rep,
-                           "mean", 0.75, 0.77);
-    if (!mean)
-        return mean.status();
-    stats.phases.push_back({"mean", clock.lap()});
-    auto eigen = codePlanes(dec.eigenYcc, nc * 3, pw, ph, settings.rateEigen, settings.threads,
-                            rep, "eigenimages", 0.77, 0.88);
-    if (!eigen)
-        return eigen.status();
-    stats.phases.push_back({"eigenimages", clock.lap()});
-    stats.meanPlaneMse = meanMse(mean->stats);
-    stats.eigenPlaneMse = meanMse(eigen->stats);
-    for (const auto& p : eigen->stats)
-        stats.eigenPlaneRates.push_back(p.rate);
+    // 2. Ranks: adaptive ones from a first coding pass at full rank.
+    std::vector<uint8_t> ranks;
+    if (adaptive) {
+        auto pass =
+            codeAll(h, dec.meanYcc, dec.eigenYcc, dec.coeff, settings, true, rep, pcaEnd, passEnd);
+        if (!pass)
+            return pass.status();
+        ranks = adaptiveRanks(h, dec, *pass);
+        stats.codingPasses++;
+        stats.phases.push_back({"rank", clock.lap()});
+    } else {
+        ranks = fixedRanks(h, dec);
+    }
+    std::vector<float> eigenYcc = dec.eigenYcc, coeff = dec.coeff;
+    applyRanks(h, ranks, eigenYcc, coeff);
+    double rankSum = 0;
+    for (int b = 0; b < blocks; ++b) {
+        int r = 0;
+        for (int g = 0; g < h.groups(); ++g)
+            r += ranks[size_t(g) * blocks + b];
+        stats.tiles[size_t(b)].rank = r;
+        rankSum += r;
+    }
+    stats.meanRank = rankSum / (double(blocks) * h.groups());
 
-    // 3. Relighting coefficients.
-    ByteWriter coeffOut;
-    CoefficientStats cstats;
-    RELUME_TRY(encodeCoefficients(dec.coeff, h.count, nc, blocks, settings.rateCoeff,
-                                  settings.threads, coeffOut, nullptr, &cstats));
-    stats.coeffMse = cstats.mse;
-    if (!rep.report("coefficients", 0.92))
-        return cancelledStatus();
-    stats.phases.push_back({"coefficients", clock.lap()});
+    // 3. Mean, eigenimages and coefficients.
+    auto coded = codeAll(h, dec.meanYcc, eigenYcc, coeff, settings, false, rep, passEnd, 0.92);
+    if (!coded)
+        return coded.status();
+    stats.codingPasses++;
+    stats.meanPlaneMse = meanMse(coded->mean.stats);
+    stats.eigenPlaneMse = meanMse(coded->eigen.stats);
+    for (const auto& p : coded->eigen.stats)
+        stats.eigenPlaneRates.push_back(p.rate);
+    stats.coeffMse = coded->coeffStats.mse;
+    stats.phases.push_back({"coding", clock.lap()});
 
     // 4. The bundle.
     BundleSettings bs;
@@ -187,35 +383,45 @@ Result<EncodeResult> encodeDataSet(const DataSet& data, const EncodeSettings& se
     bs.rateCoeff = settings.rateCoeff;
     bs.rateMean = settings.rateMean;
     bs.solver = uint8_t(settings.pca.solver);
-    std::vector<Chunk> chunks(4);
+    bs.rankMode = uint8_t(settings.rank);
+    std::vector<Chunk> chunks(5);
     chunks[0] = {bundle::kTagMeta, detail::writeMeta(h, bs)};
-    chunks[1] = {bundle::kTagMean, detail::writeParts(mean->payloads)};
-    chunks[2] = {bundle::kTagEigen, detail::writeParts(eigen->payloads)};
-    chunks[3] = {bundle::kTagCoeff, coeffOut.take()};
-    stats.metaBytes = chunks[0].payload.size() + bundle::kHeaderSize + bundle::kChunkOverhead;
-    stats.meanBytes = chunks[1].payload.size() + bundle::kChunkOverhead;
-    stats.eigenBytes = chunks[2].payload.size() + bundle::kChunkOverhead;
-    stats.coeffBytes = chunks[3].payload.size() + bundle::kChunkOverhead;
+    chunks[1] = {bundle::kTagRank, ranks};
+    chunks[2] = {bundle::kTagMean, detail::writeParts(coded->mean.payloads)};
+    chunks[3] = {bundle::kTagEigen, detail::writeParts(coded->eigen.payloads)};
+    chunks[4] = {bundle::kTagCoeff, std::move(coded->coeff)};
+    stats.metaBytes = chunks[0].payload.size() + chunks[1].payload.size() + bundle::kHeaderSize +
+                      2 * bundle::kChunkOverhead;
+    stats.meanBytes = chunks[2].payload.size() + bundle::kChunkOverhead;
+    stats.eigenBytes = chunks[3].payload.size() + bundle::kChunkOverhead;
+    stats.coeffBytes = chunks[4].payload.size() + bundle::kChunkOverhead;
     result.bundle = writeChunks(chunks);
     stats.bundleBytes = result.bundle.size();
     stats.inputBytes = uint64_t(h.count) * st.width * st.height * 3;
     stats.ratio = double(stats.inputBytes) / double(stats.bundleBytes);
 
     // Bytes per tile: the coded bits of each 8x8 DCT block of every plane, plus an equal share
-    // of the coefficient bytes.
+    // of each coefficient source's bytes among the blocks that keep that component.
     const int per = h.layout.block / 8, dctW = pw / 8;
-    auto addPlaneBits = [&](const CodedPlanes& cp) {
-        for (const auto& bits : cp.bits)
+    for (auto& t : stats.tiles)
+        t.bytes = 0;
+    for (const CodedPlanes* cp : {&coded->mean, &coded->eigen})
+        for (const auto& bits : cp->bits)
             for (size_t i = 0; i < bits.size(); ++i) {
                 const int dx = int(i) % dctW, dy = int(i) / dctW;
                 stats.tiles[size_t((dy / per) * h.layout.blocksX + dx / per)].bytes +=
                     bits[i] / 8.0;
             }
-    };
-    addPlaneBits(*mean);
-    addPlaneBits(*eigen);
-    for (auto& t : stats.tiles)
-        t.bytes += double(stats.coeffBytes) / blocks;
+    for (int c = 0; c < nc && !coded->coeffStats.bytes.empty(); ++c) {
+        const int g = c / std::max(1, h.k), j = c % std::max(1, h.k);
+        int keeping = 0;
+        for (int b = 0; b < blocks; ++b)
+            keeping += j < ranks[size_t(g) * blocks + b];
+        for (int b = 0; b < blocks && keeping > 0; ++b)
+            if (j < ranks[size_t(g) * blocks + b])
+                stats.tiles[size_t(b)].bytes +=
+                    double(coded->coeffStats.bytes[size_t(c)]) / keeping;
+    }
     stats.phases.push_back({"bundle", clock.lap()});
 
     // 5. Decode what was written: the model a reader gets, and the check that it mirrors.
@@ -242,6 +448,12 @@ Result<EncodeResult> encodeDataSet(const DataSet& data, const EncodeSettings& se
     stats.totalSeconds = total.lap();
     rep.report("done", 1.0);
     return result;
+}
+
+Result<EncodeResult> encodeDataSet(const DataSet& data, const EncodeSettings& settings,
+                                   const ProgressFn& progress) {
+    EncoderSession session(data);
+    return session.encode(settings, progress);
 }
 
 } // namespace relume

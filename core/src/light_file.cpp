@@ -106,7 +106,10 @@ Result<std::string> findLightFile(const std::string& input) {
         return input;
     std::vector<std::string> found;
     for (fs::directory_iterator it(path, ec), end; !ec && it != end; it.increment(ec)) {
-        if (lower(it->path().extension().string()) == ".lp" && !it->is_directory(ec))
+        // Skip the temporary files of an interrupted atomic write (file_util.h).
+        const std::string name = it->path().filename().string();
+        if (lower(it->path().extension().string()) == ".lp" && !it->is_directory(ec) &&
+            name.find(".relume-tmp-") == std::string::npos)
             found.push_back(it->path().string());
     }
     if (ec)

@@ -97,8 +97,8 @@ Status readCodebookHeader(ByteReader& in, int source, PlaneCodebook& book) {
                    std::to_string(kMaxCodebookLevels) + ")");
     if (book.count >= 1) {
         book.lo = in.f32();
-        if (!std::isfinite(book.lo))
-            return bad("lowest level is not a finite number");
+        if (!(std::abs(book.lo) <= kMaxLevelMagnitude))
+            return bad("lowest level is not a finite number of at most 1e32");
     }
     if (book.count >= 2)
         book.unitExp = int8_t(in.u8());
@@ -137,7 +137,7 @@ bool decodeCodebookSteps(RangeDecoder& dec, ExpGolombModel& model, PlaneCodebook
         book.steps.push_back(step);
         at += gapValue(book.unitExp, step);
         book.levels[size_t(i)] = float(at);
-        if (!std::isfinite(book.levels[size_t(i)]))
+        if (!(std::abs(book.levels[size_t(i)]) <= kMaxLevelMagnitude))
             return false;
     }
     return true;

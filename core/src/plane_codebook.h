@@ -24,6 +24,8 @@ struct PlaneCodebook {
 };
 
 inline constexpr int kMaxCodebookLevels = 4096;
+// Largest level magnitude a decoder accepts: the inverse DCT of 64 such values stays finite.
+inline constexpr double kMaxLevelMagnitude = 1e32;
 
 // Rounds designed levels (ascending) to their stored form.
 PlaneCodebook makePlaneCodebook(const std::vector<float>& designed);

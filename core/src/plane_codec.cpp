@@ -19,6 +19,8 @@ namespace relume {
 namespace {
 
 constexpr int kSources = 64;
+// Pixels beyond this are rejected: their DCT coefficients stay far inside the decoder's bound.
+constexpr float kMaxPixelMagnitude = 1e30f;
 
 // Index models count from 1 with an increment of 1 (a Laplace estimator): Lloyd-Max indices are
 // close to equiprobable and a source has few samples per level, so a fast-adapting model
@@ -66,9 +68,10 @@ Status encodePlane(const float* plane, int w, int h, double rate, ByteWriter& ou
                              "plane: rate " + std::to_string(rate) + " is not a finite rate >= 0");
     const size_t pixels = size_t(w) * size_t(h);
     for (size_t i = 0; i < pixels; ++i)
-        if (!std::isfinite(plane[i]))
+        if (!(std::abs(plane[i]) <= kMaxPixelMagnitude))
             return Status::error(ErrorCode::InvalidArgument,
-                                 "plane: pixel " + std::to_string(i) + " is NaN or infinite");
+                                 "plane: pixel " + std::to_string(i) +
+                                     " is NaN, infinite or beyond 1e30 in magnitude");
     const int bw = w / 8, bh = h / 8;
     const size_t blocks = size_t(bw) * size_t(bh);
     const size_t startBytes = out.size();

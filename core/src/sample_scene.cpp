@@ -8,10 +8,10 @@
 //   spheres red glossy, gold mirror-like, blue striped matte, small white glossy;
 //   box     teal with a checkered top; cylinder ivory with turned rings on its cap (the box
 //           and cylinder tops have rounded-edge shading: a normal bevel, not geometry).
-// Shading: radiance = S * vis * max(N.L, 0) * (albedo + ks * (n + 8) / 8 * max(N.H, 0)^n)
-//          + kFill * albedo, with V = +z and S = kExposure. The constant fill term (3% of the
-//          albedo, the same in every image) keeps shadows from being pure black; note that it
-//          makes a sum of two images hold it twice.
+// Shading: radiance = S * vis * max(N.L, 0) * (albedo + ks * c * max(N.H, 0)^n)
+//          + kFill * albedo, with V = +z, S = kExposure and c = min((n + 8) / 8, 3). The
+//          constant fill term (3% of the albedo, the same in every image) keeps shadows from
+//          being pure black; note that it makes a sum of two images hold it twice.
 // Soft shadows: the light subtends about kPenumbra radians; for each occluder the minimum over
 // the ray of sdf(p + tL) / (kPenumbra * t) (quasi-convex for a convex object, so a golden
 // section search finds it) is mapped through a smoothstep.
@@ -31,6 +31,7 @@
 #include <filesystem>
 #include <mutex>
 #include <numbers>
+#include <optional>
 
 namespace relume {
 
@@ -194,12 +195,19 @@ struct Material {
     float n = 1;  // Blinn-Phong exponent
 };
 
+// Peak of the highlight: energy-normalised Blinn-Phong, (n + 8) / 8, capped at 3 so that the
+// linear ground truth of tight highlights stays near what an 8-bit image can hold.
+float specularScale(const Material& m) {
+    return m.ks * std::min((m.n + 8.0f) / 8.0f, 3.0f);
+}
+
 struct GSample {
     V3 pos;
     V3 normal;
     Material mat;
-    float specFrom = 0; // N.H below which the highlight adds < 1e-4 (skips the pow)
-    float weight = 1;   // 1 / samples in the pixel
+    float specScale = 0; // specularScale(mat)
+    float specFrom = 0;  // N.H below which the highlight adds < 1e-4 (skips the pow)
+    float weight = 1;    // 1 / samples in the pixel
     uint8_t id = kFloor;
 };
 
@@ -426,8 +434,8 @@ struct SampleScene::Impl {
         firstSample.back() = uint32_t(samples.size());
         for (GSample& g : samples) {
             const Material& m = g.mat;
-            g.specFrom =
-                m.ks > 0 ? std::pow(1e-4f * 8.0f / (m.ks * (m.n + 8.0f)), 1.0f / m.n) : 2.0f;
+            g.specScale = specularScale(m);
+            g.specFrom = g.specScale > 0 ? std::pow(1e-4f / g.specScale, 1.0f / m.n) : 2.0f;
         }
     }
 
@@ -450,9 +458,8 @@ struct SampleScene::Impl {
                         const float vis = visibility(objects, s.pos, L, s.id);
                         if (vis > 0.0f) {
                             const float nh = dot(s.normal, H);
-                            const float spec = nh > s.specFrom ? s.mat.ks * (s.mat.n + 8.0f) /
-                                                                     8.0f * std::pow(nh, s.mat.n)
-                                                               : 0.0f;
+                            const float spec =
+                                nh > s.specFrom ? s.specScale * std::pow(nh, s.mat.n) : 0.0f;
                             const float e = kExposure * vis * nl;
                             c = c + V3{e * (s.mat.albedo.x + spec), e * (s.mat.albedo.y + spec),
                                        e * (s.mat.albedo.z + spec)};
@@ -537,7 +544,15 @@ Status writeSampleDataSet(const std::string& outDir, const SampleSceneOptions& o
     if (ec || !std::filesystem::is_directory(outDir, ec))
         return Status::error(ErrorCode::IoError, "cannot create the folder " + outDir +
                                                      (ec ? ": " + ec.message() : ""));
-    const SampleScene scene(options.width, options.height);
+    std::optional<SampleScene> built;
+    try {
+        built.emplace(options.width, options.height);
+    } catch (const std::bad_alloc&) {
+        return Status::error(ErrorCode::InvalidArgument,
+                             "not enough memory for a " + std::to_string(options.width) + "x" +
+                                 std::to_string(options.height) + " sample scene");
+    }
+    const SampleScene& scene = *built;
     const auto dirs = SampleScene::gridDirections(options.thetaCount, options.phiCount);
     const int m = int(dirs.size()), q = options.phiCount;
     std::vector<std::string> names(static_cast<size_t>(m));

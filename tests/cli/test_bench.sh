@@ -20,13 +20,23 @@ out=$("$CLI" bench "$W/missing.lp" -o "$W/x" 2>&1); [ $? -eq 1 ] && grep -q "mis
   bad "missing input not reported: $out"
 
 D=$W/quick
-start=$(date +%s)
-"$CLI" bench --quick -o "$D" >"$W/stdout.txt" 2>"$W/stderr.txt"
+load0=$(cut -d' ' -f1 /proc/loadavg 2>/dev/null || echo 0)
+TIMEFORMAT='%R %U %S'
+{ time "$CLI" bench --quick -o "$D" >"$W/stdout.txt" 2>"$W/stderr.txt"; } 2>"$W/time.txt"
 rc=$?
-elapsed=$(($(date +%s) - start))
+read -r wall user sys <"$W/time.txt"
+load1=$(cut -d' ' -f1 /proc/loadavg 2>/dev/null || echo 0)
+cores=$(nproc 2>/dev/null || echo 2)
 [ "$rc" -eq 0 ] && ok || { bad "bench --quick exited $rc: $(tail -5 "$W/stderr.txt")"; echo "passed $pass, failed $fail"; exit 1; }
-[ "$elapsed" -le "$MAX" ] && ok || bad "bench --quick took ${elapsed} s (limit ${MAX} s)"
-echo "bench --quick: ${elapsed} s"
+echo "bench --quick: wall ${wall} s, cpu ${user} + ${sys} s, load ${load0} -> ${load1} on ${cores} cores"
+# The budget is wall time on an otherwise idle 2-core machine. When other jobs load the machine
+# (load average above the core count), wall time says nothing; the CPU time the run itself used
+# must then fit the budget (a run of at most MAX CPU seconds takes at most MAX s on idle cores).
+if awk -v w="$wall" -v m="$MAX" 'BEGIN { exit !(w <= m) }'; then ok
+elif awk -v l0="$load0" -v l1="$load1" -v c="$cores" -v u="$user" -v s="$sys" -v m="$MAX" \
+  'BEGIN { exit !((l0 > c + 0.5 || l1 > c + 0.5) && (u + s) <= m) }'; then
+  echo "note: machine loaded; wall ${wall} s over ${MAX} s, but cpu $(awk -v u="$user" -v s="$sys" 'BEGIN{print u+s}') s fits"; ok
+else bad "bench --quick took ${wall} s wall (limit ${MAX} s; cpu ${user} + ${sys} s)"; fi
 
 # Structure.
 for f in report.md bench.json psnr_vs_k.csv psnr_vs_rb.csv psnr_vs_ra.csv rate_distortion.csv \
@@ -57,9 +67,10 @@ rises "$D/psnr_vs_k.csv" 5 1e-9 && ok || bad "separated PSNR does not rise with 
 rises "$D/psnr_vs_rb.csv" 5 0.05 && ok || bad "stack PSNR does not rise with R_B"
 rises "$D/psnr_vs_ra.csv" 5 0.05 && ok || bad "stack PSNR does not rise with R_A"
 rises "$D/psnr_vs_rb.csv" 2 0 && ok || bad "eigenimage bytes do not rise with R_B"
-# Whole codec: for each (k, R_A), PSNR rises with R_B; for each (k, R_B), with R_A.
-awk -F, 'NR > 1 { key = $1 "/" $3; if ((key in last) && $7 + 0.05 < last[key]) { print "k/R_A " key; bad = 1 } last[key] = $7 }
-  END { exit bad }' "$D/rate_distortion.csv" && ok || bad "RD PSNR does not rise with R_B"
+# Whole codec: for each (k, R_A), PSNR rises with R_B
+# (fixed rank; columns k, rank, R_B, R_A, ..., psnr = 9)
+awk -F, 'NR > 1 && $2 == "fixed" { key = $1 "/" $4; if ((key in last) && $9 + 0.05 < last[key]) { print "k/R_A " key; bad = 1 } last[key] = $9; n++ }
+  END { exit bad || n < 4 }' "$D/rate_distortion.csv" && ok || bad "RD PSNR does not rise with R_B"
 # Mixed channels at k = 9 > 25 dB on the sample; the suggested setting within 3 dB of unquantised.
 awk -F, 'NR == 10 { exit !($2 > 25) }' "$D/psnr_vs_k.csv" && ok || bad "k = 9 PSNR not > 25 dB"
 
@@ -76,6 +87,9 @@ grep -q '^JPEG,' "$D/matched.csv" && grep -q '^PTM,' "$D/matched.csv" && grep -q
   ok || bad "matched.csv lacks JPEG, PTM or harmonics"
 if command -v ffmpeg >/dev/null 2>&1 && ffmpeg -hide_banner -encoders 2>/dev/null | grep -q libx264; then
   grep -q '^H.264,' "$D/peers.csv" && ok || bad "ffmpeg present but no H.264 rows"
+  # A higher CRF gives fewer bytes and a lower PSNR.
+  awk -F, '$1 == "H.264" { if (n++ && !($3 < b && $5 < p)) bad = 1; b = $3; p = $5 } END { exit bad || n < 2 }' \
+    "$D/peers.csv" && ok || bad "H.264 rows do not trade bytes for PSNR"
 else
   grep -q "H.264: ffmpeg" "$D/report.md" && ok || bad "ffmpeg missing but the report does not say so"
 fi

@@ -215,10 +215,11 @@ TEST(BenchBasis, FitRecoversAStackThatIsExactlyBiquadratic) {
 
 // --- sweeps -----------------------------------------------------------------------------------
 
-TEST(BenchSweeps, StagesCodedAloneEqualTheEncoderBundle) {
+TEST(BenchSweeps, StagesCodedAloneEqualTheEncoders) {
     const DataSet d = test::smallSample(32, 4, 5);
     EncodeSettings s;
     s.k = 4;
+    s.rank = RankMode::Fixed;
     s.evaluate = true;
     auto enc = encodeDataSet(d, s);
     ASSERT_TRUE(enc) << enc.status().message();
@@ -228,12 +229,9 @@ TEST(BenchSweeps, StagesCodedAloneEqualTheEncoderBundle) {
     auto eigen = codeEigenStage(*exact, s.rateEigen);
     auto coeff = codeCoefficientStage(*exact, s.rateCoeff);
     ASSERT_TRUE(mean && eigen && coeff);
-    BundleSettings bs;
-    bs.rateEigen = s.rateEigen;
-    bs.rateCoeff = s.rateCoeff;
-    bs.rateMean = s.rateMean;
-    bs.solver = uint8_t(s.pca.solver);
-    EXPECT_EQ(bundleBytesFor(*exact, bs, *mean, *eigen, *coeff), enc->stats.bundleBytes);
+    EXPECT_NEAR(eigen->mse, enc->stats.eigenPlaneMse, 1e-12);
+    EXPECT_NEAR(mean->mse, enc->stats.meanPlaneMse, 1e-12);
+    EXPECT_NEAR(coeff->mse, enc->stats.coeffMse, 1e-12);
     const Model coded = withStages(*exact, &*mean, &*eigen, &*coeff);
     auto err = stackError(d, coded);
     ASSERT_TRUE(err);
@@ -244,6 +242,31 @@ TEST(BenchSweeps, StagesCodedAloneEqualTheEncoderBundle) {
     ASSERT_TRUE(ref && mine);
     EXPECT_NEAR(mine->psnr, ref->psnr, 1e-9);
     EXPECT_NEAR(mine->mse8, ref->mse, 1e-9);
+}
+
+TEST(BenchSweeps, RateDistortionRowsAreTheEncodersBundles) {
+    const DataSet d = test::smallSample(32, 4, 5);
+    for (RankMode mode : {RankMode::Fixed, RankMode::Adaptive}) {
+        EncodeSettings base;
+        base.rank = mode;
+        auto rows = sweepRateDistortion(d, {3}, {1, 3}, {2, 5}, base);
+        ASSERT_TRUE(rows) << rows.status().message();
+        ASSERT_EQ(rows->size(), 4u);
+        const RdRow& r = (*rows)[3]; // k 3, R_B 3, R_A 5
+        EXPECT_EQ(r.rateEigen, 3);
+        EXPECT_EQ(r.rateCoeff, 5);
+        EncodeSettings s = base;
+        s.k = 3;
+        s.rateEigen = 3;
+        s.rateCoeff = 5;
+        auto enc = encodeDataSet(d, s);
+        ASSERT_TRUE(enc);
+        EXPECT_EQ(r.bytes, enc->stats.bundleBytes) << rankModeName(mode);
+        EXPECT_NEAR(r.psnr, enc->stats.metrics.psnr, 1e-9);
+        EXPECT_NEAR(r.ratio, enc->stats.ratio, 1e-12);
+        // More bits, more bytes.
+        EXPECT_LT((*rows)[0].bytes, (*rows)[3].bytes);
+    }
 }
 
 TEST(BenchSweeps, PsnrRisesWithKAndIsExactAtFullRank) {
@@ -347,6 +370,36 @@ TEST(BenchPeers, JpegQualityTradesBytesForError) {
     EXPECT_LT(lo->bytes, hi->bytes);
     EXPECT_LT(lo->psnr, hi->psnr);
     EXPECT_GT(hi->psnr, 30);
+}
+
+TEST(BenchPeers, VideoWithoutFfmpegSaysSo) {
+    const DataSet d = test::smallSample(16, 2, 3);
+    FfmpegInfo none;
+    auto r = videoPeer(d, none, "libx264", 23, "/tmp");
+    ASSERT_FALSE(r);
+    EXPECT_EQ(r.status().code(), ErrorCode::Unsupported);
+    EXPECT_NE(r.status().message().find("ffmpeg is not installed"), std::string::npos);
+    FfmpegInfo some;
+    some.found = true;
+    auto bad = videoPeer(d, some, "libvpx", 23, "/tmp");
+    EXPECT_FALSE(bad);
+}
+
+TEST(BenchPeers, VideoRoundTripThroughFfmpeg) {
+    const FfmpegInfo ff = probeFfmpeg();
+    if (!ff.found || !ff.x264)
+        GTEST_SKIP() << "ffmpeg with libx264 is not installed";
+    const DataSet d = test::smallSample(16, 2, 3); // tiny: the cost is ffmpeg start-up
+    const std::string dir = (std::filesystem::temp_directory_path() /
+                             ("relume_bench_video_" + std::to_string(getpid())))
+                                .string();
+    auto fine = videoPeer(d, ff, "libx264", 10, dir, 1);
+    std::filesystem::remove_all(dir);
+    ASSERT_TRUE(fine) << fine.status().message();
+    EXPECT_GT(fine->psnr, 30); // 4:4:4 at CRF 10: only the colour conversion's rounding is left
+    EXPECT_GT(fine->bytes, 0u);
+    EXPECT_NEAR(fine->ratio, 16.0 * 16 * 3 * 6 / double(fine->bytes), 1e-9);
+    EXPECT_EQ(fine->peer, "H.264");
 }
 
 TEST(BenchTable, CsvQuotesAndMarkdownEscapes) {

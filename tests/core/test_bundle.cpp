@@ -104,5 +104,5 @@ TEST(Bundle, InfoReadsHeaderOnly) {
     EXPECT_EQ(info->header.k, 4);
     EXPECT_EQ(info->header.layout.width, 32);
     EXPECT_TRUE(info->header.grid.isGrid);
-    EXPECT_EQ(info->chunkBytes.size(), 4u);
+    EXPECT_EQ(info->chunkBytes.size(), 5u); // META RANK MEAN EIGN COEF
 }

@@ -239,6 +239,9 @@ TEST(CoefficientCodec, RejectsBadArguments) {
     t.values[5] = INFINITY;
     EXPECT_EQ(encodeCoefficients(t.values, 4, 2, 3, 3.0, 1, out, nullptr, nullptr).code(),
               ErrorCode::InvalidArgument);
+    t.values[5] = 1e35f;
+    EXPECT_EQ(encodeCoefficients(t.values, 4, 2, 3, 3.0, 1, out, nullptr, nullptr).code(),
+              ErrorCode::InvalidArgument);
     EXPECT_EQ(out.size(), 0u);
     std::vector<float> dec;
     ByteReader in(nullptr, 0);
@@ -288,6 +291,23 @@ TEST(CoefficientCodec, CorruptInputNeverCrashes) {
     EXPECT_GT(rejected, 0);
 }
 
+TEST(CoefficientCodec, EveryHeaderBitFlipDecodesFiniteOrFails) {
+    Table t = smoothTable(3, 10, 4, 12);
+    const Coded c = encode(t, 6.0, 1, 10);
+    const size_t header = 4 + 4 * (2 + 8 + 1) + 4; // and the first stream's length
+    for (size_t i = 0; i < header; ++i)
+        for (int bit = 0; bit < 8; ++bit) {
+            std::vector<uint8_t> bad = c.bytes;
+            bad[i] ^= uint8_t(1 << bit);
+            ByteReader in(bad.data(), bad.size());
+            std::vector<float> out;
+            if (!decodeCoefficients(in, t.samples, t.sources, t.blocks, 1, out).isOk())
+                continue;
+            for (float v : out)
+                ASSERT_TRUE(std::isfinite(v)) << "byte " << i << " bit " << bit;
+        }
+}
+
 TEST(CoefficientCodec, HeaderFieldsAreValidated) {
     Table t = randomTable(6, 1, 4);
     const Coded c = encode(t, 4.0);
@@ -303,6 +323,10 @@ TEST(CoefficientCodec, HeaderFieldsAreValidated) {
     b = c.bytes;
     const double negative = -1.0;
     std::memcpy(&b[6], &negative, 8);
+    EXPECT_NE(decodeWith(b).message().find("step"), std::string::npos);
+    b = c.bytes;
+    const double huge = 1e300; // finite, but step * index would not fit a float
+    std::memcpy(&b[6], &huge, 8);
     EXPECT_NE(decodeWith(b).message().find("step"), std::string::npos);
     b = c.bytes;
     b[14] = 7;

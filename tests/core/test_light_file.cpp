@@ -155,6 +155,7 @@ TEST(LightFile, FindsTheLightFileOfAFolder) {
     auto direct = findLightFile(lp);
     ASSERT_TRUE(direct.isOk());
     EXPECT_EQ(*direct, lp);
+    dir.write("one/.x.relume-tmp-12-0-99.lp", "1\na.png 0 0 1\n"); // an interrupted write
     auto inFolder = findLightFile((dir.path / "one").string());
     ASSERT_TRUE(inFolder.isOk()) << inFolder.status().message();
     EXPECT_EQ(*inFolder, lp);

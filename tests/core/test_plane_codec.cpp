@@ -211,6 +211,9 @@ TEST(PlaneCodec, RejectsBadArguments) {
               ErrorCode::InvalidArgument);
     EXPECT_EQ(encodePlane(plane.data(), 64, 64, std::nan(""), out, nullptr, nullptr).code(),
               ErrorCode::InvalidArgument);
+    plane[77] = 1e35f; // its DCT could overflow the decoder's bound
+    EXPECT_EQ(encodePlane(plane.data(), 64, 64, 3, out, nullptr, nullptr).code(),
+              ErrorCode::InvalidArgument);
     plane[77] = std::nanf("");
     const Status s = encodePlane(plane.data(), 64, 64, 3, out, nullptr, nullptr);
     EXPECT_EQ(s.code(), ErrorCode::InvalidArgument);
@@ -260,6 +263,38 @@ TEST(PlaneCodec, CorruptPayloadNeverCrashes) {
             ASSERT_TRUE(std::isfinite(v));
     }
     EXPECT_GT(rejected, 0);
+}
+
+TEST(PlaneCodec, EveryHeaderBitFlipDecodesFiniteOrFails) {
+    const int w = 32, h = 32;
+    const Coded c = encode(noisyPlane(w, h), w, h, 4.0);
+    std::vector<float> out(size_t(w * h));
+    for (size_t i = 0; i < std::min<size_t>(c.bytes.size(), 64 * 7 + 16); ++i)
+        for (int bit = 0; bit < 8; ++bit) {
+            std::vector<uint8_t> bad = c.bytes;
+            bad[i] ^= uint8_t(1 << bit);
+            ByteReader in(bad.data(), bad.size());
+            if (!decodePlane(in, w, h, out.data()).isOk())
+                continue;
+            for (float v : out)
+                ASSERT_TRUE(std::isfinite(v)) << "byte " << i << " bit " << bit;
+        }
+}
+
+TEST(PlaneCodec, HugeLevelsAreRejected) {
+    // A constant level of 1e35 is finite, but 64 of them through the inverse DCT might not be.
+    ByteWriter out;
+    out.u16(1);
+    out.f32(1e35f);
+    for (int mu = 1; mu < 64; ++mu)
+        out.u16(0);
+    out.u32(0);
+    const std::vector<uint8_t> bytes = out.take();
+    ByteReader in(bytes.data(), bytes.size());
+    std::vector<float> plane(64);
+    const Status s = decodePlane(in, 8, 8, plane.data());
+    EXPECT_EQ(s.code(), ErrorCode::FormatError);
+    EXPECT_NE(s.message().find("source 0"), std::string::npos) << s.message();
 }
 
 TEST(PlaneCodec, OversizedLevelCountIsRejected) {

@@ -6,6 +6,7 @@ set(RELUME_UI_TEST_ENV
     "XDG_CONFIG_HOME=${CMAKE_CURRENT_BINARY_DIR}/config"
     "XDG_RUNTIME_DIR=${CMAKE_CURRENT_BINARY_DIR}/runtime")
 file(MAKE_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR}/runtime)
+file(CHMOD ${CMAKE_CURRENT_BINARY_DIR}/runtime PERMISSIONS OWNER_READ OWNER_WRITE OWNER_EXECUTE)
 
 add_library(relume_ui_test_support STATIC support/test_support.cpp)
 target_include_directories(relume_ui_test_support PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})

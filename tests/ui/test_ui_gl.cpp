@@ -109,6 +109,7 @@ private slots:
         double worst = 0;
         for (size_t i = 0; i < c.data.size(); ++i)
             worst = std::max(worst, double(std::abs(g.data[i] - c.data[i])));
+        qInfo("max |GL - CPU| = %g (linear radiance)", worst);
         QVERIFY2(worst < 1e-4, qPrintable(QStringLiteral("max |GL - CPU| = %1").arg(worst)));
         // The 8-bit frame on screen matches the CPU composition within one level.
         ComposeParams p;
@@ -122,6 +123,7 @@ private slots:
                 worst8 = std::max({worst8, std::abs(qRed(a) - qRed(b)),
                                    std::abs(qGreen(a) - qGreen(b)), std::abs(qBlue(a) - qBlue(b))});
             }
+        qInfo("max 8-bit difference of the frames = %d", worst8);
         QVERIFY2(worst8 <= 1, qPrintable(QStringLiteral("max 8-bit difference %1").arg(worst8)));
     }
 

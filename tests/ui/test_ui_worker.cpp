@@ -12,6 +12,7 @@
 #include <QtTest>
 
 #include <atomic>
+#include <set>
 #include <cmath>
 #include <mutex>
 #include <thread>

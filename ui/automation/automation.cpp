@@ -9,6 +9,7 @@
 #include "util/format.h"
 
 #include <QDateTime>
+#include <QDockWidget>
 #include <QTextStream>
 
 #include <cstdio>
@@ -124,6 +125,19 @@ void AutomationRunner::poll() {
 }
 
 void AutomationRunner::capture() {
+    if (qEnvironmentVariableIsSet("RELUME_DEBUG_LAYOUT")) {
+        // Which panel keeps the window from fitting the screen.
+        const QSize m = window_->minimumSizeHint();
+        std::fprintf(stderr, "layout: window %dx%d, minimum %dx%d\n", window_->width(),
+                     window_->height(), m.width(), m.height());
+        const QSize cm = window_->centralWidget()->minimumSizeHint();
+        std::fprintf(stderr, "layout: central minimum %dx%d\n", cm.width(), cm.height());
+        for (auto* d : window_->findChildren<QDockWidget*>()) {
+            const QSize dm = d->minimumSizeHint();
+            std::fprintf(stderr, "layout: %s %dx%d, minimum %dx%d\n", qPrintable(d->objectName()),
+                         d->width(), d->height(), dm.width(), dm.height());
+        }
+    }
     const QImage shot = window_->grab().toImage();
     const QString err = saveImageAtomic(shot, options_.screenshot);
     if (err.isEmpty())

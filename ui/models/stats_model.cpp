@@ -85,8 +85,8 @@ QVariant StatsModel::data(const QModelIndex& index, int role) const {
     switch (role) {
     case Qt::DisplayRole:
         return index.column() == 0 ? r.name : r.value;
-    case Qt::ToolTipRole:
-        return r.tip.isEmpty() ? QVariant() : QVariant(r.tip);
+    case Qt::ToolTipRole: // the value too, for when the column elides it
+        return r.tip.isEmpty() ? QVariant(r.value) : QVariant(r.value + QStringLiteral("\n") + r.tip);
     case Qt::FontRole:
         if (r.header) {
             QFont f;

@@ -11,6 +11,7 @@
 namespace relume::ui {
 
 LightDome::LightDome(LightsModel* lights, QWidget* parent) : QWidget(parent), lights_(lights) {
+    current_ = lights_->rowCount() > 0 ? 0 : -1;
     setMouseTracking(false);
     setToolTip(tr("Light directions seen from above: the zenith in the centre, the horizon on "
                   "the rim. Drag a light to move it; double-click to add one."));

@@ -25,9 +25,7 @@ public:
     QPointF pointOf(const Eigen::Vector3d& dir) const;
 
     QSize sizeHint() const override { return {220, 220}; }
-    QSize minimumSizeHint() const override { return {140, 140}; }
-    bool hasHeightForWidth() const override { return true; }
-    int heightForWidth(int w) const override { return w; }
+    QSize minimumSizeHint() const override { return {120, 120}; }
 
 signals:
     void currentChanged(int row);

@@ -11,7 +11,7 @@
 
 namespace relume::ui {
 
-std::vector<double> niceTicks(double lo, double hi, int maxTicks, bool log) {
+std::vector<double> niceTicks(double lo, double hi, int maxTicks, bool log, double minStep) {
     std::vector<double> t;
     if (!(hi > lo) || !std::isfinite(lo) || !std::isfinite(hi))
         return t;
@@ -35,6 +35,8 @@ std::vector<double> niceTicks(double lo, double hi, int maxTicks, bool log) {
     for (double e = e0 - 3; e <= e0 + 1 && chosen == 0; ++e)
         for (double m : {1.0, 2.0, 2.5, 5.0}) {
             const double step = m * std::pow(10.0, e);
+            if (step < minStep * (1 - 1e-9))
+                continue;
             const int n = count(step);
             if (n >= 2)
                 lastTwo = step;
@@ -44,7 +46,7 @@ std::vector<double> niceTicks(double lo, double hi, int maxTicks, bool log) {
             }
         }
     if (chosen == 0)
-        chosen = lastTwo > 0 ? lastTwo : (hi - lo);
+        chosen = lastTwo > 0 ? lastTwo : std::max(minStep, hi - lo);
     for (double v = std::ceil(lo / chosen - 1e-9) * chosen; v <= hi + chosen * 1e-9; v += chosen)
         t.push_back(std::abs(v) < chosen * 1e-9 ? 0.0 : v);
     return t;
@@ -97,6 +99,10 @@ void PlotWidget::setLogX(bool on) {
 }
 void PlotWidget::setLogY(bool on) {
     logY_ = on;
+    update();
+}
+void PlotWidget::setIntegerX(bool on) {
+    integerX_ = on;
     update();
 }
 void PlotWidget::setSeries(std::vector<PlotSeries> s) {
@@ -206,7 +212,8 @@ void PlotWidget::paintTo(QPainter& p, QRectF area) const {
     if (f.plot.width() < 20 || f.plot.height() < 20)
         return;
     // Grid and ticks.
-    const auto xt = niceTicks(f.x0, f.x1, std::max(2, int(f.plot.width() / 70)), f.logX);
+    const auto xt = niceTicks(f.x0, f.x1, std::max(2, int(f.plot.width() / 70)), f.logX,
+                              integerX_ ? 1.0 : 0.0);
     const auto yt = niceTicks(f.y0, f.y1, std::max(2, int(f.plot.height() / 40)), f.logY);
     const double xs = xt.size() > 1 ? xt[1] - xt[0] : 1, ys = yt.size() > 1 ? yt[1] - yt[0] : 1;
     p.setPen(QPen(gridColor, 1, Qt::DotLine));
@@ -249,7 +256,14 @@ void PlotWidget::paintTo(QPainter& p, QRectF area) const {
         p.setPen(QPen(m.color, 1.5, Qt::DashLine));
         const double x = f.tx(m.x);
         p.drawLine(QPointF(x, f.plot.top()), QPointF(x, f.plot.bottom()));
-        p.drawText(QPointF(x + 3, f.plot.top() + fm.ascent() + 2), m.label);
+        // The label on a light box, left of the line when it would leave the plot.
+        const double tw = fm.horizontalAdvance(m.label) + 6;
+        const double lx = x + 3 + tw > f.plot.right() ? x - 3 - tw : x + 3;
+        QColor bg = palette().color(QPalette::Base);
+        bg.setAlpha(210);
+        const QRectF box(lx, f.plot.top() + 2, tw, fm.height());
+        p.fillRect(box, bg);
+        p.drawText(box, Qt::AlignCenter, m.label);
     }
     for (size_t si = 0; si < series_.size(); ++si) {
         const auto& s = series_[si];

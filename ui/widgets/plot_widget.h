@@ -41,6 +41,8 @@ public:
     void setAxisLabels(const QString& x, const QString& y);
     void setLogX(bool on);
     void setLogY(bool on);
+    // Ticks on whole numbers only (k, orders, components).
+    void setIntegerX(bool on);
     void setSeries(std::vector<PlotSeries> series);
     void setMarkers(std::vector<PlotMarker> markers);
     void setEmptyText(const QString& text);
@@ -54,7 +56,7 @@ public:
     QImage renderImage(QSize size) const;
 
     QSize sizeHint() const override { return {380, 240}; }
-    QSize minimumSizeHint() const override { return {220, 160}; }
+    QSize minimumSizeHint() const override { return {180, 120}; }
 
 protected:
     void paintEvent(QPaintEvent*) override;
@@ -66,14 +68,14 @@ private:
     Frame frame(QRectF area, const QFontMetrics& fm) const;
     void paintTo(QPainter& p, QRectF area) const;
     QString title_, xLabel_, yLabel_, emptyText_;
-    bool logX_ = false, logY_ = false;
+    bool logX_ = false, logY_ = false, integerX_ = false;
     std::vector<PlotSeries> series_;
     std::vector<PlotMarker> markers_;
     int hoverSeries_ = -1, hoverPoint_ = -1;
 };
 
 // Tick positions for [lo, hi]: "nice" steps (1, 2, 5 x 10^n), or decades on a log axis.
-std::vector<double> niceTicks(double lo, double hi, int maxTicks, bool log);
+std::vector<double> niceTicks(double lo, double hi, int maxTicks, bool log, double minStep = 0);
 QString tickLabel(double v, double step);
 
 } // namespace relume::ui

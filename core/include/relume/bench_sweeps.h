@@ -74,9 +74,6 @@ Result<CodedStage> codeCoefficientStage(const Model& exact, double rate, int thr
 // The unquantised model with the given stages replaced (nullptr keeps a stage exact).
 Model withStages(const Model& exact, const CodedStage* mean, const CodedStage* eigen,
                  const CodedStage* coeff);
-// Size of the bundle the encoder writes for these stages (header, META and framing included).
-uint64_t bundleBytesFor(const Model& header, const BundleSettings& settings, const CodedStage& mean,
-                        const CodedStage& eigen, const CodedStage& coeff);
 
 // --- 2. error against R_B and R_A, the other stage unquantised -------------------------------
 struct StageRow {
@@ -94,16 +91,21 @@ Result<std::vector<StageRow>> sweepCoeffRate(const DataSet& data, const Model& e
 // --- 3. rate-distortion of the whole codec ----------------------------------------------------
 struct RdRow {
     int k = 0;
+    RankMode rank = RankMode::Fixed;
     double rateEigen = 0, rateCoeff = 0, rateMean = 0;
-    uint64_t bytes = 0; // bundle bytes, as encodeDataSet would write them
-    double ratio = 0;   // 8-bit input bytes / bundle bytes
+    double meanRank = 0; // components kept per block (adaptive rank: below k)
+    uint64_t bytes = 0;  // bundle bytes: the encoder's own bundle for the setting
+    double ratio = 0;    // 8-bit input bytes / bundle bytes
     double psnr = 0;
+    double seconds = 0; // that encode (the PCA is shared by the settings of one k)
 };
+// Every (k, R_B, R_A) encoded by the encoder itself (one EncoderSession per k, so the PCA runs
+// once per k); PSNR of the decoded bundle.
 Result<std::vector<RdRow>> sweepRateDistortion(const DataSet& data, const std::vector<int>& ks,
                                                const std::vector<double>& ratesEigen,
                                                const std::vector<double>& ratesCoeff,
-                                               double rateMean, const PcaOptions& pca,
-                                               int threads = 0, const ProgressFn& progress = {});
+                                               const EncodeSettings& base,
+                                               const ProgressFn& progress = {});
 
 // --- 4. error against run time ----------------------------------------------------------------
 struct SolverRow {

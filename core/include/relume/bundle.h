@@ -25,6 +25,7 @@ struct BundleSettings {
     double rateCoeff = 4.0;
     double rateMean = 3.0;
     uint8_t solver = 2;
+    uint8_t rankMode = 1; // 0 fixed, 1 adaptive
 };
 
 struct BundleInfo {

@@ -22,12 +22,13 @@ constexpr uint32_t kTagMeta = tag('M', 'E', 'T', 'A'); // layout, settings, ligh
 constexpr uint32_t kTagMean = tag('M', 'E', 'A', 'N'); // 3 coded mean planes (Y, Cr, Cb)
 constexpr uint32_t kTagEigen = tag('E', 'I', 'G', 'N'); // 3 * components coded planes
 constexpr uint32_t kTagCoeff = tag('C', 'O', 'E', 'F'); // coded relighting coefficients
+constexpr uint32_t kTagRank = tag('R', 'A', 'N', 'K');  // components kept per group and block
 
 // Limits a reader enforces before allocating anything.
 constexpr int kMaxSide = 65536;
 constexpr uint64_t kMaxPixels = uint64_t(1) << 28;
 constexpr int kMaxSamples = 1 << 20;
-constexpr int kMaxK = 256;
+constexpr int kMaxK = 255; // ranks are stored as one byte
 constexpr uint64_t kMaxCoefficients = uint64_t(1) << 31;
 
 } // namespace relume::bundle

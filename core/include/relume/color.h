@@ -6,8 +6,9 @@
 
 namespace relume {
 
+// Written about g so that grey (r == g == b) gives Cr = Cb = 0 exactly, and back.
 inline void rgbToYcc(float r, float g, float b, float& y, float& cr, float& cb) {
-    y = 0.299f * r + 0.587f * g + 0.114f * b;
+    y = g + 0.299f * (r - g) + 0.114f * (b - g);
     cr = 0.713f * (r - y);
     cb = 0.564f * (b - y);
 }
@@ -15,7 +16,7 @@ inline void rgbToYcc(float r, float g, float b, float& y, float& cr, float& cb) 
 inline void yccToRgb(float y, float cr, float cb, float& r, float& g, float& b) {
     r = y + cr / 0.713f;
     b = y + cb / 0.564f;
-    g = (y - 0.299f * r - 0.114f * b) / 0.587f;
+    g = y - (0.299f * (r - y) + 0.114f * (b - y)) / 0.587f;
 }
 
 float srgbToLinear(float v);       // v in [0, 1]

@@ -10,13 +10,22 @@
 #include "relume/status.h"
 
 #include <cstdint>
+#include <memory>
 #include <string>
 #include <vector>
 
 namespace relume {
 
+// Fixed: k components in every block. Adaptive: k is the cap; each block gets the rank that
+// minimises distortion + lambda * bits over the whole image (0 allowed: the block is its mean).
+enum class RankMode : uint8_t { Fixed = 0, Adaptive = 1 };
+const char* rankModeName(RankMode m);
+bool parseRankMode(const std::string& name, RankMode& out);
+
 struct EncodeSettings {
-    int k = 9;               // components kept per block (per channel when Separated)
+    int k = 9;               // components per block (per channel when Separated); the cap when
+                             // the rank is adaptive
+    RankMode rank = RankMode::Adaptive;
     double rateEigen = 3.0;  // R_B, bits per eigenimage pixel averaged over Y, Cr, Cb (2:1:1)
     double rateCoeff = 4.0;  // R_A, bits per relighting coefficient
     double rateMean = 3.0;   // bits per mean-image pixel averaged over Y, Cr, Cb (2:1:1)
@@ -40,6 +49,7 @@ struct TileStats {
     double energy = 0;           // ||M_b||_F^2 (mean removed)
     double discarded = 0;        // energy not captured by the kept components
     double bytes = 0;            // estimated bytes spent on this tile (eigenimages + coefficients)
+    int rank = 0;                // components kept (summed over channels when separated)
 };
 
 struct EncodeStats {
@@ -55,6 +65,10 @@ struct EncodeStats {
     std::vector<double> eigenPlaneRates;  // per coded plane: comp*3 + channel
     std::vector<TileStats> tiles;
 
+    double meanRank = 0;       // components kept per block, averaged (per PCA group)
+    int codingPasses = 0;      // coding passes run (adaptive rank measures costs in a first pass)
+    bool pcaReused = false;    // the session reused the previous call's PCA
+
     bool evaluated = false;
     StackMetrics metrics;      // when evaluated
     std::vector<PhaseTime> phases;
@@ -65,6 +79,24 @@ struct EncodeResult {
     std::vector<uint8_t> bundle;
     EncodeStats stats;
     Model model; // decoded from `bundle`: exactly what a reader of the file gets
+};
+
+// One data set, many encodes: the PCA of a call is kept and reused by the next call when the
+// block size, colour mode, k and solver are unchanged (rates and rank mode may change), which
+// is what a rate slider or a rate-control search needs. The data set must outlive the session.
+class EncoderSession {
+public:
+    explicit EncoderSession(const DataSet& data);
+    ~EncoderSession();
+    EncoderSession(const EncoderSession&) = delete;
+    EncoderSession& operator=(const EncoderSession&) = delete;
+
+    Result<EncodeResult> encode(const EncodeSettings& settings, const ProgressFn& progress = {});
+    const DataSet& data() const;
+
+private:
+    struct Impl;
+    std::unique_ptr<Impl> impl_;
 };
 
 Result<EncodeResult> encodeDataSet(const DataSet& data, const EncodeSettings& settings,

@@ -45,6 +45,15 @@ struct Model {
     // relighting pass reads the blocks of one order of one sample contiguously.
     std::vector<float> coeff;
 
+    // Components kept per PCA group and block: rank[group * blocks + block] (groups: 1 mixed,
+    // 3 separated). Coefficients of components at or beyond a block's rank are zero. Empty
+    // means k everywhere.
+    std::vector<uint8_t> rank;
+    int groups() const { return color == ColorMode::Mixed ? 1 : 3; }
+    int rankOf(int group, int block) const {
+        return rank.empty() ? k : rank[size_t(group) * layout.count() + block];
+    }
+
     float coefficient(int sample, int comp, int block) const {
         return coeff[(size_t(sample) * components() + comp) * layout.count() + block];
     }

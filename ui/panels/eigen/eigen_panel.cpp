@@ -37,7 +37,7 @@ EigenPanel::EigenPanel(StudioSession* session, PlaneModel* planes, QWidget* pare
     energy_->setTitle(tr("Energy per component"));
     energy_->setAxisLabels(tr("component"), tr("energy (Σ s_j over tiles)"));
     energy_->setLogY(true);
-    energy_->setMinimumHeight(170);
+    energy_->setIntegerX(true);
 
     compare_ = new QComboBox(this);
     compare_->addItem(tr("After quantisation"), int(Compare::After));

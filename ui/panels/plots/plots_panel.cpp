@@ -39,6 +39,7 @@ PlotsPanel::PlotsPanel(SweepModel* sweeps, HistoryModel* history, QWidget* paren
                                       : tr("Every encode you try adds a point"));
     }
     plots_[3]->setLogX(true);
+    plots_[0]->setIntegerX(true);
     auto* scroll = new QScrollArea(this);
     scroll->setWidget(content);
     scroll->setWidgetResizable(true);

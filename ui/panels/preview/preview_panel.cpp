@@ -26,12 +26,14 @@ PreviewPanel::PreviewPanel(StudioSession* session, LightsModel* lights, QWidget*
     : QWidget(parent), session_(session), lights_(lights) {
     modeBox_ = new QComboBox(this);
     modeBox_->addItem(tr("Relit"), int(PreviewMode::Relit));
-    modeBox_->addItem(tr("Side by side with original"), int(PreviewMode::SideBySide));
+    modeBox_->addItem(tr("Side by side"), int(PreviewMode::SideBySide));
     modeBox_->addItem(tr("Difference ×%1").arg(kDifferenceGain), int(PreviewMode::Difference));
-    modeBox_->setToolTip(tr("Compare with the captured image nearest to the selected light"));
+    modeBox_->setToolTip(tr("Compare with the captured image nearest to the selected light: "
+                          "side by side, or their difference amplified"));
     exposure_ = new LabeledSlider(tr("Exposure"), -6.0, 6.0, 0.1, 1, tr(" EV"), this);
     exposure_->setToolTips(tr("Exposure in stops: the image is multiplied by 2^EV"));
     exposure_->setValue(0.0);
+    exposure_->slider()->setMinimumWidth(60);
     notice_ = new QLabel(this);
     notice_->setWordWrap(true);
     notice_->setStyleSheet(QStringLiteral(

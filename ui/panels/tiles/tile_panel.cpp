@@ -47,11 +47,15 @@ TilePanel::TilePanel(TileModel* tiles, QWidget* parent) : QWidget(parent), tiles
     spectrum_->setTitle(tr("Singular values"));
     spectrum_->setAxisLabels(tr("order"), tr("singular value"));
     spectrum_->setLogY(true);
+    spectrum_->setIntegerX(true);
     spectrum_->setEmptyText(tr("Click a tile"));
     curves_ = new PlotWidget(this);
     curves_->setTitle(tr("Coefficients over the light grid"));
-    curves_->setAxisLabels(tr("light sample (θ-major, φ-minor)"), tr("coefficient"));
+    curves_->setAxisLabels(tr("light sample"), tr("coefficient"));
+    curves_->setToolTip(tr("Coefficients of the first components for every light sample, in grid "
+                           "order (θ-major, φ-minor)"));
     curves_->setEmptyText(tr("Click a tile"));
+    curves_->setIntegerX(true);
     proxy_ = new QSortFilterProxyModel(this);
     proxy_->setSourceModel(tiles_);
     proxy_->setSortRole(TileModel::SortRole);
