@@ -23,3 +23,16 @@ option(RELUME_FUZZ "Build the libFuzzer targets in tests/fuzz (clang only)" OFF)
 if(RELUME_FUZZ)
   add_subdirectory(fuzz)
 endif()
+# Outputs are atomic (failed and killed runs) and encoding is deterministic, through relume-cli.
+add_test(NAME outputs_atomic_deterministic
+         COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/hardening/test_outputs.sh
+                 $<TARGET_FILE:relume-cli> ${CMAKE_CURRENT_BINARY_DIR}/outputs_work)
+set_tests_properties(outputs_atomic_deterministic PROPERTIES TIMEOUT 300)
+# The Debian package: cpack of the built tree, dpkg -x into a scratch root, run from there.
+if(EXISTS ${PROJECT_SOURCE_DIR}/packaging/packaging.cmake)
+  add_test(NAME package_deb
+           COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/packaging/test_package.sh ${PROJECT_BINARY_DIR}
+                   ${CMAKE_CURRENT_BINARY_DIR}/package_work ${CMAKE_CPACK_COMMAND}
+                   ${PROJECT_VERSION})
+  set_tests_properties(package_deb PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 300)
+endif()

@@ -510,7 +510,7 @@ Status runRunTime(Context& c) {
                    secondsText(r.pcaSeconds), num(r.psnr, 2), integer(r.bytes)});
             se.x.push_back(r.encodeSeconds);
             se.y.push_back(r.psnr);
-            se.labels.push_back("k" + std::to_string(r.k));
+            se.labels.push_back(std::string("k").append(std::to_string(r.k)));
         }
         s.series.push_back(se);
     }

@@ -1,6 +1,7 @@
 #include "relume/bundle.h"
 
 #include "bundle_meta.h"
+#include "masked_layout.h"
 #include "relume/bundle_format.h"
 #include "relume/byte_io.h"
 #include "relume/coefficient_codec.h"
@@ -156,12 +157,34 @@ Result<Model> decodeBundle(const std::vector<uint8_t>& bytes, int threads) {
     RELUME_TRY(detail::readParts(mean->payload, 3, meanParts, "MEAN"));
     RELUME_TRY(detail::readParts(eigen->payload, size_t(nc) * 3, eigenParts, "EIGN"));
 
+    // Without a RANK chunk every block keeps k components.
+    const std::vector<uint8_t> ranks =
+        m.rank.empty() ? std::vector<uint8_t>(size_t(m.groups()) * m.layout.count(), uint8_t(m.k))
+                       : m.rank;
+    std::vector<detail::PackedPlane> layouts;
+    {
+        std::vector<int> all(size_t(m.layout.count()));
+        for (int b = 0; b < m.layout.count(); ++b)
+            all[size_t(b)] = b;
+        layouts.assign(3, detail::packLayout(m.layout, all));
+        for (int c = 0; c < nc; ++c)
+            layouts.insert(layouts.end(), 3,
+                           detail::packLayout(m.layout, detail::activeTiles(m, ranks, c)));
+    }
+
     m.meanYcc.assign(ps * 3, 0.0f);
     m.eigenYcc.assign(ps * 3 * size_t(nc), 0.0f);
     // Planes are independent streams: decode them in parallel; keep the first error.
     std::mutex errorMutex;
     Status firstError;
     std::atomic<bool> failed{false};
+    auto fail = [&](const Status& s) {
+        std::lock_guard lock(errorMutex);
+        if (!failed) {
+            firstError = s;
+            failed = true;
+        }
+    };
     const int planes = 3 + nc * 3;
     parallelFor(planes, threads, [&](int i, int) {
         if (failed)
@@ -169,29 +192,58 @@ Result<Model> decodeBundle(const std::vector<uint8_t>& bytes, int threads) {
         std::span<const uint8_t> part = i < 3 ? meanParts[size_t(i)] : eigenParts[size_t(i - 3)];
         float* out = i < 3 ? m.meanYcc.data() + size_t(i) * ps
                            : m.eigenYcc.data() + size_t(i - 3) * ps;
+        const std::string name = std::string(i < 3 ? "MEAN" : "EIGN") + " plane " +
+                                 std::to_string(i < 3 ? i : i - 3) + ": ";
+        const detail::PackedPlane& pk = layouts[size_t(i)];
+        if (pk.width == 0) {
+            if (!part.empty())
+                fail(formatError(name + "data for a component no block keeps"));
+            return;
+        }
         ByteReader r(part);
-        Status s = decodePlane(r, pw, ph, out);
+        std::vector<float> packed(size_t(pk.width) * pk.height);
+        Status s = decodePlane(r, pk.width, pk.height, packed.data());
         if (s && r.remaining() != 0)
             s = formatError("trailing bytes after a coded plane");
         if (!s) {
-            std::lock_guard lock(errorMutex);
-            if (!failed) {
-                firstError = Status::error(
-                    s.code(), std::string(i < 3 ? "MEAN" : "EIGN") + " plane " +
-                                  std::to_string(i < 3 ? i : i - 3) + ": " + s.message());
-                failed = true;
-            }
+            fail(Status::error(s.code(), name + s.message()));
+            return;
         }
+        detail::scatter(pk, m.layout, packed.data(), out);
     });
     if (failed)
         return firstError;
 
-    ByteReader cr(coeff->payload);
-    Status cs = decodeCoefficients(cr, m.count, nc, m.layout.count(), threads, m.coeff);
-    if (!cs)
-        return Status::error(cs.code(), "COEF chunk: " + cs.message());
-    if (cr.remaining() != 0)
-        return formatError("COEF chunk: unexpected trailing bytes");
+    // Coefficients: one part per component, over the blocks that keep it.
+    std::vector<std::span<const uint8_t>> coeffParts;
+    RELUME_TRY(detail::readParts(coeff->payload, size_t(nc), coeffParts, "COEF"));
+    const int blocks = m.layout.count();
+    m.coeff.assign(size_t(m.count) * nc * blocks, 0.0f);
+    parallelFor(nc, threads, [&](int c, int) {
+        if (failed)
+            return;
+        const std::vector<int> tiles = detail::activeTiles(m, ranks, c);
+        const std::string name = "COEF component " + std::to_string(c) + ": ";
+        if (tiles.empty()) {
+            if (!coeffParts[size_t(c)].empty())
+                fail(formatError(name + "data for a component no block keeps"));
+            return;
+        }
+        ByteReader r(coeffParts[size_t(c)]);
+        std::vector<float> table;
+        Status s = decodeCoefficients(r, m.count, 1, int(tiles.size()), 1, table);
+        if (s && (r.remaining() != 0 || table.size() != size_t(m.count) * tiles.size()))
+            s = formatError("trailing bytes or wrong size");
+        if (!s) {
+            fail(Status::error(s.code(), name + s.message()));
+            return;
+        }
+        for (int i = 0; i < m.count; ++i)
+            for (size_t j = 0; j < tiles.size(); ++j)
+                m.coeff[(size_t(i) * nc + c) * blocks + tiles[j]] = table[size_t(i) * tiles.size() + j];
+    });
+    if (failed)
+        return firstError;
     m.buildRgb();
     return m;
 }

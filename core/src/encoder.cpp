@@ -2,7 +2,9 @@
 
 #include "block_decomposition.h"
 #include "bundle_meta.h"
+#include "masked_layout.h"
 #include "rank_allocation.h"
+#include "relume/bit_allocation.h"
 #include "relume/bundle_format.h"
 #include "relume/coefficient_codec.h"
 #include "relume/parallel.h"
@@ -56,6 +58,15 @@ private:
     std::atomic<bool> cancelled_{false};
 };
 
+// The light grid's row length when samples are stored in grid order (sample i*q + j at
+// theta_i, phi_j), which lets the coefficient coder predict from both grid neighbours.
+int identityRowLength(const LightGrid& g) {
+    for (size_t i = 0; i < g.sampleAt.size(); ++i)
+        if (g.sampleAt[i] != int(i))
+            return 0;
+    return g.q();
+}
+
 Status cancelledStatus() { return Status::error(ErrorCode::Cancelled, "encoding cancelled"); }
 
 struct CodedPlanes {
@@ -72,10 +83,14 @@ struct CodedParts {
     std::vector<float> coeffReconstructed;
 };
 
-Result<CodedPlanes> codePlanes(const std::vector<float>& planes, int count, int pw, int ph,
-                               double rate, bool keepReconstruction, int threads, Reporter& rep,
-                               const char* stage, double f0, double f1) {
-    const size_t ps = size_t(pw) * ph;
+// Codes `count` planes; plane i is coded over layouts[i] (the tiles its component keeps).
+// bits and reconstructed are mapped back to the full plane.
+Result<CodedPlanes> codePlanes(const BlockLayout& L, const std::vector<float>& planes, int count,
+                               const std::vector<detail::PackedPlane>& layouts,
+                               const std::vector<double>& rates, bool keepReconstruction,
+                               int threads, Reporter& rep, const char* stage, double f0,
+                               double f1) {
+    const size_t ps = size_t(L.paddedWidth) * L.paddedHeight;
     CodedPlanes out;
     out.payloads.resize(size_t(count));
     out.stats.resize(size_t(count));
@@ -88,19 +103,35 @@ Result<CodedPlanes> codePlanes(const std::vector<float>& planes, int count, int 
     parallelFor(count, threads, [&](int i, int) {
         if (rep.cancelled())
             return;
-        ByteWriter w;
+        const detail::PackedPlane& pk = layouts[size_t(i)];
         out.bits[size_t(i)].assign(ps / 64, 0.0);
+        if (pk.width == 0) { // nothing kept: an empty part
+            rep.report(stage, f0 + (f1 - f0) * (++done) / count);
+            return;
+        }
+        const std::vector<float> packed = detail::gather(pk, L, planes.data() + size_t(i) * ps);
+        ByteWriter w;
         std::vector<float> recon;
-        Status s = encodePlane(
-            planes.data() + size_t(i) * ps, pw, ph, rate * kChannelRateFactor[i % 3], w,
-            keepReconstruction ? &recon : nullptr, &out.stats[size_t(i)], &out.bits[size_t(i)]);
+        std::vector<double> bits(packed.size() / 64, 0.0);
+        Status s = encodePlane(packed.data(), pk.width, pk.height,
+                               rates[size_t(i)], w,
+                               keepReconstruction ? &recon : nullptr, &out.stats[size_t(i)],
+                               &bits);
         if (!s) {
             std::lock_guard lock(m);
             if (first)
                 first = s;
+            return;
         }
-        if (keepReconstruction && recon.size() == ps)
-            std::copy(recon.begin(), recon.end(), out.reconstructed.begin() + long(i * ps));
+        if (keepReconstruction && recon.size() == packed.size())
+            detail::scatter(pk, L, recon.data(), out.reconstructed.data() + size_t(i) * ps);
+        // Packed block b came from full-plane DCT block dctBlocks[b]; padding blocks map nowhere.
+        for (size_t b = 0; b < bits.size(); ++b) {
+            if (pk.identity)
+                out.bits[size_t(i)][b] += bits[b];
+            else if (b < pk.dctBlocks.size())
+                out.bits[size_t(i)][size_t(pk.dctBlocks[b])] += bits[b];
+        }
         out.payloads[size_t(i)] = w.take();
         rep.report(stage, f0 + (f1 - f0) * (++done) / count);
     });
@@ -111,28 +142,111 @@ Result<CodedPlanes> codePlanes(const std::vector<float>& planes, int count, int 
     return out;
 }
 
-Result<CodedParts> codeAll(const Model& h, const std::vector<float>& meanYcc,
-                           const std::vector<float>& eigenYcc, const std::vector<float>& coeff,
-                           const EncodeSettings& s, bool keepReconstruction, Reporter& rep,
-                           double f0, double f1) {
-    const int pw = h.layout.paddedWidth, ph = h.layout.paddedHeight, nc = h.components();
+// The coefficients, one part per component over the blocks that keep it. Rates are allocated
+// among the components by the variances of the values sent.
+Status codeCoefficients(const Model& h, const std::vector<uint8_t>& ranks,
+                        const std::vector<float>& coeff, const EncodeSettings& s,
+                        bool keepReconstruction, CodedParts& parts) {
+    const int nc = h.components(), blocks = h.layout.count(), m = h.count;
+    std::vector<std::vector<int>> tiles(static_cast<size_t>(nc));
+    std::vector<double> variance(size_t(nc), 0.0), alpha(size_t(nc), kAlphaLaplacian);
+    for (int c = 0; c < nc; ++c) {
+        tiles[size_t(c)] = detail::activeTiles(h, ranks, c);
+        double sum = 0;
+        for (int i = 0; i < m; ++i)
+            for (int b : tiles[size_t(c)]) {
+                const double v = coeff[(size_t(i) * nc + c) * blocks + b];
+                sum += v * v;
+            }
+        const size_t n = size_t(m) * tiles[size_t(c)].size();
+        variance[size_t(c)] = n ? sum / double(n) : 0.0;
+    }
+    const std::vector<double> rates = allocateBits(variance, alpha, s.rateCoeff);
+    const int rowLength = h.grid.isGrid ? identityRowLength(h.grid) : 0;
+    std::vector<std::vector<uint8_t>> payloads(static_cast<size_t>(nc));
+    std::vector<Status> status(static_cast<size_t>(nc));
+    parts.coeffStats.rates = rates;
+    parts.coeffStats.bytes.assign(size_t(nc), 0);
+    std::vector<double> sse(size_t(nc), 0.0);
+    if (keepReconstruction)
+        parts.coeffReconstructed.assign(coeff.size(), 0.0f);
+    parallelFor(nc, s.threads, [&](int c, int) {
+        const auto& t = tiles[size_t(c)];
+        if (t.empty())
+            return;
+        std::vector<float> table(size_t(m) * t.size());
+        for (int i = 0; i < m; ++i)
+            for (size_t j = 0; j < t.size(); ++j)
+                table[size_t(i) * t.size() + j] = coeff[(size_t(i) * nc + c) * blocks + t[j]];
+        ByteWriter w;
+        std::vector<float> recon;
+        status[size_t(c)] = encodeCoefficients(table, m, 1, int(t.size()), rates[size_t(c)], 1, w,
+                                               &recon, nullptr, rowLength);
+        if (!status[size_t(c)])
+            return;
+        for (size_t j = 0; j < table.size(); ++j)
+            sse[size_t(c)] += (double(recon[j]) - table[j]) * (double(recon[j]) - table[j]);
+        if (keepReconstruction)
+            for (int i = 0; i < m; ++i)
+                for (size_t j = 0; j < t.size(); ++j)
+                    parts.coeffReconstructed[(size_t(i) * nc + c) * blocks + t[j]] =
+                        recon[size_t(i) * t.size() + j];
+        payloads[size_t(c)] = w.take();
+        parts.coeffStats.bytes[size_t(c)] = payloads[size_t(c)].size();
+    });
+    for (const Status& st : status)
+        RELUME_TRY(st);
+    double total = 0;
+    for (double v : sse)
+        total += v;
+    parts.coeffStats.mse = coeff.empty() ? 0 : total / double(coeff.size());
+    parts.coeff = detail::writeParts(payloads);
+    return Status::ok();
+}
+
+// Rates of the eigenimage planes, as the method has them: every plane of a channel gets that
+// channel's rate (R_Y : R_Cr : R_Cb = 2 : 1 : 1) whatever its order, in bits per coded pixel.
+// (Weighting planes by their components' energy was tried and measured worse in PSNR per byte
+// on the sample scene.)
+std::vector<double> eigenPlaneRates(int components, const EncodeSettings& s) {
+    std::vector<double> rates(size_t(components) * 3, 0.0);
+    for (size_t i = 0; i < rates.size(); ++i)
+        rates[i] = s.rateEigen * kChannelRateFactor[i % 3];
+    return rates;
+}
+
+Result<CodedParts> codeAll(const Model& h, const std::vector<uint8_t>& ranks,
+                           const std::vector<float>& meanYcc, const std::vector<float>& eigenYcc,
+                           const std::vector<float>& coeff, const EncodeSettings& s,
+                           bool keepReconstruction, Reporter& rep, double f0, double f1) {
+    const BlockLayout& L = h.layout;
+    const int nc = h.components();
     const double span = f1 - f0;
     CodedParts parts;
-    auto mean = codePlanes(meanYcc, 3, pw, ph, s.rateMean, false, s.threads, rep, "mean", f0,
-                           f0 + 0.1 * span);
+    std::vector<int> all(size_t(L.count()));
+    for (int b = 0; b < L.count(); ++b)
+        all[size_t(b)] = b;
+    const std::vector<detail::PackedPlane> meanLayouts(3, detail::packLayout(L, all));
+    const std::vector<double> meanRates = {s.rateMean * kChannelRateFactor[0],
+                                           s.rateMean * kChannelRateFactor[1],
+                                           s.rateMean * kChannelRateFactor[2]};
+    auto mean = codePlanes(L, meanYcc, 3, meanLayouts, meanRates, false, s.threads, rep, "mean",
+                           f0, f0 + 0.1 * span);
     if (!mean)
         return mean.status();
     parts.mean = std::move(*mean);
-    auto eigen = codePlanes(eigenYcc, nc * 3, pw, ph, s.rateEigen, keepReconstruction, s.threads,
+    std::vector<detail::PackedPlane> layouts;
+    for (int c = 0; c < nc; ++c) {
+        const detail::PackedPlane p = detail::packLayout(L, detail::activeTiles(h, ranks, c));
+        layouts.insert(layouts.end(), 3, p);
+    }
+    const std::vector<double> rates = eigenPlaneRates(nc, s);
+    auto eigen = codePlanes(L, eigenYcc, nc * 3, layouts, rates, keepReconstruction, s.threads,
                             rep, "eigenimages", f0 + 0.1 * span, f0 + 0.8 * span);
     if (!eigen)
         return eigen.status();
     parts.eigen = std::move(*eigen);
-    ByteWriter w;
-    RELUME_TRY(encodeCoefficients(coeff, h.count, nc, h.layout.count(), s.rateCoeff, s.threads, w,
-                                  keepReconstruction ? &parts.coeffReconstructed : nullptr,
-                                  &parts.coeffStats));
-    parts.coeff = w.take();
+    RELUME_TRY(codeCoefficients(h, ranks, coeff, s, keepReconstruction, parts));
     if (!rep.report("coefficients", f1))
         return cancelledStatus();
     return parts;
@@ -314,6 +428,7 @@ Result<EncodeResult> EncoderSession::encode(const EncodeSettings& settings,
     h.sourceFormat = st.format;
     h.names = data.names;
     h.directions = data.directions;
+    h.grid = data.grid;
     const int nc = h.components(), blocks = h.layout.count();
     const int pw = h.layout.paddedWidth, ph = h.layout.paddedHeight;
 
@@ -343,8 +458,9 @@ Result<EncodeResult> EncoderSession::encode(const EncodeSettings& settings,
     // 2. Ranks: adaptive ones from a first coding pass at full rank.
     std::vector<uint8_t> ranks;
     if (adaptive) {
-        auto pass =
-            codeAll(h, dec.meanYcc, dec.eigenYcc, dec.coeff, settings, true, rep, pcaEnd, passEnd);
+        const std::vector<uint8_t> full(size_t(h.groups()) * blocks, uint8_t(h.k));
+        auto pass = codeAll(h, full, dec.meanYcc, dec.eigenYcc, dec.coeff, settings, true, rep,
+                            pcaEnd, passEnd);
         if (!pass)
             return pass.status();
         ranks = adaptiveRanks(h, dec, *pass);
@@ -366,7 +482,8 @@ Result<EncodeResult> EncoderSession::encode(const EncodeSettings& settings,
     stats.meanRank = rankSum / (double(blocks) * h.groups());
 
     // 3. Mean, eigenimages and coefficients.
-    auto coded = codeAll(h, dec.meanYcc, eigenYcc, coeff, settings, false, rep, passEnd, 0.92);
+    auto coded = codeAll(h, ranks, dec.meanYcc, eigenYcc, coeff, settings, false, rep, passEnd,
+                         0.92);
     if (!coded)
         return coded.status();
     stats.codingPasses++;

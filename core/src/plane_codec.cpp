@@ -55,6 +55,49 @@ int levelsForRate(double rate) {
     return std::clamp(int(std::lround(std::exp2(rate))), 2, kMaxCodebookLevels);
 }
 
+// Source-major DCT coefficients: coef[mu * blocks + block], blocks in raster order.
+std::vector<float> blockDct(const float* plane, int w, int h) {
+    const int bw = w / 8, bh = h / 8;
+    const size_t blocks = size_t(bw) * size_t(bh);
+    std::vector<float> coef(size_t(kSources) * blocks);
+    for (int by = 0; by < bh; ++by)
+        for (int bx = 0; bx < bw; ++bx) {
+            float in[64], freq[64];
+            for (int y = 0; y < 8; ++y)
+                std::copy_n(plane + size_t(by * 8 + y) * size_t(w) + size_t(bx) * 8, 8, in + y * 8);
+            forwardDct8x8(in, freq);
+            const size_t b = size_t(by) * size_t(bw) + size_t(bx);
+            for (int mu = 0; mu < kSources; ++mu)
+                coef[size_t(mu) * blocks + b] = freq[mu];
+        }
+    return coef;
+}
+
+// Mean and variance (about the mean) of every source. Below 1e-12 of the plane's energy a
+// variance or squared mean is float rounding noise of the DCT (e.g. the AC of a constant
+// plane) and is taken as 0.
+void sourceStatistics(const std::vector<float>& coef, size_t blocks, const float* plane,
+                      size_t pixels, std::array<double, kSources>& mean,
+                      std::array<double, kSources>& variance) {
+    double energy = 0;
+    for (size_t i = 0; i < pixels; ++i)
+        energy += double(plane[i]) * plane[i];
+    const double negligible = 1e-12 * energy / double(pixels);
+    for (int mu = 0; mu < kSources; ++mu) {
+        const float* s = coef.data() + size_t(mu) * blocks;
+        double sum = 0;
+        for (size_t b = 0; b < blocks; ++b)
+            sum += s[b];
+        const double m = sum / double(blocks);
+        double var = 0;
+        for (size_t b = 0; b < blocks; ++b)
+            var += (s[b] - m) * (s[b] - m);
+        var /= double(blocks);
+        mean[size_t(mu)] = m * m <= negligible ? 0 : m;
+        variance[size_t(mu)] = var <= negligible ? 0 : var;
+    }
+}
+
 } // namespace
 
 Status encodePlane(const float* plane, int w, int h, double rate, ByteWriter& out,
@@ -76,44 +119,11 @@ Status encodePlane(const float* plane, int w, int h, double rate, ByteWriter& ou
     const size_t blocks = size_t(bw) * size_t(bh);
     const size_t startBytes = out.size();
 
-    // Source-major DCT coefficients: coef[mu * blocks + block].
-    std::vector<float> coef(size_t(kSources) * blocks);
-    for (int by = 0; by < bh; ++by)
-        for (int bx = 0; bx < bw; ++bx) {
-            float in[64], freq[64];
-            for (int y = 0; y < 8; ++y)
-                std::copy_n(plane + size_t(by * 8 + y) * size_t(w) + size_t(bx) * 8, 8, in + y * 8);
-            forwardDct8x8(in, freq);
-            const size_t b = size_t(by) * size_t(bw) + size_t(bx);
-            for (int mu = 0; mu < kSources; ++mu)
-                coef[size_t(mu) * blocks + b] = freq[mu];
-        }
-
+    const std::vector<float> coef = blockDct(plane, w, h);
     std::array<double, kSources> mean{}, variance{}, alpha{};
-    for (int mu = 0; mu < kSources; ++mu) {
-        const float* s = coef.data() + size_t(mu) * blocks;
-        double sum = 0;
-        for (size_t b = 0; b < blocks; ++b)
-            sum += s[b];
-        mean[size_t(mu)] = sum / double(blocks);
-        double var = 0;
-        for (size_t b = 0; b < blocks; ++b)
-            var += (s[b] - mean[size_t(mu)]) * (s[b] - mean[size_t(mu)]);
-        variance[size_t(mu)] = var / double(blocks);
+    sourceStatistics(coef, blocks, plane, pixels, mean, variance);
+    for (int mu = 0; mu < kSources; ++mu)
         alpha[size_t(mu)] = mu == 0 ? kAlphaGaussian : kAlphaLaplacian;
-    }
-    // Below 1e-12 of the plane's energy a source is float rounding noise of the DCT (e.g. the
-    // AC of a constant plane): neither coded nor kept as a mean.
-    double energy = 0;
-    for (size_t i = 0; i < pixels; ++i)
-        energy += double(plane[i]) * plane[i];
-    const double negligible = 1e-12 * energy / double(pixels);
-    for (int mu = 0; mu < kSources; ++mu) {
-        if (variance[size_t(mu)] <= negligible)
-            variance[size_t(mu)] = 0;
-        if (mean[size_t(mu)] * mean[size_t(mu)] <= negligible)
-            mean[size_t(mu)] = 0;
-    }
     const std::vector<double> rates = allocateBits(variance, alpha, rate);
     // The distortion every coded source is allotted (alpha sigma^2 2^-2R, equal for all of
     // them); a source not coded keeps its mean when that error exceeds a quarter of it.
@@ -176,10 +186,11 @@ Status encodePlane(const float* plane, int w, int h, double rate, ByteWriter& ou
     out.blob(enc.finish());
 
     if (stats) {
-        double err = 0;
+        double err = 0, energy = 0;
         for (size_t i = 0; i < pixels; ++i) {
             const double d = double(plane[i]) - recon[i];
             err += d * d;
+            energy += double(plane[i]) * plane[i];
         }
         stats->rate = rate;
         stats->sourcesSent = coded;

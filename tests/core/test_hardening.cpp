@@ -623,40 +623,82 @@ TEST(Hardening, AbsurdSizesAreRejectedBeforeAllocating) {
         inChunk(
             t + " plane 0 DC levels 65535", tag,
             [&](auto& p) { put<uint16_t>(p, parts[0] + 4, 0xFFFF); }, "");
+        // Values a decoder could overflow on: a huge DC constant or lowest level, a huge gap
+        // exponent. Rejected, or decoded to finite values.
+        const auto payload = payloadOf(good, tag);
+        uint16_t dcLevels = 0;
+        std::memcpy(&dcLevels, payload.data() + parts[0] + 4, 2);
+        if (dcLevels >= 1) {
+            for (float v : {3e38f, -3e38f, 1e30f}) {
+                inChunk(
+                    t + " plane 0 DC lowest level " + std::to_string(v), tag,
+                    [&](auto& p) { put<float>(p, parts[0] + 4 + 2, v); }, "");
+                cases.back().mustFail = false;
+            }
+        }
+        if (dcLevels >= 2) {
+            for (int8_t e : {int8_t(127), int8_t(100), int8_t(-128)}) {
+                inChunk(
+                    t + " plane 0 DC gap exponent " + std::to_string(e), tag,
+                    [&](auto& p) { p[parts[0] + 4 + 2 + 4] = uint8_t(e); }, "");
+                cases.back().mustFail = false;
+            }
+        }
     }
-    // COEF: u32 rowLength, then per source u16 M [f64 step, u8 predictor].
-    inChunk(
-        "COEF source 0 index range 65535", bundle::kTagCoeff,
-        [](auto& p) { put<uint16_t>(p, 4, 0xFFFF); }, "");
-    inChunk(
-        "COEF source 0 step inf", bundle::kTagCoeff, [](auto& p) { put<double>(p, 6, HUGE_VAL); },
-        "");
-    inChunk(
-        "COEF source 0 step NaN", bundle::kTagCoeff,
-        [](auto& p) { put<double>(p, 6, std::nan("")); }, "");
-    inChunk(
-        "COEF source 0 predictor 200", bundle::kTagCoeff, [](auto& p) { p[14] = 200; }, "");
-    inChunk(
-        "COEF row length 2^32-1", bundle::kTagCoeff,
-        [](auto& p) { put<uint32_t>(p, 0, 0xFFFFFFFFu); }, "");
-    cases.back().mustFail = false; // only read by the grid predictor
+    // COEF: one coded table (CODED_STREAMS.md 3: u32 rowLength, then per source u16 M
+    // [f64 step, u8 predictor], then the streams), or a part list of one table per component.
     {
-        // The first source stream length: after every source header.
         const auto p = payloadOf(good, bundle::kTagCoeff);
         auto info = readBundleInfo(good);
         ASSERT_TRUE(info.isOk());
-        ByteReader r(p);
-        r.u32();
-        for (int j = 0; j < info->header.components(); ++j)
-            if (r.u16() > 0) {
-                r.f64();
-                r.u8();
+        const int nc = info->header.components();
+        size_t base = 0;
+        int sources = nc;
+        const auto parts = partSizeOffsets(p);
+        if (parts.size() == size_t(nc) && p.size() >= 4) {
+            ByteReader r(p);
+            r.u32();
+            for (int c = 0; c < nc; ++c)
+                r.blob();
+            if (!r.failed() && r.remaining() == 0) {
+                base = parts[0] + 4;
+                sources = 1;
             }
-        const size_t at = r.position();
+        }
+        ByteReader r(p.data() + base, p.size() - base);
+        r.u32();
+        const uint16_t m0 = r.u16();
+        ASSERT_GT(m0, 0) << "the first coefficient source of the test bundle is not coded";
+        inChunk(
+            "COEF source 0 index range 65535", bundle::kTagCoeff,
+            [=](auto& q) { put<uint16_t>(q, base + 4, 0xFFFF); }, "");
+        inChunk(
+            "COEF source 0 step inf", bundle::kTagCoeff,
+            [=](auto& q) { put<double>(q, base + 6, HUGE_VAL); }, "");
+        inChunk(
+            "COEF source 0 step NaN", bundle::kTagCoeff,
+            [=](auto& q) { put<double>(q, base + 6, std::nan("")); }, "");
+        inChunk(
+            "COEF source 0 step 1e300", bundle::kTagCoeff,
+            [=](auto& q) { put<double>(q, base + 6, 1e300); }, "");
+        cases.back().mustFail = false; // finite as a double; must still decode to finite floats
+        inChunk(
+            "COEF source 0 predictor 200", bundle::kTagCoeff,
+            [=](auto& q) { q[base + 14] = 200; }, "");
+        inChunk(
+            "COEF row length 2^32-1", bundle::kTagCoeff,
+            [=](auto& q) { put<uint32_t>(q, base, 0xFFFFFFFFu); }, "");
+        cases.back().mustFail = false; // only read by the grid predictor
+        // The first source stream length: after every source header of the table.
+        r.skip(8 + 1);
+        for (int j = 1; j < sources; ++j)
+            if (r.u16() > 0)
+                r.skip(8 + 1);
+        const size_t at = base + r.position();
         for (uint32_t n : {0x7FFFFFFFu, 0xFFFFFFFFu})
             inChunk(
                 "COEF first stream length " + std::to_string(n), bundle::kTagCoeff,
-                [=](auto& q) { put<uint32_t>(q, at, n); }, "exceeds");
+                [=](auto& q) { put<uint32_t>(q, at, n); }, "");
     }
 
     auto out = runIsolated(cases.size(), [&](size_t i) {

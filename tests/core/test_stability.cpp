@@ -1,10 +1,11 @@
 // Numerical stability on stiff and extreme data sets, all built in the test (no files committed).
 // Every case checks: no NaN or Inf anywhere in the output (model, stats, decoded and relit
-// images); each solver's PCA error equals its reported discarded energy, and the Exact solver's
-// equals the sum of the discarded squared singular values, within 1e-6 relative (plus a floor of
-// 1e-12 of the block's energy for the rounding of ||M||^2 - sum s_i^2); EncodeStats::pcaMse is
-// that sum over blocks divided by the value count; bundle, decoded model and relit images are
-// bit-identical across runs and thread counts; the PSNR meets the bound the case states.
+// images); each solver's reported discarded energy equals its residual ||M - A B||^2, and the
+// Exact solver's equals the sum of the discarded squared singular values, within 1e-6 relative
+// (see checkPcaEnergies for the floor); EncodeStats::pcaMse is the tiles' discarded energy over
+// the value count; bundle, decoded model and relit images are bit-identical across runs and
+// thread counts; the PSNR (computed here from the documented 8-bit views, and required to match
+// evaluateModel's) meets the bound the case states and explains.
 #include "relume/bundle.h"
 #include "relume/encoder.h"
 #include "relume/metrics.h"
@@ -207,7 +208,8 @@ PcaTotals checkPcaEnergies(const DataSet& d, const EncodeSettings& s, const Enco
         }
         // The rebuilt matrix is the encoder's: same energies (1e-12: summation order only).
         EXPECT_NEAR(tile.energy, tileEnergy, 1e-12 * tileEnergy) << "tile " << b;
-        EXPECT_NEAR(tile.discarded, tileDiscarded, 1e-9 * tileDiscarded + 1e-12 * tileEnergy)
+        EXPECT_NEAR(tile.discarded, tileDiscarded,
+                    kRelative * tileDiscarded + kEnergyFloor * tileEnergy)
             << "tile " << b << " keeps " << tile.rank << " of k = " << s.k
             << ": its discarded energy must be that of the kept components";
         totals.encoderDiscarded += tile.discarded;
@@ -289,13 +291,13 @@ double lambertU8(int x, int y, int c, int w, int h, const Eigen::Vector3d& l) {
 TEST(Stability, IdenticalImagesAreTheMeanOnly) {
     // Rank 1 before mean removal, 0 after: every PCA is of a zero matrix, so every coefficient
     // and eigenimage is exactly 0 and the PSNR is that of the mean image alone; at 6 bits (Y at
-    // 9) a smooth 8-bit image comes back within about one code value.
+    // 9) a smooth 8-bit image comes back within about one code value: > 50 dB (measured 71.6).
     const auto dirs = spiralDirections(8);
     const DataSet d = makeSet(40, 24, dirs, SampleFormat::UInt8, Transfer::SRGB,
                               [&](int, int x, int y, int c) {
                                   return lambertU8(x, y, c, 40, 24, dirs[0]);
                               });
-    const EncodeResult r = checkAll("identical images", d, settingsWith(9, 3, 4, 6), 45.0);
+    const EncodeResult r = checkAll("identical images", d, settingsWith(9, 3, 4, 6), 50.0);
     for (const TileStats& t : r.stats.tiles) {
         EXPECT_EQ(t.energy, 0.0);
         EXPECT_EQ(t.discarded, 0.0);
@@ -308,38 +310,40 @@ TEST(Stability, IdenticalImagesAreTheMeanOnly) {
 
 TEST(Stability, TwoImagesAndOneImage) {
     // Two images: after mean removal the rows are +-half their difference, rank 1; k = 9 keeps
-    // it whole, so the error is quantisation only (> 40 dB at R_B 5, R_A 8, mean 6).
+    // it whole, so the error is quantisation only: > 45 dB at R_B 5, R_A 8, mean 6 (measured
+    // 51.8).
     const auto two = spiralDirections(2);
     const DataSet d2 = makeSet(32, 32, two, SampleFormat::UInt8, Transfer::SRGB,
                                [&](int i, int x, int y, int c) {
                                    return lambertU8(x, y, c, 32, 32, two[size_t(i)]);
                                });
-    const EncodeResult r2 = checkAll("two images", d2, settingsWith(9, 5, 8, 6), 40.0);
+    const EncodeResult r2 = checkAll("two images", d2, settingsWith(9, 5, 8, 6), 45.0);
     for (const TileStats& t : r2.stats.tiles)
         for (size_t j = 1; j < t.singular.size(); ++j)
             EXPECT_EQ(t.singular[j], 0.0f) << "rank 1 after the mean";
-    // One image (k = 9 > m = 1): the mean is the image; as for identical images.
+    // One image (k = 9 > m = 1): the mean is the image; as for identical images (66.2).
     const auto one = spiralDirections(1);
     const DataSet d1 = makeSet(32, 32, one, SampleFormat::UInt8, Transfer::SRGB,
                                [&](int, int x, int y, int c) {
                                    return lambertU8(x, y, c, 32, 32, one[0]);
                                });
-    const EncodeResult r1 = checkAll("one image", d1, settingsWith(9, 3, 4, 6), 45.0);
+    const EncodeResult r1 = checkAll("one image", d1, settingsWith(9, 3, 4, 6), 50.0);
     EXPECT_EQ(r1.model.count, 1);
     EXPECT_EQ(r1.stats.pcaMse, 0.0);
 }
 
 TEST(Stability, ImagesThatDifferBy1e6) {
     // Float linear images equal but for +-1e-6 (16 float ulps at 0.5): invisible in 8 bits, so
-    // the PSNR is that of the mean (as for identical images), while every block's PCA runs on
-    // a matrix whose entries are 1e-6 wide and carry float rounding of the colour transform.
+    // the PSNR is that of the mean (as for identical images; the sRGB view of linear floats
+    // magnifies the dark end: measured 55.4), while every block's PCA runs on a matrix whose
+    // entries are 1e-6 wide and carry float rounding of the colour transform.
     const auto dirs = spiralDirections(10);
     const DataSet d = makeSet(32, 16, dirs, SampleFormat::Float, Transfer::Linear,
                               [&](int i, int x, int y, int c) {
                                   return lambert(x, y, c, 32, 16, dirs[0]) +
                                          1e-6 * std::sin(0.7 * i + 0.3 * x - 0.2 * y + c);
                               });
-    const EncodeResult r = checkAll("differ by 1e-6", d, settingsWith(9, 3, 4, 6), 45.0);
+    const EncodeResult r = checkAll("differ by 1e-6", d, settingsWith(9, 3, 4, 6), 50.0);
     EXPECT_LT(r.stats.pcaMse, 1e-11);
 }
 

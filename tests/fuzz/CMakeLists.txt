@@ -2,11 +2,9 @@
 #   cmake -S . -B build-fuzz -G Ninja -DCMAKE_CXX_COMPILER=clang++ -DRELUME_FUZZ=ON \
 #         -DRELUME_BUILD_UI=OFF -DCMAKE_BUILD_TYPE=RelWithDebInfo
 #   cmake --build build-fuzz --target relume_fuzzers
-#   build-fuzz/tests/fuzz/fuzz_bundle -max_total_time=120 -malloc_limit_mb=512 \
-#         build-fuzz/tests/fuzz/corpus/bundle tests/fuzz/corpus/bundle
-# (or scripts/fuzz.sh, which runs every target for a bounded time). The core is compiled a second
-# time, instrumented for coverage and with AddressSanitizer and UndefinedBehaviorSanitizer;
-# relume_core itself and everything else in the build stay as they are.
+#   tests/fuzz/run_fuzzers.sh build-fuzz 120      # every target for 120 s on its seeds
+# The core is compiled a second time, instrumented for coverage and with AddressSanitizer and
+# UndefinedBehaviorSanitizer; relume_core itself and everything else in the build stay as they are.
 if(NOT CMAKE_CXX_COMPILER_ID MATCHES "Clang")
   message(FATAL_ERROR "RELUME_FUZZ needs clang: configure a separate build folder with "
                       "-DCMAKE_CXX_COMPILER=clang++")
@@ -30,18 +28,16 @@ foreach(name IN LISTS RELUME_FUZZERS)
   target_link_options(${name} PRIVATE -fsanitize=fuzzer,address,undefined)
 endforeach()
 
-# Seed corpora for the plane and coefficient targets, cut out of the committed seed bundles
-# (the bundle and .lp targets use tests/fuzz/corpus/* directly).
+# Seed corpora made with the current encoder (so they follow the bundle format as it is):
+# bundles for fuzz_bundle, and the coded planes and coefficient tables cut out of them. The .lp
+# seeds are committed (tests/fuzz/corpus/light_file).
 add_executable(fuzz_make_seeds make_seeds.cpp)
 target_link_libraries(fuzz_make_seeds PRIVATE relume_core_fuzz)
 target_compile_options(fuzz_make_seeds PRIVATE ${RELUME_FUZZ_FLAGS})
 target_link_options(fuzz_make_seeds PRIVATE -fsanitize=address,undefined)
 set(RELUME_FUZZ_SEED_STAMP ${CMAKE_CURRENT_BINARY_DIR}/seeds/.stamp)
-file(GLOB RELUME_FUZZ_SEED_BUNDLES CONFIGURE_DEPENDS
-     ${CMAKE_CURRENT_SOURCE_DIR}/corpus/bundle/*.relume)
 add_custom_command(OUTPUT ${RELUME_FUZZ_SEED_STAMP}
                    COMMAND fuzz_make_seeds ${CMAKE_CURRENT_BINARY_DIR}/seeds
-                           ${RELUME_FUZZ_SEED_BUNDLES}
                    COMMAND ${CMAKE_COMMAND} -E touch ${RELUME_FUZZ_SEED_STAMP}
-                   DEPENDS fuzz_make_seeds ${RELUME_FUZZ_SEED_BUNDLES} VERBATIM)
+                   DEPENDS fuzz_make_seeds VERBATIM)
 add_custom_target(relume_fuzzers ALL DEPENDS ${RELUME_FUZZERS} ${RELUME_FUZZ_SEED_STAMP})

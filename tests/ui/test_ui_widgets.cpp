@@ -25,6 +25,7 @@
 #include <QJsonDocument>
 #include <QJsonObject>
 #include <QLabel>
+#include <QMimeData>
 #include <QSignalSpy>
 #include <QSlider>
 #include <QTemporaryDir>
@@ -243,6 +244,46 @@ private slots:
         QVERIFY(errors.wait(10000));
         QVERIFY(w.lastError().contains(QStringLiteral("lights.lp")));
         QVERIFY(!w.ready());
+    }
+
+    void droppingAFileOpensIt() {
+        MainWindow w;
+        w.setQuiet(true);
+        QSignalSpy opening(w.session(), &StudioSession::opening);
+        QSignalSpy errors(&w, &MainWindow::errorOccurred);
+        QMimeData mime;
+        mime.setUrls({QUrl::fromLocalFile(QStringLiteral("/nonexistent/dropped/lights.lp"))});
+        QDragEnterEvent enter(QPoint(10, 10), Qt::CopyAction, &mime, Qt::LeftButton, {});
+        QApplication::sendEvent(&w, &enter);
+        QVERIFY(enter.isAccepted());
+        QDropEvent drop(QPointF(10, 10), Qt::CopyAction, &mime, Qt::LeftButton, {});
+        QApplication::sendEvent(&w, &drop);
+        QCOMPARE(opening.count(), 1);
+        QCOMPARE(opening.first().at(0).toString(), QStringLiteral("/nonexistent/dropped/lights.lp"));
+        QVERIFY(errors.wait(10000));
+        QVERIFY(w.lastError().contains(QStringLiteral("lights.lp")));
+    }
+
+    void settingsPersistAcrossWindows() {
+        relume::EncodeSettings s = test::quickSettings(5);
+        s.rateEigen = 2.5;
+        s.rateCoeff = 6.0;
+        s.block = 8;
+        {
+            MainWindow w;
+            w.settingsPanel()->setSettings(s);
+            // What a user change does: store and re-encode (nothing open: no encode).
+            emit w.settingsPanel()->settingsChanged(s);
+        }
+        MainWindow again;
+        const auto got = again.settingsPanel()->settings();
+        QCOMPARE(got.k, 5);
+        QCOMPARE(got.rateEigen, 2.5);
+        QCOMPARE(got.rateCoeff, 6.0);
+        QCOMPARE(got.block, 8);
+        QCOMPARE(again.session()->requestedSettings().block, 8);
+        // Restore the defaults for the other cases.
+        emit again.settingsPanel()->settingsChanged(relume::EncodeSettings{});
     }
 
     void composeMatchesTheEngineFrame() {

@@ -241,6 +241,33 @@ private slots:
         QVERIFY(encoded.count() < 6); // superseded requests were dropped or stopped
     }
 
+    void cancelStopsARunningEncode() {
+        StudioSession session;
+        session.setSweepsEnabled(false);
+        auto s = test::quickSettings(9);
+        s.threads = 1;
+        session.setRequestedSettings(s);
+        QSignalSpy encoded(&session, &StudioSession::encoded);
+        QSignalSpy progress(&session, &StudioSession::progressed);
+        QSignalSpy failed(&session, &StudioSession::failed);
+        session.openDataSet(test::tinyData(128, 128, 10, 12), QStringLiteral("sample"));
+        // Cancel as soon as the encoder reports progress.
+        QTRY_VERIFY_WITH_TIMEOUT(session.encodePending() && progress.count() > 1, 20000);
+        QElapsedTimer t;
+        t.start();
+        session.cancel();
+        QVERIFY(!session.encodePending());
+        QTRY_COMPARE_WITH_TIMEOUT(session.runner().pending(), 0, 5000);
+        QVERIFY2(t.elapsed() < 3000, qPrintable(QString::number(t.elapsed())));
+        QTest::qWait(100);
+        QCOMPARE(encoded.count(), 0); // the cancelled encode delivered nothing
+        QCOMPARE(failed.count(), 0);  // and a cancel is not an error
+        // The next request encodes normally.
+        session.requestEncode(test::quickSettings(2));
+        QVERIFY(encoded.wait(20000));
+        QCOMPARE(session.current()->settings.k, 2);
+    }
+
     void sessionReportsABadPath() {
         StudioSession session;
         QSignalSpy failed(&session, &StudioSession::failed);

@@ -35,7 +35,8 @@ std::vector<double> niceTicks(double lo, double hi, int maxTicks, bool log, doub
     for (double e = e0 - 3; e <= e0 + 1 && chosen == 0; ++e)
         for (double m : {1.0, 2.0, 2.5, 5.0}) {
             const double step = m * std::pow(10.0, e);
-            if (step < minStep * (1 - 1e-9))
+            if (step < minStep * (1 - 1e-9) ||
+                (minStep >= 1 && std::abs(step - std::round(step)) > 1e-9))
                 continue;
             const int n = count(step);
             if (n >= 2)

@@ -47,13 +47,16 @@ EigenPanel::EigenPanel(StudioSession* session, PlaneModel* planes, QWidget* pare
     compare_->setToolTip(tr("Compare the selected eigenimage before and after quantisation"));
     auto* zoomIn = new QToolButton(this);
     zoomIn->setText(QStringLiteral("+"));
-    zoomIn->setToolTip(tr("Zoom in (wheel)"));
+    zoomIn->setToolTip(tr("Zoom in (wheel, Ctrl++)"));
+    zoomIn->setShortcut(QKeySequence::ZoomIn);
     auto* zoomOut = new QToolButton(this);
     zoomOut->setText(QStringLiteral("−"));
-    zoomOut->setToolTip(tr("Zoom out (wheel)"));
+    zoomOut->setToolTip(tr("Zoom out (wheel, Ctrl+-)"));
+    zoomOut->setShortcut(QKeySequence::ZoomOut);
     auto* fit = new QToolButton(this);
     fit->setText(tr("Fit"));
-    fit->setToolTip(tr("Fit to the window (double-click)"));
+    fit->setToolTip(tr("Fit to the window (double-click, Ctrl+0)"));
+    fit->setShortcut(QKeySequence(tr("Ctrl+0")));
     viewA_ = new ImageView(this);
     viewB_ = new ImageView(this);
     viewA_->linkTo(viewB_);
@@ -86,6 +89,8 @@ EigenPanel::EigenPanel(StudioSession* session, PlaneModel* planes, QWidget* pare
     auto* info = new QSplitter(Qt::Vertical, this);
     info->addWidget(table_);
     info->addWidget(energy_);
+    info->setStretchFactor(0, 3);
+    info->setStretchFactor(1, 2);
     auto* split = new AdaptiveSplitter(this);
     split->addWidget(right);
     split->addWidget(info);

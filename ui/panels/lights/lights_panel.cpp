@@ -24,7 +24,7 @@ LightsPanel::LightsPanel(LightsModel* lights, QWidget* parent) : QWidget(parent)
     table_->setSelectionMode(QAbstractItemView::SingleSelection);
     table_->horizontalHeader()->setSectionResizeMode(QHeaderView::Stretch);
     table_->verticalHeader()->setDefaultSectionSize(table_->fontMetrics().height() + 6);
-    table_->setMaximumHeight(table_->fontMetrics().height() * 7);
+    table_->setMaximumHeight(table_->fontMetrics().height() * 6);
     table_->setEditTriggers(QAbstractItemView::DoubleClicked | QAbstractItemView::EditKeyPressed);
     intensity_ = new LabeledSlider(tr("Intensity"), 0.0, 8.0, 0.05, 2, QString(), this);
     add_ = new QPushButton(tr("Add"), this);

@@ -220,7 +220,6 @@ void GlPreview::drawQuad(const QRectF& r, QSize vp, int mode) {
 
 void GlPreview::paintGL() {
     QElapsedTimer timer;
-    timer.start();
     glClearColor(0.16f, 0.16f, 0.17f, 1.0f);
     glClear(GL_COLOR_BUFFER_BIT);
     if (!glReady_ || !error_.isEmpty())
@@ -238,6 +237,7 @@ void GlPreview::paintGL() {
     if (originalDirty_)
         uploadOriginal();
     const auto& m = *uploadedModel_;
+    timer.start(); // the draw, without the uploads
     const QSize image(m.layout.width, m.layout.height);
     const qreal dpr = devicePixelRatioF();
     const QSize vp(int(width() * dpr), int(height() * dpr));
@@ -275,6 +275,7 @@ void GlPreview::paintGL() {
     }
     vao_->release();
     program_->release();
+    glFinish(); // so that the time is the GPU's too
     frameSeconds_ = double(timer.nsecsElapsed()) * 1e-9;
     drawnSerial_ = stateSerial_;
 }

@@ -15,6 +15,7 @@
 #include <QLabel>
 #include <QStandardItemModel>
 #include <QTimer>
+#include <QToolButton>
 #include <QVBoxLayout>
 
 #include <cmath>
@@ -41,10 +42,17 @@ PreviewPanel::PreviewPanel(StudioSession* session, LightsModel* lights, QWidget*
     notice_->hide();
     info_ = new QLabel(this);
     info_->setTextInteractionFlags(Qt::TextSelectableByMouse);
+    info_->setWordWrap(true);
+    info_->setSizePolicy(QSizePolicy::Ignored, QSizePolicy::Preferred);
 
+    snapButton_ = new QToolButton(this);
+    snapButton_->setText(tr("Snap"));
+    snapButton_->setToolTip(tr("Move the selected light onto the nearest captured light direction, so "
+                         "that the comparison shows the codec's error only"));
     auto* bar = new QHBoxLayout;
     bar->addWidget(new QLabel(tr("View"), this));
     bar->addWidget(modeBox_);
+    bar->addWidget(snapButton_);
     bar->addSpacing(12);
     bar->addWidget(exposure_, 1);
     layout_ = new QVBoxLayout(this);
@@ -71,6 +79,7 @@ PreviewPanel::PreviewPanel(StudioSession* session, LightsModel* lights, QWidget*
     }
 
     connect(modeBox_, &QComboBox::currentIndexChanged, this, [this] { refresh(); });
+    connect(snapButton_, &QToolButton::clicked, this, &PreviewPanel::snapLightToSample);
     connect(exposure_, &LabeledSlider::valueChanged, this, [this](double ev) {
         refresh();
         emit exposureChanged(ev);
@@ -142,8 +151,11 @@ void PreviewPanel::onSnapshot(const SnapshotPtr& snap) {
     const bool newModelDirections =
         !snap_ || !snap || snap_->model->directions.size() != snap->model->directions.size();
     snap_ = snap;
-    if (newModelDirections)
+    if (newModelDirections) {
         nearest_ = -1;
+        if (snap)
+            snapLightToSample(); // a new data set: start on a captured direction
+    }
     const bool comparable = session_->info().hasImages;
     if (auto* items = qobject_cast<QStandardItemModel*>(modeBox_->model()))
         for (int i = 1; i < items->rowCount(); ++i)
@@ -155,6 +167,23 @@ void PreviewPanel::onSnapshot(const SnapshotPtr& snap) {
                                     : tr("A bundle has no original images to compare with"));
     updateNearest();
     refresh();
+}
+
+void PreviewPanel::snapLightToSample() {
+    if (!snap_ || lights_->rowCount() == 0)
+        return;
+    const int row = std::clamp(currentLight_, 0, lights_->rowCount() - 1);
+    const Eigen::Vector3d d = lights_->lights()[size_t(row)].dir;
+    const auto& dirs = snap_->model->directions;
+    int best = -1;
+    double bestDot = -2;
+    for (size_t i = 0; i < dirs.size(); ++i)
+        if (dirs[i].normalized().dot(d) > bestDot) {
+            bestDot = dirs[i].normalized().dot(d);
+            best = int(i);
+        }
+    if (best >= 0)
+        lights_->setDirection(row, dirs[size_t(best)]);
 }
 
 void PreviewPanel::updateNearest() {

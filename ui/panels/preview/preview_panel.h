@@ -9,6 +9,7 @@
 #include <QWidget>
 
 class QComboBox;
+class QToolButton;
 class QLabel;
 class QStackedLayout;
 class QVBoxLayout;
@@ -35,6 +36,8 @@ public:
     PreviewMode mode() const;
     void setMode(PreviewMode m);
     int nearestSample() const { return nearest_; }
+    // Moves the selected light onto the nearest captured direction (a fair comparison).
+    void snapLightToSample();
 
 signals:
     void frameReady();
@@ -59,6 +62,7 @@ private:
     QString noticeText_;
 
     QComboBox* modeBox_;
+    QToolButton* snapButton_;
     LabeledSlider* exposure_;
     QLabel* notice_;
     QLabel* info_;

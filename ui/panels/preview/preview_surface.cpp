@@ -11,8 +11,9 @@ std::vector<QRectF> previewRects(QSize widget, QSize image, PreviewMode mode, bo
     const bool two = mode == PreviewMode::SideBySide && haveOriginal;
     const double totalW = two ? 2.0 * image.width() + kSideBySideGap : image.width();
     const double s = std::min(widget.width() / totalW, double(widget.height()) / image.height());
-    // Whole pixels at scale 1 (and above) so that the image maps one to one onto the screen.
-    const double scale = s >= 1.0 ? std::floor(s) : s;
+    // Whole multiples from 2 up keep screen pixels even; below that the image fills the space
+    // (and at exactly 1 maps one to one onto the screen).
+    const double scale = s >= 2.0 ? std::floor(s) : s;
     const double w = std::round(image.width() * scale), h = std::round(image.height() * scale);
     const double gap = two ? std::round(kSideBySideGap * scale) : 0.0;
     const double x0 = std::floor((widget.width() - (two ? 2 * w + gap : w)) / 2.0);

@@ -45,13 +45,13 @@ TilePanel::TilePanel(TileModel* tiles, QWidget* parent) : QWidget(parent), tiles
     detail_->setAlignment(Qt::AlignTop | Qt::AlignLeft);
     spectrum_ = new PlotWidget(this);
     spectrum_->setTitle(tr("Singular values"));
-    spectrum_->setAxisLabels(tr("order"), tr("singular value"));
+    spectrum_->setAxisLabels(tr("order j"), tr("s_j"));
     spectrum_->setLogY(true);
     spectrum_->setIntegerX(true);
     spectrum_->setEmptyText(tr("Click a tile"));
     curves_ = new PlotWidget(this);
     curves_->setTitle(tr("Coefficients over the light grid"));
-    curves_->setAxisLabels(tr("light sample"), tr("coefficient"));
+    curves_->setAxisLabels(tr("light sample"), tr("a_j"));
     curves_->setToolTip(tr("Coefficients of the first components for every light sample, in grid "
                            "order (θ-major, φ-minor)"));
     curves_->setEmptyText(tr("Click a tile"));
