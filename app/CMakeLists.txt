@@ -6,3 +6,5 @@ install(TARGETS relume-cli RUNTIME DESTINATION bin)
 if(RELUME_BUILD_UI AND EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/studio/CMakeLists.txt)
   add_subdirectory(studio)
 endif()
+# The batch tool has no Qt: keep Qt's code generators (switched on project-wide) off it.
+set_target_properties(relume-cli PROPERTIES AUTOMOC OFF AUTOUIC OFF AUTORCC OFF)

@@ -64,7 +64,7 @@ endforeach()
 if(RELUME_MAN_OUTPUTS)
   add_custom_target(relume_man_pages ALL DEPENDS ${RELUME_MAN_OUTPUTS})
 endif()
-install(FILES ${PROJECT_SOURCE_DIR}/README.md DESTINATION ${CMAKE_INSTALL_DOCDIR})
+install(FILES ${PROJECT_SOURCE_DIR}/README.md DESTINATION ${CMAKE_INSTALL_DATADIR}/doc/relume)
 
 # ---- CPack ----
 set(CPACK_PACKAGE_NAME relume)
@@ -96,7 +96,6 @@ set(CPACK_DEBIAN_FILE_NAME DEB-DEFAULT)
 set(CPACK_DEBIAN_PACKAGE_SECTION graphics)
 set(CPACK_DEBIAN_PACKAGE_PRIORITY optional)
 set(CPACK_DEBIAN_PACKAGE_MAINTAINER "${RELUME_PACKAGE_MAINTAINER}")
-set(CPACK_DEBIAN_PACKAGE_HOMEPAGE "https://example.invalid/relume")
 # Runtime dependencies: dpkg-shlibdeps reads them off the binaries when it is present
 # (package dpkg-dev); otherwise the Debian 12 names are given by hand.
 find_program(RELUME_DPKG_SHLIBDEPS dpkg-shlibdeps)

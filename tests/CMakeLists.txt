@@ -8,6 +8,7 @@ target_link_libraries(relume_core_tests PRIVATE relume_core GTest::gtest GTest::
 target_compile_options(relume_core_tests PRIVATE ${RELUME_WARNINGS})
 target_compile_definitions(relume_core_tests PRIVATE
     RELUME_TEST_DATA_DIR="${CMAKE_CURRENT_SOURCE_DIR}/data")
+set_target_properties(relume_core_tests PROPERTIES AUTOMOC OFF AUTOUIC OFF AUTORCC OFF)
 gtest_discover_tests(relume_core_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 300)
 
 # Command-line contract tests (drive the relume-cli executable).

@@ -26,6 +26,7 @@
 #include <QMessageBox>
 #include <QProgressBar>
 #include <QPushButton>
+#include <QRegularExpression>
 #include <QScreen>
 #include <QScrollArea>
 #include <QScrollBar>
@@ -198,7 +199,8 @@ void MainWindow::connectSession() {
         updateSummary();
     });
     connect(session_, &StudioSession::opened, this, &MainWindow::onOpened);
-    connect(session_, &StudioSession::encodeStarted, this, [this] { settings_->setEncoding(true); });
+    connect(session_, &StudioSession::encodeStarted, this,
+            [this] { settings_->setEncoding(true); });
     connect(session_, &StudioSession::encoded, this, &MainWindow::onEncoded);
     connect(session_, &StudioSession::historyAdded, historyModel_, &HistoryModel::add);
     connect(session_, &StudioSession::sweepPointReady, sweepModel_, &SweepModel::addPoint);
@@ -224,10 +226,10 @@ void MainWindow::onOpened(const DataInfo& info) {
     central_->setCurrentWidget(preview_);
     lightsPanel_->setSamples(info.directions);
     settings_->setMaxK(session_->maxK());
-    settings_->setEditable(info.hasImages,
-                           info.hasImages ? QString()
-                                          : tr("A bundle holds no source images: it can be "
-                                               "inspected and relit but not re-encoded."));
+    settings_->setEditable(info.hasImages, info.hasImages
+                                               ? QString()
+                                               : tr("A bundle holds no source images: it can be "
+                                                    "inspected and relit but not re-encoded."));
     if (info.hasImages)
         settings_->setSettings(session_->requestedSettings());
     if (!info.source.isEmpty() && info.source != QLatin1String("sample")) {
@@ -242,6 +244,7 @@ void MainWindow::onOpened(const DataInfo& info) {
                                  .arg(info.count)
                                  .arg(formatSeconds(info.loadSeconds)),
                              8000);
+    updateSummary();
 }
 
 void MainWindow::onEncoded(const SnapshotPtr& snap) {
@@ -293,6 +296,21 @@ bool MainWindow::ready() const {
 void MainWindow::openPath(const QString& path) {
     if (path == QLatin1String("sample")) {
         openSample(128, 128, 10, 12);
+        return;
+    }
+    // sample:WxH:PxQ, e.g. sample:512x512:30x40 (the paper's first set).
+    static const QRegularExpression spec(QStringLiteral("^sample:(\\d+)x(\\d+):(\\d+)x(\\d+)$"));
+    const auto m = spec.match(path);
+    if (m.hasMatch()) {
+        const int w = m.captured(1).toInt(), h = m.captured(2).toInt();
+        const int p = m.captured(3).toInt(), q = m.captured(4).toInt();
+        if (w >= 16 && h >= 16 && w <= 4096 && h <= 4096 && p >= 2 && q >= 2 && p * q <= 4096) {
+            openSample(w, h, p, q);
+            return;
+        }
+        showError(tr("Opening"), tr("%1: the sample scene takes 16..4096 pixels a side and at "
+                                    "most 4096 lights")
+                                     .arg(path));
         return;
     }
     session_->openPath(path);

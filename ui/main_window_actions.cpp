@@ -56,7 +56,8 @@ void MainWindow::createActions() {
     quit->setShortcut(QKeySequence::Quit);
 
     QMenu* encode = menuBar()->addMenu(tr("&Encode"));
-    QAction* cancel = encode->addAction(tr("&Cancel Running Job"), session_, &StudioSession::cancel);
+    QAction* cancel =
+        encode->addAction(tr("&Cancel Running Job"), session_, &StudioSession::cancel);
     cancel->setShortcut(QKeySequence(Qt::Key_Escape));
     QAction* sweeps = encode->addAction(tr("&Background Sweeps for the Plots"));
     sweeps->setCheckable(true);
@@ -160,7 +161,7 @@ void MainWindow::reportWrite(const QString& what, const QStringList& errors, con
 static QString stemOf(const DataInfo& info) {
     const QString base = QFileInfo(info.source).completeBaseName();
     return base.isEmpty() || info.source == QLatin1String("sample") ? QStringLiteral("sample")
-                                                                     : base;
+                                                                    : base;
 }
 
 void MainWindow::saveBundleDialog() {
@@ -253,9 +254,9 @@ void MainWindow::exportPreviewDialog() {
 }
 
 void MainWindow::exportReportDialog() {
-    const QString path = askSavePath(tr("Save the JSON report"),
-                                     stemOf(session_->info()) + QStringLiteral("_report.json"),
-                                     tr("JSON (*.json)"));
+    const QString path =
+        askSavePath(tr("Save the JSON report"),
+                    stemOf(session_->info()) + QStringLiteral("_report.json"), tr("JSON (*.json)"));
     if (path.isEmpty())
         return;
     const QString err = saveReport(

@@ -98,12 +98,12 @@ Plan makePlan(bool quick) {
         p.runs = 3;
     } else {
         p.sample = {512, 512, 30, 40};
-        p.ratesEigen = {0.1, 0.25, 0.5, 1, 1.5, 2, 2.5, 3, 3.5, 4, 5};
-        p.ratesCoeff = {0.1, 0.25, 0.5, 1, 2, 3, 4, 5, 6};
-        p.rdK = {3, 6, 9, 12};
-        p.rdRb = {1, 2, 3, 4};
-        p.rdRa = {2, 4, 6};
-        p.rdAdaptiveK = {9, 16};
+        p.ratesEigen = {0.1, 0.5, 1, 2, 3, 4, 5};
+        p.ratesCoeff = {0.1, 0.5, 1, 2, 3, 4, 5, 6};
+        p.rdK = {4, 9, 16};
+        p.rdRb = {1, 2, 3};
+        p.rdRa = {2, 4};
+        p.rdAdaptiveK = {9};
         p.solvers = {{PcaSolver::Randomized, {1, 3, 6, 9, 12, 16, 20}},
                      {PcaSolver::Gram, {3, 9, 16}},
                      {PcaSolver::Exact, {9}}};
@@ -844,6 +844,15 @@ std::string benchJson(const Context& c) {
     return j.str();
 }
 
+// The 1-minute load average: other jobs on the cores inflate every timing of the run.
+std::string loadAverage() {
+    std::ifstream f("/proc/loadavg");
+    std::string v;
+    if (!(f >> v))
+        return "unknown";
+    return v;
+}
+
 int usage(const std::string& m) {
     std::fprintf(stderr, "relume-cli bench: %s (see relume-cli --help)\n", m.c_str());
     return 2;
@@ -881,6 +890,7 @@ int cmdBench(const std::vector<std::string>& argv) {
     fs::create_directories(c.tmpDir, ec);
 
     const auto tAll = Clock::now();
+    const std::string loadStart = loadAverage();
     auto t0 = Clock::now();
     std::string inputLp;
     if (!a.positional().empty()) {
@@ -950,30 +960,39 @@ int cmdBench(const std::vector<std::string>& argv) {
         {"frame_rate", [&] { return runFrameRate(c); }},
         {"goals", [&] { return runGoals(c, inputLp); }},
     };
-    for (const Step& s : steps) {
+    // Everything measured so far is written after each section: a long run that fails late
+    // (or is stopped) keeps its figures.
+    auto writeOutputs = [&](const std::string& report) -> Status {
+        for (const BenchTable& t : c.tables)
+            RELUME_TRY(
+                writeTextFileAtomic((fs::path(c.outDir) / (t.name + ".csv")).string(), t.csv()));
+        RELUME_TRY(writeTextFileAtomic((fs::path(c.outDir) / "bench.json").string(), benchJson(c)));
+        return writeTextFileAtomic((fs::path(c.outDir) / "report.md").string(), report);
+    };
+    for (size_t i = 0; i < steps.size(); ++i) {
+        const Step& s = steps[i];
         t0 = Clock::now();
         Status st = s.run();
         c.seconds[s.name] = since(t0);
         std::fprintf(stderr, "bench:   %s took %.1f s\n", s.name, c.seconds[s.name]);
         if (!st)
             return failure(st);
+        if (i + 1 < steps.size())
+            if (Status w = writeOutputs(c.report + "\n(incomplete: the run continues with " +
+                                        steps[i + 1].name + ")\n");
+                !w)
+                return failure(w);
     }
     c.seconds["total"] = since(tAll);
-    c.report += "\n## Run\n\nSections took (s): ";
+    c.report += "\n## Run\n\nLoad average (1 min) at the start " + loadStart + ", at the end " +
+                loadAverage() + " on " + std::to_string(hardwareThreads()) +
+                " cores: above the core count, other jobs shared the cores and every time above "
+                "is inflated by about that factor.\n\nSections took (s): ";
     for (const auto& [k, v] : c.seconds)
         c.report += k + " " + secondsText(v) + ", ";
     c.report += "data preparation " + secondsText(c.prepareSeconds) + ".\n";
-
-    for (const BenchTable& t : c.tables)
-        if (Status s =
-                writeTextFileAtomic((fs::path(c.outDir) / (t.name + ".csv")).string(), t.csv());
-            !s)
-            return failure(s);
-    if (Status s = writeTextFileAtomic((fs::path(c.outDir) / "bench.json").string(), benchJson(c));
-        !s)
-        return failure(s);
-    if (Status s = writeTextFileAtomic((fs::path(c.outDir) / "report.md").string(), c.report); !s)
-        return failure(s);
+    if (Status w = writeOutputs(c.report); !w)
+        return failure(w);
     if (!a.has("--keep-temp"))
         fs::remove_all(c.tmpDir, ec);
     std::fputs(c.report.c_str(), stdout);

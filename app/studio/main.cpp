@@ -29,14 +29,18 @@ int main(int argc, char** argv) {
     const QCommandLineOption open(QStringLiteral("open"),
                                   QStringLiteral("Open a .lp file, a folder, a .relume bundle, or "
                                                  "'sample' (the built-in scene, 128x128, 10x12 "
-                                                 "lights)."),
+                                                 "lights) or sample:WxH:PxQ."),
                                   QStringLiteral("PATH"));
     const QCommandLineOption shot(QStringLiteral("screenshot"),
                                   QStringLiteral("When encoding and preview are done, save a "
                                                  "screenshot of the whole window."),
                                   QStringLiteral("OUT.png"));
-    const QCommandLineOption quit(QStringLiteral("quit"),
-                                  QStringLiteral("Quit when done (exit 1 on error, 2 on timeout)."));
+    const QCommandLineOption busy(QStringLiteral("busy-screenshot"),
+                                  QStringLiteral("Also save a screenshot while the first encode "
+                                                 "runs."),
+                                  QStringLiteral("OUT.png"));
+    const QCommandLineOption quit(
+        QStringLiteral("quit"), QStringLiteral("Quit when done (exit 1 on error, 2 on timeout)."));
     const QCommandLineOption view(QStringLiteral("view"),
                                   QStringLiteral("Panel to raise first: preview, settings, lights, "
                                                  "eigen, tiles, plots, stats, start."),
@@ -63,8 +67,8 @@ int main(int argc, char** argv) {
     const QCommandLineOption timeout(QStringLiteral("timeout"),
                                      QStringLiteral("Seconds to wait before giving up (600)."),
                                      QStringLiteral("S"));
-    cli.addOptions({open, shot, quit, view, mode, compare, overlay, plane, tile, sweeps, size,
-                    timeout});
+    cli.addOptions(
+        {open, shot, busy, quit, view, mode, compare, overlay, plane, tile, sweeps, size, timeout});
     cli.process(app);
 
     relume::ui::MainWindow window;
@@ -89,6 +93,7 @@ int main(int argc, char** argv) {
     relume::ui::AutomationOptions o;
     o.open = cli.value(open);
     o.screenshot = cli.value(shot);
+    o.busyShot = cli.value(busy);
     o.quit = cli.isSet(quit);
     o.view = cli.value(view);
     o.previewMode = cli.value(mode);
@@ -100,8 +105,9 @@ int main(int argc, char** argv) {
     if (cli.isSet(timeout))
         o.timeoutSeconds = std::max(1, cli.value(timeout).toInt());
     relume::ui::AutomationRunner runner(&window, o);
-    QObject::connect(&runner, &relume::ui::AutomationRunner::finished, &app,
-                     [&app](int code) { QTimer::singleShot(0, &app, [&app, code] { app.exit(code); }); });
+    QObject::connect(&runner, &relume::ui::AutomationRunner::finished, &app, [&app](int code) {
+        QTimer::singleShot(0, &app, [&app, code] { app.exit(code); });
+    });
     QTimer::singleShot(0, &runner, &relume::ui::AutomationRunner::start);
     return app.exec();
 }

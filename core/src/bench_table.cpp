@@ -16,7 +16,8 @@ std::string csvCell(const std::string& s) {
             q += '"';
         q += c;
     }
-    return q + "\"";
+    q += '"';
+    return q;
 }
 
 std::string mdCell(const std::string& s) {
@@ -37,8 +38,11 @@ std::string mdCell(const std::string& s) {
 std::string BenchTable::csv() const {
     std::string out;
     auto line = [&](const std::vector<std::string>& cells) {
-        for (size_t i = 0; i < cells.size(); ++i)
-            out += (i ? "," : "") + csvCell(cells[i]);
+        for (size_t i = 0; i < cells.size(); ++i) {
+            if (i)
+                out += ',';
+            out += csvCell(cells[i]);
+        }
         out += "\n";
     };
     line(columns);
@@ -50,7 +54,7 @@ std::string BenchTable::csv() const {
 std::string BenchTable::markdown() const {
     std::string out = "|";
     for (const auto& c : columns)
-        out += " " + mdCell(c) + " |";
+        out.append(" ").append(mdCell(c)).append(" |");
     out += "\n|";
     for (size_t i = 0; i < columns.size(); ++i)
         out += "---|";
@@ -58,7 +62,7 @@ std::string BenchTable::markdown() const {
     for (const auto& r : rows) {
         out += "|";
         for (size_t i = 0; i < columns.size(); ++i)
-            out += " " + (i < r.size() ? mdCell(r[i]) : std::string()) + " |";
+            out.append(" ").append(i < r.size() ? mdCell(r[i]) : std::string()).append(" |");
         out += "\n";
     }
     return out;

@@ -4,6 +4,7 @@
 #include "bundle_meta.h"
 #include "masked_layout.h"
 #include "rank_allocation.h"
+#include "serial_progress.h"
 #include "relume/bit_allocation.h"
 #include "relume/bundle_format.h"
 #include "relume/coefficient_codec.h"
@@ -36,27 +37,7 @@ private:
     std::chrono::steady_clock::time_point last_ = std::chrono::steady_clock::now();
 };
 
-// Serialises progress calls from worker threads and remembers a cancel.
-class Reporter {
-public:
-    explicit Reporter(const ProgressFn& fn) : fn_(fn) {}
-    bool report(std::string_view stage, double fraction) {
-        if (cancelled_)
-            return false;
-        if (!fn_)
-            return true;
-        std::lock_guard lock(mutex_);
-        if (!fn_(stage, std::clamp(fraction, 0.0, 1.0)))
-            cancelled_ = true;
-        return !cancelled_;
-    }
-    bool cancelled() const { return cancelled_; }
-
-private:
-    const ProgressFn& fn_;
-    std::mutex mutex_;
-    std::atomic<bool> cancelled_{false};
-};
+using Reporter = detail::SerialProgress;
 
 // The light grid's row length when samples are stored in grid order (sample i*q + j at
 // theta_i, phi_j), which lets the coefficient coder predict from both grid neighbours.

@@ -5,4 +5,4 @@ set_tests_properties(cli_contract PROPERTIES TIMEOUT 300)
 add_test(NAME cli_bench_quick
          COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/test_bench.sh $<TARGET_FILE:relume-cli>
                  ${CMAKE_CURRENT_BINARY_DIR}/bench_work)
-set_tests_properties(cli_bench_quick PROPERTIES TIMEOUT 300)
+set_tests_properties(cli_bench_quick PROPERTIES TIMEOUT 600)

@@ -36,6 +36,13 @@ if awk -v p="$psnr" 'BEGIN { exit !(p > 22) }'; then ok; else bad "json psnr '$p
 grep -q '"ratio"' <<<"$json" && grep -q '"worst_tile"' <<<"$json" && ok || bad "json lacks fields"
 
 expect 0 "k 9, block 16" -- "$CLI" info "$W/s.relume"
+expect 0 "fixed rank" -- "$CLI" encode "$W/s" -o "$W/fixed.relume" --rank fixed
+expect 2 "--rank must be adaptive or fixed" -- "$CLI" encode "$W/s" -o "$W/x.relume" --rank some
+expect 2 "not both" -- "$CLI" encode "$W/s" -o "$W/x.relume" --target-psnr 30 --target-size 10K
+size=$(stat -c %s "$W/s.relume"); target=$((size * 8 / 10))
+expect 0 "rate control under $target bytes: [0-9]+ trial encodes" -- "$CLI" encode "$W/s" -o "$W/sized.relume" --target-size "$target"
+got=$(stat -c %s "$W/sized.relume")
+[ "$got" -le "$target" ] && [ "$got" -ge $((target * 97 / 100)) ] && ok || bad "--target-size gave $got bytes for $target"
 expect 0 '"k": 6' -- "$CLI" info "$W/s2.relume" --json
 expect 0 "decoded 20 images" -- "$CLI" decode "$W/s.relume" -o "$W/dec"
 [ -s "$W/dec/img_000_000.png" ] && [ -s "$W/dec/lights.lp" ] && ok || bad "decode outputs missing"

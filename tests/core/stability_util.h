@@ -61,12 +61,12 @@ inline DataSet makeSet(int w, int h, const std::vector<Eigen::Vector3d>& dirs, S
                     if (f == SampleFormat::UInt8)
                         d.stack.u8Image(i)[at] = uint8_t(std::clamp(std::lround(v), 0L, 255L));
                     else if (f == SampleFormat::UInt16)
-                        d.stack.u16Image(i)[at] =
-                            uint16_t(std::clamp(std::lround(v), 0L, 65535L));
+                        d.stack.u16Image(i)[at] = uint16_t(std::clamp(std::lround(v), 0L, 65535L));
                     else
                         d.stack.f32Image(i)[at] = float(v);
                 }
-        d.names.push_back("img_" + std::to_string(i) + (f == SampleFormat::Float ? ".exr" : ".png"));
+        d.names.push_back("img_" + std::to_string(i) +
+                          (f == SampleFormat::Float ? ".exr" : ".png"));
     }
     d.directions = dirs;
     d.grid = detectGrid(d.directions);
@@ -77,9 +77,9 @@ inline DataSet makeSet(int w, int h, const std::vector<Eigen::Vector3d>& dirs, S
 // normal field; rank <= 3 per pixel where no pixel is in shadow.
 inline double lambert(int x, int y, int c, int w, int h, const Eigen::Vector3d& l) {
     const double u = (x + 0.5) / w, v = (y + 0.5) / h;
-    const Eigen::Vector3d n = Eigen::Vector3d(0.5 * std::sin(6.0 * u + 1.0),
-                                              0.5 * std::cos(5.0 * v + 0.3), 1.0)
-                                  .normalized();
+    const Eigen::Vector3d n =
+        Eigen::Vector3d(0.5 * std::sin(6.0 * u + 1.0), 0.5 * std::cos(5.0 * v + 0.3), 1.0)
+            .normalized();
     const double albedo = 0.35 + 0.25 * std::sin(3.0 * u + 2.0 * v + c) + 0.1 * ((x + y) % 3);
     return albedo * std::max(n.dot(l), 0.0);
 }
@@ -150,8 +150,7 @@ inline long firstNonFinite(const std::vector<float>& v) {
 
 // Bitwise equality of float vectors (NaN-safe, -0 != +0).
 inline bool sameBits(const std::vector<float>& a, const std::vector<float>& b) {
-    return a.size() == b.size() &&
-           std::equal(a.begin(), a.end(), b.begin(), [](float x, float y) {
+    return a.size() == b.size() && std::equal(a.begin(), a.end(), b.begin(), [](float x, float y) {
                return std::memcmp(&x, &y, sizeof(float)) == 0;
            });
 }

@@ -683,8 +683,8 @@ TEST(Hardening, AbsurdSizesAreRejectedBeforeAllocating) {
             [=](auto& q) { put<double>(q, base + 6, 1e300); }, "");
         cases.back().mustFail = false; // finite as a double; must still decode to finite floats
         inChunk(
-            "COEF source 0 predictor 200", bundle::kTagCoeff,
-            [=](auto& q) { q[base + 14] = 200; }, "");
+            "COEF source 0 predictor 200", bundle::kTagCoeff, [=](auto& q) { q[base + 14] = 200; },
+            "");
         inChunk(
             "COEF row length 2^32-1", bundle::kTagCoeff,
             [=](auto& q) { put<uint32_t>(q, base, 0xFFFFFFFFu); }, "");

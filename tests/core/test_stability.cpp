@@ -18,9 +18,10 @@
 #include <Eigen/Geometry>
 
 #include <chrono>
-#include <ctime>
 #include <cstdio>
+#include <ctime>
 #include <memory>
+#include <sstream>
 
 using namespace relume;
 using namespace relume::test;
@@ -28,7 +29,7 @@ using namespace relume::test;
 namespace {
 
 constexpr PcaSolver kSolvers[] = {PcaSolver::Exact, PcaSolver::Gram, PcaSolver::Randomized};
-constexpr double kRelative = 1e-6;    // the issue's tolerance on PCA energies
+constexpr double kRelative = 1e-6;     // the issue's tolerance on PCA energies
 constexpr double kEnergyFloor = 1e-20; // of the block's energy (see checkPcaEnergies)
 
 PcaOptions withSolver(PcaOptions o, PcaSolver s) {
@@ -146,13 +147,43 @@ struct PcaTotals {
     double exactTail = 0;        // sum over blocks of sum_{i >= k} s_i^2 (Exact)
 };
 
-// Sum of the first r squared singular values.
-double keptEnergy(const Eigen::VectorXd& s, int r) {
+// Sum of the squared singular values from index r to kk - 1 (components computed, not kept).
+double droppedEnergy(const Eigen::VectorXd& s, int r, int kk) {
     double e = 0;
-    for (Eigen::Index i = 0; i < std::min<Eigen::Index>(r, s.size()); ++i)
+    for (Eigen::Index i = std::max(r, 0); i < std::min<Eigen::Index>(kk, s.size()); ++i)
         e += s(i) * s(i);
     return e;
 }
+
+// Collects |got - want| > tolerance over many blocks into one failure naming the worst block,
+// so that a systematic error reads as one message, not one per block.
+class Mismatches {
+public:
+    explicit Mismatches(std::string what) : what_(std::move(what)) {}
+    void check(double got, double want, double tolerance, const std::string& where) {
+        const double over = std::abs(got - want) - tolerance;
+        if (!(over <= 0)) { // also NaN
+            ++count_;
+            if (!(over <= worst_)) {
+                worst_ = over;
+                std::ostringstream o;
+                o.precision(17);
+                o << where << ": " << got << " vs " << want << " (tolerance " << tolerance << ")";
+                text_ = o.str();
+            }
+        }
+        ++checked_;
+    }
+    ~Mismatches() {
+        EXPECT_EQ(count_, 0) << what_ << ": " << count_ << " of " << checked_ << " differ; worst "
+                             << text_;
+    }
+
+private:
+    std::string what_, text_;
+    int count_ = 0, checked_ = 0;
+    double worst_ = 0;
+};
 
 // Rebuilds every block's data matrix and checks, for every solver, the reported discarded
 // energy against the residual ||M - A B||^2 measured on the matrix, and for Exact against the
@@ -166,52 +197,59 @@ PcaTotals checkPcaEnergies(const DataSet& d, const EncodeSettings& s, const Enco
     const bool mixed = s.color == ColorMode::Mixed;
     PcaTotals totals;
     EXPECT_EQ(stats.tiles.size(), size_t(L.count()));
+    Mismatches nonFinite("PCA factors or energies that are not finite");
+    Mismatches residuals[3] = {Mismatches("exact: discarded energy vs ||M - A B||^2"),
+                               Mismatches("gram: discarded energy vs ||M - A B||^2"),
+                               Mismatches("randomized: discarded energy vs ||M - A B||^2")};
+    Mismatches tails("exact: discarded energy vs sum of the discarded s_i^2");
+    Mismatches energies("encoder tile energy vs ||M||^2 of the rebuilt block");
+    Mismatches tiles("encoder tile discarded energy vs that of the components it keeps");
     for (int b = 0; b < L.count() && size_t(b) < stats.tiles.size(); ++b) {
         const TileStats& tile = stats.tiles[size_t(b)];
         const Eigen::MatrixXd M = blockMatrix(d.stack, L, b);
         double tileDiscarded = 0, tileEnergy = 0;
         for (int g = 0; g < (mixed ? 1 : 3); ++g) {
             const Eigen::MatrixXd Mg = mixed ? M : Eigen::MatrixXd(M.middleCols(g * B2, B2));
+            const std::string where = "block " + std::to_string(b) + " group " + std::to_string(g);
             double tail = 0;
             for (PcaSolver solver : kSolvers) {
                 const PcaResult r = computePca(Mg, s.k, withSolver(s.pca, solver));
-                SCOPED_TRACE(std::string("block ") + std::to_string(b) + " group " +
-                             std::to_string(g) + " solver " + pcaSolverName(solver));
-                const bool finite = r.A.allFinite() && r.B.allFinite() &&
-                                    r.singular.allFinite() && std::isfinite(r.discardedEnergy) &&
+                const bool finite = r.A.allFinite() && r.B.allFinite() && r.singular.allFinite() &&
+                                    std::isfinite(r.discardedEnergy) &&
                                     std::isfinite(r.totalEnergy);
-                EXPECT_TRUE(finite);
+                nonFinite.check(finite ? 0 : 1, 0, 0, where + " " + pcaSolverName(solver));
                 if (!finite)
                     continue;
                 const double floor = kEnergyFloor * r.totalEnergy;
                 const double residual = reconstructionError(Mg, r);
-                EXPECT_NEAR(r.discardedEnergy, residual, kRelative * residual + floor)
-                    << "energy " << r.totalEnergy;
+                residuals[int(solver)].check(r.discardedEnergy, residual,
+                                             kRelative * residual + floor,
+                                             where + " of energy " + std::to_string(r.totalEnergy));
                 if (solver == PcaSolver::Exact) {
                     // k' = 0 keeps nothing: the whole energy is discarded.
-                    tail = r.A.cols() == 0 ? r.totalEnergy
-                                           : tailEnergy(r.singular, int(r.A.cols()));
-                    EXPECT_NEAR(r.discardedEnergy, tail, kRelative * tail + floor)
-                        << "energy " << r.totalEnergy;
+                    tail =
+                        r.A.cols() == 0 ? r.totalEnergy : tailEnergy(r.singular, int(r.A.cols()));
+                    tails.check(r.discardedEnergy, tail, kRelative * tail + floor,
+                                where + " of energy " + std::to_string(r.totalEnergy));
                 }
                 if (solver == s.pca.solver) {
-                    // The encoder's PCA; its tile keeps the first tile.rank components (all k
-                    // for a fixed rank) of each group.
-                    const int rank = mixed ? tile.rank : -1;
-                    tileDiscarded += rank < 0 || rank >= int(r.A.cols())
-                                         ? r.discardedEnergy
-                                         : r.totalEnergy - keptEnergy(r.singular, rank);
+                    // The encoder's PCA. Its tile keeps the first tile.rank components (k' for
+                    // a fixed rank); those computed but not kept add to the discarded energy.
+                    const int rank = mixed ? tile.rank : int(r.A.cols());
+                    tileDiscarded +=
+                        r.discardedEnergy + droppedEnergy(r.singular, rank, int(r.A.cols()));
                     tileEnergy += r.totalEnergy;
                 }
             }
             totals.exactTail += tail;
         }
         // The rebuilt matrix is the encoder's: same energies (1e-12: summation order only).
-        EXPECT_NEAR(tile.energy, tileEnergy, 1e-12 * tileEnergy) << "tile " << b;
-        EXPECT_NEAR(tile.discarded, tileDiscarded,
-                    kRelative * tileDiscarded + kEnergyFloor * tileEnergy)
-            << "tile " << b << " keeps " << tile.rank << " of k = " << s.k
-            << ": its discarded energy must be that of the kept components";
+        const std::string where = "tile " + std::to_string(b) + " (keeps " +
+                                  std::to_string(tile.rank) + " of k = " + std::to_string(s.k) +
+                                  ")";
+        energies.check(tile.energy, tileEnergy, 1e-12 * tileEnergy, where);
+        tiles.check(tile.discarded, tileDiscarded,
+                    kRelative * tileDiscarded + kEnergyFloor * tileEnergy, where);
         totals.encoderDiscarded += tile.discarded;
     }
     const double values = double(d.count()) * L.paddedWidth * L.paddedHeight * 3;
@@ -241,8 +279,7 @@ double viewPsnr(const DataSet& d, const Model& m) {
 // Every property of the issue on one data set: encoded with 1 and 2 threads (two runs), both
 // bundles and decodes compared bit for bit. Returns the single-thread result; its PSNR figure
 // is replaced by the one computed here when evaluateModel disagrees (reported as a failure).
-EncodeResult checkAll(const char* name, const DataSet& d, const EncodeSettings& s,
-                      double minPsnr) {
+EncodeResult checkAll(const char* name, const DataSet& d, const EncodeSettings& s, double minPsnr) {
     SCOPED_TRACE(name);
     auto r1 = encodeWith(d, s, 1);
     EXPECT_TRUE(r1.isOk()) << r1.status().message();
@@ -293,10 +330,9 @@ TEST(Stability, IdenticalImagesAreTheMeanOnly) {
     // and eigenimage is exactly 0 and the PSNR is that of the mean image alone; at 6 bits (Y at
     // 9) a smooth 8-bit image comes back within about one code value: > 50 dB (measured 71.6).
     const auto dirs = spiralDirections(8);
-    const DataSet d = makeSet(40, 24, dirs, SampleFormat::UInt8, Transfer::SRGB,
-                              [&](int, int x, int y, int c) {
-                                  return lambertU8(x, y, c, 40, 24, dirs[0]);
-                              });
+    const DataSet d =
+        makeSet(40, 24, dirs, SampleFormat::UInt8, Transfer::SRGB,
+                [&](int, int x, int y, int c) { return lambertU8(x, y, c, 40, 24, dirs[0]); });
     const EncodeResult r = checkAll("identical images", d, settingsWith(9, 3, 4, 6), 50.0);
     for (const TileStats& t : r.stats.tiles) {
         EXPECT_EQ(t.energy, 0.0);
@@ -313,20 +349,19 @@ TEST(Stability, TwoImagesAndOneImage) {
     // it whole, so the error is quantisation only: > 45 dB at R_B 5, R_A 8, mean 6 (measured
     // 51.8).
     const auto two = spiralDirections(2);
-    const DataSet d2 = makeSet(32, 32, two, SampleFormat::UInt8, Transfer::SRGB,
-                               [&](int i, int x, int y, int c) {
-                                   return lambertU8(x, y, c, 32, 32, two[size_t(i)]);
-                               });
+    const DataSet d2 =
+        makeSet(32, 32, two, SampleFormat::UInt8, Transfer::SRGB, [&](int i, int x, int y, int c) {
+            return lambertU8(x, y, c, 32, 32, two[size_t(i)]);
+        });
     const EncodeResult r2 = checkAll("two images", d2, settingsWith(9, 5, 8, 6), 45.0);
     for (const TileStats& t : r2.stats.tiles)
         for (size_t j = 1; j < t.singular.size(); ++j)
             EXPECT_EQ(t.singular[j], 0.0f) << "rank 1 after the mean";
     // One image (k = 9 > m = 1): the mean is the image; as for identical images (66.2).
     const auto one = spiralDirections(1);
-    const DataSet d1 = makeSet(32, 32, one, SampleFormat::UInt8, Transfer::SRGB,
-                               [&](int, int x, int y, int c) {
-                                   return lambertU8(x, y, c, 32, 32, one[0]);
-                               });
+    const DataSet d1 =
+        makeSet(32, 32, one, SampleFormat::UInt8, Transfer::SRGB,
+                [&](int, int x, int y, int c) { return lambertU8(x, y, c, 32, 32, one[0]); });
     const EncodeResult r1 = checkAll("one image", d1, settingsWith(9, 3, 4, 6), 50.0);
     EXPECT_EQ(r1.model.count, 1);
     EXPECT_EQ(r1.stats.pcaMse, 0.0);
@@ -376,8 +411,10 @@ TEST(Stability, AllBlackAllWhiteAndSaturated) {
 TEST(Stability, OneBrightPixelInDarkness) {
     // Black images but pixel (9, 20), lit as n.l: one tile of four has energy and its data
     // matrix has rank 1 (one pixel, grey). Every plane is zero but for one pixel, so each DCT
-    // source holds two distinct values and Lloyd-Max keeps them exactly; the error comes from
-    // the codebook's level spacing (steps of 1/16 octave) and the coefficient quantiser.
+    // source holds two distinct values (0 and the spike's) and Lloyd-Max keeps them exactly;
+    // the eigenimage and mean are then exact, the coefficients scale a spike, and the dark
+    // pixels stay exactly 0: > 60 dB. (With the codebook levels rounded to 1/16 octave of
+    // their gap, "0" moves by 2% of the spike's coefficient in every 8x8 block of the plane.)
     const auto dirs = spiralDirections(12);
     auto spike = [&](double peak) {
         return [&, peak](int i, int x, int y, int) {
@@ -385,7 +422,7 @@ TEST(Stability, OneBrightPixelInDarkness) {
         };
     };
     const DataSet u8 = makeSet(32, 32, dirs, SampleFormat::UInt8, Transfer::SRGB, spike(255));
-    const EncodeResult r = checkAll("bright pixel u8", u8, EncodeSettings{}, 35.0);
+    const EncodeResult r = checkAll("bright pixel u8", u8, EncodeSettings{}, 60.0);
     for (int b = 0; b < 4; ++b) {
         if (b != 2) { // (9, 20) lies in tile (0, 1)
             EXPECT_EQ(r.stats.tiles[size_t(b)].energy, 0.0) << "tile " << b;
@@ -393,12 +430,11 @@ TEST(Stability, OneBrightPixelInDarkness) {
     }
     EncodeSettings sep;
     sep.color = ColorMode::Separated;
-    checkAll("bright pixel u8 separated", u8, sep, 35.0);
-    // HDR: a 1e4 spike on black. Displayed, it is 255 and everything else 0: the dark pixels
-    // of its tile must stay below linear 1.5e-4 (code 0.5) while the spike is 1e4.
-    const DataSet hdr =
-        makeSet(32, 32, dirs, SampleFormat::Float, Transfer::Linear, spike(1e4));
-    checkAll("bright pixel 1e4 float", hdr, EncodeSettings{}, 35.0);
+    checkAll("bright pixel u8 separated", u8, sep, 60.0);
+    // HDR: a 1e4 spike on black. Displayed, it is 255 and everything else 0, which needs the
+    // dark pixels below linear 1.5e-4 (code 0.5) next to a 1e4 value: the same exactness.
+    const DataSet hdr = makeSet(32, 32, dirs, SampleFormat::Float, Transfer::Linear, spike(1e4));
+    checkAll("bright pixel 1e4 float", hdr, EncodeSettings{}, 60.0);
 }
 
 // --- File formats and values ---------------------------------------------------------------
@@ -406,14 +442,18 @@ TEST(Stability, OneBrightPixelInDarkness) {
 TEST(Stability, HdrExrSpanningTenToTheMinus4To4) {
     // Radiance = Lambertian shading x 10^(8u - 4) across the width: 1e-4 .. 1e4, written as
     // float EXR and read back through loadDataSet (linear, every value exact). On the display
-    // only 1e-3 .. 1 is visible (3/8 of the width); above 1 is 255, below is 0.
+    // only 1e-3 .. 1 is visible (3/8 of the width); above 1 is 255, below is 0. The codec
+    // quantises linear radiance, so each source's levels cover 1e8 and the visible dark end
+    // gets few of them: at the default rates the bound is low (> 12 dB, measured ~15), and it
+    // must rise with the rate as for any data (> 28 dB at 6 bits, > 40 dB at 10 bits). A
+    // rate-independent cap would mean the levels themselves are stored too coarsely.
     const int w = 64, h = 16;
     const auto dirs = gridDirections(3, 4);
-    const DataSet mem = makeSet(w, h, dirs, SampleFormat::Float, Transfer::Linear,
-                                [&](int i, int x, int y, int c) {
-                                    return lambert(x, y, c, w, h, dirs[size_t(i)]) *
-                                           std::pow(10.0, 8.0 * (x + 0.5) / w - 4.0);
-                                });
+    const DataSet mem =
+        makeSet(w, h, dirs, SampleFormat::Float, Transfer::Linear, [&](int i, int x, int y, int c) {
+            return lambert(x, y, c, w, h, dirs[size_t(i)]) *
+                   std::pow(10.0, 8.0 * (x + 0.5) / w - 4.0);
+        });
     TempDir dir("hdr");
     std::string error;
     const std::string lp = writeDataSet(mem, dir, error);
@@ -424,21 +464,28 @@ TEST(Stability, HdrExrSpanningTenToTheMinus4To4) {
     EXPECT_EQ(loaded->stack.transfer, Transfer::Linear);
     ASSERT_TRUE(sameBits(loaded->stack.f32, mem.stack.f32)) << "EXR round trip is not exact";
     EXPECT_TRUE(loaded->grid.isGrid);
-    checkAll("HDR EXR 1e-4..1e4", *loaded, EncodeSettings{}, 30.0);
+    checkAll("HDR EXR 1e-4..1e4", *loaded, EncodeSettings{}, 12.0);
+    for (const auto& [rate, bound] : {std::pair{6.0, 28.0}, std::pair{10.0, 40.0}}) {
+        auto r = encodeDataSet(*loaded, settingsWith(9, rate, rate + 1, rate));
+        ASSERT_TRUE(r.isOk()) << r.status().message();
+        expectFiniteModel(r->model);
+        const double psnr = viewPsnr(*loaded, r->model);
+        std::printf("[stability] HDR EXR at %.0f bits: %.2f dB\n", rate, psnr);
+        EXPECT_GT(psnr, bound) << "rate " << rate;
+    }
 }
 
 TEST(Stability, SixteenBitPng) {
     // 16-bit sRGB PNGs through loadDataSet: values exact, and the codec sees 65536 levels;
-    // PSNR is measured on the 8-bit view, as for 8-bit input of the same scene (> 30 dB at
-    // the defaults on a shadow-free scene).
+    // PSNR is measured on the 8-bit view. The scene is shadow-free Lambertian (rank 3 in
+    // linear light, which k = 9 keeps whole) and smooth, so the defaults give > 40 dB
+    // (measured 49.9).
     const int w = 32, h = 32;
     const auto dirs = gridDirections(3, 5);
-    const DataSet mem = makeSet(w, h, dirs, SampleFormat::UInt16, Transfer::SRGB,
-                                [&](int i, int x, int y, int c) {
-                                    return 65535.0 *
-                                           linearToSrgb(float(lambert(x, y, c, w, h,
-                                                                      dirs[size_t(i)])));
-                                });
+    const DataSet mem =
+        makeSet(w, h, dirs, SampleFormat::UInt16, Transfer::SRGB, [&](int i, int x, int y, int c) {
+            return 65535.0 * linearToSrgb(float(lambert(x, y, c, w, h, dirs[size_t(i)])));
+        });
     TempDir dir("u16");
     std::string error;
     const std::string lp = writeDataSet(mem, dir, error);
@@ -448,12 +495,13 @@ TEST(Stability, SixteenBitPng) {
     EXPECT_EQ(loaded->stack.format, SampleFormat::UInt16);
     EXPECT_EQ(loaded->stack.transfer, Transfer::SRGB);
     EXPECT_EQ(loaded->stack.u16, mem.stack.u16);
-    checkAll("16-bit PNG", *loaded, EncodeSettings{}, 30.0);
+    checkAll("16-bit PNG", *loaded, EncodeSettings{}, 40.0);
 }
 
 TEST(Stability, DenormalValues) {
     // Subnormal floats (1e-45 .. 1e-39) through EXR. Alone they display as 0, so 99 dB; added
-    // to a visible scene they change nothing visible: PSNR of the scene alone, within 0.05 dB.
+    // to a visible scene they change nothing visible: PSNR of the scene alone (> 40 dB as for
+    // the 16-bit scene; measured 50.7), within 0.05 dB.
     const int w = 24, h = 24;
     const auto dirs = spiralDirections(6);
     auto tiny = [](int i, int x, int y, int c) {
@@ -474,14 +522,16 @@ TEST(Stability, DenormalValues) {
         std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
     EXPECT_LT(seconds, 5.0) << "subnormal arithmetic must not stall the encoder";
 
-    auto scene = [&](int i, int x, int y, int c) { return lambert(x, y, c, w, h, dirs[size_t(i)]); };
+    auto scene = [&](int i, int x, int y, int c) {
+        return lambert(x, y, c, w, h, dirs[size_t(i)]);
+    };
     const DataSet clean = makeSet(w, h, dirs, SampleFormat::Float, Transfer::Linear, scene);
-    const DataSet noisy = makeSet(w, h, dirs, SampleFormat::Float, Transfer::Linear,
-                                  [&](int i, int x, int y, int c) {
-                                      return scene(i, x, y, c) + tiny(i, x, y, c);
-                                  });
-    const double a = checkAll("scene", clean, EncodeSettings{}, 30.0).stats.metrics.psnr;
-    const double b = checkAll("scene + denormals", noisy, EncodeSettings{}, 30.0).stats.metrics.psnr;
+    const DataSet noisy =
+        makeSet(w, h, dirs, SampleFormat::Float, Transfer::Linear,
+                [&](int i, int x, int y, int c) { return scene(i, x, y, c) + tiny(i, x, y, c); });
+    const double a = checkAll("scene", clean, EncodeSettings{}, 40.0).stats.metrics.psnr;
+    const double b =
+        checkAll("scene + denormals", noisy, EncodeSettings{}, 40.0).stats.metrics.psnr;
     EXPECT_NEAR(a, b, 0.05);
 }
 
@@ -534,19 +584,19 @@ TEST(Stability, NanOrInfInAnInMemoryStackIsRejected) {
 // --- Sizes and shapes ----------------------------------------------------------------------
 
 TEST(Stability, ExtremeImageSizes) {
-    // Sizes smaller than one block or one block thin. The padded blocks repeat edge pixels,
-    // so a tiny image is a few distinct columns: > 30 dB at the defaults everywhere (the
-    // scene at 32x32 gives ~34 dB), 1x1 near-lossless.
+    // Sizes smaller than one block, or one block thin and 256 blocks long. Padded blocks
+    // repeat edge pixels (a 1x1 image is one constant block per image: lossless but for the
+    // coefficients, > 60 dB); the rest is the smooth shadow-free scene: > 40 dB at the
+    // defaults, as at 32x32 (measured 50-53 dB).
     struct Size {
         int w, h;
         double bound;
-    } sizes[] = {{1, 1, 40.0}, {7, 5, 30.0}, {17, 33, 30.0}, {4096, 8, 30.0}, {8, 4096, 30.0}};
+    } sizes[] = {{1, 1, 60.0}, {7, 5, 40.0}, {17, 33, 40.0}, {4096, 8, 40.0}, {8, 4096, 40.0}};
     const auto dirs = spiralDirections(5);
     for (const Size& s : sizes) {
         const DataSet d = makeSet(s.w, s.h, dirs, SampleFormat::UInt8, Transfer::SRGB,
                                   [&](int i, int x, int y, int c) {
-                                      return lambertU8(x % 64, y % 64, c, 64, 64,
-                                                       dirs[size_t(i)]);
+                                      return lambertU8(x % 64, y % 64, c, 64, 64, dirs[size_t(i)]);
                                   });
         const std::string name = std::to_string(s.w) + "x" + std::to_string(s.h);
         const EncodeResult r = checkAll(name.c_str(), d, EncodeSettings{}, s.bound);
@@ -558,35 +608,38 @@ TEST(Stability, ExtremeImageSizes) {
 TEST(Stability, MoreLightsThanBlockValuesAndFarFewer) {
     // m = 200 lights on 8x8 blocks (n = 192 < m: Gram factors M^T M, the randomized sketch is
     // capped at n): 8-bit rounding makes the matrix full rank, k = 9 keeps the Lambertian
-    // part (rank 3 in linear light) and drops the rounding noise: > 30 dB.
+    // part (rank 3 in linear light) and drops the rounding noise: > 35 dB (measured 40.2).
     const auto many = spiralDirections(200);
-    const DataSet d = makeSet(8, 8, many, SampleFormat::UInt8, Transfer::SRGB,
-                              [&](int i, int x, int y, int c) {
-                                  return lambertU8(x, y, c, 8, 8, many[size_t(i)]);
-                              });
-    checkAll("200 lights, 8x8 blocks", d, settingsWith(9, 3, 4, 3, 8), 30.0);
-    // m = 3 on 32x32 blocks (n = 3072): k = 9 > m keeps everything (rank 2 after the mean).
+    const DataSet d =
+        makeSet(8, 8, many, SampleFormat::UInt8, Transfer::SRGB, [&](int i, int x, int y, int c) {
+            return lambertU8(x, y, c, 8, 8, many[size_t(i)]);
+        });
+    checkAll("200 lights, 8x8 blocks", d, settingsWith(9, 3, 4, 3, 8), 35.0);
+    // m = 3 on 32x32 blocks (n = 3072): k = 9 > m keeps everything (rank 2 after the mean),
+    // so only quantisation is left: > 40 dB (measured 54.4).
     const auto few = spiralDirections(3);
-    const DataSet f = makeSet(64, 64, few, SampleFormat::UInt8, Transfer::SRGB,
-                              [&](int i, int x, int y, int c) {
-                                  return lambertU8(x, y, c, 64, 64, few[size_t(i)]);
-                              });
-    checkAll("3 lights, 32x32 blocks", f, settingsWith(9, 3, 4, 3, 32), 30.0);
+    const DataSet f =
+        makeSet(64, 64, few, SampleFormat::UInt8, Transfer::SRGB, [&](int i, int x, int y, int c) {
+            return lambertU8(x, y, c, 64, 64, few[size_t(i)]);
+        });
+    checkAll("3 lights, 32x32 blocks", f, settingsWith(9, 3, 4, 3, 32), 40.0);
 }
 
 TEST(Stability, KLargerThanTheNumberOfImages) {
     // k = 20 > m = 5: k' = 5 components, the last beyond the rank (4 after the mean) exactly 0;
-    // no PCA error at all, so high rates reach > 40 dB. k = 0 is the mean only.
+    // no PCA error at all, so high rates reach > 45 dB (measured 54.2). k = 0 is the mean
+    // only: each image is replaced by the mean of five differently lit ones (> 12 dB,
+    // measured 15.1).
     const auto dirs = spiralDirections(5);
-    const DataSet d = makeSet(32, 32, dirs, SampleFormat::UInt8, Transfer::SRGB,
-                              [&](int i, int x, int y, int c) {
-                                  return lambertU8(x, y, c, 32, 32, dirs[size_t(i)]);
-                              });
-    const EncodeResult r = checkAll("k 20, m 5", d, settingsWith(20, 6, 8, 6), 40.0);
+    const DataSet d =
+        makeSet(32, 32, dirs, SampleFormat::UInt8, Transfer::SRGB, [&](int i, int x, int y, int c) {
+            return lambertU8(x, y, c, 32, 32, dirs[size_t(i)]);
+        });
+    const EncodeResult r = checkAll("k 20, m 5", d, settingsWith(20, 6, 8, 6), 45.0);
     EXPECT_EQ(r.model.k, 20);
     for (const TileStats& t : r.stats.tiles)
         EXPECT_LE(t.discarded, 1e-12 * t.energy);
-    const EncodeResult z = checkAll("k 0", d, settingsWith(0, 3, 4, 6), 15.0);
+    const EncodeResult z = checkAll("k 0", d, settingsWith(0, 3, 4, 6), 12.0);
     EXPECT_EQ(z.model.components(), 0);
 }
 
@@ -594,19 +647,20 @@ TEST(Stability, KLargerThanTheNumberOfImages) {
 
 TEST(Stability, NearlyCoincidentDirections) {
     // Directions 1e-6, 1e-10 and 1e-14 rad from sample 0, and an exact repeat: the images are
-    // (near) duplicates of sample 0, the triangulation must not produce NaN weights near them.
+    // (near) duplicates of sample 0, the triangulation must not produce NaN weights near them;
+    // the stack is the smooth scene: > 40 dB (measured 48.9).
     auto dirs = spiralDirections(10);
     const Eigen::Vector3d d0 = dirs[0];
     const Eigen::Vector3d side = d0.unitOrthogonal();
     for (double eps : {1e-6, 1e-10, 1e-14})
         dirs.push_back((d0 + eps * side).normalized());
     dirs.push_back(d0);
-    const DataSet d = makeSet(32, 16, dirs, SampleFormat::UInt8, Transfer::SRGB,
-                              [&](int i, int x, int y, int c) {
-                                  return lambertU8(x, y, c, 32, 16, dirs[size_t(i)]);
-                              });
+    const DataSet d =
+        makeSet(32, 16, dirs, SampleFormat::UInt8, Transfer::SRGB, [&](int i, int x, int y, int c) {
+            return lambertU8(x, y, c, 32, 16, dirs[size_t(i)]);
+        });
     EXPECT_FALSE(d.grid.isGrid);
-    const EncodeResult r = checkAll("nearly coincident", d, EncodeSettings{}, 30.0);
+    const EncodeResult r = checkAll("nearly coincident", d, EncodeSettings{}, 40.0);
     RelightEngine engine(std::make_shared<const Model>(r.model));
     for (double eps : {0.0, 1e-12, 1e-8, 1e-5, 1e-3}) {
         const Eigen::Vector3d q = (d0 - eps * side).normalized();
@@ -622,17 +676,18 @@ TEST(Stability, NearlyCoincidentDirections) {
 TEST(Stability, GridWithOneMissingSample) {
     // A 4 x 6 grid less one sample is scattered: the missing direction is interpolated from
     // its neighbours in the triangulation. The Lambertian scene is smooth in the light, so the
-    // relit image there is close to the true one: > 25 dB on the 8-bit view.
+    // relit image there is close to the true one: > 30 dB on the 8-bit view (measured 35.9);
+    // the stack itself, smooth and shadow-free, encodes at > 40 dB (measured 48.7).
     const int w = 32, h = 32;
     auto dirs = gridDirections(4, 6);
     const Eigen::Vector3d missing = dirs[2 * 6 + 3];
     dirs.erase(dirs.begin() + 2 * 6 + 3);
-    const DataSet d = makeSet(w, h, dirs, SampleFormat::UInt8, Transfer::SRGB,
-                              [&](int i, int x, int y, int c) {
-                                  return lambertU8(x, y, c, w, h, dirs[size_t(i)]);
-                              });
+    const DataSet d =
+        makeSet(w, h, dirs, SampleFormat::UInt8, Transfer::SRGB, [&](int i, int x, int y, int c) {
+            return lambertU8(x, y, c, w, h, dirs[size_t(i)]);
+        });
     EXPECT_FALSE(d.grid.isGrid);
-    const EncodeResult r = checkAll("grid less one", d, EncodeSettings{}, 30.0);
+    const EncodeResult r = checkAll("grid less one", d, EncodeSettings{}, 40.0);
     RelightEngine engine(std::make_shared<const Model>(r.model));
     const Light l{missing, 1.0, {1, 1, 1}};
     const ImageF relit = engine.relight(std::span<const Light>(&l, 1), 1);
@@ -648,24 +703,25 @@ TEST(Stability, GridWithOneMissingSample) {
             }
     const double psnr = psnrFromMse(sse / (w * h * 3.0));
     std::printf("[stability] relit at the missing grid sample: %.2f dB\n", psnr);
-    EXPECT_GT(psnr, 25.0);
+    EXPECT_GT(psnr, 30.0);
 }
 
 TEST(Stability, LightsOnOneSideOnly) {
     // Every light has x > 0; a light from the other side lies outside the hull and takes the
     // nearest boundary point: a convex combination of decoded samples, so every relit value
-    // lies within the per-value range of the decoded images (1e-5 for float sums).
+    // lies within the per-value range of the decoded images (1e-5 for float sums). The stack
+    // is the smooth scene: > 40 dB (measured 50.7).
     std::vector<Eigen::Vector3d> dirs;
     for (int t = 0; t < 3; ++t)
         for (int f = 0; f < 4; ++f)
             dirs.push_back(anglesToDirection(0.5 + 0.3 * t, -1.0 + 2.0 * f / 3));
     for (const auto& v : dirs)
         ASSERT_GT(v.x(), 0.2);
-    const DataSet d = makeSet(32, 16, dirs, SampleFormat::UInt8, Transfer::SRGB,
-                              [&](int i, int x, int y, int c) {
-                                  return lambertU8(x, y, c, 32, 16, dirs[size_t(i)]);
-                              });
-    const EncodeResult r = checkAll("lights on one side", d, EncodeSettings{}, 30.0);
+    const DataSet d =
+        makeSet(32, 16, dirs, SampleFormat::UInt8, Transfer::SRGB, [&](int i, int x, int y, int c) {
+            return lambertU8(x, y, c, 32, 16, dirs[size_t(i)]);
+        });
+    const EncodeResult r = checkAll("lights on one side", d, EncodeSettings{}, 40.0);
     const Model& m = r.model;
     std::vector<float> lo(size_t(32) * 16 * 3, INFINITY), hi(lo.size(), -INFINITY);
     for (int i = 0; i < m.count; ++i) {
@@ -708,12 +764,12 @@ TEST(Stability, SolversOnIllConditionedCases) {
         DataSet data;
     };
     std::vector<Case> cases;
-    cases.push_back({"differ by 1e-6",
-                     makeSet(w, h, dirs, SampleFormat::Float, Transfer::Linear,
-                             [&](int i, int x, int y, int c) {
-                                 return lambert(x, y, c, w, h, dirs[0]) +
-                                        1e-6 * std::sin(0.7 * i + 0.3 * x - 0.2 * y + c);
-                             })});
+    cases.push_back({"differ by 1e-6", makeSet(w, h, dirs, SampleFormat::Float, Transfer::Linear,
+                                               [&](int i, int x, int y, int c) {
+                                                   return lambert(x, y, c, w, h, dirs[0]) +
+                                                          1e-6 * std::sin(0.7 * i + 0.3 * x -
+                                                                          0.2 * y + c);
+                                               })});
     cases.push_back({"1e4 pixel on 1e-3 texture",
                      makeSet(w, h, dirs, SampleFormat::Float, Transfer::Linear,
                              [&](int i, int x, int y, int c) {
@@ -722,13 +778,12 @@ TEST(Stability, SolversOnIllConditionedCases) {
                              })});
     cases.push_back({"HDR 1e-4..1e4", makeSet(w, h, dirs, SampleFormat::Float, Transfer::Linear,
                                               [&](int i, int x, int y, int c) {
-                                                  return lambert(x, y, c, w, h,
-                                                                 dirs[size_t(i)]) *
-                                                         std::pow(10.0, 8.0 * (x + 0.5) / w -
-                                                                            4.0 + 0.1 * y);
+                                                  return lambert(x, y, c, w, h, dirs[size_t(i)]) *
+                                                         std::pow(10.0, 8.0 * (x + 0.5) / w - 4.0 +
+                                                                            0.1 * y);
                                               })});
-    std::printf("[stability] %-26s %-10s %8s %11s %11s %11s %8s\n", "case", "solver",
-                "cpu ms", "error", "excess/opt", "|rep-err|", "PSNR dB");
+    std::printf("[stability] %-26s %-10s %8s %11s %11s %11s %8s\n", "case", "solver", "cpu ms",
+                "error", "excess/opt", "|rep-err|", "PSNR dB");
     for (const Case& c : cases) {
         const BlockLayout L(w, h, 16);
         std::vector<Eigen::MatrixXd> blocks;
@@ -752,8 +807,8 @@ TEST(Stability, SolversOnIllConditionedCases) {
                 for (size_t b = 0; b < blocks.size(); ++b) {
                     const double e = reconstructionError(blocks[b], results[b]);
                     error += e;
-                    gap = std::max(gap, std::abs(results[b].discardedEnergy - e) /
-                                            std::max(e, 1e-300));
+                    gap = std::max(gap,
+                                   std::abs(results[b].discardedEnergy - e) / std::max(e, 1e-300));
                 }
             }
             EncodeSettings s;

@@ -66,7 +66,8 @@ DataSet scattered(int w, int h, int m, SampleFormat f) {
                     else
                         d.stack.f32[at] = float(v);
                 }
-        d.names.push_back("img_" + std::to_string(i) + (f == SampleFormat::Float ? ".exr" : ".png"));
+        d.names.push_back("img_" + std::to_string(i) +
+                          (f == SampleFormat::Float ? ".exr" : ".png"));
         d.directions.push_back(dir);
     }
     d.grid = detectGrid(d.directions);
@@ -168,7 +169,9 @@ int main(int argc, char** argv) {
                 if (parts[i].empty() || !seen.insert(data).second)
                     continue;
                 const std::string file = std::string(seed.name) + "-" +
-                                         (coef ? "coef-" : c.tag == bundle::kTagMean ? "mean-" : "eign-") +
+                                         (coef                        ? "coef-"
+                                          : c.tag == bundle::kTagMean ? "mean-"
+                                                                      : "eign-") +
                                          std::to_string(i);
                 if (!writeSeed(out / (coef ? "coefficients" : "plane") / file, data))
                     return 1;

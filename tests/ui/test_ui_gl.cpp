@@ -154,9 +154,11 @@ private slots:
         QTRY_VERIFY_WITH_TIMEOUT(gl->upToDate(), 10000);
         const QImage img = gl->grabFramebuffer();
         const QRgb right = img.pixel(64 + kSideBySideGap + 10, 20);
-        QVERIFY2(std::abs(qRed(right) - 200) <= 1 && std::abs(qGreen(right) - 40) <= 1 &&
-                     std::abs(qBlue(right) - 90) <= 1,
-                 qPrintable(QStringLiteral("%1 %2 %3").arg(qRed(right)).arg(qGreen(right)).arg(qBlue(right))));
+        QVERIFY2(
+            std::abs(qRed(right) - 200) <= 1 && std::abs(qGreen(right) - 40) <= 1 &&
+                std::abs(qBlue(right) - 90) <= 1,
+            qPrintable(
+                QStringLiteral("%1 %2 %3").arg(qRed(right)).arg(qGreen(right)).arg(qBlue(right))));
     }
 
     void theStudioUsesOpenGl() {

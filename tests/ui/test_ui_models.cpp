@@ -26,8 +26,8 @@ class ModelsTest : public QObject {
     DataInfo info_;
 
     static QAbstractItemModelTester* tester(QAbstractItemModel* m) {
-        return new QAbstractItemModelTester(m, QAbstractItemModelTester::FailureReportingMode::QtTest,
-                                            m);
+        return new QAbstractItemModelTester(
+            m, QAbstractItemModelTester::FailureReportingMode::QtTest, m);
     }
 
 private slots:

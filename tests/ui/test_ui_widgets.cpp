@@ -81,8 +81,40 @@ private slots:
         QCOMPARE(panel->sizeLabel()->text(), formatBytes(snap->stats().bundleBytes));
         QVERIFY(w->historyModel()->rowCount() >= 2);
         QVERIFY(w->historyModel()->rowCount() <= 8);
-        QVERIFY(w->findChild<QLabel*>(QStringLiteral("summaryLabel"))->text().contains(
-            formatDb(snap->psnr())));
+        QVERIFY(w->findChild<QLabel*>(QStringLiteral("summaryLabel"))
+                    ->text()
+                    .contains(formatDb(snap->psnr())));
+    }
+
+    void theWindowKeepsRespondingDuringAnEncode() {
+        auto w = std::make_unique<MainWindow>();
+        w->setQuiet(true);
+        w->session()->setSweepsEnabled(false);
+        auto s = test::quickSettings(12);
+        s.threads = 1; // a slow encode: about a second on the sample
+        w->session()->setRequestedSettings(s);
+        w->show();
+        const auto data = test::tinyData(128, 128, 10, 12);
+        QTest::qWait(50);
+        qint64 last = 0, worst = 0;
+        QElapsedTimer clock;
+        clock.start();
+        QTimer tick;
+        tick.setInterval(10);
+        connect(&tick, &QTimer::timeout, [&] {
+            const qint64 now = clock.elapsed();
+            if (last > 0)
+                worst = std::max(worst, now - last);
+            last = now;
+        });
+        tick.start();
+        w->session()->openDataSet(data, QStringLiteral("sample"));
+        QTRY_VERIFY_WITH_TIMEOUT(w->session()->encodePending(), 20000);
+        QTRY_VERIFY_WITH_TIMEOUT(w->ready(), 60000);
+        tick.stop();
+        qInfo("encode %.2f s; longest gap between 10 ms GUI timer ticks: %lld ms",
+              w->session()->current()->encodeSeconds, worst);
+        QVERIFY2(worst < 250, qPrintable(QStringLiteral("the GUI stalled for %1 ms").arg(worst)));
     }
 
     void previewFallsBackToTheCpuEngineWithANotice() {
@@ -177,7 +209,8 @@ private slots:
         QVERIFY2(d.x() > 0.5 && std::abs(d.y()) < 0.05, qPrintable(QString::number(d.x())));
         QVERIFY(std::abs(d.norm() - 1.0) < 1e-9);
         // Double-click on empty dome adds a light there.
-        QTest::mouseDClick(&dome, Qt::LeftButton, {}, dome.pointOf(Eigen::Vector3d(0, -0.7, 0.71)).toPoint());
+        QTest::mouseDClick(&dome, Qt::LeftButton, {},
+                           dome.pointOf(Eigen::Vector3d(0, -0.7, 0.71)).toPoint());
         QCOMPARE(lights.rowCount(), 2);
         QCOMPARE(dome.current(), 1);
         QVERIFY(lights.lights()[1].dir.y() < -0.5);
@@ -210,9 +243,9 @@ private slots:
         QCOMPARE(model->k, snap->model->k);
         QCOMPARE(model->layout.width, 48);
         const QString report = dir.filePath(QStringLiteral("report.json"));
-        QVERIFY(saveReport(buildReport(w->session()->info(), snap, w->historyModel(), nullptr),
-                           report)
-                    .isEmpty());
+        QVERIFY(
+            saveReport(buildReport(w->session()->info(), snap, w->historyModel(), nullptr), report)
+                .isEmpty());
         QFile f(report);
         QVERIFY(f.open(QIODevice::ReadOnly));
         const QJsonObject o = QJsonDocument::fromJson(f.readAll()).object();
@@ -259,7 +292,8 @@ private slots:
         QDropEvent drop(QPointF(10, 10), Qt::CopyAction, &mime, Qt::LeftButton, {});
         QApplication::sendEvent(&w, &drop);
         QCOMPARE(opening.count(), 1);
-        QCOMPARE(opening.first().at(0).toString(), QStringLiteral("/nonexistent/dropped/lights.lp"));
+        QCOMPARE(opening.first().at(0).toString(),
+                 QStringLiteral("/nonexistent/dropped/lights.lp"));
         QVERIFY(errors.wait(10000));
         QVERIFY(w.lastError().contains(QStringLiteral("lights.lp")));
     }

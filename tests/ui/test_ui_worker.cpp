@@ -12,9 +12,9 @@
 #include <QtTest>
 
 #include <atomic>
-#include <set>
 #include <cmath>
 #include <mutex>
+#include <set>
 #include <thread>
 
 using namespace relume::ui;
@@ -170,7 +170,8 @@ private slots:
         QSet<QString> done;
         int steps = 0, perAxis[3] = {0, 0, 0};
         std::vector<SweepAxis> firstThree;
-        while (auto p = nextSweepPoint(cur, 10, [&](const QString& k) { return done.contains(k); })) {
+        while (auto p =
+                   nextSweepPoint(cur, 10, [&](const QString& k) { return done.contains(k); })) {
             QVERIFY(!done.contains(settingsKey(p->settings)));
             QCOMPARE(axisValue(p->settings, p->axis), p->value);
             done.insert(settingsKey(p->settings));
@@ -208,7 +209,8 @@ private slots:
         }
         QVERIFY(energy > 0);
         // Same blocks, same PCA, same signs: the difference is the quantisation only.
-        QVERIFY2(se < 0.01 * energy, qPrintable(QStringLiteral("relative error %1").arg(se / energy)));
+        QVERIFY2(se < 0.01 * energy,
+                 qPrintable(QStringLiteral("relative error %1").arg(se / energy)));
     }
 
     void eigenReferenceHonoursCancel() {

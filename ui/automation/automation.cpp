@@ -10,6 +10,7 @@
 
 #include <QDateTime>
 #include <QDockWidget>
+#include <QProgressBar>
 #include <QTextStream>
 
 #include <cstdio>
@@ -25,7 +26,7 @@ AutomationRunner::AutomationRunner(MainWindow* window, AutomationOptions options
         if (!window_->session()->isOpen()) { // opening failed: nothing will become ready
             poll_.stop();
             if (!options_.screenshot.isEmpty())
-                capture();
+                capture(options_.screenshot);
             if (options_.quit)
                 emit finished(1);
         }
@@ -85,10 +86,30 @@ void AutomationRunner::poll() {
         std::fprintf(stderr, "relume: timed out after %d s waiting for the encode and preview\n",
                      options_.timeoutSeconds);
         if (!options_.screenshot.isEmpty())
-            capture();
+            capture(options_.screenshot);
         if (options_.quit)
             emit finished(2);
         return;
+    }
+    if (options_.open.isEmpty()) {
+        // Nothing to open: the start page, once it has been painted.
+        if (++stableTicks_ < 4)
+            return;
+        poll_.stop();
+        if (!options_.view.isEmpty())
+            window_->showView(options_.view);
+        if (!options_.screenshot.isEmpty())
+            capture(options_.screenshot);
+        if (options_.quit)
+            emit finished(0);
+        return;
+    }
+    if (!busyTaken_ && !options_.busyShot.isEmpty() && window_->session()->encodePending()) {
+        auto* bar = window_->findChild<QProgressBar*>();
+        if (bar && bar->isVisible() && bar->value() > 100) {
+            busyTaken_ = true;
+            capture(options_.busyShot);
+        }
     }
     if (!window_->ready()) {
         stableTicks_ = 0;
@@ -118,13 +139,13 @@ void AutomationRunner::poll() {
                 qPrintable(window_->previewPanel()->usingGl() ? QStringLiteral("OpenGL")
                                                               : QStringLiteral("CPU")));
     if (!options_.screenshot.isEmpty())
-        capture();
+        capture(options_.screenshot);
     std::fflush(stdout);
     if (options_.quit)
         emit finished(0);
 }
 
-void AutomationRunner::capture() {
+void AutomationRunner::capture(const QString& path) {
     if (qEnvironmentVariableIsSet("RELUME_DEBUG_LAYOUT")) {
         // Which panel keeps the window from fitting the screen.
         const QSize m = window_->minimumSizeHint();
@@ -139,10 +160,10 @@ void AutomationRunner::capture() {
         }
     }
     const QImage shot = window_->grab().toImage();
-    const QString err = saveImageAtomic(shot, options_.screenshot);
+    const QString err = saveImageAtomic(shot, path);
     if (err.isEmpty())
-        std::printf("relume: screenshot %s (%dx%d)\n", qPrintable(options_.screenshot),
-                    shot.width(), shot.height());
+        std::printf("relume: screenshot %s (%dx%d)\n", qPrintable(path), shot.width(),
+                    shot.height());
     else
         std::fprintf(stderr, "relume: %s\n", qPrintable(err));
 }

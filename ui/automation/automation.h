@@ -14,15 +14,16 @@ namespace relume::ui {
 class MainWindow;
 
 struct AutomationOptions {
-    QString open;          // a path, or "sample"
-    QString screenshot;    // PNG path; empty: none
+    QString open;       // a path, or "sample"
+    QString screenshot; // PNG path; empty: none
+    QString busyShot;   // also a screenshot while the first encode runs (progress shown)
     bool quit = false;
-    QString view;          // panel to raise: preview, eigen, tiles, plots, stats, lights, start
-    QString previewMode;   // relit, side, diff
-    QString compare;       // eigen comparison: after, before, side, diff
-    QString overlay;       // tiles overlay: none, error, bytes
-    int plane = -1;        // eigen panel row
-    int tile = -1;         // tiles panel tile
+    QString view;        // panel to raise: preview, eigen, tiles, plots, stats, lights, start
+    QString previewMode; // relit, side, diff
+    QString compare;     // eigen comparison: after, before, side, diff
+    QString overlay;     // tiles overlay: none, error, bytes
+    int plane = -1;      // eigen panel row
+    int tile = -1;       // tiles panel tile
     bool waitSweeps = false;
     int timeoutSeconds = 600;
 };
@@ -40,13 +41,14 @@ signals:
 
 private:
     void poll();
-    void capture();
+    void capture(const QString& path);
     void applyViewOptions();
     MainWindow* window_;
     AutomationOptions options_;
     QTimer poll_;
     qint64 startedMs_ = 0;
     bool viewApplied_ = false;
+    bool busyTaken_ = false;
     int stableTicks_ = 0;
 };
 

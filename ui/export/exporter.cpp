@@ -39,14 +39,14 @@ QString saveBundle(const EncodeSnapshot& snap, const QString& path) {
 }
 
 static QJsonObject settingsJson(const relume::EncodeSettings& s) {
-    return QJsonObject{{QStringLiteral("k"), s.k},
-                       {QStringLiteral("rateEigen"), s.rateEigen},
-                       {QStringLiteral("rateCoeff"), s.rateCoeff},
-                       {QStringLiteral("rateMean"), s.rateMean},
-                       {QStringLiteral("block"), s.block},
-                       {QStringLiteral("color"), QString::fromLatin1(relume::colorModeName(s.color))},
-                       {QStringLiteral("solver"),
-                        QString::fromLatin1(relume::pcaSolverName(s.pca.solver))}};
+    return QJsonObject{
+        {QStringLiteral("k"), s.k},
+        {QStringLiteral("rateEigen"), s.rateEigen},
+        {QStringLiteral("rateCoeff"), s.rateCoeff},
+        {QStringLiteral("rateMean"), s.rateMean},
+        {QStringLiteral("block"), s.block},
+        {QStringLiteral("color"), QString::fromLatin1(relume::colorModeName(s.color))},
+        {QStringLiteral("solver"), QString::fromLatin1(relume::pcaSolverName(s.pca.solver))}};
 }
 
 QJsonObject buildReport(const DataInfo& info, const SnapshotPtr& snap, const HistoryModel* history,
@@ -55,16 +55,16 @@ QJsonObject buildReport(const DataInfo& info, const SnapshotPtr& snap, const His
     r[QStringLiteral("tool")] = QStringLiteral("relume studio");
     r[QStringLiteral("version")] = QStringLiteral(RELUME_VERSION);
     r[QStringLiteral("written")] = QDateTime::currentDateTimeUtc().toString(Qt::ISODate);
-    r[QStringLiteral("dataSet")] = QJsonObject{
-        {QStringLiteral("source"), info.source},
-        {QStringLiteral("fromBundle"), info.fromBundle},
-        {QStringLiteral("width"), info.width},
-        {QStringLiteral("height"), info.height},
-        {QStringLiteral("images"), info.count},
-        {QStringLiteral("grid"), info.isGrid ? QJsonValue(QJsonArray{info.p, info.q})
-                                             : QJsonValue(QStringLiteral("scattered"))},
-        {QStringLiteral("format"), info.format},
-        {QStringLiteral("inputBytes"), double(info.inputBytes)}};
+    r[QStringLiteral("dataSet")] =
+        QJsonObject{{QStringLiteral("source"), info.source},
+                    {QStringLiteral("fromBundle"), info.fromBundle},
+                    {QStringLiteral("width"), info.width},
+                    {QStringLiteral("height"), info.height},
+                    {QStringLiteral("images"), info.count},
+                    {QStringLiteral("grid"), info.isGrid ? QJsonValue(QJsonArray{info.p, info.q})
+                                                         : QJsonValue(QStringLiteral("scattered"))},
+                    {QStringLiteral("format"), info.format},
+                    {QStringLiteral("inputBytes"), double(info.inputBytes)}};
     if (snap && snap->result) {
         const auto& s = snap->stats();
         r[QStringLiteral("settings")] = settingsJson(snap->settings);

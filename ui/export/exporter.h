@@ -21,8 +21,8 @@ QString saveImageAtomic(const QImage& image, const QString& path);
 QString saveBundle(const EncodeSnapshot& snap, const QString& path);
 
 // The report's JSON (also used by tests).
-QJsonObject buildReport(const DataInfo& info, const SnapshotPtr& snap,
-                        const HistoryModel* history, const SweepModel* sweeps);
+QJsonObject buildReport(const DataInfo& info, const SnapshotPtr& snap, const HistoryModel* history,
+                        const SweepModel* sweeps);
 QString saveReport(const QJsonObject& report, const QString& path);
 
 // Scales a per-tile image (one pixel per tile) up to the image size, nearest neighbour, cropped

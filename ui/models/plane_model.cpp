@@ -63,9 +63,9 @@ QVariant PlaneModel::data(const QModelIndex& index, int role) const {
     case Energy:
         return QString::number(p->energy, 'g', 4);
     case Share:
-        return p->mean || total <= 0 ? QStringLiteral("-")
-                                     : QStringLiteral("%1 %").arg(100.0 * p->energy / total, 0,
-                                                                  'f', 1);
+        return p->mean || total <= 0
+                   ? QStringLiteral("-")
+                   : QStringLiteral("%1 %").arg(100.0 * p->energy / total, 0, 'f', 1);
     case Sigma:
         return p->meanSingular > 0 ? QString::number(p->meanSingular, 'g', 4) : QStringLiteral("-");
     case Rate:

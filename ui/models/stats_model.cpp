@@ -23,11 +23,11 @@ void StatsModel::setData(const DataInfo& info, const SnapshotPtr& snap) {
     };
     section(tr("Data set"));
     row(tr("Source"), info.source);
-    row(tr("Images"), QStringLiteral("%1 x %2, %3 lights").arg(info.width).arg(info.height).arg(
-                          info.count));
-    row(tr("Light grid"), info.isGrid ? QStringLiteral("%1 x %2 (theta x phi)").arg(info.p).arg(
-                                            info.q)
-                                      : tr("scattered"));
+    row(tr("Images"),
+        QStringLiteral("%1 x %2, %3 lights").arg(info.width).arg(info.height).arg(info.count));
+    row(tr("Light grid"), info.isGrid
+                              ? QStringLiteral("%1 x %2 (theta x phi)").arg(info.p).arg(info.q)
+                              : tr("scattered"));
     row(tr("Format"), info.format);
     row(tr("Input size"), formatBytes(info.inputBytes), tr("m x W x H x 3 at 8 bits"));
     if (snap && snap->result) {
@@ -76,7 +76,9 @@ int StatsModel::rowCount(const QModelIndex& parent) const {
     return parent.isValid() ? 0 : int(rows_.size());
 }
 
-int StatsModel::columnCount(const QModelIndex& parent) const { return parent.isValid() ? 0 : 2; }
+int StatsModel::columnCount(const QModelIndex& parent) const {
+    return parent.isValid() ? 0 : 2;
+}
 
 QVariant StatsModel::data(const QModelIndex& index, int role) const {
     if (!index.isValid() || index.row() >= int(rows_.size()))
@@ -86,7 +88,8 @@ QVariant StatsModel::data(const QModelIndex& index, int role) const {
     case Qt::DisplayRole:
         return index.column() == 0 ? r.name : r.value;
     case Qt::ToolTipRole: // the value too, for when the column elides it
-        return r.tip.isEmpty() ? QVariant(r.value) : QVariant(r.value + QStringLiteral("\n") + r.tip);
+        return r.tip.isEmpty() ? QVariant(r.value)
+                               : QVariant(r.value + QStringLiteral("\n") + r.tip);
     case Qt::FontRole:
         if (r.header) {
             QFont f;

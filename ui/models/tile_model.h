@@ -27,7 +27,7 @@ public:
     int tileCount() const;
     double tilePsnr(int tile) const;
     double tileBytes(int tile) const;
-    int tileK(int tile) const; // components kept that carry energy
+    int tileK(int tile) const;       // components kept that carry energy
     double captured(int tile) const; // fraction of the tile's energy kept, 0..1
 
 private:

@@ -54,11 +54,11 @@ static GlProbe runProbe() {
         return r;
     }
     QOpenGLFunctions* f = ctx.functions();
-    r.renderer = QStringLiteral("%1, OpenGL %2.%3")
-                     .arg(QString::fromLatin1(
-                         reinterpret_cast<const char*>(f->glGetString(GL_RENDERER))))
-                     .arg(got.majorVersion())
-                     .arg(got.minorVersion());
+    r.renderer =
+        QStringLiteral("%1, OpenGL %2.%3")
+            .arg(QString::fromLatin1(reinterpret_cast<const char*>(f->glGetString(GL_RENDERER))))
+            .arg(got.majorVersion())
+            .arg(got.minorVersion());
     f->glGetIntegerv(GL_MAX_TEXTURE_SIZE, &r.maxTextureSize);
     f->glGetIntegerv(0x88FF /* GL_MAX_ARRAY_TEXTURE_LAYERS */, &r.maxArrayLayers);
     ctx.doneCurrent();

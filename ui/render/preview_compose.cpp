@@ -16,7 +16,9 @@ float decodeDisplay(float display, relume::Transfer transfer) {
     return transfer == relume::Transfer::SRGB ? relume::srgbToLinear(display) : display;
 }
 
-static inline int to8(float v) { return int(std::lround(std::clamp(v, 0.0f, 1.0f) * 255.0f)); }
+static inline int to8(float v) {
+    return int(std::lround(std::clamp(v, 0.0f, 1.0f) * 255.0f));
+}
 
 QImage linearToImage(const relume::ImageF& linear, relume::Transfer transfer, double ev) {
     QImage out(linear.width, linear.height, QImage::Format_RGB888);
@@ -64,8 +66,7 @@ QImage composePreview(const relume::ImageF& relit, const ComposeParams& p) {
         }
         return diff;
     }
-    QImage both(lit.width() + kSideBySideGap + w, std::max(lit.height(), h),
-                QImage::Format_RGB888);
+    QImage both(lit.width() + kSideBySideGap + w, std::max(lit.height(), h), QImage::Format_RGB888);
     both.fill(QColor(40, 40, 40));
     for (int y = 0; y < lit.height(); ++y)
         std::copy_n(lit.constScanLine(y), lit.width() * 3, both.scanLine(y));

@@ -22,7 +22,7 @@ struct ComposeParams {
     double exposureEv = 0.0;
     relume::Transfer transfer = relume::Transfer::SRGB;
     PreviewMode mode = PreviewMode::Relit;
-    QImage original;                              // display values (the stored 8-bit view)
+    QImage original;                                 // display values (the stored 8-bit view)
     Eigen::Vector3f originalScale{1.0f, 1.0f, 1.0f}; // the chosen light's intensity x colour
 };
 

@@ -51,8 +51,8 @@ relume::Result<EigenReference> computeEigenReference(const relume::DataSet& data
         auto store = [&](const Eigen::MatrixXd& Bm, int compBase, int channelFirst, int channels) {
             for (int j = 0; j < Bm.rows(); ++j)
                 for (int c = 0; c < channels; ++c) {
-                    float* dst = ref.eigenYcc.data() +
-                                 (size_t(compBase + j) * 3 + channelFirst + c) * plane;
+                    float* dst =
+                        ref.eigenYcc.data() + (size_t(compBase + j) * 3 + channelFirst + c) * plane;
                     for (int y = 0; y < B; ++y)
                         for (int x = 0; x < B; ++x)
                             dst[size_t(by + y) * pw + bx + x] = float(Bm(j, c * B2 + y * B + x));

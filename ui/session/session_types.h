@@ -34,8 +34,8 @@ struct DataInfo {
 // One tiled plane of the model: a mean channel or one eigenimage channel.
 struct PlaneSummary {
     bool mean = false;
-    int comp = 0;     // component (eigenimages only)
-    int channel = 0;  // 0 Y, 1 Cr, 2 Cb
+    int comp = 0;            // component (eigenimages only)
+    int channel = 0;         // 0 Y, 1 Cr, 2 Cb
     double energy = 0;       // sum of squares of the plane (an eigenimage: sum of s_j over tiles)
     double meanSingular = 0; // mean over tiles of the singular value of this order
     double rate = 0;         // bits per pixel it was coded with (0: unknown)
@@ -50,8 +50,8 @@ struct EncodeSnapshot {
     std::shared_ptr<const relume::EncodeResult> result;
     std::shared_ptr<const relume::Model> model;          // aliases result->model
     std::shared_ptr<const relume::RelightEngine> engine; // over model
-    double encodeSeconds = 0;  // wall time of the encode (decode time for a bundle)
-    double relightSeconds = 0; // one CPU frame with one light, all threads
+    double encodeSeconds = 0;         // wall time of the encode (decode time for a bundle)
+    double relightSeconds = 0;        // one CPU frame with one light, all threads
     std::vector<PlaneSummary> planes; // mean Y, Cr, Cb, then every component's planes
 
     const relume::EncodeStats& stats() const { return result->stats; }

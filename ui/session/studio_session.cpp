@@ -31,9 +31,13 @@ const QString kTagOriginal = QStringLiteral("original");
 const QString kTagReference = QStringLiteral("reference");
 const QString kTagSweep = QStringLiteral("sweep");
 
-bool isForeground(const QString& tag) { return tag != kTagSweep && tag != kTagRelight; }
+bool isForeground(const QString& tag) {
+    return tag != kTagSweep && tag != kTagRelight;
+}
 
-double secondsSince(const QElapsedTimer& t) { return double(t.nsecsElapsed()) * 1e-9; }
+double secondsSince(const QElapsedTimer& t) {
+    return double(t.nsecsElapsed()) * 1e-9;
+}
 
 bool looksLikeBundle(const QString& path) {
     QFile f(path);
@@ -58,8 +62,10 @@ StudioSession::StudioSession(QObject* parent)
                     emit progressed(stage, f);
             });
     connect(runner_.get(), &TaskRunner::started, this, [this](const QString& tag) {
-        if (isForeground(tag))
+        if (isForeground(tag)) {
             ++foregroundRunning_;
+            emit progressed(tag, 0.0); // until the job reports its first stage
+        }
         updateBusy();
     });
     connect(runner_.get(), &TaskRunner::finished, this, &StudioSession::onTaskFinished);
@@ -184,11 +190,8 @@ void StudioSession::openSample(int width, int height, int thetas, int phis) {
         ctx.progress("render sample", 1.0);
         state->data = shared;
         DataInfo info = describeDataSet(*shared, QStringLiteral("sample"), secondsSince(t));
-        info.title = tr("Sample scene %1x%2, %3x%4 lights")
-                         .arg(width)
-                         .arg(height)
-                         .arg(thetas)
-                         .arg(phis);
+        info.title =
+            tr("Sample scene %1x%2, %3x%4 lights").arg(width).arg(height).arg(thetas).arg(phis);
         w_deliver(gen, [this, info] { finishOpen(info, nullptr); });
     });
 }

@@ -88,7 +88,9 @@ int TaskRunner::pending() const {
     return int(queue_.size()) + (hasRunning_ ? 1 : 0);
 }
 
-bool TaskRunner::isWorkerThread() const { return QThread::currentThread() == thread_; }
+bool TaskRunner::isWorkerThread() const {
+    return QThread::currentThread() == thread_;
+}
 
 bool TaskRunner::takeNext(Item& out) {
     std::unique_lock lock(mutex_);

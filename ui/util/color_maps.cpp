@@ -45,8 +45,12 @@ constexpr std::array<Stop, 6> kHeat{{{0.0f, 0, 0, 4},
                                      {1.0f, 252, 255, 164}}};
 } // namespace
 
-QRgb signedColor(float t) { return interpolate(kSigned.data(), int(kSigned.size()), t); }
-QRgb heatColor(float t) { return interpolate(kHeat.data(), int(kHeat.size()), t); }
+QRgb signedColor(float t) {
+    return interpolate(kSigned.data(), int(kSigned.size()), t);
+}
+QRgb heatColor(float t) {
+    return interpolate(kHeat.data(), int(kHeat.size()), t);
+}
 
 QImage signedPlaneImage(const float* plane, int stride, int w, int h, float scale) {
     QImage img(w, h, QImage::Format_RGB32);

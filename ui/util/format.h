@@ -7,7 +7,7 @@
 
 namespace relume::ui {
 
-QString formatBytes(uint64_t bytes);    // "1.23 MB", "512 B"
+QString formatBytes(uint64_t bytes);   // "1.23 MB", "512 B"
 QString formatSeconds(double seconds); // "12 ms", "3.40 s"
 QString formatDb(double db);           // "38.21 dB"
 QString formatRatio(double ratio);     // "98.7:1"

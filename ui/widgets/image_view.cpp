@@ -87,8 +87,8 @@ void ImageView::fitToWindow() {
         update();
         return;
     }
-    const double z = std::min(double(width() - 8) / image_.width(),
-                              double(height() - 8) / image_.height());
+    const double z =
+        std::min(double(width() - 8) / image_.width(), double(height() - 8) / image_.height());
     applyView(std::max(z, 0.02), QPointF(image_.width() / 2.0, image_.height() / 2.0), true);
 }
 
@@ -103,8 +103,7 @@ void ImageView::paintEvent(QPaintEvent*) {
     p.fillRect(rect(), QColor(48, 48, 48));
     if (image_.isNull()) {
         p.setPen(QColor(200, 200, 200));
-        p.drawText(rect().adjusted(8, 8, -8, -8), Qt::AlignCenter | Qt::TextWordWrap,
-                   placeholder_);
+        p.drawText(rect().adjusted(8, 8, -8, -8), Qt::AlignCenter | Qt::TextWordWrap, placeholder_);
         return;
     }
     const QPointF tl = imageToWidget(QPointF(0, 0));
@@ -114,7 +113,8 @@ void ImageView::paintEvent(QPaintEvent*) {
     if (!overlay_.isNull()) {
         p.setOpacity(overlayOpacity_);
         p.setRenderHint(QPainter::SmoothPixmapTransform, false);
-        const QSizeF c = overlayCovered_.isEmpty() ? QSizeF(image_.size()) : QSizeF(overlayCovered_);
+        const QSizeF c =
+            overlayCovered_.isEmpty() ? QSizeF(image_.size()) : QSizeF(overlayCovered_);
         p.save();
         p.setClipRect(target);
         p.drawImage(QRectF(tl, c * zoom_), overlay_);
@@ -193,13 +193,17 @@ void ImageView::mouseReleaseEvent(QMouseEvent* e) {
     dragging_ = false;
 }
 
-void ImageView::mouseDoubleClickEvent(QMouseEvent*) { fitToWindow(); }
+void ImageView::mouseDoubleClickEvent(QMouseEvent*) {
+    fitToWindow();
+}
 
 void ImageView::resizeEvent(QResizeEvent*) {
     if (fitted_)
         fitToWindow();
 }
 
-void ImageView::leaveEvent(QEvent*) { emit hovered(QPoint(-1, -1)); }
+void ImageView::leaveEvent(QEvent*) {
+    emit hovered(QPoint(-1, -1));
+}
 
 } // namespace relume::ui

@@ -37,8 +37,12 @@ LabeledSlider::LabeledSlider(const QString& label, double min, double max, doubl
     connect(spin_, &QDoubleSpinBox::valueChanged, this, [this](double v) { setFromUser(v); });
 }
 
-int LabeledSlider::toTicks(double v) const { return int(std::lround((v - min_) / step_)); }
-double LabeledSlider::fromTicks(int t) const { return min_ + t * step_; }
+int LabeledSlider::toTicks(double v) const {
+    return int(std::lround((v - min_) / step_));
+}
+double LabeledSlider::fromTicks(int t) const {
+    return min_ + t * step_;
+}
 
 void LabeledSlider::setRange(double min, double max) {
     min_ = min;

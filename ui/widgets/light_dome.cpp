@@ -16,9 +16,8 @@ LightDome::LightDome(LightsModel* lights, QWidget* parent) : QWidget(parent), li
     setToolTip(tr("Light directions seen from above: the zenith in the centre, the horizon on "
                   "the rim. Drag a light to move it; double-click to add one."));
     connect(lights_, &LightsModel::lightsChanged, this, qOverload<>(&QWidget::update));
-    connect(lights_, &QAbstractItemModel::modelReset, this, [this] {
-        setCurrent(lights_->rowCount() > 0 ? 0 : -1);
-    });
+    connect(lights_, &QAbstractItemModel::modelReset, this,
+            [this] { setCurrent(lights_->rowCount() > 0 ? 0 : -1); });
     connect(lights_, &QAbstractItemModel::rowsRemoved, this, [this] {
         if (current_ >= lights_->rowCount())
             setCurrent(lights_->rowCount() - 1);
@@ -39,8 +38,12 @@ void LightDome::setCurrent(int row) {
     emit currentChanged(row);
 }
 
-QPointF LightDome::centre() const { return QPointF(width() / 2.0, height() / 2.0); }
-double LightDome::radius() const { return std::max(10.0, std::min(width(), height()) / 2.0 - 12); }
+QPointF LightDome::centre() const {
+    return QPointF(width() / 2.0, height() / 2.0);
+}
+double LightDome::radius() const {
+    return std::max(10.0, std::min(width(), height()) / 2.0 - 12);
+}
 
 Eigen::Vector3d LightDome::directionAt(QPointF p) const {
     const QPointF c = centre();

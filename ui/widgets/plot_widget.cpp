@@ -213,8 +213,8 @@ void PlotWidget::paintTo(QPainter& p, QRectF area) const {
     if (f.plot.width() < 20 || f.plot.height() < 20)
         return;
     // Grid and ticks.
-    const auto xt = niceTicks(f.x0, f.x1, std::max(2, int(f.plot.width() / 70)), f.logX,
-                              integerX_ ? 1.0 : 0.0);
+    const auto xt =
+        niceTicks(f.x0, f.x1, std::max(2, int(f.plot.width() / 70)), f.logX, integerX_ ? 1.0 : 0.0);
     const auto yt = niceTicks(f.y0, f.y1, std::max(2, int(f.plot.height() / 40)), f.logY);
     const double xs = xt.size() > 1 ? xt[1] - xt[0] : 1, ys = yt.size() > 1 ? yt[1] - yt[0] : 1;
     p.setPen(QPen(gridColor, 1, Qt::DotLine));
@@ -225,21 +225,20 @@ void PlotWidget::paintTo(QPainter& p, QRectF area) const {
     p.setPen(text);
     for (double v : xt) {
         const QString s = f.logX ? QString::number(v, 'g', 3) : tickLabel(v, xs);
-        p.drawText(QRectF(f.tx(v) - 40, f.plot.bottom() + 3, 80, fm.height()), Qt::AlignHCenter,
-                   s);
+        p.drawText(QRectF(f.tx(v) - 40, f.plot.bottom() + 3, 80, fm.height()), Qt::AlignHCenter, s);
     }
     for (double v : yt) {
         const QString s = f.logY ? QString::number(v, 'g', 3) : tickLabel(v, ys);
-        p.drawText(QRectF(area.left(), f.ty(v) - fm.height() / 2.0,
-                          f.plot.left() - area.left() - 5, fm.height()),
+        p.drawText(QRectF(area.left(), f.ty(v) - fm.height() / 2.0, f.plot.left() - area.left() - 5,
+                          fm.height()),
                    Qt::AlignRight | Qt::AlignVCenter, s);
     }
     p.setPen(QPen(text, 1));
     p.drawRect(f.plot);
     // Axis labels.
-    p.drawText(QRectF(f.plot.left(), f.plot.bottom() + fm.height() + 4, f.plot.width(),
-                      fm.height()),
-               Qt::AlignHCenter, xLabel_);
+    p.drawText(
+        QRectF(f.plot.left(), f.plot.bottom() + fm.height() + 4, f.plot.width(), fm.height()),
+        Qt::AlignHCenter, xLabel_);
     p.save();
     p.translate(area.left() + 2, f.plot.center().y());
     p.rotate(-90);
@@ -262,7 +261,8 @@ void PlotWidget::paintTo(QPainter& p, QRectF area) const {
         const double lx = x + 3 + tw > f.plot.right() ? x - 3 - tw : x + 3;
         QColor bg = palette().color(QPalette::Base);
         bg.setAlpha(210);
-        const QRectF box(lx, f.plot.top() + 2, tw, fm.height());
+        const QRectF box(lx, m.labelAtBottom ? f.plot.bottom() - fm.height() - 2 : f.plot.top() + 2,
+                         tw, fm.height());
         p.fillRect(box, bg);
         p.drawText(box, Qt::AlignCenter, m.label);
     }

@@ -30,6 +30,7 @@ struct PlotMarker {
     double x = 0;
     QString label;
     QColor color{90, 90, 90};
+    bool labelAtBottom = false; // where the legend (top right) would cover it
 };
 
 class PlotWidget : public QWidget {

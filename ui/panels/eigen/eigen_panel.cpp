@@ -66,6 +66,7 @@ EigenPanel::EigenPanel(StudioSession* session, PlaneModel* planes, QWidget* pare
     legend_->setFixedHeight(12);
     legend_->setScaledContents(true);
     legend_->setPixmap(QPixmap::fromImage(legendImage(true, 256, 1)));
+    legend_->hide();
     scaleLabel_ = new QLabel(this);
     status_ = new QLabel(this);
     status_->setWordWrap(true);
@@ -129,8 +130,10 @@ EigenPanel::EigenPanel(StudioSession* session, PlaneModel* planes, QWidget* pare
             if (!d || p.x() < 0 || !snap_)
                 return;
             const int pw = snap_->model->layout.paddedWidth;
-            status_->setText(tr("pixel %1, %2: %3").arg(p.x()).arg(p.y()).arg(
-                d[size_t(p.y()) * pw + p.x()], 0, 'g', 4));
+            status_->setText(tr("pixel %1, %2: %3")
+                                 .arg(p.x())
+                                 .arg(p.y())
+                                 .arg(d[size_t(p.y()) * pw + p.x()], 0, 'g', 4));
         });
 }
 
@@ -140,8 +143,7 @@ void EigenPanel::onSnapshot(const SnapshotPtr& snap) {
     if (reference_ && snap && reference_->key != pcaKey(snap->settings))
         reference_.reset();
     // Keep the selected row when it still exists.
-    const int row = prevRow >= 0 && prevRow < planes_->rowCount() ? prevRow
-                                                                  : planes_->rowOf(0, 0);
+    const int row = prevRow >= 0 && prevRow < planes_->rowCount() ? prevRow : planes_->rowOf(0, 0);
     table_->selectRow(std::max(0, row));
     row_ = std::max(0, row);
     if (compare() != Compare::After && !reference_)
@@ -156,8 +158,12 @@ void EigenPanel::selectPlane(int row) {
     showPlane();
 }
 
-void EigenPanel::setCompare(Compare c) { compare_->setCurrentIndex(compare_->findData(int(c))); }
-EigenPanel::Compare EigenPanel::compare() const { return Compare(compare_->currentData().toInt()); }
+void EigenPanel::setCompare(Compare c) {
+    compare_->setCurrentIndex(compare_->findData(int(c)));
+}
+EigenPanel::Compare EigenPanel::compare() const {
+    return Compare(compare_->currentData().toInt());
+}
 
 const float* EigenPanel::planeData(int row, bool before) const {
     const PlaneSummary* p = planes_->plane(row);
@@ -194,11 +200,15 @@ void EigenPanel::showPlane() {
     if (!p || !snap_) {
         viewA_->setImage({});
         viewB_->hide();
+        legend_->hide();
+        scaleLabel_->clear();
+        status_->clear();
         return;
     }
     const auto& L = snap_->model->layout;
-    const QString name = p->mean ? tr("Mean %1").arg(channelName(p->channel))
-                                 : tr("Eigenimage %1, %2").arg(p->comp + 1).arg(channelName(p->channel));
+    const QString name =
+        p->mean ? tr("Mean %1").arg(channelName(p->channel))
+                : tr("Eigenimage %1, %2").arg(p->comp + 1).arg(channelName(p->channel));
     const Compare mode = p->mean ? Compare::After : compare();
     const float* after = planeData(row_, false);
     const float* before = planeData(row_, true);
@@ -254,8 +264,8 @@ void EigenPanel::showPlane() {
             diff[i] = after[i] - before[i];
             mx = std::max(mx, std::abs(diff[i]));
         }
-        viewA_->setImage(signedPlaneImage(diff.data(), L.paddedWidth, L.width, L.height,
-                                          std::max(mx, 1e-12f)));
+        viewA_->setImage(
+            signedPlaneImage(diff.data(), L.paddedWidth, L.width, L.height, std::max(mx, 1e-12f)));
         viewA_->setCaption(name + tr(" — after − before"));
         viewB_->hide();
         scaleLabel_->setText(tr("colour scale ±%1 (difference)").arg(mx, 0, 'g', 3));

@@ -93,8 +93,12 @@ void LightsPanel::setSamples(std::vector<Eigen::Vector3d> directions) {
     dome_->setSamples(std::move(directions));
 }
 
-int LightsPanel::currentLight() const { return dome_->current(); }
-void LightsPanel::setCurrentLight(int row) { dome_->setCurrent(row); }
+int LightsPanel::currentLight() const {
+    return dome_->current();
+}
+void LightsPanel::setCurrentLight(int row) {
+    dome_->setCurrent(row);
+}
 
 void LightsPanel::syncControls() {
     const int row = dome_->current();

@@ -72,9 +72,10 @@ void PlotsPanel::setCurrentSettings(const relume::EncodeSettings& s) {
 }
 
 void PlotsPanel::setSweepProgress(int done, int total) {
-    status_->setText(done < total
-                         ? tr("Refining the curves in the background: %1 of %2 points").arg(done).arg(total)
-                         : tr("Curves complete for the current settings (%1 points)").arg(total));
+    status_->setText(
+        done < total
+            ? tr("Refining the curves in the background: %1 of %2 points").arg(done).arg(total)
+            : tr("Curves complete for the current settings (%1 points)").arg(total));
 }
 
 void PlotsPanel::refreshSweeps() {
@@ -86,7 +87,8 @@ void PlotsPanel::refreshSweeps() {
         s.color = color;
         for (const auto& p : sweeps_->along(axis, current_))
             if (p.psnr > 0)
-                s.points.push_back({p.value, p.psnr, pointTip(p.settings, p.psnr, p.bytes, p.ratio)});
+                s.points.push_back(
+                    {p.value, p.psnr, pointTip(p.settings, p.psnr, p.bytes, p.ratio)});
         std::vector<PlotSeries> series;
         if (!s.points.empty())
             series.push_back(std::move(s));
@@ -98,13 +100,15 @@ void PlotsPanel::refreshSweeps() {
 
 void PlotsPanel::refreshTime() {
     PlotSeries enc{tr("encode time"), QColor(214, 39, 40), {}, false, true, false, false};
-    PlotSeries rel{tr("relight time (1 frame)"), QColor(44, 160, 44), {}, false, true, false, false};
+    PlotSeries rel{
+        tr("relight time (1 frame)"), QColor(44, 160, 44), {}, false, true, false, false};
     for (const auto& e : history_->entries()) {
         if (e.psnr <= 0)
             continue;
-        const QString tip = pointTip(e.settings, e.psnr, e.bytes, e.ratio) +
-                            tr("\nencode %1 · relight %2")
-                                .arg(formatSeconds(e.encodeSeconds), formatSeconds(e.relightSeconds));
+        const QString tip =
+            pointTip(e.settings, e.psnr, e.bytes, e.ratio) +
+            tr("\nencode %1 · relight %2")
+                .arg(formatSeconds(e.encodeSeconds), formatSeconds(e.relightSeconds));
         if (e.encodeSeconds > 0)
             enc.points.push_back({e.encodeSeconds, e.psnr, tip});
         if (e.relightSeconds > 0)

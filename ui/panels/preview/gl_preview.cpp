@@ -198,7 +198,8 @@ void GlPreview::uploadOriginal() {
     const QImage img = state_.original.convertToFormat(QImage::Format_RGB888);
     std::vector<uchar> packed(size_t(img.width()) * img.height() * 3);
     for (int y = 0; y < img.height(); ++y)
-        std::copy_n(img.constScanLine(y), img.width() * 3, packed.data() + size_t(y) * img.width() * 3);
+        std::copy_n(img.constScanLine(y), img.width() * 3,
+                    packed.data() + size_t(y) * img.width() * 3);
     glPixelStorei(GL_UNPACK_ALIGNMENT, 1);
     glBindTexture(GL_TEXTURE_2D, texOriginal_);
     glTexImage2D(GL_TEXTURE_2D, 0, GL_RGB8, img.width(), img.height(), 0, GL_RGB, GL_UNSIGNED_BYTE,

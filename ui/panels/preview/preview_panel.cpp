@@ -30,7 +30,7 @@ PreviewPanel::PreviewPanel(StudioSession* session, LightsModel* lights, QWidget*
     modeBox_->addItem(tr("Side by side"), int(PreviewMode::SideBySide));
     modeBox_->addItem(tr("Difference ×%1").arg(kDifferenceGain), int(PreviewMode::Difference));
     modeBox_->setToolTip(tr("Compare with the captured image nearest to the selected light: "
-                          "side by side, or their difference amplified"));
+                            "side by side, or their difference amplified"));
     exposure_ = new LabeledSlider(tr("Exposure"), -6.0, 6.0, 0.1, 1, tr(" EV"), this);
     exposure_->setToolTips(tr("Exposure in stops: the image is multiplied by 2^EV"));
     exposure_->setValue(0.0);
@@ -47,8 +47,9 @@ PreviewPanel::PreviewPanel(StudioSession* session, LightsModel* lights, QWidget*
 
     snapButton_ = new QToolButton(this);
     snapButton_->setText(tr("Snap"));
-    snapButton_->setToolTip(tr("Move the selected light onto the nearest captured light direction, so "
-                         "that the comparison shows the codec's error only"));
+    snapButton_->setToolTip(
+        tr("Move the selected light onto the nearest captured light direction, so "
+           "that the comparison shows the codec's error only"));
     auto* bar = new QHBoxLayout;
     bar->addWidget(new QLabel(tr("View"), this));
     bar->addWidget(modeBox_);
@@ -116,8 +117,8 @@ void PreviewPanel::installSurface(PreviewSurface* s) {
 
 void PreviewPanel::switchToCpu(const QString& reason) {
     usingGl_ = false;
-    noticeText_ = tr("OpenGL is not available (%1). The preview uses the CPU relighting engine.")
-                      .arg(reason);
+    noticeText_ =
+        tr("OpenGL is not available (%1). The preview uses the CPU relighting engine.").arg(reason);
     notice_->setText(noticeText_);
     notice_->show();
     auto* cpu = new CpuPreview(session_, this);
@@ -128,18 +129,28 @@ void PreviewPanel::switchToCpu(const QString& reason) {
     installSurface(cpu);
 }
 
-QString PreviewPanel::notice() const { return usingGl_ ? QString() : noticeText_; }
+QString PreviewPanel::notice() const {
+    return usingGl_ ? QString() : noticeText_;
+}
 
-bool PreviewPanel::upToDate() const { return surface_ && surface_->upToDate(); }
+bool PreviewPanel::upToDate() const {
+    return surface_ && surface_->upToDate();
+}
 
-double PreviewPanel::exposure() const { return exposure_->value(); }
+double PreviewPanel::exposure() const {
+    return exposure_->value();
+}
 void PreviewPanel::setExposure(double ev) {
     exposure_->setValue(ev);
     refresh();
 }
 
-PreviewMode PreviewPanel::mode() const { return PreviewMode(modeBox_->currentData().toInt()); }
-void PreviewPanel::setMode(PreviewMode m) { modeBox_->setCurrentIndex(modeBox_->findData(int(m))); }
+PreviewMode PreviewPanel::mode() const {
+    return PreviewMode(modeBox_->currentData().toInt());
+}
+void PreviewPanel::setMode(PreviewMode m) {
+    modeBox_->setCurrentIndex(modeBox_->findData(int(m)));
+}
 
 void PreviewPanel::setCurrentLight(int row) {
     currentLight_ = row;

@@ -55,9 +55,11 @@ SettingsPanel::SettingsPanel(QWidget* parent) : QWidget(parent) {
     auto* cl = new QVBoxLayout(controls);
     k_ = new LabeledSlider(tr("k"), 1, 64, 1, 0, QString(), controls);
     k_->setToolTips(tr("Components kept per block (per channel when separated)"));
-    rateEigen_ = new LabeledSlider(QStringLiteral("R_B"), 0.25, 8.0, 0.25, 2, tr(" bits"), controls);
+    rateEigen_ =
+        new LabeledSlider(QStringLiteral("R_B"), 0.25, 8.0, 0.25, 2, tr(" bits"), controls);
     rateEigen_->setToolTips(tr("Eigenimage bits per pixel, split Y : Cr : Cb = 2 : 1 : 1"));
-    rateCoeff_ = new LabeledSlider(QStringLiteral("R_A"), 0.5, 10.0, 0.25, 2, tr(" bits"), controls);
+    rateCoeff_ =
+        new LabeledSlider(QStringLiteral("R_A"), 0.5, 10.0, 0.25, 2, tr(" bits"), controls);
     rateCoeff_->setToolTips(tr("Bits per relighting coefficient"));
     rateMean_ = new LabeledSlider(tr("Mean"), 0.5, 8.0, 0.25, 2, tr(" bits"), controls);
     rateMean_->setToolTips(tr("Mean-image bits per pixel, split Y : Cr : Cb = 2 : 1 : 1"));
@@ -135,11 +137,13 @@ void SettingsPanel::setSettings(const relume::EncodeSettings& s) {
     color_->setCurrentIndex(std::max(0, color_->findData(int(s.color))));
 }
 
-void SettingsPanel::setMaxK(int maxK) { k_->setRange(1, std::max(1, maxK)); }
+void SettingsPanel::setMaxK(int maxK) {
+    k_->setRange(1, std::max(1, maxK));
+}
 
 void SettingsPanel::setEditable(bool editable, const QString& why) {
-    for (QWidget* w : std::initializer_list<QWidget*>{k_, rateEigen_, rateCoeff_, rateMean_,
-                                                      block_, color_, reset_})
+    for (QWidget* w : std::initializer_list<QWidget*>{k_, rateEigen_, rateCoeff_, rateMean_, block_,
+                                                      color_, reset_})
         w->setEnabled(editable);
     readOnly_->setText(why);
     readOnly_->setVisible(!editable && !why.isEmpty());
@@ -168,13 +172,15 @@ void SettingsPanel::showSnapshot(const SnapshotPtr& snap) {
     psnr_->setText(snap->evaluated() ? formatDb(snap->psnr()) : tr("n/a"));
     psnr_->setToolTip(snap->evaluated() ? tr("PSNR over all images on the 8-bit view")
                                         : tr("A bundle alone has no originals to measure against"));
-    state_->setText(snap->fromBundle
-                        ? tr("Bundle decoded in %1").arg(formatSeconds(snap->encodeSeconds))
-                        : tr("Encoded in %1 · relight %2")
-                              .arg(formatSeconds(snap->encodeSeconds),
-                                   formatSeconds(snap->relightSeconds)));
+    state_->setText(
+        snap->fromBundle
+            ? tr("Bundle decoded in %1").arg(formatSeconds(snap->encodeSeconds))
+            : tr("Encoded in %1 · relight %2")
+                  .arg(formatSeconds(snap->encodeSeconds), formatSeconds(snap->relightSeconds)));
 }
 
-void SettingsPanel::emitChanged() { emit settingsChanged(settings()); }
+void SettingsPanel::emitChanged() {
+    emit settingsChanged(settings());
+}
 
 } // namespace relume::ui

@@ -2,6 +2,7 @@
 
 #include "util/app_icon.h"
 
+#include <QDir>
 #include <QFileInfo>
 #include <QGridLayout>
 #include <QGroupBox>
@@ -28,15 +29,16 @@ StartPage::StartPage(QWidget* parent) : QWidget(parent) {
     auto* ol = new QVBoxLayout(open);
     auto* file = new QPushButton(tr("Open data set (.lp) or bundle (.relume)…"), open);
     auto* folder = new QPushButton(tr("Open folder holding a .lp…"), open);
-    auto* sampleSmall = new QPushButton(tr("Sample scene, 128 × 128, 10 × 12 lights (quick)"), open);
+    auto* sampleSmall =
+        new QPushButton(tr("Sample scene, 128 × 128, 10 × 12 lights (quick)"), open);
     auto* sampleLarge = new QPushButton(tr("Sample scene, 256 × 256, 20 × 24 lights"), open);
     sampleSmall->setObjectName(QStringLiteral("sampleButton"));
     for (auto* b : {file, folder, sampleSmall, sampleLarge}) {
         b->setMinimumHeight(b->sizeHint().height() + 8);
         ol->addWidget(b);
     }
-    auto* hint = new QLabel(tr("Or drop a .lp file, a folder or a .relume bundle on the window."),
-                            open);
+    auto* hint =
+        new QLabel(tr("Or drop a .lp file, a folder or a .relume bundle on the window."), open);
     hint->setWordWrap(true);
     ol->addWidget(hint);
 
@@ -44,6 +46,8 @@ StartPage::StartPage(QWidget* parent) : QWidget(parent) {
     auto* rl = new QVBoxLayout(recentBox);
     recent_ = new QListWidget(recentBox);
     recent_->setToolTip(tr("Double-click to open"));
+    recent_->setTextElideMode(Qt::ElideMiddle);
+    recent_->setHorizontalScrollBarPolicy(Qt::ScrollBarAlwaysOff);
     rl->addWidget(recent_);
 
     auto* columns = new QHBoxLayout;
@@ -71,7 +75,9 @@ StartPage::StartPage(QWidget* parent) : QWidget(parent) {
 void StartPage::setRecentFiles(const QStringList& files) {
     recent_->clear();
     for (const QString& f : files) {
-        auto* item = new QListWidgetItem(QFileInfo(f).fileName() + QStringLiteral("  —  ") + f);
+        const QFileInfo fi(f);
+        auto* item = new QListWidgetItem(fi.fileName() + QStringLiteral("  (") +
+                                         fi.absoluteDir().dirName() + QStringLiteral(")"));
         item->setData(Qt::UserRole, f);
         item->setToolTip(f);
         recent_->addItem(item);

@@ -169,8 +169,12 @@ QImage TilePanel::heatMapImage(Overlay o) const {
     return img;
 }
 
-void TilePanel::setOverlay(Overlay o) { overlay_->setCurrentIndex(overlay_->findData(int(o))); }
-TilePanel::Overlay TilePanel::overlay() const { return Overlay(overlay_->currentData().toInt()); }
+void TilePanel::setOverlay(Overlay o) {
+    overlay_->setCurrentIndex(overlay_->findData(int(o)));
+}
+TilePanel::Overlay TilePanel::overlay() const {
+    return Overlay(overlay_->currentData().toInt());
+}
 
 void TilePanel::updateOverlay() {
     const Overlay o = overlay();
@@ -184,15 +188,13 @@ void TilePanel::updateOverlay() {
         return;
     }
     const auto& L = snap_->model->layout;
-    view_->setOverlay(heatMapImage(o), 0.55,
-                      QSize(L.blocksX * L.block, L.blocksY * L.block));
+    view_->setOverlay(heatMapImage(o), 0.55, QSize(L.blocksX * L.block, L.blocksY * L.block));
     const auto [lo, hi] = std::minmax_element(v.begin(), v.end());
     legend_->setVisible(true);
-    legendText_->setText(o == Overlay::Error
-                             ? tr("dark: best %1   ·   bright: worst %2").arg(formatDb(*hi), formatDb(*lo))
-                             : tr("dark: %1 bytes   ·   bright: %2 bytes")
-                                   .arg(*lo, 0, 'f', 0)
-                                   .arg(*hi, 0, 'f', 0));
+    legendText_->setText(
+        o == Overlay::Error
+            ? tr("dark: best %1   ·   bright: worst %2").arg(formatDb(*hi), formatDb(*lo))
+            : tr("dark: %1 bytes   ·   bright: %2 bytes").arg(*lo, 0, 'f', 0).arg(*hi, 0, 'f', 0));
 }
 
 void TilePanel::selectTile(int tile) {
@@ -204,8 +206,8 @@ void TilePanel::selectTile(int tile) {
     }
     tile_ = tile;
     const auto& L = snap_->model->layout;
-    view_->setHighlight(QRect((tile % L.blocksX) * L.block, (tile / L.blocksX) * L.block, L.block,
-                              L.block));
+    view_->setHighlight(
+        QRect((tile % L.blocksX) * L.block, (tile / L.blocksX) * L.block, L.block, L.block));
     const QModelIndex src = tiles_->index(tile, 0);
     const QModelIndex idx = proxy_->mapFromSource(src);
     if (idx.isValid() && table_->currentIndex().row() != idx.row()) {
@@ -216,7 +218,9 @@ void TilePanel::selectTile(int tile) {
     emit tileSelected(tile);
 }
 
-QString TilePanel::detailText() const { return detail_->text(); }
+QString TilePanel::detailText() const {
+    return detail_->text();
+}
 
 void TilePanel::updateDetail() {
     if (!snap_ || tile_ < 0) {
@@ -257,8 +261,12 @@ void TilePanel::updateDetail() {
         if (rest.points.size() > 1)
             spec.push_back(std::move(rest));
     }
+    spectrum_->setEmptyText(snap_->fromBundle ? tr("A bundle keeps no singular values")
+                                              : tr("Click a tile"));
     spectrum_->setSeries(std::move(spec));
-    spectrum_->setMarkers({{double(snap_->settings.k) + 0.5, tr("k = %1").arg(snap_->settings.k)}});
+    PlotMarker kMark{double(snap_->settings.k) + 0.5, tr("k = %1").arg(snap_->settings.k)};
+    kMark.labelAtBottom = true;
+    spectrum_->setMarkers({kMark});
     // Coefficient curves of the first components, samples in grid order.
     std::vector<int> order;
     if (m.grid.isGrid && m.grid.sampleAt.size() == size_t(m.count))
@@ -266,7 +274,7 @@ void TilePanel::updateDetail() {
     else
         for (int i = 0; i < m.count; ++i)
             order.push_back(i);
-    const QColor palette[6] = {QColor(31, 119, 180), QColor(255, 127, 14), QColor(44, 160, 44),
+    const QColor palette[6] = {QColor(31, 119, 180), QColor(255, 127, 14),  QColor(44, 160, 44),
                                QColor(214, 39, 40),  QColor(148, 103, 189), QColor(140, 86, 75)};
     std::vector<PlotSeries> curves;
     const int shown = std::min(6, m.components());
