@@ -364,7 +364,7 @@ int cmdRelight(const std::vector<std::string>& argv) {
         raw.f32 = img.data;
         s = writeImage(out, raw);
     } else {
-        s = writeImage8(out, img, shared->transfer);
+        s = writeImage8(out, img, displayTransfer(shared->sourceFormat, shared->transfer));
     }
     if (!s)
         return failure("relight", s);

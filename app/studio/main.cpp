@@ -59,6 +59,14 @@ int main(int argc, char** argv) {
                                    QStringLiteral("ROW"));
     const QCommandLineOption tile(QStringLiteral("tile"), QStringLiteral("Tile to select."),
                                   QStringLiteral("INDEX"));
+    const QCommandLineOption lights(QStringLiteral("lights"),
+                                    QStringLiteral("Preview lights: X,Y,Z[,I[,R,G,B]] separated "
+                                                   "by ';'."),
+                                    QStringLiteral("LIST"));
+    const QCommandLineOption settings(
+        QStringLiteral("settings"),
+        QStringLiteral("Encode settings: k=9,rb=3,ra=4,mean=3,block=16,color=mixed|separated."),
+        QStringLiteral("LIST"));
     const QCommandLineOption sweeps(QStringLiteral("wait-sweeps"),
                                     QStringLiteral("Also wait for the background plot sweeps."));
     const QCommandLineOption size(QStringLiteral("size"),
@@ -67,8 +75,8 @@ int main(int argc, char** argv) {
     const QCommandLineOption timeout(QStringLiteral("timeout"),
                                      QStringLiteral("Seconds to wait before giving up (600)."),
                                      QStringLiteral("S"));
-    cli.addOptions(
-        {open, shot, busy, quit, view, mode, compare, overlay, plane, tile, sweeps, size, timeout});
+    cli.addOptions({open, shot, busy, quit, view, mode, compare, overlay, plane, tile, lights,
+                    settings, sweeps, size, timeout});
     cli.process(app);
 
     relume::ui::MainWindow window;
@@ -102,6 +110,8 @@ int main(int argc, char** argv) {
     o.plane = cli.isSet(plane) ? cli.value(plane).toInt() : -1;
     o.tile = cli.isSet(tile) ? cli.value(tile).toInt() : -1;
     o.waitSweeps = cli.isSet(sweeps);
+    o.lights = cli.value(lights);
+    o.settings = cli.value(settings);
     if (cli.isSet(timeout))
         o.timeoutSeconds = std::max(1, cli.value(timeout).toInt());
     relume::ui::AutomationRunner runner(&window, o);

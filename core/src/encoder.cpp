@@ -344,6 +344,29 @@ struct DecompositionKey {
     }
 };
 
+// A stack filled in memory skips loadDataSet's check; a NaN would become 0 through the sRGB
+// curve, or poison a block's PCA. Same message as loadDataSet's (file, pixel, channel).
+Status checkFiniteSamples(const DataSet& data) {
+    const ImageStack& st = data.stack;
+    if (st.format != SampleFormat::Float)
+        return Status::ok();
+    const size_t perImage = size_t(st.width) * st.height * 3;
+    for (size_t k = 0; k < st.f32.size(); ++k) {
+        const float v = st.f32[k];
+        if (std::isfinite(v))
+            continue;
+        const size_t i = k / perImage, p = (k % perImage) / 3;
+        const std::string name = i < data.names.size() ? data.names[i] : std::to_string(i);
+        return Status::error(ErrorCode::BadInput,
+                             "image " + std::to_string(i) + " (" + name + "): pixel (" +
+                                 std::to_string(p % size_t(st.width)) + ", " +
+                                 std::to_string(p / size_t(st.width)) + ") channel " +
+                                 std::to_string(k % 3) + " is " +
+                                 (std::isnan(v) ? "NaN" : "infinite"));
+    }
+    return Status::ok();
+}
+
 } // namespace
 
 const char* rankModeName(RankMode m) {
@@ -394,6 +417,7 @@ Result<EncodeResult> EncoderSession::encode(const EncodeSettings& settings,
         return Status::error(ErrorCode::BadInput, "the data set holds no images");
     if (data.names.size() != size_t(st.count) || data.directions.size() != size_t(st.count))
         return Status::error(ErrorCode::BadInput, "the data set's lights and images disagree");
+    RELUME_TRY(checkFiniteSamples(data));
 
     Reporter rep(progress);
     Clock clock, total;
@@ -452,14 +476,24 @@ Result<EncodeResult> EncoderSession::encode(const EncodeSettings& settings,
     }
     std::vector<float> eigenYcc = dec.eigenYcc, coeff = dec.coeff;
     applyRanks(h, ranks, eigenYcc, coeff);
-    double rankSum = 0;
+    double rankSum = 0, discarded = 0;
     for (int b = 0; b < blocks; ++b) {
         int r = 0;
-        for (int g = 0; g < h.groups(); ++g)
-            r += ranks[size_t(g) * blocks + b];
-        stats.tiles[size_t(b)].rank = r;
+        TileStats& tile = stats.tiles[size_t(b)];
+        for (int g = 0; g < h.groups(); ++g) {
+            const int kept = ranks[size_t(g) * blocks + b];
+            r += kept;
+            // Components computed but not kept add their energy (a sum, no cancellation).
+            for (int j = kept; j < h.k; ++j) {
+                const double s = dec.singular[(size_t(g) * blocks + b) * h.k + j];
+                tile.discarded += s * s;
+            }
+        }
+        tile.rank = r;
         rankSum += r;
+        discarded += tile.discarded;
     }
+    stats.pcaMse = discarded / (double(h.count) * pw * ph * 3);
     stats.meanRank = rankSum / (double(blocks) * h.groups());
 
     // 3. Mean, eigenimages and coefficients.

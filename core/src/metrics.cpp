@@ -53,7 +53,8 @@ Result<StackMetrics> evaluateModel(const DataSet& data, const Model& model, int 
         if (cancelled)
             return;
         const std::vector<uint8_t> ref = st.display8(i);
-        const std::vector<uint8_t> got = toDisplay8(model.reconstruct(i), model.transfer);
+        const std::vector<uint8_t> got = toDisplay8(
+            model.reconstruct(i), displayTransfer(model.sourceFormat, model.transfer));
         std::array<double, 3> s{0, 0, 0};
         std::vector<double>& tiles = tileSse[size_t(slot)];
         for (int y = 0; y < h; ++y)

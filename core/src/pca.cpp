@@ -261,7 +261,17 @@ PcaResult computePca(const Eigen::MatrixXd& M, int k, const PcaOptions& options)
         kept += s * s;
     }
     r.singular = std::move(t.all);
-    r.discardedEnergy = std::max(r.totalEnergy - kept, 0.0);
+    // ||M||^2 - kept cancels when the discarded part is a tiny fraction of the energy (HDR
+    // blocks, near-identical images): its error is ~k eps ||M||^2. Below 1e-6 of the energy,
+    // measure the residual itself (one m x k x n product, ~10% of a randomized solve).
+    const double difference = r.totalEnergy - kept;
+    if (difference > 1e-6 * r.totalEnergy) {
+        r.discardedEnergy = difference;
+    } else {
+        MatrixXd residual = M;
+        residual.noalias() -= r.A * r.B; // a blocked product (a lazy one is 30x slower)
+        r.discardedEnergy = residual.colwise().squaredNorm().sum();
+    }
     return r;
 }
 

@@ -75,7 +75,26 @@ PlaneCodebook makePlaneCodebook(const std::vector<float>& designed) {
     return book;
 }
 
+PlaneCodebook makeExactPlaneCodebook(const std::vector<float>& designed) {
+    PlaneCodebook book;
+    book.count = int(designed.size());
+    book.exact = true;
+    book.lo = designed.empty() ? 0.0f : designed.front();
+    book.levels = designed;
+    return book;
+}
+
+namespace {
+constexpr uint16_t kExactFlag = 0x8000;
+}
+
 void writeCodebookHeader(ByteWriter& out, const PlaneCodebook& book) {
+    if (book.exact) {
+        out.u16(uint16_t(uint16_t(book.count) | kExactFlag));
+        for (float v : book.levels)
+            out.f32(v);
+        return;
+    }
     out.u16(uint16_t(book.count));
     if (book.count >= 1)
         out.f32(book.lo);
@@ -92,6 +111,24 @@ Status readCodebookHeader(ByteReader& in, int source, PlaneCodebook& book) {
     book.count = in.u16();
     if (in.failed())
         return bad("truncated codebook header");
+    book.exact = (book.count & kExactFlag) != 0;
+    book.count &= ~int(kExactFlag);
+    if (book.exact) {
+        if (book.count < 2 || book.count > kMaxCodebookLevels)
+            return bad("exact codebook of " + std::to_string(book.count) + " levels");
+        book.levels.resize(size_t(book.count));
+        for (float& v : book.levels)
+            v = in.f32();
+        if (in.failed())
+            return bad("truncated codebook header");
+        for (float v : book.levels)
+            if (!(std::abs(v) <= kMaxLevelMagnitude))
+                return bad("a level is not a finite number of at most 1e32");
+        if (!std::is_sorted(book.levels.begin(), book.levels.end()))
+            return bad("exact levels are not ascending");
+        book.lo = book.levels.front();
+        return Status::ok();
+    }
     if (book.count > kMaxCodebookLevels)
         return bad(std::to_string(book.count) + " levels (at most " +
                    std::to_string(kMaxCodebookLevels) + ")");
@@ -115,6 +152,8 @@ ExpGolombModel makeCodebookStepModel() {
 }
 
 void encodeCodebookSteps(RangeEncoder& enc, ExpGolombModel& model, const PlaneCodebook& book) {
+    if (book.exact)
+        return;
     int previous = 0;
     for (int step : book.steps) {
         model.encodeSigned(enc, step - previous);
@@ -123,7 +162,7 @@ void encodeCodebookSteps(RangeEncoder& enc, ExpGolombModel& model, const PlaneCo
 }
 
 bool decodeCodebookSteps(RangeDecoder& dec, ExpGolombModel& model, PlaneCodebook& book) {
-    if (book.count < 2)
+    if (book.count < 2 || book.exact)
         return true;
     book.levels.assign(size_t(book.count), book.lo);
     book.steps.clear();

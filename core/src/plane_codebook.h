@@ -17,6 +17,7 @@ namespace relume {
 
 struct PlaneCodebook {
     int count = 0; // 0: not sent (zero); 1: constant; >= 2: coded indices
+    bool exact = false; // levels stored as f32 (no lo, unitExp or steps)
     float lo = 0;  // the lowest level
     int unitExp = 0;
     std::vector<int> steps;    // k of gap i (between levels i and i + 1)
@@ -29,8 +30,13 @@ inline constexpr double kMaxLevelMagnitude = 1e32;
 
 // Rounds designed levels (ascending) to their stored form.
 PlaneCodebook makePlaneCodebook(const std::vector<float>& designed);
+// The designed levels (ascending, >= 2 distinct) stored exactly, as f32 in the header. For a
+// source the rounding would distort: few exact values (a plane zero but for a highlight) or
+// levels spanning many octaves (HDR).
+PlaneCodebook makeExactPlaneCodebook(const std::vector<float>& designed);
 
-// Header bytes: u16 count; count >= 1: f32 lo; count >= 2: i8 unitExp.
+// Header bytes: u16 count, bit 15 set for an exact codebook, then count x f32 levels;
+// otherwise count >= 1: f32 lo; count >= 2: i8 unitExp.
 void writeCodebookHeader(ByteWriter& out, const PlaneCodebook& book);
 Status readCodebookHeader(ByteReader& in, int source, PlaneCodebook& book);
 

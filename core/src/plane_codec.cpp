@@ -12,6 +12,7 @@
 #include <algorithm>
 #include <array>
 #include <cmath>
+#include <span>
 #include <string>
 
 namespace relume {
@@ -39,6 +40,20 @@ void synthesizeBlock(const std::array<PlaneCodebook, kSources>& books, const int
     inverseDct8x8(coef, pixels);
     for (int y = 0; y < 8; ++y)
         std::copy_n(pixels + y * 8, 8, plane + size_t(by * 8 + y) * size_t(w) + size_t(bx) * 8);
+}
+
+// Squared error of the samples with the designed levels (own) and what the rounded levels add.
+void roundingError(std::span<const float> samples, const std::vector<float>& designed,
+                   const std::vector<float>& rounded, double& own, double& extra) {
+    const LloydMaxQuantizer q{designed};
+    own = extra = 0;
+    for (float x : samples) {
+        const int i = q.quantize(x);
+        const double e = double(x) - designed[size_t(i)];
+        const double r = double(x) - rounded[size_t(i)];
+        own += e * e;
+        extra += r * r - e * e;
+    }
 }
 
 Status checkSize(int w, int h) {
@@ -136,9 +151,13 @@ Status encodePlane(const float* plane, int w, int h, double rate, ByteWriter& ou
 
     std::array<PlaneCodebook, kSources> books;
     std::array<LloydMaxQuantizer, kSources> quantizers;
+    std::array<std::vector<float>, kSources> designedLevels;
+    std::array<double, kSources> own{}, extra{};
+    double ownTotal = 0;
+    int codedCount = 0;
     for (int mu = 0; mu < kSources; ++mu) {
         const double m = mean[size_t(mu)];
-        std::vector<float> designed;
+        std::vector<float>& designed = designedLevels[size_t(mu)];
         if (rates[size_t(mu)] > 0) {
             designed = designLloydMax({coef.data() + size_t(mu) * blocks, blocks},
                                       levelsForRate(rates[size_t(mu)]))
@@ -148,6 +167,21 @@ Status encodePlane(const float* plane, int w, int h, double rate, ByteWriter& ou
         }
         // Quantise with the stored (rounded) codebook, so the encoder sees what the decoder will.
         books[size_t(mu)] = makePlaneCodebook(designed);
+        if (books[size_t(mu)].count >= 2) {
+            roundingError({coef.data() + size_t(mu) * blocks, blocks}, designed,
+                          books[size_t(mu)].levels, own[size_t(mu)], extra[size_t(mu)]);
+            ownTotal += own[size_t(mu)];
+            ++codedCount;
+        }
+    }
+    // Levels are rounded to ~2.2% of each gap: harmless where gaps are even, but a level after
+    // a wide gap (dark values beside a highlight, or 0 beside one bright pixel) moves by 2% of
+    // that gap, with every sample it codes. A source whose rounding adds more error than the
+    // plane's mean quantisation error per source sends its levels exactly instead.
+    const double limit = ownTotal / std::max(codedCount, 1);
+    for (int mu = 0; mu < kSources; ++mu) {
+        if (books[size_t(mu)].count >= 2 && extra[size_t(mu)] > limit)
+            books[size_t(mu)] = makeExactPlaneCodebook(designedLevels[size_t(mu)]);
         quantizers[size_t(mu)].levels = books[size_t(mu)].levels;
         writeCodebookHeader(out, books[size_t(mu)]);
     }

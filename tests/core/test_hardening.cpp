@@ -25,7 +25,6 @@
 #include <fstream>
 #include <functional>
 #include <random>
-#include <sstream>
 #include <sys/resource.h>
 #include <sys/wait.h>
 #include <unistd.h>
@@ -124,6 +123,10 @@ std::vector<Outcome> runIsolated(size_t count, const std::function<Outcome(size_
                     // Never let the child return into the test body (it would run the rest of
                     // the suite a second time).
                     std::fprintf(report, "X %zu %s\n", i, oneLine(e.what()).c_str());
+                    std::fflush(report);
+                    ::_exit(3);
+                } catch (...) {
+                    std::fprintf(report, "X %zu a non-standard exception\n", i);
                     std::fflush(report);
                     ::_exit(3);
                 }
@@ -528,7 +531,10 @@ TEST(Hardening, AbsurdSizesAreRejectedBeforeAllocating) {
         cases.push_back({name, withPayload(good, tag, f), expect});
     };
     // A huge image: without the (optional) RANK chunk, whose size would give it away.
-    auto hugeImage = [&](const std::string& name, uint32_t w, uint32_t h, uint32_t count) {
+    // A huge image, without the (optional) RANK chunk whose size would give it away, or with
+    // one of the right size that keeps 1 component per block.
+    auto hugeImage = [&](const std::string& name, uint32_t w, uint32_t h, uint32_t count,
+                         bool withRank = false) {
         auto chunks = readChunks(good.data(), good.size());
         ASSERT_TRUE(chunks.isOk());
         std::vector<Chunk> kept;
@@ -542,6 +548,12 @@ TEST(Hardening, AbsurdSizesAreRejectedBeforeAllocating) {
                     put<uint32_t>(c.payload, 16, count);
             }
             kept.push_back(c);
+        }
+        if (withRank) {
+            auto info = readBundleInfo(writeChunks(kept));
+            ASSERT_TRUE(info.isOk()) << info.status().message();
+            const size_t units = size_t(info->header.groups()) * info->header.layout.count();
+            kept.insert(kept.begin() + 1, Chunk{bundle::kTagRank, std::vector<uint8_t>(units, 1)});
         }
         cases.push_back({name, writeChunks(kept), ""});
     };
@@ -581,6 +593,7 @@ TEST(Hardening, AbsurdSizesAreRejectedBeforeAllocating) {
     hugeImage("image 16384 x 16384", 16384, 16384, 0);
     hugeImage("image 4096 x 65536", 4096, 65536, 0);
     hugeImage("image 16384 x 16384, 2^20 samples declared", 16384, 16384, 1u << 20);
+    hugeImage("image 65536 x 4096 with a RANK chunk of 2^20 blocks", 65536, 4096, 0, true);
     // The first sample name's length (after the fixed fields): find it as the u32 before "img_".
     {
         const auto p = payloadOf(good, bundle::kTagMeta);

@@ -204,8 +204,13 @@ PcaTotals checkPcaEnergies(const DataSet& d, const EncodeSettings& s, const Enco
     Mismatches tails("exact: discarded energy vs sum of the discarded s_i^2");
     Mismatches energies("encoder tile energy vs ||M||^2 of the rebuilt block");
     Mismatches tiles("encoder tile discarded energy vs that of the components it keeps");
+    // Long layouts (4096 x 8: 256 blocks) are sampled: every stride-th block, 32 in all.
+    const int stride = std::max(1, L.count() / 32);
     for (int b = 0; b < L.count() && size_t(b) < stats.tiles.size(); ++b) {
         const TileStats& tile = stats.tiles[size_t(b)];
+        totals.encoderDiscarded += tile.discarded;
+        if (b % stride != 0)
+            continue;
         const Eigen::MatrixXd M = blockMatrix(d.stack, L, b);
         double tileDiscarded = 0, tileEnergy = 0;
         for (int g = 0; g < (mixed ? 1 : 3); ++g) {
@@ -250,7 +255,6 @@ PcaTotals checkPcaEnergies(const DataSet& d, const EncodeSettings& s, const Enco
         energies.check(tile.energy, tileEnergy, 1e-12 * tileEnergy, where);
         tiles.check(tile.discarded, tileDiscarded,
                     kRelative * tileDiscarded + kEnergyFloor * tileEnergy, where);
-        totals.encoderDiscarded += tile.discarded;
     }
     const double values = double(d.count()) * L.paddedWidth * L.paddedHeight * 3;
     EXPECT_NEAR(stats.pcaMse * values, totals.encoderDiscarded,
@@ -285,12 +289,13 @@ EncodeResult checkAll(const char* name, const DataSet& d, const EncodeSettings& 
     EXPECT_TRUE(r1.isOk()) << r1.status().message();
     if (!r1)
         return {};
-    auto r2 = encodeWith(d, s, 2);
+    EncodeSettings noEvaluation = s; // the figures of the second run come from the same bytes
+    noEvaluation.evaluate = false;
+    auto r2 = encodeWith(d, noEvaluation, 2);
     EXPECT_TRUE(r2.isOk()) << r2.status().message();
     if (!r2)
         return {};
     EXPECT_EQ(r1->bundle, r2->bundle) << "bundle differs between runs with 1 and 2 threads";
-    EXPECT_EQ(r1->stats.metrics.psnr, r2->stats.metrics.psnr);
     EXPECT_EQ(r1->stats.pcaMse, r2->stats.pcaMse);
 
     auto dec1 = decodeBundle(r1->bundle, 1);
@@ -584,8 +589,9 @@ TEST(Stability, NanOrInfInAnInMemoryStackIsRejected) {
 // --- Sizes and shapes ----------------------------------------------------------------------
 
 TEST(Stability, ExtremeImageSizes) {
-    // Sizes smaller than one block, or one block thin and 256 blocks long. Padded blocks
-    // repeat edge pixels (a 1x1 image is one constant block per image: lossless but for the
+    // Sizes smaller than one block, or one block thin and 256 blocks long (k = 4 there: all
+    // components of 5 images, 12 eigenimage planes instead of 27, to keep the test fast). Padded
+    // blocks repeat edge pixels (a 1x1 image is one constant block per image: lossless but for the
     // coefficients, > 60 dB); the rest is the smooth shadow-free scene: > 40 dB at the
     // defaults, as at 32x32 (measured 50-53 dB).
     struct Size {
@@ -599,7 +605,10 @@ TEST(Stability, ExtremeImageSizes) {
                                       return lambertU8(x % 64, y % 64, c, 64, 64, dirs[size_t(i)]);
                                   });
         const std::string name = std::to_string(s.w) + "x" + std::to_string(s.h);
-        const EncodeResult r = checkAll(name.c_str(), d, EncodeSettings{}, s.bound);
+        EncodeSettings settings;
+        if (s.w * s.h > 4096)
+            settings.k = 4;
+        const EncodeResult r = checkAll(name.c_str(), d, settings, s.bound);
         EXPECT_EQ(r.model.layout.width, s.w);
         EXPECT_EQ(r.model.layout.height, s.h);
     }

@@ -36,6 +36,10 @@ images_ok() {
   "$CLI" encode "$W/s/lights.lp" -o "$W/a3.relume" --no-eval >/dev/null || bad "encode failed"
 cmp -s "$W/a1.relume" "$W/a2.relume" && ok || bad "bundles differ between 1 and 2 threads"
 cmp -s "$W/a1.relume" "$W/a3.relume" && ok || bad "bundles differ between two runs"
+"$CLI" encode "$W/s" -o "$W/p1.relume" --target-psnr 30 --no-eval --threads 1 >/dev/null &&
+  "$CLI" encode "$W/s" -o "$W/p2.relume" --target-psnr 30 --no-eval --threads 2 >/dev/null ||
+  bad "encode --target-psnr failed"
+cmp -s "$W/p1.relume" "$W/p2.relume" && ok || bad "rate-controlled bundles differ between runs"
 "$CLI" encode "$W/s" -o "$W/b.relume" --k 4 --rb 2 --no-eval >/dev/null || bad "encode b failed"
 cmp -s "$W/a1.relume" "$W/b.relume" && bad "different settings gave the same bundle" || ok
 "$CLI" decode "$W/a1.relume" -o "$W/dA" >/dev/null &&

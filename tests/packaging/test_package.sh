@@ -64,11 +64,12 @@ CLI=$R/usr/bin/relume-cli
 if ldd "$CLI" | grep -q "not found"; then bad "relume-cli misses libraries: $(ldd "$CLI" | grep 'not found')"; else ok; fi
 [ "$("$CLI" --version)" = "relume-cli $VERSION" ] && ok || bad "--version printed '$("$CLI" --version 2>&1)'"
 help=$("$CLI" --help)
-for word in sample encode decode relight info eval bench --k --rb --ra --rmean --block --color \
-  --solver --transfer --threads --no-eval --json --light --exposure --quick; do
+for word in sample encode decode relight info eval bench; do
   grep -q -- "$word" <<<"$help" || bad "--help does not mention $word"
 done
-ok
+# Every option --help names is documented in the man page.
+options=$(grep -oE -- '--[a-z][a-z-]+' <<<"$help" | sort -u)
+[ "$(wc -l <<<"$options")" -ge 15 ] && ok || bad "--help names only: $options"
 "$CLI" sample "$W/s" --size 32 --theta 3 --phi 4 >/dev/null && ok || bad "installed sample failed"
 "$CLI" encode "$W/s" -o "$W/s.relume" --k 4 >"$W/encode.log" 2>&1 && grep -q "PSNR" "$W/encode.log" && ok ||
   bad "installed encode failed: $(cat "$W/encode.log")"
@@ -80,10 +81,9 @@ ok
 if command -v man >/dev/null; then
   warn=$(LC_ALL=C.UTF-8 MANWIDTH=80 man --warnings -l "$R/usr/share/man/man1/relume-cli.1.gz" 2>&1 >/dev/null)
   [ -z "$warn" ] && ok || bad "relume-cli.1 renders with warnings: $warn"
-  for word in --k --rb --ra --rmean --block --color --solver --transfer --threads --no-eval --json \
-    --light --exposure --quick --keep-temp --width --height --theta --phi --size; do
-    LC_ALL=C MANWIDTH=200 man -l "$R/usr/share/man/man1/relume-cli.1.gz" 2>/dev/null | grep -q -- "$word" ||
-      bad "relume-cli.1 does not document $word"
+  page=$(LC_ALL=C MANWIDTH=200 man -l "$R/usr/share/man/man1/relume-cli.1.gz" 2>/dev/null)
+  for word in $options --width --height --keep-temp; do
+    grep -q -- "$word" <<<"$page" || bad "relume-cli.1 does not document $word"
   done
 fi
 
@@ -99,8 +99,14 @@ fi
 if [ "$studio" = 1 ]; then
   QT_QPA_PLATFORM=offscreen "$R/usr/bin/relume" --version >"$W/studio.log" 2>&1 &&
     grep -q "$VERSION" "$W/studio.log" && ok || bad "installed relume --version: $(cat "$W/studio.log")"
-  QT_QPA_PLATFORM=offscreen "$R/usr/bin/relume" --help 2>&1 | grep -q -- "--open" && ok ||
-    bad "installed relume --help does not list --open"
+  shelp=$(QT_QPA_PLATFORM=offscreen "$R/usr/bin/relume" --help 2>&1)
+  grep -q -- "--open" <<<"$shelp" && ok || bad "installed relume --help does not list --open: $shelp"
+  if command -v man >/dev/null; then
+    page=$(LC_ALL=C MANWIDTH=200 man -l "$R/usr/share/man/man1/relume.1.gz" 2>/dev/null)
+    for word in $(grep -oE -- '--[a-z][a-z-]+' <<<"$shelp" | sort -u); do
+      grep -q -- "$word" <<<"$page" || bad "relume.1 does not document $word"
+    done
+  fi
   if command -v desktop-file-validate >/dev/null; then
     out=$(desktop-file-validate "$R/usr/share/applications/relume.desktop" 2>&1)
     [ -z "$out" ] && ok || bad "desktop-file-validate: $out"

@@ -2,8 +2,10 @@
 
 #include "export/exporter.h"
 #include "main_window.h"
+#include "models/lights_model.h"
 #include "panels/eigen/eigen_panel.h"
 #include "panels/preview/preview_panel.h"
+#include "panels/settings/settings_panel.h"
 #include "panels/tiles/tile_panel.h"
 #include "session/studio_session.h"
 #include "util/format.h"
@@ -33,15 +35,67 @@ AutomationRunner::AutomationRunner(MainWindow* window, AutomationOptions options
     });
 }
 
+QString parseSettingsOption(const QString& text, relume::EncodeSettings& s) {
+    for (const QString& part : text.split(QLatin1Char(','), Qt::SkipEmptyParts)) {
+        const QString key = part.section(QLatin1Char('='), 0, 0).trimmed();
+        const QString value = part.section(QLatin1Char('='), 1).trimmed();
+        bool ok = true;
+        if (key == QLatin1String("k"))
+            s.k = value.toInt(&ok);
+        else if (key == QLatin1String("rb"))
+            s.rateEigen = value.toDouble(&ok);
+        else if (key == QLatin1String("ra"))
+            s.rateCoeff = value.toDouble(&ok);
+        else if (key == QLatin1String("mean"))
+            s.rateMean = value.toDouble(&ok);
+        else if (key == QLatin1String("block"))
+            s.block = value.toInt(&ok);
+        else if (key == QLatin1String("color") && value == QLatin1String("mixed"))
+            s.color = relume::ColorMode::Mixed;
+        else if (key == QLatin1String("color") && value == QLatin1String("separated"))
+            s.color = relume::ColorMode::Separated;
+        else
+            ok = false;
+        if (!ok)
+            return QStringLiteral("--settings: cannot read '%1'").arg(part);
+    }
+    const auto st = relume::validateSettings(s);
+    return st ? QString() : QStringLiteral("--settings: ") + QString::fromStdString(st.message());
+}
+
 void AutomationRunner::start() {
     startedMs_ = QDateTime::currentMSecsSinceEpoch();
     window_->setQuiet(true);
+    if (!options_.settings.isEmpty()) {
+        relume::EncodeSettings s = window_->session()->requestedSettings();
+        const QString err = parseSettingsOption(options_.settings, s);
+        if (!err.isEmpty()) {
+            std::fprintf(stderr, "relume: %s\n", qPrintable(err));
+            emit finished(64);
+            return;
+        }
+        window_->session()->setRequestedSettings(s);
+        window_->settingsPanel()->setSettings(s);
+    }
     if (!options_.open.isEmpty())
         window_->openPath(options_.open);
     poll_.start();
 }
 
 void AutomationRunner::applyViewOptions() {
+    if (!options_.lights.isEmpty()) {
+        std::vector<relume::Light> lights;
+        for (const QString& text : options_.lights.split(QLatin1Char(';'), Qt::SkipEmptyParts)) {
+            relume::Light l;
+            std::string error;
+            if (relume::parseLight(text.toStdString(), l, error))
+                lights.push_back(l);
+            else
+                std::fprintf(stderr, "relume: --lights: %s\n", error.c_str());
+        }
+        if (!lights.empty())
+            window_->lightsModel()->setLights(lights);
+    }
     if (!options_.view.isEmpty() && !window_->showView(options_.view))
         std::fprintf(stderr, "relume: unknown view '%s'\n", qPrintable(options_.view));
     auto* preview = window_->previewPanel();

@@ -4,6 +4,8 @@
 // test it.
 #pragma once
 
+#include "relume/encoder.h"
+
 #include <QObject>
 #include <QSize>
 #include <QString>
@@ -12,6 +14,9 @@
 namespace relume::ui {
 
 class MainWindow;
+
+// Applies AutomationOptions::settings to `s`; returns an error message or empty.
+QString parseSettingsOption(const QString& text, relume::EncodeSettings& s);
 
 struct AutomationOptions {
     QString open;       // a path, or "sample"
@@ -24,6 +29,8 @@ struct AutomationOptions {
     QString overlay;     // tiles overlay: none, error, bytes
     int plane = -1;      // eigen panel row
     int tile = -1;       // tiles panel tile
+    QString lights;      // "X,Y,Z[,I[,R,G,B]];..." (relume::parseLight for each)
+    QString settings;    // "k=9,rb=3,ra=4,mean=3,block=16,color=mixed|separated"
     bool waitSweeps = false;
     int timeoutSeconds = 600;
 };

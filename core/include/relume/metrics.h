@@ -28,6 +28,12 @@ struct StackMetrics {
 // 8-bit output of a linear RGB image (cropped WxH, 3 channels) with the model's transfer.
 std::vector<uint8_t> toDisplay8(const ImageF& linear, Transfer transfer);
 
+// The transfer of the 8-bit view of a source, as ImageStack::display8 defines it: an 8-bit
+// source's own transfer (its stored bytes); sRGB for 16-bit and float sources.
+inline Transfer displayTransfer(SampleFormat source, Transfer transfer) {
+    return source == SampleFormat::UInt8 ? transfer : Transfer::SRGB;
+}
+
 Result<StackMetrics> evaluateModel(const DataSet& data, const Model& model, int threads = 0,
                                    const ProgressFn& progress = {});
 
