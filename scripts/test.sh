@@ -5,4 +5,5 @@ cd "$(dirname "$0")/.."
 scripts/install-deps.sh
 scripts/build.sh
 cd "${RELUME_BUILD_DIR:-build}"
-ctest --output-on-failure -j "$(nproc)" --timeout 900
+# One at a time: the GL suites each start their own Xvfb (xvfb-run -a races when parallel).
+ctest --output-on-failure --timeout 900

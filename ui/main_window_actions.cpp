@@ -189,7 +189,7 @@ void MainWindow::exportEigenimagesDialog() {
         const PlaneSummary* p = planeModel_->plane(row);
         const QString name = p->mean ? QStringLiteral("mean_%1.png").arg(channelName(p->channel))
                                      : QStringLiteral("eigen_%1_%2.png")
-                                           .arg(p->comp + 1, 2, 10, QLatin1Char('0'))
+                                           .arg(p->order + 1, 2, 10, QLatin1Char('0'))
                                            .arg(channelName(p->channel));
         const QString err = saveImageAtomic(eigen_->planeImage(row), QDir(dir).filePath(name));
         if (!err.isEmpty())

@@ -521,7 +521,7 @@ Status runRunTime(Context& c) {
 
     // Decoding: bundle load, then relighting frames against ground truth.
     const double load =
-        medianSeconds([&] { (void)loadBundle(c.relumeBundle, c.threads); }, c.plan.runs);
+        bestSeconds([&] { (void)loadBundle(c.relumeBundle, c.threads); }, c.plan.runs);
     auto model = loadBundle(c.relumeBundle, c.threads);
     if (!model)
         return model.status();
@@ -570,7 +570,7 @@ Status runRunTime(Context& c) {
     c.table(d, "Decoding the suggested-setting bundle (" + integer(c.relume.stats.bundleBytes) +
                    " bytes) and relighting one frame " + std::to_string(shared->layout.width) +
                    "x" + std::to_string(shared->layout.height) +
-                   " under 1, 4 and 16 white lights (intensities summing to 1), median of " +
+                   " under 1, 4 and 16 white lights (intensities summing to 1), best of " +
                    std::to_string(c.plan.runs) +
                    " runs. Error against the input images (captured directions) or against "
                    "the sample scene rendered at the same lights (between samples: includes "
@@ -599,8 +599,7 @@ Status runFrameRate(Context& c) {
             const auto lights = benchLights(*model, n, false, 99);
             // Large frames are slow and steady: fewer runs in --quick.
             const int runs = c.plan.quick && size > 1024 ? 2 : c.plan.runs;
-            const double sec =
-                medianSeconds([&] { (void)engine.relight(lights, c.threads); }, runs);
+            const double sec = bestSeconds([&] { (void)engine.relight(lights, c.threads); }, runs);
             c.frameRows.push_back({size, n, sec, stream, bytes});
             t.add({"CPU (RelightEngine)", std::to_string(size) + "^2", "9", std::to_string(n),
                    secondsText(sec), num(1.0 / sec, 1), integer(bytes), secondsText(stream),
@@ -613,7 +612,7 @@ Status runFrameRate(Context& c) {
                    "n/a in relume-cli (see the studio's GL test/benchmark)", "", "", "", ""});
     c.table(t, "Frame cost of the CPU engine on models of the given size with k = 9 (random "
                "content: the cost does not depend on it), " +
-                   std::to_string(resolveThreads(c.threads)) + " threads, median of " +
+                   std::to_string(resolveThreads(c.threads)) + " threads, best of " +
                    std::to_string(c.plan.runs) +
                    " runs; the memcpy streams the same bytes (RGB eigenimages and mean) over the "
                    "same threads. relume-cli has no OpenGL context.");
@@ -727,7 +726,7 @@ Status runGoals(Context& c, const std::string& inputLp) {
         lp, bundle, (fs::path(c.tmpDir) / "goal_encode.log").string(), resolveThreads(c.threads));
     if (!enc.ok)
         return Status::error(ErrorCode::Internal, "goal encode failed: " + enc.error);
-    const double load = medianSeconds([&] { (void)loadBundle(bundle, c.threads); }, c.plan.runs);
+    const double load = bestSeconds([&] { (void)loadBundle(bundle, c.threads); }, c.plan.runs);
     auto model = loadBundle(bundle, c.threads);
     if (!model)
         return model.status();
@@ -737,8 +736,8 @@ Status runGoals(Context& c, const std::string& inputLp) {
     const double stream = streamSeconds(bytes, c.plan.runs, c.threads);
     const auto light1 = benchLights(*shared, 1, false, 5);
     const auto light8 = benchLights(*shared, 8, false, 6);
-    const double f1 = medianSeconds([&] { (void)engine.relight(light1, c.threads); }, c.plan.runs);
-    const double f8 = medianSeconds([&] { (void)engine.relight(light8, c.threads); }, c.plan.runs);
+    const double f1 = bestSeconds([&] { (void)engine.relight(light1, c.threads); }, c.plan.runs);
+    const double f8 = bestSeconds([&] { (void)engine.relight(light8, c.threads); }, c.plan.runs);
 
     auto goal = [&](const std::string& name, double value, double limit, const std::string& unit,
                     const std::string& note) {
@@ -760,7 +759,7 @@ Status runGoals(Context& c, const std::string& inputLp) {
              " bundle <= 100 ms",
          load, 0.1, "s",
          std::string(is512 ? "" : "(not 512^2) ") + "loadBundle: read, decode, RGB planes; " +
-             std::to_string(shared->count) + " samples; median of " + std::to_string(c.plan.runs));
+             std::to_string(shared->count) + " samples; best of " + std::to_string(c.plan.runs));
     goal("encode peak memory <= 1.5x the 8-bit input", enc.peakBytes, 1.5 * inputBytes, "B",
          "peak RSS (wait4 ru_maxrss) of the encode child, including the executable and "
          "libraries; 8-bit input " +
@@ -867,7 +866,7 @@ int failure(const Status& s) {
 
 int cmdBench(const std::vector<std::string>& argv) {
     Args a(argv, {"--quick", "--keep-temp"},
-           {"-o", "--output", "--threads", "--size", "--theta", "--phi"});
+           {"-o", "--output", "--threads", "--size", "--theta", "--phi", "--only"});
     Context c;
     c.plan = makePlan(a.has("--quick"));
     int size = c.plan.sample.width;
@@ -879,6 +878,25 @@ int cmdBench(const std::vector<std::string>& argv) {
     c.plan.sample.width = c.plan.sample.height = size;
     if (a.positional().size() > 1)
         return usage("expected at most one INPUT (.lp file or folder)");
+    // --only a,b: run only these sections (for long runs and development).
+    const std::vector<std::string> sectionNames = {
+        "components", "stage_rates", "rate_distortion", "run_time", "peers", "frame_rate", "goals"};
+    std::vector<std::string> only;
+    if (a.has("--only")) {
+        std::string list = a.get("--only"), item;
+        for (size_t p = 0; p <= list.size(); ++p) {
+            if (p == list.size() || list[p] == ',') {
+                if (std::find(sectionNames.begin(), sectionNames.end(), item) == sectionNames.end())
+                    return usage("--only takes sections among components, stage_rates, "
+                                 "rate_distortion, run_time, peers, frame_rate, goals; got '" +
+                                 item + "'");
+                only.push_back(item);
+                item.clear();
+            } else {
+                item += list[p];
+            }
+        }
+    }
     c.outDir = a.get("-o", a.get("--output"));
     if (c.outDir.empty())
         return usage("missing -o DIR");
@@ -969,17 +987,21 @@ int cmdBench(const std::vector<std::string>& argv) {
         RELUME_TRY(writeTextFileAtomic((fs::path(c.outDir) / "bench.json").string(), benchJson(c)));
         return writeTextFileAtomic((fs::path(c.outDir) / "report.md").string(), report);
     };
-    for (size_t i = 0; i < steps.size(); ++i) {
-        const Step& s = steps[i];
+    std::vector<Step> run;
+    for (const Step& s : steps)
+        if (only.empty() || std::find(only.begin(), only.end(), s.name) != only.end())
+            run.push_back(s);
+    for (size_t i = 0; i < run.size(); ++i) {
+        const Step& s = run[i];
         t0 = Clock::now();
         Status st = s.run();
         c.seconds[s.name] = since(t0);
         std::fprintf(stderr, "bench:   %s took %.1f s\n", s.name, c.seconds[s.name]);
         if (!st)
             return failure(st);
-        if (i + 1 < steps.size())
+        if (i + 1 < run.size())
             if (Status w = writeOutputs(c.report + "\n(incomplete: the run continues with " +
-                                        steps[i + 1].name + ")\n");
+                                        run[i + 1].name + ")\n");
                 !w)
                 return failure(w);
     }

@@ -138,6 +138,7 @@ usage:
   relume-cli eval INPUT BUNDLE [--json] [--transfer ...] [--threads N]
       Error of the bundle against the original stack.
   relume-cli bench [INPUT] -o DIR [--quick] [--size N --theta T --phi P] [--threads N]
+      [--only SECTION,...]
       The method's experiments, peers at matched PSNR and performance goals on the sample
       scene (or INPUT): DIR/report.md, DIR/*.csv, DIR/*.png, DIR/bench.json.
   relume-cli --version | --help

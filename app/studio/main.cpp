@@ -12,6 +12,13 @@
 #include <cstdio>
 
 int main(int argc, char** argv) {
+#if defined(Q_OS_LINUX)
+    // No display at all (a terminal, CI): run on the offscreen platform (CPU preview) rather
+    // than abort, so that --help, --screenshot and --quit still work.
+    if (qEnvironmentVariableIsEmpty("DISPLAY") && qEnvironmentVariableIsEmpty("WAYLAND_DISPLAY") &&
+        qEnvironmentVariableIsEmpty("QT_QPA_PLATFORM"))
+        qputenv("QT_QPA_PLATFORM", "offscreen");
+#endif
     // Before the application exists: the GL format and context sharing of QOpenGLWidget.
     relume::ui::setDefaultGlFormat();
     QApplication::setAttribute(Qt::AA_ShareOpenGLContexts);

@@ -510,15 +510,14 @@ ImageF truthFromSamples(const DataSet& data, const std::vector<Light>& lights) {
     return out;
 }
 
-double medianSeconds(const std::function<void()>& fn, int runs) {
+double bestSeconds(const std::function<void()>& fn, int runs) {
     std::vector<double> t;
     for (int i = 0; i < std::max(1, runs); ++i) {
         const auto t0 = std::chrono::steady_clock::now();
         fn();
         t.push_back(secondsSince(t0));
     }
-    std::sort(t.begin(), t.end());
-    return t[t.size() / 2];
+    return *std::min_element(t.begin(), t.end());
 }
 
 std::vector<RelightRow> timeRelighting(const RelightEngine& engine, const std::vector<int>& counts,
@@ -532,8 +531,8 @@ std::vector<RelightRow> timeRelighting(const RelightEngine& engine, const std::v
         row.lights = n;
         row.onGrid = onGrid;
         ImageF img;
-        row.seconds = medianSeconds([&] { img = engine.relight(lights, threads); }, runs);
-        row.combineSeconds = medianSeconds([&] { (void)engine.combine(lights); }, runs);
+        row.seconds = bestSeconds([&] { img = engine.relight(lights, threads); }, runs);
+        row.combineSeconds = bestSeconds([&] { (void)engine.combine(lights); }, runs);
         const ImageF ref = truth ? truth(lights) : ImageF();
         if (!ref.empty() && ref.data.size() == img.data.size()) {
             double s = 0;
@@ -554,7 +553,7 @@ double streamSeconds(size_t bytes, int runs, int threads) {
     std::vector<uint8_t> src(bytes, 1), dst(bytes, 0);
     const int parts = resolveThreads(threads);
     const size_t chunk = (bytes + size_t(parts) - 1) / size_t(parts);
-    return medianSeconds(
+    return bestSeconds(
         [&] {
             parallelFor(parts, parts, [&](int i, int) {
                 const size_t a = size_t(i) * chunk, b = std::min(bytes, a + chunk);

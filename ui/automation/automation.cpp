@@ -12,7 +12,6 @@
 
 #include <QDateTime>
 #include <QDockWidget>
-#include <QProgressBar>
 #include <QTextStream>
 
 #include <cstdio>
@@ -64,6 +63,11 @@ QString parseSettingsOption(const QString& text, relume::EncodeSettings& s) {
 }
 
 void AutomationRunner::start() {
+    connect(window_->session(), &StudioSession::progressed, this,
+            [this](const QString& stage, double f) {
+                stage_ = stage;
+                fraction_ = f;
+            });
     startedMs_ = QDateTime::currentMSecsSinceEpoch();
     window_->setQuiet(true);
     if (!options_.settings.isEmpty()) {
@@ -158,12 +162,11 @@ void AutomationRunner::poll() {
             emit finished(0);
         return;
     }
-    if (!busyTaken_ && !options_.busyShot.isEmpty() && window_->session()->encodePending()) {
-        auto* bar = window_->findChild<QProgressBar*>();
-        if (bar && bar->isVisible() && bar->value() > 100) {
-            busyTaken_ = true;
-            capture(options_.busyShot);
-        }
+    if (!busyTaken_ && !options_.busyShot.isEmpty() && window_->session()->encodePending() &&
+        stage_ != QLatin1String("open") && stage_ != QLatin1String("render sample") &&
+        fraction_ > 0.2 && fraction_ < 0.9) {
+        busyTaken_ = true;
+        capture(options_.busyShot);
     }
     if (!window_->ready()) {
         stableTicks_ = 0;

@@ -56,6 +56,8 @@ private:
     qint64 startedMs_ = 0;
     bool viewApplied_ = false;
     bool busyTaken_ = false;
+    QString stage_;
+    double fraction_ = 0;
     int stableTicks_ = 0;
 };
 

@@ -57,7 +57,7 @@ QVariant PlaneModel::data(const QModelIndex& index, int role) const {
     const double total = channelEnergy_[p->channel];
     switch (index.column()) {
     case Name:
-        return p->mean ? tr("Mean") : tr("Eigenimage %1").arg(p->comp + 1);
+        return p->mean ? tr("Mean") : tr("Eigenimage %1").arg(p->order + 1);
     case Channel:
         return channelName(p->channel);
     case Energy:

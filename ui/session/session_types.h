@@ -35,6 +35,7 @@ struct DataInfo {
 struct PlaneSummary {
     bool mean = false;
     int comp = 0;            // component (eigenimages only)
+    int order = 0;           // its order within its channel (separated: comp modulo k)
     int channel = 0;         // 0 Y, 1 Cr, 2 Cb
     double energy = 0;       // sum of squares of the plane (an eigenimage: sum of s_j over tiles)
     double meanSingular = 0; // mean over tiles of the singular value of this order

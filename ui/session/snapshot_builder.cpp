@@ -48,6 +48,7 @@ std::vector<PlaneSummary> summarisePlanes(const relume::Model& model,
         for (int c = cFirst; c <= cLast; ++c) {
             PlaneSummary s;
             s.comp = comp;
+            s.order = mixed ? comp : comp % std::max(1, model.k);
             s.channel = c;
             const size_t idx = size_t(comp) * 3 + c;
             if (stats && idx < stats->eigenPlaneRates.size())
@@ -82,8 +83,8 @@ static SnapshotPtr finish(std::shared_ptr<relume::EncodeResult> result, EncodeSn
     auto engine = std::make_shared<relume::RelightEngine>(snap.model);
     snap.relightSeconds = timeOneFrame(*engine);
     snap.engine = std::move(engine);
-    snap.planes = summarisePlanes(result->model, snap.fromBundle ? nullptr : &result->stats,
-                                  snap.settings);
+    snap.planes =
+        summarisePlanes(result->model, snap.fromBundle ? nullptr : &result->stats, snap.settings);
     return std::make_shared<const EncodeSnapshot>(std::move(snap));
 }
 
@@ -106,8 +107,7 @@ relume::Result<SnapshotPtr> buildBundleSnapshot(const QString& path, std::vector
     t.start();
     auto model = relume::decodeBundle(bytes, 0);
     if (!model)
-        return relume::Status::error(model.status().code(),
-                                     name + ": " + model.status().message());
+        return relume::Status::error(model.status().code(), name + ": " + model.status().message());
     const double seconds = double(t.nsecsElapsed()) * 1e-9;
 
     auto result = std::make_shared<relume::EncodeResult>();

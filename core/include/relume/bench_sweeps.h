@@ -133,7 +133,7 @@ ImageF truthFromSamples(const DataSet& data, const std::vector<Light>& lights);
 
 struct RelightRow {
     int lights = 0;
-    double seconds = 0;        // one frame, median of the runs (combine + render)
+    double seconds = 0;        // one frame, best of the runs (combine + render)
     double combineSeconds = 0; // summing the lights in coefficient space
     double psnr = 0;           // against the truth (0 when none)
     bool onGrid = false;
@@ -151,7 +151,8 @@ size_t frameBytes(const Model& model);
 // encoding them): k components, a theta x phi grid of lights.
 Model syntheticModel(int width, int height, int k, int thetaCount, int phiCount, uint64_t seed);
 
-// Seconds of a callable, median of `runs` (>= 1).
-double medianSeconds(const std::function<void()>& fn, int runs);
+// Seconds of a callable, the best of `runs` (>= 1): on a shared machine the least disturbed
+// run is the closest to the cost of the work itself.
+double bestSeconds(const std::function<void()>& fn, int runs);
 
 } // namespace relume

@@ -208,7 +208,7 @@ void EigenPanel::showPlane() {
     const auto& L = snap_->model->layout;
     const QString name =
         p->mean ? tr("Mean %1").arg(channelName(p->channel))
-                : tr("Eigenimage %1, %2").arg(p->comp + 1).arg(channelName(p->channel));
+                : tr("Eigenimage %1, %2").arg(p->order + 1).arg(channelName(p->channel));
     const Compare mode = p->mean ? Compare::After : compare();
     const float* after = planeData(row_, false);
     const float* before = planeData(row_, true);
@@ -293,9 +293,7 @@ void EigenPanel::updateEnergyPlot() {
             s.color = colors[c];
             for (const auto& p : snap_->planes)
                 if (!p.mean && p.channel == c && p.energy > 0) {
-                    const int order = snap_->model->color == relume::ColorMode::Mixed
-                                          ? p.comp
-                                          : p.comp % std::max(1, snap_->model->k);
+                    const int order = p.order;
                     s.points.push_back({double(order + 1), p.energy,
                                         tr("component %1, %2: energy %3")
                                             .arg(order + 1)
