@@ -126,7 +126,7 @@ usage:
       INPUT is a .lp file or a folder holding one. Defaults: k 9, R_B 3.0, R_A 4.0, mean 3.0,
       block 16, mixed colour, randomized solver, adaptive rank (k is then the cap per block;
       --rank fixed keeps k everywhere). --target-psnr finds the smallest bundle within
-      0.3 dB of the target; --target-size the best PSNR within 3% under the size; both shift
+      0.3 dB of the target; --target-size the best PSNR within 3%% under the size; both shift
       R_B, R_A and the mean rate together and say how many trial encodes they needed.
   relume-cli decode BUNDLE -o OUT_DIR [--threads N]
       Rebuild every sample image (same file names as the .lp) and OUT_DIR/lights.lp.

@@ -2,8 +2,10 @@
 // a path); a file that parses is written back with writeLightFile and must read back the same.
 #include "relume/light_file.h"
 
+#include <cmath>
 #include <cstdio>
 #include <cstdlib>
+#include <filesystem>
 #include <string>
 #include <unistd.h>
 
@@ -11,14 +13,22 @@ using namespace relume;
 
 namespace {
 
+std::string dir; // created on first use, removed at exit
+
+void removeScratch() {
+    std::error_code ec;
+    std::filesystem::remove_all(dir, ec);
+}
+
 const std::string& scratchDir() {
-    static const std::string dir = [] {
+    if (dir.empty()) {
         const char* base = std::getenv("TMPDIR");
         std::string tmpl = std::string(base && *base ? base : "/tmp") + "/relume-fuzz-lp-XXXXXX";
         if (!::mkdtemp(tmpl.data()))
             std::abort();
-        return tmpl;
-    }();
+        dir = tmpl;
+        std::atexit(removeScratch);
+    }
     return dir;
 }
 

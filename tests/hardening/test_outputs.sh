@@ -73,6 +73,20 @@ rc=$?
 images_ok "$W/dF" "$W/dA" "$W/dB" && ok || bad "a failed decode left partial images"
 [ -z "$(temps "$W/dF")" ] && ok || bad "a failed decode left $(temps "$W/dF")"
 
+# ---- killed in the middle of a write: the same limit with SIGXFSZ's default action ----
+killed_writing() { (ulimit -f "$1"; exec "${@:2}") >/dev/null 2>&1; }
+mkdir -p "$W/x" && cp "$W/a1.relume" "$W/x/t.relume" && cp "$W/rA.png" "$W/x/r.png"
+killed_writing 4 "$CLI" encode "$W/s" -o "$W/x/t.relume" --k 4 --rb 2 --no-eval
+rc=$?
+[ "$rc" -gt 128 ] && ok || bad "encode over the size limit was not killed (exit $rc)"
+cmp -s "$W/x/t.relume" "$W/a1.relume" && ok || bad "an encode killed mid-write changed the previous bundle"
+killed_writing 4 "$CLI" relight "$W/b.relume" -o "$W/x/r.png" --light 0.3,0.2,0.9
+cmp -s "$W/x/r.png" "$W/rA.png" && ok || bad "a relight killed mid-write changed the previous image"
+left=$(temps "$W/x")
+[ "$(listing "$W/x")" = "$(printf 'r.png\nt.relume')" ] && ok || bad "killed writes left $(listing "$W/x")"
+echo "killed mid-write: left $(wc -w <<<"$left") temporary file(s): $left"
+leftovers=$((leftovers + $(wc -w <<<"$left")))
+
 # ---- SIGKILL at various moments ----
 # killed DELAY CMD...: runs CMD, kills it with SIGKILL after DELAY seconds (if still running).
 killed() {

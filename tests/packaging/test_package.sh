@@ -107,6 +107,21 @@ if [ "$studio" = 1 ]; then
       grep -q -- "$word" <<<"$page" || bad "relume.1 does not document $word"
     done
   fi
+  # A double-click runs the desktop entry's Exec line with the file: the studio must open it.
+  exec_line=$(sed -n 's/^Exec=//p' "$R/usr/share/applications/relume.desktop" | head -n1)
+  set -- ${exec_line//%[fFuU]/$W/s.relume}
+  shift
+  QT_QPA_PLATFORM=offscreen timeout 120 "$R/usr/bin/relume" "$@" --quit --timeout 60 >"$W/open.log" 2>&1
+  grep -q "s.relume: k = " "$W/open.log" && ok ||
+    bad "the desktop entry's 'Exec=$exec_line' does not open the bundle (the studio ignores a file given without --open): $(cat "$W/open.log")"
+  QT_QPA_PLATFORM=offscreen timeout 120 "$R/usr/bin/relume" --open "$W/s.relume" --quit --timeout 60 >"$W/open2.log" 2>&1 &&
+    grep -q "s.relume: k = " "$W/open2.log" && ok || bad "the installed studio does not open the bundle: $(cat "$W/open2.log")"
+  # The desktop entry is the default application of the MIME type.
+  if command -v update-desktop-database >/dev/null; then
+    mkdir -p "$W/apps" && cp "$R/usr/share/applications/relume.desktop" "$W/apps/"
+    update-desktop-database "$W/apps" && grep -q "^application/x-relume-bundle=.*relume.desktop" "$W/apps/mimeinfo.cache" && ok ||
+      bad "relume.desktop is not registered for application/x-relume-bundle"
+  fi
   if command -v desktop-file-validate >/dev/null; then
     out=$(desktop-file-validate "$R/usr/share/applications/relume.desktop" 2>&1)
     [ -z "$out" ] && ok || bad "desktop-file-validate: $out"
