@@ -21,5 +21,14 @@ cmake --build "$BUILD_DIR" -j "$JOBS"
 # a reader that believes an absurd size must not take the machine's memory.
 export ASAN_OPTIONS=${ASAN_OPTIONS:-detect_leaks=1:strict_string_checks=1:check_initialization_order=1:detect_stack_use_after_return=1:max_allocation_size_mb=4096:allocator_may_return_null=1:print_summary=1}
 export UBSAN_OPTIONS=${UBSAN_OPTIONS:-print_stacktrace=1:halt_on_error=1}
+# Leaks inside the system's libraries, not Relume's: OpenImageIO keeps the text of an
+# ImageInput's last error in storage it never frees (31 bytes per failed read).
+SUPP_FILE=$(cd "$BUILD_DIR" && pwd)/lsan.supp
+cat >"$SUPP_FILE" <<'SUPP'
+leak:OpenImageIO_v2_4::ImageInput::geterror
+SUPP
+export LSAN_OPTIONS=${LSAN_OPTIONS:-suppressions=$SUPP_FILE:print_suppressions=0}
+# The bench's wall-time goal is a Release-build goal; the sanitizers slow it down 3-5x.
+export RELUME_BENCH_MAX_SECONDS=${RELUME_BENCH_MAX_SECONDS:-900}
 cd "$BUILD_DIR"
 ctest --output-on-failure -j "$JOBS" --timeout 1800 "$@"

@@ -84,7 +84,19 @@ int main(int argc, char** argv) {
                                      QStringLiteral("S"));
     cli.addOptions({open, shot, busy, quit, view, mode, compare, overlay, plane, tile, lights,
                     settings, sweeps, size, timeout});
+    cli.addPositionalArgument(QStringLiteral("file"),
+                              QStringLiteral("A .relume bundle, .lp file or folder to open (as "
+                                             "--open; the desktop entry passes the file this "
+                                             "way)."),
+                              QStringLiteral("[file]"));
     cli.process(app);
+    QString openPath = cli.value(open);
+    const QStringList files = cli.positionalArguments();
+    if (openPath.isEmpty() && !files.isEmpty())
+        openPath = files.first();
+    if (files.size() > (cli.isSet(open) ? 0 : 1))
+        std::fprintf(stderr, "relume: the studio opens one file at a time; opening %s\n",
+                     qPrintable(openPath));
 
     relume::ui::MainWindow window;
     if (cli.isSet(size)) {
@@ -101,12 +113,12 @@ int main(int argc, char** argv) {
     }
     window.show();
 
-    const bool automated = cli.isSet(open) || cli.isSet(shot) || cli.isSet(quit);
+    const bool automated = !openPath.isEmpty() || cli.isSet(shot) || cli.isSet(quit);
     if (!automated)
         return app.exec();
 
     relume::ui::AutomationOptions o;
-    o.open = cli.value(open);
+    o.open = openPath;
     o.screenshot = cli.value(shot);
     o.busyShot = cli.value(busy);
     o.quit = cli.isSet(quit);

@@ -2,6 +2,7 @@
 
 #include "bundle_meta.h"
 #include "masked_layout.h"
+#include "memory_budget.h"
 #include "relume/bundle_format.h"
 #include "relume/byte_io.h"
 #include "relume/coefficient_codec.h"
@@ -12,6 +13,7 @@
 #include <atomic>
 #include <cstring>
 #include <mutex>
+#include <new>
 
 namespace relume {
 
@@ -69,8 +71,7 @@ Result<std::vector<Chunk>> readChunks(const uint8_t* data, size_t size) {
         return formatError("bundle header checksum mismatch");
     if (version != bundle::kVersion)
         return formatError("unsupported bundle version " + std::to_string(version) +
-                           " (this build reads version " + std::to_string(bundle::kVersion) +
-                           ")");
+                           " (this build reads version " + std::to_string(bundle::kVersion) + ")");
     if (count == 0 || count > bundle::kMaxChunks)
         return formatError("bundle declares " + std::to_string(count) + " chunks");
     std::vector<Chunk> chunks;
@@ -81,8 +82,8 @@ Result<std::vector<Chunk>> readChunks(const uint8_t* data, size_t size) {
             return formatError("bundle truncated in the header of chunk " + std::to_string(i));
         if (n > r.remaining() || r.remaining() - n < 4)
             return formatError("bundle truncated: chunk " + tagName(t) + " declares " +
-                               std::to_string(n) + " bytes, " +
-                               std::to_string(r.remaining()) + " remain");
+                               std::to_string(n) + " bytes, " + std::to_string(r.remaining()) +
+                               " remain");
         const uint8_t* p = data + r.position();
         Chunk c;
         c.tag = t;
@@ -125,7 +126,9 @@ Result<BundleInfo> readBundleInfo(const std::vector<uint8_t>& bytes) {
     return info;
 }
 
-Result<Model> decodeBundle(const std::vector<uint8_t>& bytes, int threads) {
+namespace {
+
+Result<Model> decodeChunks(const std::vector<uint8_t>& bytes, int threads) {
     auto chunks = readChunks(bytes.data(), bytes.size());
     if (!chunks)
         return chunks.status();
@@ -150,9 +153,22 @@ Result<Model> decodeBundle(const std::vector<uint8_t>& bytes, int threads) {
         m.rank = rank->payload;
     }
 
-    const int pw = m.layout.paddedWidth, ph = m.layout.paddedHeight;
     const size_t ps = m.planeSize();
     const int nc = m.components();
+    // META's sizes are believed only as far as the memory they ask for exists: a tiny file may
+    // legitimately declare a huge constant image, but no decode should die of std::bad_alloc.
+    {
+        const double planes = double(ps) * 3.0 * (1 + nc);
+        const double coeffs = double(m.count) * nc * m.layout.count();
+        // YCrCb and RGB copies of every plane, the coefficients, one packed plane per thread.
+        const double need =
+            4.0 * (2.0 * planes + coeffs + double(ps) * std::max(1, resolveThreads(threads)));
+        RELUME_TRY(detail::checkAllocation(
+            need >= 1.8e19 ? UINT64_MAX : uint64_t(need),
+            "decoding this bundle (a " + std::to_string(m.layout.width) + "x" +
+                std::to_string(m.layout.height) + " image, " + std::to_string(nc) +
+                " components, " + std::to_string(m.count) + " light samples)"));
+    }
     std::vector<std::span<const uint8_t>> meanParts, eigenParts;
     RELUME_TRY(detail::readParts(mean->payload, 3, meanParts, "MEAN"));
     RELUME_TRY(detail::readParts(eigen->payload, size_t(nc) * 3, eigenParts, "EIGN"));
@@ -190,8 +206,8 @@ Result<Model> decodeBundle(const std::vector<uint8_t>& bytes, int threads) {
         if (failed)
             return;
         std::span<const uint8_t> part = i < 3 ? meanParts[size_t(i)] : eigenParts[size_t(i - 3)];
-        float* out = i < 3 ? m.meanYcc.data() + size_t(i) * ps
-                           : m.eigenYcc.data() + size_t(i - 3) * ps;
+        float* out =
+            i < 3 ? m.meanYcc.data() + size_t(i) * ps : m.eigenYcc.data() + size_t(i - 3) * ps;
         const std::string name = std::string(i < 3 ? "MEAN" : "EIGN") + " plane " +
                                  std::to_string(i < 3 ? i : i - 3) + ": ";
         const detail::PackedPlane& pk = layouts[size_t(i)];
@@ -240,12 +256,26 @@ Result<Model> decodeBundle(const std::vector<uint8_t>& bytes, int threads) {
         }
         for (int i = 0; i < m.count; ++i)
             for (size_t j = 0; j < tiles.size(); ++j)
-                m.coeff[(size_t(i) * nc + c) * blocks + tiles[j]] = table[size_t(i) * tiles.size() + j];
+                m.coeff[(size_t(i) * nc + c) * blocks + tiles[j]] =
+                    table[size_t(i) * tiles.size() + j];
     });
     if (failed)
         return firstError;
     m.buildRgb();
     return m;
+}
+
+} // namespace
+
+Result<Model> decodeBundle(const std::vector<uint8_t>& bytes, int threads) {
+    try {
+        return decodeChunks(bytes, threads);
+    } catch (const std::bad_alloc&) {
+        // checkAllocation's estimate passed but the memory was not there after all.
+        return Status::error(ErrorCode::Unsupported,
+                             "decoding this bundle ran out of memory: the model it declares "
+                             "is larger than this process can hold");
+    }
 }
 
 Result<Model> loadBundle(const std::string& path, int threads) {

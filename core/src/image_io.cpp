@@ -4,6 +4,7 @@
 #include "relume/color.h"
 #include "relume/file_util.h"
 
+#include <OpenImageIO/filesystem.h>
 #include <OpenImageIO/imageio.h>
 
 #include <algorithm>
@@ -197,6 +198,25 @@ Status writeImage(const std::string& path, const RawImage& image, const WriteOpt
     }
     // zlib level 4 instead of OIIO's 6: 2.5x faster for ~6% larger files (data sets are big).
     spec.attribute("png:compressionLevel", 4);
+    // Formats that can write to memory (PNG, EXR, TIFF, JPEG, ...) are encoded into a buffer and
+    // written with writeFileAtomic, which checks every write() and the final flush: some of
+    // OpenImageIO's writers ignore a failed write (a full disk, a size limit) and report success.
+    if (out->supports("ioproxy")) {
+        std::vector<unsigned char> buffer;
+        OIIO::Filesystem::IOVecOutput proxy(buffer);
+        if (!out->set_ioproxy(&proxy) || !out->open(path, spec)) {
+            const std::string e = out->geterror();
+            return Status::error(ErrorCode::IoError, "cannot write " + path + ": " + oiioError(e));
+        }
+        const bool wrote = out->write_image(typeOf(info.format), data);
+        const bool closed = out->close();
+        if (!wrote || !closed) {
+            const std::string e = out->geterror();
+            return Status::error(ErrorCode::IoError, "cannot write " + path + ": " + oiioError(e));
+        }
+        out.reset();
+        return writeFileAtomic(path, std::span<const uint8_t>(buffer.data(), buffer.size()));
+    }
     if (!out->open(temp, spec))
         return fail(out->geterror());
     if (!out->write_image(typeOf(info.format), data))
@@ -204,6 +224,22 @@ Status writeImage(const std::string& path, const RawImage& image, const WriteOpt
     if (!out->close())
         return fail(out->geterror());
     out.reset();
+    // This writer goes straight to the file and may not report a failed write: read it back.
+    {
+        auto check = OIIO::ImageInput::open(temp);
+        std::vector<float> back(values);
+        const bool ok =
+            check && check->spec().width == info.width && check->spec().height == info.height &&
+            check->read_image(0, 0, 0, info.channels, OIIO::TypeDesc::FLOAT, back.data());
+        if (check)
+            check->close();
+        if (!ok) {
+            std::remove(temp.c_str());
+            return Status::error(ErrorCode::IoError, "cannot write " + path +
+                                                         ": the written file does not read back "
+                                                         "(disk full or a size limit?)");
+        }
+    }
     if (std::rename(temp.c_str(), path.c_str()) != 0) {
         std::string reason = std::strerror(errno);
         std::remove(temp.c_str());
