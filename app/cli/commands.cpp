@@ -74,8 +74,7 @@ bool parseTransfer(const std::string& s, TransferOption& out) {
 Result<DataSet> loadInput(const std::string& input, const Args& a, double& readSeconds) {
     LoadOptions lo;
     if (a.has("--transfer") && !parseTransfer(a.get("--transfer"), lo.transfer))
-        return Status::error(ErrorCode::InvalidArgument,
-                             "--transfer must be auto, srgb or linear");
+        return Status::error(ErrorCode::InvalidArgument, "--transfer must be auto, srgb or linear");
     const auto t0 = std::chrono::steady_clock::now();
     auto data = loadDataSet(input, lo, terminalProgress());
     readSeconds = seconds(t0);
@@ -116,9 +115,10 @@ void printUsage(std::FILE* to) {
     std::fprintf(to, R"(relume-cli %s - compressed image-based relighting (block-wise PCA)
 
 usage:
-  relume-cli sample OUT_DIR [--size N] [--theta T] [--phi P]
+  relume-cli sample OUT_DIR [--size N] [--theta T] [--phi P] [--backdrop lit|dark]
       Render the built-in sample scene (N x N, T x P light grid; default 512, 30 x 40) to
-      OUT_DIR/img_TTT_PPP.png and OUT_DIR/lights.lp.
+      OUT_DIR/img_TTT_PPP.png and OUT_DIR/lights.lp. --backdrop dark: the floor around the
+      table is a black cloth the lights do not reach (a flat background); default lit.
   relume-cli encode INPUT -o OUT.relume [--k K] [--rb R] [--ra R] [--rmean R] [--block B]
       [--rank adaptive|fixed] [--color mixed|separated] [--solver randomized|gram|exact]
       [--transfer auto|srgb|linear] [--target-psnr DB | --target-size BYTES[K|M]]
@@ -149,7 +149,7 @@ Exit status: 0 success, 1 bad input or failure, 2 usage error.
 }
 
 int cmdSample(const std::vector<std::string>& argv) {
-    Args a(argv, {}, {"--size", "--theta", "--phi", "--width", "--height"});
+    Args a(argv, {}, {"--size", "--theta", "--phi", "--width", "--height", "--backdrop"});
     SampleSceneOptions o;
     int size = 512;
     if (!a.ok() || !a.getInt("--size", size, 1, 8192) ||
@@ -158,15 +158,16 @@ int cmdSample(const std::vector<std::string>& argv) {
     o.width = o.height = size;
     if (!a.getInt("--width", o.width, 1, 8192) || !a.getInt("--height", o.height, 1, 8192))
         return usage("sample", a.error());
+    if (a.has("--backdrop") && !parseBackdrop(a.get("--backdrop"), o.backdrop))
+        return usage("sample", "--backdrop must be lit or dark");
     if (a.positional().size() != 1)
         return usage("sample", "expected one OUT_DIR");
     const auto t0 = std::chrono::steady_clock::now();
     Status s = writeSampleDataSet(a.positional()[0], o, terminalProgress());
     if (!s)
         return failure("sample", s);
-    std::printf("wrote %d images of %dx%d and %s in %.2f s\n", o.thetaCount * o.phiCount,
-                o.width, o.height, (fs::path(a.positional()[0]) / "lights.lp").c_str(),
-                seconds(t0));
+    std::printf("wrote %d images of %dx%d and %s in %.2f s\n", o.thetaCount * o.phiCount, o.width,
+                o.height, (fs::path(a.positional()[0]) / "lights.lp").c_str(), seconds(t0));
     return 0;
 }
 
@@ -233,11 +234,11 @@ int cmdEncode(const std::vector<std::string>& argv) {
         else
             std::snprintf(what, sizeof what, "under %.0f bytes", target->value);
         char buf[512];
-        std::snprintf(buf, sizeof buf,
-                      "rate control %s: %zu trial encodes, chose R_B %.2f, R_A %.2f, mean %.2f%s%s\n",
-                      what, rc->trials.size(), rc->settings.rateEigen, rc->settings.rateCoeff,
-                      rc->settings.rateMean, rc->reached ? "" : "; not reached: ",
-                      rc->note.c_str());
+        std::snprintf(
+            buf, sizeof buf,
+            "rate control %s: %zu trial encodes, chose R_B %.2f, R_A %.2f, mean %.2f%s%s\n", what,
+            rc->trials.size(), rc->settings.rateEigen, rc->settings.rateCoeff,
+            rc->settings.rateMean, rc->reached ? "" : "; not reached: ", rc->note.c_str());
         rateNote = buf;
         s = rc->settings;
         result = std::move(rc->result);
@@ -316,9 +317,8 @@ int cmdDecode(const std::vector<std::string>& argv) {
     Status s = writeLightFile((fs::path(outDir) / "lights.lp").string(), files, m.directions);
     if (!s)
         return failure("decode", s);
-    std::printf("decoded %d images of %dx%d into %s (bundle load %.3f s, total %.2f s)\n",
-                m.count, m.layout.width, m.layout.height, outDir.c_str(), loadSeconds,
-                seconds(t0));
+    std::printf("decoded %d images of %dx%d into %s (bundle load %.3f s, total %.2f s)\n", m.count,
+                m.layout.width, m.layout.height, outDir.c_str(), loadSeconds, seconds(t0));
     return 0;
 }
 
@@ -386,8 +386,8 @@ int cmdInfo(const std::vector<std::string>& argv) {
         return failure("info", bytes.status());
     auto info = readBundleInfo(*bytes);
     if (!info)
-        return failure("info", Status::error(info.status().code(),
-                                             path + ": " + info.status().message()));
+        return failure("info",
+                       Status::error(info.status().code(), path + ": " + info.status().message()));
     std::fputs((a.has("--json") ? infoJson(*info, path) : infoText(*info, path)).c_str(), stdout);
     return 0;
 }

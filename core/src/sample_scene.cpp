@@ -3,7 +3,8 @@
 // cast shadows found analytically against the (all convex) objects.
 //
 // Scene, in world units (the view spans 2.2 units across the smaller image side):
-//   floor   z = -0.2, uniform matte slate: the flat backdrop around the table;
+//   floor   z = -0.2, uniform matte slate: the flat backdrop around the table (or, with
+//           Backdrop::Dark, a black cloth the lights do not reach: only the fill term);
 //   table   slab [-0.85, 0.85]^2 x [-0.06, 0], planked wood with grain and fine noise;
 //   spheres red glossy, gold mirror-like, blue striped matte, small white glossy;
 //   box     teal with a checkered top; cylinder ivory with turned rings on its cap (the box
@@ -375,11 +376,12 @@ float visibility(const std::vector<Object>& objs, V3 p, V3 L, uint8_t own) {
 
 struct SampleScene::Impl {
     int width = 0, height = 0;
+    Backdrop backdrop = Backdrop::Lit;
     std::vector<Object> objects;
     std::vector<GSample> samples;
     std::vector<uint32_t> firstSample; // per pixel, plus one past the end
 
-    Impl(int w, int h) : width(w), height(h), objects(sceneObjects()) {
+    Impl(int w, int h, Backdrop b) : width(w), height(h), backdrop(b), objects(sceneObjects()) {
         const float pixel = kViewSpan / float(std::min(w, h));
         firstSample.resize(size_t(w) * h + 1);
         std::vector<std::vector<GSample>> rows(static_cast<size_t>(h));
@@ -454,7 +456,8 @@ struct SampleScene::Impl {
                     const GSample& s = samples[k];
                     V3 c = kFill * s.mat.albedo;
                     const float nl = dot(s.normal, L);
-                    if (lit && nl > 0.0f) {
+                    const bool reached = backdrop == Backdrop::Lit || s.id != kFloor;
+                    if (lit && reached && nl > 0.0f) {
                         const float vis = visibility(objects, s.pos, L, s.id);
                         if (vis > 0.0f) {
                             const float nh = dot(s.normal, H);
@@ -478,8 +481,22 @@ struct SampleScene::Impl {
     }
 };
 
-SampleScene::SampleScene(int width, int height)
-    : impl_(std::make_unique<Impl>(std::max(width, 1), std::max(height, 1))) {}
+SampleScene::SampleScene(int width, int height, Backdrop backdrop)
+    : impl_(std::make_unique<Impl>(std::max(width, 1), std::max(height, 1), backdrop)) {}
+
+const char* backdropName(Backdrop b) {
+    return b == Backdrop::Dark ? "dark" : "lit";
+}
+
+bool parseBackdrop(const std::string& name, Backdrop& out) {
+    if (name == "lit")
+        out = Backdrop::Lit;
+    else if (name == "dark")
+        out = Backdrop::Dark;
+    else
+        return false;
+    return true;
+}
 SampleScene::~SampleScene() = default;
 SampleScene::SampleScene(SampleScene&&) noexcept = default;
 SampleScene& SampleScene::operator=(SampleScene&&) noexcept = default;
@@ -546,7 +563,7 @@ Status writeSampleDataSet(const std::string& outDir, const SampleSceneOptions& o
                                                      (ec ? ": " + ec.message() : ""));
     std::optional<SampleScene> built;
     try {
-        built.emplace(options.width, options.height);
+        built.emplace(options.width, options.height, options.backdrop);
     } catch (const std::bad_alloc&) {
         return Status::error(ErrorCode::InvalidArgument,
                              "not enough memory for a " + std::to_string(options.width) + "x" +
@@ -599,7 +616,7 @@ DataSet makeSampleDataSet(const SampleSceneOptions& options) {
     o.height = std::clamp(o.height, 1, 16384);
     o.thetaCount = std::clamp(o.thetaCount, 1, 999);
     o.phiCount = std::clamp(o.phiCount, 1, 999);
-    const SampleScene scene(o.width, o.height);
+    const SampleScene scene(o.width, o.height, o.backdrop);
     DataSet set;
     set.source = "sample";
     set.directions = SampleScene::gridDirections(o.thetaCount, o.phiCount);

@@ -27,6 +27,8 @@ expect 2 "missing -o" -- "$CLI" encode x
 
 expect 0 "wrote 20 images" -- "$CLI" sample "$W/s" --size 40 --theta 4 --phi 5
 [ "$(head -n1 "$W/s/lights.lp")" = "20" ] && ok || bad "lights.lp does not start with 20"
+expect 2 "--backdrop must be lit or dark" -- "$CLI" sample "$W/sd" --size 32 --backdrop black
+expect 0 "wrote 4 images" -- "$CLI" sample "$W/sd" --size 32 --theta 2 --phi 2 --backdrop dark
 
 expect 0 "PSNR +[0-9.]+ dB" -- "$CLI" encode "$W/s" -o "$W/s.relume"
 [ -s "$W/s.relume" ] && ok || bad "no bundle written"

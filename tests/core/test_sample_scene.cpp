@@ -229,3 +229,30 @@ TEST(SampleScene, WriteRejectsBadOptions) {
     ASSERT_FALSE(s.isOk());
     EXPECT_NE(s.message().find((dir.path / "file").string()), std::string::npos) << s.message();
 }
+
+TEST(SampleScene, DarkBackdropIsTheSameUnderEveryLight) {
+    SampleScene lit(128, 128), dark(128, 128, Backdrop::Dark);
+    const std::vector<Eigen::Vector3d> dirs = {{0, 0, 1}, {0.7, 0.1, 0.7}, {-0.2, -0.9, 0.3}};
+    std::vector<ImageF> d, l;
+    for (const auto& v : dirs) {
+        d.push_back(dark.render(v));
+        l.push_back(lit.render(v));
+    }
+    // Pixel (2, 2) is floor: constant on the dark backdrop (the fill only), lit otherwise.
+    for (size_t i = 1; i < dirs.size(); ++i)
+        for (int c = 0; c < 3; ++c) {
+            EXPECT_EQ(d[i].at(2, 2, c), d[0].at(2, 2, c));
+            EXPECT_NE(l[i].at(2, 2, c), l[0].at(2, 2, c));
+        }
+    EXPECT_LT(d[0].at(2, 2, 1), 0.05f * l[0].at(2, 2, 1) + 0.01f);
+    // The table itself is lit the same way on both.
+    int px = 0, py = 0;
+    pixelOf(128, 128, 0.3, -0.3, px, py);
+    for (size_t i = 0; i < dirs.size(); ++i)
+        EXPECT_EQ(d[i].at(px, py, 0), l[i].at(px, py, 0));
+    Backdrop b = Backdrop::Lit;
+    EXPECT_TRUE(parseBackdrop("dark", b));
+    EXPECT_EQ(b, Backdrop::Dark);
+    EXPECT_STREQ(backdropName(b), "dark");
+    EXPECT_FALSE(parseBackdrop("black", b));
+}

@@ -18,16 +18,25 @@
 
 namespace relume {
 
+// What surrounds the table. Lit: the slate floor, lit and shadowed like the rest (the default).
+// Dark: a black cloth outside the lights' aim, as in a light stage: it holds only the constant
+// fill term, the same in every image - a flat background that needs no eigenimage at all.
+enum class Backdrop { Lit, Dark };
+
 struct SampleSceneOptions {
     int width = 512;
     int height = 512;
     int thetaCount = 30; // p: theta_i = (i + 0.5) / p * 90 degrees
     int phiCount = 40;   // q: phi_j = j / q * 360 degrees
+    Backdrop backdrop = Backdrop::Lit;
 };
+
+const char* backdropName(Backdrop b); // "lit", "dark"
+bool parseBackdrop(const std::string& name, Backdrop& out);
 
 class SampleScene {
 public:
-    SampleScene(int width, int height);
+    SampleScene(int width, int height, Backdrop backdrop = Backdrop::Lit);
     ~SampleScene();
     SampleScene(SampleScene&&) noexcept;
     SampleScene& operator=(SampleScene&&) noexcept;
