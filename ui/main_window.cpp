@@ -106,6 +106,9 @@ MainWindow::MainWindow(QWidget* parent) : QMainWindow(parent) {
     const auto saved = AppSettings::encodeSettings();
     session_->setRequestedSettings(saved);
     settings_->setSettings(saved);
+    const RateGoal goal = AppSettings::rateGoal();
+    session_->setRequestedGoal(goal);
+    settings_->setRateGoal(goal);
     settings_->setEditable(false, tr("Open a data set to encode it."));
     preview_->setExposure(AppSettings::exposure());
     plots_->setCurrentSettings(saved);
@@ -178,6 +181,10 @@ bool MainWindow::showView(const QString& name) {
 void MainWindow::connectSession() {
     connect(settings_, &SettingsPanel::settingsChanged, this, &MainWindow::onSettingsChanged);
     connect(stats_, &StatsPanel::applySettings, this, [this](const relume::EncodeSettings& s) {
+        // Exactly these settings: the sliders, not a target.
+        RateGoal manual = settings_->rateGoal();
+        manual.mode = RateMode::Manual;
+        settings_->setRateGoal(manual);
         settings_->setSettings(s);
         onSettingsChanged(s);
     });
@@ -189,12 +196,10 @@ void MainWindow::connectSession() {
     connect(start_, &StartPage::openSampleRequested, this, &MainWindow::openSample);
     connect(start_, &StartPage::openPathRequested, this, &MainWindow::openPath);
 
+    // What was open stays on show until the new source has loaded (onOpened): a source that
+    // fails to open leaves the window as it was.
     connect(session_, &StudioSession::opening, this, [this](const QString& source) {
         statusBar()->showMessage(tr("Opening %1…").arg(source));
-        statsModel_->clear();
-        sweepModel_->clear();
-        historyModel_->clear();
-        settings_->clearFigures();
         lastError_.clear();
         updateSummary();
     });
@@ -222,6 +227,12 @@ void MainWindow::connectSession() {
 }
 
 void MainWindow::onOpened(const DataInfo& info) {
+    statsModel_->clear();
+    sweepModel_->clear();
+    historyModel_->clear();
+    tileModel_->setSnapshot(nullptr);
+    planeModel_->setSnapshot(nullptr);
+    settings_->clearFigures();
     setWindowTitle(tr("%1 — Relume Studio").arg(info.title));
     central_->setCurrentWidget(preview_);
     lightsPanel_->setSamples(info.directions);
@@ -256,13 +267,21 @@ void MainWindow::onEncoded(const SnapshotPtr& snap) {
         settings_->setMaxK(snap->settings.k);
         settings_->setSettings(snap->settings);
     }
+    // Rate control chose the rates: the disabled sliders show them (unless the user has asked
+    // for something newer meanwhile).
+    if (snap->rateControl.used && !session_->encodePending()) {
+        settings_->setSettings(snap->settings);
+        plots_->setCurrentSettings(snap->settings);
+    }
     updateSummary();
 }
 
 void MainWindow::onSettingsChanged(const relume::EncodeSettings& s) {
+    const RateGoal goal = settings_->rateGoal();
     AppSettings::setEncodeSettings(s);
+    AppSettings::setRateGoal(goal);
     plots_->setCurrentSettings(s);
-    session_->requestEncode(s);
+    session_->requestEncode(s, goal);
 }
 
 void MainWindow::updateSummary() {

@@ -1,6 +1,7 @@
 // relume: the desktop studio. Everything but argument parsing lives in relume_ui.
 #include "automation/automation.h"
 #include "main_window.h"
+#include "preview_bench.h"
 #include "render/gl_probe.h"
 #include "util/app_icon.h"
 
@@ -59,7 +60,7 @@ int main(int argc, char** argv) {
                                      QStringLiteral("Eigenimage view: after, before, side, diff."),
                                      QStringLiteral("MODE"));
     const QCommandLineOption overlay(QStringLiteral("overlay"),
-                                     QStringLiteral("Tile overlay: none, error, bytes."),
+                                     QStringLiteral("Tile overlay: none, error, bytes, rank."),
                                      QStringLiteral("MAP"));
     const QCommandLineOption plane(QStringLiteral("plane"),
                                    QStringLiteral("Eigenimage panel row to select."),
@@ -72,8 +73,14 @@ int main(int argc, char** argv) {
                                     QStringLiteral("LIST"));
     const QCommandLineOption settings(
         QStringLiteral("settings"),
-        QStringLiteral("Encode settings: k=9,rb=3,ra=4,mean=3,block=16,color=mixed|separated."),
+        QStringLiteral("Encode settings: k=9,rb=3,ra=4,mean=3,block=16,color=mixed|separated,"
+                       "rank=adaptive|fixed."),
         QStringLiteral("LIST"));
+    const QCommandLineOption target(
+        QStringLiteral("target"),
+        QStringLiteral("Rate mode: psnr=DB (target PSNR), size=BYTES[K|M] (target size, "
+                       "K = 1000 bytes) or manual."),
+        QStringLiteral("GOAL"));
     const QCommandLineOption sweeps(QStringLiteral("wait-sweeps"),
                                     QStringLiteral("Also wait for the background plot sweeps."));
     const QCommandLineOption size(QStringLiteral("size"),
@@ -83,12 +90,29 @@ int main(int argc, char** argv) {
                                      QStringLiteral("Seconds to wait before giving up (600)."),
                                      QStringLiteral("S"));
     cli.addOptions({open, shot, busy, quit, view, mode, compare, overlay, plane, tile, lights,
-                    settings, sweeps, size, timeout});
+                    settings, target, sweeps, size, timeout});
     cli.addPositionalArgument(QStringLiteral("file"),
                               QStringLiteral("A .relume bundle, .lp file or folder to open (as "
                                              "--open; the desktop entry passes the file this "
                                              "way)."),
                               QStringLiteral("[file]"));
+    // The OpenGL preview's frame rate (relume-cli bench runs this); no window is shown.
+    const QCommandLineOption benchPreview(
+        QStringLiteral("bench-preview"),
+        QStringLiteral("Print the OpenGL preview's frame time for BUNDLE at its full size, "
+                       "then exit (used by relume-cli bench)."),
+        QStringLiteral("BUNDLE"));
+    const QCommandLineOption benchLights(
+        QStringLiteral("bench-lights"),
+        QStringLiteral("Light counts for --bench-preview, e.g. 1,8 (default)."),
+        QStringLiteral("LIST"));
+    const QCommandLineOption benchFrames(
+        QStringLiteral("bench-frames"),
+        QStringLiteral("Frames per light count for --bench-preview (default 30)."),
+        QStringLiteral("N"));
+    cli.addOption(benchPreview);
+    cli.addOption(benchLights);
+    cli.addOption(benchFrames);
     cli.process(app);
     QString openPath = cli.value(open);
     const QStringList files = cli.positionalArguments();
@@ -98,6 +122,17 @@ int main(int argc, char** argv) {
         std::fprintf(stderr, "relume: the studio opens one file at a time; opening %s\n",
                      qPrintable(openPath));
 
+    if (cli.isSet(benchPreview)) {
+        QList<int> counts;
+        for (const QString& n : cli.value(benchLights).split(QLatin1Char(','), Qt::SkipEmptyParts))
+            if (n.toInt() > 0)
+                counts.push_back(n.toInt());
+        if (counts.isEmpty())
+            counts = {1, 8};
+        const int frames =
+            cli.isSet(benchFrames) ? std::max(2, cli.value(benchFrames).toInt()) : 30;
+        return relume::studio::runPreviewBenchmark(cli.value(benchPreview), counts, frames);
+    }
     relume::ui::MainWindow window;
     if (cli.isSet(size)) {
         const QStringList wh = cli.value(size).split(QLatin1Char('x'));
@@ -131,6 +166,7 @@ int main(int argc, char** argv) {
     o.waitSweeps = cli.isSet(sweeps);
     o.lights = cli.value(lights);
     o.settings = cli.value(settings);
+    o.target = cli.value(target);
     if (cli.isSet(timeout))
         o.timeoutSeconds = std::max(1, cli.value(timeout).toInt());
     relume::ui::AutomationRunner runner(&window, o);

@@ -22,11 +22,13 @@ relume_ui_suite(test_ui_worker)
 relume_ui_suite(test_ui_models)
 relume_ui_suite(test_ui_widgets)
 relume_ui_suite(test_ui_gl)
+relume_ui_suite(test_ui_studio)
 
 add_test(NAME ui_worker COMMAND test_ui_worker)
 add_test(NAME ui_models COMMAND test_ui_models)
 add_test(NAME ui_widgets COMMAND test_ui_widgets)
-set_tests_properties(ui_worker ui_models ui_widgets PROPERTIES
+add_test(NAME ui_studio COMMAND test_ui_studio)
+set_tests_properties(ui_worker ui_models ui_widgets ui_studio PROPERTIES
     ENVIRONMENT "${RELUME_UI_TEST_ENV}" TIMEOUT 300)
 
 # relume --open sample --screenshot ... --quit, on the CPU preview.

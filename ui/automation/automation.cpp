@@ -53,6 +53,8 @@ QString parseSettingsOption(const QString& text, relume::EncodeSettings& s) {
             s.color = relume::ColorMode::Mixed;
         else if (key == QLatin1String("color") && value == QLatin1String("separated"))
             s.color = relume::ColorMode::Separated;
+        else if (key == QLatin1String("rank"))
+            ok = relume::parseRankMode(value.toStdString(), s.rank);
         else
             ok = false;
         if (!ok)
@@ -60,6 +62,41 @@ QString parseSettingsOption(const QString& text, relume::EncodeSettings& s) {
     }
     const auto st = relume::validateSettings(s);
     return st ? QString() : QStringLiteral("--settings: ") + QString::fromStdString(st.message());
+}
+
+QString parseTargetOption(const QString& text, RateGoal& goal) {
+    const QString key = text.section(QLatin1Char('='), 0, 0).trimmed();
+    QString value = text.section(QLatin1Char('='), 1).trimmed();
+    bool ok = false;
+    if (key == QLatin1String("manual")) {
+        goal.mode = RateMode::Manual;
+        return {};
+    }
+    if (key == QLatin1String("psnr")) {
+        const double db = value.toDouble(&ok);
+        if (ok && db >= 15 && db <= 70) {
+            goal.mode = RateMode::TargetPsnr;
+            goal.psnr = db;
+            return {};
+        }
+    } else if (key == QLatin1String("size")) {
+        double unit = 1;
+        if (value.endsWith(QLatin1Char('K'), Qt::CaseInsensitive))
+            unit = 1e3;
+        else if (value.endsWith(QLatin1Char('M'), Qt::CaseInsensitive))
+            unit = 1e6;
+        if (unit > 1)
+            value.chop(1);
+        const double bytes = value.toDouble(&ok) * unit;
+        if (ok && bytes >= 100) {
+            goal.mode = RateMode::TargetSize;
+            goal.bytes = bytes;
+            return {};
+        }
+    }
+    return QStringLiteral("--target: cannot read '%1' (psnr=DB with 15..70 dB, size=BYTES[K|M], "
+                          "or manual)")
+        .arg(text);
 }
 
 void AutomationRunner::start() {
@@ -80,6 +117,17 @@ void AutomationRunner::start() {
         }
         window_->session()->setRequestedSettings(s);
         window_->settingsPanel()->setSettings(s);
+    }
+    if (!options_.target.isEmpty()) {
+        RateGoal g = window_->session()->requestedGoal();
+        const QString err = parseTargetOption(options_.target, g);
+        if (!err.isEmpty()) {
+            std::fprintf(stderr, "relume: %s\n", qPrintable(err));
+            emit finished(64);
+            return;
+        }
+        window_->session()->setRequestedGoal(g);
+        window_->settingsPanel()->setRateGoal(g);
     }
     if (!options_.open.isEmpty())
         window_->openPath(options_.open);
@@ -121,6 +169,8 @@ void AutomationRunner::applyViewOptions() {
         tiles->setOverlay(TilePanel::Overlay::None);
     else if (options_.overlay == QLatin1String("bytes"))
         tiles->setOverlay(TilePanel::Overlay::Bytes);
+    else if (options_.overlay == QLatin1String("rank"))
+        tiles->setOverlay(TilePanel::Overlay::Rank);
     if (options_.tile >= 0)
         tiles->selectTile(options_.tile);
 }

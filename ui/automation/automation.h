@@ -4,6 +4,8 @@
 // test it.
 #pragma once
 
+#include "session/session_types.h"
+
 #include "relume/encoder.h"
 
 #include <QObject>
@@ -17,6 +19,8 @@ class MainWindow;
 
 // Applies AutomationOptions::settings to `s`; returns an error message or empty.
 QString parseSettingsOption(const QString& text, relume::EncodeSettings& s);
+// "psnr=DB", "size=BYTES[K|M]" (K = 1000 bytes, as the studio shows sizes) or "manual".
+QString parseTargetOption(const QString& text, RateGoal& goal);
 
 struct AutomationOptions {
     QString open;       // a path, or "sample"
@@ -26,11 +30,12 @@ struct AutomationOptions {
     QString view;        // panel to raise: preview, eigen, tiles, plots, stats, lights, start
     QString previewMode; // relit, side, diff
     QString compare;     // eigen comparison: after, before, side, diff
-    QString overlay;     // tiles overlay: none, error, bytes
+    QString overlay;     // tiles overlay: none, error, bytes, rank
     int plane = -1;      // eigen panel row
     int tile = -1;       // tiles panel tile
     QString lights;      // "X,Y,Z[,I[,R,G,B]];..." (relume::parseLight for each)
-    QString settings;    // "k=9,rb=3,ra=4,mean=3,block=16,color=mixed|separated"
+    QString settings;    // "k=9,rb=3,ra=4,mean=3,block=16,color=mixed|separated,rank=..."
+    QString target;      // rate mode: "psnr=DB", "size=BYTES[K|M]", "manual"
     bool waitSweeps = false;
     int timeoutSeconds = 600;
 };

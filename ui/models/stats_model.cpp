@@ -34,6 +34,14 @@ void StatsModel::setData(const DataInfo& info, const SnapshotPtr& snap) {
         const auto& s = snap->stats();
         section(snap->fromBundle ? tr("Bundle") : tr("Encode"));
         row(tr("Settings"), describeSettings(snap->settings));
+        if (snap->rateControl.used)
+            row(tr("Rate control"), describeRateControl(*snap),
+                tr("The rates above are the ones rate control chose"));
+        if (snap->model)
+            row(tr("Mean rank"),
+                tr("%1 of k = %2").arg(meanRankOf(*snap->model), 0, 'f', 2).arg(snap->model->k),
+                tr("Components kept per block (and channel when separated), averaged: the rank "
+                   "map in Tiles"));
         row(tr("Bundle size"), formatBytes(s.bundleBytes));
         row(tr("Ratio"), formatRatio(s.ratio));
         row(tr("  header"), formatBytes(s.metaBytes));

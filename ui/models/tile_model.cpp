@@ -53,6 +53,33 @@ int TileModel::tileK(int t) const {
     return n;
 }
 
+int TileModel::tileRank(int group, int t) const {
+    if (!snap_ || !snap_->model || t < 0 || t >= tileCount() || group < 0 ||
+        group >= snap_->model->groups())
+        return 0;
+    return snap_->model->rankOf(group, t);
+}
+
+int TileModel::tileRank(int t) const {
+    if (!snap_ || !snap_->model)
+        return 0;
+    int r = 0;
+    for (int g = 0; g < snap_->model->groups(); ++g)
+        r += tileRank(g, t);
+    return r;
+}
+
+int TileModel::maxRank() const {
+    return snap_ && snap_->model ? snap_->model->components() : 0;
+}
+
+std::vector<int> TileModel::rankMap() const {
+    std::vector<int> v(static_cast<size_t>(tileCount()));
+    for (int t = 0; t < tileCount(); ++t)
+        v[size_t(t)] = tileRank(t);
+    return v;
+}
+
 double TileModel::captured(int t) const {
     if (!snap_)
         return 0;
@@ -86,6 +113,8 @@ QVariant TileModel::data(const QModelIndex& index, int role) const {
             return t;
         case K:
             return tileK(t);
+        case Rank:
+            return tileRank(t);
         case Bytes:
             return tileBytes(t);
         case Psnr:
@@ -111,6 +140,8 @@ QVariant TileModel::data(const QModelIndex& index, int role) const {
         return QStringLiteral("%1, %2").arg(x).arg(y);
     case K:
         return tileK(t);
+    case Rank:
+        return tileRank(t);
     case Bytes:
         return haveTile ? QString::number(tileBytes(t), 'f', 0) : QStringLiteral("-");
     case Psnr:
@@ -133,6 +164,9 @@ QVariant TileModel::headerData(int section, Qt::Orientation o, int role) const {
         switch (section) {
         case K:
             return tr("Components kept that carry energy");
+        case Rank:
+            return tr("Components kept in this block (the rank map; summed over Y, Cr, Cb when "
+                      "separated)");
         case Bytes:
             return tr("Estimated bytes of this tile (eigenimages and coefficients)");
         case Psnr:
@@ -153,6 +187,8 @@ QVariant TileModel::headerData(int section, Qt::Orientation o, int role) const {
         return tr("x, y");
     case K:
         return tr("k");
+    case Rank:
+        return tr("Rank");
     case Bytes:
         return tr("Bytes");
     case Psnr:

@@ -1,5 +1,5 @@
-// One row per tile (block position) of the current encode: where it is, its k, its bytes,
-// its error and how much of its energy the kept components capture.
+// One row per tile (block position) of the current encode: where it is, its k, the rank it kept,
+// its bytes, its error and how much of its energy the kept components capture.
 #pragma once
 
 #include "session/session_types.h"
@@ -11,7 +11,7 @@ namespace relume::ui {
 class TileModel : public QAbstractTableModel {
     Q_OBJECT
 public:
-    enum Column { Index, Position, K, Bytes, Psnr, Captured, Sigma1, ColumnCount };
+    enum Column { Index, Position, K, Rank, Bytes, Psnr, Captured, Sigma1, ColumnCount };
     static constexpr int SortRole = Qt::UserRole + 1; // the raw number of a cell
 
     explicit TileModel(QObject* parent = nullptr);
@@ -27,7 +27,13 @@ public:
     int tileCount() const;
     double tilePsnr(int tile) const;
     double tileBytes(int tile) const;
-    int tileK(int tile) const;       // components kept that carry energy
+    int tileK(int tile) const; // components kept that carry energy
+    // The rank map of the model: components kept at this block position, summed over the PCA
+    // groups (Y, Cr, Cb when separated), 0..maxRank(); k everywhere when the rank is fixed.
+    int tileRank(int tile) const;
+    int tileRank(int group, int tile) const;
+    int maxRank() const; // the model's components(): k, or 3k when separated
+    std::vector<int> rankMap() const;
     double captured(int tile) const; // fraction of the tile's energy kept, 0..1
 
 private:

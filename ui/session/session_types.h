@@ -31,6 +31,28 @@ struct DataInfo {
     std::vector<Eigen::Vector3d> directions;
 };
 
+// What an encode request aims at: the sliders as they are (Manual), or a PSNR or a bundle size
+// that rate control (relume::encodeToTarget) reaches by shifting R_B, R_A and the mean rate.
+enum class RateMode { Manual = 0, TargetPsnr = 1, TargetSize = 2 };
+
+struct RateGoal {
+    RateMode mode = RateMode::Manual;
+    double psnr = 36.0;  // dB, for TargetPsnr
+    double bytes = 64e3; // bytes, for TargetSize
+    bool manual() const { return mode == RateMode::Manual; }
+    double target() const { return mode == RateMode::TargetSize ? bytes : psnr; }
+};
+
+// How a rate-controlled encode went (used = false for a plain encode).
+struct RateControlInfo {
+    bool used = false;
+    RateMode mode = RateMode::Manual;
+    double target = 0; // dB or bytes
+    int trials = 0;    // trial encodes run
+    bool reached = false;
+    QString note; // why not, when not reached
+};
+
 // One tiled plane of the model: a mean channel or one eigenimage channel.
 struct PlaneSummary {
     bool mean = false;
@@ -54,6 +76,7 @@ struct EncodeSnapshot {
     double encodeSeconds = 0;         // wall time of the encode (decode time for a bundle)
     double relightSeconds = 0;        // one CPU frame with one light, all threads
     std::vector<PlaneSummary> planes; // mean Y, Cr, Cb, then every component's planes
+    RateControlInfo rateControl;      // a target mode's search; settings are the ones it chose
 
     const relume::EncodeStats& stats() const { return result->stats; }
     bool evaluated() const { return result && result->stats.evaluated; }
@@ -73,6 +96,7 @@ struct SweepPoint {
     uint64_t bytes = 0;
     double ratio = 0;
     double encodeSeconds = 0;
+    bool pcaReused = false; // the encode reused a PCA kept from an earlier one
 };
 
 // One encode the user asked for (the error-against-time plot and the history).
@@ -101,6 +125,10 @@ QString pcaKey(const relume::EncodeSettings& s);
 // Readable one-line description.
 QString describeSettings(const relume::EncodeSettings& s);
 HistoryEntry historyEntryOf(const EncodeSnapshot& snap);
+// Mean components kept per block and PCA group (the rank map's mean; k when the rank is fixed).
+double meanRankOf(const relume::Model& model);
+// "Target 36.00 dB: reached 36.08 dB in 3 trial encodes", empty when not rate controlled.
+QString describeRateControl(const EncodeSnapshot& snap);
 
 } // namespace relume::ui
 

@@ -89,8 +89,9 @@ static SnapshotPtr finish(std::shared_ptr<relume::EncodeResult> result, EncodeSn
 }
 
 SnapshotPtr buildSnapshot(relume::EncodeResult result, const relume::EncodeSettings& settings,
-                          int serial, double encodeSeconds) {
+                          int serial, double encodeSeconds, const RateControlInfo& rateControl) {
     EncodeSnapshot snap;
+    snap.rateControl = rateControl;
     snap.serial = serial;
     snap.settings = settings;
     snap.encodeSeconds = encodeSeconds;
@@ -101,8 +102,12 @@ relume::Result<SnapshotPtr> buildBundleSnapshot(const QString& path, std::vector
                                                 int serial, DataInfo& info) {
     const std::string name = path.toStdString();
     auto header = relume::readBundleInfo(bytes);
-    if (!header)
-        return header.status();
+    if (!header) {
+        // Name the file: the core's message says what is wrong with the bytes.
+        const std::string msg = header.status().message();
+        return relume::Status::error(header.status().code(),
+                                     msg.find(name) == std::string::npos ? name + ": " + msg : msg);
+    }
     QElapsedTimer t;
     t.start();
     auto model = relume::decodeBundle(bytes, 0);

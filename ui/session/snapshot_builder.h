@@ -12,9 +12,11 @@
 
 namespace relume::ui {
 
-// Wraps an encoder result; times one CPU relighting frame.
+// Wraps an encoder result; times one CPU relighting frame. `rateControl`: how a target mode's
+// search went (settings are then the ones it chose).
 SnapshotPtr buildSnapshot(relume::EncodeResult result, const relume::EncodeSettings& settings,
-                          int serial, double encodeSeconds);
+                          int serial, double encodeSeconds,
+                          const RateControlInfo& rateControl = {});
 
 // A decoded bundle as a snapshot (stats from the chunk sizes; no PSNR) and its DataInfo.
 relume::Result<SnapshotPtr> buildBundleSnapshot(const QString& path, std::vector<uint8_t> bytes,

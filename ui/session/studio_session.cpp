@@ -7,6 +7,7 @@
 #include "relume/bundle_format.h"
 #include "relume/dataset.h"
 #include "relume/file_util.h"
+#include "relume/rate_control.h"
 #include "relume/sample_scene.h"
 
 #include <QElapsedTimer>
@@ -21,6 +22,31 @@ namespace relume::ui {
 // Only tasks (the worker thread) read or write this.
 struct StudioSession::WorkerState {
     std::shared_ptr<const relume::DataSet> data;
+    // Encoder sessions over `data`, each keeping the PCA of its last encode: `main` follows the
+    // user's encodes (and rate control's trials), and serves the sweep points that share its PCA
+    // (the R_B and R_A axes); `side` serves the other sweep points (the k axis).
+    std::unique_ptr<relume::EncoderSession> main, side;
+    QString mainKey; // pcaKey() of the settings `main` last encoded
+
+    void setData(std::shared_ptr<const relume::DataSet> d) {
+        main.reset(); // the sessions refer to the old data set: before it goes
+        side.reset();
+        mainKey.clear();
+        data = std::move(d);
+    }
+    relume::EncoderSession& foreground(const relume::EncodeSettings& s) {
+        if (!main)
+            main = std::make_unique<relume::EncoderSession>(*data);
+        mainKey = pcaKey(s);
+        return *main;
+    }
+    relume::EncoderSession& forSweep(const relume::EncodeSettings& s) {
+        if (main && mainKey == pcaKey(s))
+            return *main;
+        if (!side)
+            side = std::make_unique<relume::EncoderSession>(*data);
+        return *side;
+    }
 };
 
 namespace {
@@ -87,19 +113,32 @@ template <class F> void StudioSession::w_deliver(int generation, F&& fn) {
         Qt::QueuedConnection);
 }
 
+// What was open stays (info, snapshot, the worker's data set) until the new source has loaded,
+// so that a source that fails to open leaves the session as it was (abandonOpen).
 void StudioSession::beginOpen(const QString& source) {
     ++generation_;
     runner_->cancelAll();
     runner_->cancelTag(kTagSweep);
+    if (!loading_) {
+        openBeforeLoading_ = open_;
+        encodeBeforeLoading_ = encodePending_;
+    }
     open_ = false;
     loading_ = true;
-    current_.reset();
-    reference_.reset();
-    known_.clear();
     sweepQueued_ = false;
     encodePending_ = false;
-    info_ = DataInfo{};
     emit opening(source);
+    updateBusy();
+}
+
+void StudioSession::abandonOpen() {
+    if (!loading_)
+        return;
+    loading_ = false;
+    open_ = openBeforeLoading_;
+    // The open stopped the previous data set's encode: ask for it again.
+    if (open_ && encodeBeforeLoading_)
+        requestEncode(requested_, goal_);
     updateBusy();
 }
 
@@ -107,6 +146,9 @@ void StudioSession::finishOpen(const DataInfo& info, const SnapshotPtr& bundleSn
     info_ = info;
     open_ = true;
     loading_ = false;
+    current_.reset();
+    reference_.reset();
+    known_.clear();
     emit opened(info_);
     if (bundleSnapshot) {
         current_ = bundleSnapshot;
@@ -114,7 +156,7 @@ void StudioSession::finishOpen(const DataInfo& info, const SnapshotPtr& bundleSn
         emit encoded(current_);
     } else if (info_.hasImages) {
         requested_.k = std::clamp(requested_.k, 1, maxK());
-        requestEncode(requested_);
+        requestEncode(requested_, goal_);
     }
     updateBusy();
 }
@@ -126,48 +168,40 @@ void StudioSession::openPath(const QString& path) {
     runner_->post(kTagOpen, [this, gen, state, path](TaskContext& ctx) {
         QElapsedTimer t;
         t.start();
-        state->data.reset();
+        auto fail = [this, gen](const relume::Status& status) {
+            const bool cancelled = status.code() == relume::ErrorCode::Cancelled;
+            const QString msg = QString::fromStdString(status.message());
+            w_deliver(gen, [this, msg, cancelled] {
+                abandonOpen();
+                if (!cancelled)
+                    emit failed(tr("Opening"), msg);
+            });
+        };
         if (looksLikeBundle(path)) {
             ctx.progress("read bundle", 0.0);
             auto bytes = relume::readFile(path.toStdString());
             if (!bytes) {
-                const QString msg = QString::fromStdString(bytes.status().message());
-                w_deliver(gen, [this, msg] {
-                    loading_ = false;
-                    emit failed(tr("Opening"), msg);
-                    updateBusy();
-                });
+                fail(bytes.status());
                 return;
             }
             DataInfo info;
             auto snap = buildBundleSnapshot(path, std::move(bytes.value()), 0, info);
             ctx.progress("read bundle", 1.0);
             if (!snap) {
-                const QString msg = QString::fromStdString(snap.status().message());
-                w_deliver(gen, [this, msg] {
-                    loading_ = false;
-                    emit failed(tr("Opening"), msg);
-                    updateBusy();
-                });
+                fail(snap.status());
                 return;
             }
+            state->setData(nullptr); // a bundle has no source images
             w_deliver(gen, [this, info, s = snap.value()] { finishOpen(info, s); });
             return;
         }
         auto data = relume::loadDataSet(path.toStdString(), {}, ctx.progressFn());
         if (!data) {
-            const bool cancelled = data.status().code() == relume::ErrorCode::Cancelled;
-            const QString msg = QString::fromStdString(data.status().message());
-            w_deliver(gen, [this, msg, cancelled] {
-                loading_ = false;
-                if (!cancelled)
-                    emit failed(tr("Opening"), msg);
-                updateBusy();
-            });
+            fail(data.status());
             return;
         }
         auto shared = std::make_shared<const relume::DataSet>(std::move(data.value()));
-        state->data = shared;
+        state->setData(shared);
         const DataInfo info = describeDataSet(*shared, path, secondsSince(t));
         w_deliver(gen, [this, info] { finishOpen(info, nullptr); });
     });
@@ -188,7 +222,7 @@ void StudioSession::openSample(int width, int height, int thetas, int phis) {
         opt.phiCount = phis;
         auto shared = std::make_shared<const relume::DataSet>(relume::makeSampleDataSet(opt));
         ctx.progress("render sample", 1.0);
-        state->data = shared;
+        state->setData(shared);
         DataInfo info = describeDataSet(*shared, QStringLiteral("sample"), secondsSince(t));
         info.title =
             tr("Sample scene %1x%2, %3x%4 lights").arg(width).arg(height).arg(thetas).arg(phis);
@@ -201,7 +235,7 @@ void StudioSession::openDataSet(std::shared_ptr<const relume::DataSet> data, con
     const int gen = generation_;
     auto state = state_;
     runner_->post(kTagOpen, [this, gen, state, data, title](TaskContext&) {
-        state->data = data;
+        state->setData(data);
         DataInfo info = describeDataSet(*data, title, 0.0);
         info.title = title;
         w_deliver(gen, [this, info] { finishOpen(info, nullptr); });
@@ -214,8 +248,9 @@ int StudioSession::maxK() const {
     return std::max(1, std::min(info_.count, 64));
 }
 
-void StudioSession::requestEncode(const relume::EncodeSettings& settings) {
+void StudioSession::requestEncode(const relume::EncodeSettings& settings, const RateGoal& goal) {
     requested_ = settings;
+    goal_ = goal;
     if (!open_ || !info_.hasImages)
         return;
     sweepsPaused_ = false;
@@ -224,12 +259,39 @@ void StudioSession::requestEncode(const relume::EncodeSettings& settings) {
     encodePending_ = true;
     emit encodeStarted(settings);
     auto state = state_;
-    runner_->post(kTagEncode, [this, gen, state, settings, serial](TaskContext& ctx) {
+    runner_->post(kTagEncode, [this, gen, state, settings, goal, serial](TaskContext& ctx) {
         if (!state->data)
             return;
         QElapsedTimer t;
         t.start();
-        auto result = relume::encodeDataSet(*state->data, settings, ctx.progressFn());
+        relume::EncoderSession& encoder = state->foreground(settings);
+        relume::EncodeSettings used = settings;
+        RateControlInfo rc;
+        relume::Result<relume::EncodeResult> result =
+            relume::Status::error(relume::ErrorCode::Internal, "not encoded");
+        if (goal.manual()) {
+            result = encoder.encode(settings, ctx.progressFn());
+        } else {
+            const relume::RateTarget target{goal.mode == RateMode::TargetPsnr
+                                                ? relume::RateTarget::Kind::Psnr
+                                                : relume::RateTarget::Kind::Size,
+                                            goal.target()};
+            auto searched = relume::encodeToTarget(
+                encoder, settings, target,
+                [&ctx](std::string_view, double f) { return ctx.progress("rate control", f); });
+            if (!searched) {
+                result = searched.status();
+            } else {
+                rc.used = true;
+                rc.mode = goal.mode;
+                rc.target = target.value;
+                rc.trials = int(searched->trials.size());
+                rc.reached = searched->reached;
+                rc.note = QString::fromStdString(searched->note);
+                used = searched->settings;
+                result = std::move(searched->result);
+            }
+        }
         const double seconds = secondsSince(t);
         if (!result) {
             const bool cancelled = result.status().code() == relume::ErrorCode::Cancelled;
@@ -243,7 +305,7 @@ void StudioSession::requestEncode(const relume::EncodeSettings& settings) {
             });
             return;
         }
-        auto snap = buildSnapshot(std::move(result.value()), settings, serial, seconds);
+        auto snap = buildSnapshot(std::move(result.value()), used, serial, seconds, rc);
         w_deliver(gen, [this, snap] { onEncoded(snap); });
     });
     updateBusy();
@@ -251,8 +313,12 @@ void StudioSession::requestEncode(const relume::EncodeSettings& settings) {
 
 void StudioSession::onEncoded(const SnapshotPtr& snap) {
     current_ = snap;
-    if (snap->serial == serial_)
+    if (snap->serial == serial_) {
         encodePending_ = false;
+        // Rate control chose the rates: the sweeps and the next request start from them.
+        if (snap->rateControl.used)
+            requested_ = snap->settings;
+    }
     const HistoryEntry entry = historyEntryOf(*snap);
     const QString key = settingsKey(snap->settings);
     emit encoded(snap);
@@ -266,6 +332,7 @@ void StudioSession::onEncoded(const SnapshotPtr& snap) {
         p.bytes = entry.bytes;
         p.ratio = entry.ratio;
         p.encodeSeconds = entry.encodeSeconds;
+        p.pcaReused = snap->stats().pcaReused;
         emit sweepPointReady(p);
     }
     updateBusy();
@@ -340,8 +407,8 @@ void StudioSession::cancel() {
     runner_->cancelTag(kTagSweep);
     sweepQueued_ = false;
     sweepsPaused_ = true;
-    if (loading_)
-        loading_ = false;
+    encodeBeforeLoading_ = false;
+    abandonOpen(); // a cancelled open leaves what was open before
     encodePending_ = false;
     updateBusy();
 }
@@ -395,7 +462,7 @@ void StudioSession::scheduleSweep() {
                 return;
             QElapsedTimer t;
             t.start();
-            auto r = relume::encodeDataSet(*state->data, plan.settings, ctx.progressFn());
+            auto r = state->forSweep(plan.settings).encode(plan.settings, ctx.progressFn());
             const double seconds = secondsSince(t);
             if (!r) {
                 const bool cancelled = r.status().code() == relume::ErrorCode::Cancelled;
@@ -414,6 +481,7 @@ void StudioSession::scheduleSweep() {
             p.bytes = r->stats.bundleBytes;
             p.ratio = r->stats.ratio;
             p.encodeSeconds = seconds;
+            p.pcaReused = r->stats.pcaReused;
             w_deliver(gen, [this, p] {
                 sweepQueued_ = false;
                 known_.insert(settingsKey(p.settings));

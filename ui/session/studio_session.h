@@ -42,8 +42,10 @@ public:
     void openSample(int width, int height, int thetas, int phis);
     void openDataSet(std::shared_ptr<const relume::DataSet> data, const QString& title);
 
-    // Coalesced: the latest request wins.
-    void requestEncode(const relume::EncodeSettings& settings);
+    // Coalesced: the latest request wins. A target goal runs rate control
+    // (relume::encodeToTarget) from these settings; the snapshot then holds the settings it chose.
+    // Encodes reuse the PCA of the previous one when block, colour, k and solver are unchanged.
+    void requestEncode(const relume::EncodeSettings& settings, const RateGoal& goal = {});
     void requestRelight(RelightRequest request);
     void requestOriginal(int sample);
     void requestEigenReference();
@@ -55,6 +57,8 @@ public:
     SnapshotPtr current() const { return current_; }
     const relume::EncodeSettings& requestedSettings() const { return requested_; }
     void setRequestedSettings(const relume::EncodeSettings& s) { requested_ = s; }
+    const RateGoal& requestedGoal() const { return goal_; }
+    void setRequestedGoal(const RateGoal& g) { goal_ = g; }
     bool isOpen() const { return open_; }
     bool loading() const { return loading_; }
     // An encode was asked for and its result has not arrived yet.
@@ -87,6 +91,8 @@ private:
     template <class F> void w_deliver(int generation, F&& fn);
     void beginOpen(const QString& source);
     void finishOpen(const DataInfo& info, const SnapshotPtr& bundleSnapshot);
+    // An open that failed or was cancelled: what was open before stays open.
+    void abandonOpen();
     void onEncoded(const SnapshotPtr& snap);
     void onTaskFinished(const QString& tag, bool cancelled);
     void scheduleSweep();
@@ -95,9 +101,12 @@ private:
     DataInfo info_;
     SnapshotPtr current_;
     relume::EncodeSettings requested_;
+    RateGoal goal_;
     int generation_ = 0;
     int serial_ = 0;
     bool open_ = false;
+    bool openBeforeLoading_ = false;   // restored when an open fails
+    bool encodeBeforeLoading_ = false; // and its encode asked for again
     bool loading_ = false;
     bool encodePending_ = false;
     bool sweepsEnabled_ = true;

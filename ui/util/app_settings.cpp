@@ -22,13 +22,16 @@ relume::EncodeSettings AppSettings::encodeSettings() {
     relume::EncodeSettings s;
     q.beginGroup(QStringLiteral("encode"));
     s.k = std::clamp(q.value(QStringLiteral("k"), s.k).toInt(), 1, 256);
-    s.rateEigen = finiteOr(q.value(QStringLiteral("rateEigen"), s.rateEigen), 3.0, 0.25, 8.0);
-    s.rateCoeff = finiteOr(q.value(QStringLiteral("rateCoeff"), s.rateCoeff), 4.0, 0.5, 10.0);
-    s.rateMean = finiteOr(q.value(QStringLiteral("rateMean"), s.rateMean), 3.0, 0.5, 8.0);
+    s.rateEigen = finiteOr(q.value(QStringLiteral("rateEigen"), s.rateEigen), 3.0, 0.25, 12.0);
+    s.rateCoeff = finiteOr(q.value(QStringLiteral("rateCoeff"), s.rateCoeff), 4.0, 0.5, 12.0);
+    s.rateMean = finiteOr(q.value(QStringLiteral("rateMean"), s.rateMean), 3.0, 0.5, 12.0);
     const int block = q.value(QStringLiteral("block"), s.block).toInt();
     s.block = (block == 8 || block == 16 || block == 32) ? block : 16;
     s.color = q.value(QStringLiteral("color"), 0).toInt() == 1 ? relume::ColorMode::Separated
                                                                : relume::ColorMode::Mixed;
+    s.rank = q.value(QStringLiteral("rank"), int(s.rank)).toInt() == int(relume::RankMode::Fixed)
+                 ? relume::RankMode::Fixed
+                 : relume::RankMode::Adaptive;
     q.endGroup();
     return s;
 }
@@ -42,6 +45,28 @@ void AppSettings::setEncodeSettings(const relume::EncodeSettings& s) {
     q.setValue(QStringLiteral("rateMean"), s.rateMean);
     q.setValue(QStringLiteral("block"), s.block);
     q.setValue(QStringLiteral("color"), int(s.color));
+    q.setValue(QStringLiteral("rank"), int(s.rank));
+    q.endGroup();
+}
+
+RateGoal AppSettings::rateGoal() {
+    QSettings q;
+    RateGoal g;
+    q.beginGroup(QStringLiteral("rateControl"));
+    const int mode = q.value(QStringLiteral("mode"), 0).toInt();
+    g.mode = mode == 1 ? RateMode::TargetPsnr : mode == 2 ? RateMode::TargetSize : RateMode::Manual;
+    g.psnr = finiteOr(q.value(QStringLiteral("psnr"), g.psnr), g.psnr, 15.0, 70.0);
+    g.bytes = finiteOr(q.value(QStringLiteral("bytes"), g.bytes), g.bytes, 100.0, 1e11);
+    q.endGroup();
+    return g;
+}
+
+void AppSettings::setRateGoal(const RateGoal& g) {
+    QSettings q;
+    q.beginGroup(QStringLiteral("rateControl"));
+    q.setValue(QStringLiteral("mode"), int(g.mode));
+    q.setValue(QStringLiteral("psnr"), g.psnr);
+    q.setValue(QStringLiteral("bytes"), g.bytes);
     q.endGroup();
 }
 

@@ -1,6 +1,8 @@
-// What the studio remembers between runs (QSettings): encode settings, recent files, the last
-// folder, exposure, window geometry and dock layout.
+// What the studio remembers between runs (QSettings): encode settings and the rate mode with its
+// targets, recent files, the last folder, exposure, window geometry and dock layout.
 #pragma once
+
+#include "session/session_types.h"
 
 #include "relume/encoder.h"
 
@@ -16,6 +18,8 @@ public:
 
     static relume::EncodeSettings encodeSettings();
     static void setEncodeSettings(const relume::EncodeSettings& s);
+    static RateGoal rateGoal();
+    static void setRateGoal(const RateGoal& g);
     static QStringList recentFiles();
     static void addRecentFile(const QString& path); // most recent first, no duplicates
     static QString lastFolder();

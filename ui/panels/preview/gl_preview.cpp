@@ -331,4 +331,59 @@ relume::ImageF GlPreview::renderLinear() {
     return out;
 }
 
+double GlPreview::benchmarkFrames(const std::vector<std::vector<relume::Light>>& frames) {
+    if (!isValid() || !glReady_ || frames.empty())
+        return 0.0;
+    makeCurrent();
+    if (modelDirty_)
+        uploadModel();
+    if (!uploadedModel_ || !error_.isEmpty()) {
+        doneCurrent();
+        return 0.0;
+    }
+    const auto& m = *uploadedModel_;
+    const int w = m.layout.width, h = m.layout.height;
+    QOpenGLFramebufferObject fbo(w, h); // RGBA8, as a window's framebuffer
+    fbo.bind();
+    glViewport(0, 0, w, h);
+    const std::vector<relume::Light> shown = state_.lights;
+    std::vector<double> seconds;
+    for (size_t i = 0; i <= frames.size(); ++i) {
+        QElapsedTimer timer;
+        timer.start();
+        state_.lights = frames[i == 0 ? 0 : i - 1];
+        uploadCoefficients();
+        program_->bind();
+        vao_->bind();
+        glActiveTexture(GL_TEXTURE0);
+        glBindTexture(GL_TEXTURE_2D_ARRAY, texEigen_);
+        glActiveTexture(GL_TEXTURE1);
+        glBindTexture(GL_TEXTURE_2D_ARRAY, texCoeff_);
+        glActiveTexture(GL_TEXTURE2);
+        glBindTexture(GL_TEXTURE_2D, texMean_);
+        program_->setUniformValue("uEigen", 0);
+        program_->setUniformValue("uCoeff", 1);
+        program_->setUniformValue("uMean", 2);
+        program_->setUniformValue("uMeanWeight", meanWeight_[0], meanWeight_[1], meanWeight_[2]);
+        program_->setUniformValue("uComponents", m.components());
+        program_->setUniformValue("uBlock", m.layout.block);
+        glUniform2i(program_->uniformLocation("uSize"), w, h);
+        program_->setUniformValue("uGain", 1.0f);
+        program_->setUniformValue("uSrgb", m.transfer == relume::Transfer::SRGB ? 1 : 0);
+        drawQuad(QRectF(0, 0, w, h), QSize(w, h), 0);
+        vao_->release();
+        program_->release();
+        glFinish();
+        if (i > 0)
+            seconds.push_back(double(timer.nsecsElapsed()) * 1e-9);
+    }
+    fbo.release();
+    doneCurrent();
+    state_.lights = shown;
+    coeffDirty_ = true; // the widget's own state is drawn again on the next paint
+    update();
+    std::sort(seconds.begin(), seconds.end());
+    return seconds[seconds.size() / 2];
+}
+
 } // namespace relume::ui

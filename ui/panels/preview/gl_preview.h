@@ -34,6 +34,13 @@ public:
     relume::ImageF renderLinear();
     bool failed() const { return !error_.isEmpty(); }
 
+    // Frame-rate benchmark: for each entry of `frames` (a set of lights), what a light drag
+    // costs: combine the lights into coefficients, upload them, and draw the relit,
+    // display-encoded image at the model's size into an offscreen framebuffer, glFinish. The
+    // first frame warms up and is not timed. Returns the median seconds of one frame (0 when
+    // OpenGL is not ready).
+    double benchmarkFrames(const std::vector<std::vector<relume::Light>>& frames);
+
     QSize sizeHint() const override { return {640, 480}; }
     QSize minimumSizeHint() const override { return {200, 150}; }
 

@@ -90,7 +90,8 @@ PreviewPanel::PreviewPanel(StudioSession* session, LightsModel* lights, QWidget*
         refresh();
     });
     connect(session_, &StudioSession::encoded, this, &PreviewPanel::onSnapshot);
-    connect(session_, &StudioSession::opening, this, [this] {
+    // On opened, not opening: a source that fails to open leaves the preview as it was.
+    connect(session_, &StudioSession::opened, this, [this] {
         snap_.reset();
         originals_.clear();
         nearest_ = -1;

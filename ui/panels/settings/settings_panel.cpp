@@ -4,9 +4,11 @@
 #include "widgets/labeled_slider.h"
 
 #include <QComboBox>
+#include <QDoubleSpinBox>
 #include <QFormLayout>
 #include <QGridLayout>
 #include <QGroupBox>
+#include <QHBoxLayout>
 #include <QLabel>
 #include <QPushButton>
 #include <QSignalBlocker>
@@ -17,6 +19,9 @@
 namespace relume::ui {
 
 namespace {
+// Target sizes are entered in the units the figures are shown in (formatBytes: 1 KB = 1000 B).
+constexpr double kUnitBytes[2] = {1e3, 1e6};
+
 QLabel* figureLabel(QWidget* parent) {
     auto* l = new QLabel(QStringLiteral("-"), parent);
     QFont f = l->font();
@@ -50,18 +55,65 @@ SettingsPanel::SettingsPanel(QWidget* parent) : QWidget(parent) {
     state_->setAlignment(Qt::AlignCenter);
     state_->setWordWrap(true);
     fg->addWidget(state_, 2, 0, 1, 3);
+    rateControl_ = new QLabel(figures);
+    rateControl_->setObjectName(QStringLiteral("rateControlLabel"));
+    rateControl_->setAlignment(Qt::AlignCenter);
+    rateControl_->setWordWrap(true);
+    rateControl_->hide();
+    fg->addWidget(rateControl_, 3, 0, 1, 3);
 
     auto* controls = new QGroupBox(tr("Bit rates"), this);
     auto* cl = new QVBoxLayout(controls);
+    // Rate mode: the sliders, or a target that rate control reaches.
+    modeForm_ = new QFormLayout;
+    auto* modeForm = modeForm_;
+    mode_ = new QComboBox(controls);
+    mode_->setObjectName(QStringLiteral("rateModeBox"));
+    mode_->addItem(tr("Manual (the sliders)"), int(RateMode::Manual));
+    mode_->addItem(tr("Target PSNR"), int(RateMode::TargetPsnr));
+    mode_->addItem(tr("Target size"), int(RateMode::TargetSize));
+    mode_->setToolTip(tr("Target modes shift R_B, R_A and the mean rate together until the "
+                         "bundle reaches the PSNR (within 0.3 dB) or the size (within 3% under); "
+                         "k, block size, colour and rank stay yours"));
+    targetPsnr_ = new QDoubleSpinBox(controls);
+    targetPsnr_->setObjectName(QStringLiteral("targetPsnrBox"));
+    targetPsnr_->setRange(15.0, 70.0);
+    targetPsnr_->setDecimals(2);
+    targetPsnr_->setSingleStep(0.5);
+    targetPsnr_->setSuffix(tr(" dB"));
+    targetPsnr_->setKeyboardTracking(false);
+    targetPsnr_->setToolTip(tr("PSNR over all images on the 8-bit view; the smallest bundle "
+                               "within 0.3 dB of it"));
+    targetSize_ = new QDoubleSpinBox(controls);
+    targetSize_->setObjectName(QStringLiteral("targetSizeBox"));
+    targetSize_->setKeyboardTracking(false);
+    targetSize_->setToolTip(tr("Bundle size; the best PSNR within 3% under it"));
+    sizeUnit_ = new QComboBox(controls);
+    sizeUnit_->addItem(tr("KB"));
+    sizeUnit_->addItem(tr("MB"));
+    sizeUnit_->setToolTip(tr("1 KB = 1000 bytes, as in the figures above"));
+    psnrRow_ = new QWidget(controls);
+    auto* pr = new QHBoxLayout(psnrRow_);
+    pr->setContentsMargins(0, 0, 0, 0);
+    pr->addWidget(targetPsnr_, 1);
+    sizeRow_ = new QWidget(controls);
+    auto* sr = new QHBoxLayout(sizeRow_);
+    sr->setContentsMargins(0, 0, 0, 0);
+    sr->addWidget(targetSize_, 1);
+    sr->addWidget(sizeUnit_);
+    modeForm->addRow(tr("Mode"), mode_);
+    modeForm->addRow(tr("Target"), psnrRow_);
+    modeForm->addRow(tr("Target"), sizeRow_);
+    cl->addLayout(modeForm);
     k_ = new LabeledSlider(tr("k"), 1, 64, 1, 0, QString(), controls);
     k_->setToolTips(tr("Components kept per block (per channel when separated)"));
     rateEigen_ =
-        new LabeledSlider(QStringLiteral("R_B"), 0.25, 8.0, 0.25, 2, tr(" bits"), controls);
+        new LabeledSlider(QStringLiteral("R_B"), 0.25, 12.0, 0.25, 2, tr(" bits"), controls);
     rateEigen_->setToolTips(tr("Eigenimage bits per pixel, split Y : Cr : Cb = 2 : 1 : 1"));
     rateCoeff_ =
-        new LabeledSlider(QStringLiteral("R_A"), 0.5, 10.0, 0.25, 2, tr(" bits"), controls);
+        new LabeledSlider(QStringLiteral("R_A"), 0.5, 12.0, 0.25, 2, tr(" bits"), controls);
     rateCoeff_->setToolTips(tr("Bits per relighting coefficient"));
-    rateMean_ = new LabeledSlider(tr("Mean"), 0.5, 8.0, 0.25, 2, tr(" bits"), controls);
+    rateMean_ = new LabeledSlider(tr("Mean"), 0.5, 12.0, 0.25, 2, tr(" bits"), controls);
     rateMean_->setToolTips(tr("Mean-image bits per pixel, split Y : Cr : Cb = 2 : 1 : 1"));
     k_->setObjectName(QStringLiteral("kSlider"));
     k_->slider()->setObjectName(QStringLiteral("kSliderBar"));
@@ -82,8 +134,15 @@ SettingsPanel::SettingsPanel(QWidget* parent) : QWidget(parent) {
     color_ = new QComboBox(controls);
     color_->addItem(tr("Mixed (Y Cr Cb in one PCA)"), int(relume::ColorMode::Mixed));
     color_->addItem(tr("Separated (one PCA per channel)"), int(relume::ColorMode::Separated));
+    rank_ = new QComboBox(controls);
+    rank_->setObjectName(QStringLiteral("rankBox"));
+    rank_->addItem(tr("Adaptive (k is a cap)"), int(relume::RankMode::Adaptive));
+    rank_->addItem(tr("Fixed (k in every block)"), int(relume::RankMode::Fixed));
+    rank_->setToolTip(tr("Adaptive: each block keeps the components worth their bits (0 to k; "
+                         "see the rank map in Tiles). Fixed: k components everywhere"));
     form->addRow(tr("Block size"), block_);
     form->addRow(tr("Colour"), color_);
+    form->addRow(tr("Rank"), rank_);
     cl->addLayout(form);
     reset_ = new QPushButton(tr("Suggested setting (k 9, R_B 3, R_A 4, mean 3)"), controls);
     cl->addWidget(reset_);
@@ -93,6 +152,26 @@ SettingsPanel::SettingsPanel(QWidget* parent) : QWidget(parent) {
     cl->addWidget(readOnly_);
     connect(block_, &QComboBox::currentIndexChanged, this, &SettingsPanel::emitChanged);
     connect(color_, &QComboBox::currentIndexChanged, this, &SettingsPanel::emitChanged);
+    connect(rank_, &QComboBox::currentIndexChanged, this, &SettingsPanel::emitChanged);
+    connect(mode_, &QComboBox::currentIndexChanged, this, [this] {
+        updateEnabled();
+        emitChanged();
+    });
+    connect(targetPsnr_, &QDoubleSpinBox::valueChanged, this, [this] {
+        if (!rateGoal().manual())
+            emitChanged();
+    });
+    connect(targetSize_, &QDoubleSpinBox::valueChanged, this, [this] {
+        targetBytes_ =
+            targetSize_->value() * kUnitBytes[std::clamp(sizeUnit_->currentIndex(), 0, 1)];
+        if (!rateGoal().manual())
+            emitChanged();
+    });
+    connect(sizeUnit_, &QComboBox::currentIndexChanged, this, [this](int unit) {
+        // The same size in the new unit: nothing to re-encode.
+        const QSignalBlocker b(targetSize_);
+        showTargetSize(unit);
+    });
     connect(reset_, &QPushButton::clicked, this, [this] {
         relume::EncodeSettings s = settings();
         s.k = 9;
@@ -101,6 +180,7 @@ SettingsPanel::SettingsPanel(QWidget* parent) : QWidget(parent) {
         s.rateMean = 3.0;
         s.block = 16;
         s.color = relume::ColorMode::Mixed;
+        s.rank = relume::RankMode::Adaptive;
         setSettings(s);
         emitChanged();
     });
@@ -111,6 +191,7 @@ SettingsPanel::SettingsPanel(QWidget* parent) : QWidget(parent) {
     top->addWidget(controls);
     top->addStretch(1);
     setSettings(relume::EncodeSettings{});
+    setRateGoal(RateGoal{});
     clearFigures();
 }
 
@@ -122,7 +203,34 @@ relume::EncodeSettings SettingsPanel::settings() const {
     s.rateMean = rateMean_->value();
     s.block = block_->currentData().toInt();
     s.color = relume::ColorMode(color_->currentData().toInt());
+    s.rank = relume::RankMode(rank_->currentData().toInt());
     return s;
+}
+
+RateGoal SettingsPanel::rateGoal() const {
+    RateGoal g;
+    g.mode = RateMode(mode_->currentData().toInt());
+    g.psnr = targetPsnr_->value();
+    g.bytes = targetBytes_;
+    return g;
+}
+
+void SettingsPanel::setRateGoal(const RateGoal& g) {
+    const QSignalBlocker b1(mode_), b2(targetPsnr_), b3(targetSize_), b4(sizeUnit_);
+    mode_->setCurrentIndex(std::max(0, mode_->findData(int(g.mode))));
+    targetPsnr_->setValue(g.psnr);
+    targetBytes_ = std::max(g.bytes, 100.0);
+    const int unit = targetBytes_ >= 1e6 ? 1 : 0;
+    sizeUnit_->setCurrentIndex(unit);
+    showTargetSize(unit);
+    updateEnabled();
+}
+
+void SettingsPanel::showTargetSize(int unit) {
+    unit = std::clamp(unit, 0, 1);
+    targetSize_->setDecimals(unit == 0 ? 1 : 3);
+    targetSize_->setRange(unit == 0 ? 0.1 : 0.001, unit == 0 ? 1e8 : 1e5);
+    targetSize_->setValue(targetBytes_ / kUnitBytes[unit]);
 }
 
 void SettingsPanel::setSettings(const relume::EncodeSettings& s) {
@@ -131,10 +239,11 @@ void SettingsPanel::setSettings(const relume::EncodeSettings& s) {
     rateEigen_->setValue(s.rateEigen);
     rateCoeff_->setValue(s.rateCoeff);
     rateMean_->setValue(s.rateMean);
-    const QSignalBlocker b1(block_), b2(color_);
+    const QSignalBlocker b1(block_), b2(color_), b3(rank_);
     const int bi = block_->findData(s.block);
     block_->setCurrentIndex(bi >= 0 ? bi : 1);
     color_->setCurrentIndex(std::max(0, color_->findData(int(s.color))));
+    rank_->setCurrentIndex(std::max(0, rank_->findData(int(s.rank))));
 }
 
 void SettingsPanel::setMaxK(int maxK) {
@@ -142,11 +251,26 @@ void SettingsPanel::setMaxK(int maxK) {
 }
 
 void SettingsPanel::setEditable(bool editable, const QString& why) {
-    for (QWidget* w : std::initializer_list<QWidget*>{k_, rateEigen_, rateCoeff_, rateMean_, block_,
-                                                      color_, reset_})
-        w->setEnabled(editable);
+    editable_ = editable;
+    updateEnabled();
     readOnly_->setText(why);
     readOnly_->setVisible(!editable && !why.isEmpty());
+}
+
+void SettingsPanel::updateEnabled() {
+    const RateMode mode = RateMode(mode_->currentData().toInt());
+    const bool manual = mode == RateMode::Manual;
+    for (QWidget* w : std::initializer_list<QWidget*>{k_, block_, color_, rank_, reset_, mode_,
+                                                      targetPsnr_, targetSize_, sizeUnit_})
+        w->setEnabled(editable_);
+    // In a target mode rate control sets the three rates; the sliders show what it chose.
+    const QString chosen = tr("Chosen by rate control (Mode: Manual to set it yourself)");
+    for (LabeledSlider* r : {rateEigen_, rateCoeff_, rateMean_}) {
+        r->setEnabled(editable_ && manual);
+        r->setToolTip(manual ? QString() : chosen);
+    }
+    modeForm_->setRowVisible(psnrRow_, mode == RateMode::TargetPsnr);
+    modeForm_->setRowVisible(sizeRow_, mode == RateMode::TargetSize);
 }
 
 void SettingsPanel::setEncoding(bool encoding) {
@@ -159,6 +283,8 @@ void SettingsPanel::clearFigures() {
     ratio_->setText(QStringLiteral("-"));
     psnr_->setText(QStringLiteral("-"));
     state_->setText(tr("Nothing open"));
+    rateControl_->clear();
+    rateControl_->hide();
 }
 
 void SettingsPanel::showSnapshot(const SnapshotPtr& snap) {
@@ -177,6 +303,11 @@ void SettingsPanel::showSnapshot(const SnapshotPtr& snap) {
             ? tr("Bundle decoded in %1").arg(formatSeconds(snap->encodeSeconds))
             : tr("Encoded in %1 · relight %2")
                   .arg(formatSeconds(snap->encodeSeconds), formatSeconds(snap->relightSeconds)));
+    const QString rc = describeRateControl(*snap);
+    rateControl_->setText(rc);
+    rateControl_->setVisible(!rc.isEmpty());
+    rateControl_->setToolTip(rc.isEmpty() ? QString()
+                                          : tr("Chose %1").arg(describeSettings(snap->settings)));
 }
 
 void SettingsPanel::emitChanged() {

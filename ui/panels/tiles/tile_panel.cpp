@@ -33,12 +33,18 @@ TilePanel::TilePanel(TileModel* tiles, QWidget* parent) : QWidget(parent), tiles
     overlay_->addItem(tr("No overlay"), int(Overlay::None));
     overlay_->addItem(tr("Error per tile (PSNR)"), int(Overlay::Error));
     overlay_->addItem(tr("Bytes per tile"), int(Overlay::Bytes));
+    overlay_->addItem(tr("Rank map (components kept)"), int(Overlay::Rank));
+    overlay_->setObjectName(QStringLiteral("tileOverlayBox"));
     overlay_->setCurrentIndex(1);
     legend_ = new QLabel(this);
-    legend_->setFixedHeight(12);
+    legend_->setFixedHeight(16);
     legend_->setScaledContents(true);
-    legend_->setPixmap(QPixmap::fromImage(legendImage(false, 256, 1)));
+    legend_->setPixmap(QPixmap::fromImage(::relume::ui::legendImage(false, 256, 1)));
     legendText_ = new QLabel(this);
+    legendText_->setWordWrap(true);
+    hover_ = new QLabel(this);
+    hover_->setObjectName(QStringLiteral("tileHoverLabel"));
+    hover_->setTextInteractionFlags(Qt::TextSelectableByMouse);
     detail_ = new QLabel(this);
     detail_->setWordWrap(true);
     detail_->setTextInteractionFlags(Qt::TextSelectableByMouse);
@@ -76,6 +82,7 @@ TilePanel::TilePanel(TileModel* tiles, QWidget* parent) : QWidget(parent), tiles
     ll->addWidget(view_, 1);
     ll->addWidget(legend_);
     ll->addWidget(legendText_);
+    ll->addWidget(hover_);
     // Details: the text over the table on one side, the two plots on the other.
     auto* textAndTable = new QWidget(this);
     auto* tl = new QVBoxLayout(textAndTable);
@@ -112,6 +119,7 @@ TilePanel::TilePanel(TileModel* tiles, QWidget* parent) : QWidget(parent), tiles
                 if (t != tile_)
                     selectTile(t);
             });
+    connect(view_, &ImageView::hovered, this, &TilePanel::hoverPixel);
     connect(tiles_, &QAbstractItemModel::modelReset, this, &TilePanel::onSnapshot);
 }
 
@@ -126,8 +134,86 @@ void TilePanel::onSnapshot() {
     }
     if (!snap_)
         tile_ = -1;
+    hover_->clear();
+    view_->setToolTip(QString());
     updateOverlay();
     selectTile(tile_);
+}
+
+std::vector<int> TilePanel::rankMapValues() const {
+    return tiles_->rankMap();
+}
+
+QRgb TilePanel::rankColor(int rank) const {
+    const int top = std::max(1, tiles_->maxRank());
+    return heatColor(float(std::clamp(rank, 0, top)) / float(top));
+}
+
+QString TilePanel::tileTip(int tile) const {
+    if (!snap_ || tile < 0 || tile >= tiles_->tileCount())
+        return {};
+    const auto& m = *snap_->model;
+    const auto& L = m.layout;
+    QString rank = tr("rank %1 of %2").arg(tiles_->tileRank(tile)).arg(tiles_->maxRank());
+    if (m.groups() == 3)
+        rank += tr(" (Y %1, Cr %2, Cb %3)")
+                    .arg(tiles_->tileRank(0, tile))
+                    .arg(tiles_->tileRank(1, tile))
+                    .arg(tiles_->tileRank(2, tile));
+    QString text = tr("Tile %1 at (%2, %3): %4")
+                       .arg(tile)
+                       .arg((tile % L.blocksX) * L.block)
+                       .arg((tile / L.blocksX) * L.block)
+                       .arg(rank);
+    if (snap_->evaluated())
+        text += tr(" · PSNR %1").arg(formatDb(tiles_->tilePsnr(tile)));
+    if (size_t(tile) < snap_->stats().tiles.size())
+        text += tr(" · %1 bytes").arg(tiles_->tileBytes(tile), 0, 'f', 0);
+    return text;
+}
+
+QString TilePanel::hoverText() const {
+    return hover_->text();
+}
+
+QString TilePanel::legendText() const {
+    return legendText_->text();
+}
+
+void TilePanel::hoverPixel(QPoint p) {
+    QString text;
+    if (snap_ && p.x() >= 0 && p.y() >= 0 && p.x() < snap_->model->layout.width &&
+        p.y() < snap_->model->layout.height)
+        text = tileTip(snap_->model->layout.blockOf(p.x(), p.y()));
+    hover_->setText(text);
+    view_->setToolTip(text);
+}
+
+QImage TilePanel::legendImage() const {
+    return legend_->pixmap().toImage();
+}
+
+// The rank map's legend: one cell per rank 0..maxRank, numbered.
+static QImage rankLegend(const TilePanel& panel, int maxRank) {
+    const int cells = maxRank + 1;
+    const int w = 480, h = 16;
+    QImage img(w, h, QImage::Format_RGB32);
+    img.fill(Qt::white);
+    QPainter p(&img);
+    QFont f = p.font();
+    f.setPixelSize(11);
+    p.setFont(f);
+    const int every = std::max(1, (cells + 23) / 24); // at most ~24 numbers
+    for (int r = 0; r <= maxRank; ++r) {
+        const int x0 = r * w / cells, x1 = (r + 1) * w / cells;
+        const QColor c = QColor::fromRgb(panel.rankColor(r));
+        p.fillRect(QRect(x0, 0, x1 - x0, h), c);
+        if (r % every == 0 || r == maxRank) {
+            p.setPen(c.lightness() > 140 ? Qt::black : Qt::white);
+            p.drawText(QRect(x0, 0, x1 - x0, h), Qt::AlignCenter, QString::number(r));
+        }
+    }
+    return img;
 }
 
 QImage TilePanel::baseImage() const {
@@ -147,7 +233,9 @@ std::vector<double> TilePanel::overlayValues(Overlay o) const {
         return v;
     v.resize(size_t(n));
     for (int t = 0; t < n; ++t)
-        v[size_t(t)] = o == Overlay::Error ? tiles_->tilePsnr(t) : tiles_->tileBytes(t);
+        v[size_t(t)] = o == Overlay::Error   ? tiles_->tilePsnr(t)
+                       : o == Overlay::Bytes ? tiles_->tileBytes(t)
+                                             : double(tiles_->tileRank(t));
     return v;
 }
 
@@ -156,9 +244,15 @@ QImage TilePanel::heatMapImage(Overlay o) const {
     if (v.empty() || !snap_)
         return {};
     const auto& L = snap_->model->layout;
+    QImage img(L.blocksX, L.blocksY, QImage::Format_ARGB32);
+    if (o == Overlay::Rank) {
+        // A fixed scale, 0..components, so that maps of two encodes compare.
+        for (int t = 0; t < int(v.size()); ++t)
+            img.setPixel(t % L.blocksX, t / L.blocksX, rankColor(int(v[size_t(t)])));
+        return img;
+    }
     const auto [lo, hi] = std::minmax_element(v.begin(), v.end());
     const double range = std::max(*hi - *lo, 1e-12);
-    QImage img(L.blocksX, L.blocksY, QImage::Format_ARGB32);
     for (int t = 0; t < int(v.size()); ++t) {
         // Error: the worst (lowest PSNR) tile is the hottest.
         double u = (v[size_t(t)] - *lo) / range;
@@ -188,9 +282,24 @@ void TilePanel::updateOverlay() {
         return;
     }
     const auto& L = snap_->model->layout;
-    view_->setOverlay(heatMapImage(o), 0.55, QSize(L.blocksX * L.block, L.blocksY * L.block));
+    view_->setOverlay(heatMapImage(o), o == Overlay::Rank ? 0.65 : 0.55,
+                      QSize(L.blocksX * L.block, L.blocksY * L.block));
     const auto [lo, hi] = std::minmax_element(v.begin(), v.end());
     legend_->setVisible(true);
+    if (o == Overlay::Rank) {
+        const int top = tiles_->maxRank();
+        legend_->setPixmap(QPixmap::fromImage(rankLegend(*this, top)));
+        legendText_->setText(
+            tr("Components kept per block: 0 (the block is its mean) … %1 (%2) · here %3 … %4 · "
+               "mean rank %5")
+                .arg(top)
+                .arg(snap_->model->groups() == 3 ? tr("3k, channels summed") : tr("k"))
+                .arg(*lo, 0, 'f', 0)
+                .arg(*hi, 0, 'f', 0)
+                .arg(meanRankOf(*snap_->model) * snap_->model->groups(), 0, 'f', 2));
+        return;
+    }
+    legend_->setPixmap(QPixmap::fromImage(::relume::ui::legendImage(false, 256, 1)));
     legendText_->setText(
         o == Overlay::Error
             ? tr("dark: best %1   ·   bright: worst %2").arg(formatDb(*hi), formatDb(*lo))
@@ -235,7 +344,8 @@ void TilePanel::updateDetail() {
     const TileStats* ts = size_t(tile_) < tiles.size() ? &tiles[size_t(tile_)] : nullptr;
     const int k = tiles_->tileK(tile_);
     detail_->setText(
-        tr("<b>Tile %1</b> at (%2, %3), %4×%4 px<br>k = %5 · %6 bytes · PSNR %7 · energy kept %8")
+        tr("<b>Tile %1</b> at (%2, %3), %4×%4 px<br>k = %5 · rank %9 of %10 · %6 bytes · PSNR %7 "
+           "· energy kept %8")
             .arg(tile_)
             .arg((tile_ % L.blocksX) * L.block)
             .arg((tile_ / L.blocksX) * L.block)
@@ -244,16 +354,20 @@ void TilePanel::updateDetail() {
             .arg(ts ? QString::number(ts->bytes, 'f', 0) : QStringLiteral("-"))
             .arg(formatDb(tiles_->tilePsnr(tile_)))
             .arg(ts ? QStringLiteral("%1 %").arg(tiles_->captured(tile_) * 100.0, 0, 'f', 3)
-                    : QStringLiteral("-")));
+                    : QStringLiteral("-"))
+            .arg(tiles_->tileRank(tile_))
+            .arg(tiles_->maxRank()));
     // Spectrum: kept orders in colour, the rest in grey.
     std::vector<PlotSeries> spec;
+    // Mixed: the orders this block kept (its rank); separated: the spectrum is of the Y PCA.
+    const int keptOrders = m.groups() == 1 ? tiles_->tileRank(0, tile_) : snap_->settings.k;
     if (ts && !ts->singular.empty()) {
         PlotSeries kept{tr("kept"), QColor(220, 110, 30), {}, true, true, false, false};
         PlotSeries rest{tr("discarded"), QColor(150, 150, 150), {}, true, true, false, true};
         for (size_t i = 0; i < ts->singular.size(); ++i) {
             const double s = std::max(double(ts->singular[i]), 1e-12);
             PlotPoint pt{double(i + 1), s, tr("order %1: s = %2").arg(i + 1).arg(s, 0, 'g', 4)};
-            (int(i) < snap_->settings.k ? kept : rest).points.push_back(pt);
+            (int(i) < keptOrders ? kept : rest).points.push_back(pt);
         }
         if (!rest.points.empty() && !kept.points.empty())
             rest.points.insert(rest.points.begin(), kept.points.back());

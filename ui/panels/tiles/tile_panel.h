@@ -1,6 +1,8 @@
-// Tile inspection: the image with a heat map of error (or bytes) per tile; a click selects a
-// tile and shows its singular-value spectrum, its k, bytes and error, and its coefficient curves
-// over the light grid. The table of all tiles sorts by any column (worst tiles first).
+// Tile inspection: the image with a heat map of error (or bytes) per tile, or the rank map (the
+// components each block kept, 0..k, with a discrete legend); the value under the mouse is shown
+// below the map and as a tooltip. A click selects a tile and shows its singular-value spectrum,
+// its k, rank, bytes and error, and its coefficient curves over the light grid. The table of all
+// tiles sorts by any column (worst tiles first).
 #pragma once
 
 #include "session/session_types.h"
@@ -21,7 +23,7 @@ class TileModel;
 class TilePanel : public QWidget {
     Q_OBJECT
 public:
-    enum class Overlay { None = 0, Error = 1, Bytes = 2 };
+    enum class Overlay { None = 0, Error = 1, Bytes = 2, Rank = 3 };
 
     explicit TilePanel(TileModel* tiles, QWidget* parent = nullptr);
 
@@ -29,8 +31,19 @@ public:
     int selectedTile() const { return tile_; }
     void setOverlay(Overlay o);
     Overlay overlay() const;
-    // Heat map of error or bytes per tile over the image, as shown (for export).
+    // Heat map of error, bytes or rank per tile over the image, as shown (for export).
     QImage heatMapImage(Overlay o) const;
+    // What the rank map shows: components kept per tile (TileModel::rankMap()).
+    std::vector<int> rankMapValues() const;
+    // The colour of a rank on the map and its legend.
+    QRgb rankColor(int rank) const;
+    // One line about a tile: its rank of k, PSNR, bytes (the hover text and tooltip).
+    QString tileTip(int tile) const;
+    QString hoverText() const;
+    QString legendText() const;
+    QImage legendImage() const;
+    // As the mouse does: the tile under this image pixel becomes the hover text.
+    void hoverPixel(QPoint pixel);
     PlotWidget* spectrumPlot() const { return spectrum_; }
     PlotWidget* curvesPlot() const { return curves_; }
     QString detailText() const;
@@ -54,6 +67,7 @@ private:
     QComboBox* overlay_;
     QLabel* legend_;
     QLabel* legendText_;
+    QLabel* hover_;
     QLabel* detail_;
     PlotWidget* spectrum_;
     PlotWidget* curves_;

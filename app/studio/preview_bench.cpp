@@ -1,0 +1,101 @@
+#include "preview_bench.h"
+
+#include "panels/preview/gl_preview.h"
+#include "render/gl_probe.h"
+#include "session/snapshot_builder.h"
+
+#include "relume/file_util.h"
+
+#include <QCoreApplication>
+#include <QElapsedTimer>
+#include <QFileInfo>
+
+#include <cmath>
+#include <cstdio>
+#include <functional>
+#include <numbers>
+
+namespace relume::studio {
+
+namespace {
+
+// Frame f of a drag: n lights on a ring at 45 degrees elevation, turning with f.
+std::vector<relume::Light> lightsForFrame(int n, int f) {
+    std::vector<relume::Light> lights(static_cast<size_t>(n));
+    for (int i = 0; i < n; ++i) {
+        const double phi = 2.0 * std::numbers::pi * (double(i) / n + 0.013 * f);
+        const double theta = std::numbers::pi / 4;
+        lights[size_t(i)].dir = {std::sin(theta) * std::cos(phi), std::sin(theta) * std::sin(phi),
+                                 std::cos(theta)};
+        lights[size_t(i)].intensity = 1.0 / n;
+    }
+    return lights;
+}
+
+bool waitFor(const std::function<bool()>& done, int ms) {
+    QElapsedTimer t;
+    t.start();
+    while (!done()) {
+        if (t.elapsed() > ms)
+            return false;
+        QCoreApplication::processEvents(QEventLoop::AllEvents, 20);
+    }
+    return true;
+}
+
+} // namespace
+
+int runPreviewBenchmark(const QString& bundle, const QList<int>& lightCounts, int frames) {
+    auto bytes = relume::readFile(bundle.toStdString());
+    if (!bytes) {
+        std::fprintf(stderr, "relume: %s\n", bytes.status().message().c_str());
+        return 1;
+    }
+    ui::DataInfo info;
+    auto snap = ui::buildBundleSnapshot(bundle, std::move(*bytes), 0, info);
+    if (!snap) {
+        std::fprintf(stderr, "relume: %s\n", snap.status().message().c_str());
+        return 1;
+    }
+    const ui::GlProbe& probe = ui::probeOpenGL();
+    if (!probe.ok) {
+        std::printf("preview unavailable: %s\n", qPrintable(probe.reason));
+        return 3;
+    }
+    ui::GlPreview preview;
+    QString failure;
+    QObject::connect(&preview, &ui::GlPreview::glFailed,
+                     [&failure](const QString& reason) { failure = reason; });
+    preview.resize(256, 256);
+    preview.show();
+    ui::PreviewState state;
+    state.snapshot = *snap;
+    state.lights = lightsForFrame(1, 0);
+    preview.setState(state);
+    const bool ready = waitFor(
+        [&] { return !failure.isEmpty() || preview.failed() || preview.upToDate(); }, 60000);
+    if (!ready || !failure.isEmpty() || preview.failed() || !preview.isValid()) {
+        std::printf("preview unavailable: %s\n",
+                    qPrintable(failure.isEmpty() ? QStringLiteral("no OpenGL context") : failure));
+        return 3;
+    }
+    const auto& m = *(*snap)->model;
+    for (int n : lightCounts) {
+        std::vector<std::vector<relume::Light>> sets;
+        for (int f = 0; f < frames; ++f)
+            sets.push_back(lightsForFrame(n, f));
+        const double s = preview.benchmarkFrames(sets);
+        if (s <= 0) {
+            std::printf("preview unavailable: the benchmark could not draw\n");
+            return 3;
+        }
+        std::printf("preview gl renderer=\"%s\" size=%dx%d components=%d lights=%d frames=%d "
+                    "seconds=%.6f fps=%.1f\n",
+                    qPrintable(preview.rendererName()), m.layout.width, m.layout.height,
+                    m.components(), n, frames, s, 1.0 / s);
+        std::fflush(stdout);
+    }
+    return 0;
+}
+
+} // namespace relume::studio
