@@ -4,7 +4,9 @@
 #include "render/gl_probe.h"
 #include "session/snapshot_builder.h"
 
+#include "relume/bench_sweeps.h"
 #include "relume/file_util.h"
+#include "relume/relight.h"
 
 #include <QCoreApplication>
 #include <QElapsedTimer>
@@ -46,16 +48,34 @@ bool waitFor(const std::function<bool()>& done, int ms) {
 } // namespace
 
 int runPreviewBenchmark(const QString& bundle, const QList<int>& lightCounts, int frames) {
-    auto bytes = relume::readFile(bundle.toStdString());
-    if (!bytes) {
-        std::fprintf(stderr, "relume: %s\n", bytes.status().message().c_str());
-        return 1;
-    }
-    ui::DataInfo info;
-    auto snap = ui::buildBundleSnapshot(bundle, std::move(*bytes), 0, info);
-    if (!snap) {
-        std::fprintf(stderr, "relume: %s\n", snap.status().message().c_str());
-        return 1;
+    // "synthetic:SIZE": the random k = 9 model relume-cli bench times its CPU engine on.
+    ui::SnapshotPtr snapshot;
+    if (bundle.startsWith(QLatin1String("synthetic:"))) {
+        const int size = bundle.mid(10).toInt();
+        if (size < 16 || size > 8192) {
+            std::fprintf(stderr, "relume: --bench-preview synthetic:SIZE wants 16..8192\n");
+            return 1;
+        }
+        auto result = std::make_shared<relume::EncodeResult>();
+        result->model = relume::syntheticModel(size, size, 9, 6, 8, 42);
+        auto snap = std::make_shared<ui::EncodeSnapshot>();
+        snap->result = result;
+        snap->model = std::shared_ptr<const relume::Model>(result, &result->model);
+        snap->engine = std::make_shared<const relume::RelightEngine>(snap->model);
+        snapshot = snap;
+    } else {
+        auto bytes = relume::readFile(bundle.toStdString());
+        if (!bytes) {
+            std::fprintf(stderr, "relume: %s\n", bytes.status().message().c_str());
+            return 1;
+        }
+        ui::DataInfo info;
+        auto snap = ui::buildBundleSnapshot(bundle, std::move(*bytes), 0, info);
+        if (!snap) {
+            std::fprintf(stderr, "relume: %s\n", snap.status().message().c_str());
+            return 1;
+        }
+        snapshot = *snap;
     }
     const ui::GlProbe& probe = ui::probeOpenGL();
     if (!probe.ok) {
@@ -69,7 +89,7 @@ int runPreviewBenchmark(const QString& bundle, const QList<int>& lightCounts, in
     preview.resize(256, 256);
     preview.show();
     ui::PreviewState state;
-    state.snapshot = *snap;
+    state.snapshot = snapshot;
     state.lights = lightsForFrame(1, 0);
     preview.setState(state);
     const bool ready = waitFor(
@@ -79,7 +99,7 @@ int runPreviewBenchmark(const QString& bundle, const QList<int>& lightCounts, in
                     qPrintable(failure.isEmpty() ? QStringLiteral("no OpenGL context") : failure));
         return 3;
     }
-    const auto& m = *(*snap)->model;
+    const auto& m = *snapshot->model;
     for (int n : lightCounts) {
         std::vector<std::vector<relume::Light>> sets;
         for (int f = 0; f < frames; ++f)

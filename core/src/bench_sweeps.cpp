@@ -10,13 +10,13 @@
 #include "relume/metrics.h"
 #include "relume/parallel.h"
 #include "relume/plane_codec.h"
+#include "serial_progress.h"
 
 #include <algorithm>
 #include <atomic>
 #include <chrono>
 #include <cmath>
 #include <cstring>
-#include <mutex>
 #include <numbers>
 
 namespace relume {
@@ -29,28 +29,6 @@ constexpr double kChannelRateFactor[3] = {1.5, 0.75, 0.75};
 double secondsSince(std::chrono::steady_clock::time_point t0) {
     return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
 }
-
-// Serialises a progress callback called from worker threads.
-class SafeProgress {
-public:
-    explicit SafeProgress(const ProgressFn& fn) : fn_(fn) {}
-    bool operator()(std::string_view stage, double f) {
-        if (cancelled_)
-            return false;
-        if (!fn_)
-            return true;
-        std::lock_guard lock(m_);
-        if (!fn_(stage, std::clamp(f, 0.0, 1.0)))
-            cancelled_ = true;
-        return !cancelled_;
-    }
-    bool cancelled() const { return cancelled_; }
-
-private:
-    const ProgressFn& fn_;
-    std::mutex m_;
-    std::atomic<bool> cancelled_{false};
-};
 
 Status cancelled() {
     return Status::error(ErrorCode::Cancelled, "benchmark cancelled");
@@ -161,7 +139,7 @@ Result<Model> unquantizedModel(const DataSet& data, const EncodeSettings& settin
     h.names.resize(size_t(st.count));
     h.directions = data.directions;
     h.grid = detectGrid(h.directions);
-    SafeProgress rep(progress);
+    detail::SerialProgress rep(progress);
     std::atomic<int> done{0};
     const int blocks = h.layout.count();
     bool stop = false;
@@ -208,7 +186,7 @@ Result<std::vector<ComponentRow>> sweepComponents(const DataSet& data, ColorMode
     s.color = color;
     s.pca = pca;
     s.threads = threads;
-    SafeProgress rep(progress);
+    detail::SerialProgress rep(progress);
     auto exact =
         unquantizedModel(data, s, [&](std::string_view st, double f) { return rep(st, 0.6 * f); });
     if (!exact)
@@ -369,7 +347,7 @@ Result<std::vector<RdRow>> sweepRateDistortion(const DataSet& data, const std::v
                                                const std::vector<double>& ratesCoeff,
                                                const EncodeSettings& base,
                                                const ProgressFn& progress) {
-    SafeProgress rep(progress);
+    detail::SerialProgress rep(progress);
     std::vector<RdRow> rows;
     const size_t total = ks.size() * ratesEigen.size() * ratesCoeff.size();
     size_t done = 0;
@@ -413,7 +391,7 @@ Result<std::vector<SolverRow>> sweepSolvers(const DataSet& data,
                                             const std::vector<PcaSolver>& solvers,
                                             const std::vector<int>& ks, const EncodeSettings& base,
                                             const ProgressFn& progress) {
-    SafeProgress rep(progress);
+    detail::SerialProgress rep(progress);
     std::vector<SolverRow> rows;
     size_t done = 0;
     for (PcaSolver solver : solvers)
@@ -530,8 +508,8 @@ std::vector<RelightRow> timeRelighting(const RelightEngine& engine, const std::v
         RelightRow row;
         row.lights = n;
         row.onGrid = onGrid;
-        ImageF img;
-        row.seconds = bestSeconds([&] { img = engine.relight(lights, threads); }, runs);
+        ImageF img; // reused from run to run, as a viewer reuses its frame
+        row.seconds = bestSeconds([&] { engine.relight(lights, img, threads); }, runs);
         row.combineSeconds = bestSeconds([&] { (void)engine.combine(lights); }, runs);
         const ImageF ref = truth ? truth(lights) : ImageF();
         if (!ref.empty() && ref.data.size() == img.data.size()) {

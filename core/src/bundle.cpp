@@ -10,10 +10,15 @@
 #include "relume/parallel.h"
 #include "relume/plane_codec.h"
 
+#include <algorithm>
 #include <atomic>
 #include <cstring>
 #include <mutex>
 #include <new>
+
+#ifdef __linux__
+#include <sys/mman.h>
+#endif
 
 namespace relume {
 
@@ -37,6 +42,48 @@ const Chunk* findChunk(const std::vector<Chunk>& chunks, uint32_t tag) {
         if (c.tag == tag)
             return &c;
     return nullptr;
+}
+
+struct ZeroedArray {
+    std::vector<float>* array;
+    size_t size;
+};
+
+// Sizes every array to its count of zeros, in parallel. A decoded model is a few hundred MB
+// written once, and first touching fresh memory costs a page fault per 4 KiB page (on some
+// virtual machines tens of microseconds each, more than all the decoding): large arrays ask
+// the kernel for transparent huge pages (a hint; where it is not honoured nothing changes)
+// and are populated before they are filled.
+void allocateZeroed(std::vector<ZeroedArray> arrays, int threads) {
+    std::sort(arrays.begin(), arrays.end(),
+              [](const ZeroedArray& a, const ZeroedArray& b) { return a.size > b.size; });
+    // Two jobs: the largest array, and all the others.
+    const int n = int(arrays.size());
+    parallelFor(std::min(n, 2), threads, [&](int job, int) {
+        const int first = job == 0 ? 0 : 1, last = job == 0 ? 1 : n;
+        for (int i = first; i < last; ++i) {
+            std::vector<float>& v = *arrays[size_t(i)].array;
+            const size_t count = arrays[size_t(i)].size;
+            v.clear();
+            v.shrink_to_fit();
+            v.reserve(count);
+#ifdef __linux__
+            constexpr uintptr_t kHuge = uintptr_t(1) << 21, kPage = 4096;
+            const uintptr_t begin = uintptr_t(v.data()), end = begin + count * sizeof(float);
+            if (count * sizeof(float) >= 2 * kHuge) {
+                const uintptr_t a = (begin + kHuge - 1) & ~(kHuge - 1), b = end & ~(kHuge - 1);
+                if (b > a)
+                    (void)madvise(reinterpret_cast<void*>(a), b - a, MADV_HUGEPAGE);
+#ifdef MADV_POPULATE_WRITE
+                const uintptr_t p = (begin + kPage - 1) & ~(kPage - 1), q = end & ~(kPage - 1);
+                if (q > p)
+                    (void)madvise(reinterpret_cast<void*>(p), q - p, MADV_POPULATE_WRITE);
+#endif
+            }
+#endif
+            v.resize(count);
+        }
+    });
 }
 
 } // namespace
@@ -188,80 +235,115 @@ Result<Model> decodeChunks(const std::vector<uint8_t>& bytes, int threads) {
                            detail::packLayout(m.layout, detail::activeTiles(m, ranks, c)));
     }
 
-    m.meanYcc.assign(ps * 3, 0.0f);
-    m.eigenYcc.assign(ps * 3 * size_t(nc), 0.0f);
-    // Planes are independent streams: decode them in parallel; keep the first error.
+    // The model's arrays, zero-filled: the largest on one thread, the rest on the other.
+    allocateZeroed({{&m.coeff, size_t(m.count) * nc * m.layout.count()},
+                    {&m.eigenYcc, ps * 3 * size_t(nc)},
+                    {&m.eigenRgb, ps * 3 * size_t(nc)},
+                    {&m.meanYcc, ps * 3},
+                    {&m.meanRgb, ps * 3}},
+                   threads);
+
+    // Planes and coefficient components are independent streams: decode them all in parallel,
+    // the costliest first (cost ~ coded bytes; a coefficient byte holds more symbols). Each
+    // plane's 8x8 blocks go straight to their place in the full plane (a packed plane's blocks
+    // to the tiles that keep the component; its zero padding is dropped), each component's
+    // coefficients straight into the model's table (blocks that drop it stay 0). Errors: a
+    // plane's before the coefficients', the first of each kind.
+    std::vector<std::span<const uint8_t>> coeffParts;
+    const Status coeffPartsStatus =
+        detail::readParts(coeff->payload, size_t(nc), coeffParts, "COEF");
     std::mutex errorMutex;
-    Status firstError;
+    Status planeError, coeffError;
     std::atomic<bool> failed{false};
-    auto fail = [&](const Status& s) {
+    auto fail = [&](Status& slot, const Status& s) {
         std::lock_guard lock(errorMutex);
-        if (!failed) {
-            firstError = s;
-            failed = true;
-        }
+        if (slot)
+            slot = s;
+        failed = true;
     };
+    const int pw = m.layout.paddedWidth;
     const int planes = 3 + nc * 3;
-    parallelFor(planes, threads, [&](int i, int) {
-        if (failed)
-            return;
+    auto decodePlaneJob = [&](int i) {
         std::span<const uint8_t> part = i < 3 ? meanParts[size_t(i)] : eigenParts[size_t(i - 3)];
         float* out =
             i < 3 ? m.meanYcc.data() + size_t(i) * ps : m.eigenYcc.data() + size_t(i - 3) * ps;
-        const std::string name = std::string(i < 3 ? "MEAN" : "EIGN") + " plane " +
-                                 std::to_string(i < 3 ? i : i - 3) + ": ";
         const detail::PackedPlane& pk = layouts[size_t(i)];
+        auto error = [&](const Status& s) {
+            fail(planeError,
+                 Status::error(s.code(), std::string(i < 3 ? "MEAN" : "EIGN") + " plane " +
+                                             std::to_string(i < 3 ? i : i - 3) + ": " +
+                                             s.message()));
+        };
         if (pk.width == 0) {
             if (!part.empty())
-                fail(formatError(name + "data for a component no block keeps"));
+                error(formatError("data for a component no block keeps"));
             return;
         }
         ByteReader r(part);
-        std::vector<float> packed(size_t(pk.width) * pk.height);
-        Status s = decodePlane(r, pk.width, pk.height, packed.data());
+        Status s;
+        if (pk.identity) {
+            s = decodePlane(r, pk.width, pk.height, out);
+        } else {
+            const int dctW = pw / 8;
+            std::vector<ptrdiff_t> offsets(pk.dctBlocks.size());
+            for (size_t b = 0; b < offsets.size(); ++b) {
+                const int d = pk.dctBlocks[b];
+                offsets[b] = ptrdiff_t(size_t(d / dctW) * 8 * size_t(pw) + size_t(d % dctW) * 8);
+            }
+            s = decodePlaneBlocks(r, pk.width, pk.height, offsets, size_t(pw), out);
+        }
         if (s && r.remaining() != 0)
             s = formatError("trailing bytes after a coded plane");
-        if (!s) {
-            fail(Status::error(s.code(), name + s.message()));
-            return;
-        }
-        detail::scatter(pk, m.layout, packed.data(), out);
-    });
-    if (failed)
-        return firstError;
-
-    // Coefficients: one part per component, over the blocks that keep it.
-    std::vector<std::span<const uint8_t>> coeffParts;
-    RELUME_TRY(detail::readParts(coeff->payload, size_t(nc), coeffParts, "COEF"));
+        if (!s)
+            error(s);
+    };
     const int blocks = m.layout.count();
-    m.coeff.assign(size_t(m.count) * nc * blocks, 0.0f);
-    parallelFor(nc, threads, [&](int c, int) {
-        if (failed)
-            return;
+    auto decodeCoeffJob = [&](int c) {
         const std::vector<int> tiles = detail::activeTiles(m, ranks, c);
         const std::string name = "COEF component " + std::to_string(c) + ": ";
         if (tiles.empty()) {
             if (!coeffParts[size_t(c)].empty())
-                fail(formatError(name + "data for a component no block keeps"));
+                fail(coeffError, formatError(name + "data for a component no block keeps"));
             return;
         }
+        std::vector<size_t> offsets(tiles.size());
+        for (size_t j = 0; j < tiles.size(); ++j)
+            offsets[j] = size_t(c) * blocks + size_t(tiles[j]);
         ByteReader r(coeffParts[size_t(c)]);
-        std::vector<float> table;
-        Status s = decodeCoefficients(r, m.count, 1, int(tiles.size()), 1, table);
-        if (s && (r.remaining() != 0 || table.size() != size_t(m.count) * tiles.size()))
+        Status s = decodeCoefficientsInto(r, m.count, offsets, size_t(nc) * blocks, m.coeff.data());
+        if (s && r.remaining() != 0)
             s = formatError("trailing bytes or wrong size");
-        if (!s) {
-            fail(Status::error(s.code(), name + s.message()));
+        if (!s)
+            fail(coeffError, Status::error(s.code(), name + s.message()));
+    };
+    struct Job {
+        double cost;
+        int index; // < planes: a plane; else a coefficient component
+    };
+    std::vector<Job> jobs;
+    for (int i = 0; i < planes; ++i)
+        jobs.push_back(
+            {double(i < 3 ? meanParts[size_t(i)].size() : eigenParts[size_t(i - 3)].size()), i});
+    if (coeffPartsStatus)
+        for (int c = 0; c < nc; ++c)
+            jobs.push_back({1.6 * double(coeffParts[size_t(c)].size()), planes + c});
+    std::stable_sort(jobs.begin(), jobs.end(),
+                     [](const Job& a, const Job& b) { return a.cost > b.cost; });
+    parallelFor(int(jobs.size()), threads, [&](int j, int) {
+        if (failed)
             return;
-        }
-        for (int i = 0; i < m.count; ++i)
-            for (size_t j = 0; j < tiles.size(); ++j)
-                m.coeff[(size_t(i) * nc + c) * blocks + tiles[j]] =
-                    table[size_t(i) * tiles.size() + j];
+        const int i = jobs[size_t(j)].index;
+        if (i < planes)
+            decodePlaneJob(i);
+        else
+            decodeCoeffJob(i - planes);
     });
-    if (failed)
-        return firstError;
-    m.buildRgb();
+    if (!planeError)
+        return planeError;
+    RELUME_TRY(coeffPartsStatus);
+    if (!coeffError)
+        return coeffError;
+    m.buildRgb(threads);
     return m;
 }
 

@@ -50,20 +50,40 @@ struct Prediction {
     int context;
 };
 
-// q holds the indices of one source, [sample * blocks + block]; only samples before s are read.
-inline Prediction predict(Predictor p, const int16_t* q, int s, size_t b, size_t blocks, int row,
-                          int maxIndex) {
-    const auto at = [&](int sample) { return int(q[size_t(sample) * blocks + b]); };
-    const int left = s >= 1 ? at(s - 1) : 0;
+// The already decoded rows a prediction reads: the same source at samples s-1, s-2, s-row and
+// s-row-1 (each `blocks` indices; only those that exist for s and the predictor are read).
+struct History {
+    const int16_t* left = nullptr;
+    const int16_t* leftLeft = nullptr;
+    const int16_t* up = nullptr;
+    const int16_t* upLeft = nullptr;
+};
+
+inline Prediction predict(Predictor p, const History& h, int s, size_t b, int row, int maxIndex) {
+    const int left = s >= 1 ? int(h.left[b]) : 0;
     if (p == kNone)
         return {0, activityClass(std::abs(left))};
     if (p == kPlanar && s > row) {
-        const int up = at(s - row), upLeft = at(s - row - 1);
+        const int up = h.up[b], upLeft = h.upLeft[b];
         const int value = std::clamp(left + up - upLeft, -maxIndex, maxIndex);
         return {value, activityClass((std::abs(left - upLeft) + std::abs(up - upLeft) + 1) / 2)};
     }
-    const int leftLeft = s >= 2 ? at(s - 2) : left;
+    const int leftLeft = s >= 2 ? int(h.leftLeft[b]) : left;
     return {left, activityClass(std::abs(left - leftLeft))};
+}
+
+// rowAt(sample) points at that sample's `blocks` indices (for samples before s).
+template <class RowAt> History historyAt(RowAt rowAt, int s, int row, Predictor p) {
+    History h;
+    if (s >= 1)
+        h.left = rowAt(s - 1);
+    if (s >= 2)
+        h.leftLeft = rowAt(s - 2);
+    if (p == kPlanar && s > row) {
+        h.up = rowAt(s - row);
+        h.upLeft = rowAt(s - row - 1);
+    }
+    return h;
 }
 
 int residualRange(Predictor p, int maxIndex) {
@@ -74,29 +94,43 @@ std::vector<uint8_t> encodeSource(const std::vector<int16_t>& q, int samples, si
                                   int maxIndex, Predictor p, int row) {
     SignedIndexCoder coder(residualRange(p, maxIndex), kContexts);
     RangeEncoder enc;
-    for (int s = 0; s < samples; ++s)
+    const auto rowAt = [&](int sample) { return q.data() + size_t(sample) * blocks; };
+    for (int s = 0; s < samples; ++s) {
+        const History h = historyAt(rowAt, s, row, p);
         for (size_t b = 0; b < blocks; ++b) {
-            const Prediction pr = predict(p, q.data(), s, b, blocks, row, maxIndex);
+            const Prediction pr = predict(p, h, s, b, row, maxIndex);
             coder.encode(enc, q[size_t(s) * blocks + b] - pr.value, pr.context);
         }
+    }
     return enc.finish();
 }
 
+// Decodes one source's stream; sink(s, indices) receives each sample's `blocks` indices in
+// sample order. Only the rows predictions still need are kept (a ring of row + 2 samples for
+// the planar predictor, 3 otherwise), so memory does not grow with the number of samples.
+template <class Sink>
 bool decodeSource(std::span<const uint8_t> stream, int samples, size_t blocks, int maxIndex,
-                  Predictor p, int row, int16_t* q) {
+                  Predictor p, int row, Sink sink) {
     SignedIndexCoder coder(residualRange(p, maxIndex), kContexts);
     RangeDecoder dec(stream.data(), stream.size());
-    for (int s = 0; s < samples; ++s)
+    const int depth = p == kPlanar ? row + 2 : 3;
+    std::vector<int16_t> ring(size_t(depth) * blocks);
+    const auto rowAt = [&](int sample) { return ring.data() + size_t(sample % depth) * blocks; };
+    for (int s = 0; s < samples; ++s) {
+        const History h = historyAt(rowAt, s, row, p);
+        int16_t* q = ring.data() + size_t(s % depth) * blocks;
         for (size_t b = 0; b < blocks; ++b) {
-            const Prediction pr = predict(p, q, s, b, blocks, row, maxIndex);
+            const Prediction pr = predict(p, h, s, b, row, maxIndex);
             int residual = 0;
             if (!coder.decode(dec, pr.context, residual))
                 return false;
             const int v = pr.value + residual;
             if (v < -maxIndex || v > maxIndex)
                 return false;
-            q[size_t(s) * blocks + b] = int16_t(v);
+            q[b] = int16_t(v);
         }
+        sink(s, static_cast<const int16_t*>(q));
+    }
     return !dec.failed();
 }
 
@@ -259,25 +293,28 @@ Status encodeCoefficients(const std::vector<float>& coeff, int samples, int sour
     return Status::ok();
 }
 
-Status decodeCoefficients(ByteReader& in, int samples, int sources, int blocks, int threads,
-                          std::vector<float>& coeff) {
-    size_t total = 0;
-    RELUME_TRY(checkSizes(samples, sources, blocks, &total));
-    auto bad = [](const std::string& what) {
-        return Status::error(ErrorCode::FormatError, "coefficients: " + what);
-    };
-    struct Source {
-        int maxIndex = 0;
-        double step = 0;
-        Predictor predictor = kNone;
-        std::span<const uint8_t> stream;
-    };
-    const uint32_t rowLength = in.u32();
+namespace {
+
+Status formatError(const std::string& what) {
+    return Status::error(ErrorCode::FormatError, "coefficients: " + what);
+}
+
+struct SourceHeader {
+    int maxIndex = 0;
+    double step = 0;
+    Predictor predictor = kNone;
+    std::span<const uint8_t> stream;
+};
+
+// The stream header and each sent source's stream, checked against CODED_STREAMS.md's limits.
+Status readSources(ByteReader& in, int samples, int sources, uint32_t& rowLength,
+                   std::vector<SourceHeader>& src) {
+    rowLength = in.u32();
     if (in.failed())
-        return bad("truncated header");
-    std::vector<Source> src(static_cast<size_t>(sources));
+        return formatError("truncated header");
+    src.assign(static_cast<size_t>(sources), SourceHeader{});
     for (int j = 0; j < sources; ++j) {
-        Source& c = src[size_t(j)];
+        SourceHeader& c = src[size_t(j)];
         c.maxIndex = in.u16();
         if (c.maxIndex > 0) {
             c.step = in.f64();
@@ -285,46 +322,58 @@ Status decodeCoefficients(ByteReader& in, int samples, int sources, int blocks, 
         }
         const std::string name = "source " + std::to_string(j) + ": ";
         if (in.failed())
-            return bad(name + "truncated header");
+            return formatError(name + "truncated header");
         if (c.maxIndex > kMaxIndex)
-            return bad(name + "index range " + std::to_string(c.maxIndex) + " exceeds " +
-                       std::to_string(kMaxIndex));
+            return formatError(name + "index range " + std::to_string(c.maxIndex) + " exceeds " +
+                               std::to_string(kMaxIndex));
         if (c.maxIndex > 0 && !(c.step > 0 && c.step * c.maxIndex <= kMaxReconstruction))
-            return bad(name + "quantiser step is not positive with step * range <= 1e32");
+            return formatError(name + "quantiser step is not positive with step * range <= 1e32");
         if (c.predictor >= kPredictorCount)
-            return bad(name + "unknown predictor " + std::to_string(int(c.predictor)));
+            return formatError(name + "unknown predictor " + std::to_string(int(c.predictor)));
         if (c.predictor == kPlanar && !(rowLength >= 2 && rowLength < uint32_t(samples)))
-            return bad(name + "grid prediction with row length " + std::to_string(rowLength) +
-                       " for " + std::to_string(samples) + " samples");
+            return formatError(name + "grid prediction with row length " +
+                               std::to_string(rowLength) + " for " + std::to_string(samples) +
+                               " samples");
     }
     for (int j = 0; j < sources; ++j)
         if (src[size_t(j)].maxIndex > 0) {
             src[size_t(j)].stream = in.blob();
             if (in.failed())
-                return bad("source " + std::to_string(j) +
-                           ": stream length exceeds the remaining data");
+                return formatError("source " + std::to_string(j) +
+                                   ": stream length exceeds the remaining data");
         }
+    return Status::ok();
+}
+
+} // namespace
+
+Status decodeCoefficients(ByteReader& in, int samples, int sources, int blocks, int threads,
+                          std::vector<float>& coeff) {
+    size_t total = 0;
+    RELUME_TRY(checkSizes(samples, sources, blocks, &total));
+    uint32_t rowLength = 0;
+    std::vector<SourceHeader> src;
+    RELUME_TRY(readSources(in, samples, sources, rowLength, src));
 
     const size_t nb = size_t(blocks);
     std::atomic<int> firstBad{sources};
     try {
         coeff.assign(total, 0.0f);
         parallelFor(sources, threads, [&](int j, int) {
-            const Source& c = src[size_t(j)];
+            const SourceHeader& c = src[size_t(j)];
             if (c.maxIndex == 0 || total == 0)
                 return;
-            std::vector<int16_t> q(size_t(samples) * nb);
+            const auto sink = [&](int s, const int16_t* q) {
+                float* v = coeff.data() + valueIndex(s, sources, j, nb, 0);
+                for (size_t b = 0; b < nb; ++b)
+                    v[b] = dequantize(q[b], c.step);
+            };
             if (!decodeSource(c.stream, samples, nb, c.maxIndex, c.predictor, int(rowLength),
-                              q.data())) {
+                              sink)) {
                 int expected = firstBad.load();
                 while (j < expected && !firstBad.compare_exchange_weak(expected, j)) {
                 }
                 return;
-            }
-            for (int s = 0; s < samples; ++s) {
-                float* v = coeff.data() + valueIndex(s, sources, j, nb, 0);
-                for (size_t b = 0; b < nb; ++b)
-                    v[b] = dequantize(q[size_t(s) * nb + b], c.step);
             }
         });
     } catch (const std::bad_alloc&) {
@@ -334,8 +383,41 @@ Status decodeCoefficients(ByteReader& in, int samples, int sources, int blocks, 
     }
     if (firstBad.load() < sources) {
         coeff.assign(total, 0.0f);
-        return bad("source " + std::to_string(firstBad.load()) +
-                   ": stream is corrupt or truncated");
+        return formatError("source " + std::to_string(firstBad.load()) +
+                           ": stream is corrupt or truncated");
+    }
+    return Status::ok();
+}
+
+Status decodeCoefficientsInto(ByteReader& in, int samples, std::span<const size_t> offsets,
+                              size_t sampleStride, float* out) {
+    size_t total = 0;
+    RELUME_TRY(
+        checkSizes(samples, 1, int(std::min<size_t>(offsets.size(), size_t(1) << 25)), &total));
+    if (!out && total > 0)
+        return Status::error(ErrorCode::InvalidArgument, "coefficients: no output buffer given");
+    uint32_t rowLength = 0;
+    std::vector<SourceHeader> src;
+    RELUME_TRY(readSources(in, samples, 1, rowLength, src));
+    const SourceHeader& c = src[0];
+    const size_t nb = offsets.size();
+    if (c.maxIndex == 0 || total == 0) {
+        for (int s = 0; s < samples; ++s)
+            for (size_t b = 0; b < nb; ++b)
+                out[size_t(s) * sampleStride + offsets[b]] = 0.0f;
+        return Status::ok();
+    }
+    const auto sink = [&](int s, const int16_t* q) {
+        float* v = out + size_t(s) * sampleStride;
+        for (size_t b = 0; b < nb; ++b)
+            v[offsets[b]] = dequantize(q[b], c.step);
+    };
+    try {
+        if (!decodeSource(c.stream, samples, nb, c.maxIndex, c.predictor, int(rowLength), sink))
+            return formatError("source 0: stream is corrupt or truncated");
+    } catch (const std::bad_alloc&) {
+        return Status::error(ErrorCode::Internal, "coefficients: out of memory decoding " +
+                                                      std::to_string(total) + " values");
     }
     return Status::ok();
 }

@@ -3,6 +3,7 @@
 #include "relume/dct.h"
 
 #include <array>
+#include <bit>
 #include <cmath>
 #include <numbers>
 
@@ -48,22 +49,39 @@ void forwardDct8x8(const float in[64], float out[64]) {
 }
 
 void inverseDct8x8(const float in[64], float out[64]) {
+    // The same products, summed in the same order (v, then k, ascending, from +0.0) as the
+    // plain matrix form: tmp[y][k] = sum_v c[v][y] in[v][k], out[y][x] = sum_k c[k][x] tmp[y][k].
+    // Zero coefficients are skipped, which changes no bit: s + (+-0) == s for every s that can
+    // occur (a sum started at +0.0 never becomes -0.0), so sparse blocks cost little and the
+    // result is bit-identical to the dense form.
     const auto& c = table().c;
-    double tmp[64]; // columns inverted: tmp[y * 8 + k]
-    for (int y = 0; y < 8; ++y)
+    double tmp[64] = {};  // columns inverted, transposed: tmp[k * 8 + y]
+    unsigned columns = 0; // bit k: column k of the input has a nonzero coefficient
+    for (int v = 0; v < 8; ++v) {
+        const double* cv = &c[size_t(v * 8)];
         for (int k = 0; k < 8; ++k) {
-            double s = 0;
-            for (int v = 0; v < 8; ++v)
-                s += c[size_t(v * 8 + y)] * in[v * 8 + k];
-            tmp[y * 8 + k] = s;
+            const float a = in[v * 8 + k];
+            if (a == 0.0f)
+                continue;
+            columns |= 1u << k;
+            const double x = a;
+            double* t = tmp + k * 8;
+            for (int y = 0; y < 8; ++y)
+                t[y] += cv[y] * x;
         }
-    for (int y = 0; y < 8; ++y)
-        for (int x = 0; x < 8; ++x) {
-            double s = 0;
-            for (int k = 0; k < 8; ++k)
-                s += c[size_t(k * 8 + x)] * tmp[y * 8 + k];
-            out[y * 8 + x] = float(s);
+    }
+    for (int y = 0; y < 8; ++y) {
+        double s[8] = {};
+        for (unsigned m = columns; m != 0; m &= m - 1) {
+            const int k = std::countr_zero(m);
+            const double t = tmp[k * 8 + y];
+            const double* ck = &c[size_t(k * 8)];
+            for (int x = 0; x < 8; ++x)
+                s[x] += ck[x] * t;
         }
+        for (int x = 0; x < 8; ++x)
+            out[y * 8 + x] = float(s[x]);
+    }
 }
 
 } // namespace relume

@@ -1,6 +1,9 @@
 #include "relume/model.h"
 
 #include "relume/color.h"
+#include "relume/parallel.h"
+
+#include <algorithm>
 
 namespace relume {
 
@@ -8,13 +11,16 @@ const char* colorModeName(ColorMode m) {
     return m == ColorMode::Mixed ? "mixed" : "separated";
 }
 
-void Model::buildRgb() {
+void Model::buildRgb(int threads) {
     const size_t ps = planeSize();
     const int nc = components();
-    eigenRgb.assign(size_t(nc) * ps * 3, 0.0f);
-    meanRgb.assign(ps * 3, 0.0f);
-    auto convert = [ps](const float* ycc, float* rgb) {
-        for (size_t p = 0; p < ps; ++p) {
+    // Every value is written below: arrays already of the right size are not cleared first.
+    if (eigenRgb.size() != size_t(nc) * ps * 3)
+        eigenRgb.assign(size_t(nc) * ps * 3, 0.0f);
+    if (meanRgb.size() != ps * 3)
+        meanRgb.assign(ps * 3, 0.0f);
+    auto convert = [ps](const float* ycc, float* rgb, size_t from, size_t to) {
+        for (size_t p = from; p < to; ++p) {
             float r, g, b;
             yccToRgb(ycc[p], ycc[ps + p], ycc[2 * ps + p], r, g, b);
             rgb[p * 3 + 0] = r;
@@ -22,9 +28,18 @@ void Model::buildRgb() {
             rgb[p * 3 + 2] = b;
         }
     };
-    for (int c = 0; c < nc; ++c)
-        convert(eigenYcc.data() + size_t(c) * 3 * ps, eigenRgb.data() + size_t(c) * ps * 3);
-    convert(meanYcc.data(), meanRgb.data());
+    // Every plane (the mean, then each component) in slices of 64K pixels, in parallel.
+    constexpr size_t kSlice = size_t(1) << 16;
+    const size_t slices = (ps + kSlice - 1) / kSlice;
+    parallelFor(int(size_t(nc + 1) * slices), threads, [&](int job, int) {
+        const int c = int(size_t(job) / slices) - 1;
+        const size_t from = (size_t(job) % slices) * kSlice, to = std::min(ps, from + kSlice);
+        if (c < 0)
+            convert(meanYcc.data(), meanRgb.data(), from, to);
+        else
+            convert(eigenYcc.data() + size_t(c) * 3 * ps, eigenRgb.data() + size_t(c) * ps * 3,
+                    from, to);
+    });
 }
 
 ImageF Model::reconstruct(int sample) const {

@@ -28,19 +28,41 @@ constexpr float kMaxPixelMagnitude = 1e30f;
 // (larger increment) only adds noise. Measured on smooth, noisy and edge planes.
 constexpr uint32_t kIndexIncrement = 1;
 
-// Dequantises one block's indices (idx[mu] for coded sources) and writes the inverse DCT into
-// the plane. The encoder's reconstruction goes through here too, so it matches the decoder.
-void synthesizeBlock(const std::array<PlaneCodebook, kSources>& books, const int* idx, float* plane,
-                     int w, int bx, int by) {
-    float coef[64], pixels[64];
-    for (int mu = 0; mu < kSources; ++mu) {
-        const PlaneCodebook& b = books[size_t(mu)];
-        coef[mu] = b.count == 0 ? 0.0f : b.levels[size_t(b.count == 1 ? 0 : idx[mu])];
+// Dequantises blocks and writes their inverse DCT into a plane. The encoder's reconstruction
+// goes through here too, so it matches the decoder.
+class BlockSynthesizer {
+public:
+    explicit BlockSynthesizer(const std::array<PlaneCodebook, kSources>& books) {
+        for (int mu = 0; mu < kSources; ++mu) {
+            const PlaneCodebook& b = books[size_t(mu)];
+            base_[mu] = b.count == 0 ? 0.0f : b.levels[0]; // the constant (or a placeholder)
+            if (b.count >= 2) {
+                coded_[size_t(codedCount_)] = mu;
+                levels_[size_t(codedCount_)] = b.levels.data();
+                ++codedCount_;
+            }
+        }
     }
-    inverseDct8x8(coef, pixels);
-    for (int y = 0; y < 8; ++y)
-        std::copy_n(pixels + y * 8, 8, plane + size_t(by * 8 + y) * size_t(w) + size_t(bx) * 8);
-}
+    int codedCount() const { return codedCount_; }
+    // Coded source i (in mu order) takes level `index`.
+    void set(int i, int index) { coef_[coded_[size_t(i)]] = levels_[size_t(i)][size_t(index)]; }
+    // Starts a block: every source at its constant (0 when not sent).
+    void begin() { std::copy_n(base_, kSources, coef_); }
+    // The block's pixels at dst (rows `stride` floats apart).
+    void write(float* dst, size_t stride) const {
+        float pixels[64];
+        inverseDct8x8(coef_, pixels);
+        for (int y = 0; y < 8; ++y)
+            std::copy_n(pixels + y * 8, 8, dst + size_t(y) * stride);
+    }
+
+private:
+    float base_[kSources] = {};
+    float coef_[kSources] = {};
+    std::array<int, kSources> coded_{};
+    std::array<const float*, kSources> levels_{};
+    int codedCount_ = 0;
+};
 
 // Squared error of the samples with the designed levels (own) and what the rounded levels add.
 void roundingError(std::span<const float> samples, const std::vector<float>& designed,
@@ -201,21 +223,23 @@ Status encodePlane(const float* plane, int w, int h, double rate, ByteWriter& ou
     if (bitsPer8x8 && bitsPer8x8->size() != blocks)
         bitsPer8x8->assign(blocks, 0.0);
     std::vector<float> recon(pixels);
-    int idx[64] = {};
+    BlockSynthesizer synth(books);
     for (int by = 0; by < bh; ++by)
         for (int bx = 0; bx < bw; ++bx) {
             const size_t b = size_t(by) * size_t(bw) + size_t(bx);
             double bits = 0;
+            synth.begin();
             for (size_t i = 0; i < codedSources.size(); ++i) {
                 const int mu = codedSources[i];
-                idx[mu] = quantizers[size_t(mu)].quantize(coef[size_t(mu) * blocks + b]);
+                const int index = quantizers[size_t(mu)].quantize(coef[size_t(mu) * blocks + b]);
                 if (bitsPer8x8)
-                    bits += std::log2(double(models[i].total()) / models[i].frequency(idx[mu]));
-                models[i].encode(enc, idx[mu]);
+                    bits += std::log2(double(models[i].total()) / models[i].frequency(index));
+                models[i].encode(enc, index);
+                synth.set(int(i), index);
             }
             if (bitsPer8x8)
                 (*bitsPer8x8)[b] += bits;
-            synthesizeBlock(books, idx, recon.data(), w, bx, by);
+            synth.write(recon.data() + size_t(by * 8) * size_t(w) + size_t(bx) * 8, size_t(w));
         }
     out.blob(enc.finish());
 
@@ -237,10 +261,13 @@ Status encodePlane(const float* plane, int w, int h, double rate, ByteWriter& ou
     return Status::ok();
 }
 
-Status decodePlane(ByteReader& in, int w, int h, float* out) {
+namespace {
+
+// Decodes a plane; block i (raster order) goes to destination(i): a pointer to its top-left
+// pixel, rows `stride` floats apart, or nullptr to drop it (its indices are still read).
+template <class Destination>
+Status decodePlaneTo(ByteReader& in, int w, int h, size_t stride, Destination destination) {
     RELUME_TRY(checkSize(w, h));
-    if (!out)
-        return Status::error(ErrorCode::InvalidArgument, "plane: no output buffer given");
     std::array<PlaneCodebook, kSources> books;
     for (int mu = 0; mu < kSources; ++mu)
         RELUME_TRY(readCodebookHeader(in, mu, books[size_t(mu)]));
@@ -252,7 +279,6 @@ Status decodePlane(ByteReader& in, int w, int h, float* out) {
     RangeDecoder dec(stream.data(), stream.size());
     ExpGolombModel stepModel = makeCodebookStepModel();
     std::vector<AdaptiveModel> models;
-    std::vector<int> codedSources;
     for (int mu = 0; mu < kSources; ++mu)
         if (books[size_t(mu)].count >= 2) {
             if (!decodeCodebookSteps(dec, stepModel, books[size_t(mu)]))
@@ -260,22 +286,46 @@ Status decodePlane(ByteReader& in, int w, int h, float* out) {
                                      "plane: source " + std::to_string(mu) +
                                          ": codebook is corrupt or truncated");
             models.emplace_back(books[size_t(mu)].count, kIndexIncrement);
-            codedSources.push_back(mu);
         }
-    const int bw = w / 8, bh = h / 8;
-    int idx[64] = {};
-    for (int by = 0; by < bh; ++by)
-        for (int bx = 0; bx < bw; ++bx) {
-            for (size_t i = 0; i < codedSources.size(); ++i) {
-                const int symbol = models[i].decode(dec);
-                if (symbol < 0)
-                    return Status::error(ErrorCode::FormatError,
-                                         "plane: index stream is corrupt or truncated");
-                idx[codedSources[i]] = symbol;
-            }
-            synthesizeBlock(books, idx, out, w, bx, by);
+    BlockSynthesizer synth(books);
+    const int coded = synth.codedCount();
+    const int blocks = (w / 8) * (h / 8);
+    for (int b = 0; b < blocks; ++b) {
+        synth.begin();
+        for (int i = 0; i < coded; ++i) {
+            const int symbol = models[size_t(i)].decode(dec);
+            if (symbol < 0)
+                return Status::error(ErrorCode::FormatError,
+                                     "plane: index stream is corrupt or truncated");
+            synth.set(i, symbol);
         }
+        if (float* dst = destination(b))
+            synth.write(dst, stride);
+    }
     return Status::ok();
+}
+
+} // namespace
+
+Status decodePlane(ByteReader& in, int w, int h, float* out) {
+    RELUME_TRY(checkSize(w, h));
+    if (!out)
+        return Status::error(ErrorCode::InvalidArgument, "plane: no output buffer given");
+    const int bw = std::max(w / 8, 1);
+    return decodePlaneTo(in, w, h, size_t(w), [&](int b) {
+        return out + size_t(b / bw) * 8 * size_t(w) + size_t(b % bw) * 8;
+    });
+}
+
+Status decodePlaneBlocks(ByteReader& in, int w, int h, std::span<const ptrdiff_t> offsets,
+                         size_t stride, float* out) {
+    RELUME_TRY(checkSize(w, h));
+    if (!out)
+        return Status::error(ErrorCode::InvalidArgument, "plane: no output buffer given");
+    return decodePlaneTo(in, w, h, stride, [&](int b) -> float* {
+        return size_t(b) < offsets.size() && offsets[size_t(b)] >= 0 ? out + offsets[size_t(b)]
+                                                                     : nullptr;
+    });
 }
 
 } // namespace relume

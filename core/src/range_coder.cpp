@@ -71,52 +71,39 @@ std::vector<uint8_t> RangeEncoder::finish() {
     return bytes;
 }
 
-RangeDecoder::RangeDecoder(const uint8_t* data, size_t size) : data_(data), size_(size) {
+RangeDecoder::RangeDecoder(const uint8_t* data, size_t size)
+    : data_(data), size_(size), reciprocal_(reciprocals()) {
     for (int i = 0; i < 4; ++i)
         code_ = (code_ << 8) | nextByte();
 }
 
-uint8_t RangeDecoder::nextByte() {
-    if (pos_ < size_)
-        return data_[pos_++];
+const uint64_t* RangeDecoder::reciprocals() {
+    static const std::vector<uint64_t> table = [] {
+        std::vector<uint64_t> t(size_t(RangeEncoder::kMaxTotal) + 1, 0);
+        for (uint64_t d = 1; d <= RangeEncoder::kMaxTotal; ++d)
+            t[d] = ((uint64_t(1) << 48) + d - 1) / d;
+        return t;
+    }();
+    return table.data();
+}
+
+uint8_t RangeDecoder::pastEnd() {
     if (++pos_ - size_ > kMaxOverread)
         failed_ = true;
     return 0;
 }
 
-uint32_t RangeDecoder::decodeFreq(uint32_t totFreq) {
-    if (totFreq == 0 || totFreq > RangeEncoder::kMaxTotal) {
-        failed_ = true;
-        lastRangeDiv_ = range_; // consume() then keeps a consistent state
-        return 0;
-    }
-    lastRangeDiv_ = range_ / totFreq;
-    const uint32_t v = code_ / lastRangeDiv_;
-    if (v >= totFreq) {
-        // Only corrupt input lands in the unused top of the range.
-        failed_ = true;
-        return totFreq - 1;
-    }
-    return v;
+uint32_t RangeDecoder::badTotal() {
+    failed_ = true;
+    lastRangeDiv_ = range_; // consume() then keeps a consistent state
+    return 0;
 }
 
-void RangeDecoder::consume(uint32_t cumFreq, uint32_t freq) {
-    const uint32_t r = lastRangeDiv_;
-    const uint64_t start = uint64_t(r) * cumFreq;
-    const uint64_t size = uint64_t(r) * freq;
-    if (freq == 0 || start > code_ || code_ - start >= size || start + size > range_) {
-        // Not the interval decodeFreq found: keep going from a valid state, but flag it.
-        failed_ = true;
-        code_ = 0;
-        range_ = std::max<uint32_t>(r, kTop);
-    } else {
-        code_ -= uint32_t(start);
-        range_ = uint32_t(size);
-    }
-    while (range_ < kTop) {
-        code_ = (code_ << 8) | nextByte();
-        range_ <<= 8;
-    }
+void RangeDecoder::badInterval() {
+    // Not the interval decodeFreq found: keep going from a valid state, but flag it.
+    failed_ = true;
+    code_ = 0;
+    range_ = std::max<uint32_t>(lastRangeDiv_, kTop);
 }
 
 // ---------------------------------------------------------------------------------------------
@@ -153,53 +140,17 @@ uint32_t AdaptiveModel::cumulative(int symbol) const {
     return sum;
 }
 
-int AdaptiveModel::find(uint32_t target, uint32_t& cumOut) const {
-    // Largest pos with cumulative(pos) <= target; the symbol is pos (0-based).
-    int pos = 0;
-    uint32_t cum = 0;
-    for (int step = topBit_ / 2; step > 0; step >>= 1) {
-        const uint32_t c = cum + tree_[size_t(pos + step)];
-        if (c <= target) {
-            pos += step;
-            cum = c;
-        }
-    }
-    cumOut = cum;
-    return pos;
-}
-
-void AdaptiveModel::add(int symbol, uint32_t delta) {
-    freq_[size_t(symbol)] += delta;
-    total_ += delta;
-    for (int i = symbol + 1; i <= topBit_; i += i & -i)
-        tree_[size_t(i)] += delta;
-}
-
-void AdaptiveModel::update(int symbol) {
-    if (total_ + increment_ > RangeEncoder::kMaxTotal) {
-        do {
-            for (uint32_t& f : freq_)
-                f = (f + 1) / 2; // stays >= 1
-            rebuild();
-        } while (total_ + increment_ > RangeEncoder::kMaxTotal);
-    }
-    add(symbol, increment_);
+void AdaptiveModel::halve() {
+    do {
+        for (uint32_t& f : freq_)
+            f = (f + 1) / 2; // stays >= 1
+        rebuild();
+    } while (total_ + increment_ > RangeEncoder::kMaxTotal);
 }
 
 void AdaptiveModel::encode(RangeEncoder& enc, int symbol) {
     enc.encode(cumulative(symbol), freq_[size_t(symbol)], total_);
     update(symbol);
-}
-
-int AdaptiveModel::decode(RangeDecoder& dec) {
-    const uint32_t target = dec.decodeFreq(total_);
-    uint32_t cum = 0;
-    const int symbol = find(target, cum);
-    dec.consume(cum, freq_[size_t(symbol)]);
-    if (dec.failed())
-        return -1;
-    update(symbol);
-    return symbol;
 }
 
 } // namespace relume

@@ -51,37 +51,93 @@ LightCombination RelightEngine::combine(std::span<const Light> lights) const {
     return out;
 }
 
-ImageF RelightEngine::render(const LightCombination& comb, int threads) const {
+void RelightEngine::render(const LightCombination& comb, ImageF& out, int threads) const {
     const Model& m = *model_;
     const BlockLayout& L = m.layout;
-    const int nc = m.components(), blocks = L.count(), pw = L.paddedWidth;
+    const int nc = m.components(), blocks = L.count(), pw = L.paddedWidth, B = L.block;
     const size_t ps = m.planeSize();
-    ImageF out(L.width, L.height, 3);
-    parallelFor(L.height, threads, [&](int y, int) {
-        float* dst = &out.data[size_t(y) * L.width * 3];
-        const float* mean = &m.meanRgb[size_t(y) * pw * 3];
-        for (int x = 0; x < L.width; ++x)
-            for (int c = 0; c < 3; ++c)
-                dst[x * 3 + c] = comb.meanWeight[c] * mean[x * 3 + c];
-        const int rowBlock = (y / L.block) * L.blocksX;
-        for (int j = 0; j < nc; ++j) {
-            const float* eig = &m.eigenRgb[(size_t(j) * ps + size_t(y) * pw) * 3];
-            const float* kr = &comb.coeff[(size_t(0) * nc + j) * blocks + rowBlock];
-            const float* kg = &comb.coeff[(size_t(1) * nc + j) * blocks + rowBlock];
-            const float* kb = &comb.coeff[(size_t(2) * nc + j) * blocks + rowBlock];
-            for (int x = 0; x < L.width; ++x) {
-                const int bx = x / L.block;
-                dst[x * 3 + 0] += kr[bx] * eig[x * 3 + 0];
-                dst[x * 3 + 1] += kg[bx] * eig[x * 3 + 1];
-                dst[x * 3 + 2] += kb[bx] * eig[x * 3 + 2];
+    if (out.width != L.width || out.height != L.height || out.channels != 3 ||
+        out.data.size() != size_t(L.width) * L.height * 3) {
+        out.width = L.width;
+        out.height = L.height;
+        out.channels = 3;
+        out.data.resize(size_t(L.width) * L.height * 3); // every value is written below
+    }
+    if (out.data.empty())
+        return;
+    // RGB interleaved, 4-wide vectors: a per-channel weight repeats every 12 floats.
+    constexpr int kPeriod = 12;
+    struct Term {
+        const float* eigen; // the component's RGB plane
+        float weight[kPeriod];
+    };
+    const bool hasCoeff = comb.coeff.size() >= size_t(3) * nc * blocks;
+    parallelFor(L.blocksY, threads, [&](int by, int) {
+        // This block row's terms: per block, the components its rank keeps (a dropped
+        // component has zero coefficients and zero eigenimage there: it costs nothing).
+        std::vector<Term> terms;
+        std::vector<int> first(size_t(L.blocksX) + 1, 0);
+        terms.reserve(size_t(L.blocksX) * nc);
+        for (int bx = 0; bx < L.blocksX; ++bx) {
+            const int b = by * L.blocksX + bx;
+            for (int j = 0; j < nc && hasCoeff; ++j) {
+                const int group = m.k > 0 ? j / m.k : 0, order = m.k > 0 ? j % m.k : 0;
+                if (order >= m.rankOf(group, b))
+                    continue;
+                Term t;
+                t.eigen = &m.eigenRgb[size_t(j) * ps * 3];
+                for (int i = 0; i < kPeriod; ++i)
+                    t.weight[i] = comb.coeff[(size_t(i % 3) * nc + j) * blocks + b];
+                terms.push_back(t);
+            }
+            first[size_t(bx) + 1] = int(terms.size());
+        }
+        float meanWeight[kPeriod];
+        for (int i = 0; i < kPeriod; ++i)
+            meanWeight[i] = comb.meanWeight[i % 3];
+        // Row by row (every plane read as a forward stream), block by block: the mean, then
+        // the block's terms in component order.
+        const int y0 = by * B, y1 = std::min(L.height, y0 + B);
+        for (int y = y0; y < y1; ++y) {
+            float* rowOut = &out.data[size_t(y) * L.width * 3];
+            const size_t rowIn = size_t(y) * pw * 3;
+            for (int bx = 0; bx < L.blocksX; ++bx) {
+                const int x0 = bx * B, n = 3 * (std::min(L.width, x0 + B) - x0);
+                float* dst = rowOut + size_t(x0) * 3;
+                const size_t at = rowIn + size_t(x0) * 3;
+                const float* mean = m.meanRgb.data() + at;
+                const int whole = n - n % kPeriod;
+                for (int i = 0; i < whole; i += kPeriod)
+                    for (int t = 0; t < kPeriod; ++t)
+                        dst[i + t] = meanWeight[t] * mean[i + t];
+                for (int i = whole; i < n; ++i)
+                    dst[i] = meanWeight[i % kPeriod] * mean[i];
+                for (int e = first[size_t(bx)]; e < first[size_t(bx) + 1]; ++e) {
+                    const Term& term = terms[size_t(e)];
+                    const float* eig = term.eigen + at;
+                    for (int i = 0; i < whole; i += kPeriod)
+                        for (int t = 0; t < kPeriod; ++t)
+                            dst[i + t] += term.weight[t] * eig[i + t];
+                    for (int i = whole; i < n; ++i)
+                        dst[i] += term.weight[i % kPeriod] * eig[i];
+                }
             }
         }
     });
+}
+
+ImageF RelightEngine::render(const LightCombination& comb, int threads) const {
+    ImageF out;
+    render(comb, out, threads);
     return out;
 }
 
 ImageF RelightEngine::relight(std::span<const Light> lights, int threads) const {
     return render(combine(lights), threads);
+}
+
+void RelightEngine::relight(std::span<const Light> lights, ImageF& out, int threads) const {
+    render(combine(lights), out, threads);
 }
 
 bool parseLight(const std::string& text, Light& out, std::string& error) {

@@ -338,3 +338,51 @@ TEST(CoefficientCodec, HeaderFieldsAreValidated) {
     b[15] = 0xFF, b[16] = 0xFF, b[17] = 0xFF; // stream length past the end
     EXPECT_NE(decodeWith(b).message().find("exceeds"), std::string::npos);
 }
+
+TEST(CoefficientCodec, DecodingIntoALargerTableMatchesTheTableDecode) {
+    // One source (as the bundle codes each component) under every predictor: planar on a
+    // grid, previous-sample and none on random values.
+    for (int variant = 0; variant < 3; ++variant) {
+        const Table t = variant == 0   ? smoothTable(6, 10, 1, 13)
+                        : variant == 1 ? randomTable(40, 1, 9)
+                                       : smoothTable(1, 50, 1, 7);
+        const Coded c = encode(t, variant == 1 ? 2.0 : 5.0, 1, variant == 0 ? 10 : 0);
+        const std::vector<float> table = decode(c, t);
+        ASSERT_TRUE(bitExact(table, c.recon));
+        // Blocks land at offsets 3 * b + 1 of rows of 64 floats per sample.
+        std::vector<size_t> offsets(size_t(t.blocks));
+        for (int b = 0; b < t.blocks; ++b)
+            offsets[size_t(b)] = 3 * size_t(b) + 1;
+        const size_t stride = 64;
+        std::vector<float> big(size_t(t.samples) * stride, -3.0f);
+        ByteReader in(c.bytes.data(), c.bytes.size());
+        const Status s = decodeCoefficientsInto(in, t.samples, offsets, stride, big.data());
+        ASSERT_TRUE(s.isOk()) << s.message();
+        EXPECT_EQ(in.remaining(), 0u);
+        for (int smp = 0; smp < t.samples; ++smp)
+            for (size_t i = 0; i < stride; ++i) {
+                const float got = big[size_t(smp) * stride + i];
+                if (i % 3 == 1 && i / 3 < size_t(t.blocks)) {
+                    const float want = table[size_t(smp) * t.blocks + i / 3];
+                    ASSERT_EQ(std::memcmp(&got, &want, sizeof got), 0) << variant << " " << smp;
+                } else {
+                    ASSERT_EQ(got, -3.0f);
+                }
+            }
+    }
+}
+
+TEST(CoefficientCodec, DecodingIntoRejectsWhatTheTableDecodeRejects) {
+    const Table t = smoothTable(4, 8, 1, 5);
+    Coded c = encode(t, 4.0, 1, 8);
+    c.bytes.resize(c.bytes.size() - 3);
+    std::vector<size_t> offsets{0, 1, 2, 3, 4};
+    std::vector<float> out(size_t(t.samples) * 5);
+    ByteReader a(c.bytes.data(), c.bytes.size()), b(c.bytes.data(), c.bytes.size());
+    std::vector<float> table;
+    const Status sa = decodeCoefficients(a, t.samples, 1, t.blocks, 1, table);
+    const Status sb = decodeCoefficientsInto(b, t.samples, offsets, 5, out.data());
+    EXPECT_FALSE(sa.isOk());
+    EXPECT_FALSE(sb.isOk());
+    EXPECT_EQ(sa.code(), sb.code());
+}

@@ -3,6 +3,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <cstring>
 #include <numbers>
 #include <random>
 
@@ -57,4 +58,57 @@ TEST(Dct, BasisLayoutIsRowMajorVerticalThenHorizontal) {
     forwardDct8x8(in, freq);
     for (int i = 0; i < 64; ++i)
         EXPECT_NEAR(freq[i], i == 1 ? float(2 * std::sqrt(8.0)) : 0.0f, 1e-5f) << i;
+}
+
+namespace {
+// The plain matrix form the sparse inverse must match bit for bit (same products, same order).
+void denseInverse(const float in[64], float out[64]) {
+    double c[64];
+    for (int k = 0; k < 8; ++k)
+        for (int n = 0; n < 8; ++n)
+            c[k * 8 + n] = (k == 0 ? std::sqrt(1.0 / 8.0) : std::sqrt(2.0 / 8.0)) *
+                           std::cos((2 * n + 1) * k * std::numbers::pi / 16.0);
+    double tmp[64];
+    for (int y = 0; y < 8; ++y)
+        for (int k = 0; k < 8; ++k) {
+            double s = 0;
+            for (int v = 0; v < 8; ++v)
+                s += c[v * 8 + y] * in[v * 8 + k];
+            tmp[y * 8 + k] = s;
+        }
+    for (int y = 0; y < 8; ++y)
+        for (int x = 0; x < 8; ++x) {
+            double s = 0;
+            for (int k = 0; k < 8; ++k)
+                s += c[k * 8 + x] * tmp[y * 8 + k];
+            out[y * 8 + x] = float(s);
+        }
+}
+} // namespace
+
+TEST(Dct, SparseInverseIsBitIdenticalToTheDenseForm) {
+    std::mt19937 rng(5);
+    std::uniform_real_distribution<float> u(-4, 4);
+    std::uniform_int_distribution<int> pick(0, 63);
+    for (int trial = 0; trial < 2000; ++trial) {
+        float in[64] = {};
+        const int kind = trial % 4;
+        if (kind == 0) { // dense
+            for (float& v : in)
+                v = u(rng);
+        } else { // a few nonzero coefficients, some -0.0
+            const int n = kind == 1 ? 1 : kind == 2 ? 5 : 20;
+            for (int i = 0; i < n; ++i)
+                in[pick(rng)] = u(rng);
+            in[pick(rng)] = -0.0f;
+        }
+        float a[64], b[64];
+        inverseDct8x8(in, a);
+        denseInverse(in, b);
+        ASSERT_EQ(std::memcmp(a, b, sizeof a), 0) << "trial " << trial;
+    }
+    float zero[64] = {}, out[64];
+    inverseDct8x8(zero, out);
+    for (float v : out)
+        ASSERT_EQ(std::signbit(v), false);
 }

@@ -307,3 +307,42 @@ TEST(PlaneCodec, OversizedLevelCountIsRejected) {
     EXPECT_EQ(s.code(), ErrorCode::FormatError);
     EXPECT_NE(s.message().find("5000 levels"), std::string::npos) << s.message();
 }
+
+TEST(PlaneCodec, BlocksDecodeToTheirOffsetsExactlyAsThePlane) {
+    const int w = 40, h = 24; // 5 x 3 blocks
+    const std::vector<float> p = noisyPlane(w, h, 11);
+    const Coded c = encode(p, w, h, 3.0);
+    std::vector<float> full(size_t(w) * h);
+    {
+        ByteReader in(c.bytes.data(), c.bytes.size());
+        ASSERT_TRUE(decodePlane(in, w, h, full.data()).isOk());
+    }
+    // Scatter every block into a wider plane, in reverse order, dropping blocks 4 and 7.
+    const int bw = w / 8, blocks = bw * (h / 8), stride = 64;
+    std::vector<ptrdiff_t> offsets(static_cast<size_t>(blocks));
+    for (int b = 0; b < blocks; ++b) {
+        const int to = blocks - 1 - b;
+        offsets[size_t(b)] =
+            b == 4 || b == 7 ? -1 : ptrdiff_t((to / 8) * 8 * stride + (to % 8) * 8);
+    }
+    std::vector<float> wide(size_t(stride) * 16, -7.0f);
+    ByteReader in(c.bytes.data(), c.bytes.size());
+    ASSERT_TRUE(decodePlaneBlocks(in, w, h, offsets, size_t(stride), wide.data()).isOk());
+    EXPECT_EQ(in.remaining(), 0u);
+    for (int b = 0; b < blocks; ++b)
+        for (int y = 0; y < 8; ++y)
+            for (int x = 0; x < 8; ++x) {
+                const float want = full[size_t((b / bw) * 8 + y) * w + size_t((b % bw) * 8 + x)];
+                if (offsets[size_t(b)] < 0)
+                    continue;
+                const float got = wide[size_t(offsets[size_t(b)]) + size_t(y) * stride + size_t(x)];
+                ASSERT_EQ(std::memcmp(&got, &want, sizeof got), 0) << b << " " << x << "," << y;
+            }
+    // Nothing but the placed blocks was written.
+    size_t untouched = 0;
+    for (float v : wide)
+        untouched += v == -7.0f;
+    EXPECT_EQ(untouched, wide.size() - size_t(blocks - 2) * 64);
+    // The reconstruction the encoder reports is the decoder's, bit for bit.
+    EXPECT_EQ(std::memcmp(full.data(), c.recon.data(), full.size() * sizeof(float)), 0);
+}

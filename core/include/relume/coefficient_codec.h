@@ -6,6 +6,8 @@
 #include "relume/byte_io.h"
 #include "relume/status.h"
 
+#include <cstddef>
+#include <span>
 #include <vector>
 
 namespace relume {
@@ -29,5 +31,11 @@ Status encodeCoefficients(const std::vector<float>& coeff, int samples, int sour
                           int rowLength = 0);
 Status decodeCoefficients(ByteReader& in, int samples, int sources, int blocks, int threads,
                           std::vector<float>& coeff);
+// Decodes a table of one source (sources = 1, blocks = offsets.size()) straight into a larger
+// array: the value of sample s and block b goes to out[s * sampleStride + offsets[b]]. Same
+// stream and checks as decodeCoefficients; nothing else in out is written. On error, out may
+// hold part of the table.
+Status decodeCoefficientsInto(ByteReader& in, int samples, std::span<const size_t> offsets,
+                              size_t sampleStride, float* out);
 
 } // namespace relume

@@ -20,13 +20,13 @@ const char* colorModeName(ColorMode m);
 
 struct Model {
     BlockLayout layout;
-    int count = 0;  // m, the number of light samples
-    int k = 0;      // components kept per PCA
+    int count = 0; // m, the number of light samples
+    int k = 0;     // components kept per PCA
     ColorMode color = ColorMode::Mixed;
-    Transfer transfer = Transfer::SRGB;          // of the source images (for output)
+    Transfer transfer = Transfer::SRGB; // of the source images (for output)
     SampleFormat sourceFormat = SampleFormat::UInt8;
-    std::vector<std::string> names;              // one per sample, as in the .lp
-    std::vector<Eigen::Vector3d> directions;     // one per sample
+    std::vector<std::string> names;          // one per sample, as in the .lp
+    std::vector<Eigen::Vector3d> directions; // one per sample
     LightGrid grid;
 
     // Components: k (mixed) or 3k (separated: Y components, then Cr, then Cb).
@@ -57,8 +57,8 @@ struct Model {
     float coefficient(int sample, int comp, int block) const {
         return coeff[(size_t(sample) * components() + comp) * layout.count() + block];
     }
-    // Fills eigenRgb and meanRgb from the YCrCb planes.
-    void buildRgb();
+    // Fills eigenRgb and meanRgb from the YCrCb planes (threads <= 0: all cores).
+    void buildRgb(int threads = 0);
     // Image `sample` rebuilt: linear RGB, width x height (padding cropped).
     ImageF reconstruct(int sample) const;
 };

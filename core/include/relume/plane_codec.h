@@ -6,6 +6,8 @@
 #include "relume/byte_io.h"
 #include "relume/status.h"
 
+#include <cstddef>
+#include <span>
 #include <vector>
 
 namespace relume {
@@ -25,5 +27,11 @@ Status encodePlane(const float* plane, int w, int h, double rate, ByteWriter& ou
                    std::vector<float>* reconstructed, PlaneStats* stats,
                    std::vector<double>* bitsPer8x8 = nullptr);
 Status decodePlane(ByteReader& in, int w, int h, float* out);
+// The same decode, with 8x8 block i of the coded plane (raster order) written at
+// out + offsets[i] instead, its rows `stride` floats apart; blocks with a negative offset (or
+// none) are decoded and dropped. Lets a caller place the blocks of a packed plane straight
+// into the full plane.
+Status decodePlaneBlocks(ByteReader& in, int w, int h, std::span<const ptrdiff_t> offsets,
+                         size_t stride, float* out);
 
 } // namespace relume

@@ -32,12 +32,39 @@ class RangeDecoder {
 public:
     RangeDecoder(const uint8_t* data, size_t size);
     // Returns the cumulative frequency the next symbol's interval contains (< totFreq).
-    uint32_t decodeFreq(uint32_t totFreq);
+    uint32_t decodeFreq(uint32_t totFreq) {
+        if (totFreq == 0 || totFreq > RangeEncoder::kMaxTotal) [[unlikely]]
+            return badTotal();
+        lastRangeDiv_ = divideByTotal(range_, totFreq);
+        const uint32_t v = code_ / lastRangeDiv_;
+        if (v >= totFreq) [[unlikely]] {
+            // Only corrupt input lands in the unused top of the range.
+            failed_ = true;
+            return totFreq - 1;
+        }
+        return v;
+    }
     // Consumes the interval found with decodeFreq.
-    void consume(uint32_t cumFreq, uint32_t freq);
+    void consume(uint32_t cumFreq, uint32_t freq) {
+        const uint32_t r = lastRangeDiv_;
+        const uint64_t start = uint64_t(r) * cumFreq;
+        const uint64_t size = uint64_t(r) * freq;
+        if (freq == 0 || start > code_ || code_ - start >= size || start + size > range_)
+            [[unlikely]] {
+            badInterval();
+        } else {
+            code_ -= uint32_t(start);
+            range_ = uint32_t(size);
+        }
+        while (range_ < kTop) {
+            code_ = (code_ << 8) | nextByte();
+            range_ <<= 8;
+        }
+    }
     bool failed() const { return failed_; }
 
 private:
+    static constexpr uint32_t kTop = 1u << 24;
     const uint8_t* data_;
     size_t size_;
     size_t pos_ = 0;
@@ -45,7 +72,24 @@ private:
     uint32_t range_ = 0xFFFFFFFFu;
     uint32_t lastRangeDiv_ = 0;
     bool failed_ = false;
-    uint8_t nextByte();
+    uint8_t nextByte() {
+        if (pos_ < size_) [[likely]]
+            return data_[pos_++];
+        return pastEnd();
+    }
+    uint8_t pastEnd();
+    uint32_t badTotal();
+    // n / d for 1 <= d <= kMaxTotal, exactly, as a multiplication by m = ceil(2^48 / d) (from a
+    // table made once), so no division by the model's total sits on the decoder's critical
+    // path. Exact: n * (m * d - 2^48) < 2^32 * d <= 2^48. n * m < 2^80 is formed from its two
+    // halves, (n * (m >> 16) + (n * (m & 0xffff) >> 16)) >> 32, which stays below 2^64.
+    uint32_t divideByTotal(uint32_t n, uint32_t d) const {
+        const uint64_t m = reciprocal_[d];
+        return uint32_t((uint64_t(n) * (m >> 16) + ((uint64_t(n) * (m & 0xffff)) >> 16)) >> 32);
+    }
+    const uint64_t* reciprocal_;
+    static const uint64_t* reciprocals();
+    void badInterval();
 };
 
 // Adaptive frequency model over symbols 0..n-1 (n up to 2^15): counts start equal and grow
@@ -56,7 +100,16 @@ public:
     explicit AdaptiveModel(int symbols, uint32_t increment = 24);
     void encode(RangeEncoder& enc, int symbol);
     // Returns the symbol, or -1 (and the decoder's failed flag) on corrupt input.
-    int decode(RangeDecoder& dec);
+    int decode(RangeDecoder& dec) {
+        const uint32_t target = dec.decodeFreq(total_);
+        uint32_t cum = 0;
+        const int symbol = find(target, cum);
+        dec.consume(cum, freq_[size_t(symbol)]);
+        if (dec.failed()) [[unlikely]]
+            return -1;
+        update(symbol);
+        return symbol;
+    }
     int symbols() const { return n_; }
     // Current count of a symbol and the total: the next coding of `symbol` costs
     // log2(total() / frequency(symbol)) bits.
@@ -71,9 +124,34 @@ private:
     std::vector<uint32_t> tree_; // Fenwick tree over freq_
     int topBit_ = 1;
     uint32_t cumulative(int symbol) const; // sum of freq_[0..symbol)
-    int find(uint32_t target, uint32_t& cumOut) const;
-    void add(int symbol, uint32_t delta);
-    void update(int symbol);
+    // Largest pos with cumulative(pos) <= target; the symbol is pos (0-based).
+    int find(uint32_t target, uint32_t& cumOut) const {
+        const uint32_t* tree = tree_.data();
+        int pos = 0;
+        uint32_t cum = 0;
+        for (int step = topBit_ / 2; step > 0; step >>= 1) {
+            const uint32_t c = cum + tree[pos + step];
+            if (c <= target) {
+                pos += step;
+                cum = c;
+            }
+        }
+        cumOut = cum;
+        return pos;
+    }
+    void add(int symbol, uint32_t delta) {
+        freq_[size_t(symbol)] += delta;
+        total_ += delta;
+        uint32_t* tree = tree_.data();
+        for (int i = symbol + 1; i <= topBit_; i += i & -i)
+            tree[i] += delta;
+    }
+    void update(int symbol) {
+        if (total_ + increment_ > RangeEncoder::kMaxTotal) [[unlikely]]
+            halve();
+        add(symbol, increment_);
+    }
+    void halve();
     void rebuild();
 };
 

@@ -22,8 +22,8 @@ struct Light {
 
 // Summed weights of all lights: what one frame needs besides the eigenimages and the mean.
 struct LightCombination {
-    float meanWeight[3] = {0, 0, 0};  // per RGB channel
-    std::vector<float> coeff;         // [(channel * components + comp) * blocks + block]
+    float meanWeight[3] = {0, 0, 0}; // per RGB channel
+    std::vector<float> coeff;        // [(channel * components + comp) * blocks + block]
 };
 
 class RelightEngine {
@@ -37,6 +37,12 @@ public:
     // Linear RGB radiance, width x height, 3 channels.
     ImageF render(const LightCombination& combination, int threads = 0) const;
     ImageF relight(std::span<const Light> lights, int threads = 0) const;
+    // The same frame into a caller's image, reused from frame to frame: resized (not cleared)
+    // only when its size differs, then every value overwritten. Block by block: the mean plus
+    // each component the block's rank keeps (dropped components cost nothing), in parallel
+    // over block rows. The result equals render(combination).
+    void render(const LightCombination& combination, ImageF& out, int threads = 0) const;
+    void relight(std::span<const Light> lights, ImageF& out, int threads = 0) const;
 
 private:
     std::shared_ptr<const Model> model_;
