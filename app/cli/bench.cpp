@@ -22,6 +22,7 @@
 #include <chrono>
 #include <cmath>
 #include <cstdio>
+#include <cstdlib>
 #include <filesystem>
 #include <fstream>
 #include <map>
@@ -583,6 +584,104 @@ Status runRunTime(Context& c) {
 
 // --- 6. frame rate ----------------------------------------------------------------------------
 
+// The studio's OpenGL preview benchmark, run as a child process.
+struct GlRun {
+    std::map<std::pair<int, int>, double> seconds; // (size, lights) -> seconds per frame
+    std::string renderer, why;
+    bool underXvfb = false;
+};
+
+// The studio beside this executable: installed (bin/relume) or in the build tree.
+std::string studioExecutable() {
+    std::error_code ec;
+    const fs::path self = fs::read_symlink("/proc/self/exe", ec);
+    if (ec)
+        return {};
+    for (const fs::path& p :
+         {self.parent_path() / "relume", self.parent_path() / "studio" / "relume"})
+        if (fs::is_regular_file(p, ec) && ::access(p.c_str(), X_OK) == 0)
+            return p.string();
+    return {};
+}
+
+bool onPath(const std::string& tool) {
+    return std::system(("command -v " + tool + " >/dev/null 2>&1").c_str()) == 0;
+}
+
+GlRun runStudioPreviewBench(const std::vector<int>& sizes, const std::vector<int>& lights,
+                            int frames) {
+    GlRun r;
+    if (const char* no = std::getenv("RELUME_BENCH_NO_GL"); no && *no && std::string(no) != "0") {
+        r.why = "RELUME_BENCH_NO_GL is set";
+        return r;
+    }
+    const std::string studio = studioExecutable();
+    if (studio.empty()) {
+        r.why = "the studio (relume) is not installed beside relume-cli";
+        return r;
+    }
+    const char* display = std::getenv("DISPLAY");
+    const char* wayland = std::getenv("WAYLAND_DISPLAY");
+    std::string prefix;
+    if ((!display || !*display) && (!wayland || !*wayland)) {
+        if (!onPath("xvfb-run")) {
+            r.why = "no display and no xvfb-run";
+            return r;
+        }
+        prefix = "xvfb-run -a -s '-screen 0 640x480x24' ";
+        r.underXvfb = true;
+    }
+    std::string counts;
+    for (int n : lights)
+        counts += (counts.empty() ? "" : ",") + std::to_string(n);
+    for (int size : sizes) {
+        const std::string cmd = "timeout 600 " + prefix + "'" + studio +
+                                "' --bench-preview synthetic:" + std::to_string(size) +
+                                " --bench-lights " + counts + " --bench-frames " +
+                                std::to_string(frames) + " 2>/dev/null";
+        std::FILE* pipe = ::popen(cmd.c_str(), "r");
+        if (!pipe) {
+            r.why = "cannot start the studio";
+            return r;
+        }
+        char line[1024];
+        std::string unavailable;
+        while (std::fgets(line, sizeof line, pipe)) {
+            const std::string l = line;
+            if (l.rfind("preview unavailable: ", 0) == 0)
+                unavailable = l.substr(21, l.find_last_not_of("\n") - 20);
+            if (l.rfind("preview gl ", 0) != 0)
+                continue;
+            auto field = [&](const std::string& key) {
+                const size_t at = l.find(" " + key + "=");
+                return at == std::string::npos
+                           ? std::string()
+                           : l.substr(at + key.size() + 2,
+                                      l.find(' ', at + key.size() + 2) - (at + key.size() + 2));
+            };
+            const size_t q0 = l.find("renderer=\""), q1 = l.find('"', q0 + 10);
+            if (q0 != std::string::npos && q1 != std::string::npos) {
+                r.renderer = l.substr(q0 + 10, q1 - q0 - 10);
+                if (r.renderer.rfind("OpenGL: ", 0) == 0)
+                    r.renderer = r.renderer.substr(8);
+                r.renderer = r.renderer.substr(0, r.renderer.find(" ("));
+            }
+            const int n = std::atoi(field("lights").c_str());
+            const double sec = std::atof(field("seconds").c_str());
+            if (n > 0 && sec > 0)
+                r.seconds[{size, n}] = sec;
+        }
+        const int rc = ::pclose(pipe);
+        if (r.seconds.empty()) {
+            r.why = !unavailable.empty() ? unavailable
+                                         : "the studio's preview benchmark failed (exit " +
+                                               std::to_string(WEXITSTATUS(rc)) + ")";
+            return r;
+        }
+    }
+    return r;
+}
+
 Status runFrameRate(Context& c) {
     c.section("6. Relighting frame rate");
     BenchTable t{"frame_rate",
@@ -607,16 +706,37 @@ Status runFrameRate(Context& c) {
                    num(sec / stream, 2)});
         }
     }
+    // The OpenGL preview lives in the studio: run `relume --bench-preview synthetic:SIZE` (the
+    // same model), under Xvfb when there is no display.
+    const GlRun gl =
+        runStudioPreviewBench(c.plan.frameSizes, c.plan.frameLights, c.plan.quick ? 8 : 30);
     for (int size : c.plan.frameSizes)
-        for (int n : c.plan.frameLights)
-            t.add({"OpenGL preview", std::to_string(size) + "^2", "9", std::to_string(n),
-                   "n/a in relume-cli (see the studio's GL test/benchmark)", "", "", "", ""});
+        for (int n : c.plan.frameLights) {
+            const auto it = gl.seconds.find({size, n});
+            if (it == gl.seconds.end()) {
+                t.add({"OpenGL preview", std::to_string(size) + "^2", "9", std::to_string(n),
+                       "n/a: " + gl.why, "", "", "", ""});
+                continue;
+            }
+            t.add({"OpenGL preview (" + gl.renderer + ")", std::to_string(size) + "^2", "9",
+                   std::to_string(n), secondsText(it->second), num(1.0 / it->second, 1), "", "",
+                   ""});
+        }
+    const std::string glNote =
+        gl.seconds.empty()
+            ? " The OpenGL rows could not be measured (" + gl.why + ")."
+            : " OpenGL rows: the studio's preview (relume --bench-preview) draws the same model "
+              "at full size into an offscreen framebuffer, one light change per frame "
+              "(combine, coefficient upload, draw, glFinish), median of " +
+                  std::to_string(c.plan.quick ? 8 : 30) + " frames" +
+                  (gl.underXvfb ? ", under Xvfb (a software renderer: CPU-bound)" : "") + ".";
     c.table(t, "Frame cost of the CPU engine on models of the given size with k = 9 (random "
                "content: the cost does not depend on it), " +
                    std::to_string(resolveThreads(c.threads)) + " threads, best of " +
                    std::to_string(c.plan.runs) +
                    " runs; the memcpy streams the same bytes (RGB eigenimages and mean) over the "
-                   "same threads. relume-cli has no OpenGL context.");
+                   "same threads." +
+                   glNote);
     return Status::ok();
 }
 
