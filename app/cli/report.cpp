@@ -22,9 +22,12 @@ std::string format(const char* fmt, ...) {
 
 const char* formatName(SampleFormat f) {
     switch (f) {
-    case SampleFormat::UInt8: return "8-bit";
-    case SampleFormat::UInt16: return "16-bit";
-    case SampleFormat::Float: return "float";
+    case SampleFormat::UInt8:
+        return "8-bit";
+    case SampleFormat::UInt16:
+        return "16-bit";
+    case SampleFormat::Float:
+        return "float";
     }
     return "?";
 }
@@ -65,8 +68,8 @@ std::string reportText(const Report& r) {
                     e.psnr, e.psnrChannel[0], e.psnrChannel[1], e.psnrChannel[2], e.mse);
         o += format("worst image  %s: %.2f dB\n", m.names[size_t(e.worstImage)].c_str(),
                     e.psnrPerImage[size_t(e.worstImage)]);
-        o += format("worst tile   %s: %.2f dB\n", tileName(m, e.worstTile).c_str(),
-                    e.worstTilePsnr);
+        o +=
+            format("worst tile   %s: %.2f dB\n", tileName(m, e.worstTile).c_str(), e.worstTilePsnr);
     }
     o += "time        ";
     double total = 0;

@@ -110,8 +110,8 @@ Decomposition decomposeBlocks(const DataSet& data, const Model& h, const EncodeS
         for (int g = 0; g < groups; ++g) {
             const int col0 = mixed ? 0 : g * B2, cols = mixed ? n : B2;
             PcaResult r = mixed ? computePca(X, settings.k, settings.pca)
-                               : computePca(Eigen::MatrixXd(X.middleCols(col0, cols)),
-                                            settings.k, settings.pca);
+                                : computePca(Eigen::MatrixXd(X.middleCols(col0, cols)), settings.k,
+                                             settings.pca);
             tile.energy += r.totalEnergy;
             tile.discarded += r.discardedEnergy;
             for (Eigen::Index s = 0; s < r.singular.size(); ++s)
@@ -125,8 +125,7 @@ Decomposition decomposeBlocks(const DataSet& data, const Model& h, const EncodeS
                 for (int col = 0; col < cols; ++col) {
                     const int v = col0 + col; // index in the mixed vector
                     const int ch = v / B2, p = v % B2;
-                    d.eigenYcc[(size_t(comp) * 3 + ch) * ps + pixelIndex(p)] =
-                        float(r.B(j, col));
+                    d.eigenYcc[(size_t(comp) * 3 + ch) * ps + pixelIndex(p)] = float(r.B(j, col));
                 }
             }
         }

@@ -21,7 +21,7 @@ struct Decomposition {
     // (0 beyond a block's numerical rank).
     std::vector<float> singular;
     int k = 0;
-    double discardedEnergy = 0;  // sum over blocks
+    double discardedEnergy = 0; // sum over blocks
 };
 
 // Runs the PCA of every block; onBlockDone() is called after each block (from worker threads)

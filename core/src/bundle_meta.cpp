@@ -45,8 +45,7 @@ Status readMeta(std::span<const uint8_t> payload, Model& h, BundleSettings& s) {
     const uint32_t revision = r.u32();
     if (!r.failed() && revision != kMetaRevision)
         return bad("unknown revision " + std::to_string(revision));
-    const uint32_t width = r.u32(), height = r.u32(), block = r.u32(), count = r.u32(),
-                   k = r.u32();
+    const uint32_t width = r.u32(), height = r.u32(), block = r.u32(), count = r.u32(), k = r.u32();
     const uint8_t color = r.u8(), transfer = r.u8(), format = r.u8();
     s.solver = r.u8();
     s.rankMode = r.u8();
@@ -56,8 +55,7 @@ Status readMeta(std::span<const uint8_t> payload, Model& h, BundleSettings& s) {
     if (r.failed())
         return bad("truncated");
     if (width == 0 || height == 0 || width > uint32_t(bundle::kMaxSide) ||
-        height > uint32_t(bundle::kMaxSide) ||
-        uint64_t(width) * height > bundle::kMaxPixels)
+        height > uint32_t(bundle::kMaxSide) || uint64_t(width) * height > bundle::kMaxPixels)
         return bad("image size " + std::to_string(width) + "x" + std::to_string(height) +
                    " out of range");
     if (block != 8 && block != 16 && block != 32)
@@ -113,9 +111,9 @@ Status readParts(std::span<const uint8_t> payload, size_t expected,
     ByteReader r(payload);
     const uint32_t n = r.u32();
     if (r.failed() || n != expected)
-        return Status::error(ErrorCode::FormatError,
-                             std::string(what) + " chunk: expected " + std::to_string(expected) +
-                                 " parts, found " + std::to_string(n));
+        return Status::error(ErrorCode::FormatError, std::string(what) + " chunk: expected " +
+                                                         std::to_string(expected) +
+                                                         " parts, found " + std::to_string(n));
     parts.clear();
     parts.reserve(n);
     for (uint32_t i = 0; i < n; ++i) {

@@ -4,12 +4,12 @@
 #include "bundle_meta.h"
 #include "masked_layout.h"
 #include "rank_allocation.h"
-#include "serial_progress.h"
 #include "relume/bit_allocation.h"
 #include "relume/bundle_format.h"
 #include "relume/coefficient_codec.h"
 #include "relume/parallel.h"
 #include "relume/plane_codec.h"
+#include "serial_progress.h"
 
 #include <atomic>
 #include <chrono>
@@ -48,7 +48,9 @@ int identityRowLength(const LightGrid& g) {
     return g.q();
 }
 
-Status cancelledStatus() { return Status::error(ErrorCode::Cancelled, "encoding cancelled"); }
+Status cancelledStatus() {
+    return Status::error(ErrorCode::Cancelled, "encoding cancelled");
+}
 
 struct CodedPlanes {
     std::vector<std::vector<uint8_t>> payloads;
@@ -94,10 +96,8 @@ Result<CodedPlanes> codePlanes(const BlockLayout& L, const std::vector<float>& p
         ByteWriter w;
         std::vector<float> recon;
         std::vector<double> bits(packed.size() / 64, 0.0);
-        Status s = encodePlane(packed.data(), pk.width, pk.height,
-                               rates[size_t(i)], w,
-                               keepReconstruction ? &recon : nullptr, &out.stats[size_t(i)],
-                               &bits);
+        Status s = encodePlane(packed.data(), pk.width, pk.height, rates[size_t(i)], w,
+                               keepReconstruction ? &recon : nullptr, &out.stats[size_t(i)], &bits);
         if (!s) {
             std::lock_guard lock(m);
             if (first)
@@ -211,8 +211,8 @@ Result<CodedParts> codeAll(const Model& h, const std::vector<uint8_t>& ranks,
     const std::vector<double> meanRates = {s.rateMean * kChannelRateFactor[0],
                                            s.rateMean * kChannelRateFactor[1],
                                            s.rateMean * kChannelRateFactor[2]};
-    auto mean = codePlanes(L, meanYcc, 3, meanLayouts, meanRates, false, s.threads, rep, "mean",
-                           f0, f0 + 0.1 * span);
+    auto mean = codePlanes(L, meanYcc, 3, meanLayouts, meanRates, false, s.threads, rep, "mean", f0,
+                           f0 + 0.1 * span);
     if (!mean)
         return mean.status();
     parts.mean = std::move(*mean);
@@ -222,8 +222,8 @@ Result<CodedParts> codeAll(const Model& h, const std::vector<uint8_t>& ranks,
         layouts.insert(layouts.end(), 3, p);
     }
     const std::vector<double> rates = eigenPlaneRates(nc, s);
-    auto eigen = codePlanes(L, eigenYcc, nc * 3, layouts, rates, keepReconstruction, s.threads,
-                            rep, "eigenimages", f0 + 0.1 * span, f0 + 0.8 * span);
+    auto eigen = codePlanes(L, eigenYcc, nc * 3, layouts, rates, keepReconstruction, s.threads, rep,
+                            "eigenimages", f0 + 0.1 * span, f0 + 0.8 * span);
     if (!eigen)
         return eigen.status();
     parts.eigen = std::move(*eigen);
@@ -497,8 +497,8 @@ Result<EncodeResult> EncoderSession::encode(const EncodeSettings& settings,
     stats.meanRank = rankSum / (double(blocks) * h.groups());
 
     // 3. Mean, eigenimages and coefficients.
-    auto coded = codeAll(h, ranks, dec.meanYcc, eigenYcc, coeff, settings, false, rep, passEnd,
-                         0.92);
+    auto coded =
+        codeAll(h, ranks, dec.meanYcc, eigenYcc, coeff, settings, false, rep, passEnd, 0.92);
     if (!coded)
         return coded.status();
     stats.codingPasses++;
@@ -567,10 +567,10 @@ Result<EncodeResult> EncoderSession::encode(const EncodeSettings& settings,
         return cancelledStatus();
 
     if (settings.evaluate) {
-        auto metrics = evaluateModel(data, result.model, settings.threads,
-                                     [&](std::string_view, double f) {
-                                         return rep.report("evaluate", 0.95 + 0.05 * f);
-                                     });
+        auto metrics =
+            evaluateModel(data, result.model, settings.threads, [&](std::string_view, double f) {
+                return rep.report("evaluate", 0.95 + 0.05 * f);
+            });
         if (!metrics)
             return metrics.status();
         stats.metrics = std::move(*metrics);

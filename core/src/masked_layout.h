@@ -15,9 +15,9 @@ std::vector<int> activeTiles(const Model& h, const std::vector<uint8_t>& ranks, 
 
 // A compact plane holding the 8x8 DCT blocks of the given tiles, row-major, zero padded.
 struct PackedPlane {
-    int width = 0, height = 0;   // multiples of 8; 0 x 0 when nothing is active
-    std::vector<int> dctBlocks;  // source DCT block index (in the full plane) of packed block i
-    bool identity = false;       // every tile active: the full plane itself, no packing
+    int width = 0, height = 0;  // multiples of 8; 0 x 0 when nothing is active
+    std::vector<int> dctBlocks; // source DCT block index (in the full plane) of packed block i
+    bool identity = false;      // every tile active: the full plane itself, no packing
 };
 
 PackedPlane packLayout(const BlockLayout& L, const std::vector<int>& tiles);

@@ -36,10 +36,11 @@ Result<StackMetrics> evaluateModel(const DataSet& data, const Model& model, int 
         return Status::error(ErrorCode::BadInput,
                              "the bundle (" + std::to_string(model.layout.width) + "x" +
                                  std::to_string(model.layout.height) + ", " +
-                                 std::to_string(model.count) + " images) does not match the "
-                                 "data set (" + std::to_string(st.width) + "x" +
-                                 std::to_string(st.height) + ", " + std::to_string(st.count) +
-                                 " images)");
+                                 std::to_string(model.count) +
+                                 " images) does not match the "
+                                 "data set (" +
+                                 std::to_string(st.width) + "x" + std::to_string(st.height) + ", " +
+                                 std::to_string(st.count) + " images)");
     const int m = st.count, w = st.width, h = st.height, blocks = model.layout.count();
     // Per image sums kept separately and reduced in index order: the figures do not depend on
     // the thread count.
@@ -53,8 +54,8 @@ Result<StackMetrics> evaluateModel(const DataSet& data, const Model& model, int 
         if (cancelled)
             return;
         const std::vector<uint8_t> ref = st.display8(i);
-        const std::vector<uint8_t> got = toDisplay8(
-            model.reconstruct(i), displayTransfer(model.sourceFormat, model.transfer));
+        const std::vector<uint8_t> got =
+            toDisplay8(model.reconstruct(i), displayTransfer(model.sourceFormat, model.transfer));
         std::array<double, 3> s{0, 0, 0};
         std::vector<double>& tiles = tileSse[size_t(slot)];
         for (int y = 0; y < h; ++y)

@@ -16,9 +16,9 @@
 namespace relume {
 
 struct PlaneCodebook {
-    int count = 0; // 0: not sent (zero); 1: constant; >= 2: coded indices
+    int count = 0;      // 0: not sent (zero); 1: constant; >= 2: coded indices
     bool exact = false; // levels stored as f32 (no lo, unitExp or steps)
-    float lo = 0;  // the lowest level
+    float lo = 0;       // the lowest level
     int unitExp = 0;
     std::vector<int> steps;    // k of gap i (between levels i and i + 1)
     std::vector<float> levels; // ascending, exactly as the decoder rebuilds them

@@ -12,8 +12,8 @@
 namespace relume::detail {
 
 struct RankProblem {
-    int units = 0; // PCA units: groups * blocks
-    int k = 0;     // components per unit (the cap)
+    int units = 0;            // PCA units: groups * blocks
+    int k = 0;                // components per unit (the cap)
     std::vector<double> gain; // [unit * k + j]
     std::vector<double> bits; // [unit * k + j]
 };

@@ -60,9 +60,8 @@ TEST(AdaptiveRank, FlatBlocksKeepNoComponentAndTheBundleShrinks) {
 }
 
 TEST(AdaptiveRank, RepeatedImagesCollapseToTheMean) {
-    DataSet d = test::syntheticU8(32, 32, 16, [](int, int x, int y, int c) {
-        return (x * 9 + y * 5 + c * 50) % 256;
-    });
+    DataSet d = test::syntheticU8(
+        32, 32, 16, [](int, int x, int y, int c) { return (x * 9 + y * 5 + c * 50) % 256; });
     EncodeSettings s;
     s.rateMean = 6;
     EncodeResult r = encodeOk(d, s);
@@ -74,9 +73,8 @@ TEST(AdaptiveRank, RepeatedImagesCollapseToTheMean) {
 }
 
 TEST(AdaptiveRank, GreySceneHasNoChroma) {
-    DataSet d = test::syntheticU8(32, 32, 12, [](int i, int x, int y, int) {
-        return (x * 3 + y * 4 + i * 15) % 256;
-    });
+    DataSet d = test::syntheticU8(
+        32, 32, 12, [](int i, int x, int y, int) { return (x * 3 + y * 4 + i * 15) % 256; });
     EncodeResult r = encodeOk(d, EncodeSettings{});
     const size_t ps = r.model.planeSize();
     for (int c = 0; c < r.model.components(); ++c)

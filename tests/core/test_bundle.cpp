@@ -30,7 +30,8 @@ std::vector<uint8_t> smallBundle() {
 } // namespace
 
 TEST(Bundle, ChunksRoundTrip) {
-    std::vector<Chunk> chunks = {{bundle::kTagMeta, {1, 2, 3}}, {bundle::kTagMean, {}},
+    std::vector<Chunk> chunks = {{bundle::kTagMeta, {1, 2, 3}},
+                                 {bundle::kTagMean, {}},
                                  {bundle::kTagCoeff, std::vector<uint8_t>(1000, 7)}};
     auto bytes = writeChunks(chunks);
     auto back = readChunks(bytes.data(), bytes.size());

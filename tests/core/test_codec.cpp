@@ -114,9 +114,8 @@ TEST(Codec, OddSizesAndBlockSizes) {
 
 TEST(Codec, ConstantSingleAndRankDeficientStacks) {
     // All images identical: the mean carries everything; no NaN, near-lossless at high rate.
-    DataSet same = test::syntheticU8(32, 32, 6, [](int, int x, int y, int c) {
-        return (x * 7 + y * 2 + c * 30) % 256;
-    });
+    DataSet same = test::syntheticU8(
+        32, 32, 6, [](int, int x, int y, int c) { return (x * 7 + y * 2 + c * 30) % 256; });
     EncodeSettings s;
     s.rateMean = 8;
     EncodeResult r = encodeOk(same, s);

@@ -21,8 +21,7 @@ inline DataSet smallSample(int size = 64, int theta = 6, int phi = 8) {
 }
 
 // m images of w x h, 8-bit, pixel value from fn(image, x, y, channel) in [0, 255].
-inline DataSet syntheticU8(int w, int h, int m,
-                           const std::function<int(int, int, int, int)>& fn,
+inline DataSet syntheticU8(int w, int h, int m, const std::function<int(int, int, int, int)>& fn,
                            Transfer transfer = Transfer::SRGB) {
     DataSet d;
     d.source = "synthetic";

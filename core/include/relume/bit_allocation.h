@@ -14,7 +14,7 @@ constexpr double kAlphaLaplacian = 4.5; // AC sources and relighting coefficient
 
 // Returns one rate per source in bits per sample (0 = not sent). The mean of the returned
 // rates equals meanRate whenever at least one source is sent.
-std::vector<double> allocateBits(std::span<const double> variances,
-                                 std::span<const double> alphas, double meanRate);
+std::vector<double> allocateBits(std::span<const double> variances, std::span<const double> alphas,
+                                 double meanRate);
 
 } // namespace relume

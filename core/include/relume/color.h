@@ -19,9 +19,9 @@ inline void yccToRgb(float y, float cr, float cb, float& r, float& g, float& b) 
     g = y - (0.299f * (r - y) + 0.114f * (b - y)) / 0.587f;
 }
 
-float srgbToLinear(float v);       // v in [0, 1]
-float linearToSrgb(float v);       // clamps to [0, 1]
-uint8_t linearToSrgb8(float v);    // rounded
-uint8_t linearTo8(float v);        // clamped, rounded, no curve
+float srgbToLinear(float v);    // v in [0, 1]
+float linearToSrgb(float v);    // clamps to [0, 1]
+uint8_t linearToSrgb8(float v); // rounded
+uint8_t linearTo8(float v);     // clamped, rounded, no curve
 
 } // namespace relume

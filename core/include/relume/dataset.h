@@ -45,10 +45,10 @@ public:
     std::vector<float> f32;
 
 private:
-    std::vector<float> lut_; // stored value -> linear, for 8- and 16-bit data
+    std::vector<float> lut_;                // stored value -> linear, for 8- and 16-bit data
     Transfer lutTransfer_ = Transfer::SRGB; // the transfer lut_ was built for
-    bool lutFits() const;    // lut_ matches the current format and transfer
-    size_t storedValues() const { // values held by the vector of the current format
+    bool lutFits() const;                   // lut_ matches the current format and transfer
+    size_t storedValues() const {           // values held by the vector of the current format
         return format == SampleFormat::UInt8    ? u8.size()
                : format == SampleFormat::UInt16 ? u16.size()
                                                 : f32.size();
@@ -56,8 +56,8 @@ private:
 };
 
 struct DataSet {
-    std::string source;                 // the .lp path (or "sample")
-    std::vector<std::string> names;     // image file names as written in the .lp
+    std::string source;             // the .lp path (or "sample")
+    std::vector<std::string> names; // image file names as written in the .lp
     std::vector<Eigen::Vector3d> directions;
     LightGrid grid;
     ImageStack stack;

@@ -23,17 +23,17 @@ const char* rankModeName(RankMode m);
 bool parseRankMode(const std::string& name, RankMode& out);
 
 struct EncodeSettings {
-    int k = 9;               // components per block (per channel when Separated); the cap when
-                             // the rank is adaptive
+    int k = 9; // components per block (per channel when Separated); the cap when
+               // the rank is adaptive
     RankMode rank = RankMode::Adaptive;
-    double rateEigen = 3.0;  // R_B, bits per eigenimage pixel averaged over Y, Cr, Cb (2:1:1)
-    double rateCoeff = 4.0;  // R_A, bits per relighting coefficient
-    double rateMean = 3.0;   // bits per mean-image pixel averaged over Y, Cr, Cb (2:1:1)
-    int block = 16;          // 8, 16 or 32
+    double rateEigen = 3.0; // R_B, bits per eigenimage pixel averaged over Y, Cr, Cb (2:1:1)
+    double rateCoeff = 4.0; // R_A, bits per relighting coefficient
+    double rateMean = 3.0;  // bits per mean-image pixel averaged over Y, Cr, Cb (2:1:1)
+    int block = 16;         // 8, 16 or 32
     ColorMode color = ColorMode::Mixed;
     PcaOptions pca;
-    int threads = 0;         // 0: all cores
-    bool evaluate = true;    // compute PSNR figures against the input (one decode pass)
+    int threads = 0;      // 0: all cores
+    bool evaluate = true; // compute PSNR figures against the input (one decode pass)
 };
 
 Status validateSettings(const EncodeSettings& s);
@@ -53,24 +53,24 @@ struct TileStats {
 };
 
 struct EncodeStats {
-    uint64_t inputBytes = 0;   // m * W * H * 3 at 8 bits
+    uint64_t inputBytes = 0; // m * W * H * 3 at 8 bits
     uint64_t bundleBytes = 0;
     double ratio = 0;
     uint64_t metaBytes = 0, meanBytes = 0, eigenBytes = 0, coeffBytes = 0;
 
-    double pcaMse = 0;         // of the unquantised rank-k model, linear [0,1] units, per value
-    double eigenPlaneMse = 0;  // quantisation error of the eigenimage planes (per pixel)
+    double pcaMse = 0;        // of the unquantised rank-k model, linear [0,1] units, per value
+    double eigenPlaneMse = 0; // quantisation error of the eigenimage planes (per pixel)
     double meanPlaneMse = 0;
     double coeffMse = 0;
-    std::vector<double> eigenPlaneRates;  // per coded plane: comp*3 + channel
+    std::vector<double> eigenPlaneRates; // per coded plane: comp*3 + channel
     std::vector<TileStats> tiles;
 
-    double meanRank = 0;       // components kept per block, averaged (per PCA group)
-    int codingPasses = 0;      // coding passes run (adaptive rank measures costs in a first pass)
-    bool pcaReused = false;    // the session reused the previous call's PCA
+    double meanRank = 0;    // components kept per block, averaged (per PCA group)
+    int codingPasses = 0;   // coding passes run (adaptive rank measures costs in a first pass)
+    bool pcaReused = false; // the session reused the previous call's PCA
 
     bool evaluated = false;
-    StackMetrics metrics;      // when evaluated
+    StackMetrics metrics; // when evaluated
     std::vector<PhaseTime> phases;
     double totalSeconds = 0;
 };

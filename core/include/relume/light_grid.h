@@ -13,10 +13,10 @@ Eigen::Vector3d anglesToDirection(double theta, double phi);
 
 struct LightGrid {
     bool isGrid = false;
-    std::vector<double> theta;  // ascending, size p
-    std::vector<double> phi;    // ascending in [0, 2pi), size q
-    std::vector<int> sampleAt;  // sampleAt[ti * q + pj] = sample index
-    bool phiWraps = false;      // phi spacing is uniform around the full circle
+    std::vector<double> theta; // ascending, size p
+    std::vector<double> phi;   // ascending in [0, 2pi), size q
+    std::vector<int> sampleAt; // sampleAt[ti * q + pj] = sample index
+    bool phiWraps = false;     // phi spacing is uniform around the full circle
 
     int p() const { return int(theta.size()); }
     int q() const { return int(phi.size()); }

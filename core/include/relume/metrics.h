@@ -14,7 +14,7 @@ namespace relume {
 double psnrFromMse(double mse, double peak = 255.0); // 99 dB cap for mse == 0
 
 struct StackMetrics {
-    double mse = 0;  // over all images, pixels and RGB channels
+    double mse = 0; // over all images, pixels and RGB channels
     double psnr = 0;
     double psnrChannel[3] = {0, 0, 0}; // R, G, B
     std::vector<double> psnrPerImage;

@@ -10,7 +10,7 @@ namespace relume {
 // A codebook of reconstruction levels, ascending; quantize() picks the nearest level.
 struct LloydMaxQuantizer {
     std::vector<float> levels;
-    int quantize(float x) const;  // index of the nearest level
+    int quantize(float x) const; // index of the nearest level
     float reconstruct(int index) const { return levels[size_t(index)]; }
     int size() const { return int(levels.size()); }
 };
@@ -29,7 +29,7 @@ struct UniformQuantizer {
     double step = 1.0;
     int maxIndex = 0;
     static UniformQuantizer forRate(double maxAbs, double rate);
-    int quantize(double x) const;  // clamped to [-maxIndex, maxIndex]
+    int quantize(double x) const; // clamped to [-maxIndex, maxIndex]
     double reconstruct(int index) const { return index * step; }
     int alphabet() const { return 2 * maxIndex + 1; }
 };

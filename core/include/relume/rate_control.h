@@ -20,20 +20,20 @@ struct RateTarget {
 };
 
 struct RateTrial {
-    double q = 0;       // rate shift in bits
-    double psnr = 0;    // dB (size searches evaluate only the final trial)
+    double q = 0;    // rate shift in bits
+    double psnr = 0; // dB (size searches evaluate only the final trial)
     uint64_t bytes = 0;
 };
 
 struct RateControlResult {
-    EncodeResult result;       // the chosen encode, evaluated
-    EncodeSettings settings;   // its settings
+    EncodeResult result;     // the chosen encode, evaluated
+    EncodeSettings settings; // its settings
     std::vector<RateTrial> trials;
-    bool reached = false;      // the target is met within tolerance
-    std::string note;          // why not, when not reached
+    bool reached = false; // the target is met within tolerance
+    std::string note;     // why not, when not reached
 };
 
-constexpr double kPsnrTolerance = 0.3; // dB
+constexpr double kPsnrTolerance = 0.3;  // dB
 constexpr double kSizeTolerance = 0.03; // fraction under the target
 
 Result<RateControlResult> encodeToTarget(EncoderSession& session, const EncodeSettings& base,
