@@ -202,6 +202,19 @@ private slots:
         QCOMPARE(m.latestRow(), 0);
         QCOMPARE(m.data(m.index(0, HistoryModel::Psnr), Qt::UserRole).toDouble(), 12.5);
         QCOMPARE(m.data(m.index(1, 0)).toInt(), 7);
+        // Adaptive and fixed rank are different settings, told apart by the Rank column.
+        HistoryEntry c = a;
+        c.settings.rank = a.settings.rank == relume::RankMode::Adaptive
+                              ? relume::RankMode::Fixed
+                              : relume::RankMode::Adaptive;
+        m.add(c);
+        QCOMPARE(m.rowCount(), 3);
+        QCOMPARE(m.headerData(6, Qt::Horizontal, Qt::DisplayRole).toString(),
+                 QStringLiteral("Rank"));
+        QVERIFY(m.data(m.index(0, 6)).toString() != m.data(m.index(2, 6)).toString());
+        QCOMPARE(m.data(m.index(2, 6)).toString(), c.settings.rank == relume::RankMode::Fixed
+                                                       ? QStringLiteral("fixed")
+                                                       : QStringLiteral("adaptive"));
         m.clear();
         QCOMPARE(m.rowCount(), 0);
         QCOMPARE(m.latestRow(), -1);

@@ -2,6 +2,8 @@
 // updates its row): what the error-against-time plot shows.
 #pragma once
 
+#include "models/settings_columns.h"
+
 #include "session/session_types.h"
 
 #include <QAbstractTableModel>
@@ -13,7 +15,7 @@ namespace relume::ui {
 class HistoryModel : public QAbstractTableModel {
     Q_OBJECT
 public:
-    enum Column { Psnr = 6, Size, Ratio, Encode, Relight, ColumnCount };
+    enum Column { Psnr = kSettingsColumns, Size, Ratio, Encode, Relight, ColumnCount };
 
     explicit HistoryModel(QObject* parent = nullptr);
     void add(const HistoryEntry& entry);

@@ -18,6 +18,8 @@ QString settingsColumnName(int column) {
         return QObject::tr("Block");
     case 5:
         return QObject::tr("Colour");
+    case 6:
+        return QObject::tr("Rank");
     }
     return {};
 }
@@ -38,6 +40,10 @@ QVariant settingsColumnValue(const relume::EncodeSettings& s, int column, bool r
         return raw ? QVariant(int(s.color))
                    : QVariant(s.color == relume::ColorMode::Mixed ? QObject::tr("mixed")
                                                                   : QObject::tr("separated"));
+    case 6:
+        return raw ? QVariant(int(s.rank))
+                   : QVariant(s.rank == relume::RankMode::Adaptive ? QObject::tr("adaptive")
+                                                                   : QObject::tr("fixed"));
     }
     return {};
 }

@@ -8,7 +8,7 @@
 
 namespace relume::ui {
 
-constexpr int kSettingsColumns = 6; // k, R_B, R_A, mean, block, colour
+constexpr int kSettingsColumns = 7; // k, R_B, R_A, mean, block, colour, rank
 
 QString settingsColumnName(int column);
 QVariant settingsColumnValue(const relume::EncodeSettings& s, int column, bool raw);

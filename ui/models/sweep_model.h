@@ -3,6 +3,8 @@
 // whose other settings equal the current ones.
 #pragma once
 
+#include "models/settings_columns.h"
+
 #include "session/session_types.h"
 
 #include <QAbstractTableModel>
@@ -15,7 +17,13 @@ namespace relume::ui {
 class SweepModel : public QAbstractTableModel {
     Q_OBJECT
 public:
-    enum Column { Psnr = 6, Size, Ratio, Time, ColumnCount }; // after the settings columns
+    enum Column {
+        Psnr = kSettingsColumns,
+        Size,
+        Ratio,
+        Time,
+        ColumnCount
+    }; // after the settings columns
 
     explicit SweepModel(QObject* parent = nullptr);
     void addPoint(const SweepPoint& point); // replaces a point with the same settings
