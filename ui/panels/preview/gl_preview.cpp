@@ -27,6 +27,9 @@ GlPreview::GlPreview(QWidget* parent) : QOpenGLWidget(parent) {
 }
 
 GlPreview::~GlPreview() {
+    // ~QOpenGLWidget destroys the context after this object is no longer a GlPreview: the
+    // cleanup connection must not fire then (undefined behaviour; UBSan reports it).
+    QObject::disconnect(contextCleanup_);
     if (context()) {
         makeCurrent();
         cleanupGl();
@@ -63,7 +66,8 @@ bool GlPreview::upToDate() const {
 
 void GlPreview::initializeGL() {
     initializeOpenGLFunctions();
-    connect(context(), &QOpenGLContext::aboutToBeDestroyed, this, [this] {
+    QObject::disconnect(contextCleanup_);
+    contextCleanup_ = connect(context(), &QOpenGLContext::aboutToBeDestroyed, this, [this] {
         makeCurrent();
         cleanupGl();
         doneCurrent();

@@ -70,6 +70,7 @@ private:
     QString error_, renderer_;
 
     bool glReady_ = false;
+    QMetaObject::Connection contextCleanup_;
     std::unique_ptr<QOpenGLShaderProgram> program_;
     std::unique_ptr<QOpenGLVertexArrayObject> vao_;
     std::unique_ptr<QOpenGLBuffer> vbo_;
