@@ -146,6 +146,21 @@ private slots:
         QVERIFY2(diff > 2.0, qPrintable(QStringLiteral("mean change %1").arg(diff)));
     }
 
+    void benchmarkFramesTimesAndRestoresTheShownLights() {
+        auto gl = makePreview({lightFrom(0.6, 0.0, 0.8)});
+        QVERIFY(gl);
+        QTRY_VERIFY_WITH_TIMEOUT(gl->upToDate(), 10000);
+        const relume::ImageF before = gl->renderLinear();
+        const std::vector<std::vector<relume::Light>> frames = {
+            {lightFrom(-0.6, 0.0, 0.8)}, {lightFrom(0.0, 0.6, 0.8), lightFrom(0.0, -0.6, 0.8)}};
+        const double s = gl->benchmarkFrames(frames);
+        QVERIFY2(s > 0.0 && s < 10.0, qPrintable(QStringLiteral("seconds per frame %1").arg(s)));
+        // The widget shows its own lights again, not the benchmark's last frame.
+        const relume::ImageF after = gl->renderLinear();
+        QCOMPARE(after.data.size(), before.data.size());
+        QVERIFY(after.data == before.data);
+    }
+
     void sideBySideShowsTheOriginal() {
         QImage original(64, 48, QImage::Format_RGB888);
         original.fill(QColor(200, 40, 90));

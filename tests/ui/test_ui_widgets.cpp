@@ -269,6 +269,19 @@ private slots:
         QCOMPARE(b->settingsPanel()->sizeLabel()->text(), formatBytes(QFileInfo(bundle).size()));
     }
 
+    void snapMovesTheLightOntoTheNearestCapturedDirection() {
+        auto w = openWindow(2);
+        QTRY_VERIFY_WITH_TIMEOUT(w->ready(), 30000);
+        const auto& dirs = w->session()->current()->model->directions;
+        QVERIFY(dirs.size() >= 2);
+        // A little off the first captured direction: snapping lands exactly on it.
+        const Eigen::Vector3d target = dirs[0].normalized();
+        w->lightsModel()->setDirection(0, target + Eigen::Vector3d(0.004, -0.003, 0.0));
+        QVERIFY((w->lightsModel()->lights()[0].dir - target).norm() > 1e-3);
+        w->previewPanel()->snapLightToSample();
+        QVERIFY((w->lightsModel()->lights()[0].dir - target).norm() < 1e-9);
+    }
+
     void aBadPathReportsAnError() {
         MainWindow w;
         w.setQuiet(true);

@@ -212,6 +212,26 @@ void GlPreview::uploadOriginal() {
     haveOriginal_ = true;
 }
 
+// Binds the program, the quad and the model's textures, and sets the uniforms every relighting
+// draw needs (the current light combination's mean weights included).
+void GlPreview::bindRelight(const relume::Model& m) {
+    program_->bind();
+    vao_->bind();
+    glActiveTexture(GL_TEXTURE0);
+    glBindTexture(GL_TEXTURE_2D_ARRAY, texEigen_);
+    glActiveTexture(GL_TEXTURE1);
+    glBindTexture(GL_TEXTURE_2D_ARRAY, texCoeff_);
+    glActiveTexture(GL_TEXTURE2);
+    glBindTexture(GL_TEXTURE_2D, texMean_);
+    program_->setUniformValue("uEigen", 0);
+    program_->setUniformValue("uCoeff", 1);
+    program_->setUniformValue("uMean", 2);
+    program_->setUniformValue("uMeanWeight", meanWeight_[0], meanWeight_[1], meanWeight_[2]);
+    program_->setUniformValue("uComponents", m.components());
+    program_->setUniformValue("uBlock", m.layout.block);
+    glUniform2i(program_->uniformLocation("uSize"), m.layout.width, m.layout.height);
+}
+
 void GlPreview::drawQuad(const QRectF& r, QSize vp, int mode) {
     // Pixel rect (y down) -> normalised device coordinates (y up).
     const float x0 = float(2.0 * r.left() / vp.width() - 1.0);
@@ -250,24 +270,10 @@ void GlPreview::paintGL() {
     const PreviewMode mode = needOriginal ? state_.mode : PreviewMode::Relit;
     const auto rects = previewRects(vp, image, mode, haveOriginal_);
 
-    program_->bind();
-    vao_->bind();
-    glActiveTexture(GL_TEXTURE0);
-    glBindTexture(GL_TEXTURE_2D_ARRAY, texEigen_);
-    glActiveTexture(GL_TEXTURE1);
-    glBindTexture(GL_TEXTURE_2D_ARRAY, texCoeff_);
-    glActiveTexture(GL_TEXTURE2);
-    glBindTexture(GL_TEXTURE_2D, texMean_);
+    bindRelight(m);
     glActiveTexture(GL_TEXTURE3);
     glBindTexture(GL_TEXTURE_2D, texOriginal_);
-    program_->setUniformValue("uEigen", 0);
-    program_->setUniformValue("uCoeff", 1);
-    program_->setUniformValue("uMean", 2);
     program_->setUniformValue("uOriginal", 3);
-    program_->setUniformValue("uMeanWeight", meanWeight_[0], meanWeight_[1], meanWeight_[2]);
-    program_->setUniformValue("uComponents", m.components());
-    program_->setUniformValue("uBlock", m.layout.block);
-    glUniform2i(program_->uniformLocation("uSize"), image.width(), image.height());
     program_->setUniformValue("uGain", float(std::exp2(state_.exposureEv)));
     program_->setUniformValue("uSrgb", m.transfer == relume::Transfer::SRGB ? 1 : 0);
     program_->setUniformValue("uOriginalScale", state_.originalScale.x(), state_.originalScale.y(),
@@ -305,21 +311,7 @@ relume::ImageF GlPreview::renderLinear() {
     QOpenGLFramebufferObject fbo(w, h, fmt);
     fbo.bind();
     glViewport(0, 0, w, h);
-    program_->bind();
-    vao_->bind();
-    glActiveTexture(GL_TEXTURE0);
-    glBindTexture(GL_TEXTURE_2D_ARRAY, texEigen_);
-    glActiveTexture(GL_TEXTURE1);
-    glBindTexture(GL_TEXTURE_2D_ARRAY, texCoeff_);
-    glActiveTexture(GL_TEXTURE2);
-    glBindTexture(GL_TEXTURE_2D, texMean_);
-    program_->setUniformValue("uEigen", 0);
-    program_->setUniformValue("uCoeff", 1);
-    program_->setUniformValue("uMean", 2);
-    program_->setUniformValue("uMeanWeight", meanWeight_[0], meanWeight_[1], meanWeight_[2]);
-    program_->setUniformValue("uComponents", m.components());
-    program_->setUniformValue("uBlock", m.layout.block);
-    glUniform2i(program_->uniformLocation("uSize"), w, h);
+    bindRelight(m);
     drawQuad(QRectF(0, 0, w, h), QSize(w, h), 3);
     std::vector<float> rgba(size_t(w) * h * 4);
     glReadPixels(0, 0, w, h, GL_RGBA, GL_FLOAT, rgba.data());
@@ -357,21 +349,7 @@ double GlPreview::benchmarkFrames(const std::vector<std::vector<relume::Light>>&
         timer.start();
         state_.lights = frames[i == 0 ? 0 : i - 1];
         uploadCoefficients();
-        program_->bind();
-        vao_->bind();
-        glActiveTexture(GL_TEXTURE0);
-        glBindTexture(GL_TEXTURE_2D_ARRAY, texEigen_);
-        glActiveTexture(GL_TEXTURE1);
-        glBindTexture(GL_TEXTURE_2D_ARRAY, texCoeff_);
-        glActiveTexture(GL_TEXTURE2);
-        glBindTexture(GL_TEXTURE_2D, texMean_);
-        program_->setUniformValue("uEigen", 0);
-        program_->setUniformValue("uCoeff", 1);
-        program_->setUniformValue("uMean", 2);
-        program_->setUniformValue("uMeanWeight", meanWeight_[0], meanWeight_[1], meanWeight_[2]);
-        program_->setUniformValue("uComponents", m.components());
-        program_->setUniformValue("uBlock", m.layout.block);
-        glUniform2i(program_->uniformLocation("uSize"), w, h);
+        bindRelight(m);
         program_->setUniformValue("uGain", 1.0f);
         program_->setUniformValue("uSrgb", m.transfer == relume::Transfer::SRGB ? 1 : 0);
         drawQuad(QRectF(0, 0, w, h), QSize(w, h), 0);

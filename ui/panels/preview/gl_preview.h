@@ -59,6 +59,7 @@ private:
     void uploadCoefficients();
     void uploadOriginal();
     void fail(const QString& reason);
+    void bindRelight(const relume::Model& m);
     void drawQuad(const QRectF& rect, QSize viewport, int mode);
 
     PreviewState state_;

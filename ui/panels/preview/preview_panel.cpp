@@ -181,26 +181,9 @@ void PreviewPanel::onSnapshot(const SnapshotPtr& snap) {
     refresh();
 }
 
-void PreviewPanel::snapLightToSample() {
+int PreviewPanel::nearestSampleToSelectedLight() const {
     if (!snap_ || lights_->rowCount() == 0)
-        return;
-    const int row = std::clamp(currentLight_, 0, lights_->rowCount() - 1);
-    const Eigen::Vector3d d = lights_->lights()[size_t(row)].dir;
-    const auto& dirs = snap_->model->directions;
-    int best = -1;
-    double bestDot = -2;
-    for (size_t i = 0; i < dirs.size(); ++i)
-        if (dirs[i].normalized().dot(d) > bestDot) {
-            bestDot = dirs[i].normalized().dot(d);
-            best = int(i);
-        }
-    if (best >= 0)
-        lights_->setDirection(row, dirs[size_t(best)]);
-}
-
-void PreviewPanel::updateNearest() {
-    if (!snap_ || lights_->rowCount() == 0)
-        return;
+        return -1;
     const int row = std::clamp(currentLight_, 0, lights_->rowCount() - 1);
     const Eigen::Vector3d d = lights_->lights()[size_t(row)].dir;
     const auto& dirs = snap_->model->directions;
@@ -213,6 +196,20 @@ void PreviewPanel::updateNearest() {
             best = int(i);
         }
     }
+    return best;
+}
+
+void PreviewPanel::snapLightToSample() {
+    const int best = nearestSampleToSelectedLight();
+    if (best >= 0)
+        lights_->setDirection(std::clamp(currentLight_, 0, lights_->rowCount() - 1),
+                              snap_->model->directions[size_t(best)]);
+}
+
+void PreviewPanel::updateNearest() {
+    if (!snap_ || lights_->rowCount() == 0)
+        return;
+    const int best = nearestSampleToSelectedLight();
     if (best != nearest_) {
         nearest_ = best;
         if (best >= 0 && session_->info().hasImages && !originals_.contains(best))

@@ -49,6 +49,8 @@ private:
     void onSnapshot(const SnapshotPtr& snap);
     void refresh();
     void updateNearest();
+    // The captured light direction closest to the selected light (-1: none).
+    int nearestSampleToSelectedLight() const;
     void updateInfo();
 
     StudioSession* session_;
