@@ -314,8 +314,10 @@ Status runRateDistortion(Context& c) {
     }
     c.table(t, "Each row is the encoder's own bundle for the setting (one `EncoderSession` per "
                "k: the PCA runs once, the rates vary); PSNR of the decoded bundle over the stack. "
-               "`fixed`: k components in every block (the paper); `adaptive`: k is a cap, each "
-               "block keeps the rank that pays for itself (the encoder's default). `on_front`: "
+               "`fixed`: k components in every block at exactly the rates given (the paper); "
+               "`adaptive`: k is a cap, each block keeps the rank that pays for itself, and the "
+               "rates given are a budget the balanced split shares between the mean, the "
+               "eigenimages and the coefficients (the encoder's default). `on_front`: "
                "no other row has a higher ratio at a higher PSNR.");
     PlotSpec s;
     s.title = "Rate-distortion of Relume over (k, R_B, R_A)";

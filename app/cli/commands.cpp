@@ -120,12 +120,16 @@ usage:
       OUT_DIR/img_TTT_PPP.png and OUT_DIR/lights.lp. --backdrop dark: the floor around the
       table is a black cloth the lights do not reach (a flat background); default lit.
   relume-cli encode INPUT -o OUT.relume [--k K] [--rb R] [--ra R] [--rmean R] [--block B]
-      [--rank adaptive|fixed] [--color mixed|separated] [--solver randomized|gram|exact]
-      [--transfer auto|srgb|linear] [--target-psnr DB | --target-size BYTES[K|M]]
+      [--rank adaptive|fixed] [--split balanced|manual] [--color mixed|separated]
+      [--solver randomized|gram|exact] [--transfer auto|srgb|linear] [--target-psnr DB | --target-size BYTES[K|M]]
       [--threads N] [--no-eval] [--json]
       INPUT is a .lp file or a folder holding one. Defaults: k 9, R_B 3.0, R_A 4.0, mean 3.0,
       block 16, mixed colour, randomized solver, adaptive rank (k is then the cap per block;
-      --rank fixed keeps k everywhere). --target-psnr finds the smallest bundle within
+      --rank fixed keeps k everywhere). --split balanced (the default with an adaptive rank)
+      takes the three rates as a budget and moves bits between the mean, the eigenimages and
+      the coefficients until each buys the same error per bit; --split manual (the default
+      with --rank fixed: the method as published) codes exactly the rates given.
+      --target-psnr finds the smallest bundle within
       0.3 dB of the target; --target-size the best PSNR within 3%% under the size; both shift
       R_B, R_A and the mean rate together and say how many trial encodes they needed.
   relume-cli decode BUNDLE -o OUT_DIR [--threads N]
@@ -174,7 +178,7 @@ int cmdSample(const std::vector<std::string>& argv) {
 int cmdEncode(const std::vector<std::string>& argv) {
     Args a(argv, {"--json", "--no-eval"},
            {"-o", "--output", "--k", "--rb", "--ra", "--rmean", "--block", "--color", "--solver",
-            "--transfer", "--threads", "--rank", "--target-psnr", "--target-size"});
+            "--transfer", "--threads", "--rank", "--split", "--target-psnr", "--target-size"});
     EncodeSettings s;
     if (!a.ok() || !a.getInt("--k", s.k, 0, 256) || !a.getDouble("--rb", s.rateEigen, 0, 16) ||
         !a.getDouble("--ra", s.rateCoeff, 0, 16) || !a.getDouble("--rmean", s.rateMean, 0, 16) ||
@@ -198,6 +202,12 @@ int cmdEncode(const std::vector<std::string>& argv) {
     }
     if (a.has("--rank") && !parseRankMode(a.get("--rank"), s.rank))
         return usage("encode", "--rank must be adaptive or fixed");
+    if (a.has("--split")) {
+        RateSplit split;
+        if (!parseRateSplit(a.get("--split"), split))
+            return usage("encode", "--split must be balanced or manual");
+        s.split = split;
+    }
     if (a.has("--solver") && !parsePcaSolver(a.get("--solver"), s.pca.solver))
         return usage("encode", "--solver must be randomized, gram or exact");
     s.evaluate = !a.has("--no-eval");

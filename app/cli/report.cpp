@@ -52,6 +52,9 @@ std::string reportText(const Report& r) {
                 r.settings.k, rankModeName(r.settings.rank), r.settings.rateEigen,
                 r.settings.rateCoeff, r.settings.rateMean, r.settings.block,
                 colorModeName(r.settings.color), pcaSolverName(r.settings.pca.solver));
+    if (s.codingPasses > 0)
+        o += format("rates coded  R_B %.2f, R_A %.2f, mean %.2f bits (%s split)\n", s.rateEigen,
+                    s.rateCoeff, s.rateMean, rateSplitName(s.split));
     if (s.eigenBytes)
         o += format("rank         %.2f components per block on average\n", s.meanRank);
     o += format("bundle       %s: %llu bytes\n", r.bundlePath.c_str(),
@@ -103,6 +106,13 @@ std::string reportJson(const Report& r) {
         .value("color", colorModeName(r.settings.color))
         .value("solver", pcaSolverName(r.settings.pca.solver))
         .endObject();
+    if (s.codingPasses > 0)
+        j.beginObject("coded_rates")
+            .value("split", rateSplitName(s.split))
+            .value("rb", s.rateEigen)
+            .value("ra", s.rateCoeff)
+            .value("rmean", s.rateMean)
+            .endObject();
     j.beginObject("bundle")
         .value("path", r.bundlePath)
         .value("bytes", (unsigned long long)s.bundleBytes);

@@ -4,6 +4,7 @@
 #include "bundle_meta.h"
 #include "masked_layout.h"
 #include "rank_allocation.h"
+#include "rate_split.h"
 #include "relume/bit_allocation.h"
 #include "relume/bundle_format.h"
 #include "relume/coefficient_codec.h"
@@ -23,6 +24,11 @@ namespace {
 
 // R_Y : R_Cr : R_Cb = 2 : 1 : 1 with the mean over the three channels equal to the given rate.
 constexpr double kChannelRateFactor[3] = {1.5, 0.75, 0.75};
+
+// The balanced split's second probe lies this many bits above the given rates; its rates stay
+// within these bounds.
+constexpr double kSplitProbeStep = 0.5;
+constexpr double kMinSplitRate = 0.25, kMaxSplitRate = 12.0;
 
 class Clock {
 public:
@@ -248,20 +254,28 @@ template <class Fn> void forTilePixels(const BlockLayout& L, int b, Fn fn) {
             fn(size_t(by * L.block + y) * L.paddedWidth + size_t(bx * L.block + x));
 }
 
-// The adaptive-rank problem from a first coding pass at full rank: the energy of each
-// component, the quantisation noise it brings and the bits it costs, then the global slope.
-std::vector<uint8_t> adaptiveRanks(const Model& h, const detail::Decomposition& dec,
-                                   const CodedParts& pass) {
+// What a coding pass at full rank tells: for every component of every unit the error it removes
+// and the bits it costs (the adaptive-rank problem), and for each stream the squared error its
+// quantisation leaves in the images and the bits it takes (the rate split's probe). Errors are
+// summed over all images, pixels and channels (linear YCrCb).
+struct PassMeasure {
+    detail::RankProblem problem;
+    double slope = 0; // the quantisers' dD/dbit at this pass's rates
+    double meanError = 0, eigenError = 0, coeffError = 0;
+    double meanBits = 0, eigenBits = 0, coeffBits = 0;
+};
+
+PassMeasure measurePass(const Model& h, const detail::Decomposition& dec, const CodedParts& pass) {
     const BlockLayout& L = h.layout;
     const int blocks = L.count(), nc = h.components(), k = h.k, m = h.count;
     const size_t ps = h.planeSize();
     const int per = L.block / 8, dctW = L.paddedWidth / 8;
-    detail::RankProblem p;
+    PassMeasure out;
+    detail::RankProblem& p = out.problem;
     p.units = h.groups() * blocks;
     p.k = k;
     p.gain.assign(size_t(p.units) * k, 0.0);
     p.bits.assign(size_t(p.units) * k, 0.0);
-    double noise = 0;
     for (int c = 0; c < nc; ++c) {
         const int g = c / k, j = c % k;
         const double coeffBitsPerBlock =
@@ -291,15 +305,25 @@ std::vector<uint8_t> adaptiveRanks(const Model& h, const detail::Decomposition& 
                 dA += d * d;
             }
             // ||a|| ^ 2 = ||b|| ^ 2 = s: the error of a_hat b_hat^T about a b^T.
-            const double q = s * (dA + dB);
             const size_t at = (size_t(g) * blocks + b) * k + j;
-            p.gain[at] = s * s - q;
+            p.gain[at] = s * s - s * (dA + dB);
             p.bits[at] = bits;
-            noise += q;
+            out.eigenError += s * dB;
+            out.coeffError += s * dA;
         }
     }
+    // Every image carries the mean's error.
+    for (const PlaneStats& st : pass.mean.stats)
+        out.meanError += st.mse * double(ps) * m;
+    for (const auto& payload : pass.mean.payloads)
+        out.meanBits += 8.0 * double(payload.size());
+    for (const auto& payload : pass.eigen.payloads)
+        out.eigenBits += 8.0 * double(payload.size());
+    for (size_t bytes : pass.coeffStats.bytes)
+        out.coeffBits += 8.0 * double(bytes);
     const double coded = double(m) * blocks * nc + 3.0 * nc * double(ps);
-    return detail::chooseRanks(p, detail::quantiserSlope(noise, coded));
+    out.slope = detail::quantiserSlope(out.eigenError + out.coeffError, coded);
+    return out;
 }
 
 // Numerical rank capped at k: what a fixed-rank encode keeps.
@@ -368,6 +392,24 @@ Status checkFiniteSamples(const DataSet& data) {
 }
 
 } // namespace
+
+RateSplit effectiveSplit(const EncodeSettings& s) {
+    return s.split.value_or(s.rank == RankMode::Adaptive ? RateSplit::Balanced : RateSplit::Manual);
+}
+
+const char* rateSplitName(RateSplit s) {
+    return s == RateSplit::Balanced ? "balanced" : "manual";
+}
+
+bool parseRateSplit(const std::string& name, RateSplit& out) {
+    if (name == "balanced")
+        out = RateSplit::Balanced;
+    else if (name == "manual")
+        out = RateSplit::Manual;
+    else
+        return false;
+    return true;
+}
 
 const char* rankModeName(RankMode m) {
     return m == RankMode::Fixed ? "fixed" : "adaptive";
@@ -441,7 +483,8 @@ Result<EncodeResult> EncoderSession::encode(const EncodeSettings& settings,
     const DecompositionKey key{settings.block, settings.k, settings.color, settings.pca};
     const bool adaptive = settings.rank == RankMode::Adaptive;
     const double pcaEnd = impl_->key && *impl_->key == key ? 0.0 : 0.7;
-    const double passEnd = adaptive ? pcaEnd + (0.9 - pcaEnd) / 2 : pcaEnd;
+    const bool balanced = effectiveSplit(settings) == RateSplit::Balanced && nc > 0;
+    const double passEnd = adaptive || balanced ? pcaEnd + (0.9 - pcaEnd) / 2 : pcaEnd;
     if (pcaEnd > 0) {
         impl_->key.reset();
         std::atomic<int> blocksDone{0};
@@ -460,16 +503,61 @@ Result<EncodeResult> EncoderSession::encode(const EncodeSettings& settings,
     stats.pcaMse = dec.discardedEnergy / (double(h.count) * pw * ph * 3);
     stats.phases.push_back({"pca", clock.lap()});
 
-    // 2. Ranks: adaptive ones from a first coding pass at full rank.
-    std::vector<uint8_t> ranks;
-    if (adaptive) {
-        const std::vector<uint8_t> full(size_t(h.groups()) * blocks, uint8_t(h.k));
-        auto pass = codeAll(h, full, dec.meanYcc, dec.eigenYcc, dec.coeff, settings, true, rep,
-                            pcaEnd, passEnd);
+    // 2. The rate split and the ranks, from coding passes at full rank: a balanced split probes
+    // every stream at the given rates and half a bit above, then shares the budget (the bits of
+    // the first probe) by equal slopes; adaptive ranks are chosen at the final rates.
+    EncodeSettings rated = settings;
+    const int passes = int(balanced) * 2 + int(adaptive);
+    int passIndex = 0;
+    const std::vector<uint8_t> full(size_t(h.groups()) * blocks, uint8_t(h.k));
+    auto fullPass = [&](const EncodeSettings& s) -> Result<PassMeasure> {
+        const double f0 = pcaEnd + (passEnd - pcaEnd) * passIndex / std::max(1, passes);
+        const double f1 = pcaEnd + (passEnd - pcaEnd) * (passIndex + 1) / std::max(1, passes);
+        ++passIndex;
+        auto pass = codeAll(h, full, dec.meanYcc, dec.eigenYcc, dec.coeff, s, true, rep, f0, f1);
         if (!pass)
             return pass.status();
-        ranks = adaptiveRanks(h, dec, *pass);
         stats.codingPasses++;
+        return measurePass(h, dec, *pass);
+    };
+    double splitSlope = 0;
+    if (balanced) {
+        EncodeSettings up = settings;
+        up.rateMean = std::min(kMaxSplitRate, settings.rateMean + kSplitProbeStep);
+        up.rateEigen = std::min(kMaxSplitRate, settings.rateEigen + kSplitProbeStep);
+        up.rateCoeff = std::min(kMaxSplitRate, settings.rateCoeff + kSplitProbeStep);
+        auto a = fullPass(settings);
+        if (!a)
+            return a.status();
+        auto b = fullPass(up);
+        if (!b)
+            return b.status();
+        const std::vector<detail::StreamProbe> probes = {
+            {settings.rateMean, a->meanBits, a->meanError, up.rateMean, b->meanBits, b->meanError},
+            {settings.rateEigen, a->eigenBits, a->eigenError, up.rateEigen, b->eigenBits,
+             b->eigenError},
+            {settings.rateCoeff, a->coeffBits, a->coeffError, up.rateCoeff, b->coeffBits,
+             b->coeffError}};
+        const detail::RateSplit split = detail::splitRates(
+            probes, a->meanBits + a->eigenBits + a->coeffBits, kMinSplitRate, kMaxSplitRate);
+        splitSlope = split.slope;
+        rated.rateMean = split.rates[0];
+        rated.rateEigen = split.rates[1];
+        rated.rateCoeff = split.rates[2];
+        stats.phases.push_back({"split", clock.lap()});
+    }
+    stats.rateMean = rated.rateMean;
+    stats.rateEigen = rated.rateEigen;
+    stats.rateCoeff = rated.rateCoeff;
+    stats.split = balanced ? RateSplit::Balanced : RateSplit::Manual;
+    std::vector<uint8_t> ranks;
+    if (adaptive) {
+        auto pass = fullPass(rated);
+        if (!pass)
+            return pass.status();
+        // Under a balanced split every stream's bits buy error at the split's slope, so a
+        // component is worth its bits when it removes more than that.
+        ranks = detail::chooseRanks(pass->problem, splitSlope > 0 ? splitSlope : pass->slope);
         stats.phases.push_back({"rank", clock.lap()});
     } else {
         ranks = fixedRanks(h, dec);
@@ -497,8 +585,7 @@ Result<EncodeResult> EncoderSession::encode(const EncodeSettings& settings,
     stats.meanRank = rankSum / (double(blocks) * h.groups());
 
     // 3. Mean, eigenimages and coefficients.
-    auto coded =
-        codeAll(h, ranks, dec.meanYcc, eigenYcc, coeff, settings, false, rep, passEnd, 0.92);
+    auto coded = codeAll(h, ranks, dec.meanYcc, eigenYcc, coeff, rated, false, rep, passEnd, 0.92);
     if (!coded)
         return coded.status();
     stats.codingPasses++;
@@ -511,9 +598,9 @@ Result<EncodeResult> EncoderSession::encode(const EncodeSettings& settings,
 
     // 4. The bundle.
     BundleSettings bs;
-    bs.rateEigen = settings.rateEigen;
-    bs.rateCoeff = settings.rateCoeff;
-    bs.rateMean = settings.rateMean;
+    bs.rateEigen = rated.rateEigen;
+    bs.rateCoeff = rated.rateCoeff;
+    bs.rateMean = rated.rateMean;
     bs.solver = uint8_t(settings.pca.solver);
     bs.rankMode = uint8_t(settings.rank);
     std::vector<Chunk> chunks(5);

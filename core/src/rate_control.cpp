@@ -9,7 +9,8 @@ namespace relume {
 namespace {
 
 constexpr int kMaxTrials = 10;
-constexpr double kMinRate = 0.05, kMaxRate = 12.0;
+// The rates the studio's sliders span (and the balanced split's lower bound).
+constexpr double kMinRate = 0.25, kMaxRate = 12.0;
 
 double mseOf(double psnr) {
     return 255.0 * 255.0 * std::pow(10.0, -psnr / 10.0);

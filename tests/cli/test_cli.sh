@@ -40,6 +40,12 @@ grep -q '"ratio"' <<<"$json" && grep -q '"worst_tile"' <<<"$json" && ok || bad "
 expect 0 "k 9, block 16" -- "$CLI" info "$W/s.relume"
 expect 0 "fixed rank" -- "$CLI" encode "$W/s" -o "$W/fixed.relume" --rank fixed
 expect 2 "--rank must be adaptive or fixed" -- "$CLI" encode "$W/s" -o "$W/x.relume" --rank some
+# The rate split: balanced by default (adaptive rank), manual with --rank fixed or when asked.
+expect 0 "rates coded +R_B [0-9.]+, R_A [0-9.]+, mean [0-9.]+ bits \(balanced split\)" -- "$CLI" encode "$W/s" -o "$W/x.relume"
+expect 0 "rates coded +R_B 3.00, R_A 4.00, mean 3.00 bits \(manual split\)" -- "$CLI" encode "$W/s" -o "$W/x.relume" --rank fixed
+expect 0 "rates coded +R_B 2.50, R_A 4.00, mean 3.00 bits \(manual split\)" -- "$CLI" encode "$W/s" -o "$W/x.relume" --split manual --rb 2.5
+expect 0 '"split": "balanced"' -- "$CLI" encode "$W/s" -o "$W/x.relume" --rank fixed --split balanced --json
+expect 2 "--split must be balanced or manual" -- "$CLI" encode "$W/s" -o "$W/x.relume" --split even
 expect 2 "not both" -- "$CLI" encode "$W/s" -o "$W/x.relume" --target-psnr 30 --target-size 10K
 size=$(stat -c %s "$W/s.relume"); target=$((size * 8 / 10))
 expect 0 "rate control under $target bytes: [0-9]+ trial encodes" -- "$CLI" encode "$W/s" -o "$W/sized.relume" --target-size "$target"

@@ -140,3 +140,113 @@ TEST(RateControl, UnreachableTargetSaysWhy) {
     EXPECT_NE(r->note.find("raise --k"), std::string::npos) << r->note;
     EXPECT_FALSE(encodeToTarget(session, base, {RateTarget::Kind::Size, -5}).isOk());
 }
+
+namespace {
+
+DataSet darkSample(int size, int theta, int phi) {
+    SampleSceneOptions o;
+    o.width = o.height = size;
+    o.thetaCount = theta;
+    o.phiCount = phi;
+    o.backdrop = Backdrop::Dark;
+    return makeSampleDataSet(o);
+}
+
+} // namespace
+
+TEST(RateSplit, BalancedByDefaultWithAdaptiveRankManualWithFixed) {
+    DataSet d = darkSample(64, 6, 8);
+    EncoderSession session(d);
+    EncodeSettings s; // adaptive rank: balanced split
+    auto a = session.encode(s);
+    ASSERT_TRUE(a.isOk()) << a.status().message();
+    EXPECT_EQ(a->stats.split, RateSplit::Balanced);
+    EXPECT_EQ(a->stats.codingPasses, 4); // two probes, the rank pass, the final pass
+    // Bits moved between the streams; the bundle records the rates it was coded with.
+    EXPECT_GT(std::abs(a->stats.rateCoeff - s.rateCoeff) +
+                  std::abs(a->stats.rateEigen - s.rateEigen),
+              0.2);
+    auto info = readBundleInfo(a->bundle);
+    ASSERT_TRUE(info.isOk());
+    EXPECT_DOUBLE_EQ(info->settings.rateEigen, a->stats.rateEigen);
+    EXPECT_DOUBLE_EQ(info->settings.rateCoeff, a->stats.rateCoeff);
+    EXPECT_DOUBLE_EQ(info->settings.rateMean, a->stats.rateMean);
+
+    EncodeSettings f;
+    f.rank = RankMode::Fixed; // the method as published: exactly the rates given
+    auto r = session.encode(f);
+    ASSERT_TRUE(r.isOk());
+    EXPECT_EQ(r->stats.split, RateSplit::Manual);
+    EXPECT_EQ(r->stats.codingPasses, 1);
+    EXPECT_EQ(r->stats.rateEigen, f.rateEigen);
+    EXPECT_EQ(r->stats.rateCoeff, f.rateCoeff);
+    EXPECT_EQ(r->stats.rateMean, f.rateMean);
+
+    // Either split with either rank when asked; the same settings give the same bytes.
+    f.split = RateSplit::Balanced;
+    s.split = RateSplit::Manual;
+    auto fb = session.encode(f), am = session.encode(s), am2 = session.encode(s);
+    ASSERT_TRUE(fb.isOk() && am.isOk() && am2.isOk());
+    EXPECT_EQ(fb->stats.split, RateSplit::Balanced);
+    EXPECT_EQ(am->stats.split, RateSplit::Manual);
+    EXPECT_EQ(am->stats.rateEigen, s.rateEigen);
+    EXPECT_EQ(am->bundle, am2->bundle);
+}
+
+// The smallest bundle the settings give at a PSNR in [psnr, psnr + 0.05]: a secant search on
+// one shift q of the three rates (closer than rate control's 0.3 dB window).
+EncodeStats atPsnr(EncoderSession& session, EncodeSettings s, double psnr) {
+    const double r0[3] = {s.rateEigen, s.rateCoeff, s.rateMean};
+    auto run = [&](double q) {
+        s.rateEigen = r0[0] + q;
+        s.rateCoeff = r0[1] + q;
+        s.rateMean = r0[2] + q;
+        auto r = session.encode(s);
+        EXPECT_TRUE(r.isOk());
+        return r.isOk() ? r->stats : EncodeStats{};
+    };
+    double qa = -0.5, qb = 0.5;
+    EncodeStats a = run(qa), b = run(qb);
+    for (int i = 0; i < 12; ++i) {
+        const double aim = psnr + 0.025;
+        const double q =
+            qa + (aim - a.metrics.psnr) * (qb - qa) / (b.metrics.psnr - a.metrics.psnr);
+        EncodeStats c = run(q);
+        if (c.metrics.psnr >= psnr && c.metrics.psnr <= psnr + 0.05)
+            return c;
+        if (std::abs(a.metrics.psnr - aim) > std::abs(b.metrics.psnr - aim)) {
+            qa = q;
+            a = c;
+        } else {
+            qb = q;
+            b = c;
+        }
+    }
+    ADD_FAILURE() << "no encode within 0.05 dB above " << psnr;
+    return {};
+}
+
+// The goal on a small version of the sample scene with a flat background: at equal or
+// better PSNR than fixed k with the published rates, the default encoder's bundle is much
+// smaller (the 256x256 and 512x512 scenes: over 30%; this 96x96 one with 120 lights measured
+// 19.6%, asserted at 15%). Adaptive rank alone and the balanced split alone both help, less.
+TEST(RateSplit, AdaptiveBalancedIsSmallerThanFixedAtEqualPsnr) {
+    DataSet d = darkSample(96, 10, 12);
+    EncoderSession session(d);
+    EncodeSettings fixed;
+    fixed.rank = RankMode::Fixed;
+    auto f = session.encode(fixed);
+    ASSERT_TRUE(f.isOk());
+    const double psnr = f->stats.metrics.psnr, bytes = double(f->stats.bundleBytes);
+    const EncodeStats best = atPsnr(session, EncodeSettings{}, psnr);
+    EXPECT_EQ(best.split, RateSplit::Balanced);
+    EXPECT_LT(double(best.bundleBytes), 0.85 * bytes);
+    EncodeSettings rankOnly, splitOnly = fixed;
+    rankOnly.split = RateSplit::Manual;
+    splitOnly.split = RateSplit::Balanced;
+    const EncodeStats r = atPsnr(session, rankOnly, psnr), b = atPsnr(session, splitOnly, psnr);
+    EXPECT_LT(double(r.bundleBytes), bytes);
+    EXPECT_LT(double(b.bundleBytes), bytes);
+    EXPECT_LT(best.bundleBytes, r.bundleBytes);
+    EXPECT_LT(best.bundleBytes, b.bundleBytes);
+}

@@ -11,6 +11,7 @@
 
 #include <cstdint>
 #include <memory>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -22,10 +23,20 @@ enum class RankMode : uint8_t { Fixed = 0, Adaptive = 1 };
 const char* rankModeName(RankMode m);
 bool parseRankMode(const std::string& name, RankMode& out);
 
+// How the rates are shared between the mean image, the eigenimages and the coefficients.
+// Manual: exactly the rates given (the method as published). Balanced: the rates given set the
+// budget (the bits they spend at full rank); the encoder probes each stream at two rates and
+// moves bits between the three until each removes the same error per bit.
+enum class RateSplit : uint8_t { Manual = 0, Balanced = 1 };
+const char* rateSplitName(RateSplit s);
+bool parseRateSplit(const std::string& name, RateSplit& out);
+
 struct EncodeSettings {
     int k = 9; // components per block (per channel when Separated); the cap when
                // the rank is adaptive
     RankMode rank = RankMode::Adaptive;
+    // Unset: balanced with an adaptive rank, manual with a fixed one (the method as published).
+    std::optional<RateSplit> split;
     double rateEigen = 3.0; // R_B, bits per eigenimage pixel averaged over Y, Cr, Cb (2:1:1)
     double rateCoeff = 4.0; // R_A, bits per relighting coefficient
     double rateMean = 3.0;  // bits per mean-image pixel averaged over Y, Cr, Cb (2:1:1)
@@ -37,6 +48,7 @@ struct EncodeSettings {
 };
 
 Status validateSettings(const EncodeSettings& s);
+RateSplit effectiveSplit(const EncodeSettings& s);
 
 struct PhaseTime {
     std::string name;
@@ -65,6 +77,9 @@ struct EncodeStats {
     std::vector<double> eigenPlaneRates; // per coded plane: comp*3 + channel
     std::vector<TileStats> tiles;
 
+    // The rates coded (after a balanced split; the settings' rates under a manual one).
+    double rateEigen = 0, rateCoeff = 0, rateMean = 0;
+    RateSplit split = RateSplit::Manual;
     double meanRank = 0;    // components kept per block, averaged (per PCA group)
     int codingPasses = 0;   // coding passes run (adaptive rank measures costs in a first pass)
     bool pcaReused = false; // the session reused the previous call's PCA
