@@ -74,7 +74,7 @@ int main(int argc, char** argv) {
     const QCommandLineOption settings(
         QStringLiteral("settings"),
         QStringLiteral("Encode settings: k=9,rb=3,ra=4,mean=3,block=16,color=mixed|separated,"
-                       "rank=adaptive|fixed."),
+                       "rank=adaptive|fixed,split=balanced|manual."),
         QStringLiteral("LIST"));
     const QCommandLineOption target(
         QStringLiteral("target"),

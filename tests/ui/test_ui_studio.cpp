@@ -292,6 +292,7 @@ private slots:
         }
         MainWindow again;
         QCOMPARE(again.settingsPanel()->settings().rank, relume::RankMode::Fixed);
+        QCOMPARE(again.settingsPanel()->settings().split, relume::RateSplit::Manual);
         QCOMPARE(again.session()->requestedSettings().rank, relume::RankMode::Fixed);
         const RateGoal g = again.settingsPanel()->rateGoal();
         QCOMPARE(g.mode, RateMode::TargetSize);
@@ -320,6 +321,23 @@ private slots:
         for (int t = 0; t < snap->model->layout.count(); ++t)
             QCOMPARE(snap->model->rankOf(0, t), 6); // k everywhere
         QCOMPARE(w->tileModel()->tileRank(0), 6);
+        // Fixed rank brings the manual split (the method as published): the rates as set.
+        QComboBox* split = w->settingsPanel()->splitBox();
+        QCOMPARE(split->currentData().toInt(), int(relume::RateSplit::Manual));
+        QCOMPARE(snap->stats().split, relume::RateSplit::Manual);
+        QCOMPARE(snap->stats().rateCoeff, snap->settings.rateCoeff);
+        // Balanced on request: the encoder moves bits between the streams.
+        split->setCurrentIndex(split->findData(int(relume::RateSplit::Balanced)));
+        QTRY_VERIFY_WITH_TIMEOUT(w->ready() && w->session()->current()->stats().split ==
+                                                   relume::RateSplit::Balanced,
+                                 30000);
+        const auto balanced = w->session()->current();
+        QCOMPARE(balanced->settings.rank, relume::RankMode::Fixed);
+        QVERIFY(balanced->stats().rateCoeff != balanced->settings.rateCoeff ||
+                balanced->stats().rateEigen != balanced->settings.rateEigen);
+        // Back to adaptive: balanced, its usual split.
+        rank->setCurrentIndex(rank->findData(int(relume::RankMode::Adaptive)));
+        QCOMPARE(split->currentData().toInt(), int(relume::RateSplit::Balanced));
     }
 
     // ---- 2. The rank map -------------------------------------------------------------------
@@ -383,6 +401,19 @@ private slots:
                 statsRank = w->statsModel()->data(w->statsModel()->index(r, 1)).toString();
         QVERIFY2(statsRank.startsWith(QString::number(snap->stats().meanRank, 'f', 2)),
                  qPrintable(statsRank));
+        // The rates the encoder coded, and how they were split.
+        QString coded;
+        for (int r = 0; r < w->statsModel()->rowCount(); ++r)
+            if (w->statsModel()->data(w->statsModel()->index(r, 0)).toString() ==
+                QStringLiteral("Rates coded"))
+                coded = w->statsModel()->data(w->statsModel()->index(r, 1)).toString();
+        const QString split = snap->stats().split == relume::RateSplit::Balanced
+                                  ? QStringLiteral("(balanced split)")
+                                  : QStringLiteral("(manual split)");
+        QVERIFY2(
+            coded.startsWith(QStringLiteral("R_B %1").arg(snap->stats().rateEigen, 0, 'f', 2)) &&
+                coded.endsWith(split),
+            qPrintable(coded));
     }
 
     void rankMapSumsTheChannelsWhenSeparated() {

@@ -55,7 +55,12 @@ QString parseSettingsOption(const QString& text, relume::EncodeSettings& s) {
             s.color = relume::ColorMode::Separated;
         else if (key == QLatin1String("rank"))
             ok = relume::parseRankMode(value.toStdString(), s.rank);
-        else
+        else if (key == QLatin1String("split")) {
+            relume::RateSplit split;
+            ok = relume::parseRateSplit(value.toStdString(), split);
+            if (ok)
+                s.split = split;
+        } else
             ok = false;
         if (!ok)
             return QStringLiteral("--settings: cannot read '%1'").arg(part);

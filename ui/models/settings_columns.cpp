@@ -40,10 +40,21 @@ QVariant settingsColumnValue(const relume::EncodeSettings& s, int column, bool r
         return raw ? QVariant(int(s.color))
                    : QVariant(s.color == relume::ColorMode::Mixed ? QObject::tr("mixed")
                                                                   : QObject::tr("separated"));
-    case 6:
-        return raw ? QVariant(int(s.rank))
-                   : QVariant(s.rank == relume::RankMode::Adaptive ? QObject::tr("adaptive")
-                                                                   : QObject::tr("fixed"));
+    case 6: {
+        // The rank mode; its split too when it is not the mode's usual one.
+        const relume::RateSplit usual = s.rank == relume::RankMode::Adaptive
+                                            ? relume::RateSplit::Balanced
+                                            : relume::RateSplit::Manual;
+        const relume::RateSplit split = relume::effectiveSplit(s);
+        if (raw)
+            return int(s.rank) * 2 + int(split);
+        QString text =
+            s.rank == relume::RankMode::Adaptive ? QObject::tr("adaptive") : QObject::tr("fixed");
+        if (split != usual)
+            text += split == relume::RateSplit::Balanced ? QObject::tr(", balanced")
+                                                         : QObject::tr(", manual");
+        return text;
+    }
     }
     return {};
 }

@@ -37,6 +37,18 @@ void StatsModel::setData(const DataInfo& info, const SnapshotPtr& snap) {
         if (snap->rateControl.used)
             row(tr("Rate control"), describeRateControl(*snap),
                 tr("The rates above are the ones rate control chose"));
+        if (!snap->fromBundle && s.codingPasses > 0)
+            row(tr("Rates coded"),
+                tr("R_B %1, R_A %2, mean %3 (%4 split)")
+                    .arg(s.rateEigen, 0, 'f', 2)
+                    .arg(s.rateCoeff, 0, 'f', 2)
+                    .arg(s.rateMean, 0, 'f', 2)
+                    .arg(s.split == relume::RateSplit::Balanced ? tr("balanced") : tr("manual")),
+                s.split == relume::RateSplit::Balanced
+                    ? tr("The settings' rates are the budget; the encoder moved bits between the "
+                         "mean, the eigenimages and the coefficients until each buys the same "
+                         "error per bit")
+                    : tr("Exactly the settings' rates, as the method publishes them"));
         if (snap->model)
             row(tr("Mean rank"),
                 tr("%1 of k = %2").arg(meanRankOf(*snap->model), 0, 'f', 2).arg(snap->model->k),

@@ -7,7 +7,7 @@
 namespace relume::ui {
 
 QString settingsKey(const relume::EncodeSettings& s) {
-    return QStringLiteral("k%1 b%2 a%3 m%4 B%5 c%6 p%7 r%8")
+    return QStringLiteral("k%1 b%2 a%3 m%4 B%5 c%6 p%7 r%8 s%9")
         .arg(s.k)
         .arg(s.rateEigen, 0, 'f', 3)
         .arg(s.rateCoeff, 0, 'f', 3)
@@ -15,7 +15,8 @@ QString settingsKey(const relume::EncodeSettings& s) {
         .arg(s.block)
         .arg(int(s.color))
         .arg(int(s.pca.solver))
-        .arg(int(s.rank));
+        .arg(int(s.rank))
+        .arg(int(relume::effectiveSplit(s)));
 }
 
 QString pcaKey(const relume::EncodeSettings& s) {
@@ -29,7 +30,8 @@ QString pcaKey(const relume::EncodeSettings& s) {
 }
 
 QString describeSettings(const relume::EncodeSettings& s) {
-    return QStringLiteral("k = %1, R_B = %2, R_A = %3, mean = %4 bits, block %5, %6, %7 rank")
+    return QStringLiteral(
+               "k = %1, R_B = %2, R_A = %3, mean = %4 bits, block %5, %6, %7 rank, %8 split")
         .arg(s.k)
         .arg(s.rateEigen, 0, 'f', 2)
         .arg(s.rateCoeff, 0, 'f', 2)
@@ -38,7 +40,8 @@ QString describeSettings(const relume::EncodeSettings& s) {
         .arg(s.color == relume::ColorMode::Mixed ? QStringLiteral("mixed")
                                                  : QStringLiteral("separated"))
         .arg(s.rank == relume::RankMode::Adaptive ? QStringLiteral("adaptive")
-                                                  : QStringLiteral("fixed"));
+                                                  : QStringLiteral("fixed"))
+        .arg(QString::fromLatin1(relume::rateSplitName(relume::effectiveSplit(s))));
 }
 
 HistoryEntry historyEntryOf(const EncodeSnapshot& snap) {

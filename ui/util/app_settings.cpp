@@ -23,8 +23,8 @@ relume::EncodeSettings AppSettings::encodeSettings() {
     q.beginGroup(QStringLiteral("encode"));
     s.k = std::clamp(q.value(QStringLiteral("k"), s.k).toInt(), 1, 256);
     s.rateEigen = finiteOr(q.value(QStringLiteral("rateEigen"), s.rateEigen), 3.0, 0.25, 12.0);
-    s.rateCoeff = finiteOr(q.value(QStringLiteral("rateCoeff"), s.rateCoeff), 4.0, 0.5, 12.0);
-    s.rateMean = finiteOr(q.value(QStringLiteral("rateMean"), s.rateMean), 3.0, 0.5, 12.0);
+    s.rateCoeff = finiteOr(q.value(QStringLiteral("rateCoeff"), s.rateCoeff), 4.0, 0.25, 12.0);
+    s.rateMean = finiteOr(q.value(QStringLiteral("rateMean"), s.rateMean), 3.0, 0.25, 12.0);
     const int block = q.value(QStringLiteral("block"), s.block).toInt();
     s.block = (block == 8 || block == 16 || block == 32) ? block : 16;
     s.color = q.value(QStringLiteral("color"), 0).toInt() == 1 ? relume::ColorMode::Separated
@@ -32,6 +32,11 @@ relume::EncodeSettings AppSettings::encodeSettings() {
     s.rank = q.value(QStringLiteral("rank"), int(s.rank)).toInt() == int(relume::RankMode::Fixed)
                  ? relume::RankMode::Fixed
                  : relume::RankMode::Adaptive;
+    // Unset (or unreadable): the rank mode's usual split.
+    const QString split = q.value(QStringLiteral("split")).toString();
+    relume::RateSplit parsed;
+    if (relume::parseRateSplit(split.toStdString(), parsed))
+        s.split = parsed;
     q.endGroup();
     return s;
 }
@@ -46,6 +51,8 @@ void AppSettings::setEncodeSettings(const relume::EncodeSettings& s) {
     q.setValue(QStringLiteral("block"), s.block);
     q.setValue(QStringLiteral("color"), int(s.color));
     q.setValue(QStringLiteral("rank"), int(s.rank));
+    q.setValue(QStringLiteral("split"),
+               QString::fromLatin1(relume::rateSplitName(relume::effectiveSplit(s))));
     q.endGroup();
 }
 

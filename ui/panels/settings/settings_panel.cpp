@@ -111,9 +111,9 @@ SettingsPanel::SettingsPanel(QWidget* parent) : QWidget(parent) {
         new LabeledSlider(QStringLiteral("R_B"), 0.25, 12.0, 0.25, 2, tr(" bits"), controls);
     rateEigen_->setToolTips(tr("Eigenimage bits per pixel, split Y : Cr : Cb = 2 : 1 : 1"));
     rateCoeff_ =
-        new LabeledSlider(QStringLiteral("R_A"), 0.5, 12.0, 0.25, 2, tr(" bits"), controls);
+        new LabeledSlider(QStringLiteral("R_A"), 0.25, 12.0, 0.25, 2, tr(" bits"), controls);
     rateCoeff_->setToolTips(tr("Bits per relighting coefficient"));
-    rateMean_ = new LabeledSlider(tr("Mean"), 0.5, 12.0, 0.25, 2, tr(" bits"), controls);
+    rateMean_ = new LabeledSlider(tr("Mean"), 0.25, 12.0, 0.25, 2, tr(" bits"), controls);
     rateMean_->setToolTips(tr("Mean-image bits per pixel, split Y : Cr : Cb = 2 : 1 : 1"));
     k_->setObjectName(QStringLiteral("kSlider"));
     k_->slider()->setObjectName(QStringLiteral("kSliderBar"));
@@ -142,7 +142,17 @@ SettingsPanel::SettingsPanel(QWidget* parent) : QWidget(parent) {
                          "see the rank map in Tiles). Fixed: k components everywhere"));
     form->addRow(tr("Block size"), block_);
     form->addRow(tr("Colour"), color_);
+    split_ = new QComboBox(controls);
+    split_->setObjectName(QStringLiteral("splitBox"));
+    split_->addItem(tr("Balanced (the rates are a budget)"), int(relume::RateSplit::Balanced));
+    split_->addItem(tr("Manual (exactly these rates)"), int(relume::RateSplit::Manual));
+    split_->setToolTip(
+        tr("Balanced: the encoder moves bits between the mean, the eigenimages and the "
+           "coefficients until each buys the same error per bit (Statistics shows the rates "
+           "coded). Manual: the rates as set, as the method publishes them. Choosing a rank "
+           "mode picks its usual split: balanced with adaptive, manual with fixed"));
     form->addRow(tr("Rank"), rank_);
+    form->addRow(tr("Rate split"), split_);
     cl->addLayout(form);
     reset_ = new QPushButton(tr("Suggested setting (k 9, R_B 3, R_A 4, mean 3)"), controls);
     cl->addWidget(reset_);
@@ -152,7 +162,16 @@ SettingsPanel::SettingsPanel(QWidget* parent) : QWidget(parent) {
     cl->addWidget(readOnly_);
     connect(block_, &QComboBox::currentIndexChanged, this, &SettingsPanel::emitChanged);
     connect(color_, &QComboBox::currentIndexChanged, this, &SettingsPanel::emitChanged);
-    connect(rank_, &QComboBox::currentIndexChanged, this, &SettingsPanel::emitChanged);
+    connect(rank_, &QComboBox::currentIndexChanged, this, [this] {
+        // A rank mode brings its usual split (one encode for both changes).
+        const QSignalBlocker b(split_);
+        const relume::RankMode r = relume::RankMode(rank_->currentData().toInt());
+        split_->setCurrentIndex(
+            split_->findData(int(r == relume::RankMode::Adaptive ? relume::RateSplit::Balanced
+                                                                 : relume::RateSplit::Manual)));
+        emitChanged();
+    });
+    connect(split_, &QComboBox::currentIndexChanged, this, &SettingsPanel::emitChanged);
     connect(mode_, &QComboBox::currentIndexChanged, this, [this] {
         updateEnabled();
         emitChanged();
@@ -181,6 +200,7 @@ SettingsPanel::SettingsPanel(QWidget* parent) : QWidget(parent) {
         s.block = 16;
         s.color = relume::ColorMode::Mixed;
         s.rank = relume::RankMode::Adaptive;
+        s.split.reset();
         setSettings(s);
         emitChanged();
     });
@@ -204,6 +224,7 @@ relume::EncodeSettings SettingsPanel::settings() const {
     s.block = block_->currentData().toInt();
     s.color = relume::ColorMode(color_->currentData().toInt());
     s.rank = relume::RankMode(rank_->currentData().toInt());
+    s.split = relume::RateSplit(split_->currentData().toInt());
     return s;
 }
 
@@ -239,11 +260,12 @@ void SettingsPanel::setSettings(const relume::EncodeSettings& s) {
     rateEigen_->setValue(s.rateEigen);
     rateCoeff_->setValue(s.rateCoeff);
     rateMean_->setValue(s.rateMean);
-    const QSignalBlocker b1(block_), b2(color_), b3(rank_);
+    const QSignalBlocker b1(block_), b2(color_), b3(rank_), b4(split_);
     const int bi = block_->findData(s.block);
     block_->setCurrentIndex(bi >= 0 ? bi : 1);
     color_->setCurrentIndex(std::max(0, color_->findData(int(s.color))));
     rank_->setCurrentIndex(std::max(0, rank_->findData(int(s.rank))));
+    split_->setCurrentIndex(std::max(0, split_->findData(int(relume::effectiveSplit(s)))));
 }
 
 void SettingsPanel::setMaxK(int maxK) {
@@ -260,8 +282,8 @@ void SettingsPanel::setEditable(bool editable, const QString& why) {
 void SettingsPanel::updateEnabled() {
     const RateMode mode = RateMode(mode_->currentData().toInt());
     const bool manual = mode == RateMode::Manual;
-    for (QWidget* w : std::initializer_list<QWidget*>{k_, block_, color_, rank_, reset_, mode_,
-                                                      targetPsnr_, targetSize_, sizeUnit_})
+    for (QWidget* w : std::initializer_list<QWidget*>{k_, block_, color_, rank_, split_, reset_,
+                                                      mode_, targetPsnr_, targetSize_, sizeUnit_})
         w->setEnabled(editable_);
     // In a target mode rate control sets the three rates; the sliders show what it chose.
     const QString chosen = tr("Chosen by rate control (Mode: Manual to set it yourself)");

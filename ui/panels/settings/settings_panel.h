@@ -49,6 +49,7 @@ public:
     QLabel* rateControlLabel() const { return rateControl_; }
     QComboBox* modeBox() const { return mode_; }
     QComboBox* rankBox() const { return rank_; }
+    QComboBox* splitBox() const { return split_; }
     QDoubleSpinBox* targetPsnrBox() const { return targetPsnr_; }
     QDoubleSpinBox* targetSizeBox() const { return targetSize_; }
     QComboBox* sizeUnitBox() const { return sizeUnit_; }
@@ -62,7 +63,7 @@ private:
     void updateEnabled();
     void showTargetSize(int unit); // targetBytes_ in the spin box, in KB (0) or MB (1)
     LabeledSlider *k_, *rateEigen_, *rateCoeff_, *rateMean_;
-    QComboBox *block_, *color_, *rank_, *mode_, *sizeUnit_;
+    QComboBox *block_, *color_, *rank_, *split_, *mode_, *sizeUnit_;
     QDoubleSpinBox *targetPsnr_, *targetSize_;
     QWidget *psnrRow_, *sizeRow_;
     QFormLayout* modeForm_;
