@@ -449,7 +449,8 @@ TEST(Stability, HdrExrSpanningTenToTheMinus4To4) {
     // float EXR and read back through loadDataSet (linear, every value exact). On the display
     // only 1e-3 .. 1 is visible (3/8 of the width); above 1 is 255, below is 0. The codec
     // quantises linear radiance, so each source's levels cover 1e8 and the visible dark end
-    // gets few of them: at the default rates the bound is low (> 12 dB, measured ~15), and it
+    // gets few of them: at the default rates the bound is low (> 12 dB; measured 15 with the
+    // manual split, 22 with the balanced one, which gives the mean more bits), and it
     // must rise with the rate as for any data (> 28 dB at 6 bits, > 40 dB at 10 bits). A
     // rate-independent cap would mean the levels themselves are stored too coarsely.
     const int w = 64, h = 16;
