@@ -121,7 +121,8 @@ usage:
       table is a black cloth the lights do not reach (a flat background); default lit.
   relume-cli encode INPUT -o OUT.relume [--k K] [--rb R] [--ra R] [--rmean R] [--block B]
       [--rank adaptive|fixed] [--split balanced|manual] [--color mixed|separated]
-      [--solver randomized|gram|exact] [--transfer auto|srgb|linear] [--target-psnr DB | --target-size BYTES[K|M]]
+      [--solver randomized|gram|exact] [--transfer auto|srgb|linear]
+      [--target-psnr DB | --target-size BYTES[K|M]]
       [--threads N] [--no-eval] [--json]
       INPUT is a .lp file or a folder holding one. Defaults: k 9, R_B 3.0, R_A 4.0, mean 3.0,
       block 16, mixed colour, randomized solver, adaptive rank (k is then the cap per block;

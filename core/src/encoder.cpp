@@ -393,8 +393,12 @@ Status checkFiniteSamples(const DataSet& data) {
 
 } // namespace
 
+RateSplit usualSplit(RankMode rank) {
+    return rank == RankMode::Adaptive ? RateSplit::Balanced : RateSplit::Manual;
+}
+
 RateSplit effectiveSplit(const EncodeSettings& s) {
-    return s.split.value_or(s.rank == RankMode::Adaptive ? RateSplit::Balanced : RateSplit::Manual);
+    return s.split.value_or(usualSplit(s.rank));
 }
 
 const char* rateSplitName(RateSplit s) {

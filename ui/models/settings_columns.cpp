@@ -42,9 +42,7 @@ QVariant settingsColumnValue(const relume::EncodeSettings& s, int column, bool r
                                                                   : QObject::tr("separated"));
     case 6: {
         // The rank mode; its split too when it is not the mode's usual one.
-        const relume::RateSplit usual = s.rank == relume::RankMode::Adaptive
-                                            ? relume::RateSplit::Balanced
-                                            : relume::RateSplit::Manual;
+        const relume::RateSplit usual = relume::usualSplit(s.rank);
         const relume::RateSplit split = relume::effectiveSplit(s);
         if (raw)
             return int(s.rank) * 2 + int(split);

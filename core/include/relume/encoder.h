@@ -48,7 +48,9 @@ struct EncodeSettings {
 };
 
 Status validateSettings(const EncodeSettings& s);
-RateSplit effectiveSplit(const EncodeSettings& s);
+// The split a rank mode brings when none is asked for: balanced with adaptive, manual with fixed.
+RateSplit usualSplit(RankMode rank);
+RateSplit effectiveSplit(const EncodeSettings& s); // s.split, else usualSplit(s.rank)
 
 struct PhaseTime {
     std::string name;

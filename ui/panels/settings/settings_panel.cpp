@@ -165,10 +165,8 @@ SettingsPanel::SettingsPanel(QWidget* parent) : QWidget(parent) {
     connect(rank_, &QComboBox::currentIndexChanged, this, [this] {
         // A rank mode brings its usual split (one encode for both changes).
         const QSignalBlocker b(split_);
-        const relume::RankMode r = relume::RankMode(rank_->currentData().toInt());
-        split_->setCurrentIndex(
-            split_->findData(int(r == relume::RankMode::Adaptive ? relume::RateSplit::Balanced
-                                                                 : relume::RateSplit::Manual)));
+        split_->setCurrentIndex(split_->findData(
+            int(relume::usualSplit(relume::RankMode(rank_->currentData().toInt())))));
         emitChanged();
     });
     connect(split_, &QComboBox::currentIndexChanged, this, &SettingsPanel::emitChanged);
