@@ -179,11 +179,25 @@ int cmdSample(const std::vector<std::string>& argv) {
 int cmdEncode(const std::vector<std::string>& argv) {
     Args a(argv, {"--json", "--no-eval"},
            {"-o", "--output", "--k", "--rb", "--ra", "--rmean", "--block", "--color", "--solver",
-            "--transfer", "--threads", "--rank", "--split", "--target-psnr", "--target-size"});
+            "--transfer", "--threads", "--rank", "--split", "--target-psnr", "--target-size",
+            "--profile", "--quality", "--domain"});
     EncodeSettings s;
+    if (a.ok() && a.has("--profile")) {
+        if (!parseProfile(a.get("--profile"), s.profile))
+            return usage("encode", "--profile must be rd or paper");
+        if (s.profile == Profile::Paper) // the method as published: fixed k, the rates given
+            s.rank = RankMode::Fixed;
+    }
+    if (a.ok() && a.has("--domain")) {
+        CodedDomain d;
+        if (!parseCodedDomain(a.get("--domain").c_str(), d))
+            return usage("encode", "--domain must be stored, linear or log");
+        s.domain = d;
+    }
     if (!a.ok() || !a.getInt("--k", s.k, 0, 256) || !a.getDouble("--rb", s.rateEigen, 0, 16) ||
         !a.getDouble("--ra", s.rateCoeff, 0, 16) || !a.getDouble("--rmean", s.rateMean, 0, 16) ||
-        !a.getInt("--block", s.block, 8, 32) || !a.getInt("--threads", s.threads, 0, 256))
+        !a.getInt("--block", s.block, 8, 32) || !a.getInt("--threads", s.threads, 0, 256) ||
+        !a.getDouble("--quality", s.quality, 0, 100))
         return usage("encode", a.error());
     if (a.positional().size() != 1)
         return usage("encode", "expected one INPUT (.lp file or folder)");

@@ -11,13 +11,12 @@ namespace relume::detail {
 
 namespace {
 
-// Linear radiance of the stored samples, through a table for integer formats.
+// The stored samples in the coded domain (linear radiance, as stored, or log), through a table
+// for integer formats.
 class LinearSource {
 public:
-    explicit LinearSource(const ImageStack& s) : s_(s) {
-        auto curve = [&](double v) {
-            return s.transfer == Transfer::SRGB ? srgbToLinear(float(v)) : float(v);
-        };
+    LinearSource(const ImageStack& s, CodedDomain domain) : s_(s), domain_(domain) {
+        auto curve = [&](double v) { return toDomain(float(v)); };
         if (s.format == SampleFormat::UInt8) {
             lut_.resize(256);
             for (int i = 0; i < 256; ++i)
@@ -41,17 +40,23 @@ public:
                 out[c] = lut_[s_.u16[at + c]];
             break;
         case SampleFormat::Float:
-            for (int c = 0; c < 3; ++c) {
-                const float v = s_.f32[at + c];
-                out[c] = s_.transfer == Transfer::SRGB ? srgbToLinear(v) : v;
-            }
+            for (int c = 0; c < 3; ++c)
+                out[c] = toDomain(s_.f32[at + c]);
             break;
         }
     }
 
 private:
     const ImageStack& s_;
+    CodedDomain domain_;
     std::vector<float> lut_;
+    float toDomain(float v) const {
+        if (domain_ == CodedDomain::Stored)
+            return v;
+        const float linear = s_.transfer == Transfer::SRGB ? srgbToLinear(v) : v;
+        return domain_ == CodedDomain::Log ? linearToDomain(domain_, Transfer::Linear, linear)
+                                           : linear;
+    }
 };
 
 } // namespace
@@ -73,7 +78,7 @@ Decomposition decomposeBlocks(const DataSet& data, const Model& h, const EncodeS
     d.k = settings.k;
     d.singular.assign(size_t(mixed ? 1 : 3) * blocks * settings.k, 0.0f);
     std::vector<double> discarded(size_t(blocks), 0.0);
-    const LinearSource src(data.stack);
+    const LinearSource src(data.stack, h.domain);
     std::atomic<bool> stop{false};
 
     parallelFor(blocks, settings.threads, [&](int b, int) {

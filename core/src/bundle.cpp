@@ -1,6 +1,7 @@
 #include "relume/bundle.h"
 
 #include "bundle_meta.h"
+#include "encoder_rd.h"
 #include "masked_layout.h"
 #include "memory_budget.h"
 #include "relume/bundle_format.h"
@@ -215,6 +216,20 @@ Result<Model> decodeChunks(const std::vector<uint8_t>& bytes, int threads) {
             "decoding this bundle (a " + std::to_string(m.layout.width) + "x" +
                 std::to_string(m.layout.height) + " image, " + std::to_string(nc) +
                 " components, " + std::to_string(m.count) + " light samples)"));
+    }
+    if (settings.method == 1 && m.color != ColorMode::Mixed)
+        return formatError("META chunk: the rd method codes mixed channels only");
+    if (settings.method == 1) {
+        allocateZeroed({{&m.coeff, size_t(m.count) * nc * m.layout.count()},
+                        {&m.eigenYcc, ps * 3 * size_t(nc)},
+                        {&m.eigenRgb, ps * 3 * size_t(nc)},
+                        {&m.meanYcc, ps * 3},
+                        {&m.meanRgb, ps * 3}},
+                       threads);
+        RELUME_TRY(detail::decodeRdStreams(m, settings.quality, mean->payload, eigen->payload,
+                                           coeff->payload, threads));
+        m.buildRgb(threads);
+        return m;
     }
     std::vector<std::span<const uint8_t>> meanParts, eigenParts;
     RELUME_TRY(detail::readParts(mean->payload, 3, meanParts, "MEAN"));

@@ -8,12 +8,15 @@
 namespace relume::detail {
 
 namespace {
-constexpr uint32_t kMetaRevision = 1;
-}
+// Revision 1: the Lloyd-Max streams in linear radiance. Revision 2 adds the method, the coded
+// domain and the quality after the rates. Revision 1 is still written when it says everything.
+constexpr uint32_t kMetaRevision = 2;
+} // namespace
 
 std::vector<uint8_t> writeMeta(const Model& h, const BundleSettings& s) {
     ByteWriter w;
-    w.u32(kMetaRevision);
+    const bool revision1 = s.method == 0 && h.domain == CodedDomain::Linear;
+    w.u32(revision1 ? 1 : kMetaRevision);
     w.u32(uint32_t(h.layout.width));
     w.u32(uint32_t(h.layout.height));
     w.u32(uint32_t(h.layout.block));
@@ -27,6 +30,11 @@ std::vector<uint8_t> writeMeta(const Model& h, const BundleSettings& s) {
     w.f64(s.rateEigen);
     w.f64(s.rateCoeff);
     w.f64(s.rateMean);
+    if (!revision1) {
+        w.u8(s.method);
+        w.u8(uint8_t(h.domain));
+        w.f64(s.quality);
+    }
     for (int i = 0; i < h.count; ++i) {
         w.str(h.names[size_t(i)]);
         const auto& d = h.directions[size_t(i)];
@@ -43,7 +51,7 @@ Status readMeta(std::span<const uint8_t> payload, Model& h, BundleSettings& s) {
         return Status::error(ErrorCode::FormatError, "META chunk: " + what);
     };
     const uint32_t revision = r.u32();
-    if (!r.failed() && revision != kMetaRevision)
+    if (!r.failed() && revision != 1 && revision != kMetaRevision)
         return bad("unknown revision " + std::to_string(revision));
     const uint32_t width = r.u32(), height = r.u32(), block = r.u32(), count = r.u32(), k = r.u32();
     const uint8_t color = r.u8(), transfer = r.u8(), format = r.u8();
@@ -52,6 +60,14 @@ Status readMeta(std::span<const uint8_t> payload, Model& h, BundleSettings& s) {
     s.rateEigen = r.f64();
     s.rateCoeff = r.f64();
     s.rateMean = r.f64();
+    uint8_t domain = 0;
+    s.method = 0;
+    s.quality = 0;
+    if (revision >= 2) {
+        s.method = r.u8();
+        domain = r.u8();
+        s.quality = r.f64();
+    }
     if (r.failed())
         return bad("truncated");
     if (width == 0 || height == 0 || width > uint32_t(bundle::kMaxSide) ||
@@ -66,6 +82,10 @@ Status readMeta(std::span<const uint8_t> payload, Model& h, BundleSettings& s) {
         return bad("k = " + std::to_string(k) + " out of range");
     if (color > 1 || transfer > 1 || format > 2 || s.rankMode > 1)
         return bad("unknown colour mode, transfer or sample format");
+    if (s.method > 1 || domain > 2)
+        return bad("unknown coding method or coded domain");
+    if (s.method == 1 && (!std::isfinite(s.quality) || s.quality < -100 || s.quality > 400))
+        return bad("quality out of range");
     // Each sample needs at least 4 + 24 bytes: reject absurd counts before allocating.
     if (uint64_t(count) * 28 > r.remaining())
         return bad("sample table truncated");
@@ -76,6 +96,7 @@ Status readMeta(std::span<const uint8_t> payload, Model& h, BundleSettings& s) {
     h.k = int(k);
     h.color = ColorMode(color);
     h.transfer = Transfer(transfer);
+    h.domain = CodedDomain(domain);
     h.sourceFormat = SampleFormat(format);
     const uint64_t coeffs = uint64_t(count) * uint64_t(h.components()) * h.layout.count();
     if (coeffs > bundle::kMaxCoefficients)

@@ -5,8 +5,10 @@
 // linear values is ~3e-4, the buckets ~1.5e-5). Same answer every call, on every thread.
 #include "relume/color.h"
 
+#include <algorithm>
 #include <array>
 #include <cmath>
+#include <string>
 
 namespace relume {
 
@@ -81,6 +83,72 @@ uint8_t linearTo8(float v) {
     if (v >= 1.0f)
         return 255;
     return uint8_t(int(v * 255.0f + 0.5f));
+}
+
+} // namespace relume
+
+namespace relume {
+
+namespace {
+// Log domain: (log2(x + eps) - log2(eps)) / 16, eps = 2^-12: 0 -> 0, 1 -> ~0.75, 16 -> ~1.
+constexpr double kLogEps = 1.0 / 4096.0;
+constexpr double kLogStops = 16.0;
+} // namespace
+
+float domainToLinear(CodedDomain domain, Transfer transfer, float v) {
+    if (!(v > 0.0f)) // a negative lobe (or NaN) is no light
+        return 0.0f;
+    switch (domain) {
+    case CodedDomain::Linear:
+        return v;
+    case CodedDomain::Stored:
+        return transfer == Transfer::SRGB ? srgbToLinear(v) : v;
+    case CodedDomain::Log:
+        return float(std::exp2(double(v) * kLogStops + std::log2(kLogEps)) - kLogEps);
+    }
+    return v;
+}
+
+float linearToDomain(CodedDomain domain, Transfer transfer, float v) {
+    switch (domain) {
+    case CodedDomain::Linear:
+        return v;
+    case CodedDomain::Stored:
+        return transfer == Transfer::SRGB ? linearToSrgb(v) : v;
+    case CodedDomain::Log:
+        return float((std::log2(std::max(double(v), 0.0) + kLogEps) - std::log2(kLogEps)) /
+                     kLogStops);
+    }
+    return v;
+}
+
+CodedDomain defaultDomain(SampleFormat format) {
+    return format == SampleFormat::Float ? CodedDomain::Log : CodedDomain::Stored;
+}
+
+const char* codedDomainName(CodedDomain d) {
+    switch (d) {
+    case CodedDomain::Linear:
+        return "linear";
+    case CodedDomain::Stored:
+        return "stored";
+    case CodedDomain::Log:
+        return "log";
+    }
+    return "?";
+}
+
+bool parseCodedDomain(const char* name, CodedDomain& out) {
+    const std::string n = name ? name : "";
+    if (n == "linear")
+        out = CodedDomain::Linear;
+    else if (n == "stored")
+        out = CodedDomain::Stored;
+    else if (n == "log")
+        out = CodedDomain::Log;
+    else
+        return false;
+    return true;
 }
 
 } // namespace relume

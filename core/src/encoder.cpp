@@ -2,11 +2,13 @@
 
 #include "block_decomposition.h"
 #include "bundle_meta.h"
+#include "encoder_rd.h"
 #include "masked_layout.h"
 #include "rank_allocation.h"
 #include "rate_split.h"
 #include "relume/bit_allocation.h"
 #include "relume/bundle_format.h"
+#include "relume/color.h"
 #include "relume/coefficient_codec.h"
 #include "relume/parallel.h"
 #include "relume/plane_codec.h"
@@ -360,10 +362,11 @@ void applyRanks(const Model& h, const std::vector<uint8_t>& ranks, std::vector<f
 struct DecompositionKey {
     int block = 0, k = -1;
     ColorMode color = ColorMode::Mixed;
+    CodedDomain domain = CodedDomain::Linear;
     PcaOptions pca;
     bool operator==(const DecompositionKey& o) const {
-        return block == o.block && k == o.k && color == o.color && pca.solver == o.pca.solver &&
-               pca.oversampling == o.pca.oversampling &&
+        return block == o.block && k == o.k && color == o.color && domain == o.domain &&
+               pca.solver == o.pca.solver && pca.oversampling == o.pca.oversampling &&
                pca.powerIterations == o.pca.powerIterations && pca.seed == o.pca.seed;
     }
 };
@@ -392,6 +395,26 @@ Status checkFiniteSamples(const DataSet& data) {
 }
 
 } // namespace
+
+const char* profileName(Profile p) {
+    return p == Profile::Paper ? "paper" : "rd";
+}
+
+bool parseProfile(const std::string& name, Profile& out) {
+    if (name == "rd")
+        out = Profile::Rd;
+    else if (name == "paper")
+        out = Profile::Paper;
+    else
+        return false;
+    return true;
+}
+
+CodedDomain effectiveDomain(const EncodeSettings& s, SampleFormat source) {
+    if (s.domain)
+        return *s.domain;
+    return s.profile == Profile::Rd ? defaultDomain(source) : CodedDomain::Linear;
+}
 
 RateSplit usualSplit(RankMode rank) {
     return rank == RankMode::Adaptive ? RateSplit::Balanced : RateSplit::Manual;
@@ -438,6 +461,10 @@ Status validateSettings(const EncodeSettings& s) {
     for (double r : {s.rateEigen, s.rateCoeff, s.rateMean})
         if (!std::isfinite(r) || r < 0 || r > 16)
             return bad("rates must be between 0 and 16 bits");
+    if (!std::isfinite(s.quality) || s.quality < 0 || s.quality > 100)
+        return bad("quality must be between 0 and 100");
+    if (s.profile == Profile::Rd && s.color != ColorMode::Mixed)
+        return bad("the rd profile codes mixed channels only (use --profile paper for separated)");
     return Status::ok();
 }
 
@@ -477,6 +504,7 @@ Result<EncodeResult> EncoderSession::encode(const EncodeSettings& settings,
     h.color = settings.color;
     h.transfer = st.transfer;
     h.sourceFormat = st.format;
+    h.domain = effectiveDomain(settings, st.format);
     h.names = data.names;
     h.directions = data.directions;
     h.grid = data.grid;
@@ -484,7 +512,7 @@ Result<EncodeResult> EncoderSession::encode(const EncodeSettings& settings,
     const int pw = h.layout.paddedWidth, ph = h.layout.paddedHeight;
 
     // 1. PCA per block (kept for the next call when its key is unchanged).
-    const DecompositionKey key{settings.block, settings.k, settings.color, settings.pca};
+    const DecompositionKey key{settings.block, settings.k, settings.color, h.domain, settings.pca};
     const bool adaptive = settings.rank == RankMode::Adaptive;
     const double pcaEnd = impl_->key && *impl_->key == key ? 0.0 : 0.7;
     const bool balanced = effectiveSplit(settings) == RateSplit::Balanced && nc > 0;
@@ -507,112 +535,180 @@ Result<EncodeResult> EncoderSession::encode(const EncodeSettings& settings,
     stats.pcaMse = dec.discardedEnergy / (double(h.count) * pw * ph * 3);
     stats.phases.push_back({"pca", clock.lap()});
 
-    // 2. The rate split and the ranks, from coding passes at full rank: a balanced split probes
-    // every stream at the given rates and half a bit above, then shares the budget (the bits of
-    // the first probe) by equal slopes; adaptive ranks are chosen at the final rates.
-    EncodeSettings rated = settings;
-    const int passes = int(balanced) * 2 + int(adaptive);
-    int passIndex = 0;
-    const std::vector<uint8_t> full(size_t(h.groups()) * blocks, uint8_t(h.k));
-    auto fullPass = [&](const EncodeSettings& s) -> Result<PassMeasure> {
-        const double f0 = pcaEnd + (passEnd - pcaEnd) * passIndex / std::max(1, passes);
-        const double f1 = pcaEnd + (passEnd - pcaEnd) * (passIndex + 1) / std::max(1, passes);
-        ++passIndex;
-        auto pass = codeAll(h, full, dec.meanYcc, dec.eigenYcc, dec.coeff, s, true, rep, f0, f1);
-        if (!pass)
-            return pass.status();
-        stats.codingPasses++;
-        return measurePass(h, dec, *pass);
-    };
-    double splitSlope = 0;
-    if (balanced) {
-        EncodeSettings up = settings;
-        up.rateMean = std::min(kMaxSplitRate, settings.rateMean + kSplitProbeStep);
-        up.rateEigen = std::min(kMaxSplitRate, settings.rateEigen + kSplitProbeStep);
-        up.rateCoeff = std::min(kMaxSplitRate, settings.rateCoeff + kSplitProbeStep);
-        auto a = fullPass(settings);
-        if (!a)
-            return a.status();
-        auto b = fullPass(up);
-        if (!b)
-            return b.status();
-        const std::vector<detail::StreamProbe> probes = {
-            {settings.rateMean, a->meanBits, a->meanError, up.rateMean, b->meanBits, b->meanError},
-            {settings.rateEigen, a->eigenBits, a->eigenError, up.rateEigen, b->eigenBits,
-             b->eigenError},
-            {settings.rateCoeff, a->coeffBits, a->coeffError, up.rateCoeff, b->coeffBits,
-             b->coeffError}};
-        const detail::RateSplit split = detail::splitRates(
-            probes, a->meanBits + a->eigenBits + a->coeffBits, kMinSplitRate, kMaxSplitRate);
-        splitSlope = split.slope;
-        rated.rateMean = split.rates[0];
-        rated.rateEigen = split.rates[1];
-        rated.rateCoeff = split.rates[2];
-        stats.phases.push_back({"split", clock.lap()});
-    }
-    stats.rateMean = rated.rateMean;
-    stats.rateEigen = rated.rateEigen;
-    stats.rateCoeff = rated.rateCoeff;
-    stats.split = balanced ? RateSplit::Balanced : RateSplit::Manual;
-    std::vector<uint8_t> ranks;
-    if (adaptive) {
-        auto pass = fullPass(rated);
-        if (!pass)
-            return pass.status();
-        // Under a balanced split every stream's bits buy error at the split's slope, so a
-        // component is worth its bits when it removes more than that.
-        ranks = detail::chooseRanks(pass->problem, splitSlope > 0 ? splitSlope : pass->slope);
-        stats.phases.push_back({"rank", clock.lap()});
-    } else {
-        ranks = fixedRanks(h, dec);
-    }
-    std::vector<float> eigenYcc = dec.eigenYcc, coeff = dec.coeff;
-    applyRanks(h, ranks, eigenYcc, coeff);
-    double rankSum = 0, discarded = 0;
-    for (int b = 0; b < blocks; ++b) {
-        int r = 0;
-        TileStats& tile = stats.tiles[size_t(b)];
-        for (int g = 0; g < h.groups(); ++g) {
-            const int kept = ranks[size_t(g) * blocks + b];
-            r += kept;
-            // Components computed but not kept add their energy (a sum, no cancellation).
+    std::vector<Chunk> chunks;
+    if (settings.profile == Profile::Rd) {
+        // 2-3. One quality: ranks and streams (encoder_rd.h).
+        auto rd = detail::encodeRdStreams(h, dec, settings, [&](double f) {
+            return rep.report("coding", pcaEnd + (0.92 - pcaEnd) * f);
+        });
+        if (!rd)
+            return rd.status();
+        stats.codingPasses = rd->passes;
+        stats.split = RateSplit::Manual;
+        stats.meanPlaneMse = rd->meanPlaneMse;
+        stats.eigenPlaneMse = rd->eigenPlaneMse;
+        stats.coeffMse = rd->coeffMse;
+        double rankSum = 0, discarded = 0;
+        for (int b = 0; b < blocks; ++b) {
+            TileStats& tile = stats.tiles[size_t(b)];
+            const int kept = rd->ranks[size_t(b)];
             for (int j = kept; j < h.k; ++j) {
-                const double s = dec.singular[(size_t(g) * blocks + b) * h.k + j];
-                tile.discarded += s * s;
+                const double sv = dec.singular[size_t(b) * h.k + j];
+                tile.discarded += sv * sv;
             }
+            tile.rank = kept;
+            tile.bytes = rd->tileBytes[size_t(b)];
+            rankSum += kept;
+            discarded += tile.discarded;
         }
-        tile.rank = r;
-        rankSum += r;
-        discarded += tile.discarded;
-    }
-    stats.pcaMse = discarded / (double(h.count) * pw * ph * 3);
-    stats.meanRank = rankSum / (double(blocks) * h.groups());
+        stats.pcaMse = discarded / (double(h.count) * pw * ph * 3);
+        stats.meanRank = blocks ? rankSum / double(blocks) : 0;
+        stats.phases.push_back({"coding", clock.lap()});
+        BundleSettings bs;
+        bs.rateEigen = bs.rateCoeff = bs.rateMean = 0;
+        bs.solver = uint8_t(settings.pca.solver);
+        bs.rankMode = uint8_t(settings.rank);
+        bs.method = 1;
+        bs.quality = settings.quality;
+        chunks = {{bundle::kTagMeta, detail::writeMeta(h, bs)},
+                  {bundle::kTagRank, rd->ranks},
+                  {bundle::kTagMean, std::move(rd->mean)},
+                  {bundle::kTagEigen, std::move(rd->eigen)},
+                  {bundle::kTagCoeff, std::move(rd->coeff)}};
+    } else {
+        // 2. The rate split and the ranks, from coding passes at full rank: a balanced split probes
+        // every stream at the given rates and half a bit above, then shares the budget (the bits of
+        // the first probe) by equal slopes; adaptive ranks are chosen at the final rates.
+        EncodeSettings rated = settings;
+        const int passes = int(balanced) * 2 + int(adaptive);
+        int passIndex = 0;
+        const std::vector<uint8_t> full(size_t(h.groups()) * blocks, uint8_t(h.k));
+        auto fullPass = [&](const EncodeSettings& s) -> Result<PassMeasure> {
+            const double f0 = pcaEnd + (passEnd - pcaEnd) * passIndex / std::max(1, passes);
+            const double f1 = pcaEnd + (passEnd - pcaEnd) * (passIndex + 1) / std::max(1, passes);
+            ++passIndex;
+            auto pass =
+                codeAll(h, full, dec.meanYcc, dec.eigenYcc, dec.coeff, s, true, rep, f0, f1);
+            if (!pass)
+                return pass.status();
+            stats.codingPasses++;
+            return measurePass(h, dec, *pass);
+        };
+        double splitSlope = 0;
+        if (balanced) {
+            EncodeSettings up = settings;
+            up.rateMean = std::min(kMaxSplitRate, settings.rateMean + kSplitProbeStep);
+            up.rateEigen = std::min(kMaxSplitRate, settings.rateEigen + kSplitProbeStep);
+            up.rateCoeff = std::min(kMaxSplitRate, settings.rateCoeff + kSplitProbeStep);
+            auto a = fullPass(settings);
+            if (!a)
+                return a.status();
+            auto b = fullPass(up);
+            if (!b)
+                return b.status();
+            const std::vector<detail::StreamProbe> probes = {
+                {settings.rateMean, a->meanBits, a->meanError, up.rateMean, b->meanBits,
+                 b->meanError},
+                {settings.rateEigen, a->eigenBits, a->eigenError, up.rateEigen, b->eigenBits,
+                 b->eigenError},
+                {settings.rateCoeff, a->coeffBits, a->coeffError, up.rateCoeff, b->coeffBits,
+                 b->coeffError}};
+            const detail::RateSplit split = detail::splitRates(
+                probes, a->meanBits + a->eigenBits + a->coeffBits, kMinSplitRate, kMaxSplitRate);
+            splitSlope = split.slope;
+            rated.rateMean = split.rates[0];
+            rated.rateEigen = split.rates[1];
+            rated.rateCoeff = split.rates[2];
+            stats.phases.push_back({"split", clock.lap()});
+        }
+        stats.rateMean = rated.rateMean;
+        stats.rateEigen = rated.rateEigen;
+        stats.rateCoeff = rated.rateCoeff;
+        stats.split = balanced ? RateSplit::Balanced : RateSplit::Manual;
+        std::vector<uint8_t> ranks;
+        if (adaptive) {
+            auto pass = fullPass(rated);
+            if (!pass)
+                return pass.status();
+            // Under a balanced split every stream's bits buy error at the split's slope, so a
+            // component is worth its bits when it removes more than that.
+            ranks = detail::chooseRanks(pass->problem, splitSlope > 0 ? splitSlope : pass->slope);
+            stats.phases.push_back({"rank", clock.lap()});
+        } else {
+            ranks = fixedRanks(h, dec);
+        }
+        std::vector<float> eigenYcc = dec.eigenYcc, coeff = dec.coeff;
+        applyRanks(h, ranks, eigenYcc, coeff);
+        double rankSum = 0, discarded = 0;
+        for (int b = 0; b < blocks; ++b) {
+            int r = 0;
+            TileStats& tile = stats.tiles[size_t(b)];
+            for (int g = 0; g < h.groups(); ++g) {
+                const int kept = ranks[size_t(g) * blocks + b];
+                r += kept;
+                // Components computed but not kept add their energy (a sum, no cancellation).
+                for (int j = kept; j < h.k; ++j) {
+                    const double s = dec.singular[(size_t(g) * blocks + b) * h.k + j];
+                    tile.discarded += s * s;
+                }
+            }
+            tile.rank = r;
+            rankSum += r;
+            discarded += tile.discarded;
+        }
+        stats.pcaMse = discarded / (double(h.count) * pw * ph * 3);
+        stats.meanRank = rankSum / (double(blocks) * h.groups());
 
-    // 3. Mean, eigenimages and coefficients.
-    auto coded = codeAll(h, ranks, dec.meanYcc, eigenYcc, coeff, rated, false, rep, passEnd, 0.92);
-    if (!coded)
-        return coded.status();
-    stats.codingPasses++;
-    stats.meanPlaneMse = meanMse(coded->mean.stats);
-    stats.eigenPlaneMse = meanMse(coded->eigen.stats);
-    for (const auto& p : coded->eigen.stats)
-        stats.eigenPlaneRates.push_back(p.rate);
-    stats.coeffMse = coded->coeffStats.mse;
-    stats.phases.push_back({"coding", clock.lap()});
+        // 3. Mean, eigenimages and coefficients.
+        auto coded =
+            codeAll(h, ranks, dec.meanYcc, eigenYcc, coeff, rated, false, rep, passEnd, 0.92);
+        if (!coded)
+            return coded.status();
+        stats.codingPasses++;
+        stats.meanPlaneMse = meanMse(coded->mean.stats);
+        stats.eigenPlaneMse = meanMse(coded->eigen.stats);
+        for (const auto& p : coded->eigen.stats)
+            stats.eigenPlaneRates.push_back(p.rate);
+        stats.coeffMse = coded->coeffStats.mse;
+        stats.phases.push_back({"coding", clock.lap()});
 
-    // 4. The bundle.
-    BundleSettings bs;
-    bs.rateEigen = rated.rateEigen;
-    bs.rateCoeff = rated.rateCoeff;
-    bs.rateMean = rated.rateMean;
-    bs.solver = uint8_t(settings.pca.solver);
-    bs.rankMode = uint8_t(settings.rank);
-    std::vector<Chunk> chunks(5);
-    chunks[0] = {bundle::kTagMeta, detail::writeMeta(h, bs)};
-    chunks[1] = {bundle::kTagRank, ranks};
-    chunks[2] = {bundle::kTagMean, detail::writeParts(coded->mean.payloads)};
-    chunks[3] = {bundle::kTagEigen, detail::writeParts(coded->eigen.payloads)};
-    chunks[4] = {bundle::kTagCoeff, std::move(coded->coeff)};
+        // 4. The bundle.
+        BundleSettings bs;
+        bs.rateEigen = rated.rateEigen;
+        bs.rateCoeff = rated.rateCoeff;
+        bs.rateMean = rated.rateMean;
+        bs.solver = uint8_t(settings.pca.solver);
+        bs.rankMode = uint8_t(settings.rank);
+        chunks.resize(5);
+        chunks[0] = {bundle::kTagMeta, detail::writeMeta(h, bs)};
+        chunks[1] = {bundle::kTagRank, ranks};
+        chunks[2] = {bundle::kTagMean, detail::writeParts(coded->mean.payloads)};
+        chunks[3] = {bundle::kTagEigen, detail::writeParts(coded->eigen.payloads)};
+        chunks[4] = {bundle::kTagCoeff, std::move(coded->coeff)};
+
+        // Bytes per tile: the coded bits of each 8x8 DCT block of every plane, plus an equal share
+        // of each coefficient source's bytes among the blocks that keep that component.
+        const int per = h.layout.block / 8, dctW = pw / 8;
+        for (auto& t : stats.tiles)
+            t.bytes = 0;
+        for (const CodedPlanes* cp : {&coded->mean, &coded->eigen})
+            for (const auto& bits : cp->bits)
+                for (size_t i = 0; i < bits.size(); ++i) {
+                    const int dx = int(i) % dctW, dy = int(i) / dctW;
+                    stats.tiles[size_t((dy / per) * h.layout.blocksX + dx / per)].bytes +=
+                        bits[i] / 8.0;
+                }
+        for (int c = 0; c < nc && !coded->coeffStats.bytes.empty(); ++c) {
+            const int g = c / std::max(1, h.k), j = c % std::max(1, h.k);
+            int keeping = 0;
+            for (int b = 0; b < blocks; ++b)
+                keeping += j < ranks[size_t(g) * blocks + b];
+            for (int b = 0; b < blocks && keeping > 0; ++b)
+                if (j < ranks[size_t(g) * blocks + b])
+                    stats.tiles[size_t(b)].bytes +=
+                        double(coded->coeffStats.bytes[size_t(c)]) / keeping;
+        }
+    } // Profile::Paper
     stats.metaBytes = chunks[0].payload.size() + chunks[1].payload.size() + bundle::kHeaderSize +
                       2 * bundle::kChunkOverhead;
     stats.meanBytes = chunks[2].payload.size() + bundle::kChunkOverhead;
@@ -622,29 +718,6 @@ Result<EncodeResult> EncoderSession::encode(const EncodeSettings& settings,
     stats.bundleBytes = result.bundle.size();
     stats.inputBytes = uint64_t(h.count) * st.width * st.height * 3;
     stats.ratio = double(stats.inputBytes) / double(stats.bundleBytes);
-
-    // Bytes per tile: the coded bits of each 8x8 DCT block of every plane, plus an equal share
-    // of each coefficient source's bytes among the blocks that keep that component.
-    const int per = h.layout.block / 8, dctW = pw / 8;
-    for (auto& t : stats.tiles)
-        t.bytes = 0;
-    for (const CodedPlanes* cp : {&coded->mean, &coded->eigen})
-        for (const auto& bits : cp->bits)
-            for (size_t i = 0; i < bits.size(); ++i) {
-                const int dx = int(i) % dctW, dy = int(i) / dctW;
-                stats.tiles[size_t((dy / per) * h.layout.blocksX + dx / per)].bytes +=
-                    bits[i] / 8.0;
-            }
-    for (int c = 0; c < nc && !coded->coeffStats.bytes.empty(); ++c) {
-        const int g = c / std::max(1, h.k), j = c % std::max(1, h.k);
-        int keeping = 0;
-        for (int b = 0; b < blocks; ++b)
-            keeping += j < ranks[size_t(g) * blocks + b];
-        for (int b = 0; b < blocks && keeping > 0; ++b)
-            if (j < ranks[size_t(g) * blocks + b])
-                stats.tiles[size_t(b)].bytes +=
-                    double(coded->coeffStats.bytes[size_t(c)]) / keeping;
-    }
     stats.phases.push_back({"bundle", clock.lap()});
 
     // 5. Decode what was written: the model a reader gets, and the check that it mirrors.

@@ -66,6 +66,9 @@ ImageF Model::reconstruct(int sample) const {
             }
         }
     }
+    if (domain != CodedDomain::Linear)
+        for (float& v : out.data)
+            v = domainToLinear(domain, transfer, v);
     return out;
 }
 

@@ -26,6 +26,9 @@ struct BundleSettings {
     double rateMean = 3.0;
     uint8_t solver = 2;
     uint8_t rankMode = 1; // 0 fixed, 1 adaptive
+    // META revision 2 (revision 1 reads as method 0, domain Linear):
+    uint8_t method = 0; // 0: Lloyd-Max streams (profile paper); 1: rd streams (profile rd)
+    double quality = 0; // method 1: the quality the steps derive from
 };
 
 struct BundleInfo {

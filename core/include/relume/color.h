@@ -2,6 +2,8 @@
 // keeps the transform linear so light sums stay sums) and the sRGB transfer curve.
 #pragma once
 
+#include "relume/image.h"
+
 #include <cstdint>
 
 namespace relume {
@@ -23,5 +25,16 @@ float srgbToLinear(float v);    // v in [0, 1]
 float linearToSrgb(float v);    // clamps to [0, 1]
 uint8_t linearToSrgb8(float v); // rounded
 uint8_t linearTo8(float v);     // clamped, rounded, no curve
+
+// The coded domain's values to linear radiance and back (CodedDomain). Values below 0 (a
+// reconstruction lobe) are taken as 0: no light takes light away. `transfer` is the source's
+// (it says what Stored values mean).
+float domainToLinear(CodedDomain domain, Transfer transfer, float v);
+float linearToDomain(CodedDomain domain, Transfer transfer, float v);
+// The domain the codec uses by default for a source: Stored for 8- and 16-bit files, Log for
+// float ones.
+CodedDomain defaultDomain(SampleFormat format);
+const char* codedDomainName(CodedDomain d);
+bool parseCodedDomain(const char* name, CodedDomain& out);
 
 } // namespace relume

@@ -31,7 +31,22 @@ enum class RateSplit : uint8_t { Manual = 0, Balanced = 1 };
 const char* rateSplitName(RateSplit s);
 bool parseRateSplit(const std::string& name, RateSplit& out);
 
+// Profile Rd (the default): one quality knob sets every quantiser step (entropy-coded uniform
+// dead-zone quantisers, each step weighted by how much that value's error shows in the images),
+// in the coded domain of the source (Stored for 8/16-bit, Log for float). Profile Paper: the
+// method exactly as published (Lloyd-Max, Eq. 9 allocation, R_B/R_A/mean rates, 2:1:1, fixed k,
+// linear radiance).
+enum class Profile : uint8_t { Rd = 0, Paper = 1 };
+const char* profileName(Profile p);
+bool parseProfile(const std::string& name, Profile& out);
+
 struct EncodeSettings {
+    Profile profile = Profile::Rd;
+    // Rd profile: the nominal PSNR (dB, on [0, 1] values of the coded domain) the quantisers aim
+    // at: the base step is sqrt(12) * 10^(-quality / 20). Higher is better and larger.
+    double quality = 38.0;
+    // Unset: defaultDomain(source format) under Rd, Linear under Paper.
+    std::optional<CodedDomain> domain;
     int k = 9; // components per block (per channel when Separated); the cap when
                // the rank is adaptive
     RankMode rank = RankMode::Adaptive;
@@ -51,6 +66,8 @@ Status validateSettings(const EncodeSettings& s);
 // The split a rank mode brings when none is asked for: balanced with adaptive, manual with fixed.
 RateSplit usualSplit(RankMode rank);
 RateSplit effectiveSplit(const EncodeSettings& s); // s.split, else usualSplit(s.rank)
+// s.domain, else the profile's: defaultDomain(source) under Rd, Linear under Paper.
+CodedDomain effectiveDomain(const EncodeSettings& s, SampleFormat source);
 
 struct PhaseTime {
     std::string name;

@@ -24,6 +24,9 @@ struct Model {
     int k = 0;     // components kept per PCA
     ColorMode color = ColorMode::Mixed;
     Transfer transfer = Transfer::SRGB; // of the source images (for output)
+    // What the planes and coefficients hold (see CodedDomain). Not Linear: an image is rebuilt
+    // in that domain, clamped at 0 and taken to linear (domainToLinear) before any light sum.
+    CodedDomain domain = CodedDomain::Linear;
     SampleFormat sourceFormat = SampleFormat::UInt8;
     std::vector<std::string> names;          // one per sample, as in the .lp
     std::vector<Eigen::Vector3d> directions; // one per sample
@@ -59,7 +62,8 @@ struct Model {
     }
     // Fills eigenRgb and meanRgb from the YCrCb planes (threads <= 0: all cores).
     void buildRgb(int threads = 0);
-    // Image `sample` rebuilt: linear RGB, width x height (padding cropped).
+    // Image `sample` rebuilt: linear RGB, width x height (padding cropped); in a non-linear
+    // domain, rebuilt there and taken to linear (negative values to 0).
     ImageF reconstruct(int sample) const;
 };
 

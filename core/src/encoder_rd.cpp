@@ -1,0 +1,430 @@
+#include "encoder_rd.h"
+
+#include "bundle_meta.h"
+#include "masked_layout.h"
+#include "rank_allocation.h"
+#include "relume/color.h"
+#include "relume/parallel.h"
+
+#include <atomic>
+#include <cmath>
+#include <cstdlib>
+#include <mutex>
+
+namespace relume::detail {
+
+namespace {
+
+// How much a unit error in Y, Cr or Cb adds to the mean squared error over R, G and B.
+struct ChannelWeights {
+    double w[3];
+    ChannelWeights() {
+        for (int c = 0; c < 3; ++c) {
+            float ycc[3] = {0, 0, 0}, rgb[3];
+            ycc[c] = 1;
+            yccToRgb(ycc[0], ycc[1], ycc[2], rgb[0], rgb[1], rgb[2]);
+            w[c] =
+                (double(rgb[0]) * rgb[0] + double(rgb[1]) * rgb[1] + double(rgb[2]) * rgb[2]) / 3;
+        }
+    }
+};
+const ChannelWeights kWeights;
+
+// The ranks' slope: a uniform quantiser at high rate removes ln 2 / 6 * step^2 per bit per value
+// (D = step^2 / 12, dD/dR = -2 ln 2 D); scaled by one step^2 for the (normalised) steps here.
+const double kRankLambda = std::getenv("RELUME_RD_RANKL") ? std::atof(std::getenv("RELUME_RD_RANKL")) : 0.1155;
+
+Status cancelled() {
+    return Status::error(ErrorCode::Cancelled, "encoding cancelled");
+}
+
+// Calls fn(pixelIndex) for every pixel of block b's tile in a padded plane.
+template <class Fn> void forTile(const BlockLayout& L, int b, Fn fn) {
+    const int bx = b % L.blocksX, by = b / L.blocksX;
+    for (int y = 0; y < L.block; ++y)
+        for (int x = 0; x < L.block; ++x)
+            fn(size_t(by * L.block + y) * L.paddedWidth + size_t(bx * L.block + x));
+}
+
+int tileOfDctBlock(const BlockLayout& L, int d) {
+    const int dctW = L.paddedWidth / 8, per = L.block / 8;
+    return (d / dctW / per) * L.blocksX + (d % dctW) / per;
+}
+
+// The steps of eigenimage plane (c, channel): D / (s^ sqrt(w)) where block b keeps c.
+std::vector<float> eigenSteps(const BlockLayout& L, const std::vector<double>& sigma, int c,
+                              int channel, const std::vector<uint8_t>& ranks, double base) {
+    const int blocks = L.count(), dct = (L.paddedWidth / 8) * (L.paddedHeight / 8);
+    std::vector<float> steps(size_t(dct), 0.0f);
+    for (int d = 0; d < dct; ++d) {
+        const int b = tileOfDctBlock(L, d);
+        const double s = sigma[size_t(c) * blocks + b];
+        if (c < ranks[size_t(b)] && s > 0)
+            steps[size_t(d)] = float(base / (s * std::sqrt(kWeights.w[channel])));
+    }
+    return steps;
+}
+
+std::vector<float> meanSteps(const BlockLayout& L, int samples, int channel, double base) {
+    const size_t dct = size_t(L.paddedWidth / 8) * (L.paddedHeight / 8);
+    return std::vector<float>(dct, float(base / std::sqrt(double(samples) * kWeights.w[channel])));
+}
+
+int contextClass(int c) {
+    return std::min(c, 3);
+}
+
+// sigma[c * blocks + b]: the root energy of component c's decoded coefficients in block b.
+std::vector<double> coefficientNorms(const Model& h, const std::vector<float>& coeff) {
+    const int nc = h.components(), blocks = h.layout.count();
+    std::vector<double> sigma(size_t(nc) * blocks, 0.0);
+    for (int i = 0; i < h.count; ++i)
+        for (int c = 0; c < nc; ++c) {
+            const float* row = coeff.data() + (size_t(i) * nc + c) * blocks;
+            double* s = sigma.data() + size_t(c) * blocks;
+            for (int b = 0; b < blocks; ++b)
+                s[b] += double(row[b]) * row[b];
+        }
+    for (double& s : sigma)
+        s = std::sqrt(s);
+    return sigma;
+}
+
+struct CoeffPass {
+    std::vector<std::vector<uint8_t>> payloads;
+    std::vector<float> recon;              // Model::coeff layout
+    std::vector<std::vector<double>> bits; // [c][b]
+};
+
+// Codes every component over the blocks whose rank keeps it.
+Result<CoeffPass> codeCoefficients(const Model& h, const std::vector<float>& A,
+                                   const std::vector<uint8_t>& ranks, const LightPath& path,
+                                   double step, const RdQuantiser& q, int threads) {
+    const int nc = h.components(), blocks = h.layout.count(), m = h.count;
+    CoeffPass out;
+    out.payloads.resize(size_t(nc));
+    out.bits.assign(size_t(nc), std::vector<double>(size_t(blocks), 0.0));
+    out.recon.assign(A.size(), 0.0f);
+    std::vector<Status> status(static_cast<size_t>(nc));
+    parallelFor(nc, threads, [&](int c, int) {
+        const std::vector<int> tiles = activeTiles(h, ranks, c);
+        if (tiles.empty())
+            return;
+        const size_t t = tiles.size();
+        std::vector<float> table(size_t(m) * t), recon;
+        for (int i = 0; i < m; ++i)
+            for (size_t j = 0; j < t; ++j)
+                table[size_t(i) * t + j] = A[(size_t(i) * nc + c) * blocks + size_t(tiles[j])];
+        ByteWriter w;
+        std::vector<double> bits;
+        status[size_t(c)] = encodeRdCoefficients(table.data(), m, int(t), path, step,
+                                                 contextClass(c), q, w, &recon, &bits);
+        if (!status[size_t(c)])
+            return;
+        for (int i = 0; i < m; ++i)
+            for (size_t j = 0; j < t; ++j)
+                out.recon[(size_t(i) * nc + c) * blocks + size_t(tiles[j])] =
+                    recon[size_t(i) * t + j];
+        for (size_t j = 0; j < t; ++j)
+            out.bits[size_t(c)][size_t(tiles[j])] = bits[j];
+        out.payloads[size_t(c)] = w.take();
+    });
+    for (const Status& s : status)
+        RELUME_TRY(s);
+    return out;
+}
+
+struct PlanePass {
+    std::vector<std::vector<uint8_t>> payloads;
+    std::vector<std::vector<float>> recon; // per plane (when kept)
+    std::vector<std::vector<double>> bits; // per plane, per 8x8 block
+};
+
+// Codes `count` planes of `planes` with the steps stepsOf(i) gives.
+template <class StepsOf>
+Result<PlanePass> codePlanes(const BlockLayout& L, const float* planes, int count, int dcGroup,
+                             StepsOf stepsOf, const RdQuantiser& q, bool keepRecon, int threads,
+                             const std::function<bool()>& cancelledFn) {
+    const size_t ps = size_t(L.paddedWidth) * L.paddedHeight;
+    PlanePass out;
+    out.payloads.resize(size_t(count));
+    out.recon.resize(size_t(count));
+    out.bits.resize(size_t(count));
+    std::vector<Status> status(static_cast<size_t>(count));
+    parallelFor(count, threads, [&](int i, int) {
+        if (cancelledFn())
+            return;
+        const std::vector<float> steps = stepsOf(i);
+        bool any = false;
+        for (float s : steps)
+            any = any || s > 0;
+        if (!any) { // no block keeps this plane: an empty part
+            out.bits[size_t(i)].assign(steps.size(), 0.0);
+            return;
+        }
+        ByteWriter w;
+        status[size_t(i)] =
+            encodeRdPlane(planes + size_t(i) * ps, L.paddedWidth, L.paddedHeight, steps, dcGroup, q,
+                          w, keepRecon ? &out.recon[size_t(i)] : nullptr, &out.bits[size_t(i)]);
+        out.payloads[size_t(i)] = w.take();
+    });
+    if (cancelledFn())
+        return cancelled();
+    for (const Status& s : status)
+        RELUME_TRY(s);
+    return out;
+}
+
+} // namespace
+
+double rdBaseStep(double quality) {
+    return std::sqrt(12.0) * std::pow(10.0, -quality / 20.0);
+}
+
+Result<RdStreams> encodeRdStreams(const Model& h, const Decomposition& dec, const EncodeSettings& s,
+                                  const std::function<bool(double)>& progress) {
+    const BlockLayout& L = h.layout;
+    const int nc = h.components(), blocks = L.count(), m = h.count, k = h.k;
+    const size_t ps = h.planeSize();
+    const double base = rdBaseStep(s.quality);
+    const RdQuantiser q;
+    const LightPath path = makeLightPath(h.directions);
+    std::atomic<bool> stop{false};
+    auto report = [&](double f) {
+        if (progress && !progress(f))
+            stop = true;
+        return !stop;
+    };
+    auto isCancelled = [&] { return bool(stop); };
+
+    // A = U S and B = V^T from the sqrt(S) split.
+    std::vector<float> A(dec.coeff.size()), V(dec.eigenYcc.size(), 0.0f);
+    std::vector<uint8_t> full(size_t(blocks), 0);
+    for (int c = 0; c < nc; ++c)
+        for (int b = 0; b < blocks; ++b) {
+            const double sig = dec.singular[size_t(b) * k + c];
+            const double r = std::sqrt(std::max(sig, 0.0));
+            if (sig > 0)
+                full[size_t(b)] = uint8_t(c + 1);
+            for (int i = 0; i < m; ++i) {
+                const size_t at = (size_t(i) * nc + c) * blocks + b;
+                A[at] = float(dec.coeff[at] * r);
+            }
+            if (sig > 0)
+                for (int ch = 0; ch < 3; ++ch) {
+                    const float* src = dec.eigenYcc.data() + (size_t(c) * 3 + ch) * ps;
+                    float* dst = V.data() + (size_t(c) * 3 + ch) * ps;
+                    forTile(L, b, [&](size_t at) { dst[at] = float(src[at] / r); });
+                }
+        }
+    if (!report(0.05))
+        return cancelled();
+
+    RdStreams out;
+    // Pass 1, every component: what each costs and what its quantisation leaves.
+    auto c1 = codeCoefficients(h, A, full, path, base, q, s.threads);
+    if (!c1)
+        return c1.status();
+    const std::vector<double> sigma = coefficientNorms(h, c1->recon);
+    if (!report(0.15))
+        return cancelled();
+    auto e1 = codePlanes(
+        L, V.data(), nc * 3, L.block / 8,
+        [&](int i) { return eigenSteps(L, sigma, i / 3, i % 3, full, base); }, q, true, s.threads,
+        isCancelled);
+    if (!e1)
+        return e1.status();
+    out.passes = 1;
+    if (!report(0.55))
+        return cancelled();
+
+    RankProblem p;
+    p.units = blocks;
+    p.k = k;
+    p.gain.assign(size_t(blocks) * k, 0.0);
+    p.bits.assign(size_t(blocks) * k, 0.0);
+    double coeffErr = 0;
+    std::vector<double> eigenErrOf(size_t(nc), 0.0);
+    parallelFor(nc, s.threads, [&](int c, int) {
+        const int per = L.block / 8, dctW = L.paddedWidth / 8;
+        for (int b = 0; b < blocks; ++b) {
+            if (c >= full[size_t(b)])
+                continue;
+            const double sig = dec.singular[size_t(b) * k + c];
+            double dA = 0;
+            for (int i = 0; i < m; ++i) {
+                const size_t at = (size_t(i) * nc + c) * blocks + b;
+                const double d = double(c1->recon[at]) - A[at];
+                dA += d * d;
+            }
+            double dB = 0, bits = c1->bits[size_t(c)][size_t(b)];
+            const double s2 = sigma[size_t(c) * blocks + b] * sigma[size_t(c) * blocks + b];
+            for (int ch = 0; ch < 3; ++ch) {
+                const size_t plane = size_t(c) * 3 + ch;
+                const float* orig = V.data() + plane * ps;
+                const std::vector<float>& rec = e1->recon[plane];
+                if (!rec.empty())
+                    forTile(L, b, [&](size_t at) {
+                        const double d = double(rec[at]) - orig[at];
+                        dB += kWeights.w[ch] * d * d;
+                    });
+                const std::vector<double>& pb = e1->bits[plane];
+                const int bx = b % L.blocksX, by = b / L.blocksX;
+                for (int dy = 0; dy < per; ++dy)
+                    for (int dx = 0; dx < per; ++dx)
+                        bits += pb[size_t(by * per + dy) * dctW + size_t(bx * per + dx)];
+            }
+            p.gain[size_t(b) * k + c] = sig * sig - dA - s2 * dB;
+            eigenErrOf[size_t(c)] += s2 * dB;
+            p.bits[size_t(b) * k + c] = bits;
+        }
+    });
+    double eigenErr = 0;
+    for (double e : eigenErrOf)
+        eigenErr += e;
+    out.ranks = s.rank == RankMode::Fixed ? full : chooseRanks(p, kRankLambda * base * base);
+    for (int b = 0; b < blocks; ++b)
+        out.ranks[size_t(b)] = std::min(out.ranks[size_t(b)], full[size_t(b)]);
+    e1->recon.clear();
+    if (!report(0.6))
+        return cancelled();
+
+    // Pass 2: the streams written, over the ranks chosen.
+    auto c2 = codeCoefficients(h, A, out.ranks, path, base, q, s.threads);
+    if (!c2)
+        return c2.status();
+    auto e2 = codePlanes(
+        L, V.data(), nc * 3, L.block / 8,
+        [&](int i) { return eigenSteps(L, sigma, i / 3, i % 3, out.ranks, base); }, q, false,
+        s.threads, isCancelled);
+    if (!e2)
+        return e2.status();
+    if (!report(0.9))
+        return cancelled();
+    auto mp = codePlanes(
+        L, dec.meanYcc.data(), 3, 0, [&](int i) { return meanSteps(L, m, i, base); }, q, true,
+        s.threads, isCancelled);
+    if (!mp)
+        return mp.status();
+    out.passes = 2;
+
+    double meanErr = 0;
+    for (int ch = 0; ch < 3; ++ch)
+        for (size_t i = 0; i < ps; ++i) {
+            const double d = double(mp->recon[size_t(ch)][i]) - dec.meanYcc[size_t(ch) * ps + i];
+            meanErr += d * d;
+        }
+    for (int c = 0; c < nc; ++c)
+        for (int b = 0; b < blocks; ++b) {
+            if (c >= out.ranks[size_t(b)])
+                continue;
+            for (int i = 0; i < m; ++i) {
+                const size_t at = (size_t(i) * nc + c) * blocks + b;
+                const double d = double(c2->recon[at]) - A[at];
+                coeffErr += d * d;
+            }
+        }
+    out.meanPlaneMse = meanErr / (3.0 * double(ps));
+    out.coeffMse = A.empty() ? 0 : coeffErr / double(A.size());
+    // The eigenimages' error as it lands in the images (pass 1, all components), per value.
+    out.eigenPlaneMse = eigenErr / (double(m) * 3.0 * double(ps));
+    // Bytes per tile: the 8x8 blocks' bits of every plane plus the coefficient bits.
+    out.tileBytes.assign(size_t(blocks), 0.0);
+    for (const PlanePass* pass : {&*e2, &*mp})
+        for (const auto& bits : pass->bits)
+            for (size_t d = 0; d < bits.size(); ++d)
+                out.tileBytes[size_t(tileOfDctBlock(L, int(d)))] += bits[d] / 8.0;
+    for (int c = 0; c < nc; ++c)
+        for (int b = 0; b < blocks; ++b)
+            out.tileBytes[size_t(b)] += c2->bits[size_t(c)][size_t(b)] / 8.0;
+    out.mean = writeParts(mp->payloads);
+    out.eigen = writeParts(e2->payloads);
+    out.coeff = writeParts(c2->payloads);
+    report(1.0);
+    return out;
+}
+
+Status decodeRdStreams(Model& m, double quality, std::span<const uint8_t> mean,
+                       std::span<const uint8_t> eigen, std::span<const uint8_t> coeff,
+                       int threads) {
+    const BlockLayout& L = m.layout;
+    const int nc = m.components(), blocks = L.count();
+    const size_t ps = m.planeSize();
+    if (!std::isfinite(quality) || quality < -100 || quality > 400)
+        return Status::error(ErrorCode::FormatError, "META chunk: quality out of range");
+    const double base = rdBaseStep(quality);
+    std::vector<std::span<const uint8_t>> meanParts, eigenParts, coeffParts;
+    RELUME_TRY(readParts(mean, 3, meanParts, "MEAN"));
+    RELUME_TRY(readParts(eigen, size_t(nc) * 3, eigenParts, "EIGN"));
+    RELUME_TRY(readParts(coeff, size_t(nc), coeffParts, "COEF"));
+    const std::vector<uint8_t> ranks =
+        m.rank.empty() ? std::vector<uint8_t>(size_t(blocks), uint8_t(m.k)) : m.rank;
+    const LightPath path = makeLightPath(m.directions);
+
+    std::mutex errorMutex;
+    Status first;
+    auto fail = [&](const Status& s) {
+        std::lock_guard lock(errorMutex);
+        if (first)
+            first = s;
+    };
+    parallelFor(nc, threads, [&](int c, int) {
+        const std::vector<int> tiles = activeTiles(m, ranks, c);
+        const std::string name = "COEF component " + std::to_string(c) + ": ";
+        if (tiles.empty()) {
+            if (!coeffParts[size_t(c)].empty())
+                fail(Status::error(ErrorCode::FormatError,
+                                   name + "data for a component no block keeps"));
+            return;
+        }
+        const size_t t = tiles.size();
+        std::vector<float> table(size_t(m.count) * t);
+        ByteReader r(coeffParts[size_t(c)]);
+        Status s =
+            decodeRdCoefficients(r, m.count, int(t), path, base, contextClass(c), table.data());
+        if (s && r.remaining() != 0)
+            s = Status::error(ErrorCode::FormatError, "trailing bytes or wrong size");
+        if (!s) {
+            fail(Status::error(s.code(), name + s.message()));
+            return;
+        }
+        for (int i = 0; i < m.count; ++i)
+            for (size_t j = 0; j < t; ++j)
+                m.coeff[(size_t(i) * nc + c) * blocks + size_t(tiles[j])] =
+                    table[size_t(i) * t + j];
+    });
+    RELUME_TRY(first);
+    const std::vector<double> sigma = coefficientNorms(m, m.coeff);
+    parallelFor(3 + nc * 3, threads, [&](int i, int) {
+        const bool isMean = i < 3;
+        const int plane = isMean ? i : i - 3;
+        const std::vector<float> steps =
+            isMean ? meanSteps(L, m.count, plane, base)
+                   : eigenSteps(L, sigma, plane / 3, plane % 3, ranks, base);
+        const std::span<const uint8_t> part =
+            isMean ? meanParts[size_t(plane)] : eigenParts[size_t(plane)];
+        float* out =
+            isMean ? m.meanYcc.data() + size_t(plane) * ps : m.eigenYcc.data() + size_t(plane) * ps;
+        const std::string name =
+            std::string(isMean ? "MEAN" : "EIGN") + " plane " + std::to_string(plane) + ": ";
+        bool any = false;
+        for (float s : steps)
+            any = any || s > 0;
+        if (!any) {
+            if (!part.empty())
+                fail(Status::error(ErrorCode::FormatError,
+                                   name + "data for a component no block keeps"));
+            return;
+        }
+        ByteReader r(part);
+        Status s = decodeRdPlane(r, L.paddedWidth, L.paddedHeight, steps, isMean ? 0 : L.block / 8,
+                                 out, size_t(L.paddedWidth));
+        if (s && r.remaining() != 0)
+            s = Status::error(ErrorCode::FormatError, "trailing bytes after a coded plane");
+        if (!s)
+            fail(Status::error(s.code(), name + s.message()));
+    });
+    return first;
+}
+
+} // namespace relume::detail

@@ -1,0 +1,46 @@
+// Profile Rd's streams: one quality knob, every quantiser step weighted by how much an error in
+// that value shows in the images, ranks chosen per block at the quantisers' slope.
+//
+// Per block the PCA gives X - 1 m^T = A B with A = U S (coefficients) and B = V^T (unit
+// eigenvectors), so
+//   - an error in coefficient column j costs ||dA_j||^2 (||B_j|| = 1): step D for every one;
+//   - an error in eigenvector row j costs s_j^2 ||dB_j||^2: step D / s^_j, where s^_j^2 is the
+//     energy of the decoded coefficients (the decoder computes it: no side information);
+//   - an error in the mean shows in all N images: step D / sqrt(N).
+// Each channel's step is further divided by the square root of its weight in the RGB error
+// (Y, Cr and Cb errors land in R, G, B with different gains). D = sqrt(12) 10^(-quality / 20).
+#pragma once
+
+#include "block_decomposition.h"
+#include "rd_codec.h"
+#include "relume/bundle.h"
+#include "relume/encoder.h"
+#include "relume/model.h"
+
+#include <functional>
+#include <span>
+#include <vector>
+
+namespace relume::detail {
+
+struct RdStreams {
+    std::vector<uint8_t> ranks;              // [group * blocks + block]
+    std::vector<uint8_t> mean, eigen, coeff; // chunk payloads (writeParts)
+    double meanPlaneMse = 0, eigenPlaneMse = 0, coeffMse = 0;
+    std::vector<double> tileBytes;
+    int passes = 0;
+};
+
+// The base step of a quality.
+double rdBaseStep(double quality);
+
+// Codes the decomposition (A = U sqrt(S), B = sqrt(S) V^T as decomposeBlocks gives them).
+// progress(f) with f in [0, 1]; false cancels (the result is then a Cancelled status).
+Result<RdStreams> encodeRdStreams(const Model& h, const Decomposition& dec, const EncodeSettings& s,
+                                  const std::function<bool(double)>& progress);
+
+// Decodes the three chunks into m (whose header, ranks and quality are read already).
+Status decodeRdStreams(Model& m, double quality, std::span<const uint8_t> mean,
+                       std::span<const uint8_t> eigen, std::span<const uint8_t> coeff, int threads);
+
+} // namespace relume::detail

@@ -1,0 +1,532 @@
+// Entropy-coded uniform dead-zone quantisers with context modelling (profile Rd). One range-coded
+// stream per plane or per coefficient component; magnitudes through adaptive multi-symbol models
+// chosen by context, signs and escapes as bypass bits. Layout: CODED_STREAMS.md, "Rd plane" and
+// "Rd coefficients".
+#include "rd_codec.h"
+
+#include "relume/dct.h"
+#include "relume/range_coder.h"
+
+#include <algorithm>
+#include <array>
+#include <bit>
+#include <cmath>
+#include <cstdlib>
+#include <string>
+
+namespace relume::detail {
+
+namespace {
+
+constexpr int kDirect = 15; // magnitudes 0..14 are symbols; 15 escapes to Exp-Golomb bits
+constexpr int kMagSymbols = kDirect + 1;
+constexpr int kMaxEscapeBits = 30;
+constexpr uint32_t kIncrement = 24;
+// Indices beyond this are clamped: far above anything a finite plane at a sane step gives.
+constexpr double kMaxIndex = double(1u << 28);
+
+double cost(const AdaptiveModel& m, int s) {
+    return std::log2(double(m.total()) / double(m.frequency(s)));
+}
+
+void encodeBypass(RangeEncoder& e, uint32_t bit) {
+    e.encode(bit, 1, 2);
+}
+
+bool decodeBypass(RangeDecoder& d, uint32_t& bit) {
+    bit = d.decodeFreq(2);
+    d.consume(bit, 1);
+    return !d.failed();
+}
+
+// Order-0 Exp-Golomb of v: the length of v + 1 in unary, then its bits below the leading one.
+double encodeEscape(RangeEncoder& e, uint32_t v) {
+    const uint32_t u = v + 1;
+    const int n = std::bit_width(u);
+    for (int i = 1; i < n; ++i)
+        encodeBypass(e, 1);
+    encodeBypass(e, 0);
+    for (int i = n - 2; i >= 0; --i)
+        encodeBypass(e, (u >> i) & 1);
+    return 2.0 * n - 1;
+}
+
+bool decodeEscape(RangeDecoder& d, uint32_t& v) {
+    int n = 1;
+    for (uint32_t bit = 1;; ++n) {
+        if (!decodeBypass(d, bit))
+            return false;
+        if (!bit)
+            break;
+        if (n >= kMaxEscapeBits)
+            return false;
+    }
+    uint32_t u = 1;
+    for (int i = 0; i < n - 1; ++i) {
+        uint32_t bit = 0;
+        if (!decodeBypass(d, bit))
+            return false;
+        u = (u << 1) | bit;
+    }
+    v = u - 1;
+    return true;
+}
+
+// Magnitudes in adaptive models, one per context.
+class MagnitudeCoder {
+public:
+    explicit MagnitudeCoder(int contexts)
+        : models_(size_t(contexts), AdaptiveModel(kMagSymbols, kIncrement)) {}
+    // Returns the bits spent (estimated from the model before the update).
+    double encode(RangeEncoder& e, int ctx, uint32_t mag) {
+        AdaptiveModel& m = models_[size_t(ctx)];
+        if (mag < uint32_t(kDirect)) {
+            const double b = cost(m, int(mag));
+            m.encode(e, int(mag));
+            return b;
+        }
+        const double b = cost(m, kDirect);
+        m.encode(e, kDirect);
+        return b + encodeEscape(e, mag - kDirect);
+    }
+    bool decode(RangeDecoder& d, int ctx, uint32_t& mag) {
+        const int s = models_[size_t(ctx)].decode(d);
+        if (s < 0)
+            return false;
+        if (s < kDirect) {
+            mag = uint32_t(s);
+            return true;
+        }
+        uint32_t v = 0;
+        if (!decodeEscape(d, v))
+            return false;
+        mag = v + kDirect;
+        return true;
+    }
+
+private:
+    std::vector<AdaptiveModel> models_;
+};
+
+// Reconstruction points: nonzero indices of Laplacian sources sit a little toward zero (the
+// centroid of their cell), DC residuals at the cell centre.
+double envOr(const char* name, double fallback) {
+    const char* e = std::getenv(name);
+    return e ? std::atof(e) : fallback;
+}
+const double kPlaneShrink = envOr("RELUME_RD_SHRINK", 0.0);
+const double kCoeffShrink = envOr("RELUME_RD_CSHRINK", 0.0);
+double dequantise(int index, double shrink) {
+    if (index == 0)
+        return 0.0;
+    return index > 0 ? index - shrink : index + shrink;
+}
+
+// Dead-zone rounding of |x| / step.
+uint32_t quantiseMagnitude(double a, double offset) {
+    const double m = std::floor(std::min(a, kMaxIndex) + 0.5 - offset);
+    return m > 0 ? uint32_t(m) : 0u;
+}
+
+// The JPEG zigzag scan: zigzag position -> row-major index.
+std::array<int, 64> makeZigzag() {
+    std::array<int, 64> z{};
+    int i = 0;
+    for (int s = 0; s < 15; ++s)
+        for (int t = 0; t <= s; ++t) {
+            const int r = s % 2 == 0 ? s - t : t, c = s - r;
+            if (r < 8 && c < 8)
+                z[size_t(i++)] = r * 8 + c;
+        }
+    return z;
+}
+const std::array<int, 64> kZigzag = makeZigzag();
+
+int band(int z) {
+    return z == 0 ? 0 : z < 3 ? 1 : z < 6 ? 2 : z < 10 ? 3 : z < 15 ? 4 : z < 28 ? 5 : 6;
+}
+constexpr int kBands = 7;
+constexpr int kLastContexts = 3;
+constexpr int kLastSymbols = 65; // 0: nothing coded, else 1 + the zigzag position of the last
+
+// The context models of a plane stream.
+struct PlaneModels {
+    std::vector<AdaptiveModel> last;
+    MagnitudeCoder mag{kBands * 9};
+    MagnitudeCoder lastMag{kBands}; // the last coefficient (magnitude - 1)
+    PlaneModels() : last(kLastContexts, AdaptiveModel(kLastSymbols, kIncrement)) {}
+};
+
+// Band, the two magnitudes coded before in the block, and the neighbours' at this position.
+int magContext(int z, const int* idx, int neighbours) {
+    const int a = z >= 1 ? std::abs(idx[z - 1]) : 0, b = z >= 2 ? std::abs(idx[z - 2]) : 0;
+    return (band(z) * 3 + std::min(2, a + b)) * 3 + neighbours;
+}
+
+Status checkPlane(int w, int h, const std::vector<float>& steps) {
+    if (w <= 0 || h <= 0 || w % 8 || h % 8 || w > (1 << 16) || h > (1 << 16))
+        return Status::error(ErrorCode::InvalidArgument,
+                             "rd plane: size " + std::to_string(w) + "x" + std::to_string(h) +
+                                 " is not a positive multiple of 8 (at most 65536)");
+    if (steps.size() != size_t(w / 8) * size_t(h / 8))
+        return Status::error(ErrorCode::InvalidArgument, "rd plane: one step per 8x8 block needed");
+    return Status::ok();
+}
+
+// The DC prediction of block (bx, by) from its coded left and upper neighbours in its group.
+class DcPredictor {
+public:
+    DcPredictor(int bw, int bh, int group)
+        : bw_(bw), group_(group), dc_(size_t(bw) * bh, 0.0f), coded_(size_t(bw) * bh, 0),
+          nonzero_(size_t(bw) * bh, 0), mags_(size_t(bw) * bh * 64, 0) {}
+    float predict(int bx, int by) const {
+        float sum = 0;
+        int n = 0;
+        if (bx > 0 && same(bx - 1, bx) && coded_[at(bx - 1, by)]) {
+            sum += dc_[at(bx - 1, by)];
+            ++n;
+        }
+        if (by > 0 && same(by - 1, by) && coded_[at(bx, by - 1)]) {
+            sum += dc_[at(bx, by - 1)];
+            ++n;
+        }
+        return n ? sum / float(n) : 0.0f;
+    }
+    void set(int bx, int by, float dc, bool nonzero) {
+        dc_[at(bx, by)] = dc;
+        coded_[at(bx, by)] = 1;
+        nonzero_[at(bx, by)] = nonzero;
+    }
+    // The magnitudes a block coded (capped at 2), per zigzag position, for its neighbours'
+    // contexts.
+    void setMagnitudes(int bx, int by, const int* idx, int last) {
+        uint8_t* m = mags_.data() + at(bx, by) * 64;
+        std::fill_n(m, 64, uint8_t(0));
+        for (int z = 0; z < last; ++z)
+            m[z] = uint8_t(std::min(std::abs(idx[z]), 2));
+    }
+    // 0, 1 or 2: how large the coefficient at zigzag position z was in the left and upper blocks.
+    int neighbourClass(int bx, int by, int z) const {
+        int n = 0;
+        if (bx > 0)
+            n += mags_[at(bx - 1, by) * 64 + size_t(z)];
+        if (by > 0)
+            n += mags_[at(bx, by - 1) * 64 + size_t(z)];
+        return n == 0 ? 0 : n <= 2 ? 1 : 2;
+    }
+    // Neighbours with coefficients: the context of the block's "last" symbol.
+    int lastContext(int bx, int by) const {
+        return (bx > 0 && nonzero_[at(bx - 1, by)]) + (by > 0 && nonzero_[at(bx, by - 1)]);
+    }
+
+private:
+    int bw_, group_;
+    std::vector<float> dc_;
+    std::vector<uint8_t> coded_, nonzero_, mags_;
+    size_t at(int x, int y) const { return size_t(y) * size_t(bw_) + size_t(x); }
+    bool same(int a, int b) const { return group_ <= 0 || a / group_ == b / group_; }
+};
+
+} // namespace
+
+RdQuantiser::RdQuantiser() {
+    if (const char* e = std::getenv("RELUME_RD_ACOFF"))
+        acOffset = std::atof(e);
+    if (const char* e = std::getenv("RELUME_RD_DCOFF"))
+        dcOffset = std::atof(e);
+    if (const char* e = std::getenv("RELUME_RD_LAMBDA"))
+        lambda = std::atof(e);
+}
+
+Status encodeRdPlane(const float* plane, int w, int h, const std::vector<float>& steps, int dcGroup,
+                     const RdQuantiser& q, ByteWriter& out, std::vector<float>* recon,
+                     std::vector<double>* bitsPerBlock) {
+    RELUME_TRY(checkPlane(w, h, steps));
+    const int bw = w / 8, bh = h / 8;
+    if (recon)
+        recon->assign(size_t(w) * h, 0.0f);
+    if (bitsPerBlock)
+        bitsPerBlock->assign(steps.size(), 0.0);
+    RangeEncoder enc;
+    PlaneModels models;
+    DcPredictor dcp(bw, bh, dcGroup);
+    for (int by = 0; by < bh; ++by)
+        for (int bx = 0; bx < bw; ++bx) {
+            const size_t b = size_t(by) * bw + bx;
+            const double step = steps[b];
+            if (!(step > 0))
+                continue;
+            float in[64], f[64];
+            for (int y = 0; y < 8; ++y)
+                std::copy_n(plane + size_t(by * 8 + y) * w + size_t(bx) * 8, 8, in + y * 8);
+            forwardDct8x8(in, f);
+            const float pred = dcp.predict(bx, by);
+            int idx[64];
+            double a[64];
+            for (int z = 0; z < 64; ++z) {
+                const double v = z == 0 ? double(f[0]) - pred : double(f[kZigzag[size_t(z)]]);
+                a[z] = std::abs(v) / step;
+                if (!std::isfinite(a[z]))
+                    return Status::error(ErrorCode::InvalidArgument,
+                                         "rd plane: a value is NaN or infinite");
+                const int m = int(quantiseMagnitude(a[z], z == 0 ? q.dcOffset : q.acOffset));
+                idx[z] = v < 0 ? -m : m;
+            }
+            int last = 64;
+            while (last > 0 && idx[last - 1] == 0)
+                --last;
+            // Trailing +-1s that cost more (lambda * bits) than the error they remove.
+            while (last > 1 && std::abs(idx[last - 1]) == 1) {
+                int prev = last - 2;
+                while (prev >= 0 && idx[prev] == 0)
+                    --prev;
+                const double gain = 2.0 * a[last - 1] - 1.0; // error added by zeroing it
+                const double bits = 3.0 + 0.5 * double(last - 2 - prev);
+                if (gain >= q.lambda * bits)
+                    break;
+                idx[last - 1] = 0;
+                last = prev + 1;
+            }
+            double bits = 0;
+            AdaptiveModel& lm = models.last[size_t(dcp.lastContext(bx, by))];
+            bits += cost(lm, last);
+            lm.encode(enc, last);
+            for (int z = 0; z < last; ++z) {
+                const uint32_t m = uint32_t(std::abs(idx[z]));
+                if (z == last - 1)
+                    bits += models.lastMag.encode(enc, band(z), m - 1);
+                else
+                    bits += models.mag.encode(enc,
+                                              magContext(z, idx, dcp.neighbourClass(bx, by, z)), m);
+                if (m) {
+                    encodeBypass(enc, idx[z] < 0);
+                    bits += 1;
+                }
+            }
+            float g[64] = {};
+            for (int z = 0; z < last; ++z)
+                g[kZigzag[size_t(z)]] = float(dequantise(idx[z], z > 0 ? kPlaneShrink : 0.0) * step);
+            g[0] += pred;
+            dcp.set(bx, by, g[0], last > 0);
+            dcp.setMagnitudes(bx, by, idx, last);
+            if (bitsPerBlock)
+                (*bitsPerBlock)[b] = bits;
+            if (recon) {
+                float px[64];
+                inverseDct8x8(g, px);
+                for (int y = 0; y < 8; ++y)
+                    std::copy_n(px + y * 8, 8,
+                                recon->data() + size_t(by * 8 + y) * w + size_t(bx) * 8);
+            }
+        }
+    out.blob(enc.finish());
+    return Status::ok();
+}
+
+Status decodeRdPlane(ByteReader& in, int w, int h, const std::vector<float>& steps, int dcGroup,
+                     float* out, size_t stride) {
+    RELUME_TRY(checkPlane(w, h, steps));
+    const std::span<const uint8_t> stream = in.blob();
+    if (in.failed())
+        return Status::error(ErrorCode::FormatError,
+                             "rd plane: coded stream length exceeds the remaining data");
+    const int bw = w / 8, bh = h / 8;
+    RangeDecoder dec(stream.data(), stream.size());
+    PlaneModels models;
+    DcPredictor dcp(bw, bh, dcGroup);
+    auto corrupt = [] {
+        return Status::error(ErrorCode::FormatError, "rd plane: stream is corrupt or truncated");
+    };
+    for (int by = 0; by < bh; ++by)
+        for (int bx = 0; bx < bw; ++bx) {
+            const size_t b = size_t(by) * bw + bx;
+            float* dst = out + size_t(by * 8) * stride + size_t(bx) * 8;
+            const double step = steps[b];
+            if (!(step > 0)) {
+                for (int y = 0; y < 8; ++y)
+                    std::fill_n(dst + size_t(y) * stride, 8, 0.0f);
+                continue;
+            }
+            const float pred = dcp.predict(bx, by);
+            const int last = models.last[size_t(dcp.lastContext(bx, by))].decode(dec);
+            if (last < 0)
+                return corrupt();
+            int idx[64] = {};
+            for (int z = 0; z < last; ++z) {
+                uint32_t m = 0;
+                if (z == last - 1) {
+                    if (!models.lastMag.decode(dec, band(z), m) || m >= uint32_t(kMaxIndex))
+                        return corrupt();
+                    ++m;
+                } else if (!models.mag.decode(
+                               dec, magContext(z, idx, dcp.neighbourClass(bx, by, z)), m) ||
+                           m > uint32_t(kMaxIndex)) {
+                    return corrupt();
+                }
+                int v = int(m);
+                if (m) {
+                    uint32_t sign = 0;
+                    if (!decodeBypass(dec, sign))
+                        return corrupt();
+                    if (sign)
+                        v = -v;
+                }
+                idx[z] = v;
+            }
+            float g[64] = {};
+            for (int z = 0; z < last; ++z)
+                g[kZigzag[size_t(z)]] = float(dequantise(idx[z], z > 0 ? kPlaneShrink : 0.0) * step);
+            g[0] += pred;
+            dcp.set(bx, by, g[0], last > 0);
+            dcp.setMagnitudes(bx, by, idx, last);
+            float px[64];
+            inverseDct8x8(g, px);
+            for (int y = 0; y < 8; ++y)
+                std::copy_n(px + y * 8, 8, dst + size_t(y) * stride);
+        }
+    if (dec.failed())
+        return corrupt();
+    return Status::ok();
+}
+
+LightPath makeLightPath(const std::vector<Eigen::Vector3d>& directions) {
+    const int n = int(directions.size());
+    LightPath p;
+    p.predictor.assign(size_t(n), -1);
+    if (n == 0)
+        return p;
+    // Past a few thousand samples the quadratic search is not worth it: file order, each sample
+    // predicted from the one before.
+    if (n > 4096) {
+        for (int i = 0; i < n; ++i) {
+            p.order.push_back(i);
+            p.predictor[size_t(i)] = i - 1;
+        }
+        return p;
+    }
+    std::vector<uint8_t> done(size_t(n), 0);
+    int cur = 0;
+    for (int i = 1; i < n; ++i)
+        if (directions[size_t(i)].z() > directions[size_t(cur)].z())
+            cur = i;
+    for (int t = 0; t < n; ++t) {
+        // Predict from the nearest sample coded so far.
+        int best = -1;
+        double bestDot = -2;
+        for (int j : p.order) {
+            const double d = directions[size_t(j)].dot(directions[size_t(cur)]);
+            if (d > bestDot) {
+                bestDot = d;
+                best = j;
+            }
+        }
+        p.predictor[size_t(cur)] = best;
+        p.order.push_back(cur);
+        done[size_t(cur)] = 1;
+        int next = -1;
+        bestDot = -2;
+        for (int j = 0; j < n; ++j)
+            if (!done[size_t(j)]) {
+                const double d = directions[size_t(j)].dot(directions[size_t(cur)]);
+                if (d > bestDot) {
+                    bestDot = d;
+                    next = j;
+                }
+            }
+        cur = next;
+        if (cur < 0)
+            break;
+    }
+    return p;
+}
+
+namespace {
+
+constexpr int kCoeffClasses = 4;
+constexpr int kCoeffContexts = 4; // first sample; then the previous residual's magnitude 0, 1, 2+
+
+int coeffContext(int contextClass, int t, uint32_t prev) {
+    const int c = std::clamp(contextClass, 0, kCoeffClasses - 1);
+    return c * kCoeffContexts + (t == 0 ? 0 : 1 + int(std::min<uint32_t>(prev, 2)));
+}
+
+Status checkTable(int samples, int blocks, const LightPath& path, double step) {
+    if (samples <= 0 || blocks < 0 || path.order.size() != size_t(samples) ||
+        path.predictor.size() != size_t(samples))
+        return Status::error(ErrorCode::InvalidArgument, "rd coefficients: bad table or path");
+    if (!(step > 0) || !std::isfinite(step))
+        return Status::error(ErrorCode::InvalidArgument, "rd coefficients: step must be > 0");
+    return Status::ok();
+}
+
+} // namespace
+
+Status encodeRdCoefficients(const float* table, int samples, int blocks, const LightPath& path,
+                            double step, int contextClass, const RdQuantiser& q, ByteWriter& out,
+                            std::vector<float>* recon, std::vector<double>* bitsPerBlock) {
+    RELUME_TRY(checkTable(samples, blocks, path, step));
+    std::vector<float> rec(size_t(samples) * blocks, 0.0f);
+    if (bitsPerBlock)
+        bitsPerBlock->assign(size_t(blocks), 0.0);
+    RangeEncoder enc;
+    MagnitudeCoder coder(kCoeffClasses * kCoeffContexts);
+    for (int j = 0; j < blocks; ++j) {
+        uint32_t prev = 0;
+        double bits = 0;
+        for (int t = 0; t < samples; ++t) {
+            const int i = path.order[size_t(t)], from = path.predictor[size_t(i)];
+            const double p = from >= 0 ? rec[size_t(from) * blocks + j] : 0.0;
+            const double r = double(table[size_t(i) * blocks + j]) - p;
+            if (!std::isfinite(r))
+                return Status::error(ErrorCode::InvalidArgument,
+                                     "rd coefficients: a value is NaN or infinite");
+            const uint32_t m = quantiseMagnitude(std::abs(r) / step, q.acOffset);
+            bits += coder.encode(enc, coeffContext(contextClass, t, prev), m);
+            if (m) {
+                encodeBypass(enc, r < 0);
+                bits += 1;
+            }
+            rec[size_t(i) * blocks + j] =
+                float(p + dequantise(r < 0 ? -int(m) : int(m), kCoeffShrink) * step);
+            prev = m;
+        }
+        if (bitsPerBlock)
+            (*bitsPerBlock)[size_t(j)] = bits;
+    }
+    out.blob(enc.finish());
+    if (recon)
+        *recon = std::move(rec);
+    return Status::ok();
+}
+
+Status decodeRdCoefficients(ByteReader& in, int samples, int blocks, const LightPath& path,
+                            double step, int contextClass, float* table) {
+    RELUME_TRY(checkTable(samples, blocks, path, step));
+    const std::span<const uint8_t> stream = in.blob();
+    if (in.failed())
+        return Status::error(ErrorCode::FormatError,
+                             "rd coefficients: coded stream length exceeds the remaining data");
+    RangeDecoder dec(stream.data(), stream.size());
+    MagnitudeCoder coder(kCoeffClasses * kCoeffContexts);
+    for (int j = 0; j < blocks; ++j) {
+        uint32_t prev = 0;
+        for (int t = 0; t < samples; ++t) {
+            const int i = path.order[size_t(t)], from = path.predictor[size_t(i)];
+            const double p = from >= 0 ? table[size_t(from) * blocks + j] : 0.0;
+            uint32_t m = 0, sign = 0;
+            if (!coder.decode(dec, coeffContext(contextClass, t, prev), m) ||
+                m > uint32_t(kMaxIndex) || (m && !decodeBypass(dec, sign)))
+                return Status::error(ErrorCode::FormatError,
+                                     "rd coefficients: stream is corrupt or truncated");
+            table[size_t(i) * blocks + j] =
+                float(p + dequantise(sign ? -int(m) : int(m), kCoeffShrink) * step);
+            prev = m;
+        }
+    }
+    if (dec.failed())
+        return Status::error(ErrorCode::FormatError,
+                             "rd coefficients: stream is corrupt or truncated");
+    return Status::ok();
+}
+
+} // namespace relume::detail

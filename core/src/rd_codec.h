@@ -1,0 +1,60 @@
+// The rate-distortion codec's value coders (profile Rd): entropy-coded uniform dead-zone
+// quantisers with context modelling, for DCT planes (mean image and eigenimages) and for
+// relighting coefficients. Every step is given by the caller: one base step weighted by how much
+// an error in that value shows in the images (see encoder_rd.cpp). Layout: CODED_STREAMS.md,
+// "Rd plane" and "Rd coefficients". Private to the codec.
+#pragma once
+
+#include "relume/byte_io.h"
+#include "relume/status.h"
+
+#include <Eigen/Core>
+#include <cstdint>
+#include <vector>
+
+namespace relume::detail {
+
+// Rounding toward zero of the quantisers (a dead zone wider than the step): an index is
+// floor(|x| / step + 0.5 - offset). The Lagrangian trims of the plane coder use lambda in
+// units of step^2 per bit.
+struct RdQuantiser {
+    double acOffset = 0.10; // plane AC and coefficient residuals
+    double dcOffset = 0.10; // plane DC residuals
+    double lambda = 0.18;   // step^2 per bit, for the trailing-coefficient trim
+    RdQuantiser(); // the defaults, or RELUME_RD_ACOFF / _DCOFF / _LAMBDA when set (tuning)
+};
+
+// A plane of w x h values (multiples of 8), coded as 8x8 orthonormal DCT blocks in raster order.
+// steps[b] is the quantiser step of DCT block b (raster order of the w/8 x h/8 blocks); a block
+// whose step is <= 0 is not coded at all and decodes as zeros. The DC of a block is predicted
+// from the reconstructed DCs of its left and upper neighbours when they are coded and lie in the
+// same group of dcGroup x dcGroup DCT blocks (0: the whole plane).
+// recon (optional) receives the decoder's plane; bitsPerBlock (optional) the estimated bits of
+// every DCT block.
+Status encodeRdPlane(const float* plane, int w, int h, const std::vector<float>& steps, int dcGroup,
+                     const RdQuantiser& q, ByteWriter& out, std::vector<float>* recon,
+                     std::vector<double>* bitsPerBlock);
+// Decodes into out (rows `stride` floats apart); blocks not coded are written as zeros.
+Status decodeRdPlane(ByteReader& in, int w, int h, const std::vector<float>& steps, int dcGroup,
+                     float* out, size_t stride);
+
+// The order in which the light samples' coefficients are coded and the sample each one is
+// predicted from: a nearest-neighbour path over the directions from the sample nearest the
+// zenith; each sample is predicted from the nearest sample coded before it (-1 for the first).
+struct LightPath {
+    std::vector<int> order;
+    std::vector<int> predictor; // indexed by sample
+};
+LightPath makeLightPath(const std::vector<Eigen::Vector3d>& directions);
+
+// One component's coefficients: table[sample * blocks + j] for the `blocks` blocks that keep
+// it. Each value is predicted from its path predictor's reconstruction (closed loop) and the
+// residual quantised with `step`. recon (optional) receives the decoder's table, bitsPerBlock
+// (optional) the estimated bits per block.
+Status encodeRdCoefficients(const float* table, int samples, int blocks, const LightPath& path,
+                            double step, int contextClass, const RdQuantiser& q, ByteWriter& out,
+                            std::vector<float>* recon, std::vector<double>* bitsPerBlock);
+Status decodeRdCoefficients(ByteReader& in, int samples, int blocks, const LightPath& path,
+                            double step, int contextClass, float* table);
+
+} // namespace relume::detail
