@@ -6,6 +6,7 @@
 #include "args.h"
 #include "json_writer.h"
 
+#include "relume/bench_codec.h"
 #include "relume/bench_peers.h"
 #include "relume/bench_plot.h"
 #include "relume/bench_sweeps.h"
@@ -19,6 +20,7 @@
 #include "relume/sample_scene.h"
 
 #include <algorithm>
+#include <cctype>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
@@ -27,6 +29,7 @@
 #include <fstream>
 #include <map>
 #include <memory>
+#include <numbers>
 #include <sys/resource.h>
 #include <sys/wait.h>
 #include <unistd.h>
@@ -74,6 +77,11 @@ struct Plan {
     std::vector<int> frameLights{1, 8};
     SampleSceneOptions goalSample; // the 512^2 set of the goals when the main set is smaller
     int runs = 5;
+    // Section 7: Relume's curves and x265's.
+    std::vector<double> rdQualities; // Rd profile: nominal PSNR (dB)
+    std::vector<double> paperScales; // paper profile: times R_B / R_A / mean = 3 / 4 / 3
+    std::vector<int> x265Crf;
+    std::vector<X265Variant> x265Variants;
 };
 
 Plan makePlan(bool quick) {
@@ -97,6 +105,10 @@ Plan makePlan(bool quick) {
         p.basisRates = {2, 4, 6, 8};
         p.goalSample = {512, 512, 4, 6};
         p.runs = 3;
+        p.rdQualities = {32, 38, 44};
+        p.paperScales = {0.5, 1, 2};
+        p.x265Crf = {12, 24, 36};
+        p.x265Variants = {{"slow", true}, {"slow", false}};
     } else {
         p.sample = {512, 512, 30, 40};
         p.ratesEigen = {0.1, 0.5, 1, 2, 3, 4, 5};
@@ -115,6 +127,10 @@ Plan makePlan(bool quick) {
         p.basisRates = {3, 5, 8};
         p.goalSample = p.sample;
         p.runs = 7;
+        p.rdQualities = {30, 34, 38, 42, 46};
+        p.paperScales = {0.5, 0.75, 1, 1.5, 2, 2.5};
+        p.x265Crf = {6, 10, 14, 18, 22, 26, 30, 34, 38, 42};
+        p.x265Variants = {{"slow", true}, {"slow", false}, {"medium", true}, {"medium", false}};
     }
     return p;
 }
@@ -125,6 +141,63 @@ struct FrameRow {
     size_t bytes = 0;
 };
 
+// Section 7's figures, also the row of the several-inputs summary.
+struct CodecSummary {
+    bool ran = false;
+    std::string dataLabel;
+    int images = 0, width = 0, height = 0;
+    bool rdHonoursQuality = true;
+    std::string defaultCurve, defaultSetting, strongest;
+    std::vector<std::string> variants;
+    uint64_t defaultBytes = 0, sourceBytes = 0;
+    double defaultPsnr = 0, defaultRatio = 0;
+    double nnPathDegrees = 0, thetaPathDegrees = 0;
+    struct Cmp {
+        bool bdOk = false, matched = false;
+        double bdPchip = NAN, bdCubic = NAN, bdLinear = NAN, psnrLo = NAN, psnrHi = NAN;
+        double refRatio = NAN, gain = NAN;
+        std::string note;
+    };
+    Cmp vsX265, paperVsX265, vsPaper;
+};
+
+void cmpJson(JsonWriter& j, const char* name, const CodecSummary::Cmp& x) {
+    j.beginObject(name)
+        .value("bd_rate_ok", x.bdOk)
+        .value("bd_rate_pchip", x.bdOk ? x.bdPchip : 0.0)
+        .value("bd_rate_cubic", std::isfinite(x.bdCubic) ? x.bdCubic : 0.0)
+        .value("bd_rate_linear", std::isfinite(x.bdLinear) ? x.bdLinear : 0.0)
+        .value("psnr_lo", x.bdOk ? x.psnrLo : 0.0)
+        .value("psnr_hi", x.bdOk ? x.psnrHi : 0.0)
+        .value("matched", x.matched)
+        .value("reference_ratio_at_psnr", x.matched ? x.refRatio : 0.0)
+        .value("ratio_gain", x.matched ? x.gain : 0.0)
+        .value("note", x.note)
+        .endObject();
+}
+
+// "profile rd, quality 38, k 9 adaptive" / "profile paper, k 9 fixed, R_B 3, R_A 4, mean 3".
+std::string settingsText(const EncodeSettings& s) {
+    char buf[160];
+    if (s.profile == Profile::Rd)
+        std::snprintf(buf, sizeof buf, "profile rd, quality %g, k %d %s", s.quality, s.k,
+                      rankModeName(s.rank));
+    else
+        std::snprintf(buf, sizeof buf, "profile paper, k %d %s, R_B %g, R_A %g, mean %g", s.k,
+                      rankModeName(s.rank), s.rateEigen, s.rateCoeff, s.rateMean);
+    return buf;
+}
+
+std::string joinNumbers(const std::vector<double>& v) {
+    std::string s;
+    for (double x : v) {
+        char buf[32];
+        std::snprintf(buf, sizeof buf, "%g", x);
+        s += (s.empty() ? "" : ", ") + std::string(buf);
+    }
+    return s;
+}
+
 struct Context {
     Plan plan;
     std::string outDir, tmpDir;
@@ -133,8 +206,9 @@ struct Context {
     std::unique_ptr<SampleScene> scene; // ground truth at any light (sample scene only)
     std::string dataLabel;
     double prepareSeconds = 0;
-    EncodeSettings defaults;
-    EncodeResult relume; // the method's suggested setting on the data set
+    EncodeSettings defaults; // the encoder's defaults (profile Rd)
+    EncodeSettings paper;    // the published method (profile Paper): sections 1-4 sweep its rates
+    EncodeResult relume;     // the method's suggested setting on the data set
     double relumeSeconds = 0;
     std::string relumeBundle;
     FfmpegInfo ffmpeg;
@@ -151,6 +225,7 @@ struct Context {
     std::map<std::string, double> seconds; // per section
     std::vector<PeerPoint> relumeGrid;     // section 3's settings, for section 5
     std::vector<FrameRow> frameRows;       // section 6's rows, for the goals
+    CodecSummary codec;                    // section 7
 
     void section(const std::string& title) {
         report += "\n## " + title + "\n\n";
@@ -216,7 +291,7 @@ Status runComponents(Context& c) {
 // --- 2. error against R_B and R_A ------------------------------------------------------------
 Status runStageRates(Context& c) {
     c.section("2. Error against R_B (eigenimages) and R_A (coefficients), other stage exact");
-    auto exact = unquantizedModel(c.data, c.defaults);
+    auto exact = unquantizedModel(c.data, c.paper);
     if (!exact)
         return exact.status();
     auto eig = sweepEigenRate(c.data, *exact, c.plan.ratesEigen, c.threads);
@@ -270,13 +345,13 @@ Status runStageRates(Context& c) {
 Status runRateDistortion(Context& c) {
     c.section("3. Rate-distortion of the whole codec over (k, R_B, R_A)");
     std::vector<RdRow> rows;
-    EncodeSettings fixedRank = c.defaults;
+    EncodeSettings fixedRank = c.paper;
     fixedRank.rank = RankMode::Fixed;
     auto fixedRows = sweepRateDistortion(c.data, c.plan.rdK, c.plan.rdRb, c.plan.rdRa, fixedRank);
     if (!fixedRows)
         return fixedRows.status();
     rows = *fixedRows;
-    EncodeSettings adaptiveRank = c.defaults;
+    EncodeSettings adaptiveRank = c.paper;
     adaptiveRank.rank = RankMode::Adaptive;
     auto adaptiveRows =
         sweepRateDistortion(c.data, c.plan.rdAdaptiveK, c.plan.rdRb, c.plan.rdRa, adaptiveRank);
@@ -431,13 +506,11 @@ Status runPeers(Context& c) {
             r.y.push_back(p.ratio);
         }
         PlotSeries d;
-        d.name = "Relume default (k " + std::to_string(c.defaults.k) + " " +
-                 rankModeName(c.defaults.rank) + ", R_B " + num(c.defaults.rateEigen, 0) +
-                 ", R_A " + num(c.defaults.rateCoeff, 0) + ")";
+        d.name = "Relume default (" + settingsText(c.defaults) + ")";
         d.x = {target};
         d.y = {relumeRatio};
         d.line = false;
-        d.color = 0x000000;
+        d.color = 0x010101; // 0 would pick the palette
         s.series.push_back(r);
         s.series.push_back(d);
     }
@@ -463,9 +536,7 @@ Status runPeers(Context& c) {
         s.series.push_back(se);
     }
     s.guides.push_back({true, target, "Relume " + num(target, 1) + " dB"});
-    c.text("Relume at the encoder's defaults (k " + std::to_string(c.defaults.k) + " " +
-           rankModeName(c.defaults.rank) + ", R_B " + num(c.defaults.rateEigen, 1) + ", R_A " +
-           num(c.defaults.rateCoeff, 1) + ", mean " + num(c.defaults.rateMean, 1) + "): **" +
+    c.text("Relume at the encoder's defaults (" + settingsText(c.defaults) + "): **" +
            num(relumeRatio, 1) + ":1 at " + num(target, 2) + " dB** (" +
            integer(c.relume.stats.bundleBytes) +
            " bytes). Each peer's quality is swept; its "
@@ -501,7 +572,7 @@ Status runRunTime(Context& c) {
         for (int k : ks)
             if (k <= c.data.count())
                 use.push_back(k);
-        EncodeSettings base = c.defaults;
+        EncodeSettings base = c.paper;
         base.rank = RankMode::Fixed; // k means k here
         auto rows = sweepSolvers(c.data, {solver}, use, base);
         if (!rows)
@@ -707,6 +778,27 @@ Status runFrameRate(Context& c) {
                    secondsText(sec), num(1.0 / sec, 1), integer(bytes), secondsText(stream),
                    num(sec / stream, 2)});
         }
+        // The same planes taken as Stored (sRGB-encoded) values: every light rebuilt, clamped
+        // and taken to linear on its own. What an added light costs.
+        Model storedModel = *model;
+        storedModel.domain = CodedDomain::Stored;
+        storedModel.transfer = Transfer::SRGB;
+        RelightEngine stored(std::make_shared<const Model>(std::move(storedModel)));
+        std::map<int, double> perLight;
+        for (int n : {1, 8}) {
+            const auto lights = benchLights(*model, n, false, 99);
+            const int runs = c.plan.quick && size > 1024 ? 2 : c.plan.runs;
+            ImageF frame;
+            perLight[n] = bestSeconds([&] { stored.relight(lights, frame, c.threads); }, runs);
+            t.add({"CPU (RelightEngine, stored domain: per light)", std::to_string(size) + "^2",
+                   "9", std::to_string(n), secondsText(perLight[n]), num(1.0 / perLight[n], 1),
+                   integer(bytes), secondsText(stream), num(perLight[n] / stream, 2)});
+        }
+        std::fprintf(stderr,
+                     "bench:   stored-domain frame %d^2: 1 light %.3f ms, 8 lights %.3f ms, "
+                     "%.3f ms per added light\n",
+                     size, 1e3 * perLight[1], 1e3 * perLight[8],
+                     1e3 * (perLight[8] - perLight[1]) / 7);
     }
     // The OpenGL preview lives in the studio: run `relume --bench-preview synthetic:SIZE` (the
     // same model), under Xvfb when there is no display.
@@ -737,9 +829,310 @@ Status runFrameRate(Context& c) {
                    std::to_string(resolveThreads(c.threads)) + " threads, best of " +
                    std::to_string(c.plan.runs) +
                    " runs; the memcpy streams the same bytes (RGB eigenimages and mean) over the "
-                   "same threads." +
+                   "same threads. Stored-domain rows: the same model's values taken as "
+                   "sRGB-encoded, so that each light is rebuilt, clamped at 0, taken to linear "
+                   "and weighted on its own (light adds in linear light)." +
                    glNote);
     return Status::ok();
+}
+
+// --- 7. Relume against x265 -------------------------------------------------------------------
+constexpr uint32_t kX265Colors[4] = {0x2ca02c, 0xff7f0e, 0x9467bd, 0x8c564b};
+
+std::string pct(double fraction) {
+    return std::isfinite(fraction) ? fmt("%+.1f%%", 100 * fraction) : std::string();
+}
+// The same as a table cell (a number: CSV and bench.json columns named *_pct).
+std::string pctCell(double fraction) {
+    return std::isfinite(fraction) ? fmt("%+.2f", 100 * fraction) : std::string();
+}
+
+Status runCodec(Context& c) {
+    c.section("7. Relume against x265 at equal PSNR (RD curves, BD-rate)");
+    CodecSummary& cs = c.codec;
+    cs = CodecSummary{};
+    cs.ran = true;
+    const double in = c.inputBytes();
+
+    // Relume, the default profile: quality swept (one session: the PCA is reused).
+    auto rd = sweepRelume(c.data, rdProfileSettings(c.defaults, c.plan.rdQualities), "Relume Rd");
+    if (!rd)
+        return rd.status();
+    std::vector<RelumePoint> def = *rd;
+    bool honoured = false;
+    for (const RelumePoint& p : def)
+        honoured = honoured || p.point.bytes != def.front().point.bytes;
+    cs.rdHonoursQuality = honoured || def.size() < 2;
+    size_t defIndex = 0;
+    if (cs.rdHonoursQuality) {
+        for (size_t i = 0; i < def.size(); ++i)
+            if (def[i].settings.quality == c.defaults.quality)
+                defIndex = i;
+        cs.defaultCurve = "Relume Rd (quality swept)";
+    } else {
+        // This encoder ignores `quality` (the Rd codec has not landed): the default curve is the
+        // default settings with their three rates scaled together.
+        auto sc = sweepRelume(c.data, scaledRateSettings(c.defaults, c.plan.paperScales),
+                              "Relume default (rates scaled)");
+        if (!sc)
+            return sc.status();
+        def = *sc;
+        for (size_t i = 0; i < def.size(); ++i)
+            if (c.plan.paperScales[i] == 1.0)
+                defIndex = i;
+        cs.defaultCurve = "Relume default (rates scaled; quality not honoured)";
+    }
+    for (RelumePoint& p : def)
+        p.point.peer = cs.defaultCurve;
+    // The published method: fixed k, manual split, rates scaled around 3 / 4 / 3.
+    auto paper =
+        sweepRelume(c.data, paperProfileSettings(c.defaults, c.plan.paperScales), "Relume paper");
+    if (!paper)
+        return paper.status();
+    size_t paperIndex = 0;
+    for (size_t i = 0; i < paper->size(); ++i)
+        if (c.plan.paperScales[i] == 1.0)
+            paperIndex = i;
+
+    // x265, every variant.
+    std::vector<std::vector<PeerPoint>> x265;
+    std::vector<std::string> notes;
+    const std::string work = (fs::path(c.tmpDir) / "x265").string();
+    if (!c.ffmpeg.found || !c.ffmpeg.x265) {
+        notes.push_back(
+            std::string("x265: ") +
+            (c.ffmpeg.found ? "ffmpeg has no libx265 encoder" : "ffmpeg is not installed") +
+            " (install Debian's ffmpeg package); no x265 curve.");
+    } else {
+        for (const X265Variant& v : c.plan.x265Variants) {
+            auto pts = sweepX265(c.data, c.ffmpeg, v, c.plan.x265Crf, work, c.threads);
+            if (!pts)
+                return pts.status();
+            x265.push_back(*pts);
+            cs.variants.push_back(v.name());
+        }
+    }
+    const auto nnOrder = nearestNeighbourOrder(c.data.directions);
+    const auto thOrder = videoFrameOrder(c.data);
+    cs.nnPathDegrees = pathAngle(c.data.directions, nnOrder) * 180 / std::numbers::pi;
+    cs.thetaPathDegrees = pathAngle(c.data.directions, thOrder) * 180 / std::numbers::pi;
+
+    // The strongest variant: the lowest BD-rate against the first one over their common range.
+    int strongest = x265.empty() ? -1 : 0;
+    {
+        double best = 0;
+        for (size_t v = 1; v < x265.size(); ++v) {
+            const BdRate b = bdRate(rdSamples(x265[0]), rdSamples(x265[v]));
+            if (b.ok && b.rate < best) {
+                best = b.rate;
+                strongest = int(v);
+            }
+        }
+    }
+
+    // Every point.
+    BenchTable pts{"codec_points",
+                   {"codec", "setting", "quality_or_crf", "bytes", "ratio", "psnr_db", "seconds",
+                    "mean_rank", "rate_eigen", "rate_coeff", "rate_mean"},
+                   {}};
+    // The Rd profile codes no R_B / R_A / mean rates (the stats say 0): blank cells.
+    auto rate = [](const RelumePoint& p, double r) {
+        return p.settings.profile == Profile::Rd && r == 0 ? std::string() : num(r, 2);
+    };
+    auto addRelume = [&](const std::vector<RelumePoint>& rows) {
+        for (const RelumePoint& p : rows)
+            pts.add({p.point.peer, p.point.setting, num(p.point.quality, 2), integer(p.point.bytes),
+                     num(p.point.ratio, 2), num(p.point.psnr, 2), secondsText(p.point.seconds),
+                     num(p.meanRank, 2), rate(p, p.rateEigen), rate(p, p.rateCoeff),
+                     rate(p, p.rateMean)});
+    };
+    addRelume(def);
+    addRelume(*paper);
+    for (const auto& curve : x265)
+        for (const PeerPoint& p : curve)
+            pts.add({p.peer, p.setting, num(p.quality, 0), integer(p.bytes), num(p.ratio, 2),
+                     num(p.psnr, 2), secondsText(p.seconds), "", "", "", ""});
+
+    auto points = [](const std::vector<RelumePoint>& rows) {
+        std::vector<PeerPoint> out;
+        for (const RelumePoint& p : rows)
+            out.push_back(p.point);
+        return out;
+    };
+    const std::vector<PeerPoint> defPts = points(def), paperPts = points(*paper);
+    const PeerPoint defPoint = defPts[defIndex], paperPoint = paperPts[paperIndex];
+    cs.defaultBytes = defPoint.bytes;
+    cs.defaultPsnr = defPoint.psnr;
+    cs.defaultRatio = defPoint.ratio;
+    cs.defaultSetting = defPoint.setting;
+
+    BenchTable cmp{"codec_compare",
+                   {"test", "reference", "bd_rate_pchip_pct", "bd_rate_cubic_pct",
+                    "bd_rate_linear_pct", "psnr_lo_db", "psnr_hi_db", "test_psnr_db", "test_ratio",
+                    "reference_ratio_at_psnr", "ratio_gain", "note"},
+                   {}};
+    auto compare = [&](const std::string& testName, const std::vector<PeerPoint>& test,
+                       const PeerPoint& at, const std::string& refName,
+                       const std::vector<PeerPoint>& ref, CodecSummary::Cmp* out,
+                       bool match = true) {
+        const auto rs = rdSamples(ref), ts = rdSamples(test);
+        const BdRate p = bdRate(rs, ts, RdInterp::Pchip), cu = bdRate(rs, ts, RdInterp::Cubic),
+                     li = bdRate(rs, ts, RdInterp::Linear);
+        const MatchedGain g = gainAtPsnr(rs, {at.psnr, double(at.bytes)}, RdInterp::Pchip);
+        std::string note = p.ok ? "" : p.note;
+        if (!g.found && match)
+            note += (note.empty() ? "" : "; ") + std::string("matched: ") + g.note;
+        cmp.add({testName, refName, p.ok ? pctCell(p.rate) : "", cu.ok ? pctCell(cu.rate) : "",
+                 li.ok ? pctCell(li.rate) : "", p.ok ? num(p.psnrLo, 2) : "",
+                 p.ok ? num(p.psnrHi, 2) : "", match ? num(at.psnr, 2) : "",
+                 match ? num(at.ratio, 2) : "",
+                 g.found && match ? num(in / g.referenceBytes, 2) : "",
+                 g.found && match ? num(g.gain, 3) : "", note});
+        if (out) {
+            out->bdOk = p.ok;
+            out->bdPchip = p.rate;
+            out->bdCubic = cu.ok ? cu.rate : NAN;
+            out->bdLinear = li.ok ? li.rate : NAN;
+            out->psnrLo = p.psnrLo;
+            out->psnrHi = p.psnrHi;
+            out->matched = g.found;
+            out->refRatio = g.found ? in / g.referenceBytes : NAN;
+            out->gain = g.found ? g.gain : NAN;
+            out->note = note;
+        }
+    };
+    if (strongest >= 0) {
+        cs.strongest = cs.variants[size_t(strongest)];
+        compare(cs.defaultCurve, defPts, defPoint, "x265 (strongest: " + cs.strongest + ")",
+                x265[size_t(strongest)], &cs.vsX265);
+        compare("Relume paper (k " + std::to_string(c.defaults.k) + " fixed; 3/4/3 scaled)",
+                paperPts, paperPoint, "x265 (strongest: " + cs.strongest + ")",
+                x265[size_t(strongest)], &cs.paperVsX265);
+        for (size_t v = 0; v < x265.size(); ++v)
+            compare(cs.defaultCurve, defPts, defPoint, cs.variants[v], x265[v], nullptr);
+        for (size_t v = 1; v < x265.size(); ++v)
+            compare(cs.variants[v], x265[v], x265[v].front(), cs.variants[0], x265[0], nullptr,
+                    false);
+    }
+    compare(cs.defaultCurve, defPts, defPoint, "Relume paper", paperPts, &cs.vsPaper);
+
+    // The capture's own files.
+    cs.sourceBytes = sourceFileBytes(c.data);
+
+    // Report.
+    c.text("All sizes are whole files (Relume: the bundle; x265: the raw HEVC bitstream), ratio = "
+           "8-bit input bytes (m x W x H x 3 = " +
+           integer(uint64_t(in)) +
+           ") / bytes. PSNR: 8-bit RGB decoded frames against the 8-bit input, peak 255, over "
+           "every image and RGB channel (the same figure for every codec).\n");
+    c.text("- **" + cs.defaultCurve + "**: " +
+           (cs.rdHonoursQuality
+                ? "the default profile (Rd) at quality " + joinNumbers(c.plan.rdQualities) +
+                      " dB nominal, the rest at the encoder's defaults; default point quality " +
+                      num(c.defaults.quality, 1) + "."
+                : "this encoder gave the same bundle at every Rd quality (" +
+                      joinNumbers(c.plan.rdQualities) +
+                      "): it does not honour `quality` yet, so the default curve scales the "
+                      "default settings' three rates together (x " +
+                      joinNumbers(c.plan.paperScales) + "); default point x 1.") +
+           " One EncoderSession: the PCA is reused between points.");
+    c.text("- **Relume paper**: Profile::Paper, fixed rank k " + std::to_string(c.defaults.k) +
+           ", manual split, R_B / R_A / mean = 3 / 4 / 3 x " + joinNumbers(c.plan.paperScales) +
+           " (published point x 1).");
+    if (!x265.empty())
+        c.text("- **x265** through ffmpeg (" + c.ffmpeg.version +
+               "): libx265, `-pix_fmt gbrp` (4:4:4 RGB: the 8-bit frames go in unchanged), CRF " +
+               joinNumbers(std::vector<double>(c.plan.x265Crf.begin(), c.plan.x265Crf.end())) +
+               ", variants: presets x frame order. NN order: start at the light nearest the "
+               "zenith, then always the nearest unvisited direction (path " +
+               num(cs.nnPathDegrees, 0) +
+               " deg in all); theta-major: rings of theta, phi within (" +
+               num(cs.thetaPathDegrees, 0) +
+               " deg). **x265** below is the strongest variant: the lowest BD-rate against the "
+               "first variant (" +
+               cs.variants.front() + ") over their common range: **" + cs.strongest + "**.");
+    c.text("- **BD-rate** (Bjontegaard delta rate) of the test curve against the reference: the "
+           "mean difference of log(bytes) over the PSNR range both Pareto fronts cover, as "
+           "exp(mean) - 1 (negative: the test needs fewer bytes). Primary: piecewise cubic "
+           "Hermite interpolation of log(bytes) against PSNR (PCHIP, Fritsch-Carlson slopes, as "
+           "the JVET common test conditions); the original cubic least-squares fit (VCEG-M33) "
+           "and piecewise linear beside it. **ratio_gain**: at the PSNR of the test's default "
+           "point, the reference's bytes there (PCHIP in log(bytes), never extrapolated) over "
+           "the test's bytes (above 1: the test is smaller).\n");
+    for (const std::string& n : notes)
+        c.text("- " + n);
+    if (!notes.empty())
+        c.text("");
+    auto bdText = [](const CodecSummary::Cmp& x) {
+        return x.bdOk ? pct(x.bdPchip) + " (PSNR " + num(x.psnrLo, 1) + ".." + num(x.psnrHi, 1) +
+                            " dB)"
+                      : "n/a (" + x.note + ")";
+    };
+    auto gainText = [](const CodecSummary::Cmp& x) {
+        return x.matched ? num(x.gain, 2) + "x" : std::string("n/a");
+    };
+    std::string headline = "Relume default (" + cs.defaultSetting + "): **" +
+                           integer(cs.defaultBytes) + " bytes, " + num(cs.defaultRatio, 1) +
+                           ":1 at " + num(cs.defaultPsnr, 2) + " dB**.";
+    if (strongest >= 0)
+        headline += " Against x265 (" + cs.strongest + "): BD-rate **" + bdText(cs.vsX265) +
+                    "**, ratio at matched PSNR **" + gainText(cs.vsX265) + "** (x265 " +
+                    (cs.vsX265.matched ? num(cs.vsX265.refRatio, 1) + ":1" : std::string("n/a")) +
+                    " at " + num(cs.defaultPsnr, 2) + " dB). Paper against x265: BD-rate " +
+                    bdText(cs.paperVsX265) + ", ratio at its 3/4/3 point " +
+                    gainText(cs.paperVsX265) + ".";
+    headline += " Default against paper: BD-rate " + bdText(cs.vsPaper) + ".";
+    c.text(headline + "\n");
+    c.table(cmp, "Curve against curve (BD-rate of the test against the reference, in %).");
+    BenchTable jf{"codec_jpeg_folder",
+                  {"source_file_bytes", "bundle_bytes", "bundle_over_files", "target", "met"},
+                  {}};
+    if (cs.sourceBytes > 0) {
+        const double r = double(cs.defaultBytes) / double(cs.sourceBytes);
+        jf.add({integer(cs.sourceBytes), integer(cs.defaultBytes), num(r, 4), "0.25",
+                r <= 0.25 ? "yes" : "NO"});
+        c.table(jf, "The default bundle against the capture's own image files (the .lp's files, "
+                    "as captured): the goal is a bundle at most 1/4 of them.");
+    } else {
+        c.text("The capture's own files: n/a (the sample scene is rendered, it has no files).\n");
+    }
+    c.table(pts, "Every point (Relume: settings and rates coded; x265: CRF).");
+
+    PlotSpec s;
+    s.title = "Relume against x265: compression ratio against PSNR";
+    s.xLabel = "PSNR (dB, 8-bit RGB over the stack)";
+    s.yLabel = "compression ratio (8-bit input : file)";
+    s.logY = true;
+    auto series = [](const std::string& name, std::vector<PeerPoint> p, uint32_t color,
+                     int marker) {
+        PlotSeries se;
+        se.name = name;
+        se.color = color;
+        se.marker = marker;
+        std::sort(p.begin(), p.end(),
+                  [](const PeerPoint& a, const PeerPoint& b) { return a.psnr < b.psnr; });
+        for (const PeerPoint& q : p) {
+            se.x.push_back(q.psnr);
+            se.y.push_back(q.ratio);
+        }
+        return se;
+    };
+    s.series.push_back(series(cs.defaultCurve, defPts, 0xd62728, 0));
+    s.series.push_back(series("Relume paper (fixed k, 3/4/3 scaled)", paperPts, 0x1f77b4, 1));
+    for (size_t v = 0; v < x265.size(); ++v)
+        s.series.push_back(series(cs.variants[v] + (int(v) == strongest ? " (strongest)" : ""),
+                                  x265[v], kX265Colors[v % 4], int(v + 2) % 5));
+    {
+        PlotSeries d;
+        d.name = "Relume default point";
+        d.x = {defPoint.psnr};
+        d.y = {defPoint.ratio};
+        d.line = false;
+        d.color = 0x010101; // 0 would pick the palette
+        s.series.push_back(d);
+    }
+    s.guides.push_back({true, defPoint.psnr, "default " + num(defPoint.psnr, 1) + " dB"});
+    return c.plot("codec_rd.png", s);
 }
 
 // --- performance goals ------------------------------------------------------------------------
@@ -928,6 +1321,8 @@ std::string benchJson(const Context& c) {
         .value("threads", resolveThreads(c.threads))
         .endObject();
     j.beginObject("relume")
+        .value("profile", profileName(c.defaults.profile))
+        .value("quality", c.defaults.quality)
         .value("k", c.defaults.k)
         .value("rate_eigen", c.defaults.rateEigen)
         .value("rate_coeff", c.defaults.rateCoeff)
@@ -943,6 +1338,26 @@ std::string benchJson(const Context& c) {
         .value("x265", c.ffmpeg.x265)
         .value("version", c.ffmpeg.version)
         .endObject();
+    if (c.codec.ran) {
+        const CodecSummary& s = c.codec;
+        j.beginObject("codec")
+            .value("default_curve", s.defaultCurve)
+            .value("rd_honours_quality", s.rdHonoursQuality)
+            .value("default_setting", s.defaultSetting)
+            .value("default_bytes", (unsigned long long)s.defaultBytes)
+            .value("default_psnr", s.defaultPsnr)
+            .value("default_ratio", s.defaultRatio)
+            .value("x265_strongest", s.strongest)
+            .value("nn_path_degrees", s.nnPathDegrees)
+            .value("theta_path_degrees", s.thetaPathDegrees)
+            .value("source_file_bytes", (unsigned long long)s.sourceBytes)
+            .value("bundle_over_files",
+                   s.sourceBytes ? double(s.defaultBytes) / double(s.sourceBytes) : 0.0);
+        cmpJson(j, "vs_x265", s.vsX265);
+        cmpJson(j, "paper_vs_x265", s.paperVsX265);
+        cmpJson(j, "vs_paper", s.vsPaper);
+        j.endObject();
+    }
     j.beginObject("tables");
     for (const BenchTable& t : c.tables) {
         j.beginArray(t.name.c_str());
@@ -986,44 +1401,22 @@ int failure(const Status& s) {
     return 1;
 }
 
-} // namespace
+// One run of the bench: what cmdBench parsed.
+struct RunConfig {
+    Plan plan;
+    int threads = 0;
+    std::vector<std::string> only; // empty: every section
+    bool keepTemp = false;
+};
 
-int cmdBench(const std::vector<std::string>& argv) {
-    Args a(argv, {"--quick", "--keep-temp"},
-           {"-o", "--output", "--threads", "--size", "--theta", "--phi", "--only"});
+// The bench on one data set (INPUT empty or "sample": the sample scene) into outDir. Fills
+// `summary` with section 7's figures when it ran. Returns the exit status.
+int runBench(const RunConfig& cfg, const std::string& input, const std::string& outDir, bool print,
+             CodecSummary* summary) {
     Context c;
-    c.plan = makePlan(a.has("--quick"));
-    int size = c.plan.sample.width;
-    if (!a.ok() || !a.getInt("--threads", c.threads, 0, 256) ||
-        !a.getInt("--size", size, 16, 8192) ||
-        !a.getInt("--theta", c.plan.sample.thetaCount, 2, 200) ||
-        !a.getInt("--phi", c.plan.sample.phiCount, 2, 200))
-        return usage(a.error());
-    c.plan.sample.width = c.plan.sample.height = size;
-    if (a.positional().size() > 1)
-        return usage("expected at most one INPUT (.lp file or folder)");
-    // --only a,b: run only these sections (for long runs and development).
-    const std::vector<std::string> sectionNames = {
-        "components", "stage_rates", "rate_distortion", "run_time", "peers", "frame_rate", "goals"};
-    std::vector<std::string> only;
-    if (a.has("--only")) {
-        std::string list = a.get("--only"), item;
-        for (size_t p = 0; p <= list.size(); ++p) {
-            if (p == list.size() || list[p] == ',') {
-                if (std::find(sectionNames.begin(), sectionNames.end(), item) == sectionNames.end())
-                    return usage("--only takes sections among components, stage_rates, "
-                                 "rate_distortion, run_time, peers, frame_rate, goals; got '" +
-                                 item + "'");
-                only.push_back(item);
-                item.clear();
-            } else {
-                item += list[p];
-            }
-        }
-    }
-    c.outDir = a.get("-o", a.get("--output"));
-    if (c.outDir.empty())
-        return usage("missing -o DIR");
+    c.plan = cfg.plan;
+    c.threads = cfg.threads;
+    c.outDir = outDir;
     std::error_code ec;
     fs::create_directories(c.outDir, ec);
     if (ec || !fs::is_directory(c.outDir))
@@ -1035,8 +1428,8 @@ int cmdBench(const std::vector<std::string>& argv) {
     const std::string loadStart = loadAverage();
     auto t0 = Clock::now();
     std::string inputLp;
-    if (!a.positional().empty()) {
-        auto lp = findLightFile(a.positional()[0]);
+    if (!input.empty() && input != "sample") {
+        auto lp = findLightFile(input);
         if (!lp)
             return failure(lp.status());
         inputLp = *lp;
@@ -1059,6 +1452,8 @@ int cmdBench(const std::vector<std::string>& argv) {
     if (c.data.count() < 2)
         return failure(Status::error(ErrorCode::BadInput, "the bench needs at least 2 images"));
     c.defaults.threads = c.threads;
+    c.paper = c.defaults;
+    c.paper.profile = Profile::Paper;
     c.ffmpeg = probeFfmpeg();
 
     // The method's suggested setting: the reference every section compares with.
@@ -1074,18 +1469,17 @@ int cmdBench(const std::vector<std::string>& argv) {
 
     c.report = "# Relume benchmark\n\n";
     c.report += "Data: " + c.dataLabel + " (" + std::to_string(c.data.count()) + " images, " +
-                num(c.inputBytes() / 1048576.0, 1) +
+                std::to_string(c.data.stack.width) + "x" + std::to_string(c.data.stack.height) +
+                ", " + num(c.inputBytes() / 1048576.0, 1) +
                 " MiB at 8 bits). Mode: " + (c.plan.quick ? "--quick" : "full") +
                 ". Threads: " + std::to_string(resolveThreads(c.threads)) +
                 ". ffmpeg: " + (c.ffmpeg.found ? c.ffmpeg.version : std::string("not found")) +
                 ".\n\n";
-    c.report += "Relume at the encoder's defaults (k " + std::to_string(c.defaults.k) + ", " +
-                rankModeName(c.defaults.rank) + " rank, mean rank " +
-                num(c.relume.stats.meanRank, 2) + ", R_B " + num(c.defaults.rateEigen, 1) +
-                ", R_A " + num(c.defaults.rateCoeff, 1) + ", mean " + num(c.defaults.rateMean, 1) +
-                "): " + integer(c.relume.stats.bundleBytes) + " bytes, ratio " +
-                num(c.relume.stats.ratio, 1) + ":1, PSNR " + num(c.relume.stats.metrics.psnr, 2) +
-                " dB, encode " + secondsText(c.relumeSeconds) +
+    c.report += "Relume at the encoder's defaults (" + settingsText(c.defaults) + ", mean rank " +
+                num(c.relume.stats.meanRank, 2) + "): " + integer(c.relume.stats.bundleBytes) +
+                " bytes, ratio " + num(c.relume.stats.ratio, 1) + ":1, PSNR " +
+                num(c.relume.stats.metrics.psnr, 2) + " dB, encode " +
+                secondsText(c.relumeSeconds) +
                 " s (with evaluation). PSNR everywhere: 8-bit "
                 "images against the 8-bit input, peak 255, over all images and RGB channels.\n";
 
@@ -1100,6 +1494,7 @@ int cmdBench(const std::vector<std::string>& argv) {
         {"run_time", [&] { return runRunTime(c); }},
         {"peers", [&] { return runPeers(c); }},
         {"frame_rate", [&] { return runFrameRate(c); }},
+        {"codec", [&] { return runCodec(c); }},
         {"goals", [&] { return runGoals(c, inputLp); }},
     };
     // Everything measured so far is written after each section: a long run that fails late
@@ -1113,7 +1508,8 @@ int cmdBench(const std::vector<std::string>& argv) {
     };
     std::vector<Step> run;
     for (const Step& s : steps)
-        if (only.empty() || std::find(only.begin(), only.end(), s.name) != only.end())
+        if (cfg.only.empty() ||
+            std::find(cfg.only.begin(), cfg.only.end(), s.name) != cfg.only.end())
             run.push_back(s);
     for (size_t i = 0; i < run.size(); ++i) {
         const Step& s = run[i];
@@ -1139,12 +1535,210 @@ int cmdBench(const std::vector<std::string>& argv) {
     c.report += "data preparation " + secondsText(c.prepareSeconds) + ".\n";
     if (Status w = writeOutputs(c.report); !w)
         return failure(w);
-    if (!a.has("--keep-temp"))
+    if (!cfg.keepTemp)
         fs::remove_all(c.tmpDir, ec);
-    std::fputs(c.report.c_str(), stdout);
-    std::printf("\nwrote %s/report.md, %zu CSV tables, %zu plots, bench.json in %.1f s\n",
-                c.outDir.c_str(), c.tables.size(), c.plots.size(), c.seconds["total"]);
+    if (summary) {
+        *summary = c.codec;
+        summary->dataLabel = c.dataLabel;
+        summary->images = c.data.count();
+        summary->width = c.data.stack.width;
+        summary->height = c.data.stack.height;
+    }
+    if (print) {
+        std::fputs(c.report.c_str(), stdout);
+        std::printf("\nwrote %s/report.md, %zu CSV tables, %zu plots, bench.json in %.1f s\n",
+                    c.outDir.c_str(), c.tables.size(), c.plots.size(), c.seconds["total"]);
+    }
     return 0;
+}
+
+// A folder name for an input of a several-inputs run: the capture's folder, or "sample".
+std::string inputSlug(const std::string& input) {
+    if (input.empty() || input == "sample")
+        return "sample";
+    fs::path p = fs::path(input).lexically_normal();
+    if (p.filename().empty())
+        p = p.parent_path();
+    std::error_code ec;
+    if (fs::is_regular_file(p, ec))
+        p = p.parent_path().filename().empty() ? p.stem() : p.parent_path();
+    std::string s = p.filename().string();
+    for (char& ch : s)
+        if (!std::isalnum(static_cast<unsigned char>(ch)) && ch != '-' && ch != '_' && ch != '.')
+            ch = '_';
+    return s.empty() || s == "." || s == ".." ? "input" : s;
+}
+
+// The several-inputs summary: section 7's headline figures, one row per data set.
+int writeSummary(const std::string& outDir, const std::vector<std::string>& slugs,
+                 const std::vector<CodecSummary>& rows, bool quick, double seconds) {
+    BenchTable t{"codec_summary",
+                 {"data", "images", "size", "default_bytes", "default_psnr_db", "default_ratio",
+                  "x265_strongest", "x265_ratio_at_psnr", "ratio_gain", "bd_rate_pchip_pct",
+                  "bd_rate_cubic_pct", "bd_psnr_range_db", "paper_bd_rate_vs_x265_pct",
+                  "default_bd_rate_vs_paper_pct", "source_file_bytes", "bundle_over_files",
+                  "quarter_of_files_met", "default_curve"},
+                 {}};
+    JsonWriter j;
+    j.beginObject();
+    j.value("quick", quick);
+    j.beginArray("datasets");
+    for (size_t i = 0; i < rows.size(); ++i) {
+        const CodecSummary& r = rows[i];
+        const bool files = r.sourceBytes > 0;
+        const double overFiles = files ? double(r.defaultBytes) / double(r.sourceBytes) : NAN;
+        t.add({slugs[i], std::to_string(r.images),
+               std::to_string(r.width) + "x" + std::to_string(r.height), integer(r.defaultBytes),
+               num(r.defaultPsnr, 2), num(r.defaultRatio, 2), r.strongest,
+               r.vsX265.matched ? num(r.vsX265.refRatio, 2) : "",
+               r.vsX265.matched ? num(r.vsX265.gain, 3) : "",
+               r.vsX265.bdOk ? pctCell(r.vsX265.bdPchip) : "", pctCell(r.vsX265.bdCubic),
+               r.vsX265.bdOk ? num(r.vsX265.psnrLo, 1) + ".." + num(r.vsX265.psnrHi, 1) : "",
+               r.paperVsX265.bdOk ? pctCell(r.paperVsX265.bdPchip) : "",
+               r.vsPaper.bdOk ? pctCell(r.vsPaper.bdPchip) : "",
+               files ? integer(r.sourceBytes) : "", files ? num(overFiles, 4) : "",
+               files ? (overFiles <= 0.25 ? "yes" : "NO") : "", r.defaultCurve});
+        j.beginObject();
+        j.value("name", slugs[i])
+            .value("source", r.dataLabel)
+            .value("images", r.images)
+            .value("width", r.width)
+            .value("height", r.height)
+            .value("codec_ran", r.ran)
+            .value("default_curve", r.defaultCurve)
+            .value("default_setting", r.defaultSetting)
+            .value("default_bytes", (unsigned long long)r.defaultBytes)
+            .value("default_psnr", r.defaultPsnr)
+            .value("default_ratio", r.defaultRatio)
+            .value("x265_strongest", r.strongest)
+            .value("source_file_bytes", (unsigned long long)r.sourceBytes)
+            .value("bundle_over_files", files ? overFiles : 0.0);
+        cmpJson(j, "vs_x265", r.vsX265);
+        cmpJson(j, "paper_vs_x265", r.paperVsX265);
+        cmpJson(j, "vs_paper", r.vsPaper);
+        j.endObject();
+    }
+    j.endArray();
+    j.value("seconds", seconds);
+    j.endObject();
+    std::string md = "# Relume benchmark: several data sets\n\n";
+    md += std::string("Mode: ") + (quick ? "--quick" : "full") +
+          ". Each data set's own report, tables and plots are in its folder (`" +
+          (slugs.empty() ? std::string("NAME") : slugs.front()) +
+          "/report.md`, section 7 and `codec_rd.png`). Figures of the default Relume setting "
+          "against the strongest x265 variant (4:4:4 RGB, CRF swept): BD-rate (PCHIP of "
+          "log(bytes) against PSNR over the common PSNR range; negative: Relume needs fewer "
+          "bytes), ratio_gain = x265's bytes at Relume's default PSNR over Relume's bytes "
+          "(above 1: Relume is smaller), and the default bundle against the capture's own image "
+          "files (goal: at most 1/4).\n\n";
+    md += t.markdown() + "\n(`codec_summary.csv`)\n\n";
+    for (const std::string& s : slugs)
+        md += "![" + s + "](" + s + "/codec_rd.png)\n\n";
+    md += "Took " + secondsText(seconds) + " s.\n";
+    Status st = writeTextFileAtomic((fs::path(outDir) / "codec_summary.csv").string(), t.csv());
+    if (st)
+        st = writeTextFileAtomic((fs::path(outDir) / "bench.json").string(), j.str());
+    if (st)
+        st = writeTextFileAtomic((fs::path(outDir) / "report.md").string(), md);
+    if (!st)
+        return failure(st);
+    std::fputs(md.c_str(), stdout);
+    return 0;
+}
+
+} // namespace
+
+int cmdBench(const std::vector<std::string>& argv) {
+    Args a(
+        argv, {"--quick", "--keep-temp"},
+        {"-o", "--output", "--threads", "--size", "--theta", "--phi", "--only", "--x265-presets"});
+    RunConfig cfg;
+    cfg.plan = makePlan(a.has("--quick"));
+    cfg.keepTemp = a.has("--keep-temp");
+    int size = cfg.plan.sample.width;
+    if (!a.ok() || !a.getInt("--threads", cfg.threads, 0, 256) ||
+        !a.getInt("--size", size, 16, 8192) ||
+        !a.getInt("--theta", cfg.plan.sample.thetaCount, 2, 200) ||
+        !a.getInt("--phi", cfg.plan.sample.phiCount, 2, 200))
+        return usage(a.error());
+    cfg.plan.sample.width = cfg.plan.sample.height = size;
+    auto splitList = [](const std::string& list) {
+        std::vector<std::string> items;
+        std::string item;
+        for (size_t p = 0; p <= list.size(); ++p) {
+            if (p == list.size() || list[p] == ',') {
+                items.push_back(item);
+                item.clear();
+            } else {
+                item += list[p];
+            }
+        }
+        return items;
+    };
+    // --only a,b: run only these sections (for long runs and development).
+    const std::vector<std::string> sectionNames = {"components", "stage_rates", "rate_distortion",
+                                                   "run_time",   "peers",       "frame_rate",
+                                                   "codec",      "goals"};
+    if (a.has("--only")) {
+        for (const std::string& item : splitList(a.get("--only"))) {
+            if (std::find(sectionNames.begin(), sectionNames.end(), item) == sectionNames.end())
+                return usage("--only takes sections among components, stage_rates, "
+                             "rate_distortion, run_time, peers, frame_rate, codec, goals; got '" +
+                             item + "'");
+            cfg.only.push_back(item);
+        }
+    }
+    // --x265-presets slow,medium: the x265 presets of section 7 (each in both frame orders).
+    if (a.has("--x265-presets")) {
+        cfg.plan.x265Variants.clear();
+        for (const std::string& p : splitList(a.get("--x265-presets"))) {
+            static const char* known[] = {"ultrafast", "superfast", "veryfast", "faster",
+                                          "fast",      "medium",    "slow",     "slower",
+                                          "veryslow",  "placebo"};
+            if (std::find_if(std::begin(known), std::end(known),
+                             [&](const char* k) { return p == k; }) == std::end(known))
+                return usage("--x265-presets takes x265 presets (slow, medium, ...); got '" + p +
+                             "'");
+            cfg.plan.x265Variants.push_back({p, true});
+            cfg.plan.x265Variants.push_back({p, false});
+        }
+    }
+    // The default quality is a point of the Rd curve.
+    if (std::find(cfg.plan.rdQualities.begin(), cfg.plan.rdQualities.end(),
+                  EncodeSettings{}.quality) == cfg.plan.rdQualities.end()) {
+        cfg.plan.rdQualities.push_back(EncodeSettings{}.quality);
+        std::sort(cfg.plan.rdQualities.begin(), cfg.plan.rdQualities.end());
+    }
+    const std::string outDir = a.get("-o", a.get("--output"));
+    if (outDir.empty())
+        return usage("missing -o DIR");
+    const std::vector<std::string>& inputs = a.positional();
+    if (inputs.size() <= 1)
+        return runBench(cfg, inputs.empty() ? std::string() : inputs[0], outDir, true, nullptr);
+
+    // Several inputs ("sample" is the sample scene): one folder each, then the summary.
+    const auto t0 = Clock::now();
+    std::vector<std::string> slugs;
+    for (const std::string& in : inputs) {
+        std::string s = inputSlug(in), base = s;
+        for (int n = 2; std::find(slugs.begin(), slugs.end(), s) != slugs.end(); ++n)
+            s = base + "_" + std::to_string(n);
+        slugs.push_back(s);
+    }
+    std::error_code ec;
+    fs::create_directories(outDir, ec);
+    if (ec || !fs::is_directory(outDir))
+        return failure(Status::error(ErrorCode::IoError, outDir + ": cannot create folder"));
+    std::vector<CodecSummary> rows(inputs.size());
+    for (size_t i = 0; i < inputs.size(); ++i) {
+        std::fprintf(stderr, "bench: data set %zu of %zu: %s -> %s/%s\n", i + 1, inputs.size(),
+                     inputs[i].c_str(), outDir.c_str(), slugs[i].c_str());
+        const int rc =
+            runBench(cfg, inputs[i], (fs::path(outDir) / slugs[i]).string(), false, &rows[i]);
+        if (rc != 0)
+            return rc;
+    }
+    return writeSummary(outDir, slugs, rows, cfg.plan.quick, since(t0));
 }
 
 } // namespace relume::cli

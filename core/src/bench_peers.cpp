@@ -12,6 +12,7 @@
 #include <Eigen/Dense>
 #include <algorithm>
 #include <array>
+#include <cctype>
 #include <chrono>
 #include <cmath>
 #include <csignal>
@@ -425,6 +426,8 @@ FfmpegInfo probeFfmpeg() {
     // One start of ffmpeg (it loads many libraries): the banner's first line is the version.
     const std::string enc = runCapture(shellQuote(path) + " -encoders 2>&1");
     info.version = firstLine(enc);
+    if (const size_t cut = info.version.find(" Copyright"); cut != std::string::npos)
+        info.version.resize(cut);
     info.x264 = enc.find(" libx264 ") != std::string::npos;
     info.x265 = enc.find(" libx265 ") != std::string::npos;
     return info;
@@ -451,6 +454,14 @@ std::vector<int> videoFrameOrder(const DataSet& data) {
 
 Result<PeerPoint> videoPeer(const DataSet& data, const FfmpegInfo& ff, const std::string& encoder,
                             int crf, const std::string& workDir, int threads) {
+    VideoOptions o;
+    o.encoder = encoder;
+    return videoPeer(data, ff, o, crf, workDir, threads);
+}
+
+Result<PeerPoint> videoPeer(const DataSet& data, const FfmpegInfo& ff, const VideoOptions& vo,
+                            int crf, const std::string& workDir, int threads) {
+    const std::string& encoder = vo.encoder;
     if (!ff.found)
         return Status::error(ErrorCode::Unsupported, "ffmpeg is not installed");
     const bool h265 = encoder == "libx265";
@@ -471,12 +482,33 @@ Result<PeerPoint> videoPeer(const DataSet& data, const FfmpegInfo& ff, const std
     const std::string ffq = shellQuote(ff.path);
     const std::string sws = " -sws_flags accurate_rnd+full_chroma_int";
     const std::string t = std::to_string(resolveThreads(threads));
-    const std::vector<int> order = videoFrameOrder(data);
+    const std::vector<int> order = vo.order.empty() ? videoFrameOrder(data) : vo.order;
+    {
+        std::vector<char> seen(size_t(m), 0);
+        bool perm = order.size() == size_t(m);
+        for (int i : order) {
+            perm = perm && i >= 0 && i < m && !seen[size_t(i)];
+            if (perm)
+                seen[size_t(i)] = 1;
+        }
+        if (!perm)
+            return Status::error(ErrorCode::InvalidArgument,
+                                 "video frame order is not a permutation of the images");
+    }
+    auto safe = [](const std::string& v) {
+        return !v.empty() && std::all_of(v.begin(), v.end(), [](char ch) {
+            return std::isalnum(static_cast<unsigned char>(ch)) || ch == '_';
+        });
+    };
+    if (!safe(vo.preset) || !safe(vo.pixFmt))
+        return Status::error(ErrorCode::InvalidArgument, "bad video preset or pixel format");
+    if (vo.pixFmt == "gbrp" && !h265)
+        return Status::error(ErrorCode::InvalidArgument, "gbrp needs libx265");
     IgnoreSigpipe guard;
 
     std::string enc = ffq + " -hide_banner -loglevel error -y -f rawvideo -pix_fmt rgb24 -s " +
-                      size + " -r 25 -i -" + sws + " -c:v " + encoder + " -preset medium -crf " +
-                      std::to_string(crf) + " -pix_fmt yuv444p -threads " + t +
+                      size + " -r 25 -i -" + sws + " -c:v " + encoder + " -preset " + vo.preset +
+                      " -crf " + std::to_string(crf) + " -pix_fmt " + vo.pixFmt + " -threads " + t +
                       (h265 ? " -x265-params log-level=error:pools=" + t : std::string()) +
                       (h265 ? " -f hevc " : " -f h264 ") + shellQuote(stream) + " 2>" +
                       shellQuote(log);
@@ -497,6 +529,8 @@ Result<PeerPoint> videoPeer(const DataSet& data, const FfmpegInfo& ff, const std
     PeerPoint pt;
     pt.peer = h265 ? "H.265" : "H.264";
     pt.setting = "crf " + std::to_string(crf);
+    if (vo.preset != "medium" || vo.pixFmt != "yuv444p")
+        pt.setting += " " + vo.preset + " " + vo.pixFmt;
     pt.quality = crf;
     pt.bytes = uint64_t(fs::file_size(stream, ec));
 

@@ -182,6 +182,7 @@ Result<std::vector<ComponentRow>> sweepComponents(const DataSet& data, ColorMode
     if (kMax < 1)
         return Status::error(ErrorCode::InvalidArgument, "kMax must be at least 1");
     EncodeSettings s;
+    s.profile = Profile::Paper; // the PCA of the method in linear radiance, either colour mode
     s.k = kMax;
     s.color = color;
     s.pca = pca;

@@ -1,7 +1,8 @@
 #!/usr/bin/env bash
 # relume-cli bench --quick: finishes in time, writes the report, tables and plots, and its figures
 # are sane (PSNR rises with k and with bits; peers are matched by interpolation, never
-# extrapolated). Usage: test_bench.sh CLI WORKDIR
+# extrapolated; Relume's RD curves and x265's trade bytes for PSNR; several inputs give one folder
+# each and a summary). Usage: test_bench.sh CLI WORKDIR
 # RELUME_BENCH_MAX_SECONDS overrides the time limit (120 s, the issue's budget on 2 cores).
 set -u
 CLI=$1
@@ -27,7 +28,40 @@ rc=$?
 read -r wall user sys <"$W/time.txt"
 load1=$(cut -d' ' -f1 /proc/loadavg 2>/dev/null || echo 0)
 cores=$(nproc 2>/dev/null || echo 2)
-[ "$rc" -eq 0 ] && ok || { bad "bench --quick exited $rc: $(tail -5 "$W/stderr.txt")"; echo "passed $pass, failed $fail"; exit 1; }
+[ "$rc" -eq 0 ] && ok || { bad "bench --quick exited $rc: $(tail -5 "$W/stderr.txt")"; # Section 7: Relume's curves and x265's (columns: codec, setting, quality_or_crf, bytes, ratio,
+# psnr_db, ...). The paper profile's bytes and PSNR rise with its rates.
+awk -F, '$1 == "Relume paper" { if (n++ && !($4 > b && $6 > p)) bad = 1; b = $4; p = $6 }
+  END { exit bad || n < 3 }' "$D/codec_points.csv" && ok || bad "paper curve does not trade bytes for PSNR"
+[ "$(grep -c '^Relume ' "$D/codec_points.csv")" -ge 6 ] && ok || bad "codec_points.csv lacks Relume curves"
+grep -q '"codec": {' "$D/bench.json" && grep -q '"bd_rate_pchip"' "$D/bench.json" && ok ||
+  bad "bench.json lacks the codec figures"
+if command -v ffmpeg >/dev/null 2>&1 && ffmpeg -hide_banner -encoders 2>/dev/null | grep -q libx265; then
+  # Each x265 variant: a higher CRF gives fewer bytes and a lower PSNR.
+  for v in "x265 slow NN-order" "x265 slow theta-major"; do
+    awk -F, -v v="$v" '$1 == v { if (n++ && !($4 < b && $6 < p)) bad = 1; b = $4; p = $6 }
+      END { exit bad || n < 3 }' "$D/codec_points.csv" && ok || bad "$v rows do not trade bytes for PSNR"
+  done
+  # Relume against the strongest variant: a BD-rate over a PSNR range, or a note saying why not.
+  awk -F, '$2 ~ /^x265 \(strongest/ { n++; if (!(($3 != "" && $7 > $6) || $12 != "")) bad = 1 }
+    END { exit bad || n < 2 }' "$D/codec_compare.csv" && ok || bad "codec_compare.csv lacks the x265 rows"
+  grep -q "libx265, \`-pix_fmt gbrp\`" "$D/report.md" && ok || bad "report does not state the x265 protocol"
+else
+  grep -q "x265: ffmpeg" "$D/report.md" && ok || bad "no libx265 but the report does not say so"
+fi
+
+# Several inputs: one folder each and a summary (a tiny sample twice, the codec section only).
+M=$W/multi
+out=$("$CLI" bench sample sample --quick --size 24 --only codec -o "$M" 2>&1)
+rc=$?
+[ "$rc" -eq 0 ] && ok || bad "several-inputs bench exited $rc: $(tail -3 <<<"$out")"
+[ -s "$M/sample/report.md" ] && [ -s "$M/sample_2/codec_rd.png" ] && ok || bad "per-input folders missing"
+[ "$(wc -l <"$M/codec_summary.csv" 2>/dev/null || echo 0)" -eq 3 ] && ok || bad "codec_summary.csv should hold 2 rows"
+grep -q "^# Relume benchmark: several data sets" "$M/report.md" && grep -q '"datasets"' "$M/bench.json" &&
+  ok || bad "summary report or bench.json missing"
+out=$("$CLI" bench -o "$W/x" --only bogus 2>&1); [ $? -eq 2 ] && grep -q "codec" <<<"$out" && ok ||
+  bad "--only bogus should list the sections: $out"
+
+echo "passed $pass, failed $fail"; exit 1; }
 echo "bench --quick: wall ${wall} s, cpu ${user} + ${sys} s, load ${load0} -> ${load1} on ${cores} cores"
 # The budget is wall time on an otherwise idle 2-core machine. When other jobs load the machine
 # (load average above the core count), wall time says nothing; the CPU time the run itself used
@@ -40,17 +74,19 @@ else bad "bench --quick took ${wall} s wall (limit ${MAX} s; cpu ${user} + ${sys
 
 # Structure.
 for f in report.md bench.json psnr_vs_k.csv psnr_vs_rb.csv psnr_vs_ra.csv rate_distortion.csv \
-  solvers.csv decode.csv peers.csv matched.csv frame_rate.csv goals.csv; do
+  solvers.csv decode.csv peers.csv matched.csv frame_rate.csv goals.csv codec_points.csv \
+  codec_compare.csv; do
   [ -s "$D/$f" ] && ok || bad "missing $f"
 done
 for f in psnr_vs_k.png psnr_vs_rb.png psnr_vs_ra.png rd_relume.png rd_curves.png \
-  error_vs_time.png relight_error_vs_time.png; do
+  error_vs_time.png relight_error_vs_time.png codec_rd.png; do
   if [ "$(head -c 8 "$D/$f" 2>/dev/null | od -An -tx1 | tr -d ' \n')" = "89504e470d0a1a0a" ] &&
     [ "$(wc -c <"$D/$f")" -gt 2000 ]; then ok; else bad "$f is not a PNG plot"; fi
 done
 for h in "^# Relume benchmark" "^## 1\. PSNR against k" "^## 2\. Error against R_B" \
   "^## 3\. Rate-distortion" "^## 4\. Error against run time" "^## 5\. Peers at matched PSNR" \
-  "^## 6\. Relighting frame rate" "^## Performance goals" "OpenGL preview"; do
+  "^## 6\. Relighting frame rate" "^## 7\. Relume against x265" "^## Performance goals" \
+  "OpenGL preview" "BD-rate"; do
   grep -qE "$h" "$D/report.md" && ok || bad "report.md lacks /$h/"
 done
 grep -q '^| goal | measured | limit | measured_over_limit | met | how |' "$D/report.md" && ok ||
@@ -99,6 +135,39 @@ awk -F, 'NR > 1 { if (!($3 > 0)) bad = 1; if (($1 in last) && $5 + 0.05 < last[$
 # Relighting error against ground truth measured for 1, 4 and 16 lights.
 [ "$(grep -c '^relight one frame,' "$D/decode.csv")" -ge 3 ] && ok || bad "decode.csv lacks relight rows"
 grep -q '"tables"' "$D/bench.json" && grep -q '"matched"' "$D/bench.json" && ok || bad "bench.json lacks tables"
+
+# Section 7: Relume's curves and x265's (columns: codec, setting, quality_or_crf, bytes, ratio,
+# psnr_db, ...). The paper profile's bytes and PSNR rise with its rates.
+awk -F, '$1 == "Relume paper" { if (n++ && !($4 > b && $6 > p)) bad = 1; b = $4; p = $6 }
+  END { exit bad || n < 3 }' "$D/codec_points.csv" && ok || bad "paper curve does not trade bytes for PSNR"
+[ "$(grep -c '^Relume ' "$D/codec_points.csv")" -ge 6 ] && ok || bad "codec_points.csv lacks Relume curves"
+grep -q '"codec": {' "$D/bench.json" && grep -q '"bd_rate_pchip"' "$D/bench.json" && ok ||
+  bad "bench.json lacks the codec figures"
+if command -v ffmpeg >/dev/null 2>&1 && ffmpeg -hide_banner -encoders 2>/dev/null | grep -q libx265; then
+  # Each x265 variant: a higher CRF gives fewer bytes and a lower PSNR.
+  for v in "x265 slow NN-order" "x265 slow theta-major"; do
+    awk -F, -v v="$v" '$1 == v { if (n++ && !($4 < b && $6 < p)) bad = 1; b = $4; p = $6 }
+      END { exit bad || n < 3 }' "$D/codec_points.csv" && ok || bad "$v rows do not trade bytes for PSNR"
+  done
+  # Relume against the strongest variant: a BD-rate over a PSNR range, or a note saying why not.
+  awk -F, '$2 ~ /^x265 \(strongest/ { n++; if (!(($3 != "" && $7 > $6) || $12 != "")) bad = 1 }
+    END { exit bad || n < 2 }' "$D/codec_compare.csv" && ok || bad "codec_compare.csv lacks the x265 rows"
+  grep -q "libx265, \`-pix_fmt gbrp\`" "$D/report.md" && ok || bad "report does not state the x265 protocol"
+else
+  grep -q "x265: ffmpeg" "$D/report.md" && ok || bad "no libx265 but the report does not say so"
+fi
+
+# Several inputs: one folder each and a summary (a tiny sample twice, the codec section only).
+M=$W/multi
+out=$("$CLI" bench sample sample --quick --size 24 --only codec -o "$M" 2>&1)
+rc=$?
+[ "$rc" -eq 0 ] && ok || bad "several-inputs bench exited $rc: $(tail -3 <<<"$out")"
+[ -s "$M/sample/report.md" ] && [ -s "$M/sample_2/codec_rd.png" ] && ok || bad "per-input folders missing"
+[ "$(wc -l <"$M/codec_summary.csv" 2>/dev/null || echo 0)" -eq 3 ] && ok || bad "codec_summary.csv should hold 2 rows"
+grep -q "^# Relume benchmark: several data sets" "$M/report.md" && grep -q '"datasets"' "$M/bench.json" &&
+  ok || bad "summary report or bench.json missing"
+out=$("$CLI" bench -o "$W/x" --only bogus 2>&1); [ $? -eq 2 ] && grep -q "codec" <<<"$out" && ok ||
+  bad "--only bogus should list the sections: $out"
 
 echo "passed $pass, failed $fail"
 [ "$fail" -eq 0 ]

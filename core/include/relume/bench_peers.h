@@ -81,8 +81,21 @@ struct FfmpegInfo {
 FfmpegInfo probeFfmpeg();
 // Frames θ-major then φ (grid samples; scattered sets sorted by θ then φ).
 std::vector<int> videoFrameOrder(const DataSet& data);
-// encoder: "libx264" or "libx265"; the stack as 4:4:4 video (yuv444p) at the given CRF, the
-// raw bitstream's size, decoded back through ffmpeg and measured.
+// How a video peer codes the stack.
+struct VideoOptions {
+    std::string encoder = "libx265"; // "libx264" or "libx265"
+    std::string preset = "medium";
+    // The coded picture format: "yuv444p" (YCbCr 4:4:4, BT.601 through swscale) or "gbrp"
+    // (planar RGB 4:4:4: the 8-bit RGB frames go in unchanged; libx265 only).
+    std::string pixFmt = "yuv444p";
+    std::vector<int> order; // frame order (a permutation of the images); empty: videoFrameOrder
+};
+// The stack as video at the given CRF: the raw bitstream's size, decoded back through ffmpeg to
+// 8-bit RGB and measured against the stack (peak 255, all images and RGB channels).
+Result<PeerPoint> videoPeer(const DataSet& data, const FfmpegInfo& ffmpeg,
+                            const VideoOptions& options, int crf, const std::string& workDir,
+                            int threads = 0);
+// encoder: "libx264" or "libx265"; yuv444p, preset medium, theta-major frames.
 Result<PeerPoint> videoPeer(const DataSet& data, const FfmpegInfo& ffmpeg,
                             const std::string& encoder, int crf, const std::string& workDir,
                             int threads = 0);
