@@ -1,10 +1,17 @@
+# relume_bench: the benchmark (app/bench), outside the core.
+add_subdirectory(bench)
+
 add_executable(relume-cli cli/main.cpp cli/commands.cpp cli/args.cpp cli/json_writer.cpp cli/report.cpp cli/bench.cpp)
-target_link_libraries(relume-cli PRIVATE relume_core)
+target_link_libraries(relume-cli PRIVATE relume_bench relume_core)
 target_compile_options(relume-cli PRIVATE ${RELUME_WARNINGS})
 install(TARGETS relume-cli RUNTIME DESTINATION bin)
 
 if(RELUME_BUILD_UI AND EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/studio/CMakeLists.txt)
   add_subdirectory(studio)
+  # The studio's --bench-preview draws the bench's synthetic model (relume/bench_sweeps.h).
+  if(TARGET relume)
+    target_link_libraries(relume PRIVATE relume_bench)
+  endif()
 endif()
 # The batch tool has no Qt: keep Qt's code generators (switched on project-wide) off it.
 set_target_properties(relume-cli PROPERTIES AUTOMOC OFF AUTOUIC OFF AUTORCC OFF)

@@ -4,7 +4,9 @@ include(GoogleTest)
 # Core unit suites: one executable, one file per module (tests/core/test_<module>.cpp).
 file(GLOB RELUME_CORE_TESTS CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/core/*.cpp)
 add_executable(relume_core_tests ${RELUME_CORE_TESTS})
-target_link_libraries(relume_core_tests PRIVATE relume_core GTest::gtest GTest::gtest_main)
+# relume_bench (app/bench): test_bench.cpp covers the benchmark's pieces.
+target_link_libraries(relume_core_tests PRIVATE relume_bench relume_core GTest::gtest
+                      GTest::gtest_main)
 # Internal stages with a pure interface are tested directly (e.g. the rate split).
 target_include_directories(relume_core_tests PRIVATE ${PROJECT_SOURCE_DIR}/core/src)
 target_compile_options(relume_core_tests PRIVATE ${RELUME_WARNINGS})

@@ -1,6 +1,6 @@
-// relume-cli bench [INPUT] [--quick] -o DIR: the experiments of the method on one data set (the
+// relume-cli bench [INPUT...] [--quick] -o DIR: the experiments of the method on one data set (the
 // built-in sample scene unless INPUT is given), written as DIR/report.md, DIR/*.csv,
-// DIR/bench.json and DIR/*.png. The sweeps themselves live in the core (bench_*.h).
+// DIR/bench.json and DIR/*.png. The sweeps themselves live in relume_bench (app/bench).
 #include "bench.h"
 
 #include "args.h"
