@@ -1,12 +1,305 @@
 #include "relume/relight.h"
 
+#include "relume/color.h"
 #include "relume/parallel.h"
 
 #include <algorithm>
+#include <atomic>
 #include <cmath>
 #include <sstream>
 
+#if (defined(__x86_64__) || defined(__i386__)) && (defined(__GNUC__) || defined(__clang__))
+#include <immintrin.h>
+#define RELUME_RELIGHT_AVX2 1
+#endif
+
 namespace relume {
+
+namespace {
+
+// --- coded domain -> linear: tables ----------------------------------------------------------
+// Entry i holds value = domainToLinear(i / scale) and step = the next entry's value minus this
+// one's, side by side (one 64-bit load per lookup: gathers are slower); between entries linear
+// interpolation (an input at the top end gives the last entry exactly). Above `hi`: the last
+// entry (sRGB, which clamps at 1) or the exact curve (Log).
+struct CurveTable {
+    CodedDomain domain = CodedDomain::Linear;
+    Transfer transfer = Transfer::Linear;
+    int size = 0;
+    float hi = 0, scale = 0;
+    bool exactAbove = false;
+    std::vector<float> entries; // [2 i]: value, [2 i + 1]: step
+
+    CurveTable(CodedDomain d, Transfer t, int n, float top, bool exact)
+        : domain(d), transfer(t), size(n), hi(top), scale(float(n - 1) / top), exactAbove(exact),
+          entries(size_t(2) * n, 0.0f) {
+        for (int i = 0; i < n; ++i)
+            entries[size_t(2) * i] = domainToLinear(d, t, float(double(i) * top / double(n - 1)));
+        for (int i = 0; i + 1 < n; ++i)
+            entries[size_t(2) * i + 1] = entries[size_t(2) * i + 2] - entries[size_t(2) * i];
+    }
+
+    float operator()(float v) const {
+        if (!(v > 0.0f)) // a negative lobe (or NaN) is no light
+            return 0.0f;
+        if (exactAbove && v > hi)
+            return domainToLinear(domain, transfer, v);
+        const float x = std::min(v, hi) * scale;
+        const int i = std::min(int(x), size - 2);
+        const float* e = &entries[size_t(2) * i];
+        return e[0] + (x - float(i)) * e[1];
+    }
+};
+
+// Null: no table, the value itself (negative to 0).
+const CurveTable* curveTable(CodedDomain domain, Transfer transfer) {
+    if (domain == CodedDomain::Stored && transfer == Transfer::SRGB) {
+        static const CurveTable srgb(CodedDomain::Stored, Transfer::SRGB, 4096, 1.0f, false);
+        return &srgb;
+    }
+    if (domain == CodedDomain::Log) { // whatever the transfer
+        static const CurveTable log(CodedDomain::Log, Transfer::Linear, 8192, 2.0f, true);
+        return &log;
+    }
+    return nullptr;
+}
+
+float applyCurve(const CurveTable* t, float v) {
+    if (t)
+        return (*t)(v);
+    return v > 0.0f ? v : 0.0f;
+}
+
+std::atomic<bool> gSimdAllowed{true};
+
+// --- per-light frames ------------------------------------------------------------------------
+// One row segment of one block (n values, RGB interleaved, starting on a pixel) for a group of
+// G <= 8 lights: per light the mean times its weight plus each of the block's terms times the
+// light's coefficient, clamped and taken to linear, times the light's RGB weight; added to
+// `dst` (accumulate) or written there.
+constexpr int kGroup = 8;
+constexpr int kPattern = 24; // lcm(3, 8): a light's RGB weights repeated
+
+struct Segment {
+    const float* mean;          // at the segment
+    const float* const* planes; // the block's terms (component RGB planes, from their start)
+    int terms;
+    size_t at;            // offset of the segment in every plane
+    const float* weights; // weights[e * stride + g]: term e, light g of the group
+    int stride;
+    const float* meanWeight; // [g]
+    const float* pattern;    // [g * kPattern + t]: the light's weight of channel t % 3
+    const CurveTable* curve;
+    int n;
+    float* dst;
+    bool accumulate;
+};
+
+template <int G> void segmentScalar(const Segment& s, int from) {
+    for (int i = from; i < s.n; ++i) {
+        float acc[G];
+        const float mean = s.mean[i];
+        for (int g = 0; g < G; ++g)
+            acc[g] = s.meanWeight[g] * mean;
+        for (int e = 0; e < s.terms; ++e) {
+            const float ev = s.planes[e][s.at + size_t(i)];
+            const float* w = s.weights + size_t(e) * size_t(s.stride);
+            for (int g = 0; g < G; ++g)
+                acc[g] += w[g] * ev;
+        }
+        float sum = s.accumulate ? s.dst[i] : 0.0f;
+        for (int g = 0; g < G; ++g)
+            sum += applyCurve(s.curve, acc[g]) * s.pattern[g * kPattern + i % 3];
+        s.dst[i] = sum;
+    }
+}
+
+#ifdef RELUME_RELIGHT_AVX2
+bool cpuHasAvx2() {
+    static const bool yes = __builtin_cpu_supports("avx2") && __builtin_cpu_supports("fma");
+    return yes;
+}
+
+template <int G> __attribute__((target("avx2,fma"))) void segmentAvx2(const Segment& s) {
+    const int whole = s.n - s.n % 8;
+    const __m256 zero = _mm256_setzero_ps();
+    const CurveTable* t = s.curve;
+    const __m256 hi = _mm256_set1_ps(t ? t->hi : 0.0f), scale = _mm256_set1_ps(t ? t->scale : 0);
+    const __m256i last = _mm256_set1_epi32(t ? t->size - 2 : 0);
+    for (int i = 0; i < whole; i += 8) {
+        __m256 acc[G];
+        const __m256 mean = _mm256_loadu_ps(s.mean + i);
+#pragma GCC unroll 8
+        for (int g = 0; g < G; ++g)
+            acc[g] = _mm256_mul_ps(_mm256_set1_ps(s.meanWeight[g]), mean);
+        for (int e = 0; e < s.terms; ++e) {
+            const __m256 ev = _mm256_loadu_ps(s.planes[e] + s.at + size_t(i));
+            const float* w = s.weights + size_t(e) * size_t(s.stride);
+#pragma GCC unroll 8
+            for (int g = 0; g < G; ++g)
+                acc[g] = _mm256_fmadd_ps(_mm256_set1_ps(w[g]), ev, acc[g]);
+        }
+        __m256 sum = s.accumulate ? _mm256_loadu_ps(s.dst + i) : zero;
+        const int phase = i % kPattern;
+#pragma GCC unroll 8
+        for (int g = 0; g < G; ++g) {
+            // max(v, 0) with v first: a NaN gives the second operand, 0.
+            const __m256 v = _mm256_max_ps(acc[g], zero);
+            __m256 lin;
+            if (t) {
+                const __m256 x = _mm256_mul_ps(_mm256_min_ps(v, hi), scale);
+                const __m256i idx = _mm256_min_epi32(_mm256_cvttps_epi32(x), last);
+                const __m256 f = _mm256_sub_ps(x, _mm256_cvtepi32_ps(idx));
+                // Eight (value, step) pairs, then values and steps apart.
+                alignas(32) int at[8];
+                _mm256_store_si256(reinterpret_cast<__m256i*>(at), idx);
+                const float* pairs = t->entries.data();
+                auto two = [&](int a, int b) { // __m64 may alias floats
+                    const __m128 low = _mm_loadl_pi(
+                        _mm_setzero_ps(), reinterpret_cast<const __m64*>(pairs + 2 * at[a]));
+                    return _mm_loadh_pi(low, reinterpret_cast<const __m64*>(pairs + 2 * at[b]));
+                };
+                const __m256 p0 = _mm256_set_m128(two(4, 5), two(0, 1));
+                const __m256 p1 = _mm256_set_m128(two(6, 7), two(2, 3));
+                const __m256 value = _mm256_shuffle_ps(p0, p1, _MM_SHUFFLE(2, 0, 2, 0));
+                const __m256 step = _mm256_shuffle_ps(p0, p1, _MM_SHUFFLE(3, 1, 3, 1));
+                lin = _mm256_fmadd_ps(f, step, value);
+                if (t->exactAbove) {
+                    const int above = _mm256_movemask_ps(_mm256_cmp_ps(v, hi, _CMP_GT_OQ));
+                    if (above) {
+                        alignas(32) float lv[8], vv[8];
+                        _mm256_store_ps(lv, lin);
+                        _mm256_store_ps(vv, v);
+                        for (int k = 0; k < 8; ++k)
+                            if (above & (1 << k))
+                                lv[k] = (*t)(vv[k]);
+                        lin = _mm256_load_ps(lv);
+                    }
+                }
+            } else {
+                lin = v;
+            }
+            sum = _mm256_fmadd_ps(lin, _mm256_loadu_ps(s.pattern + g * kPattern + phase), sum);
+        }
+        _mm256_storeu_ps(s.dst + i, sum);
+    }
+    segmentScalar<G>(s, whole);
+}
+#endif
+
+template <int G> void segment(const Segment& s, bool simd) {
+#ifdef RELUME_RELIGHT_AVX2
+    if (simd) {
+        segmentAvx2<G>(s);
+        return;
+    }
+#endif
+    (void)simd;
+    segmentScalar<G>(s, 0);
+}
+
+void segmentGroup(const Segment& s, int lights, bool simd) {
+    switch (lights) {
+    case 1:
+        return segment<1>(s, simd);
+    case 2:
+        return segment<2>(s, simd);
+    case 3:
+        return segment<3>(s, simd);
+    case 4:
+        return segment<4>(s, simd);
+    case 5:
+        return segment<5>(s, simd);
+    case 6:
+        return segment<6>(s, simd);
+    case 7:
+        return segment<7>(s, simd);
+    default:
+        return segment<8>(s, simd);
+    }
+}
+
+void renderPerLight(const Model& m, const LightCombination& comb, ImageF& out, int threads) {
+    const BlockLayout& L = m.layout;
+    const int nc = m.components(), blocks = L.count(), pw = L.paddedWidth, B = L.block;
+    const size_t ps = m.planeSize();
+    const int lights = comb.lights;
+    const bool valid = lights > 0 && comb.lightMean.size() >= size_t(lights) &&
+                       comb.lightRgb.size() >= size_t(lights) * 3 &&
+                       comb.lightCoeff.size() >= size_t(lights) * nc * blocks;
+    if (!valid) {
+        std::fill(out.data.begin(), out.data.end(), 0.0f);
+        return;
+    }
+    const CurveTable* curve = curveTable(m.domain, m.transfer);
+#ifdef RELUME_RELIGHT_AVX2
+    const bool simd = gSimdAllowed.load(std::memory_order_relaxed) && cpuHasAvx2();
+#else
+    const bool simd = false;
+#endif
+    std::vector<float> pattern(size_t(lights) * kPattern);
+    for (int l = 0; l < lights; ++l)
+        for (int t = 0; t < kPattern; ++t)
+            pattern[size_t(l) * kPattern + size_t(t)] =
+                comb.lightRgb[size_t(l) * 3 + size_t(t % 3)];
+    parallelFor(L.blocksY, threads, [&](int by, int) {
+        // This block row's terms: per block, the components its rank keeps, each with the
+        // coefficients of every light (weights[e * lights + l]).
+        std::vector<const float*> planes;
+        std::vector<float> weights;
+        std::vector<int> first(size_t(L.blocksX) + 1, 0);
+        planes.reserve(size_t(L.blocksX) * nc);
+        weights.reserve(size_t(L.blocksX) * nc * lights);
+        for (int bx = 0; bx < L.blocksX; ++bx) {
+            const int b = by * L.blocksX + bx;
+            for (int j = 0; j < nc; ++j) {
+                const int group = m.k > 0 ? j / m.k : 0, order = m.k > 0 ? j % m.k : 0;
+                if (order >= m.rankOf(group, b))
+                    continue;
+                planes.push_back(&m.eigenRgb[size_t(j) * ps * 3]);
+                for (int l = 0; l < lights; ++l)
+                    weights.push_back(comb.lightCoeff[(size_t(l) * nc + j) * blocks + b]);
+            }
+            first[size_t(bx) + 1] = int(planes.size());
+        }
+        const int y0 = by * B, y1 = std::min(L.height, y0 + B);
+        for (int y = y0; y < y1; ++y) {
+            float* rowOut = &out.data[size_t(y) * L.width * 3];
+            const size_t rowIn = size_t(y) * pw * 3;
+            for (int bx = 0; bx < L.blocksX; ++bx) {
+                const int x0 = bx * B;
+                Segment s;
+                s.at = rowIn + size_t(x0) * 3;
+                s.mean = m.meanRgb.data() + s.at;
+                s.planes = planes.data() + first[size_t(bx)];
+                s.terms = first[size_t(bx) + 1] - first[size_t(bx)];
+                s.stride = lights;
+                s.curve = curve;
+                s.n = 3 * (std::min(L.width, x0 + B) - x0);
+                s.dst = rowOut + size_t(x0) * 3;
+                for (int g0 = 0; g0 < lights; g0 += kGroup) {
+                    s.weights = weights.data() + size_t(first[size_t(bx)]) * lights + g0;
+                    s.meanWeight = comb.lightMean.data() + g0;
+                    s.pattern = pattern.data() + size_t(g0) * kPattern;
+                    s.accumulate = g0 > 0;
+                    segmentGroup(s, std::min(kGroup, lights - g0), simd);
+                }
+            }
+        }
+    });
+}
+
+} // namespace
+
+float codedToLinear(CodedDomain domain, Transfer transfer, float v) {
+    if (domain == CodedDomain::Linear)
+        return v > 0.0f ? v : 0.0f;
+    return applyCurve(curveTable(domain, transfer), v);
+}
+
+bool setRelightSimd(bool allowed) {
+    return gSimdAllowed.exchange(allowed);
+}
 
 RelightEngine::RelightEngine(std::shared_ptr<const Model> model)
     : model_(std::move(model)), interp_(model_->directions, model_->grid) {}
@@ -14,6 +307,35 @@ RelightEngine::RelightEngine(std::shared_ptr<const Model> model)
 LightCombination RelightEngine::combine(std::span<const Light> lights) const {
     const Model& m = *model_;
     const int nc = m.components(), blocks = m.layout.count();
+    if (m.domain != CodedDomain::Linear) {
+        // Each light on its own: its interpolated coefficients, in the coded domain.
+        LightCombination out;
+        std::vector<double> acc;
+        for (const Light& l : lights) {
+            if (!(l.intensity != 0) || l.dir.norm() < 1e-12)
+                continue;
+            const Eigen::Vector3d rgb = l.intensity * l.color;
+            if (rgb.isZero(0.0))
+                continue;
+            acc.assign(size_t(nc) * blocks, 0.0);
+            double meanWeight = 0;
+            for (const SampleWeight& sw : interp_.weights(l.dir.normalized())) {
+                meanWeight += sw.weight;
+                if (sw.weight == 0)
+                    continue;
+                const float* src = m.coeff.data() + size_t(sw.sample) * nc * blocks;
+                for (size_t i = 0; i < acc.size(); ++i)
+                    acc[i] += sw.weight * src[i];
+            }
+            ++out.lights;
+            out.lightMean.push_back(float(meanWeight));
+            for (int c = 0; c < 3; ++c)
+                out.lightRgb.push_back(float(rgb[c]));
+            for (double v : acc)
+                out.lightCoeff.push_back(float(v));
+        }
+        return out;
+    }
     // First the weight of every sample per RGB channel, then one pass over the coefficients.
     std::vector<double> sampleWeight(size_t(m.count) * 3, 0.0);
     std::vector<int> used;
@@ -65,6 +387,10 @@ void RelightEngine::render(const LightCombination& comb, ImageF& out, int thread
     }
     if (out.data.empty())
         return;
+    if (m.domain != CodedDomain::Linear) {
+        renderPerLight(m, comb, out, threads);
+        return;
+    }
     // RGB interleaved, 4-wide vectors: a per-channel weight repeats every 12 floats.
     constexpr int kPeriod = 12;
     struct Term {

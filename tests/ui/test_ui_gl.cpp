@@ -10,6 +10,7 @@
 #include "session/studio_session.h"
 #include "support/test_support.h"
 
+#include "relume/color.h"
 #include "relume/metrics.h"
 
 #include <QApplication>
@@ -31,17 +32,30 @@ class GlTest : public QObject {
         return l;
     }
 
+    // The same snapshot with its model's values taken as `domain` values (e.g. Stored: they
+    // then mean sRGB-encoded values), so that lights are evaluated one by one.
+    SnapshotPtr asDomain(relume::CodedDomain domain) const {
+        auto model = std::make_shared<relume::Model>(*snap_->model);
+        model->domain = domain;
+        auto snap = std::make_shared<EncodeSnapshot>(*snap_);
+        snap->model = model;
+        snap->engine = std::make_shared<const relume::RelightEngine>(snap->model);
+        return snap;
+    }
+
     // A preview exactly the model's size, so that screen pixels are image pixels.
     std::unique_ptr<GlPreview> makePreview(const std::vector<relume::Light>& lights,
                                            PreviewMode mode = PreviewMode::Relit,
-                                           QImage original = {}) {
+                                           QImage original = {}, SnapshotPtr snapshot = {}) {
+        if (!snapshot)
+            snapshot = snap_;
         auto gl = std::make_unique<GlPreview>();
         const QSize size(snap_->model->layout.width * (mode == PreviewMode::SideBySide ? 2 : 1) +
                              (mode == PreviewMode::SideBySide ? kSideBySideGap : 0),
                          snap_->model->layout.height);
         gl->setFixedSize(size);
         PreviewState s;
-        s.snapshot = snap_;
+        s.snapshot = snapshot;
         s.lights = lights;
         s.mode = mode;
         s.original = original;
@@ -125,6 +139,76 @@ private slots:
             }
         qInfo("max 8-bit difference of the frames = %d", worst8);
         QVERIFY2(worst8 <= 1, qPrintable(QStringLiteral("max 8-bit difference %1").arg(worst8)));
+    }
+
+    // A model coded in another domain than linear radiance: each light rebuilt, clamped, taken
+    // to linear and weighted on its own, on the GPU as on the CPU. (Linear: the lights summed
+    // in coefficient space, on both.)
+    void glEqualsTheCpuEngineLightByLight() {
+        for (relume::CodedDomain domain :
+             {relume::CodedDomain::Linear, relume::CodedDomain::Stored, relume::CodedDomain::Log}) {
+            const SnapshotPtr snap = asDomain(domain);
+            std::vector<relume::Light> lights{lightFrom(0.4, -0.2, 0.9),
+                                              lightFrom(-0.5, 0.1, 0.86, 0.7)};
+            lights[1].color = Eigen::Vector3d(1.0, 0.6, 0.3);
+            auto gl = makePreview(lights, PreviewMode::Relit, {}, snap);
+            QVERIFY(gl);
+            QTRY_VERIFY_WITH_TIMEOUT(gl->upToDate(), 10000);
+            QVERIFY2(!gl->failed(), "the GL preview reported a failure");
+            const relume::ImageF g = gl->renderLinear();
+            const relume::ImageF c = snap->engine->relight(lights, 1);
+            QCOMPARE(g.data.size(), c.data.size());
+            // Against the coefficient-space sum (what the linear path would draw).
+            const relume::ImageF summed =
+                asDomain(relume::CodedDomain::Linear)->engine->relight(lights, 1);
+            double worst = 0, worstSummed = 0;
+            for (size_t i = 0; i < c.data.size(); ++i) {
+                const double scale = std::max(1.0, double(std::abs(c.data[i])));
+                worst = std::max(worst, std::abs(double(g.data[i]) - c.data[i]) / scale);
+                worstSummed = std::max(worstSummed, std::abs(double(summed.data[i]) - c.data[i]));
+            }
+            qInfo("%s: max |GL - CPU| = %g (linear radiance; coefficient-space sum differs by %g)",
+                  relume::codedDomainName(domain), worst, worstSummed);
+            QVERIFY2(worst < 1e-4, qPrintable(QStringLiteral("max |GL - CPU| = %1").arg(worst)));
+            if (domain != relume::CodedDomain::Linear)
+                QVERIFY(worstSummed > 0.01);
+            ComposeParams p;
+            p.transfer = snap->model->transfer;
+            const QImage cpu8 = composePreview(c, p);
+            const QImage gl8 = gl->grabFramebuffer();
+            int worst8 = 0;
+            for (int y = 0; y < cpu8.height(); ++y)
+                for (int x = 0; x < cpu8.width(); ++x) {
+                    const QRgb a = cpu8.pixel(x, y), b = gl8.pixel(x, y);
+                    worst8 =
+                        std::max({worst8, std::abs(qRed(a) - qRed(b)),
+                                  std::abs(qGreen(a) - qGreen(b)), std::abs(qBlue(a) - qBlue(b))});
+                }
+            QVERIFY2(worst8 <= 1,
+                     qPrintable(QStringLiteral("max 8-bit difference %1").arg(worst8)));
+            // Sixteen lights (the limit) still draw; no light is black.
+            std::vector<relume::Light> many;
+            for (int i = 0; i < GlPreview::kMaxLights; ++i)
+                many.push_back(lightFrom(std::cos(0.4 * i), std::sin(0.4 * i), 1.5, 0.1));
+            PreviewState s;
+            s.snapshot = snap;
+            s.lights = many;
+            gl->setState(s);
+            QTRY_VERIFY_WITH_TIMEOUT(gl->upToDate(), 10000);
+            const relume::ImageF gm = gl->renderLinear(), cm = snap->engine->relight(many, 1);
+            double worstMany = 0;
+            for (size_t i = 0; i < cm.data.size(); ++i)
+                worstMany = std::max(worstMany, std::abs(double(gm.data[i]) - cm.data[i]) /
+                                                    std::max(1.0, double(std::abs(cm.data[i]))));
+            QVERIFY2(worstMany < 1e-4,
+                     qPrintable(QStringLiteral("16 lights: max |GL - CPU| = %1").arg(worstMany)));
+            s.lights = {lightFrom(0.2, 0.3, 0.93, 0.0)};
+            gl->setState(s);
+            QTRY_VERIFY_WITH_TIMEOUT(gl->upToDate(), 10000);
+            for (float v : gl->renderLinear().data)
+                QCOMPARE(v, 0.0f);
+            QVERIFY(!gl->failed());
+        }
     }
 
     void movingALightChangesTheImage() {

@@ -1,6 +1,11 @@
-// The CPU relighting engine. Light adds linearly in radiance and the codec works in linear
-// radiance, so several lights are summed in coefficient space first: the frame cost does not
-// grow with the number of lights.
+// The CPU relighting engine. Light adds linearly in radiance. A model coded in linear radiance
+// (Model::domain Linear) sums several lights in coefficient space first: the frame cost does not
+// grow with the number of lights. A model coded in another domain (Stored, Log) cannot: each
+// light's image is rebuilt in that domain (its interpolated coefficients x the eigenimages plus
+// the mean), clamped at 0 (a light takes no light away), taken to linear and only then weighted
+// by the light's intensity and colour and summed. The eigenimages are still read once per frame
+// (up to 8 lights at a time per block row): an added light costs its multiply-adds and one curve
+// evaluation per value.
 #pragma once
 
 #include "relume/direction_interpolator.h"
@@ -20,10 +25,17 @@ struct Light {
     Eigen::Vector3d color{1, 1, 1}; // linear RGB
 };
 
-// Summed weights of all lights: what one frame needs besides the eigenimages and the mean.
+// What one frame needs besides the eigenimages and the mean.
 struct LightCombination {
+    // Domain Linear: the summed weights of all lights (the per-light fields stay empty).
     float meanWeight[3] = {0, 0, 0}; // per RGB channel
     std::vector<float> coeff;        // [(channel * components + comp) * blocks + block]
+    // Any other domain: one entry per light that gives light (zero intensity or colour, or a
+    // zero direction, is left out), in the order given; meanWeight and coeff stay empty.
+    int lights = 0;
+    std::vector<float> lightMean;  // [light]: the mean's weight (its interpolation weights' sum)
+    std::vector<float> lightRgb;   // [light * 3 + c]: intensity x colour, applied in linear
+    std::vector<float> lightCoeff; // [(light * components + comp) * blocks + block], coded
 };
 
 class RelightEngine {
@@ -40,7 +52,8 @@ public:
     // The same frame into a caller's image, reused from frame to frame: resized (not cleared)
     // only when its size differs, then every value overwritten. Block by block: the mean plus
     // each component the block's rank keeps (dropped components cost nothing), in parallel
-    // over block rows. The result equals render(combination).
+    // over block rows; in a non-linear domain, every light of the combination so and taken to
+    // linear (codedToLinear) before the weighted sum. The result equals render(combination).
     void render(const LightCombination& combination, ImageF& out, int threads = 0) const;
     void relight(std::span<const Light> lights, ImageF& out, int threads = 0) const;
 
@@ -48,6 +61,17 @@ private:
     std::shared_ptr<const Model> model_;
     DirectionInterpolator interp_;
 };
+
+// The curve the engine takes coded values to linear radiance with: domainToLinear (color.h)
+// through a table with linear interpolation where the curve is not trivial. Stored sRGB: 4096
+// entries over [0, 1] (values above 1 give 1, as srgbToLinear); Log: 8192 entries over [0, 2]
+// (2^20 in linear), exact beyond. Values below 0 and NaN give 0. Linear, and Stored with a
+// linear transfer: the value itself (negative to 0).
+float codedToLinear(CodedDomain domain, Transfer transfer, float v);
+// Whether the per-light path may use its AVX2 + FMA kernel on a CPU that has both (the
+// default); false: the portable kernel (same tables, float rounding aside). Returns the
+// previous setting. For tests and measurements; process-wide.
+bool setRelightSimd(bool allowed);
 
 // Parses "X,Y,Z[,INTENSITY[,R,G,B]]".
 bool parseLight(const std::string& text, Light& out, std::string& error);

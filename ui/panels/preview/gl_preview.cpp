@@ -8,7 +8,10 @@
 #include <QOpenGLShaderProgram>
 #include <QOpenGLVertexArrayObject>
 
+#include "relume/color.h"
+
 #include <algorithm>
+#include <iterator>
 
 namespace relume::ui {
 
@@ -96,17 +99,22 @@ void GlPreview::initializeGL() {
     glEnableVertexAttribArray(0);
     glVertexAttribPointer(0, 2, GL_FLOAT, GL_FALSE, 0, nullptr);
     vao_->release();
-    GLuint tex[4];
-    glGenTextures(4, tex);
+    GLuint tex[5];
+    glGenTextures(5, tex);
     texEigen_ = tex[0];
     texCoeff_ = tex[1];
     texMean_ = tex[2];
     texOriginal_ = tex[3];
-    for (GLuint t : {texEigen_, texCoeff_}) {
+    texLightCoeff_ = tex[4];
+    for (GLuint t : {texEigen_, texCoeff_, texLightCoeff_}) {
         glBindTexture(GL_TEXTURE_2D_ARRAY, t);
         glTexParameteri(GL_TEXTURE_2D_ARRAY, GL_TEXTURE_MIN_FILTER, GL_NEAREST);
         glTexParameteri(GL_TEXTURE_2D_ARRAY, GL_TEXTURE_MAG_FILTER, GL_NEAREST);
     }
+    // Complete from the start (a linear-domain model never fills it).
+    const float none[4] = {0, 0, 0, 0};
+    glBindTexture(GL_TEXTURE_2D_ARRAY, texLightCoeff_);
+    glTexImage3D(GL_TEXTURE_2D_ARRAY, 0, GL_RGBA32F, 1, 1, 1, 0, GL_RGBA, GL_FLOAT, none);
     for (GLuint t : {texMean_, texOriginal_}) {
         glBindTexture(GL_TEXTURE_2D, t);
         glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_MIN_FILTER, GL_NEAREST);
@@ -122,9 +130,9 @@ void GlPreview::initializeGL() {
 void GlPreview::cleanupGl() {
     if (!glReady_)
         return;
-    const GLuint tex[4] = {texEigen_, texCoeff_, texMean_, texOriginal_};
-    glDeleteTextures(4, tex);
-    texEigen_ = texCoeff_ = texMean_ = texOriginal_ = 0;
+    const GLuint tex[5] = {texEigen_, texCoeff_, texMean_, texOriginal_, texLightCoeff_};
+    glDeleteTextures(5, tex);
+    texEigen_ = texCoeff_ = texMean_ = texOriginal_ = texLightCoeff_ = 0;
     vbo_.reset();
     vao_.reset();
     program_.reset();
@@ -177,6 +185,10 @@ void GlPreview::uploadCoefficients() {
     const auto& m = *uploadedModel_;
     const auto comb = state_.snapshot->engine->combine(state_.lights);
     const int comps = m.components(), blocks = m.layout.count();
+    if (m.domain != relume::CodedDomain::Linear) {
+        uploadLightCoefficients(m, comb);
+        return;
+    }
     std::copy_n(comb.meanWeight, 3, meanWeight_);
     // [(channel * comps + comp) * blocks + block] -> layer comp, texel block, RGB.
     std::vector<float> tex(size_t(std::max(1, comps)) * blocks * 3, 0.0f);
@@ -192,6 +204,61 @@ void GlPreview::uploadCoefficients() {
     glBindTexture(GL_TEXTURE_2D_ARRAY, texCoeff_);
     glTexImage3D(GL_TEXTURE_2D_ARRAY, 0, GL_RGB32F, m.layout.blocksX, m.layout.blocksY,
                  std::max(1, comps), 0, GL_RGB, GL_FLOAT, tex.data());
+}
+
+// Per light: layer comp, texel (block x, group * blocksY + block y), channel light % 4, where
+// group = light / 4.
+void GlPreview::uploadLightCoefficients(const relume::Model& m,
+                                        const relume::LightCombination& comb) {
+    const int comps = m.components(), blocks = m.layout.count();
+    const int bw = m.layout.blocksX, bh = m.layout.blocksY;
+    const int lights = comb.lights;
+    if (lights > kMaxLights) {
+        fail(tr("%1 lights: the OpenGL preview draws at most %2 on a model coded in the %3 "
+                "domain")
+                 .arg(lights)
+                 .arg(kMaxLights)
+                 .arg(QString::fromLatin1(relume::codedDomainName(m.domain))));
+        return;
+    }
+    const int groups = (lights + 3) / 4, rows = std::max(1, groups) * bh;
+    GLint maxSize = 0;
+    glGetIntegerv(GL_MAX_TEXTURE_SIZE, &maxSize);
+    if (rows > maxSize) {
+        fail(tr("%1 lights need a %2-texel coefficient texture; this GPU's limit is %3")
+                 .arg(lights)
+                 .arg(rows)
+                 .arg(maxSize));
+        return;
+    }
+    lightGroups_ = groups;
+    std::fill(std::begin(lightMean_), std::end(lightMean_), 0.0f);
+    for (auto& channel : lightRgb_)
+        std::fill(std::begin(channel), std::end(channel), 0.0f);
+    std::vector<float> tex(size_t(std::max(1, comps)) * rows * bw * 4, 0.0f);
+    const bool complete = comb.lightMean.size() >= size_t(lights) &&
+                          comb.lightRgb.size() >= size_t(lights) * 3 &&
+                          comb.lightCoeff.size() >= size_t(lights) * comps * blocks;
+    for (int l = 0; l < lights && complete; ++l) {
+        lightMean_[l] = comb.lightMean[size_t(l)];
+        for (int c = 0; c < 3; ++c)
+            lightRgb_[c][l] = comb.lightRgb[size_t(l) * 3 + size_t(c)];
+        const int group = l / 4, lane = l % 4;
+        for (int j = 0; j < comps; ++j) {
+            const float* src = comb.lightCoeff.data() + (size_t(l) * comps + j) * blocks;
+            for (int b = 0; b < blocks; ++b) {
+                const int row = group * bh + b / bw, col = b % bw;
+                tex[((size_t(j) * rows + size_t(row)) * bw + size_t(col)) * 4 + size_t(lane)] =
+                    src[b];
+            }
+        }
+    }
+    if (!complete)
+        lightGroups_ = 0;
+    glPixelStorei(GL_UNPACK_ALIGNMENT, 4);
+    glBindTexture(GL_TEXTURE_2D_ARRAY, texLightCoeff_);
+    glTexImage3D(GL_TEXTURE_2D_ARRAY, 0, GL_RGBA32F, bw, rows, std::max(1, comps), 0, GL_RGBA,
+                 GL_FLOAT, tex.data());
 }
 
 void GlPreview::uploadOriginal() {
@@ -230,6 +297,21 @@ void GlPreview::bindRelight(const relume::Model& m) {
     program_->setUniformValue("uComponents", m.components());
     program_->setUniformValue("uBlock", m.layout.block);
     glUniform2i(program_->uniformLocation("uSize"), m.layout.width, m.layout.height);
+    // The coded domain's curve (0: linear, the lights summed in coefficient space).
+    const int domain = m.domain == relume::CodedDomain::Log      ? 3
+                       : m.domain == relume::CodedDomain::Linear ? 0
+                       : m.transfer == relume::Transfer::SRGB    ? 1
+                                                                 : 2;
+    program_->setUniformValue("uDomain", domain);
+    glActiveTexture(GL_TEXTURE4);
+    glBindTexture(GL_TEXTURE_2D_ARRAY, texLightCoeff_);
+    program_->setUniformValue("uLightCoeff", 4);
+    program_->setUniformValue("uLightGroups", domain == 0 ? 0 : lightGroups_);
+    program_->setUniformValue("uBlocksY", m.layout.blocksY);
+    program_->setUniformValueArray("uLightMean", lightMean_, kMaxLights / 4, 4);
+    program_->setUniformValueArray("uLightR", lightRgb_[0], kMaxLights / 4, 4);
+    program_->setUniformValueArray("uLightG", lightRgb_[1], kMaxLights / 4, 4);
+    program_->setUniformValueArray("uLightB", lightRgb_[2], kMaxLights / 4, 4);
 }
 
 void GlPreview::drawQuad(const QRectF& r, QSize vp, int mode) {

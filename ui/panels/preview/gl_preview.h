@@ -1,7 +1,10 @@
-// The OpenGL relighting preview. The model's eigenimages (linear RGB) live in a texture array,
-// the mean in a texture, the light combination's per-block coefficients in a second texture
-// array; the fragment shader sums them in float. Changing the lights re-uploads only the small
-// coefficient array.
+// The OpenGL relighting preview. The model's eigenimages (RGB, in its coded domain) live in a
+// texture array, the mean in a texture, the light combination's per-block coefficients in a
+// second texture array; the fragment shader sums them in float. Changing the lights re-uploads
+// only the small coefficient array. A model coded in linear radiance gets the lights summed in
+// coefficient space (one coefficient set); any other domain one coefficient set per light (up
+// to kMaxLights), which the shader rebuilds, clamps, takes to linear and weights one by one, as
+// the CPU engine does.
 #pragma once
 
 #include "panels/preview/preview_surface.h"
@@ -20,6 +23,10 @@ namespace relume::ui {
 class GlPreview : public QOpenGLWidget, protected QOpenGLExtraFunctions, public PreviewSurface {
     Q_OBJECT
 public:
+    // Lights the per-light path (a model not coded in linear radiance) draws: the studio's
+    // limit (LightsModel::kMaxLights). More fail the preview over to the CPU engine.
+    static constexpr int kMaxLights = 16;
+
     explicit GlPreview(QWidget* parent = nullptr);
     ~GlPreview() override;
 
@@ -57,6 +64,7 @@ private:
     void cleanupGl();
     bool uploadModel();
     void uploadCoefficients();
+    void uploadLightCoefficients(const relume::Model& m, const relume::LightCombination& comb);
     void uploadOriginal();
     void fail(const QString& reason);
     void bindRelight(const relume::Model& m);
@@ -66,6 +74,11 @@ private:
     std::shared_ptr<const relume::Model> uploadedModel_;
     bool modelDirty_ = true, coeffDirty_ = true, originalDirty_ = true;
     float meanWeight_[3] = {0, 0, 0};
+    // Per-light path: ceil(lights / 4) groups; the mean's weight and intensity x colour of each
+    // light (zero past the last).
+    int lightGroups_ = 0;
+    float lightMean_[kMaxLights] = {};
+    float lightRgb_[3][kMaxLights] = {};
     quint64 stateSerial_ = 0, drawnSerial_ = 0;
     double frameSeconds_ = 0;
     QString error_, renderer_;
@@ -75,7 +88,7 @@ private:
     std::unique_ptr<QOpenGLShaderProgram> program_;
     std::unique_ptr<QOpenGLVertexArrayObject> vao_;
     std::unique_ptr<QOpenGLBuffer> vbo_;
-    GLuint texEigen_ = 0, texCoeff_ = 0, texMean_ = 0, texOriginal_ = 0;
+    GLuint texEigen_ = 0, texCoeff_ = 0, texMean_ = 0, texOriginal_ = 0, texLightCoeff_ = 0;
     bool haveOriginal_ = false;
 };
 
