@@ -81,7 +81,16 @@ struct Plan {
     std::vector<double> rdQualities; // Rd profile: nominal PSNR (dB)
     std::vector<double> paperScales; // paper profile: times R_B / R_A / mean = 3 / 4 / 3
     std::vector<int> x265Crf;
-    std::vector<X265Variant> x265Variants;
+    // x265 variants: every preset x tune ("": none) x frame order (NN path, theta-major).
+    std::vector<std::string> x265Presets, x265Tunes;
+    std::vector<X265Variant> x265Variants() const {
+        std::vector<X265Variant> v;
+        for (const std::string& p : x265Presets)
+            for (const std::string& t : x265Tunes)
+                for (bool nn : {true, false})
+                    v.push_back({p, nn, t});
+        return v;
+    }
 };
 
 Plan makePlan(bool quick) {
@@ -108,7 +117,8 @@ Plan makePlan(bool quick) {
         p.rdQualities = {32, 38, 44};
         p.paperScales = {0.5, 1, 2};
         p.x265Crf = {12, 24, 36};
-        p.x265Variants = {{"slow", true}, {"slow", false}};
+        p.x265Presets = {"slow"};
+        p.x265Tunes = {""};
     } else {
         p.sample = {512, 512, 30, 40};
         p.ratesEigen = {0.1, 0.5, 1, 2, 3, 4, 5};
@@ -130,7 +140,8 @@ Plan makePlan(bool quick) {
         p.rdQualities = {30, 34, 38, 42, 46};
         p.paperScales = {0.5, 0.75, 1, 1.5, 2, 2.5};
         p.x265Crf = {6, 10, 14, 18, 22, 26, 30, 34, 38, 42};
-        p.x265Variants = {{"slow", true}, {"slow", false}, {"medium", true}, {"medium", false}};
+        p.x265Presets = {"slow"};
+        p.x265Tunes = {"", "psnr"};
     }
     return p;
 }
@@ -186,6 +197,13 @@ std::string settingsText(const EncodeSettings& s) {
         std::snprintf(buf, sizeof buf, "profile paper, k %d %s, R_B %g, R_A %g, mean %g", s.k,
                       rankModeName(s.rank), s.rateEigen, s.rateCoeff, s.rateMean);
     return buf;
+}
+
+std::string joinWords(const std::vector<std::string>& v) {
+    std::string s;
+    for (const std::string& x : v)
+        s += (s.empty() ? "" : ", ") + (x.empty() ? std::string("none") : x);
+    return s;
 }
 
 std::string joinNumbers(const std::vector<double>& v) {
@@ -904,7 +922,7 @@ Status runCodec(Context& c) {
             (c.ffmpeg.found ? "ffmpeg has no libx265 encoder" : "ffmpeg is not installed") +
             " (install Debian's ffmpeg package); no x265 curve.");
     } else {
-        for (const X265Variant& v : c.plan.x265Variants) {
+        for (const X265Variant& v : c.plan.x265Variants()) {
             auto pts = sweepX265(c.data, c.ffmpeg, v, c.plan.x265Crf, work, c.threads);
             if (!pts)
                 return pts.status();
@@ -1043,7 +1061,10 @@ Status runCodec(Context& c) {
         c.text("- **x265** through ffmpeg (" + c.ffmpeg.version +
                "): libx265, `-pix_fmt gbrp` (4:4:4 RGB: the 8-bit frames go in unchanged), CRF " +
                joinNumbers(std::vector<double>(c.plan.x265Crf.begin(), c.plan.x265Crf.end())) +
-               ", variants: presets x frame order. NN order: start at the light nearest the "
+               ", variants: preset (" + joinWords(c.plan.x265Presets) + ") x tune (" +
+               joinWords(c.plan.x265Tunes) +
+               "; psnr: no psy-rd, psy-rdoq or adaptive quantisation) x frame order. "
+               "NN order: start at the light nearest the "
                "zenith, then always the nearest unvisited direction (path " +
                num(cs.nnPathDegrees, 0) +
                " deg in all); theta-major: rings of theta, phi within (" +
@@ -1649,9 +1670,9 @@ int writeSummary(const std::string& outDir, const std::vector<std::string>& slug
 } // namespace
 
 int cmdBench(const std::vector<std::string>& argv) {
-    Args a(
-        argv, {"--quick", "--keep-temp"},
-        {"-o", "--output", "--threads", "--size", "--theta", "--phi", "--only", "--x265-presets"});
+    Args a(argv, {"--quick", "--keep-temp"},
+           {"-o", "--output", "--threads", "--size", "--theta", "--phi", "--only", "--x265-presets",
+            "--x265-tunes"});
     RunConfig cfg;
     cfg.plan = makePlan(a.has("--quick"));
     cfg.keepTemp = a.has("--keep-temp");
@@ -1688,19 +1709,26 @@ int cmdBench(const std::vector<std::string>& argv) {
             cfg.only.push_back(item);
         }
     }
-    // --x265-presets slow,medium: the x265 presets of section 7 (each in both frame orders).
+    // --x265-presets slow,medium and --x265-tunes none,psnr: section 7's x265 variants (each in
+    // both frame orders).
+    static const char* kPresets[] = {"ultrafast", "superfast", "veryfast", "faster",  "fast",
+                                     "medium",    "slow",      "slower",   "veryslow"};
     if (a.has("--x265-presets")) {
-        cfg.plan.x265Variants.clear();
+        cfg.plan.x265Presets.clear();
         for (const std::string& p : splitList(a.get("--x265-presets"))) {
-            static const char* known[] = {"ultrafast", "superfast", "veryfast", "faster",
-                                          "fast",      "medium",    "slow",     "slower",
-                                          "veryslow",  "placebo"};
-            if (std::find_if(std::begin(known), std::end(known),
-                             [&](const char* k) { return p == k; }) == std::end(known))
+            if (std::find_if(std::begin(kPresets), std::end(kPresets),
+                             [&](const char* k) { return p == k; }) == std::end(kPresets))
                 return usage("--x265-presets takes x265 presets (slow, medium, ...); got '" + p +
                              "'");
-            cfg.plan.x265Variants.push_back({p, true});
-            cfg.plan.x265Variants.push_back({p, false});
+            cfg.plan.x265Presets.push_back(p);
+        }
+    }
+    if (a.has("--x265-tunes")) {
+        cfg.plan.x265Tunes.clear();
+        for (const std::string& t : splitList(a.get("--x265-tunes"))) {
+            if (t != "none" && t != "psnr" && t != "ssim" && t != "grain")
+                return usage("--x265-tunes takes none, psnr, ssim or grain; got '" + t + "'");
+            cfg.plan.x265Tunes.push_back(t == "none" ? std::string() : t);
         }
     }
     // The default quality is a point of the Rd curve.

@@ -316,7 +316,8 @@ double pathAngle(const std::vector<Eigen::Vector3d>& dirs, const std::vector<int
 }
 
 std::string X265Variant::name() const {
-    return "x265 " + preset + " " + (nearestNeighbour ? "NN-order" : "theta-major");
+    return "x265 " + preset + (tune.empty() ? "" : " tune-" + tune) + " " +
+           (nearestNeighbour ? "NN-order" : "theta-major");
 }
 
 Result<std::vector<PeerPoint>> sweepX265(const DataSet& data, const FfmpegInfo& ffmpeg,
@@ -328,6 +329,7 @@ Result<std::vector<PeerPoint>> sweepX265(const DataSet& data, const FfmpegInfo& 
     o.encoder = "libx265";
     o.preset = variant.preset;
     o.pixFmt = "gbrp";
+    o.tune = variant.tune;
     o.order =
         variant.nearestNeighbour ? nearestNeighbourOrder(data.directions) : videoFrameOrder(data);
     std::vector<PeerPoint> out;

@@ -500,7 +500,7 @@ Result<PeerPoint> videoPeer(const DataSet& data, const FfmpegInfo& ff, const Vid
             return std::isalnum(static_cast<unsigned char>(ch)) || ch == '_';
         });
     };
-    if (!safe(vo.preset) || !safe(vo.pixFmt))
+    if (!safe(vo.preset) || !safe(vo.pixFmt) || (!vo.tune.empty() && !safe(vo.tune)))
         return Status::error(ErrorCode::InvalidArgument, "bad video preset or pixel format");
     if (vo.pixFmt == "gbrp" && !h265)
         return Status::error(ErrorCode::InvalidArgument, "gbrp needs libx265");
@@ -508,7 +508,8 @@ Result<PeerPoint> videoPeer(const DataSet& data, const FfmpegInfo& ff, const Vid
 
     std::string enc = ffq + " -hide_banner -loglevel error -y -f rawvideo -pix_fmt rgb24 -s " +
                       size + " -r 25 -i -" + sws + " -c:v " + encoder + " -preset " + vo.preset +
-                      " -crf " + std::to_string(crf) + " -pix_fmt " + vo.pixFmt + " -threads " + t +
+                      (vo.tune.empty() ? std::string() : " -tune " + vo.tune) + " -crf " +
+                      std::to_string(crf) + " -pix_fmt " + vo.pixFmt + " -threads " + t +
                       (h265 ? " -x265-params log-level=error:pools=" + t : std::string()) +
                       (h265 ? " -f hevc " : " -f h264 ") + shellQuote(stream) + " 2>" +
                       shellQuote(log);
@@ -529,8 +530,10 @@ Result<PeerPoint> videoPeer(const DataSet& data, const FfmpegInfo& ff, const Vid
     PeerPoint pt;
     pt.peer = h265 ? "H.265" : "H.264";
     pt.setting = "crf " + std::to_string(crf);
-    if (vo.preset != "medium" || vo.pixFmt != "yuv444p")
+    if (vo.preset != "medium" || vo.pixFmt != "yuv444p" || !vo.tune.empty())
         pt.setting += " " + vo.preset + " " + vo.pixFmt;
+    if (!vo.tune.empty())
+        pt.setting += " tune " + vo.tune;
     pt.quality = crf;
     pt.bytes = uint64_t(fs::file_size(stream, ec));
 

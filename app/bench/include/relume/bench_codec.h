@@ -82,7 +82,10 @@ double pathAngle(const std::vector<Eigen::Vector3d>& dirs, const std::vector<int
 struct X265Variant {
     std::string preset = "slow";  // x265 preset (slow, medium, ...)
     bool nearestNeighbour = true; // frame order: nearest-neighbour path, else theta-major
-    std::string name() const;     // "x265 slow NN-order", "x265 medium theta-major"
+    // x265 tune: "psnr" turns off the psycho-visual tools (psy-rd, psy-rdoq, adaptive
+    // quantisation) that spend bits on what the eye sees rather than on PSNR; empty: none.
+    std::string tune;
+    std::string name() const; // "x265 slow NN-order", "x265 slow tune-psnr theta-major"
 };
 // One CRF sweep of x265 in 4:4:4 RGB (ffmpeg -pix_fmt gbrp) in the variant's frame order,
 // measured on the decoded 8-bit RGB frames against the stack (peak 255, all images and RGB

@@ -88,6 +88,7 @@ struct VideoOptions {
     // The coded picture format: "yuv444p" (YCbCr 4:4:4, BT.601 through swscale) or "gbrp"
     // (planar RGB 4:4:4: the 8-bit RGB frames go in unchanged; libx265 only).
     std::string pixFmt = "yuv444p";
+    std::string tune;       // encoder tune ("psnr": no psycho-visual tuning); empty: none
     std::vector<int> order; // frame order (a permutation of the images); empty: videoFrameOrder
 };
 // The stack as video at the given CRF: the raw bitstream's size, decoded back through ffmpeg to
