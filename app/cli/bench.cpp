@@ -137,7 +137,7 @@ Plan makePlan(bool quick) {
         p.basisRates = {3, 5, 8};
         p.goalSample = p.sample;
         p.runs = 7;
-        p.rdQualities = {30, 34, 38, 42, 46};
+        p.rdQualities = {22, 26, 30, 34, 38, 42, 46, 50};
         p.paperScales = {0.5, 0.75, 1, 1.5, 2, 2.5};
         p.x265Crf = {6, 10, 14, 18, 22, 26, 30, 34, 38, 42};
         p.x265Presets = {"slow"};
