@@ -120,70 +120,98 @@ bool cpuHasAvx2() {
     return yes;
 }
 
-template <int G> __attribute__((target("avx2,fma"))) void segmentAvx2(const Segment& s) {
-    const int whole = s.n - s.n % 8;
-    const __m256 zero = _mm256_setzero_ps();
-    const CurveTable* t = s.curve;
-    const __m256 hi = _mm256_set1_ps(t ? t->hi : 0.0f), scale = _mm256_set1_ps(t ? t->scale : 0);
-    const __m256i last = _mm256_set1_epi32(t ? t->size - 2 : 0);
-    for (int i = 0; i < whole; i += 8) {
-        __m256 acc[G];
-        const __m256 mean = _mm256_loadu_ps(s.mean + i);
-#pragma GCC unroll 8
-        for (int g = 0; g < G; ++g)
-            acc[g] = _mm256_mul_ps(_mm256_set1_ps(s.meanWeight[g]), mean);
-        for (int e = 0; e < s.terms; ++e) {
-            const __m256 ev = _mm256_loadu_ps(s.planes[e] + s.at + size_t(i));
-            const float* w = s.weights + size_t(e) * size_t(s.stride);
+#define RELUME_AVX2 __attribute__((target("avx2,fma")))
+
+// Coded values to linear, eight at a time (as CurveTable::operator(), float rounding aside).
+RELUME_AVX2 inline __attribute__((always_inline)) __m256 curveAvx2(const CurveTable* t,
+                                                                   __m256 acc) {
+    // max(v, 0) with v first: a NaN gives the second operand, 0.
+    const __m256 v = _mm256_max_ps(acc, _mm256_setzero_ps());
+    if (!t)
+        return v;
+    const __m256 hi = _mm256_set1_ps(t->hi);
+    const __m256 x = _mm256_mul_ps(_mm256_min_ps(v, hi), _mm256_set1_ps(t->scale));
+    const __m256i idx = _mm256_min_epi32(_mm256_cvttps_epi32(x), _mm256_set1_epi32(t->size - 2));
+    const __m256 f = _mm256_sub_ps(x, _mm256_cvtepi32_ps(idx));
+    // Eight (value, step) pairs, then values and steps apart.
+    alignas(32) int at[8];
+    _mm256_store_si256(reinterpret_cast<__m256i*>(at), idx);
+    const float* pairs = t->entries.data();
+    auto two = [&](int a, int b) { // __m64 may alias floats
+        const __m128 low =
+            _mm_loadl_pi(_mm_setzero_ps(), reinterpret_cast<const __m64*>(pairs + 2 * at[a]));
+        return _mm_loadh_pi(low, reinterpret_cast<const __m64*>(pairs + 2 * at[b]));
+    };
+    const __m256 p0 = _mm256_set_m128(two(4, 5), two(0, 1));
+    const __m256 p1 = _mm256_set_m128(two(6, 7), two(2, 3));
+    const __m256 value = _mm256_shuffle_ps(p0, p1, _MM_SHUFFLE(2, 0, 2, 0));
+    const __m256 step = _mm256_shuffle_ps(p0, p1, _MM_SHUFFLE(3, 1, 3, 1));
+    __m256 lin = _mm256_fmadd_ps(f, step, value);
+    if (t->exactAbove) {
+        const int above = _mm256_movemask_ps(_mm256_cmp_ps(v, hi, _CMP_GT_OQ));
+        if (above) {
+            alignas(32) float lv[8], vv[8];
+            _mm256_store_ps(lv, lin);
+            _mm256_store_ps(vv, v);
+            for (int k = 0; k < 8; ++k)
+                if (above & (1 << k))
+                    lv[k] = (*t)(vv[k]);
+            lin = _mm256_load_ps(lv);
+        }
+    }
+    return lin;
+}
+
+// C runs of eight values at once (more independent work in flight when G is small), from
+// value i while C runs fit in [i, end); returns where it stopped.
+template <int G, int C>
+RELUME_AVX2 inline __attribute__((always_inline)) int chunksAvx2(const Segment& s, int i, int end) {
+    for (; i + 8 * C <= end; i += 8 * C) {
+        __m256 acc[C][G];
+#pragma GCC unroll 2
+        for (int c = 0; c < C; ++c) {
+            const __m256 mean = _mm256_loadu_ps(s.mean + i + 8 * c);
 #pragma GCC unroll 8
             for (int g = 0; g < G; ++g)
-                acc[g] = _mm256_fmadd_ps(_mm256_set1_ps(w[g]), ev, acc[g]);
+                acc[c][g] = _mm256_mul_ps(_mm256_set1_ps(s.meanWeight[g]), mean);
         }
-        __m256 sum = s.accumulate ? _mm256_loadu_ps(s.dst + i) : zero;
-        const int phase = i % kPattern;
+        for (int e = 0; e < s.terms; ++e) {
+            const float* plane = s.planes[e] + s.at + size_t(i);
+            const float* w = s.weights + size_t(e) * size_t(s.stride);
+            __m256 ev[C];
+#pragma GCC unroll 2
+            for (int c = 0; c < C; ++c)
+                ev[c] = _mm256_loadu_ps(plane + 8 * c);
 #pragma GCC unroll 8
-        for (int g = 0; g < G; ++g) {
-            // max(v, 0) with v first: a NaN gives the second operand, 0.
-            const __m256 v = _mm256_max_ps(acc[g], zero);
-            __m256 lin;
-            if (t) {
-                const __m256 x = _mm256_mul_ps(_mm256_min_ps(v, hi), scale);
-                const __m256i idx = _mm256_min_epi32(_mm256_cvttps_epi32(x), last);
-                const __m256 f = _mm256_sub_ps(x, _mm256_cvtepi32_ps(idx));
-                // Eight (value, step) pairs, then values and steps apart.
-                alignas(32) int at[8];
-                _mm256_store_si256(reinterpret_cast<__m256i*>(at), idx);
-                const float* pairs = t->entries.data();
-                auto two = [&](int a, int b) { // __m64 may alias floats
-                    const __m128 low = _mm_loadl_pi(
-                        _mm_setzero_ps(), reinterpret_cast<const __m64*>(pairs + 2 * at[a]));
-                    return _mm_loadh_pi(low, reinterpret_cast<const __m64*>(pairs + 2 * at[b]));
-                };
-                const __m256 p0 = _mm256_set_m128(two(4, 5), two(0, 1));
-                const __m256 p1 = _mm256_set_m128(two(6, 7), two(2, 3));
-                const __m256 value = _mm256_shuffle_ps(p0, p1, _MM_SHUFFLE(2, 0, 2, 0));
-                const __m256 step = _mm256_shuffle_ps(p0, p1, _MM_SHUFFLE(3, 1, 3, 1));
-                lin = _mm256_fmadd_ps(f, step, value);
-                if (t->exactAbove) {
-                    const int above = _mm256_movemask_ps(_mm256_cmp_ps(v, hi, _CMP_GT_OQ));
-                    if (above) {
-                        alignas(32) float lv[8], vv[8];
-                        _mm256_store_ps(lv, lin);
-                        _mm256_store_ps(vv, v);
-                        for (int k = 0; k < 8; ++k)
-                            if (above & (1 << k))
-                                lv[k] = (*t)(vv[k]);
-                        lin = _mm256_load_ps(lv);
-                    }
-                }
-            } else {
-                lin = v;
+            for (int g = 0; g < G; ++g) {
+                const __m256 wg = _mm256_set1_ps(w[g]);
+#pragma GCC unroll 2
+                for (int c = 0; c < C; ++c)
+                    acc[c][g] = _mm256_fmadd_ps(wg, ev[c], acc[c][g]);
             }
-            sum = _mm256_fmadd_ps(lin, _mm256_loadu_ps(s.pattern + g * kPattern + phase), sum);
         }
-        _mm256_storeu_ps(s.dst + i, sum);
+#pragma GCC unroll 2
+        for (int c = 0; c < C; ++c) {
+            const int at = i + 8 * c;
+            __m256 sum = s.accumulate ? _mm256_loadu_ps(s.dst + at) : _mm256_setzero_ps();
+            const int phase = at % kPattern;
+#pragma GCC unroll 8
+            for (int g = 0; g < G; ++g)
+                sum = _mm256_fmadd_ps(curveAvx2(s.curve, acc[c][g]),
+                                      _mm256_loadu_ps(s.pattern + g * kPattern + phase), sum);
+            _mm256_storeu_ps(s.dst + at, sum);
+        }
     }
-    segmentScalar<G>(s, whole);
+    return i;
+}
+
+template <int G> RELUME_AVX2 void segmentAvx2(const Segment& s) {
+    const int whole = s.n - s.n % 8;
+    int i = 0;
+    if constexpr (G <= 4)
+        i = chunksAvx2<G, 2>(s, i, whole);
+    i = chunksAvx2<G, 1>(s, i, whole);
+    segmentScalar<G>(s, i);
 }
 #endif
 
