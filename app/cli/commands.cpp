@@ -119,20 +119,30 @@ usage:
       Render the built-in sample scene (N x N, T x P light grid; default 512, 30 x 40) to
       OUT_DIR/img_TTT_PPP.png and OUT_DIR/lights.lp. --backdrop dark: the floor around the
       table is a black cloth the lights do not reach (a flat background); default lit.
-  relume-cli encode INPUT -o OUT.relume [--k K] [--rb R] [--ra R] [--rmean R] [--block B]
+  relume-cli encode INPUT -o OUT.relume [--profile rd|paper] [--quality Q] [--k K]
+      [--domain stored|linear|log] [--rb R] [--ra R] [--rmean R] [--block B]
       [--rank adaptive|fixed] [--split balanced|manual] [--color mixed|separated]
       [--solver randomized|gram|exact] [--transfer auto|srgb|linear]
       [--target-psnr DB | --target-size BYTES[K|M]]
       [--threads N] [--no-eval] [--json]
-      INPUT is a .lp file or a folder holding one. Defaults: k 9, R_B 3.0, R_A 4.0, mean 3.0,
-      block 16, mixed colour, randomized solver, adaptive rank (k is then the cap per block;
-      --rank fixed keeps k everywhere). --split balanced (the default with an adaptive rank)
-      takes the three rates as a budget and moves bits between the mean, the eigenimages and
-      the coefficients until each buys the same error per bit; --split manual (the default
-      with --rank fixed: the method as published) codes exactly the rates given.
+      INPUT is a .lp file or a folder holding one.
+      --profile rd (the default): one knob, --quality Q (default 38; higher is better and
+      larger), the nominal PSNR in dB the quantisers aim at; every step (mean, eigenimages,
+      coefficients) is weighted by how much its error shows in the images, and each block keeps
+      the components worth their bits (k, default 32, is the cap, at most the lights - 1).
+      Coded in the stored values of 8/16-bit files (--domain stored) or a log curve for float
+      files (--domain log); --domain linear codes linear radiance. Mixed colour only.
+      --profile paper: the method as published (Lloyd-Max, bit allocation, k 9 fixed, linear
+      radiance, R_B 3.0, R_A 4.0, mean 3.0, 2:1:1). With it: --rank adaptive makes k the cap
+      per block; --split balanced (the default with an adaptive rank) takes the three rates as
+      a budget and moves bits between the mean, the eigenimages and the coefficients until each
+      buys the same error per bit; --split manual (the default with --rank fixed) codes
+      exactly the rates given.
       --target-psnr finds the smallest bundle within
-      0.3 dB of the target; --target-size the best PSNR within 3%% under the size; both shift
-      R_B, R_A and the mean rate together and say how many trial encodes they needed.
+      0.3 dB of the target; --target-size the best PSNR within 3%% under the size; under rd
+      they search the quality (and raise k when the target needs more components), under paper
+      they shift R_B, R_A and the mean rate together; both say how many trial encodes they
+      needed.
   relume-cli decode BUNDLE -o OUT_DIR [--threads N]
       Rebuild every sample image (same file names as the .lp) and OUT_DIR/lights.lp.
   relume-cli relight BUNDLE -o OUT.png --light X,Y,Z[,INTENSITY[,R,G,B]] [--light ...]
@@ -185,8 +195,10 @@ int cmdEncode(const std::vector<std::string>& argv) {
     if (a.ok() && a.has("--profile")) {
         if (!parseProfile(a.get("--profile"), s.profile))
             return usage("encode", "--profile must be rd or paper");
-        if (s.profile == Profile::Paper) // the method as published: fixed k, the rates given
+        if (s.profile == Profile::Paper) { // the method as published: k 9 fixed, the rates given
             s.rank = RankMode::Fixed;
+            s.k = 9;
+        }
     }
     if (a.ok() && a.has("--domain")) {
         CodedDomain d;
@@ -259,11 +271,17 @@ int cmdEncode(const std::vector<std::string>& argv) {
         else
             std::snprintf(what, sizeof what, "under %.0f bytes", target->value);
         char buf[512];
-        std::snprintf(
-            buf, sizeof buf,
-            "rate control %s: %zu trial encodes, chose R_B %.2f, R_A %.2f, mean %.2f%s%s\n", what,
-            rc->trials.size(), rc->settings.rateEigen, rc->settings.rateCoeff,
-            rc->settings.rateMean, rc->reached ? "" : "; not reached: ", rc->note.c_str());
+        if (rc->settings.profile == Profile::Rd)
+            std::snprintf(buf, sizeof buf,
+                          "rate control %s: %zu trial encodes, chose quality %.2f (k up to %d)%s%s\n",
+                          what, rc->trials.size(), rc->settings.quality, rc->settings.k,
+                          rc->reached ? "" : "; not reached: ", rc->note.c_str());
+        else
+            std::snprintf(
+                buf, sizeof buf,
+                "rate control %s: %zu trial encodes, chose R_B %.2f, R_A %.2f, mean %.2f%s%s\n",
+                what, rc->trials.size(), rc->settings.rateEigen, rc->settings.rateCoeff,
+                rc->settings.rateMean, rc->reached ? "" : "; not reached: ", rc->note.c_str());
         rateNote = buf;
         s = rc->settings;
         result = std::move(rc->result);

@@ -2,6 +2,7 @@
 
 #include "json_writer.h"
 
+#include "relume/color.h"
 #include "relume/pca.h"
 
 #include <cstdarg>
@@ -47,12 +48,20 @@ std::string reportText(const Report& r) {
     o += format("input        %d images of %dx%d (%s), %llu bytes at 8 bits\n", m.count,
                 m.layout.width, m.layout.height, formatName(m.sourceFormat),
                 (unsigned long long)s.inputBytes);
-    o += format("settings     k %d (%s rank), R_B %.2f, R_A %.2f, mean %.2f bits, block %d, %s, "
-                "%s\n",
-                r.settings.k, rankModeName(r.settings.rank), r.settings.rateEigen,
-                r.settings.rateCoeff, r.settings.rateMean, r.settings.block,
-                colorModeName(r.settings.color), pcaSolverName(r.settings.pca.solver));
-    if (s.codingPasses > 0)
+    if (r.settings.profile == Profile::Rd)
+        o += format("settings     profile rd, quality %.1f, k up to %d (%s rank), block %d, %s, "
+                    "%s domain, %s\n",
+                    r.settings.quality, m.k, rankModeName(r.settings.rank), r.settings.block,
+                    colorModeName(r.settings.color), codedDomainName(m.domain),
+                    pcaSolverName(r.settings.pca.solver));
+    else
+        o += format("settings     profile paper, k %d (%s rank), R_B %.2f, R_A %.2f, mean %.2f bits, "
+                    "block %d, %s, %s domain, %s\n",
+                    r.settings.k, rankModeName(r.settings.rank), r.settings.rateEigen,
+                    r.settings.rateCoeff, r.settings.rateMean, r.settings.block,
+                    colorModeName(r.settings.color), codedDomainName(m.domain),
+                    pcaSolverName(r.settings.pca.solver));
+    if (s.codingPasses > 0 && r.settings.profile == Profile::Paper)
         o += format("rates coded  R_B %.2f, R_A %.2f, mean %.2f bits (%s split)\n", s.rateEigen,
                     s.rateCoeff, s.rateMean, rateSplitName(s.split));
     if (s.eigenBytes)
@@ -64,7 +73,14 @@ std::string reportText(const Report& r) {
                     "%llu\n",
                     (unsigned long long)s.metaBytes, (unsigned long long)s.meanBytes,
                     (unsigned long long)s.eigenBytes, (unsigned long long)s.coeffBytes);
-    o += format("ratio        %.1f:1\n", s.ratio);
+    o += format("ratio        %.1f:1 against the raw 8-bit pixels\n", s.ratio);
+    if (r.data && r.data->fileBytes > 0)
+        o += format("files        %.1f:1 against the input files (%llu bytes)%s\n",
+                    double(r.data->fileBytes) / double(s.bundleBytes),
+                    (unsigned long long)r.data->fileBytes,
+                    s.bundleBytes >= r.data->fileBytes ? " - the bundle is not smaller than the "
+                                                         "files it came from"
+                                                       : "");
     if (s.evaluated) {
         const StackMetrics& e = s.metrics;
         o += format("PSNR         %.2f dB over the stack (R %.2f, G %.2f, B %.2f; MSE %.3f)\n",
@@ -97,6 +113,9 @@ std::string reportJson(const Report& r) {
         .value("bytes", (unsigned long long)s.inputBytes)
         .endObject();
     j.beginObject("settings")
+        .value("profile", profileName(r.settings.profile))
+        .value("quality", r.settings.quality)
+        .value("domain", codedDomainName(m.domain))
         .value("k", r.settings.k)
         .value("rank", rankModeName(r.settings.rank))
         .value("rb", r.settings.rateEigen)
@@ -123,6 +142,9 @@ std::string reportJson(const Report& r) {
             .value("coeff_bytes", (unsigned long long)s.coeffBytes);
     j.endObject();
     j.value("ratio", s.ratio);
+    if (r.data && r.data->fileBytes > 0)
+        j.value("input_file_bytes", (unsigned long long)r.data->fileBytes)
+            .value("ratio_to_files", double(r.data->fileBytes) / double(s.bundleBytes));
     if (s.evaluated) {
         const StackMetrics& e = s.metrics;
         j.value("psnr", e.psnr).value("mse", e.mse);
@@ -177,11 +199,19 @@ std::string infoText(const BundleInfo& info, const std::string& path) {
                     h.grid.phiWraps ? ", phi wraps around" : "");
     else
         o += format("lights       %d scattered directions\n", h.count);
-    o += format("codec        k %d, block %d (%d x %d blocks), %s colour, R_B %.2f, R_A %.2f, "
-                "mean %.2f, solver %s\n",
-                h.k, h.layout.block, h.layout.blocksX, h.layout.blocksY, colorModeName(h.color),
-                info.settings.rateEigen, info.settings.rateCoeff, info.settings.rateMean,
-                pcaSolverName(PcaSolver(info.settings.solver)));
+    if (info.settings.method == 1)
+        o += format("codec        rd, quality %.1f, %s domain, k up to %d, block %d (%d x %d "
+                    "blocks), %s colour, solver %s\n",
+                    info.settings.quality, codedDomainName(h.domain), h.k, h.layout.block,
+                    h.layout.blocksX, h.layout.blocksY, colorModeName(h.color),
+                    pcaSolverName(PcaSolver(info.settings.solver)));
+    else
+        o += format("codec        paper, k %d, block %d (%d x %d blocks), %s colour, R_B %.2f, "
+                    "R_A %.2f, mean %.2f, %s domain, solver %s\n",
+                    h.k, h.layout.block, h.layout.blocksX, h.layout.blocksY,
+                    colorModeName(h.color), info.settings.rateEigen, info.settings.rateCoeff,
+                    info.settings.rateMean, codedDomainName(h.domain),
+                    pcaSolverName(PcaSolver(info.settings.solver)));
     o += "chunks      ";
     for (const auto& [name, bytes] : info.chunkBytes)
         o += format(" %s %zu", name.c_str(), bytes);
@@ -202,6 +232,10 @@ std::string infoJson(const BundleInfo& info, const std::string& path) {
         j.value("theta", h.grid.p()).value("phi", h.grid.q());
     j.endObject();
     j.value("k", h.k).value("block", h.layout.block).value("color", colorModeName(h.color));
+    j.value("method", info.settings.method == 1 ? "rd" : "paper")
+        .value("domain", codedDomainName(h.domain));
+    if (info.settings.method == 1)
+        j.value("quality", info.settings.quality);
     j.value("rb", info.settings.rateEigen)
         .value("ra", info.settings.rateCoeff)
         .value("rmean", info.settings.rateMean)

@@ -10,6 +10,7 @@
 #include <atomic>
 #include <climits>
 #include <cmath>
+#include <filesystem>
 #include <mutex>
 
 namespace relume {
@@ -277,6 +278,10 @@ Result<DataSet> loadDataSet(const std::string& input, const LoadOptions& options
     for (const LightEntry& e : entries) {
         set.names.push_back(e.file);
         set.directions.push_back(e.dir);
+        std::error_code ec;
+        const auto bytes = std::filesystem::file_size(e.path, ec);
+        if (!ec)
+            set.fileBytes += uint64_t(bytes);
     }
     set.grid = detectGrid(set.directions);
     return set;

@@ -396,6 +396,18 @@ Status checkFiniteSamples(const DataSet& data) {
 
 } // namespace
 
+EncodeSettings resolveSettings(const EncodeSettings& s, int samples) {
+    EncodeSettings r = s;
+    if (s.profile != Profile::Rd)
+        return r;
+    // k is a cap (ranks are chosen per block): no more than the samples can carry.
+    r.k = std::max(0, std::min(s.k, samples - 1));
+    // With few lights the Gram matrix (m x m) is small: exact and cheaper than the sketch.
+    if (s.pca.solver == PcaSolver::Randomized && samples <= kGramSamples)
+        r.pca.solver = PcaSolver::Gram;
+    return r;
+}
+
 const char* profileName(Profile p) {
     return p == Profile::Paper ? "paper" : "rd";
 }
@@ -481,11 +493,12 @@ const DataSet& EncoderSession::data() const {
     return impl_->data;
 }
 
-Result<EncodeResult> EncoderSession::encode(const EncodeSettings& settings,
+Result<EncodeResult> EncoderSession::encode(const EncodeSettings& requested,
                                             const ProgressFn& progress) {
-    RELUME_TRY(validateSettings(settings));
+    RELUME_TRY(validateSettings(requested));
     const DataSet& data = impl_->data;
     const ImageStack& st = data.stack;
+    const EncodeSettings settings = resolveSettings(requested, st.count);
     if (st.count <= 0 || st.width <= 0 || st.height <= 0)
         return Status::error(ErrorCode::BadInput, "the data set holds no images");
     if (data.names.size() != size_t(st.count) || data.directions.size() != size_t(st.count))
@@ -538,7 +551,17 @@ Result<EncodeResult> EncoderSession::encode(const EncodeSettings& settings,
     std::vector<Chunk> chunks;
     if (settings.profile == Profile::Rd) {
         // 2-3. One quality: ranks and streams (encoder_rd.h).
-        auto rd = detail::encodeRdStreams(h, dec, settings, [&](double f) {
+        BundleSettings bs;
+        bs.rateEigen = bs.rateCoeff = bs.rateMean = 0;
+        bs.solver = uint8_t(settings.pca.solver);
+        bs.rankMode = uint8_t(settings.rank);
+        bs.method = 1;
+        bs.quality = settings.quality;
+        std::vector<uint8_t> meta = detail::writeMeta(h, bs);
+        Model readBack;
+        BundleSettings readSettings;
+        RELUME_TRY(detail::readMeta(meta, readBack, readSettings));
+        auto rd = detail::encodeRdStreams(h, dec, settings, readBack.directions, [&](double f) {
             return rep.report("coding", pcaEnd + (0.92 - pcaEnd) * f);
         });
         if (!rd)
@@ -564,13 +587,7 @@ Result<EncodeResult> EncoderSession::encode(const EncodeSettings& settings,
         stats.pcaMse = discarded / (double(h.count) * pw * ph * 3);
         stats.meanRank = blocks ? rankSum / double(blocks) : 0;
         stats.phases.push_back({"coding", clock.lap()});
-        BundleSettings bs;
-        bs.rateEigen = bs.rateCoeff = bs.rateMean = 0;
-        bs.solver = uint8_t(settings.pca.solver);
-        bs.rankMode = uint8_t(settings.rank);
-        bs.method = 1;
-        bs.quality = settings.quality;
-        chunks = {{bundle::kTagMeta, detail::writeMeta(h, bs)},
+        chunks = std::vector<Chunk>{{bundle::kTagMeta, std::move(meta)},
                   {bundle::kTagRank, rd->ranks},
                   {bundle::kTagMean, std::move(rd->mean)},
                   {bundle::kTagEigen, std::move(rd->eigen)},

@@ -182,13 +182,16 @@ double rdBaseStep(double quality) {
 }
 
 Result<RdStreams> encodeRdStreams(const Model& h, const Decomposition& dec, const EncodeSettings& s,
+                                  const std::vector<Eigen::Vector3d>& pathDirections,
                                   const std::function<bool(double)>& progress) {
     const BlockLayout& L = h.layout;
     const int nc = h.components(), blocks = L.count(), m = h.count, k = h.k;
     const size_t ps = h.planeSize();
     const double base = rdBaseStep(s.quality);
     const RdQuantiser q;
-    const LightPath path = makeLightPath(h.directions);
+    if (pathDirections.size() != size_t(m))
+        return Status::error(ErrorCode::Internal, "rd encoder: one direction per sample needed");
+    const LightPath path = makeLightPath(pathDirections);
     std::atomic<bool> stop{false};
     auto report = [&](double f) {
         if (progress && !progress(f))

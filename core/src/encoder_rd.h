@@ -37,6 +37,7 @@ double rdBaseStep(double quality);
 // Codes the decomposition (A = U sqrt(S), B = sqrt(S) V^T as decomposeBlocks gives them).
 // progress(f) with f in [0, 1]; false cancels (the result is then a Cancelled status).
 Result<RdStreams> encodeRdStreams(const Model& h, const Decomposition& dec, const EncodeSettings& s,
+                                  const std::vector<Eigen::Vector3d>& pathDirections,
                                   const std::function<bool(double)>& progress);
 
 // Decodes the three chunks into m (whose header, ranks and quality are read already).

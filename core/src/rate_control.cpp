@@ -11,6 +11,8 @@ namespace {
 constexpr int kMaxTrials = 10;
 // The rates the studio's sliders span (and the balanced split's lower bound).
 constexpr double kMinRate = 0.25, kMaxRate = 12.0;
+// The qualities an Rd search spans (dB), and a bit's worth of quality.
+constexpr double kMinQuality = 10.0, kMaxQuality = 70.0, kDbPerBit = 6.02;
 
 double mseOf(double psnr) {
     return 255.0 * 255.0 * std::pow(10.0, -psnr / 10.0);
@@ -22,19 +24,42 @@ struct Search {
     ProgressFn progress;
     RateControlResult out;
 
+    bool rd() const { return base.profile == Profile::Rd; }
+    // Under Rd one bit is 6.02 dB of quality; under Paper q shifts the three rates together.
     double qMin() const {
+        if (rd())
+            return (kMinQuality - base.quality) / kDbPerBit;
         return kMinRate - std::min({base.rateEigen, base.rateCoeff, base.rateMean});
     }
     double qMax() const {
-        return kMaxRate - std::max({base.rateEigen, base.rateCoeff, base.rateMean});
+        if (rd())
+            return (kMaxQuality - base.quality) / kDbPerBit;
+        // Rates that span more than the slider range: every shift clamps one of them, so the
+        // search range is the one where the lowest can still rise (never below qMin).
+        return std::max(qMin(), kMaxRate - std::max({base.rateEigen, base.rateCoeff,
+                                                     base.rateMean}));
     }
     EncodeSettings settingsFor(double q, bool evaluate) const {
         EncodeSettings s = base;
-        s.rateEigen = std::clamp(base.rateEigen + q, kMinRate, kMaxRate);
-        s.rateCoeff = std::clamp(base.rateCoeff + q, kMinRate, kMaxRate);
-        s.rateMean = std::clamp(base.rateMean + q, kMinRate, kMaxRate);
+        if (rd()) {
+            s.quality = std::clamp(base.quality + kDbPerBit * q, kMinQuality, kMaxQuality);
+        } else {
+            s.rateEigen = std::clamp(base.rateEigen + q, kMinRate, kMaxRate);
+            s.rateCoeff = std::clamp(base.rateCoeff + q, kMinRate, kMaxRate);
+            s.rateMean = std::clamp(base.rateMean + q, kMinRate, kMaxRate);
+        }
         s.evaluate = evaluate;
         return s;
+    }
+    // Under Rd a target above what k components reach raises k (up to the samples - 1), and
+    // the search starts again from the quality reached; false when k cannot rise.
+    bool raiseK() {
+        const int cap = session.data().count() - 1;
+        if (!rd() || base.k >= cap)
+            return false;
+        base.k = std::min(cap, std::max(2 * base.k, base.k + 1));
+        out.trials.clear();
+        return true;
     }
     Result<RateTrial> run(double q, bool evaluate, EncodeResult* keep = nullptr) {
         const int n = int(out.trials.size());
@@ -92,7 +117,12 @@ Result<RateControlResult> searchPsnr(Search& s, double target) {
             if (std::abs(a.q - b.q) < 1e-9 || !(Q > 0)) {
                 next = a.q + (aim - a.psnr) / 6.02; // model unusable: the plain 6 dB/bit step
             } else if (want <= T) {
-                next = s.qMax(); // the truncation error alone exceeds the target's error
+                // The truncation error alone exceeds the target's error: more components.
+                if (s.raiseK()) {
+                    q = 0;
+                    continue;
+                }
+                next = s.qMax();
             } else {
                 next = -0.5 * std::log2((want - T) / Q);
             }
@@ -101,6 +131,10 @@ Result<RateControlResult> searchPsnr(Search& s, double target) {
         const bool tried =
             std::any_of(s.out.trials.begin(), s.out.trials.end(),
                         [&](const RateTrial& x) { return std::abs(x.q - next) < 1e-3; });
+        if (tried && !best && next >= s.qMax() - 1e-3 && s.raiseK()) {
+            q = 0; // from the base quality again, with more components
+            continue;
+        }
         if (tried) {
             if (!best)
                 s.out.note = next >= s.qMax() - 1e-3
@@ -141,7 +175,9 @@ Result<RateControlResult> searchSize(Search& s, double target) {
     };
     std::optional<RateTrial> best; // the largest bundle under the target: the best PSNR
     double q = 0;
-    const double meanRate = (s.base.rateEigen + s.base.rateCoeff + s.base.rateMean) / 3.0;
+    // Bytes ~ proportional to the rate (under Rd, about 2 bits a value where it matters).
+    const double meanRate =
+        s.rd() ? 2.0 : (s.base.rateEigen + s.base.rateCoeff + s.base.rateMean) / 3.0;
     for (int i = 0; i < kMaxTrials; ++i) {
         auto t = s.run(q, false);
         if (!t)

@@ -305,7 +305,8 @@ Status encodeRdPlane(const float* plane, int w, int h, const std::vector<float>&
             }
             float g[64] = {};
             for (int z = 0; z < last; ++z)
-                g[kZigzag[size_t(z)]] = float(dequantise(idx[z], z > 0 ? kPlaneShrink : 0.0) * step);
+                g[kZigzag[size_t(z)]] =
+                    float(dequantise(idx[z], z > 0 ? kPlaneShrink : 0.0) * step);
             g[0] += pred;
             dcp.set(bx, by, g[0], last > 0);
             dcp.setMagnitudes(bx, by, idx, last);
@@ -375,7 +376,8 @@ Status decodeRdPlane(ByteReader& in, int w, int h, const std::vector<float>& ste
             }
             float g[64] = {};
             for (int z = 0; z < last; ++z)
-                g[kZigzag[size_t(z)]] = float(dequantise(idx[z], z > 0 ? kPlaneShrink : 0.0) * step);
+                g[kZigzag[size_t(z)]] =
+                    float(dequantise(idx[z], z > 0 ? kPlaneShrink : 0.0) * step);
             g[0] += pred;
             dcp.set(bx, by, g[0], last > 0);
             dcp.setMagnitudes(bx, by, idx, last);
@@ -391,8 +393,12 @@ Status decodeRdPlane(ByteReader& in, int w, int h, const std::vector<float>& ste
 
 LightPath makeLightPath(const std::vector<Eigen::Vector3d>& directions) {
     const int n = int(directions.size());
+    constexpr int K = LightPath::kNeighbours;
     LightPath p;
-    p.predictor.assign(size_t(n), -1);
+    std::array<int, K> none;
+    none.fill(-1);
+    p.from.assign(size_t(n), none);
+    p.weight.assign(size_t(n), std::array<double, K>{});
     if (n == 0)
         return p;
     // Past a few thousand samples the quadratic search is not worth it: file order, each sample
@@ -400,42 +406,67 @@ LightPath makeLightPath(const std::vector<Eigen::Vector3d>& directions) {
     if (n > 4096) {
         for (int i = 0; i < n; ++i) {
             p.order.push_back(i);
-            p.predictor[size_t(i)] = i - 1;
+            if (i > 0) {
+                p.from[size_t(i)][0] = i - 1;
+                p.weight[size_t(i)][0] = 1.0;
+            }
         }
         return p;
     }
-    std::vector<uint8_t> done(size_t(n), 0);
+    auto dist = [&](int a, int b) {
+        return 1.0 - directions[size_t(a)].dot(directions[size_t(b)]);
+    };
     int cur = 0;
     for (int i = 1; i < n; ++i)
         if (directions[size_t(i)].z() > directions[size_t(cur)].z())
             cur = i;
+    std::vector<double> nearest(size_t(n), 1e300); // distance to the nearest coded sample
+    std::vector<uint8_t> done(size_t(n), 0);
     for (int t = 0; t < n; ++t) {
-        // Predict from the nearest sample coded so far.
-        int best = -1;
-        double bestDot = -2;
+        // The K nearest coded samples, nearest first (ties to the lower index).
+        std::array<int, K> best = none;
+        std::array<double, K> bd;
+        bd.fill(1e300);
         for (int j : p.order) {
-            const double d = directions[size_t(j)].dot(directions[size_t(cur)]);
-            if (d > bestDot) {
-                bestDot = d;
-                best = j;
-            }
+            const double d = dist(j, cur);
+            for (int s = 0; s < K; ++s)
+                if (d < bd[size_t(s)]) {
+                    for (int u = K - 1; u > s; --u) {
+                        bd[size_t(u)] = bd[size_t(u - 1)];
+                        best[size_t(u)] = best[size_t(u - 1)];
+                    }
+                    bd[size_t(s)] = d;
+                    best[size_t(s)] = j;
+                    break;
+                }
         }
-        p.predictor[size_t(cur)] = best;
+        double sum = 0;
+        std::array<double, K> w{};
+        for (int s = 0; s < K; ++s)
+            if (best[size_t(s)] >= 0) {
+                w[size_t(s)] = 1.0 / (bd[size_t(s)] + 1e-4);
+                sum += w[size_t(s)];
+            }
+        for (int s = 0; s < K; ++s)
+            w[size_t(s)] = sum > 0 ? w[size_t(s)] / sum : 0.0;
+        p.from[size_t(cur)] = best;
+        p.weight[size_t(cur)] = w;
         p.order.push_back(cur);
         done[size_t(cur)] = 1;
         int next = -1;
-        bestDot = -2;
-        for (int j = 0; j < n; ++j)
-            if (!done[size_t(j)]) {
-                const double d = directions[size_t(j)].dot(directions[size_t(cur)]);
-                if (d > bestDot) {
-                    bestDot = d;
-                    next = j;
-                }
+        double far = -1;
+        for (int j = 0; j < n; ++j) {
+            if (done[size_t(j)])
+                continue;
+            nearest[size_t(j)] = std::min(nearest[size_t(j)], dist(j, cur));
+            if (nearest[size_t(j)] > far) {
+                far = nearest[size_t(j)];
+                next = j;
             }
-        cur = next;
-        if (cur < 0)
+        }
+        if (next < 0)
             break;
+        cur = next;
     }
     return p;
 }
@@ -450,9 +481,36 @@ int coeffContext(int contextClass, int t, uint32_t prev) {
     return c * kCoeffContexts + (t == 0 ? 0 : 1 + int(std::min<uint32_t>(prev, 2)));
 }
 
+// Sample i's prediction in block j from the reconstructed samples it is predicted from.
+double predict(const LightPath& path, int i, const float* table, int blocks, int j) {
+    double p = 0;
+    for (int s = 0; s < LightPath::kNeighbours; ++s) {
+        const int f = path.from[size_t(i)][size_t(s)];
+        if (f >= 0)
+            p += path.weight[size_t(i)][size_t(s)] * table[size_t(f) * blocks + j];
+    }
+    return p;
+}
+
+// The context of a residual: the largest residual magnitude among the samples it is predicted
+// from (in the same block), or, by RELUME_RD_CCTX=prev, the previous residual coded.
+uint32_t residualContext(const LightPath& path, int i, const std::vector<uint8_t>& resid,
+                         int blocks, int j, uint32_t previous) {
+    static const bool usePrev = std::getenv("RELUME_RD_CCTX") != nullptr;
+    if (usePrev)
+        return previous;
+    uint32_t m = 0;
+    for (int s = 0; s < LightPath::kNeighbours; ++s) {
+        const int f = path.from[size_t(i)][size_t(s)];
+        if (f >= 0)
+            m = std::max<uint32_t>(m, resid[size_t(f) * blocks + j]);
+    }
+    return m;
+}
+
 Status checkTable(int samples, int blocks, const LightPath& path, double step) {
     if (samples <= 0 || blocks < 0 || path.order.size() != size_t(samples) ||
-        path.predictor.size() != size_t(samples))
+        path.from.size() != size_t(samples) || path.weight.size() != size_t(samples))
         return Status::error(ErrorCode::InvalidArgument, "rd coefficients: bad table or path");
     if (!(step > 0) || !std::isfinite(step))
         return Status::error(ErrorCode::InvalidArgument, "rd coefficients: step must be > 0");
@@ -470,17 +528,19 @@ Status encodeRdCoefficients(const float* table, int samples, int blocks, const L
         bitsPerBlock->assign(size_t(blocks), 0.0);
     RangeEncoder enc;
     MagnitudeCoder coder(kCoeffClasses * kCoeffContexts);
+    std::vector<uint8_t> resid(size_t(samples) * blocks, 0);
     for (int j = 0; j < blocks; ++j) {
         uint32_t prev = 0;
         double bits = 0;
         for (int t = 0; t < samples; ++t) {
-            const int i = path.order[size_t(t)], from = path.predictor[size_t(i)];
-            const double p = from >= 0 ? rec[size_t(from) * blocks + j] : 0.0;
+            const int i = path.order[size_t(t)];
+            const double p = predict(path, i, rec.data(), blocks, j);
             const double r = double(table[size_t(i) * blocks + j]) - p;
             if (!std::isfinite(r))
                 return Status::error(ErrorCode::InvalidArgument,
                                      "rd coefficients: a value is NaN or infinite");
             const uint32_t m = quantiseMagnitude(std::abs(r) / step, q.acOffset);
+            prev = residualContext(path, i, resid, blocks, j, prev);
             bits += coder.encode(enc, coeffContext(contextClass, t, prev), m);
             if (m) {
                 encodeBypass(enc, r < 0);
@@ -489,6 +549,7 @@ Status encodeRdCoefficients(const float* table, int samples, int blocks, const L
             rec[size_t(i) * blocks + j] =
                 float(p + dequantise(r < 0 ? -int(m) : int(m), kCoeffShrink) * step);
             prev = m;
+            resid[size_t(i) * blocks + j] = uint8_t(std::min<uint32_t>(m, 255));
         }
         if (bitsPerBlock)
             (*bitsPerBlock)[size_t(j)] = bits;
@@ -508,12 +569,14 @@ Status decodeRdCoefficients(ByteReader& in, int samples, int blocks, const Light
                              "rd coefficients: coded stream length exceeds the remaining data");
     RangeDecoder dec(stream.data(), stream.size());
     MagnitudeCoder coder(kCoeffClasses * kCoeffContexts);
+    std::vector<uint8_t> resid(size_t(samples) * blocks, 0);
     for (int j = 0; j < blocks; ++j) {
         uint32_t prev = 0;
         for (int t = 0; t < samples; ++t) {
-            const int i = path.order[size_t(t)], from = path.predictor[size_t(i)];
-            const double p = from >= 0 ? table[size_t(from) * blocks + j] : 0.0;
+            const int i = path.order[size_t(t)];
+            const double p = predict(path, i, table, blocks, j);
             uint32_t m = 0, sign = 0;
+            prev = residualContext(path, i, resid, blocks, j, prev);
             if (!coder.decode(dec, coeffContext(contextClass, t, prev), m) ||
                 m > uint32_t(kMaxIndex) || (m && !decodeBypass(dec, sign)))
                 return Status::error(ErrorCode::FormatError,
@@ -521,6 +584,7 @@ Status decodeRdCoefficients(ByteReader& in, int samples, int blocks, const Light
             table[size_t(i) * blocks + j] =
                 float(p + dequantise(sign ? -int(m) : int(m), kCoeffShrink) * step);
             prev = m;
+            resid[size_t(i) * blocks + j] = uint8_t(std::min<uint32_t>(m, 255));
         }
     }
     if (dec.failed())

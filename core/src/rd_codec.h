@@ -9,6 +9,7 @@
 #include "relume/status.h"
 
 #include <Eigen/Core>
+#include <array>
 #include <cstdint>
 #include <vector>
 
@@ -21,7 +22,7 @@ struct RdQuantiser {
     double acOffset = 0.10; // plane AC and coefficient residuals
     double dcOffset = 0.10; // plane DC residuals
     double lambda = 0.18;   // step^2 per bit, for the trailing-coefficient trim
-    RdQuantiser(); // the defaults, or RELUME_RD_ACOFF / _DCOFF / _LAMBDA when set (tuning)
+    RdQuantiser();          // the defaults, or RELUME_RD_ACOFF / _DCOFF / _LAMBDA when set (tuning)
 };
 
 // A plane of w x h values (multiples of 8), coded as 8x8 orthonormal DCT blocks in raster order.
@@ -38,12 +39,17 @@ Status encodeRdPlane(const float* plane, int w, int h, const std::vector<float>&
 Status decodeRdPlane(ByteReader& in, int w, int h, const std::vector<float>& steps, int dcGroup,
                      float* out, size_t stride);
 
-// The order in which the light samples' coefficients are coded and the sample each one is
-// predicted from: a nearest-neighbour path over the directions from the sample nearest the
-// zenith; each sample is predicted from the nearest sample coded before it (-1 for the first).
+// The order in which the light samples' coefficients are coded and how each is predicted.
+// Farthest-point order over the directions (the sample nearest the zenith first, then always the
+// sample farthest from all coded ones), so that most samples lie between coded ones; each is
+// predicted by the inverse-distance weighted mean of the (up to) 3 nearest samples coded
+// before it. The first sample has no prediction.
 struct LightPath {
+    static constexpr int kNeighbours = 3;
     std::vector<int> order;
-    std::vector<int> predictor; // indexed by sample
+    // Indexed by sample: the samples it is predicted from (-1: none) and their weights.
+    std::vector<std::array<int, kNeighbours>> from;
+    std::vector<std::array<double, kNeighbours>> weight;
 };
 LightPath makeLightPath(const std::vector<Eigen::Vector3d>& directions);
 

@@ -157,7 +157,7 @@ DataSet darkSample(int size, int theta, int phi) {
 TEST(RateSplit, BalancedByDefaultWithAdaptiveRankManualWithFixed) {
     DataSet d = darkSample(64, 6, 8);
     EncoderSession session(d);
-    EncodeSettings s; // adaptive rank: balanced split
+    EncodeSettings s = test::paperDefaults(); // adaptive rank: balanced split
     auto a = session.encode(s);
     ASSERT_TRUE(a.isOk()) << a.status().message();
     EXPECT_EQ(a->stats.split, RateSplit::Balanced);
@@ -172,7 +172,7 @@ TEST(RateSplit, BalancedByDefaultWithAdaptiveRankManualWithFixed) {
     EXPECT_DOUBLE_EQ(info->settings.rateCoeff, a->stats.rateCoeff);
     EXPECT_DOUBLE_EQ(info->settings.rateMean, a->stats.rateMean);
 
-    EncodeSettings f;
+    EncodeSettings f = test::paperDefaults();
     f.rank = RankMode::Fixed; // the method as published: exactly the rates given
     auto r = session.encode(f);
     ASSERT_TRUE(r.isOk());
@@ -233,15 +233,15 @@ EncodeStats atPsnr(EncoderSession& session, EncodeSettings s, double psnr) {
 TEST(RateSplit, AdaptiveBalancedIsSmallerThanFixedAtEqualPsnr) {
     DataSet d = darkSample(96, 10, 12);
     EncoderSession session(d);
-    EncodeSettings fixed;
+    EncodeSettings fixed = test::paperDefaults();
     fixed.rank = RankMode::Fixed;
     auto f = session.encode(fixed);
     ASSERT_TRUE(f.isOk());
     const double psnr = f->stats.metrics.psnr, bytes = double(f->stats.bundleBytes);
-    const EncodeStats best = atPsnr(session, EncodeSettings{}, psnr);
+    const EncodeStats best = atPsnr(session, test::paperDefaults(), psnr);
     EXPECT_EQ(best.split, RateSplit::Balanced);
     EXPECT_LT(double(best.bundleBytes), 0.85 * bytes);
-    EncodeSettings rankOnly, splitOnly = fixed;
+    EncodeSettings rankOnly = test::paperDefaults(), splitOnly = fixed;
     rankOnly.split = RateSplit::Manual;
     splitOnly.split = RateSplit::Balanced;
     const EncodeStats r = atPsnr(session, rankOnly, psnr), b = atPsnr(session, splitOnly, psnr);
@@ -249,4 +249,59 @@ TEST(RateSplit, AdaptiveBalancedIsSmallerThanFixedAtEqualPsnr) {
     EXPECT_LT(double(b.bundleBytes), bytes);
     EXPECT_LT(best.bundleBytes, r.bundleBytes);
     EXPECT_LT(best.bundleBytes, b.bundleBytes);
+}
+
+// The same search on the rd profile's one knob: the smallest bundle at a PSNR in
+// [psnr, psnr + 0.05] by a secant on the quality.
+EncodeStats atQuality(EncoderSession& session, EncodeSettings s, double psnr) {
+    auto run = [&](double q) {
+        s.quality = q;
+        auto r = session.encode(s);
+        EXPECT_TRUE(r.isOk());
+        return r.isOk() ? r->stats : EncodeStats{};
+    };
+    double qa = 20, qb = 40;
+    EncodeStats a = run(qa), b = run(qb);
+    for (int i = 0; i < 14; ++i) {
+        const double aim = psnr + 0.025;
+        const double q = std::clamp(
+            qa + (aim - a.metrics.psnr) * (qb - qa) / (b.metrics.psnr - a.metrics.psnr), 5.0,
+            70.0);
+        EncodeStats c = run(q);
+        if (c.metrics.psnr >= psnr && c.metrics.psnr <= psnr + 0.05)
+            return c;
+        if (std::abs(a.metrics.psnr - aim) > std::abs(b.metrics.psnr - aim)) {
+            qa = q;
+            a = c;
+        } else {
+            qb = q;
+            b = c;
+        }
+    }
+    ADD_FAILURE() << "no encode within 0.05 dB above " << psnr;
+    return {};
+}
+
+// The rd default on a flat, unlit background, at the PSNR of the published method with k fixed:
+// far smaller than it (the issue asks >= 30% fewer bytes; measured 88% fewer on this 96x96,
+// 120-light scene, asserted at 50%), and no larger than rd with k fixed (whose steps already
+// make a flat block's components quantise to nothing, so per-block ranks add little there).
+TEST(RateSplit, RdDefaultLeavesAFlatBackgroundOut) {
+    DataSet d = darkSample(96, 10, 12);
+    EncoderSession session(d);
+    EncodeSettings paper = test::paperDefaults();
+    paper.rank = RankMode::Fixed;
+    auto p = session.encode(paper);
+    ASSERT_TRUE(p.isOk());
+    const double psnr = p->stats.metrics.psnr;
+    const EncodeStats rd = atQuality(session, EncodeSettings{}, psnr);
+    EncodeSettings fixed;
+    fixed.rank = RankMode::Fixed;
+    fixed.k = 9;
+    const EncodeStats rdFixed = atQuality(session, fixed, psnr);
+    std::printf("[rd] %.2f dB: paper fixed %llu, rd fixed k 9 %llu, rd default %llu bytes\n", psnr,
+                (unsigned long long)p->stats.bundleBytes, (unsigned long long)rdFixed.bundleBytes,
+                (unsigned long long)rd.bundleBytes);
+    EXPECT_LT(double(rd.bundleBytes), 0.5 * double(p->stats.bundleBytes));
+    EXPECT_LE(double(rd.bundleBytes), 1.01 * double(rdFixed.bundleBytes));
 }

@@ -53,17 +53,17 @@ TEST(Codec, SampleSceneRoundTripAtDefaults) {
 
 TEST(Codec, MoreBitsAndComponentsGiveMorePsnr) {
     DataSet d = test::smallSample(48, 5, 6);
-    EncodeSettings lo;
+    EncodeSettings lo = test::paperDefaults();
     lo.k = 2;
     lo.rateEigen = 1.0;
     lo.rateCoeff = 2.0;
-    EncodeSettings hi;
+    EncodeSettings hi = test::paperDefaults();
     hi.k = 30;
     hi.rateEigen = 5.0;
     hi.rateCoeff = 7.0;
     hi.rateMean = 6.0;
     const double a = encodeOk(d, lo).stats.metrics.psnr;
-    const double b = encodeOk(d, EncodeSettings{}).stats.metrics.psnr;
+    const double b = encodeOk(d, test::paperDefaults()).stats.metrics.psnr;
     const double c = encodeOk(d, hi).stats.metrics.psnr;
     EXPECT_LT(a, b);
     EXPECT_LT(b, c);
@@ -136,7 +136,7 @@ TEST(Codec, ConstantSingleAndRankDeficientStacks) {
 
 TEST(Codec, SeparatedChannelMode) {
     DataSet d = test::smallSample(32, 4, 5);
-    EncodeSettings s;
+    EncodeSettings s = test::paperDefaults(); // rd codes mixed channels only
     s.color = ColorMode::Separated;
     s.k = 4;
     EncodeResult r = encodeOk(d, s);

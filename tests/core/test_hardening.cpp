@@ -209,7 +209,7 @@ std::vector<uint8_t> encodeSmall(bool separated) {
                                                   return (x * 7 + y * 3 + i * 29 + c * 50) % 256;
                                               })
                           : test::smallSample(32, 3, 4);
-    EncodeSettings s;
+    EncodeSettings s = test::paperDefaults(); // the Lloyd-Max streams these cases poke at
     s.k = separated ? 2 : 4;
     s.block = separated ? 8 : 16;
     s.color = separated ? ColorMode::Separated : ColorMode::Mixed;
@@ -501,10 +501,10 @@ TEST(Hardening, WrongVersionIsRejectedByName) {
     }
     // The META chunk's own revision.
     auto bad = withPayload(mixedBundle(), bundle::kTagMeta,
-                           [](std::vector<uint8_t>& p) { put<uint32_t>(p, 0, 2); });
+                           [](std::vector<uint8_t>& p) { put<uint32_t>(p, 0, 3); });
     auto r = decodeBundle(bad);
     ASSERT_FALSE(r.isOk());
-    EXPECT_NE(r.status().message().find("revision 2"), std::string::npos) << r.status().message();
+    EXPECT_NE(r.status().message().find("revision 3"), std::string::npos) << r.status().message();
 }
 
 // Sizes that would allocate gigabytes if believed: each rejected before it allocates.

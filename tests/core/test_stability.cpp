@@ -40,6 +40,7 @@ PcaOptions withSolver(PcaOptions o, PcaSolver s) {
 EncodeSettings settingsWith(int k, double rateEigen, double rateCoeff, double rateMean,
                             int block = 16) {
     EncodeSettings s;
+    s.profile = Profile::Paper;
     s.k = k;
     s.rateEigen = rateEigen;
     s.rateCoeff = rateCoeff;
@@ -283,8 +284,52 @@ double viewPsnr(const DataSet& d, const Model& m) {
 // Every property of the issue on one data set: encoded with 1 and 2 threads (two runs), both
 // bundles and decodes compared bit for bit. Returns the single-thread result; its PSNR figure
 // is replaced by the one computed here when evaluateModel disagrees (reported as a failure).
-EncodeResult checkAll(const char* name, const DataSet& d, const EncodeSettings& s, double minPsnr) {
+// The rd profile on the same case (mixed colour only): deterministic across thread counts, the
+// decoder mirrors the encoder, everything finite, relighting sane, and at quality 56 the PSNR
+// within the case's bound or kRdFloor, whichever is lower.
+constexpr double kRdQuality = 56.0, kRdFloor = 45.0;
+void checkRd(const char* name, const DataSet& d, const EncodeSettings& given, double minPsnr) {
+    if (given.color != ColorMode::Mixed)
+        return;
+    const std::string trace = std::string(name) + " (rd)";
+    SCOPED_TRACE(trace);
+    EncodeSettings s = given;
+    s.profile = Profile::Rd;
+    s.quality = kRdQuality;
+    auto r1 = encodeWith(d, s, 1);
+    ASSERT_TRUE(r1.isOk()) << r1.status().message();
+    EncodeSettings noEvaluation = s;
+    noEvaluation.evaluate = false;
+    auto r2 = encodeWith(d, noEvaluation, 2);
+    ASSERT_TRUE(r2.isOk()) << r2.status().message();
+    EXPECT_EQ(r1->bundle, r2->bundle) << "bundle differs between runs with 1 and 2 threads";
+    auto dec1 = decodeBundle(r1->bundle, 1);
+    auto dec2 = decodeBundle(r1->bundle, 2);
+    ASSERT_TRUE(dec1.isOk() && dec2.isOk());
+    expectSameModel(r1->model, *dec1, "encoder vs decoder (1 thread)");
+    expectSameModel(*dec1, *dec2, "decoder 1 vs 2 threads");
+    expectFiniteModel(r1->model);
+    checkRelight(r1->model);
+    const double psnr = viewPsnr(d, r1->model);
+    EXPECT_NEAR(r1->stats.metrics.psnr, psnr, 1e-9);
+    EXPECT_GE(psnr, std::min(minPsnr, kRdFloor));
+    std::printf("[stability] %-28s %4dx%-4d m=%-3d rd q%.0f PSNR %6.2f dB (bound %4.1f), %zu bytes\n",
+                trace.c_str(), d.stack.width, d.stack.height, d.count(), kRdQuality, psnr,
+                std::min(minPsnr, kRdFloor), r1->bundle.size());
+}
+
+// The cases were set for the method as published (its rates and k 9 unless a case says): each
+// runs under the paper profile with every check below, and under the rd profile (checkRd).
+EncodeResult checkAll(const char* name, const DataSet& d, const EncodeSettings& given,
+                      double minPsnr) {
+    checkRd(name, d, given, minPsnr);
     SCOPED_TRACE(name);
+    EncodeSettings s = given;
+    if (s.profile == Profile::Rd) {
+        s.profile = Profile::Paper;
+        if (s.k == EncodeSettings{}.k)
+            s.k = 9;
+    }
     auto r1 = encodeWith(d, s, 1);
     EXPECT_TRUE(r1.isOk()) << r1.status().message();
     if (!r1)
@@ -821,7 +866,9 @@ TEST(Stability, SolversOnIllConditionedCases) {
                                    std::abs(results[b].discardedEnergy - e) / std::max(e, 1e-300));
                 }
             }
-            EncodeSettings s;
+            EncodeSettings s; // the published method: the solver as asked (rd may pick Gram)
+            s.profile = Profile::Paper;
+            s.k = 9;
             s.threads = 1;
             s.pca.solver = solver;
             auto r = encodeDataSet(c.data, s);

@@ -2,6 +2,7 @@
 #pragma once
 
 #include "relume/dataset.h"
+#include "relume/encoder.h"
 #include "relume/light_grid.h"
 #include "relume/sample_scene.h"
 
@@ -10,6 +11,16 @@
 #include <string>
 
 namespace relume::test {
+
+// The settings that were the defaults before the rd profile: the published method's codec
+// (profile paper) with k 9, an adaptive rank and the balanced split. Suites that test those
+// mechanisms start from here.
+inline EncodeSettings paperDefaults() {
+    EncodeSettings s;
+    s.profile = Profile::Paper;
+    s.k = 9;
+    return s;
+}
 
 // A small sample scene data set (8-bit sRGB stack), as `relume-cli sample` would write it.
 inline DataSet smallSample(int size = 64, int theta = 6, int phi = 8) {

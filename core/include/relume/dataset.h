@@ -61,6 +61,8 @@ struct DataSet {
     std::vector<Eigen::Vector3d> directions;
     LightGrid grid;
     ImageStack stack;
+    // The bytes of the image files as read (0 for a stack made in memory): what the user has.
+    uint64_t fileBytes = 0;
 
     int count() const { return stack.count; }
 };

@@ -47,8 +47,10 @@ struct EncodeSettings {
     double quality = 38.0;
     // Unset: defaultDomain(source format) under Rd, Linear under Paper.
     std::optional<CodedDomain> domain;
-    int k = 9; // components per block (per channel when Separated); the cap when
-               // the rank is adaptive
+    // Components per block (per channel when Separated); the cap when the rank is adaptive.
+    // Profile Paper uses k as given (the method's suggestion is 9); under Rd it is a cap, at most
+    // the number of samples - 1.
+    int k = 32;
     RankMode rank = RankMode::Adaptive;
     // Unset: balanced with an adaptive rank, manual with a fixed one (the method as published).
     std::optional<RateSplit> split;
@@ -63,6 +65,10 @@ struct EncodeSettings {
 };
 
 Status validateSettings(const EncodeSettings& s);
+// What an encode of `samples` images runs with: under Rd k is capped at samples - 1 and the
+// randomized solver gives way to the Gram solver (exact, and cheaper) up to kGramSamples lights.
+constexpr int kGramSamples = 128;
+EncodeSettings resolveSettings(const EncodeSettings& s, int samples);
 // The split a rank mode brings when none is asked for: balanced with adaptive, manual with fixed.
 RateSplit usualSplit(RankMode rank);
 RateSplit effectiveSplit(const EncodeSettings& s); // s.split, else usualSplit(s.rank)
