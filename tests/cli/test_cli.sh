@@ -37,14 +37,31 @@ psnr=$(sed -n 's/^  "psnr": \([0-9.]*\),*$/\1/p' <<<"$json")
 if awk -v p="$psnr" 'BEGIN { exit !(p > 22) }'; then ok; else bad "json psnr '$psnr' not > 22: $json"; fi
 grep -q '"ratio"' <<<"$json" && grep -q '"worst_tile"' <<<"$json" && ok || bad "json lacks fields"
 
-expect 0 "k 9, block 16" -- "$CLI" info "$W/s.relume"
-expect 0 "fixed rank" -- "$CLI" encode "$W/s" -o "$W/fixed.relume" --rank fixed
+# The default: profile rd, one quality knob, stored values, the ratio against the input files.
+expect 0 "codec +rd, quality 38.0, stored domain, k up to 19, block 16" -- "$CLI" info "$W/s.relume"
+expect 0 "profile rd, quality 38.0, k up to 19" -- "$CLI" encode "$W/s" -o "$W/x.relume"
+expect 0 "files +[0-9.]+:1 against the input files" -- "$CLI" encode "$W/s" -o "$W/x.relume"
+expect 0 '"profile": "rd"' -- "$CLI" encode "$W/s" -o "$W/x.relume" --quality 44 --json
+expect 0 "log domain" -- "$CLI" encode "$W/s" -o "$W/x.relume" --domain log
+expect 2 "--quality must be a number from 0 to 100" -- "$CLI" encode "$W/s" -o "$W/x.relume" --quality 200
+expect 2 "--profile must be rd or paper" -- "$CLI" encode "$W/s" -o "$W/x.relume" --profile x265
+expect 2 "--domain must be stored, linear or log" -- "$CLI" encode "$W/s" -o "$W/x.relume" --domain srgb
+small=$("$CLI" encode "$W/s" -o "$W/q30.relume" --quality 30 --json | sed -n 's/^    "bytes": \([0-9]*\),*$/\1/p' | sed -n 2p)
+large=$("$CLI" encode "$W/s" -o "$W/q46.relume" --quality 46 --json | sed -n 's/^    "bytes": \([0-9]*\),*$/\1/p' | sed -n 2p)
+[ -n "$small" ] && [ -n "$large" ] && [ "$small" -lt "$large" ] && ok || bad "quality 30 gave $small bytes, 46 gave $large"
+expect 0 "rate control to 36.00 dB: [0-9]+ trial encodes, chose quality" -- "$CLI" encode "$W/s" -o "$W/x.relume" --target-psnr 36
+# The method as published: --profile paper (k 9 fixed, the rates given, linear radiance).
+expect 0 "codec +paper, k 9, block 16" -- bash -c "'$CLI' encode '$W/s' -o '$W/p.relume' --profile paper >/dev/null && '$CLI' info '$W/p.relume'"
+expect 0 "profile paper, k 9 \(fixed rank\), R_B 3.00, R_A 4.00, mean 3.00 bits" -- "$CLI" encode "$W/s" -o "$W/x.relume" --profile paper
+expect 0 "fixed rank" -- "$CLI" encode "$W/s" -o "$W/fixed.relume" --rank fixed --profile paper
 expect 2 "--rank must be adaptive or fixed" -- "$CLI" encode "$W/s" -o "$W/x.relume" --rank some
-# The rate split: balanced by default (adaptive rank), manual with --rank fixed or when asked.
-expect 0 "rates coded +R_B [0-9.]+, R_A [0-9.]+, mean [0-9.]+ bits \(balanced split\)" -- "$CLI" encode "$W/s" -o "$W/x.relume"
-expect 0 "rates coded +R_B 3.00, R_A 4.00, mean 3.00 bits \(manual split\)" -- "$CLI" encode "$W/s" -o "$W/x.relume" --rank fixed
-expect 0 "rates coded +R_B 2.50, R_A 4.00, mean 3.00 bits \(manual split\)" -- "$CLI" encode "$W/s" -o "$W/x.relume" --split manual --rb 2.5
-expect 0 '"split": "balanced"' -- "$CLI" encode "$W/s" -o "$W/x.relume" --rank fixed --split balanced --json
+# The paper profile's rate split: balanced with an adaptive rank, manual with --rank fixed (what
+# --profile paper brings) or when asked.
+P="--profile paper"
+expect 0 "rates coded +R_B [0-9.]+, R_A [0-9.]+, mean [0-9.]+ bits \(balanced split\)" -- "$CLI" encode "$W/s" -o "$W/x.relume" $P --rank adaptive
+expect 0 "rates coded +R_B 3.00, R_A 4.00, mean 3.00 bits \(manual split\)" -- "$CLI" encode "$W/s" -o "$W/x.relume" $P
+expect 0 "rates coded +R_B 2.50, R_A 4.00, mean 3.00 bits \(manual split\)" -- "$CLI" encode "$W/s" -o "$W/x.relume" $P --rank adaptive --split manual --rb 2.5
+expect 0 '"split": "balanced"' -- "$CLI" encode "$W/s" -o "$W/x.relume" $P --split balanced --json
 expect 2 "--split must be balanced or manual" -- "$CLI" encode "$W/s" -o "$W/x.relume" --split even
 expect 2 "not both" -- "$CLI" encode "$W/s" -o "$W/x.relume" --target-psnr 30 --target-size 10K
 size=$(stat -c %s "$W/s.relume"); target=$((size * 8 / 10))
