@@ -95,14 +95,37 @@ constexpr double kLogEps = 1.0 / 4096.0;
 constexpr double kLogStops = 16.0;
 } // namespace
 
+// srgbToLinear on [0, 1] through 4096 segments, linearly interpolated: within ~2e-8 of the
+// curve (below float precision near 1), at a fraction of pow()'s cost. Every rebuilt image of a
+// stored-domain model goes through it.
+struct SrgbToLinearTable {
+    static constexpr int kSegments = 4096;
+    std::array<float, kSegments + 2> v{};
+    SrgbToLinearTable() {
+        for (int i = 0; i <= kSegments; ++i)
+            v[size_t(i)] = float(srgbToLinearD(double(i) / kSegments));
+        v[kSegments + 1] = v[kSegments];
+    }
+    float operator()(float x) const {
+        if (x >= 1.0f)
+            return 1.0f;
+        const float f = x * float(kSegments);
+        const int i = int(f);
+        const float t = f - float(i);
+        return v[size_t(i)] + t * (v[size_t(i) + 1] - v[size_t(i)]);
+    }
+};
+
 float domainToLinear(CodedDomain domain, Transfer transfer, float v) {
     if (!(v > 0.0f)) // a negative lobe (or NaN) is no light
         return 0.0f;
     switch (domain) {
     case CodedDomain::Linear:
         return v;
-    case CodedDomain::Stored:
-        return transfer == Transfer::SRGB ? srgbToLinear(v) : v;
+    case CodedDomain::Stored: {
+        static const SrgbToLinearTable table;
+        return transfer == Transfer::SRGB ? table(v) : v;
+    }
     case CodedDomain::Log:
         return float(std::exp2(double(v) * kLogStops + std::log2(kLogEps)) - kLogEps);
     }
