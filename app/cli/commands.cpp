@@ -206,7 +206,7 @@ int cmdEncode(const std::vector<std::string>& argv) {
             return usage("encode", "--domain must be stored, linear or log");
         s.domain = d;
     }
-    if (!a.ok() || !a.getInt("--k", s.k, 0, 256) || !a.getDouble("--rb", s.rateEigen, 0, 16) ||
+    if (!a.ok() || !a.getInt("--k", s.k, 0, 255) || !a.getDouble("--rb", s.rateEigen, 0, 16) ||
         !a.getDouble("--ra", s.rateCoeff, 0, 16) || !a.getDouble("--rmean", s.rateMean, 0, 16) ||
         !a.getInt("--block", s.block, 8, 32) || !a.getInt("--threads", s.threads, 0, 256) ||
         !a.getDouble("--quality", s.quality, 0, 100))
