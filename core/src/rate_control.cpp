@@ -29,15 +29,14 @@ struct Search {
     double qMin() const {
         if (rd())
             return (kMinQuality - base.quality) / kDbPerBit;
-        return kMinRate - std::min({base.rateEigen, base.rateCoeff, base.rateMean});
+        // Every shift in [qMin, qMax] moves at least one rate (each clamps to the slider range
+        // on its own), so the range is never empty, whatever the rates span.
+        return kMinRate - std::max({base.rateEigen, base.rateCoeff, base.rateMean});
     }
     double qMax() const {
         if (rd())
             return (kMaxQuality - base.quality) / kDbPerBit;
-        // Rates that span more than the slider range: every shift clamps one of them, so the
-        // search range is the one where the lowest can still rise (never below qMin).
-        return std::max(qMin(), kMaxRate - std::max({base.rateEigen, base.rateCoeff,
-                                                     base.rateMean}));
+        return kMaxRate - std::min({base.rateEigen, base.rateCoeff, base.rateMean});
     }
     EncodeSettings settingsFor(double q, bool evaluate) const {
         EncodeSettings s = base;

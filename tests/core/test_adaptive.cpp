@@ -7,6 +7,7 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 
 using namespace relume;
@@ -194,36 +195,45 @@ TEST(RateSplit, BalancedByDefaultWithAdaptiveRankManualWithFixed) {
 }
 
 // The smallest bundle the settings give at a PSNR in [psnr, psnr + 0.05]: a secant search on
-// one shift q of the three rates (closer than rate control's 0.3 dB window).
-EncodeStats atPsnr(EncoderSession& session, EncodeSettings s, double psnr) {
-    const double r0[3] = {s.rateEigen, s.rateCoeff, s.rateMean};
-    auto run = [&](double q) {
-        s.rateEigen = r0[0] + q;
-        s.rateCoeff = r0[1] + q;
-        s.rateMean = r0[2] + q;
+// one knob x (set by apply(s, x)) from xa and xb, within [lo, hi] (closer than rate control's
+// 0.3 dB window).
+template <class Apply>
+EncodeStats atPsnrBy(EncoderSession& session, EncodeSettings s, double psnr, double xa, double xb,
+                     double lo, double hi, Apply apply) {
+    auto run = [&](double x) {
+        apply(s, x);
         auto r = session.encode(s);
         EXPECT_TRUE(r.isOk());
         return r.isOk() ? r->stats : EncodeStats{};
     };
-    double qa = -0.5, qb = 0.5;
-    EncodeStats a = run(qa), b = run(qb);
-    for (int i = 0; i < 12; ++i) {
+    EncodeStats a = run(xa), b = run(xb);
+    for (int i = 0; i < 14; ++i) {
         const double aim = psnr + 0.025;
-        const double q =
-            qa + (aim - a.metrics.psnr) * (qb - qa) / (b.metrics.psnr - a.metrics.psnr);
-        EncodeStats c = run(q);
+        const double x = std::clamp(
+            xa + (aim - a.metrics.psnr) * (xb - xa) / (b.metrics.psnr - a.metrics.psnr), lo, hi);
+        EncodeStats c = run(x);
         if (c.metrics.psnr >= psnr && c.metrics.psnr <= psnr + 0.05)
             return c;
         if (std::abs(a.metrics.psnr - aim) > std::abs(b.metrics.psnr - aim)) {
-            qa = q;
+            xa = x;
             a = c;
         } else {
-            qb = q;
+            xb = x;
             b = c;
         }
     }
     ADD_FAILURE() << "no encode within 0.05 dB above " << psnr;
     return {};
+}
+
+// The paper profile: one shift q of the three rates.
+EncodeStats atPsnr(EncoderSession& session, const EncodeSettings& s, double psnr) {
+    const double r0[3] = {s.rateEigen, s.rateCoeff, s.rateMean};
+    return atPsnrBy(session, s, psnr, -0.5, 0.5, -12.0, 12.0, [&](EncodeSettings& t, double q) {
+        t.rateEigen = r0[0] + q;
+        t.rateCoeff = r0[1] + q;
+        t.rateMean = r0[2] + q;
+    });
 }
 
 // The goal on a small version of the sample scene with a flat background: at equal or
@@ -251,35 +261,10 @@ TEST(RateSplit, AdaptiveBalancedIsSmallerThanFixedAtEqualPsnr) {
     EXPECT_LT(best.bundleBytes, b.bundleBytes);
 }
 
-// The same search on the rd profile's one knob: the smallest bundle at a PSNR in
-// [psnr, psnr + 0.05] by a secant on the quality.
-EncodeStats atQuality(EncoderSession& session, EncodeSettings s, double psnr) {
-    auto run = [&](double q) {
-        s.quality = q;
-        auto r = session.encode(s);
-        EXPECT_TRUE(r.isOk());
-        return r.isOk() ? r->stats : EncodeStats{};
-    };
-    double qa = 20, qb = 40;
-    EncodeStats a = run(qa), b = run(qb);
-    for (int i = 0; i < 14; ++i) {
-        const double aim = psnr + 0.025;
-        const double q = std::clamp(
-            qa + (aim - a.metrics.psnr) * (qb - qa) / (b.metrics.psnr - a.metrics.psnr), 5.0,
-            70.0);
-        EncodeStats c = run(q);
-        if (c.metrics.psnr >= psnr && c.metrics.psnr <= psnr + 0.05)
-            return c;
-        if (std::abs(a.metrics.psnr - aim) > std::abs(b.metrics.psnr - aim)) {
-            qa = q;
-            a = c;
-        } else {
-            qb = q;
-            b = c;
-        }
-    }
-    ADD_FAILURE() << "no encode within 0.05 dB above " << psnr;
-    return {};
+// The rd profile: its one knob, the quality.
+EncodeStats atQuality(EncoderSession& session, const EncodeSettings& s, double psnr) {
+    return atPsnrBy(session, s, psnr, 20.0, 40.0, 5.0, 70.0,
+                    [](EncodeSettings& t, double q) { t.quality = q; });
 }
 
 // The rd default on a flat, unlit background, at the PSNR of the published method with k fixed:
@@ -304,4 +289,25 @@ TEST(RateSplit, RdDefaultLeavesAFlatBackgroundOut) {
                 (unsigned long long)rd.bundleBytes);
     EXPECT_LT(double(rd.bundleBytes), 0.5 * double(p->stats.bundleBytes));
     EXPECT_LE(double(rd.bundleBytes), 1.01 * double(rdFixed.bundleBytes));
+}
+
+// Rates that span more than the slider range (0 and 12 bits) once gave an empty search range
+// (std::clamp with lo > hi: undefined, an abort under _GLIBCXX_ASSERTIONS) and the wrong advice
+// "raise --k". Each rate now clamps on its own, so the search can still move the rates (the
+// RD model fits such clamped shifts poorly: the figure is asserted to move toward the target).
+TEST(RateControl, RatesSpanningMoreThanTheRangeStillSearch) {
+    DataSet d = test::smallSample(48, 5, 6);
+    EncoderSession session(d);
+    EncodeSettings s = test::paperDefaults();
+    s.rank = RankMode::Fixed;
+    s.rateEigen = 0;
+    s.rateCoeff = 12;
+    auto first = session.encode(s);
+    ASSERT_TRUE(first.isOk());
+    const double target = first->stats.metrics.psnr + 2.0;
+    auto r = encodeToTarget(session, s, {RateTarget::Kind::Psnr, target});
+    ASSERT_TRUE(r.isOk()) << r.status().message();
+    EXPECT_EQ(r->note.find("raise --k"), std::string::npos) << r->note;
+    EXPECT_GT(r->result.stats.metrics.psnr, first->stats.metrics.psnr + 1.0);
+    EXPECT_GE(r->trials.size(), 2u);
 }
