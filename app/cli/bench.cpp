@@ -998,6 +998,8 @@ Status runCodec(Context& c) {
                      li = bdRate(rs, ts, RdInterp::Linear);
         const MatchedGain g = gainAtPsnr(rs, {at.psnr, double(at.bytes)}, RdInterp::Pchip);
         std::string note = p.ok ? "" : p.note;
+        if (p.ok && p.psnrHi - p.psnrLo < 1) // a BD-rate over a sliver says little
+            note = "narrow overlap: " + num(p.psnrHi - p.psnrLo, 2) + " dB";
         if (!g.found && match)
             note += (note.empty() ? "" : "; ") + std::string("matched: ") + g.note;
         cmp.add({testName, refName, p.ok ? pctCell(p.rate) : "", cu.ok ? pctCell(cu.rate) : "",
