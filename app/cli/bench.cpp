@@ -244,6 +244,7 @@ struct Context {
     std::vector<PeerPoint> relumeGrid;     // section 3's settings, for section 5
     std::vector<FrameRow> frameRows;       // section 6's rows, for the goals
     CodecSummary codec;                    // section 7
+    std::string x265Cache;                 // --x265-cache DIR
 
     void section(const std::string& title) {
         report += "\n## " + title + "\n\n";
@@ -923,7 +924,8 @@ Status runCodec(Context& c) {
             " (install Debian's ffmpeg package); no x265 curve.");
     } else {
         for (const X265Variant& v : c.plan.x265Variants()) {
-            auto pts = sweepX265(c.data, c.ffmpeg, v, c.plan.x265Crf, work, c.threads);
+            auto pts =
+                sweepX265(c.data, c.ffmpeg, v, c.plan.x265Crf, work, c.threads, {}, c.x265Cache);
             if (!pts)
                 return pts.status();
             x265.push_back(*pts);
@@ -1025,9 +1027,9 @@ Status runCodec(Context& c) {
         cs.strongest = cs.variants[size_t(strongest)];
         compare(cs.defaultCurve, defPts, defPoint, "x265 (strongest: " + cs.strongest + ")",
                 x265[size_t(strongest)], &cs.vsX265);
-        compare("Relume paper (k " + std::to_string(c.defaults.k) + " fixed; 3/4/3 scaled)",
-                paperPts, paperPoint, "x265 (strongest: " + cs.strongest + ")",
-                x265[size_t(strongest)], &cs.paperVsX265);
+        compare("Relume paper (k " + std::to_string(c.paper.k) + " fixed; 3/4/3 scaled)", paperPts,
+                paperPoint, "x265 (strongest: " + cs.strongest + ")", x265[size_t(strongest)],
+                &cs.paperVsX265);
         for (size_t v = 0; v < x265.size(); ++v)
             compare(cs.defaultCurve, defPts, defPoint, cs.variants[v], x265[v], nullptr);
         for (size_t v = 1; v < x265.size(); ++v)
@@ -1056,7 +1058,7 @@ Status runCodec(Context& c) {
                       "default settings' three rates together (x " +
                       joinNumbers(c.plan.paperScales) + "); default point x 1.") +
            " One EncoderSession: the PCA is reused between points.");
-    c.text("- **Relume paper**: Profile::Paper, fixed rank k " + std::to_string(c.defaults.k) +
+    c.text("- **Relume paper**: Profile::Paper, fixed rank k " + std::to_string(c.paper.k) +
            ", manual split, R_B / R_A / mean = 3 / 4 / 3 x " + joinNumbers(c.plan.paperScales) +
            " (published point x 1).");
     if (!x265.empty())
@@ -1073,7 +1075,11 @@ Status runCodec(Context& c) {
                num(cs.thetaPathDegrees, 0) +
                " deg). **x265** below is the strongest variant: the lowest BD-rate against the "
                "first variant (" +
-               cs.variants.front() + ") over their common range: **" + cs.strongest + "**.");
+               cs.variants.front() + ") over their common range: **" + cs.strongest + "**." +
+               (c.x265Cache.empty() ? std::string()
+                                    : " Points measured before for this stack and variant are "
+                                      "read from the cache (`--x265-cache " +
+                                          c.x265Cache + "`)."));
     c.text("- **BD-rate** (Bjontegaard delta rate) of the test curve against the reference: the "
            "mean difference of log(bytes) over the PSNR range both Pareto fronts cover, as "
            "exp(mean) - 1 (negative: the test needs fewer bytes). Primary: piecewise cubic "
@@ -1430,6 +1436,7 @@ struct RunConfig {
     int threads = 0;
     std::vector<std::string> only; // empty: every section
     bool keepTemp = false;
+    std::string x265Cache; // --x265-cache DIR: x265 points kept between runs
 };
 
 // The bench on one data set (INPUT empty or "sample": the sample scene) into outDir. Fills
@@ -1439,6 +1446,7 @@ int runBench(const RunConfig& cfg, const std::string& input, const std::string& 
     Context c;
     c.plan = cfg.plan;
     c.threads = cfg.threads;
+    c.x265Cache = cfg.x265Cache;
     c.outDir = outDir;
     std::error_code ec;
     fs::create_directories(c.outDir, ec);
@@ -1477,6 +1485,7 @@ int runBench(const RunConfig& cfg, const std::string& input, const std::string& 
     c.defaults.threads = c.threads;
     c.paper = c.defaults;
     c.paper.profile = Profile::Paper;
+    c.paper.k = 9; // the method's suggestion (the Rd default is a cap of 32)
     c.ffmpeg = probeFfmpeg();
 
     // The method's suggested setting: the reference every section compares with.
@@ -1674,10 +1683,11 @@ int writeSummary(const std::string& outDir, const std::vector<std::string>& slug
 int cmdBench(const std::vector<std::string>& argv) {
     Args a(argv, {"--quick", "--keep-temp"},
            {"-o", "--output", "--threads", "--size", "--theta", "--phi", "--only", "--x265-presets",
-            "--x265-tunes"});
+            "--x265-tunes", "--x265-cache"});
     RunConfig cfg;
     cfg.plan = makePlan(a.has("--quick"));
     cfg.keepTemp = a.has("--keep-temp");
+    cfg.x265Cache = a.get("--x265-cache");
     int size = cfg.plan.sample.width;
     if (!a.ok() || !a.getInt("--threads", cfg.threads, 0, 256) ||
         !a.getInt("--size", size, 16, 8192) ||

@@ -606,6 +606,8 @@ TEST(BenchCodec, RelumeSweepsReuseThePcaAndTradeBytesForPsnr) {
     ASSERT_EQ(settings.size(), 3u);
     EXPECT_EQ(settings[1].profile, Profile::Paper);
     EXPECT_EQ(settings[1].rank, RankMode::Fixed);
+    EXPECT_EQ(settings[1].k, 9); // the method's k, whatever the base's
+    EXPECT_EQ(paperProfileSettings(base, {1}, 4)[0].k, 4);
     EXPECT_DOUBLE_EQ(settings[1].rateEigen, 3);
     EXPECT_DOUBLE_EQ(settings[1].rateCoeff, 4);
     EXPECT_DOUBLE_EQ(settings[2].rateMean, 6);
@@ -655,6 +657,25 @@ TEST(BenchCodec, X265InRgbTradesBytesForPsnr) {
     EXPECT_GT((*pts)[0].psnr, (*pts)[1].psnr);
     EXPECT_GT((*pts)[0].psnr, 40); // RGB 4:4:4 at CRF 4: no colour conversion loss
     EXPECT_NEAR((*pts)[0].ratio, 32.0 * 32 * 3 * 6 / double((*pts)[0].bytes), 1e-9);
+    // A cache gives the same points back without running ffmpeg (none is given the second time).
+    const std::string cache = dir + "_cache";
+    auto first = sweepX265(d, ff, v, {36}, dir, 1, {}, cache);
+    ASSERT_TRUE(first) << first.status().message();
+    FfmpegInfo none;
+    none.version = ff.version; // the cache is per ffmpeg version
+    auto again = sweepX265(d, none, v, {36}, dir, 1, {}, cache);
+    ASSERT_TRUE(again) << again.status().message();
+    EXPECT_EQ((*again)[0].bytes, (*first)[0].bytes);
+    EXPECT_DOUBLE_EQ((*again)[0].psnr, (*first)[0].psnr);
+    EXPECT_DOUBLE_EQ((*again)[0].ratio, (*first)[0].ratio);
+    EXPECT_FALSE(sweepX265(d, none, v, {30}, dir, 1, {}, cache)); // not cached: ffmpeg needed
+    X265Variant other = v;
+    other.nearestNeighbour = false; // another variant: another cache entry
+    EXPECT_FALSE(sweepX265(d, none, other, {36}, dir, 1, {}, cache));
+    EXPECT_NE(stackHash(d), stackHash(test::smallSample(32, 2, 4)));
+    EXPECT_EQ(stackHash(d), stackHash(test::smallSample(32, 2, 3)));
+    std::filesystem::remove_all(cache);
+    std::filesystem::remove_all(dir);
     // gbrp is libx265's only; a frame order must be a permutation.
     VideoOptions bad;
     bad.encoder = "libx264";
@@ -663,6 +684,7 @@ TEST(BenchCodec, X265InRgbTradesBytesForPsnr) {
     VideoOptions dup;
     dup.order = {0, 0, 1, 2, 3, 4};
     EXPECT_FALSE(videoPeer(d, ff, dup, 20, dir));
+    std::filesystem::remove_all(dir);
 }
 
 TEST(BenchCodec, SourceFileBytesSumsTheFilesOfTheLightFile) {

@@ -12,7 +12,9 @@
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
+#include <fstream>
 #include <limits>
+#include <map>
 
 namespace fs = std::filesystem;
 
@@ -315,6 +317,25 @@ double pathAngle(const std::vector<Eigen::Vector3d>& dirs, const std::vector<int
     return sum;
 }
 
+uint64_t stackHash(const DataSet& data) {
+    uint64_t h = 0xcbf29ce484222325ull; // FNV-1a, 64 bits
+    auto mix = [&](const void* p, size_t n) {
+        const auto* b = static_cast<const unsigned char*>(p);
+        for (size_t i = 0; i < n; ++i)
+            h = (h ^ b[i]) * 0x100000001b3ull;
+    };
+    const int dims[3] = {data.count(), data.stack.width, data.stack.height};
+    mix(dims, sizeof dims);
+    for (int i = 0; i < data.count(); ++i) {
+        const std::vector<uint8_t> img = data.stack.display8(i);
+        mix(img.data(), img.size());
+        const double d[3] = {data.directions[size_t(i)].x(), data.directions[size_t(i)].y(),
+                             data.directions[size_t(i)].z()};
+        mix(d, sizeof d);
+    }
+    return h;
+}
+
 std::string X265Variant::name() const {
     return "x265 " + preset + (tune.empty() ? "" : " tune-" + tune) + " " +
            (nearestNeighbour ? "NN-order" : "theta-major");
@@ -323,7 +344,7 @@ std::string X265Variant::name() const {
 Result<std::vector<PeerPoint>> sweepX265(const DataSet& data, const FfmpegInfo& ffmpeg,
                                          const X265Variant& variant, const std::vector<int>& crfs,
                                          const std::string& workDir, int threads,
-                                         const ProgressFn& progress) {
+                                         const ProgressFn& progress, const std::string& cacheDir) {
     detail::SerialProgress rep(progress);
     VideoOptions o;
     o.encoder = "libx265";
@@ -332,13 +353,56 @@ Result<std::vector<PeerPoint>> sweepX265(const DataSet& data, const FfmpegInfo& 
     o.tune = variant.tune;
     o.order =
         variant.nearestNeighbour ? nearestNeighbourOrder(data.directions) : videoFrameOrder(data);
+    // The cache: one file per stack and protocol (ffmpeg version, preset, tune, order), one line
+    // per CRF: "crf bytes psnr seconds".
+    std::string cacheFile;
+    std::map<int, PeerPoint> cached;
+    if (!cacheDir.empty()) {
+        uint64_t h = stackHash(data);
+        const std::string protocol = ffmpeg.version + "|libx265|gbrp|" + variant.preset + "|" +
+                                     variant.tune + "|" + (variant.nearestNeighbour ? "nn" : "th");
+        for (unsigned char ch : protocol)
+            h = (h ^ ch) * 0x100000001b3ull;
+        char name[48];
+        std::snprintf(name, sizeof name, "x265_%016llx.txt", (unsigned long long)h);
+        cacheFile = (fs::path(cacheDir) / name).string();
+        std::ifstream in(cacheFile);
+        int crf = 0;
+        unsigned long long bytes = 0;
+        double psnr = 0, sec = 0;
+        while (in >> crf >> bytes >> psnr >> sec) {
+            PeerPoint p;
+            p.bytes = bytes;
+            p.psnr = psnr;
+            p.seconds = sec;
+            p.ratio = bytes ? double(data.count()) * data.stack.width * data.stack.height * 3 /
+                                  double(bytes)
+                            : 0;
+            cached[crf] = p;
+        }
+    }
     std::vector<PeerPoint> out;
     for (size_t i = 0; i < crfs.size(); ++i) {
-        auto p = videoPeer(data, ffmpeg, o, crfs[i], workDir, threads);
-        if (!p)
-            return p.status();
+        Result<PeerPoint> p = PeerPoint{};
+        if (const auto it = cached.find(crfs[i]); it != cached.end()) {
+            p = it->second;
+        } else {
+            p = videoPeer(data, ffmpeg, o, crfs[i], workDir, threads);
+            if (!p)
+                return p.status();
+            if (!cacheFile.empty()) {
+                std::error_code ec;
+                fs::create_directories(cacheDir, ec);
+                std::ofstream app(cacheFile, std::ios::app);
+                char line[128];
+                std::snprintf(line, sizeof line, "%d %llu %.17g %.6g\n", crfs[i],
+                              (unsigned long long)p->bytes, p->psnr, p->seconds);
+                app << line;
+            }
+        }
         p->peer = variant.name();
         p->setting = "crf " + std::to_string(crfs[i]);
+        p->quality = crfs[i];
         out.push_back(*p);
         if (!rep(variant.name(), double(i + 1) / double(crfs.size())))
             return cancelled();
@@ -404,11 +468,12 @@ std::vector<EncodeSettings> rdProfileSettings(const EncodeSettings& base,
 }
 
 std::vector<EncodeSettings> paperProfileSettings(const EncodeSettings& base,
-                                                 const std::vector<double>& scales) {
+                                                 const std::vector<double>& scales, int k) {
     std::vector<EncodeSettings> out;
     for (double f : scales) {
         EncodeSettings s = base;
         s.profile = Profile::Paper;
+        s.k = k;
         s.rank = RankMode::Fixed;
         s.split = RateSplit::Manual;
         s.rateEigen = std::clamp(3.0 * f, 0.0, 16.0);

@@ -89,11 +89,16 @@ struct X265Variant {
 };
 // One CRF sweep of x265 in 4:4:4 RGB (ffmpeg -pix_fmt gbrp) in the variant's frame order,
 // measured on the decoded 8-bit RGB frames against the stack (peak 255, all images and RGB
-// channels). Points carry peer = variant.name() and quality = CRF.
+// channels). Points carry peer = variant.name() and quality = CRF. With a cacheDir, points
+// measured before for the same stack (stackHash), ffmpeg version and variant are read from it
+// and new ones appended: x265 never changes while Relume does.
 Result<std::vector<PeerPoint>> sweepX265(const DataSet& data, const FfmpegInfo& ffmpeg,
                                          const X265Variant& variant, const std::vector<int>& crfs,
                                          const std::string& workDir, int threads = 0,
-                                         const ProgressFn& progress = {});
+                                         const ProgressFn& progress = {},
+                                         const std::string& cacheDir = {});
+// FNV-1a of the stack's 8-bit images, size and light directions.
+uint64_t stackHash(const DataSet& data);
 
 // --- Relume -----------------------------------------------------------------------------------
 struct RelumePoint {
@@ -112,10 +117,10 @@ Result<std::vector<RelumePoint>> sweepRelume(const DataSet& data,
 // The Rd profile at each quality (the rest from `base`, profile set to Rd).
 std::vector<EncodeSettings> rdProfileSettings(const EncodeSettings& base,
                                               const std::vector<double>& qualities);
-// The published method: profile Paper, fixed rank, manual split, the rates 3 / 4 / 3 (R_B, R_A,
-// mean) times each scale.
+// The published method: profile Paper, fixed rank k (the method's 9), manual split, the rates
+// 3 / 4 / 3 (R_B, R_A, mean) times each scale.
 std::vector<EncodeSettings> paperProfileSettings(const EncodeSettings& base,
-                                                 const std::vector<double>& scales);
+                                                 const std::vector<double>& scales, int k = 9);
 // The settings of `base` with the three rates scaled (a budget sweep of the legacy default:
 // adaptive rank, balanced split), for encoders whose Rd profile ignores `quality`.
 std::vector<EncodeSettings> scaledRateSettings(const EncodeSettings& base,
