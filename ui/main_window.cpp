@@ -33,6 +33,8 @@
 #include <QStackedWidget>
 #include <QStatusBar>
 
+#include <cstdio>
+
 namespace relume::ui {
 
 MainWindow::MainWindow(QWidget* parent) : QMainWindow(parent) {
@@ -161,6 +163,36 @@ void MainWindow::defaultLayout() {
                 {std::min(want, h * 3 / 5), std::max(200, h - want)}, Qt::Vertical);
 }
 
+void MainWindow::fitSettingsDock() {
+    QDockWidget* sd = docks_.value(QStringLiteral("settings"));
+    QDockWidget* ld = docks_.value(QStringLiteral("lights"));
+    if (!sd || !ld || sd->isFloating() || ld->isFloating() || !sd->isVisible() ||
+        !ld->isVisible() || dockWidgetArea(sd) != dockWidgetArea(ld))
+        return;
+    // The dock's title and the scroll area's frame come on top of the panel's height.
+    auto* scroll = qobject_cast<QScrollArea*>(sd->widget());
+    if (scroll) // the profile's controls side by side need this width (no horizontal scroll)
+        scroll->setMinimumWidth(std::max(scroll->minimumWidth(),
+                                         settings_->minimumSizeHint().width() +
+                                             scroll->verticalScrollBar()->sizeHint().width() + 4));
+    const int overhead = scroll ? sd->height() - scroll->viewport()->height() : 30;
+    int need = settings_->sizeHint().height();
+    if (scroll && settings_->hasHeightForWidth()) // wrapped labels: the height at this width
+        need = std::max(need, settings_->heightForWidth(scroll->viewport()->width()));
+    const int want = need + std::max(overhead, 0);
+    const int spare = ld->height() - ld->minimumSizeHint().height();
+    if (qEnvironmentVariableIsSet("RELUME_DEBUG_LAYOUT"))
+        std::fprintf(stderr,
+                     "layout: compression dock %d, wants %d (panel %d + %d); lights %d, %d spare\n",
+                     sd->height(), want, need, overhead, ld->height(), spare);
+    if (sd->height() >= want)
+        return;
+    if (spare <= 0)
+        return;
+    const int grow = std::min(spare, want - sd->height());
+    resizeDocks({sd, ld}, {sd->height() + grow, ld->height() - grow}, Qt::Vertical);
+}
+
 bool MainWindow::showView(const QString& name) {
     if (name == QLatin1String("start")) {
         central_->setCurrentWidget(start_);
@@ -241,8 +273,11 @@ void MainWindow::onOpened(const DataInfo& info) {
                                                ? QString()
                                                : tr("A bundle holds no source images: it can be "
                                                     "inspected and relit but not re-encoded."));
-    if (info.hasImages)
+    if (info.hasImages) {
         settings_->setSettings(session_->requestedSettings());
+        plots_->setCurrentSettings(session_->requestedSettings());
+    }
+    fitSettingsDock();
     if (!info.source.isEmpty() && info.source != QLatin1String("sample")) {
         AppSettings::addRecentFile(info.source);
         updateRecentMenu();
@@ -266,9 +301,10 @@ void MainWindow::onEncoded(const SnapshotPtr& snap) {
     if (snap->fromBundle) {
         settings_->setMaxK(snap->settings.k);
         settings_->setSettings(snap->settings);
+        fitSettingsDock();
     }
-    // Rate control chose the rates: the disabled sliders show them (unless the user has asked
-    // for something newer meanwhile).
+    // Rate control chose the quality or the rates: the disabled sliders show them (unless the
+    // user has asked for something newer meanwhile).
     if (snap->rateControl.used && !session_->encodePending()) {
         settings_->setSettings(snap->settings);
         plots_->setCurrentSettings(snap->settings);
@@ -281,6 +317,7 @@ void MainWindow::onSettingsChanged(const relume::EncodeSettings& s) {
     AppSettings::setEncodeSettings(s);
     AppSettings::setRateGoal(goal);
     plots_->setCurrentSettings(s);
+    fitSettingsDock();
     session_->requestEncode(s, goal);
 }
 

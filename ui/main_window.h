@@ -78,6 +78,9 @@ private:
     QDockWidget* addPanel(const QString& name, const QString& title, QWidget* panel,
                           Qt::DockWidgetArea area);
     void defaultLayout();
+    // Grows the compression dock (from the lights below it) when the profile's controls need
+    // more height than it has and the window can give it.
+    void fitSettingsDock();
     void connectSession();
     void onOpened(const DataInfo& info);
     void onEncoded(const SnapshotPtr& snap);

@@ -73,8 +73,10 @@ int main(int argc, char** argv) {
                                     QStringLiteral("LIST"));
     const QCommandLineOption settings(
         QStringLiteral("settings"),
-        QStringLiteral("Encode settings: k=9,rb=3,ra=4,mean=3,block=16,color=mixed|separated,"
-                       "rank=adaptive|fixed,split=balanced|manual."),
+        QStringLiteral("Encode settings: profile=rd|paper (paper brings k=9,rank=fixed), "
+                       "quality=DB (rd), domain=auto|stored|linear|log (rd), k=K (the cap under "
+                       "rd), rb=3,ra=4,mean=3 (paper), block=16, color=mixed|separated (paper), "
+                       "rank=adaptive|fixed, split=balanced|manual (paper)."),
         QStringLiteral("LIST"));
     const QCommandLineOption target(
         QStringLiteral("target"),

@@ -2,6 +2,7 @@
 #include "models/history_model.h"
 #include "models/lights_model.h"
 #include "models/plane_model.h"
+#include "models/settings_columns.h"
 #include "models/stats_model.h"
 #include "models/sweep_model.h"
 #include "models/tile_model.h"
@@ -22,7 +23,8 @@ using namespace relume::ui;
 class ModelsTest : public QObject {
     Q_OBJECT
     std::shared_ptr<const relume::DataSet> data_;
-    SnapshotPtr mixed_, separated_;
+    SnapshotPtr mixed_, separated_; // profile paper (separated colour is paper's only)
+    SnapshotPtr rd_;                // the default profile
     DataInfo info_;
 
     static QAbstractItemModelTester* tester(QAbstractItemModel* m) {
@@ -34,11 +36,13 @@ private slots:
     void initTestCase() {
         test::setTestApplicationNames();
         data_ = test::tinyData();
-        mixed_ = test::encodeSnapshot(*data_, test::quickSettings(3));
-        auto sep = test::quickSettings(2);
+        mixed_ = test::encodeSnapshot(*data_, test::paperSettings(3));
+        auto sep = test::paperSettings(2);
         sep.color = relume::ColorMode::Separated;
         separated_ = test::encodeSnapshot(*data_, sep);
-        QVERIFY(mixed_ && separated_);
+        rd_ = test::encodeSnapshot(*data_, test::quickSettings(3));
+        QVERIFY(mixed_ && separated_ && rd_);
+        QVERIFY(rd_->evaluated());
         QVERIFY(mixed_->evaluated());
         info_ = describeDataSet(*data_, QStringLiteral("sample"), 0.0);
     }
@@ -53,10 +57,44 @@ private slots:
         QCOMPARE(m.value(QStringLiteral("PSNR")), formatDb(mixed_->psnr()));
         QCOMPARE(m.value(QStringLiteral("Bundle size")), formatBytes(mixed_->stats().bundleBytes));
         QCOMPARE(m.value(QStringLiteral("Ratio")), formatRatio(mixed_->stats().ratio));
+        // Paper: the rates coded, the profile and its domain.
+        QVERIFY2(m.value(QStringLiteral("Codec")).startsWith(QStringLiteral("Profile paper")),
+                 qPrintable(m.value(QStringLiteral("Codec"))));
+        QVERIFY(m.value(QStringLiteral("Rates coded")).startsWith(QStringLiteral("R_B ")));
+        // An in-memory stack has no files: no ratio against them.
+        QVERIFY(m.value(QStringLiteral("Input files")).isEmpty());
+        QVERIFY(m.value(QStringLiteral("Ratio to files")).isEmpty());
         m.setData(info_, nullptr);
         QVERIFY(m.value(QStringLiteral("PSNR")).isEmpty());
         m.clear();
         QCOMPARE(m.rowCount(), 0);
+    }
+
+    void statsModelUnderRd() {
+        StatsModel m;
+        tester(&m);
+        m.setData(info_, rd_);
+        // The quality and the coded domain instead of rates the profile does not use.
+        QCOMPARE(m.value(QStringLiteral("Codec")),
+                 QStringLiteral("Profile rd, quality 38.0 dB, stored domain"));
+        QVERIFY(m.value(QStringLiteral("Rates coded")).isEmpty());
+        QVERIFY(m.value(QStringLiteral("Settings")).contains(QStringLiteral("quality = 38.0 dB")));
+        QVERIFY(!m.value(QStringLiteral("Settings")).contains(QStringLiteral("R_B")));
+        QCOMPARE(m.value(QStringLiteral("Ratio")), formatRatio(rd_->stats().ratio));
+        // Against the input files: 5 times the bundle, then half of it.
+        const uint64_t bundle = rd_->stats().bundleBytes;
+        DataInfo files = info_;
+        files.fileBytes = bundle * 5;
+        m.setData(files, rd_);
+        QCOMPARE(m.value(QStringLiteral("Input files")), formatBytes(bundle * 5));
+        QCOMPARE(m.value(QStringLiteral("Ratio to files")),
+                 QStringLiteral("5.0:1 against the input files"));
+        files.fileBytes = bundle / 2;
+        m.setData(files, rd_);
+        const QString worse = m.value(QStringLiteral("Ratio to files"));
+        QVERIFY2(worse.startsWith(QStringLiteral("0.5:1")) &&
+                     worse.contains(QStringLiteral("not smaller than the input files")),
+                 qPrintable(worse));
     }
 
     void tileModel() {
@@ -102,6 +140,22 @@ private slots:
                 share += m.data(m.index(r, PlaneModel::Share)).toString().remove(" %").toDouble();
         QVERIFY(std::abs(share - 100.0) < 0.5);
         QVERIFY(m.plane(99) == nullptr);
+    }
+
+    void planeModelUnderRd() {
+        PlaneModel m;
+        tester(&m);
+        m.setSnapshot(rd_);
+        QCOMPARE(m.rowCount(), 3 + 3 * 3);
+        // Rd's eigenimages are unit vectors; the energies still weigh them by s_j per tile, so
+        // they fall with the order as under paper.
+        QVERIFY(m.plane(m.rowOf(0, 0))->energy > m.plane(m.rowOf(2, 0))->energy);
+        double unit = 0; // what a unit-vector plane sums to: about the tiles that keep it
+        const size_t ps = rd_->model->planeSize();
+        for (size_t i = 0; i < ps; ++i)
+            unit += double(rd_->model->eigenYcc[i]) * rd_->model->eigenYcc[i];
+        QVERIFY(m.plane(m.rowOf(0, 0))->energy > 2 * unit);
+        QCOMPARE(m.plane(0)->rate, 0.0); // rd codes no per-plane rate
     }
 
     void planeModelSeparated() {
@@ -153,7 +207,7 @@ private slots:
     void sweepModel() {
         SweepModel m;
         tester(&m);
-        auto base = test::quickSettings(4);
+        auto base = test::paperSettings(4);
         for (double rb : {4.0, 1.0, 2.0}) {
             SweepPoint p;
             p.settings = base;
@@ -185,6 +239,40 @@ private slots:
         QCOMPARE(m.rowCount(), 0);
     }
 
+    void sweepModelUnderRd() {
+        SweepModel m;
+        tester(&m);
+        const auto base = test::quickSettings(4);
+        for (double q : {44.0, 30.0, 38.0}) {
+            SweepPoint p;
+            p.settings = base;
+            p.settings.quality = q;
+            p.psnr = q - 4;
+            m.addPoint(p);
+        }
+        QCOMPARE(m.rowCount(), 3);
+        const auto along = m.along(SweepAxis::Quality, base);
+        QCOMPARE(int(along.size()), 3);
+        QCOMPARE(along[0].value, 30.0);
+        QCOMPARE(along[2].value, 44.0);
+        // The rates do nothing under rd: a point that differs only in them is the same point.
+        SweepPoint same;
+        same.settings = base;
+        same.settings.quality = 30.0;
+        same.settings.rateEigen = 7.0;
+        same.psnr = 27;
+        m.addPoint(same);
+        QCOMPARE(m.rowCount(), 3);
+        QCOMPARE(m.along(SweepAxis::Quality, base)[0].psnr, 27.0);
+        // The same knobs under paper are another setting.
+        SweepPoint paper;
+        paper.settings = base;
+        paper.settings.profile = relume::Profile::Paper;
+        m.addPoint(paper);
+        QCOMPARE(m.rowCount(), 4);
+        QCOMPARE(int(m.along(SweepAxis::Quality, base).size()), 3);
+    }
+
     void historyModel() {
         HistoryModel m;
         tester(&m);
@@ -209,12 +297,31 @@ private slots:
                               : relume::RankMode::Adaptive;
         m.add(c);
         QCOMPARE(m.rowCount(), 3);
-        QCOMPARE(m.headerData(6, Qt::Horizontal, Qt::DisplayRole).toString(),
+        QCOMPARE(m.headerData(ColRank, Qt::Horizontal, Qt::DisplayRole).toString(),
                  QStringLiteral("Rank"));
-        QVERIFY(m.data(m.index(0, 6)).toString() != m.data(m.index(2, 6)).toString());
-        QCOMPARE(m.data(m.index(2, 6)).toString(), c.settings.rank == relume::RankMode::Fixed
-                                                       ? QStringLiteral("fixed")
-                                                       : QStringLiteral("adaptive"));
+        QVERIFY(m.data(m.index(0, ColRank)).toString() != m.data(m.index(2, ColRank)).toString());
+        QCOMPARE(m.data(m.index(2, ColRank)).toString(), c.settings.rank == relume::RankMode::Fixed
+                                                             ? QStringLiteral("fixed")
+                                                             : QStringLiteral("adaptive"));
+        // A paper row shows its rates and no quality; an rd row its quality and no rates.
+        QCOMPARE(m.headerData(ColQuality, Qt::Horizontal, Qt::DisplayRole).toString(),
+                 QStringLiteral("Quality"));
+        QCOMPARE(m.headerData(ColRateEigen, Qt::Horizontal, Qt::DisplayRole).toString(),
+                 QStringLiteral("R_B"));
+        QCOMPARE(m.data(m.index(0, ColProfile)).toString(), QStringLiteral("paper"));
+        QCOMPARE(m.data(m.index(0, ColRateEigen)).toString(), QStringLiteral("3.00"));
+        QCOMPARE(m.data(m.index(0, ColRateCoeff)).toString(), QStringLiteral("4.00"));
+        QVERIFY(m.data(m.index(0, ColQuality)).toString().isEmpty());
+        HistoryEntry rd = historyEntryOf(*rd_);
+        rd.settings.quality = 41.5;
+        m.add(rd);
+        QCOMPARE(m.rowCount(), 4);
+        QCOMPARE(m.data(m.index(3, ColProfile)).toString(), QStringLiteral("rd"));
+        QCOMPARE(m.data(m.index(3, ColQuality)).toString(), QStringLiteral("41.5"));
+        QCOMPARE(m.data(m.index(3, ColQuality), Qt::UserRole).toDouble(), 41.5);
+        for (int col : {int(ColRateEigen), int(ColRateCoeff), int(ColRateMean)})
+            QVERIFY(m.data(m.index(3, col)).toString().isEmpty());
+        QVERIFY(m.data(m.index(3, 0), Qt::ToolTipRole).toString().contains("quality = 41.5 dB"));
         m.clear();
         QCOMPARE(m.rowCount(), 0);
         QCOMPARE(m.latestRow(), -1);

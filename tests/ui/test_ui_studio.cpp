@@ -7,13 +7,16 @@
 #include "main_window.h"
 #include "models/stats_model.h"
 #include "models/tile_model.h"
+#include "panels/plots/plots_panel.h"
 #include "panels/settings/settings_panel.h"
 #include "panels/tiles/tile_panel.h"
 #include "session/studio_session.h"
+#include "session/sweep_planner.h"
 #include "support/test_support.h"
 #include "util/format.h"
 #include "widgets/image_view.h"
 #include "widgets/labeled_slider.h"
+#include "widgets/plot_widget.h"
 
 #include "relume/encoder.h"
 #include "relume/light_file.h"
@@ -143,8 +146,10 @@ private slots:
 
     // ---- 1. Rate-control modes -------------------------------------------------------------
 
+    // Profile paper: rate control shifts R_B, R_A and the mean rate.
     void targetPsnrModeLandsWithinTolerance() {
         auto w = window(true, 4);
+        w->session()->setRequestedSettings(test::paperSettings(4));
         w->session()->openDataSet(test::tinyData(64, 64, 5, 6), QStringLiteral("small"));
         QTRY_VERIFY_WITH_TIMEOUT(w->ready(), 30000);
         const auto manual = w->session()->current();
@@ -236,6 +241,60 @@ private slots:
         QVERIFY(panel->rateControlLabel()->isHidden());
     }
 
+    // Profile rd: rate control searches the quality (and may raise k); the rates stay hidden.
+    void targetModesUnderRdSearchTheQuality() {
+        auto w = window(true, 4);
+        w->session()->openDataSet(test::tinyData(64, 64, 5, 6), QStringLiteral("small"));
+        QTRY_VERIFY_WITH_TIMEOUT(w->ready(), 30000);
+        const auto manual = w->session()->current();
+        QCOMPARE(manual->settings.profile, relume::Profile::Rd);
+        auto* panel = w->settingsPanel();
+        QVERIFY(panel->qualitySlider()->isEnabled());
+        QVERIFY(!panel->rateEigenSlider()->isVisibleTo(panel));
+        const double target = std::round((manual->psnr() - 2.0) * 100.0) / 100.0;
+        panel->targetPsnrBox()->setValue(target);
+        panel->modeBox()->setCurrentIndex(panel->modeBox()->findData(int(RateMode::TargetPsnr)));
+        QVERIFY(w->session()->encodePending());
+        QVERIFY(!panel->qualitySlider()->isEnabled()); // rate control sets the quality
+        QVERIFY(panel->kSlider()->isEnabled());
+        QTRY_VERIFY_WITH_TIMEOUT(w->ready() && w->session()->current()->rateControl.used, 60000);
+        const auto snap = w->session()->current();
+        const auto& rc = snap->rateControl;
+        qInfo("rd target %.2f dB: got %.3f dB in %d trials (quality %.2f, k %d)", target,
+              snap->psnr(), rc.trials, snap->settings.quality, snap->settings.k);
+        QCOMPARE(snap->settings.profile, relume::Profile::Rd);
+        QVERIFY(rc.reached);
+        QVERIFY2(std::abs(snap->psnr() - target) <= 0.3,
+                 qPrintable(QString::number(snap->psnr() - target)));
+        QVERIFY(snap->settings.quality < manual->settings.quality); // lower target, lower quality
+        const QString text = panel->rateControlLabel()->text();
+        QVERIFY2(text.contains(formatDb(target)) &&
+                     text.contains(
+                         QStringLiteral("quality %1 dB").arg(snap->settings.quality, 0, 'f', 2)) &&
+                     !text.contains(QStringLiteral("R_B")),
+                 qPrintable(text));
+        QCOMPARE(panel->qualitySlider()->value(), snap->settings.quality); // what it chose
+        // Target size: 70% of the manual bundle.
+        const double bytes = std::round(double(manual->stats().bundleBytes) * 0.7 / 100.0) * 100.0;
+        panel->sizeUnitBox()->setCurrentIndex(0);
+        panel->modeBox()->setCurrentIndex(panel->modeBox()->findData(int(RateMode::TargetSize)));
+        panel->targetSizeBox()->setValue(bytes / 1000.0);
+        QTRY_VERIFY_WITH_TIMEOUT(
+            w->ready() && w->session()->current()->rateControl.mode == RateMode::TargetSize &&
+                w->session()->current()->rateControl.target == bytes,
+            60000);
+        const auto sized = w->session()->current();
+        const double got = double(sized->stats().bundleBytes);
+        qInfo("rd target %.0f bytes: got %.0f in %d trials (quality %.2f)", bytes, got,
+              sized->rateControl.trials, sized->settings.quality);
+        QVERIFY(sized->rateControl.reached);
+        QVERIFY2(got <= bytes && got >= bytes * (1.0 - 0.03),
+                 qPrintable(QStringLiteral("%1 of %2").arg(got).arg(bytes)));
+        panel->modeBox()->setCurrentIndex(panel->modeBox()->findData(int(RateMode::Manual)));
+        QVERIFY(panel->qualitySlider()->isEnabled());
+        QTRY_VERIFY_WITH_TIMEOUT(w->ready() && !w->session()->current()->rateControl.used, 30000);
+    }
+
     void rateControlCanBeCancelled() {
         auto w = window(true, 8);
         auto s = test::quickSettings(8);
@@ -308,8 +367,10 @@ private slots:
         emit again.settingsPanel()->settingsChanged(relume::EncodeSettings{});
     }
 
+    // Profile paper: the rank mode brings its split.
     void rankModeControlChangesTheEncode() {
         auto w = window(true, 6);
+        w->session()->setRequestedSettings(test::paperSettings(6));
         w->session()->openDataSet(test::tinyData(64, 64, 5, 6), QStringLiteral("small"));
         QTRY_VERIFY_WITH_TIMEOUT(w->ready(), 30000);
         QCOMPARE(w->session()->current()->settings.rank, relume::RankMode::Adaptive);
@@ -344,6 +405,7 @@ private slots:
 
     void rankMapShowsTheModelsRanks() {
         auto w = window(true, 8);
+        w->session()->setRequestedSettings(test::paperSettings(8)); // the rates coded, below
         // The sample scene at 128 x 128 (flat backdrop at the edges), 6 x 8 lights.
         w->session()->openDataSet(test::tinyData(128, 128, 6, 8), QStringLiteral("sample"));
         QTRY_VERIFY_WITH_TIMEOUT(w->ready(), 60000);
@@ -418,7 +480,7 @@ private slots:
 
     void rankMapSumsTheChannelsWhenSeparated() {
         auto w = window(true, 4);
-        auto s = test::quickSettings(4);
+        auto s = test::paperSettings(4); // separated colour is paper's only
         s.color = relume::ColorMode::Separated;
         w->session()->setRequestedSettings(s);
         w->session()->openDataSet(test::tinyData(64, 64, 5, 6), QStringLiteral("small"));
@@ -610,8 +672,10 @@ private slots:
 
     // ---- Sweeps reuse the PCA --------------------------------------------------------------
 
+    // Profile paper: k, R_B and R_A.
     void sweepsReuseThePca() {
         auto w = window(true, 3);
+        w->session()->setRequestedSettings(test::paperSettings(3));
         QSignalSpy points(w->session(), &StudioSession::sweepPointReady);
         w->session()->setSweepsEnabled(true);
         const auto data = test::tinyData(32, 32, 3, 4);
@@ -639,6 +703,46 @@ private slots:
         QVERIFY(fresh.isOk());
         QCOMPARE(fresh->stats.bundleBytes, check->bytes);
         QCOMPARE(fresh->stats.metrics.psnr, check->psnr);
+    }
+
+    // Profile rd: k and the quality; no rate axis (rd has no rates).
+    void sweepsUnderRdSweepTheQuality() {
+        auto w = window(true, 3);
+        QSignalSpy points(w->session(), &StudioSession::sweepPointReady);
+        w->session()->setSweepsEnabled(true);
+        const auto data = test::tinyData(32, 32, 3, 4);
+        w->session()->openDataSet(data, QStringLiteral("tiny"));
+        QTRY_VERIFY_WITH_TIMEOUT(w->ready() && w->session()->sweepsComplete(), 120000);
+        std::vector<SweepPoint> all;
+        for (const auto& args : points)
+            all.push_back(args.at(0).value<SweepPoint>());
+        int quality = 0, rates = 0, reused = 0;
+        std::vector<std::pair<double, uint64_t>> curve; // quality, bytes
+        for (const auto& p : all) {
+            QCOMPARE(p.settings.profile, relume::Profile::Rd);
+            if (p.axis == SweepAxis::RateEigen || p.axis == SweepAxis::RateCoeff)
+                ++rates;
+            if (p.axis != SweepAxis::Quality)
+                continue;
+            ++quality;
+            reused += p.pcaReused ? 1 : 0;
+            curve.push_back({p.value, p.bytes});
+        }
+        qInfo("%d quality sweep points, %d reused the PCA", quality, reused);
+        QCOMPARE(rates, 0);
+        QVERIFY(quality >= int(sweepValues(SweepAxis::Quality, 12).size()) - 1);
+        QCOMPARE(reused, quality); // the quality points share the current PCA
+        // Higher quality, larger bundle.
+        std::sort(curve.begin(), curve.end());
+        QVERIFY(curve.front().second < curve.back().second);
+        // The quality plot shows them; the rate plots are not shown.
+        PlotsPanel* plots = w->plotsPanel();
+        QTRY_VERIFY_WITH_TIMEOUT(!plots->plotQuality()->series().empty(), 5000);
+        QVERIFY(int(plots->plotQuality()->series()[0].points.size()) >= quality);
+        QStringList stems;
+        for (const auto& [stem, plot] : plots->plots())
+            stems << stem;
+        QCOMPARE(stems, (QStringList{"psnr_vs_k", "psnr_vs_quality", "psnr_vs_time"}));
     }
 };
 

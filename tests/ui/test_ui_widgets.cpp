@@ -2,14 +2,17 @@
 // bit-rate slider re-encodes and updates the PSNR shown; the preview falls back with a notice;
 // plots, image views, the light dome and the tile inspector react to the mouse; exports write
 // files that read back; a bundle opens read-only; a bad path reports an error.
+#include "automation/automation.h"
 #include "export/exporter.h"
 #include "main_window.h"
 #include "models/history_model.h"
 #include "models/lights_model.h"
+#include "models/stats_model.h"
 #include "models/tile_model.h"
 #include "panels/preview/cpu_preview.h"
 #include "panels/preview/preview_panel.h"
 #include "panels/settings/settings_panel.h"
+#include "panels/stats/stats_panel.h"
 #include "panels/tiles/tile_panel.h"
 #include "render/preview_compose.h"
 #include "session/studio_session.h"
@@ -22,14 +25,19 @@
 
 #include "relume/bundle.h"
 
+#include <QComboBox>
+#include <QDoubleSpinBox>
 #include <QJsonDocument>
 #include <QJsonObject>
 #include <QLabel>
 #include <QMimeData>
 #include <QSignalSpy>
 #include <QSlider>
+#include <QTableView>
 #include <QTemporaryDir>
 #include <QtTest>
+
+#include <functional>
 
 using namespace relume::ui;
 
@@ -312,7 +320,7 @@ private slots:
     }
 
     void settingsPersistAcrossWindows() {
-        relume::EncodeSettings s = test::quickSettings(5);
+        relume::EncodeSettings s = test::paperSettings(5);
         s.rateEigen = 2.5;
         s.rateCoeff = 6.0;
         s.block = 8;
@@ -322,15 +330,230 @@ private slots:
             // What a user change does: store and re-encode (nothing open: no encode).
             emit w.settingsPanel()->settingsChanged(s);
         }
-        MainWindow again;
-        const auto got = again.settingsPanel()->settings();
-        QCOMPARE(got.k, 5);
-        QCOMPARE(got.rateEigen, 2.5);
-        QCOMPARE(got.rateCoeff, 6.0);
-        QCOMPARE(got.block, 8);
-        QCOMPARE(again.session()->requestedSettings().block, 8);
-        // Restore the defaults for the other cases.
-        emit again.settingsPanel()->settingsChanged(relume::EncodeSettings{});
+        {
+            MainWindow again;
+            const auto got = again.settingsPanel()->settings();
+            QCOMPARE(got.profile, relume::Profile::Paper);
+            QCOMPARE(got.k, 5);
+            QCOMPARE(got.rateEigen, 2.5);
+            QCOMPARE(got.rateCoeff, 6.0);
+            QCOMPARE(got.block, 8);
+            QCOMPARE(again.session()->requestedSettings().block, 8);
+            QCOMPARE(again.session()->requestedSettings().profile, relume::Profile::Paper);
+            QCOMPARE(again.settingsPanel()->profileBox()->currentData().toInt(),
+                     int(relume::Profile::Paper));
+        }
+        // The profile and the quality, chosen on the controls as a user does.
+        {
+            MainWindow w;
+            auto* panel = w.settingsPanel();
+            panel->profileBox()->setCurrentIndex(
+                panel->profileBox()->findData(int(relume::Profile::Rd)));
+            panel->qualitySlider()->spinBox()->setValue(42.5);
+            panel->domainBox()->setCurrentIndex(
+                panel->domainBox()->findData(int(relume::CodedDomain::Linear)));
+        }
+        {
+            MainWindow again;
+            const auto got = again.settingsPanel()->settings();
+            QCOMPARE(got.profile, relume::Profile::Rd);
+            QCOMPARE(got.quality, 42.5);
+            QVERIFY(got.domain && *got.domain == relume::CodedDomain::Linear);
+            QCOMPARE(again.session()->requestedSettings().quality, 42.5);
+            QCOMPARE(again.settingsPanel()->qualitySlider()->value(), 42.5);
+            QVERIFY(again.settingsPanel()->qualitySlider()->isVisibleTo(again.settingsPanel()));
+            // Restore the defaults for the other cases.
+            emit again.settingsPanel()->settingsChanged(relume::EncodeSettings{});
+        }
+        MainWindow fresh;
+        QCOMPARE(fresh.settingsPanel()->settings().profile, relume::Profile::Rd);
+        QCOMPARE(fresh.settingsPanel()->settings().quality, 38.0);
+        QVERIFY(!fresh.settingsPanel()->settings().domain);
+    }
+
+    void automationSettingsTakeProfileAndQuality() {
+        relume::EncodeSettings s;
+        QVERIFY(parseSettingsOption(QStringLiteral("quality=40"), s).isEmpty());
+        QCOMPARE(s.profile, relume::Profile::Rd);
+        QCOMPARE(s.quality, 40.0);
+        // profile=paper brings k 9 and a fixed rank, as relume-cli's --profile paper does.
+        s = relume::EncodeSettings{};
+        QVERIFY(parseSettingsOption(QStringLiteral("rb=2.5,profile=paper"), s).isEmpty());
+        QCOMPARE(s.profile, relume::Profile::Paper);
+        QCOMPARE(s.k, 9);
+        QCOMPARE(s.rank, relume::RankMode::Fixed);
+        QCOMPARE(s.rateEigen, 2.5);
+        // ... unless the list says otherwise.
+        s = relume::EncodeSettings{};
+        QVERIFY(
+            parseSettingsOption(QStringLiteral("profile=paper,k=5,rank=adaptive"), s).isEmpty());
+        QCOMPARE(s.k, 5);
+        QCOMPARE(s.rank, relume::RankMode::Adaptive);
+        // Back to rd: its cap and adaptive rank.
+        QVERIFY(parseSettingsOption(QStringLiteral("profile=rd,domain=log"), s).isEmpty());
+        QCOMPARE(s.profile, relume::Profile::Rd);
+        QCOMPARE(s.k, relume::EncodeSettings{}.k);
+        QVERIFY(s.domain && *s.domain == relume::CodedDomain::Log);
+        QVERIFY(parseSettingsOption(QStringLiteral("domain=auto"), s).isEmpty());
+        QVERIFY(!s.domain);
+        // Junk, and what rd cannot do, are refused with a message.
+        QVERIFY(parseSettingsOption(QStringLiteral("profile=fast"), s).contains("profile=fast"));
+        QVERIFY(parseSettingsOption(QStringLiteral("quality=high"), s).contains("quality=high"));
+        QVERIFY(parseSettingsOption(QStringLiteral("domain=gamma"), s).contains("domain=gamma"));
+        s = relume::EncodeSettings{};
+        QVERIFY(parseSettingsOption(QStringLiteral("color=separated"), s).contains("mixed"));
+    }
+
+    // Rd (the default): the quality slider and k as a cap; the rates and the split hidden.
+    // Paper: the rates, k 9 and a fixed rank; the bundles say which method coded them.
+    void profileControlSwitchesTheKnobsAndTheMethod() {
+        auto w = openWindow(3);
+        QTRY_VERIFY_WITH_TIMEOUT(w->ready(), 30000);
+        auto* panel = w->settingsPanel();
+        auto methodOf = [](const SnapshotPtr& snap) {
+            const auto info = relume::readBundleInfo(snap->result->bundle);
+            return info.isOk() ? int(info->settings.method) : -1;
+        };
+        auto qualityOf = [](const SnapshotPtr& snap) {
+            const auto info = relume::readBundleInfo(snap->result->bundle);
+            return info.isOk() ? info->settings.quality : -1.0;
+        };
+        auto waitFor = [&](const std::function<bool(const EncodeSnapshot&)>& done) {
+            QTRY_VERIFY_WITH_TIMEOUT(!w->session()->encodePending() && w->ready() &&
+                                         done(*w->session()->current()),
+                                     30000);
+        };
+        auto statsValue = [&](const QString& name) {
+            for (int r = 0; r < w->statsModel()->rowCount(); ++r)
+                if (w->statsModel()->data(w->statsModel()->index(r, 0)).toString() == name)
+                    return w->statsModel()->data(w->statsModel()->index(r, 1)).toString();
+            return QString();
+        };
+        QCOMPARE(panel->profileBox()->currentData().toInt(), int(relume::Profile::Rd));
+        QCOMPARE(panel->profileBox()->currentText(), QStringLiteral("Rd (default)"));
+        QVERIFY(panel->qualitySlider()->isVisibleTo(panel));
+        QVERIFY(panel->qualitySlider()->isEnabled());
+        QCOMPARE(panel->qualitySlider()->value(), 38.0);
+        QCOMPARE(panel->kSlider()->label()->text(), QStringLiteral("k (cap)"));
+        for (auto* r :
+             {panel->rateEigenSlider(), panel->rateCoeffSlider(), panel->rateMeanSlider()})
+            QVERIFY(!r->isVisibleTo(panel));
+        QVERIFY(!panel->splitBox()->isVisibleTo(panel));
+        QVERIFY(panel->domainBox()->isVisibleTo(panel));
+        QVERIFY(!panel->colorBox()->isVisibleTo(panel)); // rd: mixed only
+        const auto first = w->session()->current();
+        QCOMPARE(first->settings.profile, relume::Profile::Rd);
+        QCOMPARE(methodOf(first), 1);
+        QCOMPARE(qualityOf(first), 38.0);
+        QVERIFY2(statsValue("Codec").startsWith("Profile rd, quality 38.0 dB"),
+                 qPrintable(statsValue("Codec")));
+        // The history shows the quality column; no row has rates yet.
+        auto* history = w->findChild<StatsPanel*>()->historyView();
+        QVERIFY(!history->isColumnHidden(ColQuality));
+        QVERIFY(history->isColumnHidden(ColRateEigen));
+        QVERIFY(history->isColumnHidden(ColRateMean));
+
+        // The quality slider changes the bundle: higher is larger, lower smaller.
+        panel->qualitySlider()->spinBox()->setValue(46.0);
+        QCOMPARE(panel->settings().quality, 46.0);
+        waitFor([](const EncodeSnapshot& s) { return s.settings.quality == 46.0; });
+        const auto high = w->session()->current();
+        QCOMPARE(qualityOf(high), 46.0);
+        qInfo("quality 38: %llu bytes, %.2f dB; 46: %llu bytes, %.2f dB",
+              (unsigned long long)first->stats().bundleBytes, first->psnr(),
+              (unsigned long long)high->stats().bundleBytes, high->psnr());
+        QVERIFY(high->stats().bundleBytes > first->stats().bundleBytes);
+        QVERIFY(high->psnr() > first->psnr());
+        QSlider* q = panel->qualitySlider()->slider();
+        q->setValue(q->value() - 2 * 16); // 16 dB lower, as a drag does
+        QCOMPARE(panel->settings().quality, 30.0);
+        waitFor([](const EncodeSnapshot& s) { return s.settings.quality == 30.0; });
+        QVERIFY(w->session()->current()->stats().bundleBytes < first->stats().bundleBytes);
+        QCOMPARE(panel->sizeLabel()->text(),
+                 formatBytes(w->session()->current()->stats().bundleBytes));
+
+        // Paper: k 9 with a fixed rank (and its manual split), the rates on the sliders.
+        panel->profileBox()->setCurrentIndex(
+            panel->profileBox()->findData(int(relume::Profile::Paper)));
+        QCOMPARE(panel->settings().profile, relume::Profile::Paper);
+        QCOMPARE(panel->settings().k, 9);
+        QCOMPARE(panel->settings().rank, relume::RankMode::Fixed);
+        QCOMPARE(panel->splitBox()->currentData().toInt(), int(relume::RateSplit::Manual));
+        for (auto* r :
+             {panel->rateEigenSlider(), panel->rateCoeffSlider(), panel->rateMeanSlider()}) {
+            QVERIFY(r->isVisibleTo(panel));
+            QVERIFY(r->isEnabled());
+        }
+        QVERIFY(panel->splitBox()->isVisibleTo(panel));
+        QVERIFY(!panel->qualitySlider()->isVisibleTo(panel));
+        QVERIFY(!panel->domainBox()->isVisibleTo(panel));
+        QVERIFY(panel->colorBox()->isVisibleTo(panel));
+        QVERIFY(panel->colorBox()->isEnabled());
+        QCOMPARE(panel->kSlider()->label()->text(), QStringLiteral("k"));
+        waitFor(
+            [](const EncodeSnapshot& s) { return s.settings.profile == relume::Profile::Paper; });
+        const auto paper = w->session()->current();
+        QCOMPARE(methodOf(paper), 0);
+        QCOMPARE(paper->settings.k, 9);
+        QCOMPARE(paper->model->k, 9);
+        for (int t = 0; t < paper->model->layout.count(); ++t)
+            QCOMPARE(paper->model->rankOf(0, t), 9);
+        QCOMPARE(paper->stats().rateEigen, 3.0); // manual split: exactly the rates set
+        QVERIFY2(statsValue("Codec").startsWith("Profile paper"), qPrintable(statsValue("Codec")));
+        QVERIFY(statsValue("Rates coded").startsWith("R_B 3.00, R_A 4.00, mean 3.00"));
+        // The R_B slider is live under paper.
+        panel->rateEigenSlider()->spinBox()->setValue(5.0);
+        waitFor([](const EncodeSnapshot& s) { return s.settings.rateEigen == 5.0; });
+        QVERIFY(w->session()->current()->stats().bundleBytes > paper->stats().bundleBytes);
+        QCOMPARE(methodOf(w->session()->current()), 0);
+        // History: the paper rows with rates, the rd rows with their quality.
+        QVERIFY(w->historyModel()->rowCount() >= 4);
+        QVERIFY(!history->isColumnHidden(ColQuality));
+        QVERIFY(!history->isColumnHidden(ColRateEigen));
+
+        // Back to rd: the cap (as many components as the lights allow) and an adaptive rank.
+        panel->profileBox()->setCurrentIndex(
+            panel->profileBox()->findData(int(relume::Profile::Rd)));
+        QCOMPARE(panel->settings().rank, relume::RankMode::Adaptive);
+        QCOMPARE(panel->settings().k, std::min(32, w->session()->maxK()));
+        QCOMPARE(panel->settings().color, relume::ColorMode::Mixed);
+        waitFor([](const EncodeSnapshot& s) { return s.settings.profile == relume::Profile::Rd; });
+        QCOMPARE(methodOf(w->session()->current()), 1);
+        QCOMPARE(w->session()->current()->settings.quality, 30.0); // the quality stayed
+
+        // A bundle from disk shows the method and quality it was coded with, read-only.
+        QTemporaryDir dir;
+        const QString rdPath = dir.filePath(QStringLiteral("rd.relume"));
+        const QString paperPath = dir.filePath(QStringLiteral("paper.relume"));
+        QVERIFY(saveBundle(*w->session()->current(), rdPath).isEmpty());
+        QVERIFY(saveBundle(*paper, paperPath).isEmpty());
+        auto b = std::make_unique<MainWindow>();
+        b->setQuiet(true);
+        b->show();
+        b->openPath(rdPath);
+        QTRY_VERIFY_WITH_TIMEOUT(b->ready() && b->session()->current()->fromBundle, 30000);
+        auto* bp = b->settingsPanel();
+        QCOMPARE(b->session()->current()->settings.profile, relume::Profile::Rd);
+        QCOMPARE(b->session()->current()->settings.quality, 30.0);
+        QCOMPARE(bp->profileBox()->currentData().toInt(), int(relume::Profile::Rd));
+        QCOMPARE(bp->qualitySlider()->value(), 30.0);
+        QVERIFY(bp->qualitySlider()->isVisibleTo(bp));
+        QVERIFY(!bp->qualitySlider()->isEnabled());
+        QVERIFY(!bp->profileBox()->isEnabled());
+        b->openPath(paperPath);
+        QTRY_VERIFY_WITH_TIMEOUT(b->ready() && b->session()->current()->fromBundle &&
+                                     b->session()->current()->settings.profile ==
+                                         relume::Profile::Paper,
+                                 30000);
+        const auto opened = b->session()->current();
+        QCOMPARE(opened->settings.rateEigen, 3.0);
+        QCOMPARE(opened->settings.rateCoeff, 4.0);
+        QCOMPARE(opened->settings.rank, relume::RankMode::Fixed);
+        QCOMPARE(bp->profileBox()->currentData().toInt(), int(relume::Profile::Paper));
+        QVERIFY(bp->rateEigenSlider()->isVisibleTo(bp));
+        QCOMPARE(bp->rateEigenSlider()->value(), 3.0);
+        QVERIFY(!bp->qualitySlider()->isVisibleTo(bp));
+        QVERIFY(describeSettings(opened->settings).contains(QStringLiteral("profile paper")));
     }
 
     void composeMatchesTheEngineFrame() {

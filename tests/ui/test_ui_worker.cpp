@@ -166,7 +166,7 @@ private slots:
     }
 
     void plannerCoversEveryAxisThenStops() {
-        relume::EncodeSettings cur = test::quickSettings(4);
+        relume::EncodeSettings cur = test::paperSettings(4); // axes k, R_B, R_A
         QSet<QString> done;
         int steps = 0, perAxis[3] = {0, 0, 0};
         std::vector<SweepAxis> firstThree;
@@ -191,10 +191,54 @@ private slots:
         QCOMPARE(int(std::set<SweepAxis>(firstThree.begin(), firstThree.end()).size()), 3);
     }
 
+    void plannerSweepsTheQualityUnderRd() {
+        relume::EncodeSettings cur = test::quickSettings(4); // profile rd: axes k and quality
+        QCOMPARE(sweepAxes(cur), (std::vector<SweepAxis>{SweepAxis::K, SweepAxis::Quality}));
+        QSet<QString> done;
+        int perAxis[kSweepAxes] = {0, 0, 0, 0};
+        std::vector<SweepAxis> firstTwo;
+        int steps = 0;
+        while (auto p =
+                   nextSweepPoint(cur, 10, [&](const QString& k) { return done.contains(k); })) {
+            QVERIFY(!done.contains(settingsKey(p->settings)));
+            QCOMPARE(axisValue(p->settings, p->axis), p->value);
+            QCOMPARE(p->settings.profile, relume::Profile::Rd);
+            done.insert(settingsKey(p->settings));
+            ++perAxis[int(p->axis)];
+            if (firstTwo.size() < 2)
+                firstTwo.push_back(p->axis);
+            QVERIFY(++steps < 100);
+        }
+        // Under rd k stops at the lights - 1 (maxK 10: up to 9).
+        const int nk = int(sweepValues(cur, SweepAxis::K, 10).size());
+        const int nq = int(sweepValues(cur, SweepAxis::Quality, 10).size());
+        QCOMPARE(nk, 6);                                 // 1 2 3 4 6 8
+        QCOMPARE(perAxis[int(SweepAxis::RateEigen)], 0); // rd has no rates to sweep
+        QCOMPARE(perAxis[int(SweepAxis::RateCoeff)], 0);
+        // The current settings (k 4, quality 38) lie on both curves: one point for both.
+        QCOMPARE(perAxis[int(SweepAxis::K)] + perAxis[int(SweepAxis::Quality)], nk + nq - 1);
+        QVERIFY(perAxis[int(SweepAxis::Quality)] >= nq - 1);
+        QCOMPARE(int(std::set<SweepAxis>(firstTwo.begin(), firstTwo.end()).size()), 2);
+    }
+
+    void eigenReferenceMatchesTheEncoderBeforeQuantisation_data() {
+        QTest::addColumn<bool>("rd");
+        QTest::newRow("paper") << false;
+        QTest::newRow("rd") << true;
+    }
+
     void eigenReferenceMatchesTheEncoderBeforeQuantisation() {
+        QFETCH(bool, rd);
         const auto data = test::tinyData();
-        auto s = test::quickSettings(3);
+        auto s = test::paperSettings(3);
         s.rateEigen = 8.0; // fine quantisation: after ~ before
+        if (rd) {
+            // Rd codes stored values and unit eigenvectors; every block keeps k with a fixed
+            // rank.
+            s = test::quickSettings(3);
+            s.quality = 56.0;
+            s.rank = relume::RankMode::Fixed;
+        }
         const auto snap = test::encodeSnapshot(*data, s);
         QVERIFY(snap);
         const auto ref = computeEigenReference(*data, s);

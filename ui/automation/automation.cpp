@@ -10,6 +10,8 @@
 #include "session/studio_session.h"
 #include "util/format.h"
 
+#include "relume/color.h"
+
 #include <QDateTime>
 #include <QDockWidget>
 #include <QTextStream>
@@ -35,11 +37,45 @@ AutomationRunner::AutomationRunner(MainWindow* window, AutomationOptions options
 }
 
 QString parseSettingsOption(const QString& text, relume::EncodeSettings& s) {
-    for (const QString& part : text.split(QLatin1Char(','), Qt::SkipEmptyParts)) {
+    const QStringList parts = text.split(QLatin1Char(','), Qt::SkipEmptyParts);
+    // The profile first, wherever it is written: profile=paper brings k 9 and a fixed rank (as
+    // relume-cli's --profile paper does) unless the list sets them too.
+    for (const QString& part : parts) {
+        if (part.section(QLatin1Char('='), 0, 0).trimmed() != QLatin1String("profile"))
+            continue;
+        relume::Profile p;
+        if (!relume::parseProfile(part.section(QLatin1Char('='), 1).trimmed().toStdString(), p))
+            return QStringLiteral("--settings: cannot read '%1' (profile=rd or profile=paper)")
+                .arg(part);
+        if (p != s.profile) {
+            s.profile = p;
+            if (p == relume::Profile::Paper) {
+                s.k = 9;
+                s.rank = relume::RankMode::Fixed;
+                s.split.reset();
+            } else {
+                s.k = relume::EncodeSettings{}.k;
+                s.rank = relume::RankMode::Adaptive;
+                s.color = relume::ColorMode::Mixed;
+            }
+        }
+    }
+    for (const QString& part : parts) {
         const QString key = part.section(QLatin1Char('='), 0, 0).trimmed();
         const QString value = part.section(QLatin1Char('='), 1).trimmed();
         bool ok = true;
-        if (key == QLatin1String("k"))
+        if (key == QLatin1String("profile"))
+            continue; // read above
+        if (key == QLatin1String("quality"))
+            s.quality = value.toDouble(&ok);
+        else if (key == QLatin1String("domain") && value == QLatin1String("auto"))
+            s.domain.reset();
+        else if (key == QLatin1String("domain")) {
+            relume::CodedDomain d;
+            ok = relume::parseCodedDomain(value.toLatin1().constData(), d);
+            if (ok)
+                s.domain = d;
+        } else if (key == QLatin1String("k"))
             s.k = value.toInt(&ok);
         else if (key == QLatin1String("rb"))
             s.rateEigen = value.toDouble(&ok);

@@ -17,7 +17,9 @@ namespace relume::ui {
 
 class MainWindow;
 
-// Applies AutomationOptions::settings to `s`; returns an error message or empty.
+// Applies AutomationOptions::settings to `s`; returns an error message or empty. A profile
+// switch is applied first and brings that profile's k and rank (paper: k 9, fixed), which the
+// other keys may then override.
 QString parseSettingsOption(const QString& text, relume::EncodeSettings& s);
 // "psnr=DB", "size=BYTES[K|M]" (K = 1000 bytes, as the studio shows sizes) or "manual".
 QString parseTargetOption(const QString& text, RateGoal& goal);
@@ -34,7 +36,7 @@ struct AutomationOptions {
     int plane = -1;      // eigen panel row
     int tile = -1;       // tiles panel tile
     QString lights;      // "X,Y,Z[,I[,R,G,B]];..." (relume::parseLight for each)
-    QString settings;    // "k=9,rb=3,ra=4,mean=3,block=16,color=mixed|separated,rank=..."
+    QString settings;    // "profile=rd|paper,quality=38,k=9,rb=3,ra=4,mean=3,block=16,..."
     QString target;      // rate mode: "psnr=DB", "size=BYTES[K|M]", "manual"
     bool waitSweeps = false;
     int timeoutSeconds = 600;

@@ -3,6 +3,7 @@
 #include "models/history_model.h"
 #include "models/sweep_model.h"
 
+#include "relume/color.h"
 #include "relume/file_util.h"
 #include "relume/metrics.h"
 
@@ -38,15 +39,28 @@ QString saveBundle(const EncodeSnapshot& snap, const QString& path) {
     return st ? QString() : QString::fromStdString(st.message());
 }
 
+// The profile's knobs: the quality (and the domain asked for) under rd, the rates and the split
+// under paper.
 static QJsonObject settingsJson(const relume::EncodeSettings& s) {
-    return QJsonObject{
+    QJsonObject o{
+        {QStringLiteral("profile"), QString::fromLatin1(relume::profileName(s.profile))},
         {QStringLiteral("k"), s.k},
-        {QStringLiteral("rateEigen"), s.rateEigen},
-        {QStringLiteral("rateCoeff"), s.rateCoeff},
-        {QStringLiteral("rateMean"), s.rateMean},
         {QStringLiteral("block"), s.block},
         {QStringLiteral("color"), QString::fromLatin1(relume::colorModeName(s.color))},
+        {QStringLiteral("rank"), QString::fromLatin1(relume::rankModeName(s.rank))},
         {QStringLiteral("solver"), QString::fromLatin1(relume::pcaSolverName(s.pca.solver))}};
+    if (s.profile == relume::Profile::Rd) {
+        o[QStringLiteral("quality")] = s.quality;
+    } else {
+        o[QStringLiteral("rateEigen")] = s.rateEigen;
+        o[QStringLiteral("rateCoeff")] = s.rateCoeff;
+        o[QStringLiteral("rateMean")] = s.rateMean;
+        o[QStringLiteral("split")] =
+            QString::fromLatin1(relume::rateSplitName(relume::effectiveSplit(s)));
+    }
+    if (s.domain)
+        o[QStringLiteral("domain")] = QString::fromLatin1(relume::codedDomainName(*s.domain));
+    return o;
 }
 
 QJsonObject buildReport(const DataInfo& info, const SnapshotPtr& snap, const HistoryModel* history,
@@ -64,7 +78,8 @@ QJsonObject buildReport(const DataInfo& info, const SnapshotPtr& snap, const His
                     {QStringLiteral("grid"), info.isGrid ? QJsonValue(QJsonArray{info.p, info.q})
                                                          : QJsonValue(QStringLiteral("scattered"))},
                     {QStringLiteral("format"), info.format},
-                    {QStringLiteral("inputBytes"), double(info.inputBytes)}};
+                    {QStringLiteral("inputBytes"), double(info.inputBytes)},
+                    {QStringLiteral("inputFileBytes"), double(info.fileBytes)}};
     if (snap && snap->result) {
         const auto& s = snap->stats();
         r[QStringLiteral("settings")] = settingsJson(snap->settings);
@@ -76,6 +91,18 @@ QJsonObject buildReport(const DataInfo& info, const SnapshotPtr& snap, const His
                        {QStringLiteral("coeffBytes"), double(s.coeffBytes)},
                        {QStringLiteral("encodeSeconds"), snap->encodeSeconds},
                        {QStringLiteral("relightSeconds"), snap->relightSeconds}};
+        if (info.fileBytes > 0 && s.bundleBytes > 0)
+            st[QStringLiteral("ratioToFiles")] = double(info.fileBytes) / double(s.bundleBytes);
+        if (snap->model)
+            st[QStringLiteral("domain")] =
+                QString::fromLatin1(relume::codedDomainName(snap->model->domain));
+        if (!snap->fromBundle && snap->settings.profile == relume::Profile::Paper &&
+            s.codingPasses > 0)
+            st[QStringLiteral("ratesCoded")] = QJsonObject{
+                {QStringLiteral("rateEigen"), s.rateEigen},
+                {QStringLiteral("rateCoeff"), s.rateCoeff},
+                {QStringLiteral("rateMean"), s.rateMean},
+                {QStringLiteral("split"), QString::fromLatin1(relume::rateSplitName(s.split))}};
         if (!snap->fromBundle) {
             st[QStringLiteral("pcaMse")] = s.pcaMse;
             st[QStringLiteral("eigenPlaneMse")] = s.eigenPlaneMse;

@@ -6,44 +6,57 @@ namespace relume::ui {
 
 QString settingsColumnName(int column) {
     switch (column) {
-    case 0:
+    case ColK:
         return QStringLiteral("k");
-    case 1:
+    case ColProfile:
+        return QObject::tr("Profile");
+    case ColQuality:
+        return QObject::tr("Quality");
+    case ColRateEigen:
         return QStringLiteral("R_B");
-    case 2:
+    case ColRateCoeff:
         return QStringLiteral("R_A");
-    case 3:
+    case ColRateMean:
         return QObject::tr("Mean");
-    case 4:
+    case ColBlock:
         return QObject::tr("Block");
-    case 5:
+    case ColColour:
         return QObject::tr("Colour");
-    case 6:
+    case ColRank:
         return QObject::tr("Rank");
     }
     return {};
 }
 
 QVariant settingsColumnValue(const relume::EncodeSettings& s, int column, bool raw) {
+    const bool rd = s.profile == relume::Profile::Rd;
+    auto number = [raw](double v, int decimals) {
+        return raw ? QVariant(v) : QVariant(QString::number(v, 'f', decimals));
+    };
     switch (column) {
-    case 0:
+    case ColK:
         return s.k;
-    case 1:
-        return raw ? QVariant(s.rateEigen) : QVariant(QString::number(s.rateEigen, 'f', 2));
-    case 2:
-        return raw ? QVariant(s.rateCoeff) : QVariant(QString::number(s.rateCoeff, 'f', 2));
-    case 3:
-        return raw ? QVariant(s.rateMean) : QVariant(QString::number(s.rateMean, 'f', 2));
-    case 4:
+    case ColProfile:
+        return raw ? QVariant(int(s.profile))
+                   : QVariant(QString::fromLatin1(relume::profileName(s.profile)));
+    case ColQuality:
+        return rd ? number(s.quality, 1) : QVariant();
+    case ColRateEigen:
+        return rd ? QVariant() : number(s.rateEigen, 2);
+    case ColRateCoeff:
+        return rd ? QVariant() : number(s.rateCoeff, 2);
+    case ColRateMean:
+        return rd ? QVariant() : number(s.rateMean, 2);
+    case ColBlock:
         return s.block;
-    case 5:
+    case ColColour:
         return raw ? QVariant(int(s.color))
                    : QVariant(s.color == relume::ColorMode::Mixed ? QObject::tr("mixed")
                                                                   : QObject::tr("separated"));
-    case 6: {
-        // The rank mode; its split too when it is not the mode's usual one.
+    case ColRank: {
+        // The rank mode; under paper its split too when it is not the mode's usual one.
         const relume::RateSplit usual = relume::usualSplit(s.rank);
-        const relume::RateSplit split = relume::effectiveSplit(s);
+        const relume::RateSplit split = rd ? usual : relume::effectiveSplit(s);
         if (raw)
             return int(s.rank) * 2 + int(split);
         QString text =

@@ -2,6 +2,8 @@
 
 #include "util/format.h"
 
+#include "relume/color.h"
+
 #include <QFont>
 
 namespace relume::ui {
@@ -30,14 +32,33 @@ void StatsModel::setData(const DataInfo& info, const SnapshotPtr& snap) {
                               : tr("scattered"));
     row(tr("Format"), info.format);
     row(tr("Input size"), formatBytes(info.inputBytes), tr("m x W x H x 3 at 8 bits"));
+    if (info.fileBytes > 0)
+        row(tr("Input files"), formatBytes(info.fileBytes),
+            tr("The image files as read (compressed PNG, JPEG, ...)"));
     if (snap && snap->result) {
         const auto& s = snap->stats();
         section(snap->fromBundle ? tr("Bundle") : tr("Encode"));
         row(tr("Settings"), describeSettings(snap->settings));
         if (snap->rateControl.used)
             row(tr("Rate control"), describeRateControl(*snap),
-                tr("The rates above are the ones rate control chose"));
-        if (!snap->fromBundle && s.codingPasses > 0)
+                snap->settings.profile == relume::Profile::Rd
+                    ? tr("The quality (and k) above are the ones rate control chose")
+                    : tr("The rates above are the ones rate control chose"));
+        const bool rd = snap->settings.profile == relume::Profile::Rd;
+        const QString domain =
+            snap->model ? QString::fromLatin1(relume::codedDomainName(snap->model->domain))
+                        : QStringLiteral("-");
+        if (rd)
+            row(tr("Codec"),
+                tr("Profile rd, quality %1 dB, %2 domain")
+                    .arg(snap->settings.quality, 0, 'f', 1)
+                    .arg(domain),
+                tr("One quality sets every quantiser step; each block keeps the components "
+                   "worth their bits (k is the cap). The rates and the split are not used"));
+        else
+            row(tr("Codec"), tr("Profile paper (as published), %1 domain").arg(domain),
+                tr("Lloyd-Max quantisers, bit allocation, the R_B / R_A / mean rates"));
+        if (!rd && !snap->fromBundle && s.codingPasses > 0)
             row(tr("Rates coded"),
                 tr("R_B %1, R_A %2, mean %3 (%4 split)")
                     .arg(s.rateEigen, 0, 'f', 2)
@@ -55,11 +76,21 @@ void StatsModel::setData(const DataInfo& info, const SnapshotPtr& snap) {
                 tr("Components kept per block (and channel when separated), averaged: the rank "
                    "map in Tiles"));
         row(tr("Bundle size"), formatBytes(s.bundleBytes));
-        row(tr("Ratio"), formatRatio(s.ratio));
         row(tr("  header"), formatBytes(s.metaBytes));
         row(tr("  mean images"), formatBytes(s.meanBytes));
         row(tr("  eigenimages"), formatBytes(s.eigenBytes));
         row(tr("  coefficients"), formatBytes(s.coeffBytes));
+        row(tr("Ratio"), formatRatio(s.ratio), tr("against m x W x H x 3 bytes (8-bit RGB)"));
+        if (info.fileBytes > 0 && s.bundleBytes > 0) {
+            const double r = double(info.fileBytes) / double(s.bundleBytes);
+            row(tr("Ratio to files"),
+                s.bundleBytes < info.fileBytes
+                    ? tr("%1 against the input files").arg(formatRatio(r))
+                    : tr("%1: the bundle is not smaller than the input files (%2 against %3)")
+                          .arg(formatRatio(r), formatBytes(s.bundleBytes),
+                               formatBytes(info.fileBytes)),
+                tr("The image files as read: %1").arg(formatBytes(info.fileBytes)));
+        }
         if (s.evaluated) {
             const auto& m = s.metrics;
             row(tr("PSNR"), formatDb(m.psnr), tr("over all images, on the 8-bit view"));

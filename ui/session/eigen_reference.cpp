@@ -5,13 +5,43 @@
 #include "relume/pca.h"
 
 #include <Eigen/Core>
+#include <algorithm>
 
 namespace relume::ui {
 
+namespace {
+// A sample in the coded domain, as the encoder's block matrices hold it: the stored value
+// (Stored), linear radiance (Linear) or the log curve of it (Log).
+float codedValue(const relume::ImageStack& st, relume::CodedDomain domain, int i, int x, int y,
+                 int c) {
+    if (domain == relume::CodedDomain::Stored) {
+        x = std::clamp(x, 0, st.width - 1);
+        y = std::clamp(y, 0, st.height - 1);
+        const size_t k = ((size_t(i) * st.height + y) * st.width + x) * 3 + c;
+        switch (st.format) {
+        case relume::SampleFormat::UInt8:
+            return k < st.u8.size() ? st.u8[k] / 255.0f : 0.0f;
+        case relume::SampleFormat::UInt16:
+            return k < st.u16.size() ? st.u16[k] / 65535.0f : 0.0f;
+        default:
+            return k < st.f32.size() ? st.f32[k] : 0.0f;
+        }
+    }
+    const float linear = st.linear(i, x, y, c);
+    return domain == relume::CodedDomain::Log
+               ? relume::linearToDomain(domain, relume::Transfer::Linear, linear)
+               : linear;
+}
+} // namespace
+
 relume::Result<EigenReference> computeEigenReference(const relume::DataSet& data,
-                                                     const relume::EncodeSettings& s,
+                                                     const relume::EncodeSettings& requested,
                                                      const relume::ProgressFn& progress) {
     const auto& st = data.stack;
+    // What the encoder runs with (rd: k capped at the lights - 1, the Gram solver for few).
+    const relume::EncodeSettings s = relume::resolveSettings(requested, st.count);
+    const relume::CodedDomain domain = relume::effectiveDomain(s, st.format);
+    const bool rd = s.profile == relume::Profile::Rd;
     if (st.count <= 0 || st.width <= 0 || st.height <= 0)
         return relume::Status::error(relume::ErrorCode::InvalidArgument,
                                      "eigenimage reference: the data set is empty");
@@ -23,7 +53,7 @@ relume::Result<EigenReference> computeEigenReference(const relume::DataSet& data
     const size_t plane = size_t(pw) * ph;
 
     EigenReference ref;
-    ref.key = pcaKey(s);
+    ref.key = pcaKey(requested);
     ref.components = comps;
     ref.paddedWidth = pw;
     ref.paddedHeight = ph;
@@ -37,11 +67,11 @@ relume::Result<EigenReference> computeEigenReference(const relume::DataSet& data
         for (int i = 0; i < m; ++i)
             for (int y = 0; y < B; ++y)
                 for (int x = 0; x < B; ++x) {
-                    // linear() clamps coordinates: the edge padding the encoder uses.
+                    // Coordinates are clamped: the edge padding the encoder uses.
                     float Y, Cr, Cb;
-                    relume::rgbToYcc(st.linear(i, bx + x, by + y, 0),
-                                     st.linear(i, bx + x, by + y, 1),
-                                     st.linear(i, bx + x, by + y, 2), Y, Cr, Cb);
+                    relume::rgbToYcc(codedValue(st, domain, i, bx + x, by + y, 0),
+                                     codedValue(st, domain, i, bx + x, by + y, 1),
+                                     codedValue(st, domain, i, bx + x, by + y, 2), Y, Cr, Cb);
                     const int p = y * B + x;
                     ycc(i, p) = Y;
                     ycc(i, B2 + p) = Cr;
@@ -60,7 +90,18 @@ relume::Result<EigenReference> computeEigenReference(const relume::DataSet& data
         };
         if (mixed) {
             const auto pca = relume::computePca(ycc, s.k, s.pca);
-            store(pca.B, 0, 0, 3);
+            if (rd) {
+                // Rd's model holds unit eigenvectors (B = V^T; the coefficients carry S).
+                Eigen::MatrixXd unit = pca.B;
+                for (Eigen::Index j = 0; j < unit.rows(); ++j) {
+                    const double n = unit.row(j).norm();
+                    if (n > 0)
+                        unit.row(j) /= n;
+                }
+                store(unit, 0, 0, 3);
+            } else {
+                store(pca.B, 0, 0, 3);
+            }
         } else {
             for (int c = 0; c < 3; ++c) {
                 const Eigen::MatrixXd M = ycc.middleCols(c * B2, B2);

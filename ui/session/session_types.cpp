@@ -2,12 +2,34 @@
 
 #include "util/format.h"
 
+#include "relume/color.h"
+
 #include <QObject>
 
 namespace relume::ui {
 
+namespace {
+// The coded domain asked for: its number, or -1 for the profile's default.
+int domainCode(const relume::EncodeSettings& s) {
+    return s.domain ? int(*s.domain) : -1;
+}
+
+QString colourWord(relume::ColorMode c) {
+    return c == relume::ColorMode::Mixed ? QStringLiteral("mixed") : QStringLiteral("separated");
+}
+} // namespace
+
 QString settingsKey(const relume::EncodeSettings& s) {
-    return QStringLiteral("k%1 b%2 a%3 m%4 B%5 c%6 p%7 r%8 s%9")
+    if (s.profile == relume::Profile::Rd)
+        return QStringLiteral("rd k%1 q%2 B%3 c%4 p%5 r%6 d%7")
+            .arg(s.k)
+            .arg(s.quality, 0, 'f', 3)
+            .arg(s.block)
+            .arg(int(s.color))
+            .arg(int(s.pca.solver))
+            .arg(int(s.rank))
+            .arg(domainCode(s));
+    return QStringLiteral("paper k%1 b%2 a%3 m%4 B%5 c%6 p%7 r%8 s%9 d%10")
         .arg(s.k)
         .arg(s.rateEigen, 0, 'f', 3)
         .arg(s.rateCoeff, 0, 'f', 3)
@@ -16,32 +38,59 @@ QString settingsKey(const relume::EncodeSettings& s) {
         .arg(int(s.color))
         .arg(int(s.pca.solver))
         .arg(int(s.rank))
-        .arg(int(relume::effectiveSplit(s)));
+        .arg(int(relume::effectiveSplit(s)))
+        .arg(domainCode(s));
 }
 
 QString pcaKey(const relume::EncodeSettings& s) {
-    return QStringLiteral("k%1 B%2 c%3 p%4 o%5 i%6")
+    // The profile picks the default coded domain, which the PCA runs in.
+    return QStringLiteral("k%1 B%2 c%3 p%4 o%5 i%6 P%7 d%8")
         .arg(s.k)
         .arg(s.block)
         .arg(int(s.color))
         .arg(int(s.pca.solver))
         .arg(s.pca.oversampling)
-        .arg(s.pca.powerIterations);
+        .arg(s.pca.powerIterations)
+        .arg(int(s.profile))
+        .arg(domainCode(s));
 }
 
 QString describeSettings(const relume::EncodeSettings& s) {
-    return QStringLiteral(
-               "k = %1, R_B = %2, R_A = %3, mean = %4 bits, block %5, %6, %7 rank, %8 split")
+    const QString rank =
+        s.rank == relume::RankMode::Adaptive ? QStringLiteral("adaptive") : QStringLiteral("fixed");
+    const QString domain =
+        s.domain
+            ? QStringLiteral(", %1 domain").arg(QLatin1String(relume::codedDomainName(*s.domain)))
+            : QString();
+    if (s.profile == relume::Profile::Rd)
+        return QStringLiteral("k = %1 (cap), quality = %2 dB, block %3, %4, %5 rank, profile rd%6")
+            .arg(s.k)
+            .arg(s.quality, 0, 'f', 1)
+            .arg(s.block)
+            .arg(colourWord(s.color), rank, domain);
+    return QStringLiteral("k = %1, R_B = %2, R_A = %3, mean = %4 bits, block %5, %6, %7 rank, %8 "
+                          "split, profile paper%9")
         .arg(s.k)
         .arg(s.rateEigen, 0, 'f', 2)
         .arg(s.rateCoeff, 0, 'f', 2)
         .arg(s.rateMean, 0, 'f', 2)
         .arg(s.block)
-        .arg(s.color == relume::ColorMode::Mixed ? QStringLiteral("mixed")
-                                                 : QStringLiteral("separated"))
-        .arg(s.rank == relume::RankMode::Adaptive ? QStringLiteral("adaptive")
-                                                  : QStringLiteral("fixed"))
-        .arg(QString::fromLatin1(relume::rateSplitName(relume::effectiveSplit(s))));
+        .arg(colourWord(s.color), rank,
+             QString::fromLatin1(relume::rateSplitName(relume::effectiveSplit(s))), domain);
+}
+
+QString profileLabel(relume::Profile p) {
+    return p == relume::Profile::Paper ? QObject::tr("Paper (as published)")
+                                       : QObject::tr("Rd (default)");
+}
+
+QString describeChoice(const relume::EncodeSettings& s) {
+    if (s.profile == relume::Profile::Rd)
+        return QObject::tr("quality %1 dB (k up to %2)").arg(s.quality, 0, 'f', 2).arg(s.k);
+    return QObject::tr("R_B %1, R_A %2, mean %3")
+        .arg(s.rateEigen, 0, 'f', 2)
+        .arg(s.rateCoeff, 0, 'f', 2)
+        .arg(s.rateMean, 0, 'f', 2);
 }
 
 HistoryEntry historyEntryOf(const EncodeSnapshot& snap) {
@@ -75,12 +124,9 @@ QString describeRateControl(const EncodeSnapshot& snap) {
     const QString got = psnr ? (snap.evaluated() ? formatDb(snap.psnr()) : QStringLiteral("-"))
                              : formatBytes(snap.stats().bundleBytes);
     QString text =
-        QObject::tr("Target %1: %2 %3 in %n trial encode(s); chose R_B %4, R_A %5, mean %6",
-                    nullptr, rc.trials)
-            .arg(target, rc.reached ? QObject::tr("reached") : QObject::tr("got"), got)
-            .arg(snap.settings.rateEigen, 0, 'f', 2)
-            .arg(snap.settings.rateCoeff, 0, 'f', 2)
-            .arg(snap.settings.rateMean, 0, 'f', 2);
+        QObject::tr("Target %1: %2 %3 in %n trial encode(s); chose %4", nullptr, rc.trials)
+            .arg(target, rc.reached ? QObject::tr("reached") : QObject::tr("got"), got,
+                 describeChoice(snap.settings));
     if (!rc.reached && !rc.note.isEmpty()) {
         QString note = rc.note;
         note.replace(QStringLiteral("--k"), QStringLiteral("k")); // the core words it for the CLI

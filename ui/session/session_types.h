@@ -27,12 +27,14 @@ struct DataInfo {
     int p = 0, q = 0;
     QString format;          // e.g. "8-bit sRGB"
     uint64_t inputBytes = 0; // m * W * H * 3 at 8 bits
+    uint64_t fileBytes = 0;  // bytes of the input image files (0: in memory, or a bundle)
     double loadSeconds = 0;
     std::vector<Eigen::Vector3d> directions;
 };
 
 // What an encode request aims at: the sliders as they are (Manual), or a PSNR or a bundle size
-// that rate control (relume::encodeToTarget) reaches by shifting R_B, R_A and the mean rate.
+// that rate control (relume::encodeToTarget) reaches: under profile rd by searching the quality
+// (and raising k when it must), under paper by shifting R_B, R_A and the mean rate.
 enum class RateMode { Manual = 0, TargetPsnr = 1, TargetSize = 2 };
 
 struct RateGoal {
@@ -84,8 +86,9 @@ struct EncodeSnapshot {
 };
 using SnapshotPtr = std::shared_ptr<const EncodeSnapshot>;
 
-enum class SweepAxis { K = 0, RateEigen = 1, RateCoeff = 2 };
-constexpr int kSweepAxes = 3;
+// The error plots' axes: k and the quality under profile rd, k, R_B and R_A under paper.
+enum class SweepAxis { K = 0, RateEigen = 1, RateCoeff = 2, Quality = 3 };
+constexpr int kSweepAxes = 4;
 
 // One background encode of the error plots.
 struct SweepPoint {
@@ -118,12 +121,18 @@ struct EigenReference {
 };
 using EigenReferencePtr = std::shared_ptr<const EigenReference>;
 
-// A canonical string of the settings (cache key).
+// A canonical string of the settings (cache key). Only what the profile uses: under rd the
+// rates and the split are ignored, under paper the quality.
 QString settingsKey(const relume::EncodeSettings& s);
-// The PCA part only: what the unquantised eigenimages depend on.
+// The PCA part only: what the unquantised eigenimages depend on (the coded domain too).
 QString pcaKey(const relume::EncodeSettings& s);
-// Readable one-line description.
+// Readable one-line description ("k = 9, ..."; the profile's knobs only).
 QString describeSettings(const relume::EncodeSettings& s);
+// "Rd (default)" / "Paper (as published)".
+QString profileLabel(relume::Profile p);
+// What rate control chose: "quality 40.5 dB (k 32)" under rd, "R_B 2.50, R_A 3.50, mean 2.50"
+// under paper.
+QString describeChoice(const relume::EncodeSettings& s);
 HistoryEntry historyEntryOf(const EncodeSnapshot& snap);
 // Mean components kept per block and PCA group (the rank map's mean; k when the rank is fixed).
 double meanRankOf(const relume::Model& model);

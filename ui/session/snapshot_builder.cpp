@@ -16,25 +16,51 @@ std::vector<PlaneSummary> summarisePlanes(const relume::Model& model,
                                           const relume::EncodeSettings& settings) {
     std::vector<PlaneSummary> out;
     const size_t plane = model.planeSize();
+    const relume::BlockLayout& L = model.layout;
+    const int blocks = L.count(), nc = model.components();
+    // Paper's eigenimages are sqrt(S) V^T: a plane's energy is the sum over tiles of s_j (times
+    // the channel's share). Rd's are unit eigenvectors (the coefficients carry S): the same
+    // figure weighs each tile by its s_j = ||A_j||, from the decoded coefficients.
+    const bool unitEigen = settings.profile == relume::Profile::Rd;
+    std::vector<double> tileSingular; // [comp * blocks + block]
+    if (unitEigen && model.coeff.size() >= size_t(model.count) * nc * blocks) {
+        tileSingular.assign(size_t(nc) * blocks, 0.0);
+        for (int i = 0; i < model.count; ++i)
+            for (int c = 0; c < nc; ++c)
+                for (int b = 0; b < blocks; ++b) {
+                    const double a = model.coeff[(size_t(i) * nc + c) * blocks + b];
+                    tileSingular[size_t(c) * blocks + b] += a * a;
+                }
+        for (double& v : tileSingular)
+            v = std::sqrt(v);
+    }
     auto summarise = [&](const float* p, PlaneSummary s) {
         double e = 0;
         float mx = 0;
+        const bool weigh = !s.mean && !tileSingular.empty() && L.block > 0;
         for (size_t i = 0; i < plane; ++i) {
-            e += double(p[i]) * p[i];
+            double w = 1.0;
+            if (weigh) {
+                const int x = int(i % size_t(L.paddedWidth)), y = int(i / size_t(L.paddedWidth));
+                const int b = (y / L.block) * L.blocksX + x / L.block;
+                w = b < blocks ? tileSingular[size_t(s.comp) * blocks + b] : 0.0;
+            }
+            e += w * double(p[i]) * p[i];
             mx = std::max(mx, std::abs(p[i]));
         }
         s.energy = e;
         s.maxAbs = mx;
         out.push_back(s);
     };
-    // Y : Cr : Cb = 2 : 1 : 1 around the overall rate.
+    // Y : Cr : Cb = 2 : 1 : 1 around the overall rate (paper); rd has no rates (0: unknown).
     const double split[3] = {1.5, 0.75, 0.75};
+    const double meanRate = settings.profile == relume::Profile::Paper ? settings.rateMean : 0.0;
     if (model.meanYcc.size() >= 3 * plane)
         for (int c = 0; c < 3; ++c) {
             PlaneSummary s;
             s.mean = true;
             s.channel = c;
-            s.rate = settings.rateMean * split[c];
+            s.rate = meanRate * split[c];
             summarise(model.meanYcc.data() + size_t(c) * plane, s);
         }
     const int comps = model.components();
@@ -142,10 +168,19 @@ relume::Result<SnapshotPtr> buildBundleSnapshot(const QString& path, std::vector
     snap.settings.k = m.k;
     snap.settings.block = m.layout.block;
     snap.settings.color = m.color;
-    snap.settings.rateEigen = header->settings.rateEigen;
-    snap.settings.rateCoeff = header->settings.rateCoeff;
-    snap.settings.rateMean = header->settings.rateMean;
-    snap.settings.pca.solver = relume::PcaSolver(header->settings.solver);
+    // What the bundle records: its method (0 paper, 1 rd) with the quality or the rates coded
+    // (exactly those: a manual split), the rank mode, the solver and the coded domain.
+    const relume::BundleSettings& bs = header->settings;
+    snap.settings.profile = bs.method == 1 ? relume::Profile::Rd : relume::Profile::Paper;
+    snap.settings.quality = bs.method == 1 ? bs.quality : relume::EncodeSettings{}.quality;
+    snap.settings.rateEigen = bs.rateEigen;
+    snap.settings.rateCoeff = bs.rateCoeff;
+    snap.settings.rateMean = bs.rateMean;
+    snap.settings.rank = bs.rankMode == 0 ? relume::RankMode::Fixed : relume::RankMode::Adaptive;
+    if (snap.settings.profile == relume::Profile::Paper)
+        snap.settings.split = relume::RateSplit::Manual;
+    snap.settings.domain = m.domain;
+    snap.settings.pca.solver = relume::PcaSolver(bs.solver);
 
     info = DataInfo{};
     info.source = path;
@@ -186,6 +221,7 @@ DataInfo describeDataSet(const relume::DataSet& data, const QString& source, dou
                                                   ? QStringLiteral("sRGB")
                                                   : QStringLiteral("linear"));
     info.inputBytes = uint64_t(info.count) * info.width * info.height * 3;
+    info.fileBytes = data.fileBytes;
     info.loadSeconds = seconds;
     info.directions = data.directions;
     return info;

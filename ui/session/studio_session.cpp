@@ -24,7 +24,8 @@ struct StudioSession::WorkerState {
     std::shared_ptr<const relume::DataSet> data;
     // Encoder sessions over `data`, each keeping the PCA of its last encode: `main` follows the
     // user's encodes (and rate control's trials), and serves the sweep points that share its PCA
-    // (the R_B and R_A axes); `side` serves the other sweep points (the k axis).
+    // (the quality axis under rd, R_B and R_A under paper); `side` serves the other sweep points
+    // (the k axis).
     std::unique_ptr<relume::EncoderSession> main, side;
     QString mainKey; // pcaKey() of the settings `main` last encoded
 
@@ -443,10 +444,10 @@ void StudioSession::scheduleSweep() {
     auto isKnown = [this](const QString& key) { return known_.contains(key); };
     const auto next = nextSweepPoint(requested_, maxK(), isKnown);
     int total = 0, done = 0;
-    for (int a = 0; a < kSweepAxes; ++a)
-        for (double v : sweepValues(SweepAxis(a), maxK())) {
+    for (const SweepAxis axis : sweepAxes(requested_))
+        for (double v : sweepValues(requested_, axis, maxK())) {
             ++total;
-            done += isKnown(settingsKey(withAxisValue(requested_, SweepAxis(a), v))) ? 1 : 0;
+            done += isKnown(settingsKey(withAxisValue(requested_, axis, v))) ? 1 : 0;
         }
     emit sweepProgress(done, total);
     if (!next)

@@ -5,6 +5,12 @@
 
 namespace relume::ui {
 
+std::vector<SweepAxis> sweepAxes(const relume::EncodeSettings& s) {
+    if (s.profile == relume::Profile::Rd)
+        return {SweepAxis::K, SweepAxis::Quality};
+    return {SweepAxis::K, SweepAxis::RateEigen, SweepAxis::RateCoeff};
+}
+
 std::vector<double> sweepValues(SweepAxis axis, int maxK) {
     switch (axis) {
     case SweepAxis::K: {
@@ -18,8 +24,14 @@ std::vector<double> sweepValues(SweepAxis axis, int maxK) {
         return {0.5, 1.0, 1.5, 2.0, 2.5, 3.0, 4.0, 5.0, 6.0};
     case SweepAxis::RateCoeff:
         return {1.0, 2.0, 3.0, 4.0, 5.0, 6.0, 8.0};
+    case SweepAxis::Quality:
+        return {24.0, 28.0, 32.0, 35.0, 38.0, 41.0, 44.0, 48.0, 52.0};
     }
     return {};
+}
+
+std::vector<double> sweepValues(const relume::EncodeSettings& s, SweepAxis axis, int maxK) {
+    return sweepValues(axis, s.profile == relume::Profile::Rd ? maxK - 1 : maxK);
 }
 
 double axisValue(const relume::EncodeSettings& s, SweepAxis axis) {
@@ -30,6 +42,8 @@ double axisValue(const relume::EncodeSettings& s, SweepAxis axis) {
         return s.rateEigen;
     case SweepAxis::RateCoeff:
         return s.rateCoeff;
+    case SweepAxis::Quality:
+        return s.quality;
     }
     return 0;
 }
@@ -45,6 +59,9 @@ relume::EncodeSettings withAxisValue(relume::EncodeSettings s, SweepAxis axis, d
     case SweepAxis::RateCoeff:
         s.rateCoeff = value;
         break;
+    case SweepAxis::Quality:
+        s.quality = value;
+        break;
     }
     return s;
 }
@@ -57,6 +74,8 @@ const char* axisName(SweepAxis axis) {
         return "R_B";
     case SweepAxis::RateCoeff:
         return "R_A";
+    case SweepAxis::Quality:
+        return "quality";
     }
     return "";
 }
@@ -96,9 +115,8 @@ std::optional<PlannedPoint> nextSweepPoint(const relume::EncodeSettings& current
     // Per axis: how many points are done and the first missing one in coarse-to-fine order.
     std::optional<PlannedPoint> best;
     int bestDone = 1 << 30;
-    for (int a = 0; a < kSweepAxes; ++a) {
-        const auto axis = SweepAxis(a);
-        const auto values = sweepValues(axis, maxK);
+    for (const SweepAxis axis : sweepAxes(current)) {
+        const auto values = sweepValues(current, axis, maxK);
         int doneCount = 0;
         std::optional<PlannedPoint> first;
         for (int i : coarseToFineOrder(int(values.size()))) {

@@ -1,5 +1,7 @@
 #include "util/app_settings.h"
 
+#include "relume/color.h"
+
 #include <QDir>
 #include <QFileInfo>
 #include <QSettings>
@@ -21,7 +23,17 @@ relume::EncodeSettings AppSettings::encodeSettings() {
     QSettings q;
     relume::EncodeSettings s;
     q.beginGroup(QStringLiteral("encode"));
-    s.k = std::clamp(q.value(QStringLiteral("k"), s.k).toInt(), 1, 256);
+    // Unset or unreadable: the default profile (rd).
+    relume::Profile profile;
+    const bool hasProfile =
+        relume::parseProfile(q.value(QStringLiteral("profile")).toString().toStdString(), profile);
+    if (hasProfile)
+        s.profile = profile;
+    s.quality =
+        finiteOr(q.value(QStringLiteral("quality"), s.quality), 38.0, kMinQuality, kMaxQuality);
+    // Settings stored before there were profiles hold the paper's k (9): rd keeps its own cap.
+    if (hasProfile)
+        s.k = std::clamp(q.value(QStringLiteral("k"), s.k).toInt(), 1, 256);
     s.rateEigen = finiteOr(q.value(QStringLiteral("rateEigen"), s.rateEigen), 3.0, 0.25, 12.0);
     s.rateCoeff = finiteOr(q.value(QStringLiteral("rateCoeff"), s.rateCoeff), 4.0, 0.25, 12.0);
     s.rateMean = finiteOr(q.value(QStringLiteral("rateMean"), s.rateMean), 3.0, 0.25, 12.0);
@@ -37,6 +49,14 @@ relume::EncodeSettings AppSettings::encodeSettings() {
     relume::RateSplit parsed;
     if (relume::parseRateSplit(split.toStdString(), parsed))
         s.split = parsed;
+    // Unset: the profile's usual domain.
+    const QByteArray domain = q.value(QStringLiteral("domain")).toString().toLatin1();
+    relume::CodedDomain d;
+    if (!domain.isEmpty() && relume::parseCodedDomain(domain.constData(), d))
+        s.domain = d;
+    // The rd profile codes mixed channels only.
+    if (s.profile == relume::Profile::Rd)
+        s.color = relume::ColorMode::Mixed;
     q.endGroup();
     return s;
 }
@@ -44,6 +64,13 @@ relume::EncodeSettings AppSettings::encodeSettings() {
 void AppSettings::setEncodeSettings(const relume::EncodeSettings& s) {
     QSettings q;
     q.beginGroup(QStringLiteral("encode"));
+    q.setValue(QStringLiteral("profile"), QString::fromLatin1(relume::profileName(s.profile)));
+    q.setValue(QStringLiteral("quality"), s.quality);
+    if (s.domain)
+        q.setValue(QStringLiteral("domain"),
+                   QString::fromLatin1(relume::codedDomainName(*s.domain)));
+    else
+        q.remove(QStringLiteral("domain"));
     q.setValue(QStringLiteral("k"), s.k);
     q.setValue(QStringLiteral("rateEigen"), s.rateEigen);
     q.setValue(QStringLiteral("rateCoeff"), s.rateCoeff);

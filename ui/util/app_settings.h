@@ -1,5 +1,6 @@
-// What the studio remembers between runs (QSettings): encode settings and the rate mode with its
-// targets, recent files, the last folder, exposure, window geometry and dock layout.
+// What the studio remembers between runs (QSettings): encode settings (profile and quality
+// included) and the rate mode with its targets, recent files, the last folder, exposure, window
+// geometry and dock layout.
 #pragma once
 
 #include "session/session_types.h"
@@ -15,6 +16,8 @@ namespace relume::ui {
 class AppSettings {
 public:
     static constexpr int kMaxRecent = 10;
+    // The qualities (dB) kept of a stored one: what rate control may choose under rd.
+    static constexpr double kMinQuality = 10.0, kMaxQuality = 70.0;
 
     static relume::EncodeSettings encodeSettings();
     static void setEncodeSettings(const relume::EncodeSettings& s);

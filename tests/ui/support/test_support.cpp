@@ -25,6 +25,12 @@ relume::EncodeSettings quickSettings(int k) {
     return s;
 }
 
+relume::EncodeSettings paperSettings(int k) {
+    relume::EncodeSettings s = quickSettings(k);
+    s.profile = relume::Profile::Paper;
+    return s;
+}
+
 SnapshotPtr encodeSnapshot(const relume::DataSet& data, const relume::EncodeSettings& settings) {
     QElapsedTimer t;
     t.start();

@@ -22,21 +22,23 @@ QString pointTip(const relume::EncodeSettings& s, double psnr, uint64_t bytes, d
 
 PlotsPanel::PlotsPanel(SweepModel* sweeps, HistoryModel* history, QWidget* parent)
     : QWidget(parent), sweeps_(sweeps), history_(history) {
-    const QString titles[4] = {tr("PSNR against k"), tr("PSNR against R_B (eigenimage bits)"),
+    const QString titles[5] = {tr("PSNR against k"), tr("PSNR against R_B (eigenimage bits)"),
                                tr("PSNR against R_A (coefficient bits)"),
-                               tr("PSNR against run time (settings tried)")};
-    const QString xLabels[4] = {tr("k (components kept)"), tr("R_B (bits per pixel)"),
-                                tr("R_A (bits per coefficient)"), tr("seconds (log scale)")};
+                               tr("PSNR against run time (settings tried)"),
+                               tr("PSNR against quality")};
+    const QString xLabels[5] = {tr("k (components kept; the cap under rd)"),
+                                tr("R_B (bits per pixel)"), tr("R_A (bits per coefficient)"),
+                                tr("seconds (log scale)"), tr("quality (dB)")};
     auto* content = new QWidget(this);
     grid_ = new QGridLayout(content);
     grid_->setContentsMargins(0, 0, 0, 0);
-    for (int i = 0; i < 4; ++i) {
+    for (int i = 0; i < 5; ++i) {
         plots_[i] = new PlotWidget(content);
         plots_[i]->setTitle(titles[i]);
         plots_[i]->setAxisLabels(xLabels[i], tr("PSNR (dB)"));
         plots_[i]->setMinimumHeight(200);
-        plots_[i]->setEmptyText(i < 3 ? tr("Computed in the background after the first encode")
-                                      : tr("Every encode you try adds a point"));
+        plots_[i]->setEmptyText(i != 3 ? tr("Computed in the background after the first encode")
+                                       : tr("Every encode you try adds a point"));
     }
     plots_[3]->setLogX(true);
     plots_[0]->setIntegerX(true);
@@ -59,15 +61,30 @@ PlotsPanel::PlotsPanel(SweepModel* sweeps, HistoryModel* history, QWidget* paren
     connect(history_, &QAbstractItemModel::modelReset, this, &PlotsPanel::refreshTime);
 }
 
+std::vector<int> PlotsPanel::shown() const {
+    if (rd_)
+        return {0, 4, 3};
+    return {0, 1, 2, 3};
+}
+
 std::vector<std::pair<QString, PlotWidget*>> PlotsPanel::plots() const {
-    return {{QStringLiteral("psnr_vs_k"), plots_[0]},
-            {QStringLiteral("psnr_vs_rate_eigen"), plots_[1]},
-            {QStringLiteral("psnr_vs_rate_coeff"), plots_[2]},
-            {QStringLiteral("psnr_vs_time"), plots_[3]}};
+    const QString stems[5] = {QStringLiteral("psnr_vs_k"), QStringLiteral("psnr_vs_rate_eigen"),
+                              QStringLiteral("psnr_vs_rate_coeff"), QStringLiteral("psnr_vs_time"),
+                              QStringLiteral("psnr_vs_quality")};
+    std::vector<std::pair<QString, PlotWidget*>> out;
+    for (int i : shown())
+        out.push_back({stems[i], plots_[i]});
+    return out;
 }
 
 void PlotsPanel::setCurrentSettings(const relume::EncodeSettings& s) {
     current_ = s;
+    const bool rd = s.profile == relume::Profile::Rd;
+    if (rd != rd_) {
+        rd_ = rd;
+        columns_ = 0; // lay the profile's plots out again
+        relayout();
+    }
     refreshSweeps();
 }
 
@@ -80,8 +97,8 @@ void PlotsPanel::setSweepProgress(int done, int total) {
 
 void PlotsPanel::refreshSweeps() {
     const QColor color(31, 119, 180);
-    for (int a = 0; a < kSweepAxes; ++a) {
-        const auto axis = SweepAxis(a);
+    for (const SweepAxis axis : sweepAxes(current_)) {
+        const int a = axis == SweepAxis::Quality ? 4 : int(axis);
         PlotSeries s;
         s.name = tr("PSNR");
         s.color = color;
@@ -127,10 +144,16 @@ void PlotsPanel::relayout() {
     if (cols == columns_)
         return;
     columns_ = cols;
-    for (auto* p : plots_)
+    for (auto* p : plots_) {
         grid_->removeWidget(p);
-    for (int i = 0; i < 4; ++i)
-        grid_->addWidget(plots_[i], i / cols, i % cols);
+        p->hide();
+    }
+    const auto order = shown();
+    for (size_t n = 0; n < order.size(); ++n) {
+        PlotWidget* p = plots_[order[n]];
+        grid_->addWidget(p, int(n) / cols, int(n) % cols);
+        p->show();
+    }
 }
 
 void PlotsPanel::resizeEvent(QResizeEvent* e) {

@@ -1,6 +1,6 @@
-// The live error plots: PSNR against k, R_B and R_A through the current settings (background
-// sweeps, refined while the user works), and PSNR against encode and relight time for every
-// setting tried in this session.
+// The live error plots: PSNR against the current profile's knobs through the current settings
+// (k and the quality under rd; k, R_B and R_A under paper; background sweeps, refined while the
+// user works), and PSNR against encode and relight time for every setting tried in this session.
 #pragma once
 
 #include "relume/encoder.h"
@@ -26,10 +26,11 @@ public:
 
     void setCurrentSettings(const relume::EncodeSettings& s);
     void setSweepProgress(int done, int total);
-    // (file stem, plot) of every plot, for export.
+    // (file stem, plot) of every plot the current profile shows, for export.
     std::vector<std::pair<QString, PlotWidget*>> plots() const;
     PlotWidget* plotK() const { return plots_[0]; }
     PlotWidget* plotTime() const { return plots_[3]; }
+    PlotWidget* plotQuality() const { return plots_[4]; }
 
 protected:
     void resizeEvent(QResizeEvent*) override;
@@ -41,7 +42,10 @@ private:
     SweepModel* sweeps_;
     HistoryModel* history_;
     relume::EncodeSettings current_;
-    PlotWidget* plots_[4];
+    // The visible plots, in order: k, quality (rd) or R_B, R_A (paper), then time.
+    std::vector<int> shown() const;
+    PlotWidget* plots_[5]; // k, R_B, R_A, time, quality
+    bool rd_ = true;       // the profile the layout shows
     QGridLayout* grid_;
     QLabel* status_;
     int columns_ = 0;

@@ -15,12 +15,16 @@
 #include <QVBoxLayout>
 
 #include <algorithm>
+#include <cmath>
 
 namespace relume::ui {
 
 namespace {
 // Target sizes are entered in the units the figures are shown in (formatBytes: 1 KB = 1000 B).
 constexpr double kUnitBytes[2] = {1e3, 1e6};
+// The quality slider's span (dB); a quality set from outside it (rate control searches 10 to
+// 70 dB) widens it while it is shown.
+constexpr double kQualityMin = 20.0, kQualityMax = 56.0;
 
 QLabel* figureLabel(QWidget* parent) {
     auto* l = new QLabel(QStringLiteral("-"), parent);
@@ -62,19 +66,36 @@ SettingsPanel::SettingsPanel(QWidget* parent) : QWidget(parent) {
     rateControl_->hide();
     fg->addWidget(rateControl_, 3, 0, 1, 3);
 
-    auto* controls = new QGroupBox(tr("Bit rates"), this);
+    auto* controls = new QGroupBox(tr("Encoder"), this);
     auto* cl = new QVBoxLayout(controls);
-    // Rate mode: the sliders, or a target that rate control reaches.
+    // Tight top and bottom: paper's controls fit a 768-pixel-high window without scrolling.
+    {
+        const QMargins m = cl->contentsMargins();
+        cl->setContentsMargins(m.left(), 4, m.right(), 4);
+        cl->setSpacing(4);
+    }
+    // Profile, then the rate mode: the sliders, or a target that rate control reaches.
     modeForm_ = new QFormLayout;
+    modeForm_->setVerticalSpacing(4);
     auto* modeForm = modeForm_;
+    profile_ = new QComboBox(controls);
+    profile_->setObjectName(QStringLiteral("profileBox"));
+    profile_->addItem(profileLabel(relume::Profile::Rd), int(relume::Profile::Rd));
+    profile_->addItem(profileLabel(relume::Profile::Paper), int(relume::Profile::Paper));
+    profile_->setToolTip(
+        tr("Rd: one quality knob sets every quantiser step, weighted by how much each error "
+           "shows; each block keeps the components worth their bits (k is the cap). Paper: the "
+           "method as published (Lloyd-Max quantisers, R_B / R_A / mean rates); choosing it "
+           "brings k 9 and a fixed rank"));
     mode_ = new QComboBox(controls);
     mode_->setObjectName(QStringLiteral("rateModeBox"));
     mode_->addItem(tr("Manual (the sliders)"), int(RateMode::Manual));
     mode_->addItem(tr("Target PSNR"), int(RateMode::TargetPsnr));
     mode_->addItem(tr("Target size"), int(RateMode::TargetSize));
-    mode_->setToolTip(tr("Target modes shift R_B, R_A and the mean rate together until the "
-                         "bundle reaches the PSNR (within 0.3 dB) or the size (within 3% under); "
-                         "k, block size, colour and rank stay yours"));
+    mode_->setToolTip(tr("Target modes search the quality (rd; k rises when the target needs "
+                         "more components) or shift R_B, R_A and the mean rate together (paper) "
+                         "until the bundle reaches the PSNR (within 0.3 dB) or the size (within "
+                         "3% under); block size, colour and rank stay yours"));
     targetPsnr_ = new QDoubleSpinBox(controls);
     targetPsnr_->setObjectName(QStringLiteral("targetPsnrBox"));
     targetPsnr_->setRange(15.0, 70.0);
@@ -101,12 +122,26 @@ SettingsPanel::SettingsPanel(QWidget* parent) : QWidget(parent) {
     sr->setContentsMargins(0, 0, 0, 0);
     sr->addWidget(targetSize_, 1);
     sr->addWidget(sizeUnit_);
+    // The profile's suggested setting sits beside it (one row less on a small screen).
+    reset_ = new QPushButton(tr("Suggested"), controls);
+    reset_->setObjectName(QStringLiteral("resetButton"));
+    auto* profileRow = new QWidget(controls);
+    auto* pl = new QHBoxLayout(profileRow);
+    pl->setContentsMargins(0, 0, 0, 0);
+    pl->addWidget(profile_, 1);
+    pl->addWidget(reset_);
+    modeForm->addRow(tr("Profile"), profileRow);
     modeForm->addRow(tr("Mode"), mode_);
     modeForm->addRow(tr("Target"), psnrRow_);
     modeForm->addRow(tr("Target"), sizeRow_);
     cl->addLayout(modeForm);
-    k_ = new LabeledSlider(tr("k"), 1, 64, 1, 0, QString(), controls);
-    k_->setToolTips(tr("Components kept per block (per channel when separated)"));
+    quality_ =
+        new LabeledSlider(tr("Quality"), kQualityMin, kQualityMax, 0.5, 1, tr(" dB"), controls);
+    quality_->setObjectName(QStringLiteral("qualitySlider"));
+    quality_->setToolTips(tr("Profile rd: the nominal PSNR the quantisers aim at (every step "
+                             "follows from it). Higher is better and larger; about 24 to 50 "
+                             "is useful"));
+    k_ = new LabeledSlider(tr("k (cap)"), 1, 64, 1, 0, QString(), controls);
     rateEigen_ =
         new LabeledSlider(QStringLiteral("R_B"), 0.25, 12.0, 0.25, 2, tr(" bits"), controls);
     rateEigen_->setToolTips(tr("Eigenimage bits per pixel, split Y : Cr : Cb = 2 : 1 : 1"));
@@ -117,51 +152,87 @@ SettingsPanel::SettingsPanel(QWidget* parent) : QWidget(parent) {
     rateMean_->setToolTips(tr("Mean-image bits per pixel, split Y : Cr : Cb = 2 : 1 : 1"));
     k_->setObjectName(QStringLiteral("kSlider"));
     k_->slider()->setObjectName(QStringLiteral("kSliderBar"));
-    // Align the labels of the four sliders.
+    // Align the labels of the sliders (k's label is at its longest, "k (cap)", here).
     int labelWidth = 0;
-    for (auto* s : {k_, rateEigen_, rateCoeff_, rateMean_})
+    for (auto* s : {quality_, k_, rateEigen_, rateCoeff_, rateMean_})
         labelWidth = std::max(labelWidth, s->label()->sizeHint().width());
-    for (auto* s : {k_, rateEigen_, rateCoeff_, rateMean_}) {
+    for (auto* s : {quality_, k_, rateEigen_, rateCoeff_, rateMean_}) {
         s->label()->setMinimumWidth(labelWidth);
         cl->addWidget(s);
         connect(s, &LabeledSlider::valueChanged, this, &SettingsPanel::emitChanged);
     }
-    auto* form = new QFormLayout;
+    form_ = new QFormLayout;
+    form_->setVerticalSpacing(4);
+    auto* form = form_;
     block_ = new QComboBox(controls);
     for (int b : {8, 16, 32})
         block_->addItem(tr("%1 × %1").arg(b), b);
     block_->setToolTip(tr("Block (tile) size: one PCA per block"));
     color_ = new QComboBox(controls);
-    color_->addItem(tr("Mixed (Y Cr Cb in one PCA)"), int(relume::ColorMode::Mixed));
-    color_->addItem(tr("Separated (one PCA per channel)"), int(relume::ColorMode::Separated));
+    color_->setObjectName(QStringLiteral("colorBox"));
+    color_->addItem(tr("Mixed colour"), int(relume::ColorMode::Mixed));
+    color_->addItem(tr("Separated"), int(relume::ColorMode::Separated));
+    color_->setToolTip(tr("Mixed: Y, Cr and Cb in one PCA per block; separated: one PCA per "
+                          "channel (profile paper only; rd codes mixed colour)"));
+    domain_ = new QComboBox(controls);
+    domain_->setObjectName(QStringLiteral("domainBox"));
+    domain_->addItem(tr("Source's (stored or log)"), -1);
+    domain_->addItem(tr("Stored values"), int(relume::CodedDomain::Stored));
+    domain_->addItem(tr("Linear radiance"), int(relume::CodedDomain::Linear));
+    domain_->addItem(tr("Log (for HDR)"), int(relume::CodedDomain::Log));
+    domain_->setToolTip(tr("What profile rd codes: the stored values of 8/16-bit files, a log "
+                           "curve for float files (the source's default), or linear radiance. "
+                           "Light is added in linear radiance whatever the domain"));
     rank_ = new QComboBox(controls);
     rank_->setObjectName(QStringLiteral("rankBox"));
     rank_->addItem(tr("Adaptive (k is a cap)"), int(relume::RankMode::Adaptive));
-    rank_->addItem(tr("Fixed (k in every block)"), int(relume::RankMode::Fixed));
+    rank_->addItem(tr("Fixed (k everywhere)"), int(relume::RankMode::Fixed));
     rank_->setToolTip(tr("Adaptive: each block keeps the components worth their bits (0 to k; "
                          "see the rank map in Tiles). Fixed: k components everywhere"));
-    form->addRow(tr("Block size"), block_);
-    form->addRow(tr("Colour"), color_);
+    // Block size and (paper) the colour mode share a row; rd codes mixed colour only.
+    blockRow_ = new QWidget(controls);
+    auto* bl = new QHBoxLayout(blockRow_);
+    bl->setContentsMargins(0, 0, 0, 0);
+    bl->addWidget(block_, 1);
+    bl->addWidget(color_, 1);
+    form->addRow(tr("Block size"), blockRow_);
+    form->addRow(tr("Coded domain"), domain_);
     split_ = new QComboBox(controls);
     split_->setObjectName(QStringLiteral("splitBox"));
-    split_->addItem(tr("Balanced (the rates are a budget)"), int(relume::RateSplit::Balanced));
-    split_->addItem(tr("Manual (exactly these rates)"), int(relume::RateSplit::Manual));
+    split_->addItem(tr("Balanced"), int(relume::RateSplit::Balanced));
+    split_->addItem(tr("Manual"), int(relume::RateSplit::Manual));
     split_->setToolTip(
-        tr("Balanced: the encoder moves bits between the mean, the eigenimages and the "
-           "coefficients until each buys the same error per bit (Statistics shows the rates "
-           "coded). Manual: the rates as set, as the method publishes them. Choosing a rank "
-           "mode picks its usual split: balanced with adaptive, manual with fixed"));
-    form->addRow(tr("Rank"), rank_);
-    form->addRow(tr("Rate split"), split_);
+        tr("Rate split. Balanced: the rates are a budget; the encoder moves bits between the "
+           "mean, the eigenimages and the coefficients until each buys the same error per bit "
+           "(Statistics shows the rates coded). Manual: exactly the rates as set, as the method "
+           "publishes them. Choosing a rank mode picks its usual split: balanced with adaptive, "
+           "manual with fixed"));
+    // Rank and (paper) the rate split share a row.
+    rankRow_ = new QWidget(controls);
+    auto* rl = new QHBoxLayout(rankRow_);
+    rl->setContentsMargins(0, 0, 0, 0);
+    rl->addWidget(rank_, 3);
+    rl->addWidget(split_, 2);
+    // Combos that share a row take their part of it rather than their longest text's width.
+    for (QComboBox* c : {profile_, block_, color_, rank_, split_}) {
+        c->setSizeAdjustPolicy(QComboBox::AdjustToMinimumContentsLengthWithIcon);
+        c->setMinimumContentsLength(6);
+    }
+    form->addRow(tr("Rank"), rankRow_);
     cl->addLayout(form);
-    reset_ = new QPushButton(tr("Suggested setting (k 9, R_B 3, R_A 4, mean 3)"), controls);
-    cl->addWidget(reset_);
     readOnly_ = new QLabel(controls);
     readOnly_->setWordWrap(true);
     readOnly_->hide();
     cl->addWidget(readOnly_);
+    connect(profile_, &QComboBox::currentIndexChanged, this, [this] {
+        // One encode for the profile and what it brings.
+        showProfileDefaults(profile());
+        updateEnabled();
+        emitChanged();
+    });
     connect(block_, &QComboBox::currentIndexChanged, this, &SettingsPanel::emitChanged);
     connect(color_, &QComboBox::currentIndexChanged, this, &SettingsPanel::emitChanged);
+    connect(domain_, &QComboBox::currentIndexChanged, this, &SettingsPanel::emitChanged);
     connect(rank_, &QComboBox::currentIndexChanged, this, [this] {
         // A rank mode brings its usual split (one encode for both changes).
         const QSignalBlocker b(split_);
@@ -190,14 +261,23 @@ SettingsPanel::SettingsPanel(QWidget* parent) : QWidget(parent) {
         showTargetSize(unit);
     });
     connect(reset_, &QPushButton::clicked, this, [this] {
+        // The profile's suggested setting: rd's defaults, or the method as published.
         relume::EncodeSettings s = settings();
-        s.k = 9;
-        s.rateEigen = 3.0;
-        s.rateCoeff = 4.0;
-        s.rateMean = 3.0;
+        const relume::EncodeSettings defaults;
         s.block = 16;
         s.color = relume::ColorMode::Mixed;
-        s.rank = relume::RankMode::Adaptive;
+        if (s.profile == relume::Profile::Rd) {
+            s.quality = defaults.quality;
+            s.k = defaults.k;
+            s.domain.reset();
+            s.rank = relume::RankMode::Adaptive;
+        } else {
+            s.k = 9;
+            s.rateEigen = 3.0;
+            s.rateCoeff = 4.0;
+            s.rateMean = 3.0;
+            s.rank = relume::RankMode::Fixed;
+        }
         s.split.reset();
         setSettings(s);
         emitChanged();
@@ -213,14 +293,41 @@ SettingsPanel::SettingsPanel(QWidget* parent) : QWidget(parent) {
     clearFigures();
 }
 
+relume::Profile SettingsPanel::profile() const {
+    return relume::Profile(profile_->currentData().toInt());
+}
+
+void SettingsPanel::showProfileDefaults(relume::Profile p) {
+    const QSignalBlocker b1(rank_), b2(split_), b3(color_);
+    if (p == relume::Profile::Paper) {
+        k_->setValue(9);
+        rank_->setCurrentIndex(rank_->findData(int(relume::RankMode::Fixed)));
+    } else {
+        k_->setValue(relume::EncodeSettings{}.k); // clamped to the lights the data set has
+        rank_->setCurrentIndex(rank_->findData(int(relume::RankMode::Adaptive)));
+        color_->setCurrentIndex(color_->findData(int(relume::ColorMode::Mixed)));
+    }
+    split_->setCurrentIndex(
+        split_->findData(int(relume::usualSplit(relume::RankMode(rank_->currentData().toInt())))));
+}
+
 relume::EncodeSettings SettingsPanel::settings() const {
     relume::EncodeSettings s = base_;
+    s.profile = profile();
+    s.quality = quality_->value();
+    const int domain = domain_->currentData().toInt();
+    if (domain < 0)
+        s.domain.reset();
+    else
+        s.domain = relume::CodedDomain(domain);
     s.k = int(std::lround(k_->value()));
     s.rateEigen = rateEigen_->value();
     s.rateCoeff = rateCoeff_->value();
     s.rateMean = rateMean_->value();
     s.block = block_->currentData().toInt();
-    s.color = relume::ColorMode(color_->currentData().toInt());
+    // The rd profile codes mixed channels only.
+    s.color = s.profile == relume::Profile::Rd ? relume::ColorMode::Mixed
+                                               : relume::ColorMode(color_->currentData().toInt());
     s.rank = relume::RankMode(rank_->currentData().toInt());
     s.split = relume::RateSplit(split_->currentData().toInt());
     return s;
@@ -255,15 +362,23 @@ void SettingsPanel::showTargetSize(int unit) {
 void SettingsPanel::setSettings(const relume::EncodeSettings& s) {
     base_ = s;
     k_->setValue(s.k);
+    quality_->setRange(std::min(kQualityMin, std::floor(s.quality)),
+                       std::max(kQualityMax, std::ceil(s.quality)));
+    quality_->setValue(s.quality);
     rateEigen_->setValue(s.rateEigen);
     rateCoeff_->setValue(s.rateCoeff);
     rateMean_->setValue(s.rateMean);
-    const QSignalBlocker b1(block_), b2(color_), b3(rank_), b4(split_);
+    const QSignalBlocker b0(profile_), b1(block_), b2(color_), b3(rank_), b4(split_), b5(domain_);
+    profile_->setCurrentIndex(std::max(0, profile_->findData(int(s.profile))));
     const int bi = block_->findData(s.block);
     block_->setCurrentIndex(bi >= 0 ? bi : 1);
-    color_->setCurrentIndex(std::max(0, color_->findData(int(s.color))));
+    const relume::ColorMode color =
+        s.profile == relume::Profile::Rd ? relume::ColorMode::Mixed : s.color;
+    color_->setCurrentIndex(std::max(0, color_->findData(int(color))));
+    domain_->setCurrentIndex(std::max(0, domain_->findData(s.domain ? int(*s.domain) : -1)));
     rank_->setCurrentIndex(std::max(0, rank_->findData(int(s.rank))));
     split_->setCurrentIndex(std::max(0, split_->findData(int(relume::effectiveSplit(s)))));
+    updateEnabled();
 }
 
 void SettingsPanel::setMaxK(int maxK) {
@@ -280,13 +395,43 @@ void SettingsPanel::setEditable(bool editable, const QString& why) {
 void SettingsPanel::updateEnabled() {
     const RateMode mode = RateMode(mode_->currentData().toInt());
     const bool manual = mode == RateMode::Manual;
-    for (QWidget* w : std::initializer_list<QWidget*>{k_, block_, color_, rank_, split_, reset_,
-                                                      mode_, targetPsnr_, targetSize_, sizeUnit_})
+    const bool paper = profile() == relume::Profile::Paper;
+    for (QWidget* w :
+         std::initializer_list<QWidget*>{profile_, k_, block_, color_, rank_, split_, domain_,
+                                         reset_, mode_, targetPsnr_, targetSize_, sizeUnit_})
         w->setEnabled(editable_);
-    // In a target mode rate control sets the three rates; the sliders show what it chose.
+    // The profile's controls only (rd codes mixed colour).
+    color_->setVisible(paper);
+    if (auto* label = qobject_cast<QLabel*>(form_->labelForField(blockRow_)))
+        label->setText(paper ? tr("Block, colour") : tr("Block size"));
+    // The profile's knobs only: the quality (rd) or the three rates and their split (paper).
+    quality_->setVisible(!paper);
+    for (LabeledSlider* r : {rateEigen_, rateCoeff_, rateMean_})
+        r->setVisible(paper);
+    split_->setVisible(paper);
+    // Beside the split the rank says less (its tooltip says the rest).
+    rank_->setItemText(rank_->findData(int(relume::RankMode::Adaptive)),
+                       paper ? tr("Adaptive") : tr("Adaptive (k is a cap)"));
+    rank_->setItemText(rank_->findData(int(relume::RankMode::Fixed)),
+                       paper ? tr("Fixed") : tr("Fixed (k everywhere)"));
+    if (auto* label = qobject_cast<QLabel*>(form_->labelForField(rankRow_)))
+        label->setText(paper ? tr("Rank, split") : tr("Rank"));
+    form_->setRowVisible(domain_, !paper);
+    k_->label()->setText(paper ? tr("k") : tr("k (cap)"));
+    k_->setToolTips(paper ? tr("Components kept per block (per channel when separated); the "
+                               "cap per block when the rank is adaptive")
+                          : tr("The most components a block may keep: each keeps those worth "
+                               "their bits (at most the lights - 1)"));
+    reset_->setToolTip(paper ? tr("Suggested setting of the method as published: k 9 in every "
+                                  "block, R_B 3, R_A 4, mean 3 bits, 16 × 16 blocks, mixed")
+                             : tr("Suggested setting: quality 38 dB, k up to 32, adaptive rank, "
+                                  "16 × 16 blocks, the source's domain"));
+    // In a target mode rate control sets the quality or the three rates; the sliders show what
+    // it chose.
     const QString chosen = tr("Chosen by rate control (Mode: Manual to set it yourself)");
-    for (LabeledSlider* r : {rateEigen_, rateCoeff_, rateMean_}) {
-        r->setEnabled(editable_ && manual);
+    for (LabeledSlider* r : {quality_, rateEigen_, rateCoeff_, rateMean_}) {
+        const bool mine = (r == quality_) != paper;
+        r->setEnabled(editable_ && manual && mine);
         r->setToolTip(manual ? QString() : chosen);
     }
     modeForm_->setRowVisible(psnrRow_, mode == RateMode::TargetPsnr);

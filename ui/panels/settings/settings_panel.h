@@ -1,8 +1,10 @@
-// The bit-rate controls (k, R_B, R_A, mean bits, block size, colour mode, rank mode) and the
-// figures that must always be in sight: bundle size, compression ratio and PSNR of the latest
-// encode. The mode selector picks Manual (the sliders), Target PSNR or Target size: in a target
-// mode rate control chooses R_B, R_A and the mean rate, and the (disabled) sliders show its
-// choice.
+// The encode controls and the figures that must always be in sight: bundle size, compression
+// ratio and PSNR of the latest encode. The profile picks the knobs: Rd (the default) has one
+// quality slider, k as a cap and an optional coded domain; Paper (the method as published) has
+// the R_B, R_A and mean sliders, k and the rate split. Block size, colour (paper only) and rank
+// mode are shared. The mode selector picks Manual (the sliders), Target PSNR or Target size: in
+// a target mode rate control chooses the quality (rd) or the three rates (paper), and the
+// (disabled) sliders show its choice.
 #pragma once
 
 #include "session/session_types.h"
@@ -40,6 +42,11 @@ public:
     void clearFigures();
 
     LabeledSlider* kSlider() const { return k_; }
+    LabeledSlider* qualitySlider() const { return quality_; }
+    QComboBox* profileBox() const { return profile_; }
+    QComboBox* domainBox() const { return domain_; }
+    QComboBox* colorBox() const { return color_; }
+    QPushButton* resetButton() const { return reset_; }
     LabeledSlider* rateEigenSlider() const { return rateEigen_; }
     LabeledSlider* rateCoeffSlider() const { return rateCoeff_; }
     LabeledSlider* rateMeanSlider() const { return rateMean_; }
@@ -62,11 +69,15 @@ private:
     void emitChanged();
     void updateEnabled();
     void showTargetSize(int unit); // targetBytes_ in the spin box, in KB (0) or MB (1)
-    LabeledSlider *k_, *rateEigen_, *rateCoeff_, *rateMean_;
-    QComboBox *block_, *color_, *rank_, *split_, *mode_, *sizeUnit_;
+    relume::Profile profile() const;
+    // A profile brings its usual k and rank (paper: k 9, fixed, as relume-cli does), shown
+    // without emitting.
+    void showProfileDefaults(relume::Profile p);
+    LabeledSlider *k_, *quality_, *rateEigen_, *rateCoeff_, *rateMean_;
+    QComboBox *profile_, *block_, *color_, *domain_, *rank_, *split_, *mode_, *sizeUnit_;
     QDoubleSpinBox *targetPsnr_, *targetSize_;
-    QWidget *psnrRow_, *sizeRow_;
-    QFormLayout* modeForm_;
+    QWidget *psnrRow_, *sizeRow_, *blockRow_, *rankRow_;
+    QFormLayout *modeForm_, *form_;
     QPushButton* reset_;
     QLabel *size_, *ratio_, *psnr_, *state_, *readOnly_, *rateControl_;
     bool editable_ = true;

@@ -44,8 +44,25 @@ StatsPanel::StatsPanel(StatsModel* stats, HistoryModel* history, QWidget* parent
         if (i.isValid() && size_t(i.row()) < history_->entries().size())
             emit applySettings(history_->entries()[size_t(i.row())].settings);
     });
-    connect(history, &QAbstractItemModel::rowsInserted, historyView_,
-            [this] { historyView_->scrollToBottom(); });
+    connect(history, &QAbstractItemModel::rowsInserted, historyView_, [this] {
+        showProfileColumns();
+        historyView_->scrollToBottom();
+    });
+    connect(history, &QAbstractItemModel::modelReset, this, &StatsPanel::showProfileColumns);
+    connect(history, &QAbstractItemModel::dataChanged, this, &StatsPanel::showProfileColumns);
+    showProfileColumns();
+}
+
+void StatsPanel::showProfileColumns() {
+    // The quality column when a row is rd, the rate columns when one is paper.
+    bool rd = false, paper = false;
+    for (const auto& e : history_->entries())
+        (e.settings.profile == relume::Profile::Rd ? rd : paper) = true;
+    if (!rd && !paper)
+        rd = paper = true; // empty: every heading
+    historyView_->setColumnHidden(ColQuality, !rd);
+    for (int c : {int(ColRateEigen), int(ColRateCoeff), int(ColRateMean)})
+        historyView_->setColumnHidden(c, !paper);
 }
 
 } // namespace relume::ui

@@ -1,5 +1,6 @@
 // The figures of the current encode (StatsModel) and the encodes tried in this session
-// (HistoryModel); activating a history row asks for its settings again.
+// (HistoryModel); activating a history row asks for its settings again. The history shows the
+// quality column while an rd row is there and the rate columns while a paper row is.
 #pragma once
 
 #include "relume/encoder.h"
@@ -17,11 +18,13 @@ class StatsPanel : public QWidget {
     Q_OBJECT
 public:
     StatsPanel(StatsModel* stats, HistoryModel* history, QWidget* parent = nullptr);
+    QTableView* historyView() const { return historyView_; }
 
 signals:
     void applySettings(const relume::EncodeSettings& s);
 
 private:
+    void showProfileColumns();
     HistoryModel* history_;
     QTableView* stats_;
     QTableView* historyView_;
