@@ -55,12 +55,12 @@ std::string reportText(const Report& r) {
                     colorModeName(r.settings.color), codedDomainName(m.domain),
                     pcaSolverName(r.settings.pca.solver));
     else
-        o += format("settings     profile paper, k %d (%s rank), R_B %.2f, R_A %.2f, mean %.2f bits, "
-                    "block %d, %s, %s domain, %s\n",
-                    r.settings.k, rankModeName(r.settings.rank), r.settings.rateEigen,
-                    r.settings.rateCoeff, r.settings.rateMean, r.settings.block,
-                    colorModeName(r.settings.color), codedDomainName(m.domain),
-                    pcaSolverName(r.settings.pca.solver));
+        o += format(
+            "settings     profile paper, k %d (%s rank), R_B %.2f, R_A %.2f, mean %.2f bits, "
+            "block %d, %s, %s domain, %s\n",
+            r.settings.k, rankModeName(r.settings.rank), r.settings.rateEigen, r.settings.rateCoeff,
+            r.settings.rateMean, r.settings.block, colorModeName(r.settings.color),
+            codedDomainName(m.domain), pcaSolverName(r.settings.pca.solver));
     if (s.codingPasses > 0 && r.settings.profile == Profile::Paper)
         o += format("rates coded  R_B %.2f, R_A %.2f, mean %.2f bits (%s split)\n", s.rateEigen,
                     s.rateCoeff, s.rateMean, rateSplitName(s.split));
@@ -208,10 +208,9 @@ std::string infoText(const BundleInfo& info, const std::string& path) {
     else
         o += format("codec        paper, k %d, block %d (%d x %d blocks), %s colour, R_B %.2f, "
                     "R_A %.2f, mean %.2f, %s domain, solver %s\n",
-                    h.k, h.layout.block, h.layout.blocksX, h.layout.blocksY,
-                    colorModeName(h.color), info.settings.rateEigen, info.settings.rateCoeff,
-                    info.settings.rateMean, codedDomainName(h.domain),
-                    pcaSolverName(PcaSolver(info.settings.solver)));
+                    h.k, h.layout.block, h.layout.blocksX, h.layout.blocksY, colorModeName(h.color),
+                    info.settings.rateEigen, info.settings.rateCoeff, info.settings.rateMean,
+                    codedDomainName(h.domain), pcaSolverName(PcaSolver(info.settings.solver)));
     o += "chunks      ";
     for (const auto& [name, bytes] : info.chunkBytes)
         o += format(" %s %zu", name.c_str(), bytes);

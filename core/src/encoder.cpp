@@ -8,8 +8,8 @@
 #include "rate_split.h"
 #include "relume/bit_allocation.h"
 #include "relume/bundle_format.h"
-#include "relume/color.h"
 #include "relume/coefficient_codec.h"
+#include "relume/color.h"
 #include "relume/parallel.h"
 #include "relume/plane_codec.h"
 #include "serial_progress.h"
@@ -588,10 +588,10 @@ Result<EncodeResult> EncoderSession::encode(const EncodeSettings& requested,
         stats.meanRank = blocks ? rankSum / double(blocks) : 0;
         stats.phases.push_back({"coding", clock.lap()});
         chunks = std::vector<Chunk>{{bundle::kTagMeta, std::move(meta)},
-                  {bundle::kTagRank, rd->ranks},
-                  {bundle::kTagMean, std::move(rd->mean)},
-                  {bundle::kTagEigen, std::move(rd->eigen)},
-                  {bundle::kTagCoeff, std::move(rd->coeff)}};
+                                    {bundle::kTagRank, rd->ranks},
+                                    {bundle::kTagMean, std::move(rd->mean)},
+                                    {bundle::kTagEigen, std::move(rd->eigen)},
+                                    {bundle::kTagCoeff, std::move(rd->coeff)}};
     } else {
         // 2. The rate split and the ranks, from coding passes at full rank: a balanced split probes
         // every stream at the given rates and half a bit above, then shares the budget (the bits of

@@ -313,9 +313,10 @@ void checkRd(const char* name, const DataSet& d, const EncodeSettings& given, do
     const double psnr = viewPsnr(d, r1->model);
     EXPECT_NEAR(r1->stats.metrics.psnr, psnr, 1e-9);
     EXPECT_GE(psnr, std::min(minPsnr, kRdFloor));
-    std::printf("[stability] %-28s %4dx%-4d m=%-3d rd q%.0f PSNR %6.2f dB (bound %4.1f), %zu bytes\n",
-                trace.c_str(), d.stack.width, d.stack.height, d.count(), kRdQuality, psnr,
-                std::min(minPsnr, kRdFloor), r1->bundle.size());
+    std::printf(
+        "[stability] %-28s %4dx%-4d m=%-3d rd q%.0f PSNR %6.2f dB (bound %4.1f), %zu bytes\n",
+        trace.c_str(), d.stack.width, d.stack.height, d.count(), kRdQuality, psnr,
+        std::min(minPsnr, kRdFloor), r1->bundle.size());
 }
 
 // The cases were set for the method as published (its rates and k 9 unless a case says): each
