@@ -143,14 +143,15 @@ usage:
       they search the quality (and raise k when the target needs more components), under paper
       they shift R_B, R_A and the mean rate together; both say how many trial encodes they
       needed.
-  relume-cli decode BUNDLE -o OUT_DIR [--threads N]
+  relume-cli decode BUNDLE -o OUT_DIR [--threads N] [--no-deblock]
       Rebuild every sample image (same file names as the .lp) and OUT_DIR/lights.lp.
+      --no-deblock (decode, relight, eval): without the filter at tile edges (profile rd).
   relume-cli relight BUNDLE -o OUT.png --light X,Y,Z[,INTENSITY[,R,G,B]] [--light ...]
-      [--exposure EV] [--threads N]
+      [--exposure EV] [--threads N] [--no-deblock]
       Relight under one or more directional lights (x right, y up, z toward the camera).
       OUT.exr writes linear float radiance; other extensions 8-bit with the source's transfer.
   relume-cli info BUNDLE [--json]
-  relume-cli eval INPUT BUNDLE [--json] [--transfer ...] [--threads N]
+  relume-cli eval INPUT BUNDLE [--json] [--transfer ...] [--threads N] [--no-deblock]
       Error of the bundle against the original stack.
   relume-cli bench [INPUT] -o DIR [--quick] [--size N --theta T --phi P] [--threads N]
       [--only SECTION,...]
@@ -308,7 +309,7 @@ int cmdEncode(const std::vector<std::string>& argv) {
 }
 
 int cmdDecode(const std::vector<std::string>& argv) {
-    Args a(argv, {}, {"-o", "--output", "--threads"});
+    Args a(argv, {"--no-deblock"}, {"-o", "--output", "--threads"});
     int threads = 0;
     if (!a.ok() || !a.getInt("--threads", threads, 0, 256))
         return usage("decode", a.error());
@@ -321,6 +322,7 @@ int cmdDecode(const std::vector<std::string>& argv) {
     auto model = loadBundle(a.positional()[0], threads);
     if (!model)
         return failure("decode", model.status());
+    model->deblock = !a.has("--no-deblock");
     const double loadSeconds = seconds(t0);
     std::error_code ec;
     fs::create_directories(outDir, ec);
@@ -366,7 +368,7 @@ int cmdDecode(const std::vector<std::string>& argv) {
 }
 
 int cmdRelight(const std::vector<std::string>& argv) {
-    Args a(argv, {}, {"-o", "--output", "--light", "--exposure", "--threads"});
+    Args a(argv, {"--no-deblock"}, {"-o", "--output", "--light", "--exposure", "--threads"});
     int threads = 0;
     double exposure = 0;
     if (!a.ok() || !a.getInt("--threads", threads, 0, 256) ||
@@ -391,6 +393,7 @@ int cmdRelight(const std::vector<std::string>& argv) {
     auto model = loadBundle(a.positional()[0], threads);
     if (!model)
         return failure("relight", model.status());
+    model->deblock = !a.has("--no-deblock");
     const double loadSeconds = seconds(t0);
     auto shared = std::make_shared<const Model>(std::move(*model));
     RelightEngine engine(shared);
@@ -436,7 +439,7 @@ int cmdInfo(const std::vector<std::string>& argv) {
 }
 
 int cmdEval(const std::vector<std::string>& argv) {
-    Args a(argv, {"--json"}, {"--transfer", "--threads"});
+    Args a(argv, {"--json", "--no-deblock"}, {"--transfer", "--threads"});
     int threads = 0;
     if (!a.ok() || !a.getInt("--threads", threads, 0, 256))
         return usage("eval", a.error());
@@ -457,6 +460,7 @@ int cmdEval(const std::vector<std::string>& argv) {
     if (!model)
         return failure("eval", Status::error(model.status().code(),
                                              bundlePath + ": " + model.status().message()));
+    model->deblock = !a.has("--no-deblock");
     const double loadSeconds = seconds(t0);
     const auto t1 = std::chrono::steady_clock::now();
     auto metrics = evaluateModel(*data, *model, threads);

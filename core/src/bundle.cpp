@@ -220,6 +220,7 @@ Result<Model> decodeChunks(const std::vector<uint8_t>& bytes, int threads) {
     if (settings.method == 1 && m.color != ColorMode::Mixed)
         return formatError("META chunk: the rd method codes mixed channels only");
     if (settings.method == 1) {
+        m.codedStep = float(detail::rdBaseStep(settings.quality)); // the deblocking filter's scale
         allocateZeroed({{&m.coeff, size_t(m.count) * nc * m.layout.count()},
                         {&m.eigenYcc, ps * 3 * size_t(nc)},
                         {&m.eigenRgb, ps * 3 * size_t(nc)},

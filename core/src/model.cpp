@@ -1,6 +1,7 @@
 #include "relume/model.h"
 
 #include "relume/color.h"
+#include "relume/deblock.h"
 #include "relume/parallel.h"
 
 #include <algorithm>
@@ -42,7 +43,7 @@ void Model::buildRgb(int threads) {
     });
 }
 
-ImageF Model::reconstruct(int sample) const {
+ImageF Model::reconstructCoded(int sample) const {
     const int pw = layout.paddedWidth;
     const int nc = components();
     const int blocks = layout.count();
@@ -66,6 +67,12 @@ ImageF Model::reconstruct(int sample) const {
             }
         }
     }
+    return out;
+}
+
+ImageF Model::reconstruct(int sample) const {
+    ImageF out = reconstructCoded(sample);
+    deblockImage(out, deblockParams(*this));
     if (domain != CodedDomain::Linear)
         for (float& v : out.data)
             v = domainToLinear(domain, transfer, v);

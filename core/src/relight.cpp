@@ -1,11 +1,14 @@
 #include "relume/relight.h"
 
 #include "relume/color.h"
+#include "relume/deblock.h"
 #include "relume/parallel.h"
 
 #include <algorithm>
 #include <atomic>
 #include <cmath>
+#include <cstdlib>
+#include <mutex>
 #include <sstream>
 
 #if (defined(__x86_64__) || defined(__i386__)) && (defined(__GNUC__) || defined(__clang__))
@@ -14,6 +17,31 @@
 #endif
 
 namespace relume {
+
+// Float buffers kept between frames (a fresh one costs its pages' zeroing every frame).
+struct RelightScratch {
+    std::mutex mutex;
+    std::vector<std::vector<float>> idle;
+
+    std::vector<float> take(size_t n) {
+        std::vector<float> b;
+        {
+            std::lock_guard lock(mutex);
+            if (!idle.empty()) {
+                b = std::move(idle.back());
+                idle.pop_back();
+            }
+        }
+        if (b.size() < n)
+            b.resize(n);
+        return b;
+    }
+    void give(std::vector<float>&& b) {
+        std::lock_guard lock(mutex);
+        if (idle.size() < 16)
+            idle.push_back(std::move(b));
+    }
+};
 
 namespace {
 
@@ -76,7 +104,8 @@ std::atomic<bool> gSimdAllowed{true};
 // One row segment of one block (n values, RGB interleaved, starting on a pixel) for a group of
 // G <= 8 lights: per light the mean times its weight plus each of the block's terms times the
 // light's coefficient, clamped and taken to linear, times the light's RGB weight; added to
-// `dst` (accumulate) or written there.
+// `dst` (accumulate) or written there. Coded (the deblocking path): each light's values are
+// only stored, in the coded domain, at coded + g * codedStride (curveSum takes them on).
 constexpr int kGroup = 8;
 constexpr int kPattern = 24; // lcm(3, 8): a light's RGB weights repeated
 
@@ -93,9 +122,11 @@ struct Segment {
     int n;
     float* dst;
     bool accumulate;
+    float* coded = nullptr;
+    size_t codedStride = 0;
 };
 
-template <int G> void segmentScalar(const Segment& s, int from) {
+template <int G, bool Coded> void segmentScalar(const Segment& s, int from) {
     for (int i = from; i < s.n; ++i) {
         float acc[G];
         const float mean = s.mean[i];
@@ -107,10 +138,28 @@ template <int G> void segmentScalar(const Segment& s, int from) {
             for (int g = 0; g < G; ++g)
                 acc[g] += w[g] * ev;
         }
-        float sum = s.accumulate ? s.dst[i] : 0.0f;
-        for (int g = 0; g < G; ++g)
-            sum += applyCurve(s.curve, acc[g]) * s.pattern[g * kPattern + i % 3];
-        s.dst[i] = sum;
+        if constexpr (Coded) {
+            for (int g = 0; g < G; ++g)
+                s.coded[size_t(g) * s.codedStride + size_t(i)] = acc[g];
+        } else {
+            float sum = s.accumulate ? s.dst[i] : 0.0f;
+            for (int g = 0; g < G; ++g)
+                sum += applyCurve(s.curve, acc[g]) * s.pattern[g * kPattern + i % 3];
+            s.dst[i] = sum;
+        }
+    }
+}
+
+// Coded values of G lights (light g's at coded + g * stride) taken to linear, times each
+// light's RGB weight (pattern[g * kPattern + t]), summed into dst (n values from a pixel).
+void curveSumScalar(const float* coded, size_t stride, int lights, const float* pattern,
+                    const CurveTable* curve, int from, int n, float* dst, bool accumulate) {
+    for (int i = from; i < n; ++i) {
+        float sum = accumulate ? dst[i] : 0.0f;
+        for (int g = 0; g < lights; ++g)
+            sum += applyCurve(curve, coded[size_t(g) * stride + size_t(i)]) *
+                   pattern[g * kPattern + i % 3];
+        dst[i] = sum;
     }
 }
 
@@ -164,7 +213,7 @@ RELUME_AVX2 inline __attribute__((always_inline)) __m256 curveAvx2(const CurveTa
 
 // C runs of eight values at once (more independent work in flight when G is small), from
 // value i while C runs fit in [i, end); returns where it stopped.
-template <int G, int C>
+template <int G, int C, bool Coded>
 RELUME_AVX2 inline __attribute__((always_inline)) int chunksAvx2(const Segment& s, int i, int end) {
     for (; i + 8 * C <= end; i += 8 * C) {
         __m256 acc[C][G];
@@ -190,6 +239,15 @@ RELUME_AVX2 inline __attribute__((always_inline)) int chunksAvx2(const Segment& 
                     acc[c][g] = _mm256_fmadd_ps(wg, ev[c], acc[c][g]);
             }
         }
+        if constexpr (Coded) {
+#pragma GCC unroll 2
+            for (int c = 0; c < C; ++c)
+#pragma GCC unroll 8
+                for (int g = 0; g < G; ++g)
+                    _mm256_storeu_ps(s.coded + size_t(g) * s.codedStride + size_t(i + 8 * c),
+                                     acc[c][g]);
+            continue;
+        }
 #pragma GCC unroll 2
         for (int c = 0; c < C; ++c) {
             const int at = i + 8 * c;
@@ -205,52 +263,211 @@ RELUME_AVX2 inline __attribute__((always_inline)) int chunksAvx2(const Segment& 
     return i;
 }
 
-template <int G> RELUME_AVX2 void segmentAvx2(const Segment& s) {
+template <int G, bool Coded> RELUME_AVX2 void segmentAvx2(const Segment& s) {
     const int whole = s.n - s.n % 8;
     int i = 0;
     if constexpr (G <= 4)
-        i = chunksAvx2<G, 2>(s, i, whole);
-    i = chunksAvx2<G, 1>(s, i, whole);
-    segmentScalar<G>(s, i);
+        i = chunksAvx2<G, 2, Coded>(s, i, whole);
+    i = chunksAvx2<G, 1, Coded>(s, i, whole);
+    segmentScalar<G, Coded>(s, i);
+}
+
+RELUME_AVX2 void curveSumAvx2(const float* coded, size_t stride, int lights, const float* pattern,
+                              const CurveTable* curve, int n, float* dst, bool accumulate) {
+    int i = 0;
+    for (; i + 8 <= n; i += 8) {
+        __m256 sum = accumulate ? _mm256_loadu_ps(dst + i) : _mm256_setzero_ps();
+        const int phase = i % kPattern;
+        for (int g = 0; g < lights; ++g)
+            sum = _mm256_fmadd_ps(
+                curveAvx2(curve, _mm256_loadu_ps(coded + size_t(g) * stride + size_t(i))),
+                _mm256_loadu_ps(pattern + g * kPattern + phase), sum);
+        _mm256_storeu_ps(dst + i, sum);
+    }
+    curveSumScalar(coded, stride, lights, pattern, curve, i, n, dst, accumulate);
 }
 #endif
 
-template <int G> void segment(const Segment& s, bool simd) {
+void curveSum(const float* coded, size_t stride, int lights, const float* pattern,
+              const CurveTable* curve, int n, float* dst, bool accumulate, bool simd) {
 #ifdef RELUME_RELIGHT_AVX2
     if (simd) {
-        segmentAvx2<G>(s);
+        curveSumAvx2(coded, stride, lights, pattern, curve, n, dst, accumulate);
         return;
     }
 #endif
     (void)simd;
-    segmentScalar<G>(s, 0);
+    curveSumScalar(coded, stride, lights, pattern, curve, 0, n, dst, accumulate);
 }
 
-void segmentGroup(const Segment& s, int lights, bool simd) {
+template <int G, bool Coded> void segment(const Segment& s, bool simd) {
+#ifdef RELUME_RELIGHT_AVX2
+    if (simd) {
+        segmentAvx2<G, Coded>(s);
+        return;
+    }
+#endif
+    (void)simd;
+    segmentScalar<G, Coded>(s, 0);
+}
+
+template <bool Coded> void segmentGroup(const Segment& s, int lights, bool simd) {
     switch (lights) {
     case 1:
-        return segment<1>(s, simd);
+        return segment<1, Coded>(s, simd);
     case 2:
-        return segment<2>(s, simd);
+        return segment<2, Coded>(s, simd);
     case 3:
-        return segment<3>(s, simd);
+        return segment<3, Coded>(s, simd);
     case 4:
-        return segment<4>(s, simd);
+        return segment<4, Coded>(s, simd);
     case 5:
-        return segment<5>(s, simd);
+        return segment<5, Coded>(s, simd);
     case 6:
-        return segment<6>(s, simd);
+        return segment<6, Coded>(s, simd);
     case 7:
-        return segment<7>(s, simd);
+        return segment<7, Coded>(s, simd);
     default:
-        return segment<8>(s, simd);
+        return segment<8, Coded>(s, simd);
     }
 }
 
-void renderPerLight(const Model& m, const LightCombination& comb, ImageF& out, int threads) {
+// One block row's terms: per block, the components its rank keeps, each with the coefficients
+// of every light (weights[e * lights + l]); block bx's are [first[bx], first[bx + 1]).
+struct RowTerms {
+    std::vector<const float*> planes;
+    std::vector<float> weights;
+    std::vector<int> first;
+};
+
+void rowTerms(const Model& m, const LightCombination& comb, int by, RowTerms& t) {
+    const BlockLayout& L = m.layout;
+    const int nc = m.components(), blocks = L.count(), lights = comb.lights;
+    const size_t ps = m.planeSize();
+    t.planes.clear();
+    t.weights.clear();
+    t.first.assign(size_t(L.blocksX) + 1, 0);
+    t.planes.reserve(size_t(L.blocksX) * nc);
+    t.weights.reserve(size_t(L.blocksX) * nc * lights);
+    for (int bx = 0; bx < L.blocksX; ++bx) {
+        const int b = by * L.blocksX + bx;
+        for (int j = 0; j < nc; ++j) {
+            const int group = m.k > 0 ? j / m.k : 0, order = m.k > 0 ? j % m.k : 0;
+            if (order >= m.rankOf(group, b))
+                continue;
+            t.planes.push_back(&m.eigenRgb[size_t(j) * ps * 3]);
+            for (int l = 0; l < lights; ++l)
+                t.weights.push_back(comb.lightCoeff[(size_t(l) * nc + j) * blocks + b]);
+        }
+        t.first[size_t(bx) + 1] = int(t.planes.size());
+    }
+}
+
+// Per-light frames with the deblocking filter (relume/deblock.h): each light's rows are rebuilt in
+// the coded domain into a buffer, filtered across the tile edges there, and only then taken to
+// linear, weighted and summed. The task of block row `by` (rows y0 .. y1 - 1) owns the output
+// rows [y0 + 1, y1 + 1) (the first from row 0, the last to the bottom): it rebuilds also the 2
+// rows below its bottom edge (with the next block row's terms) and filters that edge itself;
+// row y0, which the edge above changes, is the task above's. Rows y1 - 2 .. y1 + 1 wait in a
+// band buffer for the horizontal edge; the others are taken to linear as they come. Every pixel
+// gets what deblockImage gives that light's coded image (float rounding aside).
+void renderPerLightDeblocked(const Model& m, const LightCombination& comb, ImageF& out, int threads,
+                             const DeblockParams& db, const CurveTable* curve, bool simd,
+                             const std::vector<float>& pattern, RelightScratch& scratch) {
+    const BlockLayout& L = m.layout;
+    const int W = L.width, H = L.height, B = L.block, pw = L.paddedWidth;
+    const int lights = comb.lights;
+    const size_t w3 = size_t(W) * 3;
+    // A buffered row: each light's values of the row, lightStride apart.
+    const size_t lightStride = w3, rowFloats = size_t(kGroup) * lightStride;
+    constexpr int kRead = 2, kWrite = 1; // rows the filter reads and writes each side of an edge
+    // Per thread: 2 kRead band rows and one row for the rest, each of kGroup lights.
+    struct Buffers { // back to the scratch pool however the frame ends
+        RelightScratch& pool;
+        std::vector<std::vector<float>> list;
+        ~Buffers() {
+            for (auto& b : list)
+                pool.give(std::move(b));
+        }
+    } buffers{scratch, {}};
+    for (int i = std::min(resolveThreads(threads), L.blocksY); i > 0; --i)
+        buffers.list.push_back(scratch.take((2 * kRead + 1) * rowFloats));
+    parallelFor(L.blocksY, threads, [&](int by, int slot) {
+        const int y0 = by * B, y1 = std::min(H, y0 + B);
+        const bool below = y1 < H;
+        const int qSide = below ? std::min(kRead, H - y1) : 0;
+        const int outStart = by == 0 ? 0 : std::min(H, y0 + kWrite);
+        const int outEnd = below ? std::min(H, y1 + kWrite) : H;
+        const int computeEnd = below ? y1 + qSide : H;
+        if (outStart >= outEnd)
+            return;
+        RowTerms cur, next;
+        rowTerms(m, comb, by, cur);
+        if (below)
+            rowTerms(m, comb, by + 1, next);
+        float* buf = buffers.list[size_t(slot)].data();
+        const int bandFirst = y1 - kRead;
+        auto rowBuffer = [&](int y) {
+            return below && y >= bandFirst ? buf + size_t(y - bandFirst) * rowFloats
+                                           : buf + size_t(2 * kRead) * rowFloats;
+        };
+        for (int g0 = 0; g0 < lights; g0 += kGroup) {
+            const int group = std::min(kGroup, lights - g0);
+            const float* groupPattern = pattern.data() + size_t(g0) * kPattern;
+            // Tile fb of row y once both its vertical edges are filtered: taken to linear unless
+            // the horizontal edge below still changes it; in the last row rebuilt, that edge
+            // filtered over the tile's columns and its rows taken to linear.
+            auto finish = [&](int y, int fb) {
+                const int xs = fb * B, n = 3 * (std::min(W, xs + B) - xs);
+                if (!below || y < y1 - kWrite)
+                    curveSum(rowBuffer(y) + size_t(xs) * 3, lightStride, group, groupPattern, curve,
+                             n, &out.data[size_t(y) * w3 + size_t(xs) * 3], g0 > 0, simd);
+                if (!below || y != computeEnd - 1)
+                    return;
+                for (int g = 0; g < group; ++g)
+                    deblockEdge(rowBuffer(y1) + size_t(g) * lightStride + size_t(xs) * 3,
+                                ptrdiff_t(rowFloats), n, qSide, db);
+                for (int r = y1 - kWrite; r < outEnd; ++r)
+                    curveSum(rowBuffer(r) + size_t(xs) * 3, lightStride, group, groupPattern, curve,
+                             n, &out.data[size_t(r) * w3 + size_t(xs) * 3], g0 > 0, simd);
+            };
+            for (int y = outStart; y < computeEnd; ++y) {
+                const RowTerms& t = y < y1 ? cur : next;
+                float* coded = rowBuffer(y);
+                const size_t rowIn = size_t(y) * pw * 3;
+                for (int bx = 0; bx < L.blocksX; ++bx) {
+                    const int x0 = bx * B;
+                    Segment s;
+                    s.at = rowIn + size_t(x0) * 3;
+                    s.mean = m.meanRgb.data() + s.at;
+                    s.planes = t.planes.data() + t.first[size_t(bx)];
+                    s.terms = t.first[size_t(bx) + 1] - t.first[size_t(bx)];
+                    s.stride = lights;
+                    s.curve = curve;
+                    s.n = 3 * (std::min(W, x0 + B) - x0);
+                    s.dst = nullptr;
+                    s.accumulate = false;
+                    s.coded = coded + size_t(x0) * 3;
+                    s.codedStride = lightStride;
+                    s.weights = t.weights.data() + size_t(t.first[size_t(bx)]) * lights + g0;
+                    s.meanWeight = comb.lightMean.data() + g0;
+                    s.pattern = groupPattern;
+                    segmentGroup<true>(s, group, simd);
+                    if (bx == 0)
+                        continue;
+                    deblockColumn(coded, lightStride, group, x0, W, 3, db);
+                    finish(y, bx - 1);
+                }
+                finish(y, L.blocksX - 1);
+            }
+        }
+    });
+}
+
+void renderPerLight(const Model& m, const LightCombination& comb, ImageF& out, int threads,
+                    RelightScratch& scratch) {
     const BlockLayout& L = m.layout;
     const int nc = m.components(), blocks = L.count(), pw = L.paddedWidth, B = L.block;
-    const size_t ps = m.planeSize();
     const int lights = comb.lights;
     const bool valid = lights > 0 && comb.lightMean.size() >= size_t(lights) &&
                        comb.lightRgb.size() >= size_t(lights) * 3 &&
@@ -270,26 +487,17 @@ void renderPerLight(const Model& m, const LightCombination& comb, ImageF& out, i
         for (int t = 0; t < kPattern; ++t)
             pattern[size_t(l) * kPattern + size_t(t)] =
                 comb.lightRgb[size_t(l) * 3 + size_t(t % 3)];
+    const DeblockParams db = deblockParams(m);
+    if (db.active()) {
+        renderPerLightDeblocked(m, comb, out, threads, db, curve, simd, pattern, scratch);
+        return;
+    }
     parallelFor(L.blocksY, threads, [&](int by, int) {
-        // This block row's terms: per block, the components its rank keeps, each with the
-        // coefficients of every light (weights[e * lights + l]).
-        std::vector<const float*> planes;
-        std::vector<float> weights;
-        std::vector<int> first(size_t(L.blocksX) + 1, 0);
-        planes.reserve(size_t(L.blocksX) * nc);
-        weights.reserve(size_t(L.blocksX) * nc * lights);
-        for (int bx = 0; bx < L.blocksX; ++bx) {
-            const int b = by * L.blocksX + bx;
-            for (int j = 0; j < nc; ++j) {
-                const int group = m.k > 0 ? j / m.k : 0, order = m.k > 0 ? j % m.k : 0;
-                if (order >= m.rankOf(group, b))
-                    continue;
-                planes.push_back(&m.eigenRgb[size_t(j) * ps * 3]);
-                for (int l = 0; l < lights; ++l)
-                    weights.push_back(comb.lightCoeff[(size_t(l) * nc + j) * blocks + b]);
-            }
-            first[size_t(bx) + 1] = int(planes.size());
-        }
+        RowTerms terms;
+        rowTerms(m, comb, by, terms);
+        const auto& planes = terms.planes;
+        const auto& weights = terms.weights;
+        const auto& first = terms.first;
         const int y0 = by * B, y1 = std::min(L.height, y0 + B);
         for (int y = y0; y < y1; ++y) {
             float* rowOut = &out.data[size_t(y) * L.width * 3];
@@ -310,7 +518,7 @@ void renderPerLight(const Model& m, const LightCombination& comb, ImageF& out, i
                     s.meanWeight = comb.lightMean.data() + g0;
                     s.pattern = pattern.data() + size_t(g0) * kPattern;
                     s.accumulate = g0 > 0;
-                    segmentGroup(s, std::min(kGroup, lights - g0), simd);
+                    segmentGroup<false>(s, std::min(kGroup, lights - g0), simd);
                 }
             }
         }
@@ -330,7 +538,8 @@ bool setRelightSimd(bool allowed) {
 }
 
 RelightEngine::RelightEngine(std::shared_ptr<const Model> model)
-    : model_(std::move(model)), interp_(model_->directions, model_->grid) {}
+    : model_(std::move(model)), interp_(model_->directions, model_->grid),
+      scratch_(std::make_shared<RelightScratch>()) {}
 
 LightCombination RelightEngine::combine(std::span<const Light> lights) const {
     const Model& m = *model_;
@@ -416,7 +625,7 @@ void RelightEngine::render(const LightCombination& comb, ImageF& out, int thread
     if (out.data.empty())
         return;
     if (m.domain != CodedDomain::Linear) {
-        renderPerLight(m, comb, out, threads);
+        renderPerLight(m, comb, out, threads, *scratch_);
         return;
     }
     // RGB interleaved, 4-wide vectors: a per-channel weight repeats every 12 floats.

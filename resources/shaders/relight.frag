@@ -4,7 +4,12 @@
 // coefficient space (RelightEngine::combine). Any other coded domain: light adds in linear
 // light only, so each light (up to 16, four to an RGBA texel of uLightCoeff) is rebuilt in the
 // coded domain, clamped at 0, taken to linear (the curve of domainToLinear, core/src/color.cpp)
-// and weighted by its intensity x colour; the weighted lights are summed.
+// and weighted by its intensity x colour; the weighted lights are summed. There each light's
+// coded values are deblocked first (relume/deblock.h, as the CPU engine does): across a tile edge
+// a pixel next to it moves toward its neighbour by a small delta that needs the coded values of
+// two pixels each side, vertical edges first and horizontal ones over them (a pixel next to two
+// edges rebuilds 16 pixels, next to one 4, any other only itself). The eigenimages are read once
+// per group of four lights.
 in vec2 vUv;
 out vec4 fragColor;
 
@@ -33,6 +38,11 @@ uniform vec4 uLightMean[kLightGroups]; // the mean's weight of each light
 uniform vec4 uLightR[kLightGroups];    // intensity x colour of each light, per channel
 uniform vec4 uLightG[kLightGroups];
 uniform vec4 uLightB[kLightGroups];
+// The deblocking filter in coded units (DeblockParams); uDbThreshold 0: off.
+uniform float uDbThreshold;
+uniform float uDbFlat;
+uniform float uDbClip;
+uniform float uDbStrength;
 
 vec3 relitLinear(ivec2 p) {
     ivec2 b = p / uBlock;
@@ -57,29 +67,82 @@ vec4 toLinear(vec4 v) {
     return mix(vec4(0.0), r, lit);
 }
 
-vec3 relitPerLight(ivec2 p) {
-    ivec2 b = p / uBlock;
-    vec3 mean = texelFetch(uMean, p, 0).rgb;
-    // Per channel, four lights to a vec4: every eigenimage texel is read once for all lights.
-    vec4 accR[kLightGroups], accG[kLightGroups], accB[kLightGroups];
-    for (int q = 0; q < uLightGroups; ++q) {
-        accR[q] = uLightMean[q] * mean.r;
-        accG[q] = uLightMean[q] * mean.g;
-        accB[q] = uLightMean[q] * mean.b;
-    }
+// The coded values of lights 4q .. 4q + 3 at pixel s, per channel.
+void codedGroup(ivec2 s, int q, out vec4 r, out vec4 g, out vec4 b) {
+    ivec2 blk = s / uBlock;
+    vec3 mean = texelFetch(uMean, s, 0).rgb;
+    r = uLightMean[q] * mean.r;
+    g = uLightMean[q] * mean.g;
+    b = uLightMean[q] * mean.b;
     for (int j = 0; j < uComponents; ++j) {
-        vec3 e = texelFetch(uEigen, ivec3(p, j), 0).rgb;
-        for (int q = 0; q < uLightGroups; ++q) {
-            vec4 c = texelFetch(uLightCoeff, ivec3(b.x, b.y + q * uBlocksY, j), 0);
-            accR[q] += c * e.r;
-            accG[q] += c * e.g;
-            accB[q] += c * e.b;
-        }
+        vec3 e = texelFetch(uEigen, ivec3(s, j), 0).rgb;
+        vec4 c = texelFetch(uLightCoeff, ivec3(blk.x, blk.y + q * uBlocksY, j), 0);
+        r += c * e.r;
+        g += c * e.g;
+        b += c * e.b;
     }
+}
+
+// The move of p0 (q0 moves by minus it): deblockEdge's, on four values.
+vec4 dbDelta(vec4 p1, vec4 p0, vec4 q0, vec4 q1) {
+    vec4 d = q0 - p0;
+    bvec4 on = bvec4(vec4(lessThan(abs(d), vec4(uDbThreshold))) *
+                     vec4(lessThan(abs(p1 - p0), vec4(uDbFlat))) *
+                     vec4(lessThan(abs(q1 - q0), vec4(uDbFlat))));
+    vec4 v = clamp(uDbStrength * (1.0 / 16.0) * (9.0 * d - 3.0 * (q1 - p1)), -uDbClip, uDbClip);
+    return mix(vec4(0.0), v, on);
+}
+
+vec3 relitPerLight(ivec2 p) {
+    // Next to a vertical edge p is its p0 (sx 1: the edge reads x - 1 .. x + 2) or its q0 (sx
+    // -1: x - 2 .. x + 1); likewise for a horizontal edge. A neighbour beyond the image reads
+    // as the last pixel inside (q1 as q0).
+    int sx = 0, sy = 0;
+    if (uDbThreshold > 0.0) {
+        if (p.x % uBlock == uBlock - 1 && p.x + 1 < uSize.x)
+            sx = 1;
+        else if (p.x % uBlock == 0 && p.x > 0)
+            sx = -1;
+        if (p.y % uBlock == uBlock - 1 && p.y + 1 < uSize.y)
+            sy = 1;
+        else if (p.y % uBlock == 0 && p.y > 0)
+            sy = -1;
+    }
+    int nx = sx == 0 ? 1 : 4, cx = sx == 0 ? 0 : (sx == 1 ? -1 : -2), jx = sx == 1 ? 1 : 2;
+    int ny = sy == 0 ? 1 : 4, cy = sy == 0 ? 0 : (sy == 1 ? -1 : -2), iy = sy == 1 ? 1 : 2;
+    if (sx == 0)
+        jx = 0;
+    if (sy == 0)
+        iy = 0;
     vec3 sum = vec3(0.0);
-    for (int q = 0; q < uLightGroups; ++q)
-        sum += vec3(dot(toLinear(accR[q]), uLightR[q]), dot(toLinear(accG[q]), uLightG[q]),
-                    dot(toLinear(accB[q]), uLightB[q]));
+    for (int q = 0; q < uLightGroups; ++q) {
+        // Per row of the horizontal edge: the value at p's column after the vertical edge.
+        vec4 vr[4], vg[4], vb[4];
+        for (int i = 0; i < ny; ++i) {
+            int y = min(p.y + cy + i, uSize.y - 1);
+            vec4 cr[4], cg[4], cb[4];
+            for (int j = 0; j < nx; ++j)
+                codedGroup(ivec2(min(p.x + cx + j, uSize.x - 1), y), q, cr[j], cg[j], cb[j]);
+            vr[i] = cr[jx];
+            vg[i] = cg[jx];
+            vb[i] = cb[jx];
+            if (sx != 0) {
+                float s = float(sx);
+                vr[i] += s * dbDelta(cr[0], cr[1], cr[2], cr[3]);
+                vg[i] += s * dbDelta(cg[0], cg[1], cg[2], cg[3]);
+                vb[i] += s * dbDelta(cb[0], cb[1], cb[2], cb[3]);
+            }
+        }
+        vec4 r = vr[iy], g = vg[iy], b = vb[iy];
+        if (sy != 0) {
+            float s = float(sy);
+            r += s * dbDelta(vr[0], vr[1], vr[2], vr[3]);
+            g += s * dbDelta(vg[0], vg[1], vg[2], vg[3]);
+            b += s * dbDelta(vb[0], vb[1], vb[2], vb[3]);
+        }
+        sum += vec3(dot(toLinear(r), uLightR[q]), dot(toLinear(g), uLightG[q]),
+                    dot(toLinear(b), uLightB[q]));
+    }
     return sum;
 }
 

@@ -31,6 +31,12 @@ struct Model {
     std::vector<std::string> names;          // one per sample, as in the .lp
     std::vector<Eigen::Vector3d> directions; // one per sample
     LightGrid grid;
+    // The deblocking filter at tile edges (relume/deblock.h), in the coded domain, in
+    // reconstruct() and in the relighting engine. codedStep: the quantisers' base step D of a
+    // profile rd bundle (the decoder sets it; 0 for profile paper: no filter); deblock false
+    // turns the filter off (relume-cli --no-deblock).
+    float codedStep = 0;
+    bool deblock = true;
 
     // Components: k (mixed) or 3k (separated: Y components, then Cr, then Cb).
     int components() const { return color == ColorMode::Mixed ? k : 3 * k; }
@@ -63,8 +69,11 @@ struct Model {
     // Fills eigenRgb and meanRgb from the YCrCb planes (threads <= 0: all cores).
     void buildRgb(int threads = 0);
     // Image `sample` rebuilt: linear RGB, width x height (padding cropped); in a non-linear
-    // domain, rebuilt there and taken to linear (negative values to 0).
+    // domain, rebuilt there, deblocked (when the model asks for it) and taken to linear
+    // (negative values to 0).
     ImageF reconstruct(int sample) const;
+    // The same in the coded domain, before the filter and the curve.
+    ImageF reconstructCoded(int sample) const;
 };
 
 } // namespace relume

@@ -19,6 +19,8 @@
 
 namespace relume {
 
+struct RelightScratch; // buffers the engine reuses from frame to frame (relight.cpp)
+
 struct Light {
     Eigen::Vector3d dir{0, 0, 1};
     double intensity = 1.0;
@@ -53,13 +55,16 @@ public:
     // only when its size differs, then every value overwritten. Block by block: the mean plus
     // each component the block's rank keeps (dropped components cost nothing), in parallel
     // over block rows; in a non-linear domain, every light of the combination so and taken to
-    // linear (codedToLinear) before the weighted sum. The result equals render(combination).
+    // linear (codedToLinear) before the weighted sum; where the model asks for it
+    // (relume/deblock.h) each light's image is deblocked in the coded domain before the curve,
+    // as Model::reconstruct does. The result equals render(combination).
     void render(const LightCombination& combination, ImageF& out, int threads = 0) const;
     void relight(std::span<const Light> lights, ImageF& out, int threads = 0) const;
 
 private:
     std::shared_ptr<const Model> model_;
     DirectionInterpolator interp_;
+    std::shared_ptr<RelightScratch> scratch_; // thread-safe; shared by copies
 };
 
 // The curve the engine takes coded values to linear radiance with: domainToLinear (color.h)

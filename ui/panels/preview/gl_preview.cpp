@@ -9,6 +9,7 @@
 #include <QOpenGLVertexArrayObject>
 
 #include "relume/color.h"
+#include "relume/deblock.h"
 
 #include <algorithm>
 #include <iterator>
@@ -312,6 +313,13 @@ void GlPreview::bindRelight(const relume::Model& m) {
     program_->setUniformValueArray("uLightR", lightRgb_[0], kMaxLights / 4, 4);
     program_->setUniformValueArray("uLightG", lightRgb_[1], kMaxLights / 4, 4);
     program_->setUniformValueArray("uLightB", lightRgb_[2], kMaxLights / 4, 4);
+    // Each light deblocked in the coded domain, as the CPU engine (off: threshold 0).
+    const relume::DeblockParams db = relume::deblockParams(m);
+    const bool deblock = domain != 0 && db.active();
+    program_->setUniformValue("uDbThreshold", deblock ? db.threshold : 0.0f);
+    program_->setUniformValue("uDbFlat", db.flat);
+    program_->setUniformValue("uDbClip", db.clip);
+    program_->setUniformValue("uDbStrength", db.strength);
 }
 
 void GlPreview::drawQuad(const QRectF& r, QSize vp, int mode) {
