@@ -273,10 +273,11 @@ int cmdEncode(const std::vector<std::string>& argv) {
             std::snprintf(what, sizeof what, "under %.0f bytes", target->value);
         char buf[512];
         if (rc->settings.profile == Profile::Rd)
-            std::snprintf(buf, sizeof buf,
-                          "rate control %s: %zu trial encodes, chose quality %.2f (k up to %d)%s%s\n",
-                          what, rc->trials.size(), rc->settings.quality, rc->settings.k,
-                          rc->reached ? "" : "; not reached: ", rc->note.c_str());
+            std::snprintf(
+                buf, sizeof buf,
+                "rate control %s: %zu trial encodes, chose quality %.2f (k up to %d)%s%s\n", what,
+                rc->trials.size(), rc->settings.quality, rc->settings.k,
+                rc->reached ? "" : "; not reached: ", rc->note.c_str());
         else
             std::snprintf(
                 buf, sizeof buf,
