@@ -75,7 +75,7 @@ options=$(grep -oE -- '--[a-z][a-z-]+' <<<"$help" | sort -u)
   bad "installed encode failed: $(cat "$W/encode.log")"
 "$CLI" decode "$W/s.relume" -o "$W/dec" >/dev/null && [ "$(ls "$W/dec" | grep -c '\.png$')" = 12 ] && ok ||
   bad "installed decode did not write 12 images"
-"$CLI" info "$W/s.relume" | grep -q "k 4" && ok || bad "installed info failed"
+"$CLI" info "$W/s.relume" | grep -q "k up to 4" && ok || bad "installed info failed"
 "$CLI" relight "$W/s.relume" -o "$W/relit.png" --light 0.2,0.3,0.9 >/dev/null && [ -s "$W/relit.png" ] && ok ||
   bad "installed relight failed"
 if command -v man >/dev/null; then
