@@ -46,8 +46,9 @@ TEST(AdaptiveRank, FlatBlocksKeepNoComponentAndTheBundleShrinks) {
     const BlockLayout& L = a.model.layout;
     ASSERT_EQ(a.model.rank.size(), size_t(L.count()));
     for (int b = 0; b < L.count(); ++b)
-        if (b % L.blocksX >= 2)
+        if (b % L.blocksX >= 2) {
             EXPECT_EQ(a.model.rankOf(0, b), 0) << "block " << b;
+        }
     EXPECT_GT(a.model.rankOf(0, 0), 0);
     EXPECT_LT(a.stats.bundleBytes, f.stats.bundleBytes);
     EXPECT_GT(a.stats.metrics.psnr, f.stats.metrics.psnr - 0.5);
@@ -56,8 +57,9 @@ TEST(AdaptiveRank, FlatBlocksKeepNoComponentAndTheBundleShrinks) {
     for (int i = 0; i < a.model.count; ++i)
         for (int c = 0; c < nc; ++c)
             for (int b = 0; b < L.count(); ++b)
-                if (c >= a.model.rankOf(0, b))
+                if (c >= a.model.rankOf(0, b)) {
                     ASSERT_EQ(a.model.coefficient(i, c, b), 0.0f);
+                }
 }
 
 TEST(AdaptiveRank, RepeatedImagesCollapseToTheMean) {

@@ -230,8 +230,9 @@ TEST(RdBundle, TruncatedAndCorruptBundlesAreRejectedOrDecodeFinite) {
         std::vector<uint8_t> bad(good.begin(), good.begin() + long(cut));
         auto m = decodeBundle(bad);
         EXPECT_FALSE(m.isOk()) << "cut at " << cut;
-        if (!m.isOk())
+        if (!m.isOk()) {
             EXPECT_FALSE(m.status().message().empty());
+        }
     }
 }
 
