@@ -32,8 +32,7 @@ const ChannelWeights kWeights;
 
 // The ranks' slope: a uniform quantiser at high rate removes ln 2 / 6 * step^2 per bit per value
 // (D = step^2 / 12, dD/dR = -2 ln 2 D); scaled by one step^2 for the (normalised) steps here.
-const double kRankLambda =
-    std::getenv("RELUME_RD_RANKL") ? std::atof(std::getenv("RELUME_RD_RANKL")) : 0.1155;
+constexpr double kRankLambda = 0.1155;
 
 Status cancelled() {
     return Status::error(ErrorCode::Cancelled, "encoding cancelled");

@@ -110,12 +110,10 @@ private:
 
 // Reconstruction points: nonzero indices of Laplacian sources sit a little toward zero (the
 // centroid of their cell), DC residuals at the cell centre.
-double envOr(const char* name, double fallback) {
-    const char* e = std::getenv(name);
-    return e ? std::atof(e) : fallback;
-}
-const double kPlaneShrink = envOr("RELUME_RD_SHRINK", 0.0);
-const double kCoeffShrink = envOr("RELUME_RD_CSHRINK", 0.0);
+// Reconstruction points sit at the cell's index (a shrink toward zero measured worse with the
+// dead zone): no shrink for planes or coefficients.
+constexpr double kPlaneShrink = 0.0;
+constexpr double kCoeffShrink = 0.0;
 double dequantise(int index, double shrink) {
     if (index == 0)
         return 0.0;
@@ -228,15 +226,6 @@ private:
 };
 
 } // namespace
-
-RdQuantiser::RdQuantiser() {
-    if (const char* e = std::getenv("RELUME_RD_ACOFF"))
-        acOffset = std::atof(e);
-    if (const char* e = std::getenv("RELUME_RD_DCOFF"))
-        dcOffset = std::atof(e);
-    if (const char* e = std::getenv("RELUME_RD_LAMBDA"))
-        lambda = std::atof(e);
-}
 
 Status encodeRdPlane(const float* plane, int w, int h, const std::vector<float>& steps, int dcGroup,
                      const RdQuantiser& q, ByteWriter& out, std::vector<float>* recon,
@@ -493,12 +482,9 @@ double predict(const LightPath& path, int i, const float* table, int blocks, int
 }
 
 // The context of a residual: the largest residual magnitude among the samples it is predicted
-// from (in the same block), or, by RELUME_RD_CCTX=prev, the previous residual coded.
+// from (in the same block).
 uint32_t residualContext(const LightPath& path, int i, const std::vector<uint8_t>& resid,
-                         int blocks, int j, uint32_t previous) {
-    static const bool usePrev = std::getenv("RELUME_RD_CCTX") != nullptr;
-    if (usePrev)
-        return previous;
+                         int blocks, int j) {
     uint32_t m = 0;
     for (int s = 0; s < LightPath::kNeighbours; ++s) {
         const int f = path.from[size_t(i)][size_t(s)];
@@ -540,7 +526,7 @@ Status encodeRdCoefficients(const float* table, int samples, int blocks, const L
                 return Status::error(ErrorCode::InvalidArgument,
                                      "rd coefficients: a value is NaN or infinite");
             const uint32_t m = quantiseMagnitude(std::abs(r) / step, q.acOffset);
-            prev = residualContext(path, i, resid, blocks, j, prev);
+            prev = residualContext(path, i, resid, blocks, j);
             bits += coder.encode(enc, coeffContext(contextClass, t, prev), m);
             if (m) {
                 encodeBypass(enc, r < 0);
@@ -576,7 +562,7 @@ Status decodeRdCoefficients(ByteReader& in, int samples, int blocks, const Light
             const int i = path.order[size_t(t)];
             const double p = predict(path, i, table, blocks, j);
             uint32_t m = 0, sign = 0;
-            prev = residualContext(path, i, resid, blocks, j, prev);
+            prev = residualContext(path, i, resid, blocks, j);
             if (!coder.decode(dec, coeffContext(contextClass, t, prev), m) ||
                 m > uint32_t(kMaxIndex) || (m && !decodeBypass(dec, sign)))
                 return Status::error(ErrorCode::FormatError,

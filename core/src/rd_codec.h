@@ -22,7 +22,6 @@ struct RdQuantiser {
     double acOffset = 0.10; // plane AC and coefficient residuals
     double dcOffset = 0.10; // plane DC residuals
     double lambda = 0.18;   // step^2 per bit, for the trailing-coefficient trim
-    RdQuantiser();          // the defaults, or RELUME_RD_ACOFF / _DCOFF / _LAMBDA when set (tuning)
 };
 
 // A plane of w x h values (multiples of 8), coded as 8x8 orthonormal DCT blocks in raster order.
