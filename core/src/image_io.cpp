@@ -196,6 +196,8 @@ Status writeImage(const std::string& path, const RawImage& image, const WriteOpt
         spec.attribute("Compression", "jpeg:" + std::to_string(q));
         spec.attribute("CompressionQuality", q);
     }
+    if (options.fullChroma)
+        spec.attribute("jpeg:subsampling", "4:4:4");
     // zlib level 4 instead of OIIO's 6: 2.5x faster for ~6% larger files (data sets are big).
     spec.attribute("png:compressionLevel", 4);
     // Formats that can write to memory (PNG, EXR, TIFF, JPEG, ...) are encoded into a buffer and

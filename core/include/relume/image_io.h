@@ -37,6 +37,9 @@ Status writeImage(const std::string& path, const RawImage& image);
 // a quality setting ignore it.
 struct WriteOptions {
     int quality = 0;
+    // JPEG: keep chroma at full resolution (4:4:4) instead of the writer's 4:2:0; for images
+    // whose three channels are independent data (relume/web_export.h's coefficient planes).
+    bool fullChroma = false;
 };
 Status writeImage(const std::string& path, const RawImage& image, const WriteOptions& options);
 
