@@ -287,7 +287,7 @@ TEST(DataSet, LightFileErrorsPassThrough) {
     dir.text("lights.lp", "2\na.png 0 0 1\n");
     expectErrorNaming(loadDataSet(dir.path.string()), {"lights.lp:1:", "N = 2"});
     TempDir none("nolp");
-    expectErrorNaming(loadDataSet(none.path.string()), {none.path.string(), "no .lp"});
+    expectErrorNaming(loadDataSet(none.path.string()), {none.path.string(), "no light file"});
 }
 
 TEST(DataSet, CancelStopsTheLoad) {

@@ -96,7 +96,7 @@ TEST(LightFile, WindowsPathsFallBackToTheFileBesideTheLp) {
 TEST(LightFile, RejectsAMissingOrBadCount) {
     expectError("", 0, "empty light file");
     expectError("# only a comment\n\n", 0, "empty light file");
-    expectError("a.png 0 0 1\n", 1, "number of images");
+    expectError("a.png 0 0\n", 1, "number of images");
     expectError("3x\na.png 0 0 1\n", 1, "number of images");
     expectError("2.5\na.png 0 0 1\n", 1, "number of images");
     expectError("0\n", 1, "must be positive");
@@ -164,7 +164,8 @@ TEST(LightFile, FindsTheLightFileOfAFolder) {
     auto none = findLightFile((dir.path / "none").string());
     ASSERT_FALSE(none.isOk());
     EXPECT_NE(none.status().message().find((dir.path / "none").string()), std::string::npos);
-    EXPECT_NE(none.status().message().find("no .lp"), std::string::npos);
+    EXPECT_NE(none.status().message().find("no light file (.lp, .dome or .relight)"),
+              std::string::npos);
 
     dir.write("two/a.lp", "1\na.png 0 0 1\n");
     dir.write("two/b.LP", "1\na.png 0 0 1\n");
@@ -208,4 +209,268 @@ TEST(LightFile, WriteRejectsBadInput) {
     EXPECT_EQ(writeLightFile(lp, {"a.png"}, {Eigen::Vector3d::Zero()}).code(),
               ErrorCode::InvalidArgument);
     EXPECT_FALSE(fs::exists(lp));
+}
+
+// ---- Inputs as real rigs write them (fixtures in tests/data/inputs) ----
+
+namespace {
+
+const fs::path kInputs = fs::path(RELUME_TEST_DATA_DIR) / "inputs";
+
+// The four directions every fixture holds (in its own spelling).
+const Eigen::Vector3d kFixtureDirs[4] = {Eigen::Vector3d(0, 0, 1),
+                                         Eigen::Vector3d(0.5, 0, 0.8660254).normalized(),
+                                         Eigen::Vector3d(-0.5, 0, 0.8660254).normalized(),
+                                         Eigen::Vector3d(0, -0.7071068, 0.7071068).normalized()};
+
+// Copies fixture REL into DIR (as NAME, default its own name) and creates the image files
+// IMAGES beside it (empty: the parser only checks that they exist). Returns the copy's path.
+std::string copyFixture(const TempDir& dir, const std::string& rel,
+                        const std::vector<std::string>& images, std::string name = {}) {
+    if (name.empty())
+        name = fs::path(rel).filename().string();
+    const fs::path target = dir.path / name;
+    fs::create_directories(target.parent_path());
+    fs::copy_file(kInputs / rel, target, fs::copy_options::overwrite_existing);
+    for (const auto& image : images)
+        dir.write(image, "");
+    return target.string();
+}
+
+void expectFixtureDirections(const std::vector<LightEntry>& e) {
+    ASSERT_EQ(e.size(), 4u);
+    for (size_t i = 0; i < 4; ++i)
+        EXPECT_NEAR((e[i].dir - kFixtureDirs[i]).norm(), 0.0, 1e-7) << "entry " << i;
+}
+
+const std::vector<std::string> kImages = {"img0.png", "img1.png", "img2.png", "img3.png"};
+
+} // namespace
+
+TEST(LightFileInputs, CommaDecimalSeparators) {
+    TempDir dir("comma");
+    const std::string lp = copyFixture(dir, "lp/comma_decimal.lp", kImages);
+    std::vector<std::string> warnings;
+    auto r = parseLightFile(lp, &warnings);
+    ASSERT_TRUE(r.isOk()) << r.status().message();
+    expectFixtureDirections(*r);
+    EXPECT_TRUE(warnings.empty());
+    // A comma is a decimal separator only where it is the one separator of a number.
+    expectError("1\na.png 0,1,2 0 1\n", 2, "x component '0,1,2'");
+    expectError("1\na.png 0.1,2 0 1\n", 2, "x component '0.1,2'");
+}
+
+TEST(LightFileInputs, MissingCountLine) {
+    TempDir dir("nocount");
+    const std::string lp = copyFixture(dir, "lp/no_count.lp", kImages);
+    auto r = parseLightFile(lp);
+    ASSERT_TRUE(r.isOk()) << r.status().message();
+    expectFixtureDirections(*r);
+    EXPECT_EQ((*r)[0].line, 2); // after the comment
+    EXPECT_EQ((*r)[3].file, "img3.png");
+    // A first line that is neither a count nor an image line is still an error.
+    expectError("a.png 0 0\nb.png 0 0 1\n", 1, "number of images N (or a first image line");
+}
+
+TEST(LightFileInputs, NonUnitVectorsAreNormalisedWithAWarning) {
+    TempDir dir("nonunit");
+    const std::string lp = copyFixture(dir, "lp/non_unit.lp", kImages);
+    std::vector<std::string> warnings;
+    auto r = parseLightFile(lp, &warnings);
+    ASSERT_TRUE(r.isOk()) << r.status().message();
+    expectFixtureDirections(*r);
+    EXPECT_NEAR((*r)[2].length, 1.2, 1e-6);
+    EXPECT_NEAR((*r)[2].dir.norm(), 1.0, 1e-15);
+    ASSERT_EQ(warnings.size(), 1u);
+    EXPECT_NE(warnings[0].find(lp), std::string::npos) << warnings[0];
+    EXPECT_NE(warnings[0].find("1 of 4 light vectors are not unit length (up to 20% off, first "
+                               "on line 4)"),
+              std::string::npos)
+        << warnings[0];
+    // Within 5%: normalised silently.
+    const std::string near = dir.write("near.lp", "2\na.png 0 0 1.04\nb.png 0.97 0 0\n");
+    warnings.clear();
+    ASSERT_TRUE(parseLightFile(near, &warnings).isOk());
+    EXPECT_TRUE(warnings.empty()) << warnings[0];
+}
+
+TEST(LightFileInputs, CrlfAndCrLineEnds) {
+    TempDir dir("crlf");
+    const std::string lp = copyFixture(dir, "lp/crlf.lp", kImages);
+    auto r = parseLightFile(lp);
+    ASSERT_TRUE(r.isOk()) << r.status().message();
+    expectFixtureDirections(*r);
+    EXPECT_EQ((*r)[1].file, "img1.png"); // no stray CR in the name
+    EXPECT_EQ((*r)[3].line, 5);
+    // Classic Mac OS: CR alone.
+    const std::string cr = dir.write("cr.lp", "2\rimg0.png 0 0 1\rimg1.png 1 0 1\r");
+    auto c = parseLightFile(cr);
+    ASSERT_TRUE(c.isOk()) << c.status().message();
+    ASSERT_EQ(c->size(), 2u);
+    EXPECT_EQ((*c)[1].file, "img1.png");
+    EXPECT_EQ((*c)[1].line, 3);
+}
+
+TEST(LightFileInputs, AbsoluteAndWindowsPathsResolveBesideTheLpAndSaySo) {
+    TempDir dir("winpaths");
+    const std::string lp = copyFixture(dir, "lp/windows_paths.lp", kImages);
+    std::vector<std::string> warnings;
+    auto r = parseLightFile(lp, &warnings);
+    ASSERT_TRUE(r.isOk()) << r.status().message();
+    expectFixtureDirections(*r);
+    for (size_t i = 0; i < 4; ++i)
+        EXPECT_EQ((*r)[i].path, (dir.path / kImages[i]).string());
+    EXPECT_EQ((*r)[0].file, "C:\\caps\\img0.png");
+    ASSERT_EQ(warnings.size(), 1u);
+    EXPECT_NE(warnings[0].find("4 of 4 image paths do not exist as written (first "
+                               "C:\\caps\\img0.png, line 2)"),
+              std::string::npos)
+        << warnings[0];
+    EXPECT_NE(warnings[0].find("beside the light file"), std::string::npos) << warnings[0];
+    // Paths that exist as written are taken as written, without a warning.
+    dir.write("sub/img0.png", "");
+    const std::string rel = dir.write("rel.lp", "1\nsub/img0.png 0 0 1\n");
+    warnings.clear();
+    auto s = parseLightFile(rel, &warnings);
+    ASSERT_TRUE(s.isOk());
+    EXPECT_EQ((*s)[0].path, (dir.path / "sub" / "img0.png").string());
+    EXPECT_TRUE(warnings.empty());
+}
+
+TEST(LightFileInputs, ImageNamesWithSpaces) {
+    TempDir dir("spaces");
+    const std::string lp =
+        copyFixture(dir, "lp/spaces.lp", {"img 0.png", "img 1.png", "img 2.png", "img3.png"});
+    auto r = parseLightFile(lp);
+    ASSERT_TRUE(r.isOk()) << r.status().message();
+    expectFixtureDirections(*r);
+    EXPECT_EQ((*r)[0].file, "img 0.png");
+    EXPECT_EQ((*r)[1].path, (dir.path / "img 1.png").string());
+    EXPECT_EQ((*r)[2].file, "img 2.png"); // unquoted, as Relight writes it: that file exists
+    // Unquoted and no such file: the line is too long, and the message says to quote.
+    fs::remove(dir.path / "img 2.png");
+    expectError("1\nimg 2.png -0.5 0 0.8660254\n", 2, "quote a file name that holds spaces");
+}
+
+TEST(LightFileInputs, TrailingBlankLines) {
+    TempDir dir("trailing");
+    const std::string lp = copyFixture(dir, "lp/trailing_blank.lp", kImages);
+    auto r = parseLightFile(lp);
+    ASSERT_TRUE(r.isOk()) << r.status().message();
+    expectFixtureDirections(*r);
+}
+
+TEST(LightFileInputs, UnparseableLineIsNamed) {
+    TempDir dir("badnum");
+    const std::string lp = copyFixture(dir, "lp/bad_number.lp", kImages);
+    auto r = parseLightFile(lp);
+    ASSERT_FALSE(r.isOk());
+    EXPECT_EQ(r.status().code(), ErrorCode::BadInput);
+    EXPECT_EQ(r.status().message(), lp + ":4: the y component 'zero' is not a finite number");
+    EXPECT_EQ(r.status().message().find('\n'), std::string::npos);
+}
+
+TEST(LightFileInputs, RelightDomeFile) {
+    TempDir dir("dome");
+    // Written out of order, and with a PNG that is not part of the capture: the JPEGs, by name.
+    const std::string dome = copyFixture(
+        dir, "dome/lights.dome", {"b_01.JPG", "a_00.jpg", "d_03.jpg", "c_02.jpeg", "notes.png"});
+    dir.write("readme.txt", "");
+    std::vector<std::string> warnings;
+    auto r = parseLightFile(dome, &warnings);
+    ASSERT_TRUE(r.isOk()) << r.status().message();
+    expectFixtureDirections(*r);
+    EXPECT_EQ((*r)[0].file, "a_00.jpg");
+    EXPECT_EQ((*r)[1].file, "b_01.JPG");
+    EXPECT_EQ((*r)[2].file, "c_02.jpeg");
+    EXPECT_EQ((*r)[3].path, (dir.path / "d_03.jpg").string());
+    EXPECT_EQ((*r)[0].line, 3); // the line of its direction in the JSON
+    EXPECT_TRUE(warnings.empty()) << warnings[0];
+
+    // A folder holding the .dome (and no .lp) is an input too.
+    auto found = findLightFile(dir.path.string());
+    ASSERT_TRUE(found.isOk()) << found.status().message();
+    EXPECT_EQ(*found, dome);
+
+    // One image too many: the counts are named.
+    dir.write("e_04.jpg", "");
+    auto extra = parseLightFile(dome);
+    ASSERT_FALSE(extra.isOk());
+    EXPECT_NE(
+        extra.status().message().find(
+            dome + ":3: the dome lists 4 light directions but its folder holds 5 JPEG images"),
+        std::string::npos)
+        << extra.status().message();
+}
+
+TEST(LightFileInputs, RelightDomeWithPngImages) {
+    TempDir dir("domepng");
+    const std::string dome = copyFixture(dir, "dome/lights.dome", kImages, "capture.dome");
+    auto r = parseLightFile(dome);
+    ASSERT_TRUE(r.isOk()) << r.status().message();
+    expectFixtureDirections(*r);
+    EXPECT_EQ((*r)[2].file, "img2.png");
+}
+
+TEST(LightFileInputs, RelightProjectFile) {
+    TempDir dir("project");
+    const std::string project = copyFixture(
+        dir, "project/capture.relight",
+        {"captures/img0.png", "captures/img1.png", "captures/img2.png", "captures/img3.png"});
+    std::vector<std::string> warnings;
+    auto r = parseLightFile(project, &warnings);
+    ASSERT_TRUE(r.isOk()) << r.status().message();
+    // junk.png is skipped (no direction), img2.png is hidden (its direction is dropped with it).
+    ASSERT_EQ(r->size(), 3u);
+    EXPECT_EQ((*r)[0].file, "img0.png");
+    EXPECT_EQ((*r)[0].path, (dir.path / "captures" / "img0.png").string());
+    EXPECT_EQ((*r)[1].file, "img1.png");
+    EXPECT_EQ((*r)[2].file, "img3.png");
+    EXPECT_NEAR(((*r)[1].dir - kFixtureDirs[1]).norm(), 0.0, 1e-7);
+    EXPECT_NEAR(((*r)[2].dir - kFixtureDirs[3]).norm(), 0.0, 1e-7);
+    ASSERT_EQ(warnings.size(), 1u);
+    EXPECT_NE(warnings[0].find("'spherical'"), std::string::npos) << warnings[0];
+    EXPECT_NE(warnings[0].find("as a direction"), std::string::npos) << warnings[0];
+    auto found = findLightFile(dir.path.string());
+    ASSERT_TRUE(found.isOk()) << found.status().message();
+    EXPECT_EQ(*found, project);
+}
+
+TEST(LightFileInputs, RelightJsonPositionsAndErrors) {
+    TempDir dir("json");
+    for (const auto& image : kImages)
+        dir.write(image, "");
+    // Positions only (mm from the dome centre): read as directions from the centre.
+    const std::string positions =
+        dir.write("pos.json", "{\"lightConfiguration\": \"lights3d\", \"positions3d\": [\n"
+                              "[0, 0, 300], [150, 0, 259.8076], [-150, 0, 259.8076],\n"
+                              "{\"x\": 0, \"y\": -212.132, \"z\": 212.132}]}\n");
+    std::vector<std::string> warnings;
+    auto r = parseLightFile(positions, &warnings);
+    ASSERT_TRUE(r.isOk()) << r.status().message();
+    expectFixtureDirections(*r);
+    EXPECT_NEAR((*r)[0].length, 300.0, 1e-9);
+    ASSERT_EQ(warnings.size(), 1u) << "no unit-length warning for positions";
+    EXPECT_NE(warnings[0].find("positions3d"), std::string::npos) << warnings[0];
+
+    auto jsonError = [&](const std::string& text, int line, const std::string& what) {
+        const std::string p = dir.write("bad.dome", text);
+        auto e = parseLightFile(p);
+        ASSERT_FALSE(e.isOk()) << text;
+        EXPECT_EQ(e.status().code(), ErrorCode::BadInput);
+        const std::string& m = e.status().message();
+        EXPECT_NE(m.find(p + ":" + std::to_string(line) + ": "), std::string::npos) << m;
+        EXPECT_NE(m.find(what), std::string::npos) << m << "\nexpected: " << what;
+        EXPECT_EQ(m.find('\n'), std::string::npos) << m;
+    };
+    jsonError("{\n\"directions\": [\n{\"x\": 0, \"y\": 0 \"z\": 1}]}", 3,
+              "invalid JSON: expected ',' or '}'");
+    jsonError("{\"directions\": [\n", 2, "invalid JSON: unexpected end of file");
+    jsonError("{\"directions\": []}", 1, "no light directions");
+    jsonError("{\"directions\": [\n{\"x\": 0, \"y\": 0}]}", 2, "expected a light vector");
+    jsonError("[1, 2, 3]", 1, "expected a JSON object");
+    jsonError("{\"directions\": [{\"x\": 0, \"y\": 0, \"z\": 1},\n{\"x\": 0, \"y\": 0, \"z\": "
+              "1},\n{\"x\": 1, \"y\": 0, \"z\": 1},\n{\"x\": 0, \"y\": 1, \"z\": 1}]}",
+              2, "duplicate light direction");
+    jsonError(std::string(200, '[') + std::string(200, ']'), 1, "nested too deeply");
 }

@@ -1,0 +1,5 @@
+# written by a dome without the count line
+img0.png 0 0 1
+img1.png 0.5 0 0.8660254
+img2.png -0.5 0 0.8660254
+img3.png 0 -0.7071068 0.7071068
