@@ -78,6 +78,9 @@ Result<DataSet> loadInput(const std::string& input, const Args& a, double& readS
     const auto t0 = std::chrono::steady_clock::now();
     auto data = loadDataSet(input, lo, terminalProgress());
     readSeconds = seconds(t0);
+    if (data)
+        for (const std::string& w : data->warnings)
+            std::fprintf(stderr, "relume-cli: warning: %s\n", w.c_str());
     return data;
 }
 

@@ -175,7 +175,8 @@ Result<DataSet> loadDataSet(const std::string& input, const LoadOptions& options
     auto lp = findLightFile(input);
     if (!lp)
         return lp.status();
-    auto parsed = parseLightFile(*lp);
+    std::vector<std::string> warnings;
+    auto parsed = parseLightFile(*lp, &warnings);
     if (!parsed)
         return parsed.status();
     const std::vector<LightEntry>& entries = *parsed;
@@ -209,6 +210,37 @@ Result<DataSet> loadDataSet(const std::string& input, const LoadOptions& options
     }
     const size_t pixels = size_t(ref.width) * ref.height;
 
+    // An image unlike the first: name the one that differs from the others (the first image
+    // itself when the rest agree on another size), with both sizes.
+    auto mismatch = [&](int i, const ImageInfo& info) -> Status {
+        int odd = i;
+        ImageInfo oddInfo = info, usual = ref;
+        int usualIndex = 0;
+        for (int j = 1; j < m && j <= 2; ++j) {
+            if (j == i)
+                continue;
+            auto other = readImageInfo(entries[size_t(j)].path);
+            if (!other)
+                break;
+            const bool likeOdd = other->width == info.width && other->height == info.height &&
+                                 other->channels == info.channels && other->format == info.format;
+            if (likeOdd) { // two agree against the first: the first is the odd one
+                odd = 0;
+                oddInfo = ref;
+                usual = info;
+                usualIndex = i;
+            }
+            break;
+        }
+        return Status::error(ErrorCode::BadInput, where(odd) + entries[size_t(odd)].path + " is " +
+                                                      describe(oddInfo) + " but " +
+                                                      entries[size_t(usualIndex)].path + " is " +
+                                                      describe(usual) + "; every image must match");
+    };
+    std::mutex profileMutex;
+    int profiled = 0, firstProfiled = m;
+    std::string profileName;
+
     std::vector<Status> results(static_cast<size_t>(m));
     std::atomic<int> firstFailure{m}; // lowest failing index: later images are skipped
     std::atomic<bool> cancelled{false};
@@ -225,10 +257,14 @@ Result<DataSet> loadDataSet(const std::string& input, const LoadOptions& options
             const ImageInfo& info = image->info;
             if (info.width != ref.width || info.height != ref.height ||
                 info.channels != ref.channels || info.format != ref.format)
-                return Status::error(ErrorCode::BadInput,
-                                     where(i) + entries[size_t(i)].path + " is " + describe(info) +
-                                         " but " + entries[0].path + " is " + describe(ref) +
-                                         "; every image must match");
+                return mismatch(i, info);
+            if (!info.iccProfile.empty() && !info.iccIsSrgb) {
+                std::lock_guard<std::mutex> lock(profileMutex);
+                if (profiled++ == 0 || i < firstProfiled) {
+                    firstProfiled = i;
+                    profileName = info.iccProfile;
+                }
+            }
             switch (ref.format) {
             case SampleFormat::UInt8:
                 copyToRgb(image->u8, info.channels, pixels, stack.u8Image(i));
@@ -284,6 +320,14 @@ Result<DataSet> loadDataSet(const std::string& input, const LoadOptions& options
             set.fileBytes += uint64_t(bytes);
     }
     set.grid = detectGrid(set.directions);
+    set.colorProfile = ref.iccProfile;
+    if (profiled > 0)
+        warnings.push_back(std::to_string(profiled) + " of " + std::to_string(m) +
+                           " images carry the ICC profile '" + profileName + "' (first " +
+                           entries[size_t(firstProfiled)].path +
+                           "), which is not sRGB; it is not converted: the pixels are read as "
+                           "sRGB values, so colours may be off");
+    set.warnings = std::move(warnings);
     return set;
 }
 

@@ -8,6 +8,7 @@
 #include <OpenImageIO/imageio.h>
 
 #include <algorithm>
+#include <cctype>
 #include <cerrno>
 #include <cstdio>
 #include <cstring>
@@ -91,10 +92,128 @@ Result<ImageInfo> openInput(const std::string& path, std::unique_ptr<OIIO::Image
     info.height = spec.height;
     info.channels = spec.nchannels;
     info.format = formatOf(spec.format);
+    const int orientation = spec.get_int_attribute("Orientation", 1);
+    info.orientation = orientation >= 1 && orientation <= 8 ? orientation : 1;
+    if (info.orientation >= 5)
+        std::swap(info.width, info.height); // a quarter turn
+    const OIIO::ParamValue* icc = spec.find_attribute("ICCProfile");
+    if (icc && icc->type().basetype == OIIO::TypeDesc::UINT8 && icc->type().numelements() > 0) {
+        const auto* bytes = static_cast<const uint8_t*>(icc->data());
+        const std::vector<uint8_t> profile(bytes, bytes + icc->type().numelements());
+        info.iccProfile = iccProfileDescription(profile);
+        if (info.iccProfile.empty())
+            info.iccProfile = "unnamed";
+        std::string lowered = info.iccProfile;
+        for (char& ch : lowered)
+            ch = char(std::tolower(static_cast<unsigned char>(ch)));
+        info.iccIsSrgb = lowered.find("srgb") != std::string::npos;
+    }
     return info;
 }
 
+// Turns a stored image upright by its EXIF/TIFF orientation: the pixel at (x, y) of the upright
+// image (W x H) comes from the stored one (w x h) at the position below.
+template <class T>
+void reorient(std::vector<T>& pixels, int w, int h, int channels, int orientation) {
+    if (orientation <= 1 || orientation > 8 || pixels.size() != size_t(w) * h * channels)
+        return; // upright already, or not the vector of this image's format
+    const bool turn = orientation >= 5;
+    const int W = turn ? h : w;
+    const int H = turn ? w : h;
+    std::vector<T> out(pixels.size());
+    for (int y = 0; y < H; ++y) {
+        for (int x = 0; x < W; ++x) {
+            int sx = x, sy = y;
+            switch (orientation) {
+            case 2: // mirrored left-right
+                sx = w - 1 - x;
+                break;
+            case 3: // upside down
+                sx = w - 1 - x;
+                sy = h - 1 - y;
+                break;
+            case 4: // mirrored top-bottom
+                sy = h - 1 - y;
+                break;
+            case 5: // transposed
+                sx = y;
+                sy = x;
+                break;
+            case 6: // to be turned a quarter clockwise
+                sx = y;
+                sy = h - 1 - x;
+                break;
+            case 7: // transversed
+                sx = w - 1 - y;
+                sy = h - 1 - x;
+                break;
+            case 8: // to be turned a quarter counter-clockwise
+                sx = w - 1 - y;
+                sy = x;
+                break;
+            default:
+                break;
+            }
+            const T* s = pixels.data() + (size_t(sy) * w + sx) * channels;
+            std::copy(s, s + channels, out.data() + (size_t(y) * W + x) * channels);
+        }
+    }
+    pixels.swap(out);
+}
+
+uint32_t be32(const std::vector<uint8_t>& b, size_t at) {
+    return at + 4 <= b.size() ? (uint32_t(b[at]) << 24) | (uint32_t(b[at + 1]) << 16) |
+                                    (uint32_t(b[at + 2]) << 8) | uint32_t(b[at + 3])
+                              : 0;
+}
+
 } // namespace
+
+std::string iccProfileDescription(const std::vector<uint8_t>& b) {
+    // ICC.1: a 128-byte header ('acsp' at 36), a tag count and table of (signature, offset,
+    // size); the 'desc' tag is of type 'desc' (v2: ASCII) or 'mluc' (v4: UTF-16BE records).
+    if (b.size() < 132 || be32(b, 36) != 0x61637370u)
+        return {};
+    const uint32_t tags = be32(b, 128);
+    std::string out;
+    for (uint32_t t = 0; t < tags && t < 1024; ++t) {
+        const size_t entry = 132 + size_t(t) * 12;
+        if (entry + 12 > b.size())
+            break;
+        if (be32(b, entry) != 0x64657363u) // 'desc'
+            continue;
+        const size_t at = be32(b, entry + 4);
+        const size_t size = be32(b, entry + 8);
+        if (at >= b.size() || size > b.size() - at || size < 12)
+            return {};
+        const uint32_t type = be32(b, at);
+        if (type == 0x64657363u) { // 'desc': count, then ASCII with its NUL
+            const size_t n = std::min<size_t>(be32(b, at + 8), size - 12);
+            for (size_t k = 0; k < n && b[at + 12 + k] != 0; ++k)
+                out += char(b[at + 12 + k]);
+        } else if (type == 0x6D6C7563u && size >= 28) { // 'mluc': the first record
+            const size_t length = be32(b, at + 20);
+            const size_t offset = be32(b, at + 24);
+            if (offset < size && length <= size - offset) {
+                for (size_t k = 0; k + 1 < length; k += 2) {
+                    const unsigned code =
+                        (unsigned(b[at + offset + k]) << 8) | b[at + offset + k + 1];
+                    if (code == 0)
+                        break;
+                    out += code < 0x80 ? char(code) : '?';
+                }
+            }
+        }
+        break;
+    }
+    // One line of printable text.
+    for (char& c : out)
+        if (static_cast<unsigned char>(c) < 0x20 || static_cast<unsigned char>(c) > 0x7E)
+            c = '?';
+    while (!out.empty() && out.back() == ' ')
+        out.pop_back();
+    return out;
+}
 
 Result<ImageInfo> readImageInfo(const std::string& path) {
     std::unique_ptr<OIIO::ImageInput> in;
@@ -112,6 +231,8 @@ Result<RawImage> readImage(const std::string& path) {
     RawImage image;
     image.info = *info;
     const size_t values = size_t(info->width) * info->height * info->channels;
+    const int storedWidth = in->spec().width;
+    const int storedHeight = in->spec().height;
     void* data = nullptr;
     try {
         switch (info->format) {
@@ -137,6 +258,16 @@ Result<RawImage> readImage(const std::string& path) {
         return Status::error(ErrorCode::BadInput, "cannot read " + path + ": " + message);
     }
     in->close();
+    if (info->orientation > 1) {
+        try {
+            reorient(image.u8, storedWidth, storedHeight, info->channels, info->orientation);
+            reorient(image.u16, storedWidth, storedHeight, info->channels, info->orientation);
+            reorient(image.f32, storedWidth, storedHeight, info->channels, info->orientation);
+        } catch (const std::bad_alloc&) {
+            return Status::error(ErrorCode::BadInput,
+                                 "cannot read " + path + ": not enough memory for the image");
+        }
+    }
     return image;
 }
 
@@ -198,6 +329,12 @@ Status writeImage(const std::string& path, const RawImage& image, const WriteOpt
     }
     if (options.fullChroma)
         spec.attribute("jpeg:subsampling", "4:4:4");
+    if (options.orientation >= 1 && options.orientation <= 8)
+        spec.attribute("Orientation", options.orientation);
+    if (!options.iccProfile.empty())
+        spec.attribute("ICCProfile",
+                       OIIO::TypeDesc(OIIO::TypeDesc::UINT8, int(options.iccProfile.size())),
+                       options.iccProfile.data());
     // zlib level 4 instead of OIIO's 6: 2.5x faster for ~6% larger files (data sets are big).
     spec.attribute("png:compressionLevel", 4);
     // Formats that can write to memory (PNG, EXR, TIFF, JPEG, ...) are encoded into a buffer and

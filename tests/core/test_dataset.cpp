@@ -6,6 +6,7 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
@@ -321,4 +322,215 @@ TEST(DataSet, ThreadCountDoesNotChangeTheResult) {
     auto b = loadDataSet(dir.path.string(), two);
     ASSERT_TRUE(a.isOk() && b.isOk());
     EXPECT_EQ(a->stack.u8, b->stack.u8);
+}
+
+// ---- Inputs as real rigs write them (light-file fixtures in tests/data/inputs) ----
+
+namespace {
+
+const fs::path kInputs = fs::path(RELUME_TEST_DATA_DIR) / "inputs";
+
+// Four 6x4 PNGs img0..img3.png in DIR (pattern seeds 0..3).
+void writeFourImages(const TempDir& dir, const std::string& sub = {},
+                     const std::vector<std::string>& names = {"img0.png", "img1.png", "img2.png",
+                                                              "img3.png"}) {
+    if (!sub.empty())
+        fs::create_directories(dir.path / sub);
+    for (int i = 0; i < 4; ++i)
+        ASSERT_TRUE(writeImage((dir.path / sub / names[size_t(i)]).string(),
+                               pattern(6, 4, 3, SampleFormat::UInt8, i))
+                        .isOk());
+}
+
+bool anyWarningHas(const DataSet& d, const std::string& text) {
+    for (const auto& w : d.warnings)
+        if (w.find(text) != std::string::npos)
+            return true;
+    return false;
+}
+
+} // namespace
+
+// Each .lp variant loads the same four images and directions; warnings say what was adjusted.
+TEST(DataSetInputs, LpVariantsLoad) {
+    struct Case {
+        const char* fixture;
+        std::vector<std::string> images;
+        const char* warning; // nullptr: none expected
+    };
+    const std::vector<Case> cases = {
+        {"comma_decimal.lp", {"img0.png", "img1.png", "img2.png", "img3.png"}, nullptr},
+        {"no_count.lp", {"img0.png", "img1.png", "img2.png", "img3.png"}, nullptr},
+        {"non_unit.lp", {"img0.png", "img1.png", "img2.png", "img3.png"}, "not unit length"},
+        {"crlf.lp", {"img0.png", "img1.png", "img2.png", "img3.png"}, nullptr},
+        {"windows_paths.lp", {"img0.png", "img1.png", "img2.png", "img3.png"}, "as written"},
+        {"spaces.lp", {"img 0.png", "img 1.png", "img 2.png", "img3.png"}, nullptr},
+        {"trailing_blank.lp", {"img0.png", "img1.png", "img2.png", "img3.png"}, nullptr},
+    };
+    for (const Case& c : cases) {
+        TempDir dir(std::string("lp-") + c.fixture);
+        writeFourImages(dir, {}, c.images);
+        fs::copy_file(kInputs / "lp" / c.fixture, dir.path / c.fixture);
+        auto r = loadDataSet(dir.path.string());
+        ASSERT_TRUE(r.isOk()) << c.fixture << ": " << r.status().message();
+        ASSERT_EQ(r->count(), 4) << c.fixture;
+        EXPECT_NEAR((r->directions[1] - Eigen::Vector3d(0.5, 0, 0.8660254)).norm(), 0.0, 1e-7)
+            << c.fixture;
+        const RawImage expect = pattern(6, 4, 3, SampleFormat::UInt8, 3);
+        EXPECT_TRUE(std::equal(expect.u8.begin(), expect.u8.end(), r->stack.u8Image(3)))
+            << c.fixture;
+        if (c.warning) {
+            ASSERT_EQ(r->warnings.size(), 1u) << c.fixture;
+            EXPECT_TRUE(anyWarningHas(*r, c.warning)) << c.fixture << ": " << r->warnings[0];
+            EXPECT_TRUE(anyWarningHas(*r, c.fixture)) << "the warning names the light file";
+        } else {
+            EXPECT_TRUE(r->warnings.empty()) << c.fixture << ": " << r->warnings[0];
+        }
+    }
+    // An unparseable line: one line naming the file and the line.
+    TempDir dir("lp-bad");
+    writeFourImages(dir);
+    fs::copy_file(kInputs / "lp" / "bad_number.lp", dir.path / "bad_number.lp");
+    expectErrorNaming(loadDataSet(dir.path.string()),
+                      {dir.file("bad_number.lp") + ":4:", "'zero' is not a finite number"});
+}
+
+TEST(DataSetInputs, RelightDomeAndProjectLoad) {
+    TempDir dome("dome");
+    writeFourImages(dome, {}, {"a.jpg", "b.jpg", "c.jpg", "d.jpg"});
+    fs::copy_file(kInputs / "dome" / "lights.dome", dome.path / "lights.dome");
+    auto d = loadDataSet(dome.path.string());
+    ASSERT_TRUE(d.isOk()) << d.status().message();
+    EXPECT_EQ(d->source, dome.file("lights.dome"));
+    ASSERT_EQ(d->count(), 4);
+    EXPECT_EQ(d->names[2], "c.jpg");
+    EXPECT_NEAR((d->directions[3] - Eigen::Vector3d(0, -1, 1).normalized()).norm(), 0.0, 1e-7);
+    EXPECT_TRUE(d->warnings.empty());
+
+    TempDir project("project");
+    writeFourImages(project, "captures");
+    fs::copy_file(kInputs / "project" / "capture.relight", project.path / "capture.relight");
+    auto p = loadDataSet(project.file("capture.relight"));
+    ASSERT_TRUE(p.isOk()) << p.status().message();
+    ASSERT_EQ(p->count(), 3); // one image skipped, one hidden
+    EXPECT_EQ(p->names, (std::vector<std::string>{"img0.png", "img1.png", "img3.png"}));
+    const RawImage third = pattern(6, 4, 3, SampleFormat::UInt8, 3);
+    EXPECT_TRUE(std::equal(third.u8.begin(), third.u8.end(), p->stack.u8Image(2)));
+    EXPECT_TRUE(anyWarningHas(*p, "'spherical'"));
+}
+
+// A portrait shot among landscape ones: stored landscape with EXIF orientation 8, it loads
+// upright and matches the others; its pixels are turned.
+TEST(DataSetInputs, ExifOrientationIsHonoured) {
+    TempDir dir("exif");
+    // 16 x 32 upright: top half bright, bottom half dark (JPEG keeps such blocks).
+    auto upright = [](int tone) {
+        RawImage img;
+        img.info = {16, 32, 3, SampleFormat::UInt8};
+        for (int y = 0; y < 32; ++y)
+            for (int x = 0; x < 16; ++x)
+                for (int c = 0; c < 3; ++c)
+                    img.u8.push_back(uint8_t(y < 16 ? tone : 30));
+        return img;
+    };
+    ASSERT_TRUE(writeImage(dir.file("a.jpg"), upright(200)).isOk());
+    ASSERT_TRUE(writeImage(dir.file("b.jpg"), upright(180)).isOk());
+    // c.jpg: the same scene stored as the camera held it, turned a quarter counter-clockwise
+    // to upright, so stored 32 x 16 with the bright half on the right, tagged 8.
+    RawImage stored;
+    stored.info = {32, 16, 3, SampleFormat::UInt8};
+    for (int y = 0; y < 16; ++y)
+        for (int x = 0; x < 32; ++x)
+            for (int c = 0; c < 3; ++c)
+                stored.u8.push_back(uint8_t(x >= 16 ? 220 : 30));
+    WriteOptions options;
+    options.orientation = 8;
+    ASSERT_TRUE(writeImage(dir.file("c.jpg"), stored, options).isOk());
+    dir.text("lights.lp", "3\na.jpg 0 0 1\nb.jpg 1 0 1\nc.jpg 0 1 1\n");
+    auto r = loadDataSet(dir.path.string());
+    ASSERT_TRUE(r.isOk()) << r.status().message();
+    EXPECT_EQ(r->stack.width, 16);
+    EXPECT_EQ(r->stack.height, 32);
+    const uint8_t* c = r->stack.u8Image(2);
+    EXPECT_GT(int(c[(size_t(4) * 16 + 8) * 3]), 180); // upper half bright
+    EXPECT_LT(int(c[(size_t(28) * 16 + 8) * 3]), 60); // lower half dark
+}
+
+TEST(DataSetInputs, SixteenBitTiffAndPngLoadAtFullPrecision) {
+    for (const char* ext : {".tif", ".png"}) {
+        TempDir dir(std::string("deep") + ext);
+        writeThree(dir, 3, SampleFormat::UInt16, ext);
+        auto r = loadDataSet(dir.path.string());
+        ASSERT_TRUE(r.isOk()) << r.status().message();
+        EXPECT_EQ(r->stack.format, SampleFormat::UInt16) << ext;
+        const RawImage b = pattern(5, 4, 3, SampleFormat::UInt16, 1);
+        EXPECT_TRUE(std::equal(b.u16.begin(), b.u16.end(), r->stack.u16Image(1))) << ext;
+        // Values an 8-bit read would have lost: not multiples of 257.
+        EXPECT_TRUE(std::any_of(b.u16.begin(), b.u16.end(), [](uint16_t v) { return v % 257; }));
+        // Linear values come from the 16-bit codes.
+        EXPECT_FLOAT_EQ(r->stack.linear(1, 2, 1, 0),
+                        srgbToLinear(float(b.u16[(1 * 5 + 2) * 3]) / 65535.0f));
+    }
+}
+
+// A profile other than sRGB is not converted, and the warning says so plainly.
+TEST(DataSetInputs, NonSrgbIccProfileIsReportedNotConverted) {
+    // A minimal ICC header with a 'desc' tag "Adobe RGB (1998)".
+    const std::string name = "Adobe RGB (1998)";
+    std::vector<uint8_t> icc(144 + 12 + name.size() + 1 + 74, 0);
+    auto put32 = [&](size_t at, uint32_t v) {
+        for (int k = 0; k < 4; ++k)
+            icc[at + size_t(k)] = uint8_t(v >> (24 - 8 * k));
+    };
+    while (icc.size() % 4)
+        icc.push_back(0);
+    put32(0, uint32_t(icc.size()));
+    put32(8, 0x02100000);
+    put32(12, 0x6D6E7472);
+    put32(16, 0x52474220);
+    put32(20, 0x58595A20);
+    put32(36, 0x61637370);
+    put32(128, 1);
+    put32(132, 0x64657363);
+    put32(136, 144);
+    put32(140, uint32_t(icc.size() - 144));
+    put32(144, 0x64657363);
+    put32(152, uint32_t(name.size() + 1));
+    std::copy(name.begin(), name.end(), icc.begin() + 156);
+
+    TempDir dir("icc");
+    WriteOptions options;
+    options.iccProfile = icc;
+    for (const char* n : {"a.jpg", "b.jpg"})
+        ASSERT_TRUE(
+            writeImage(dir.file(n), pattern(8, 8, 3, SampleFormat::UInt8, 1), options).isOk());
+    ASSERT_TRUE(writeImage(dir.file("c.jpg"), pattern(8, 8, 3, SampleFormat::UInt8, 2)).isOk());
+    dir.text("lights.lp", "3\na.jpg 0 0 1\nb.jpg 0.6 0 0.8\nc.jpg 0 0.6 0.8\n");
+    auto r = loadDataSet(dir.path.string());
+    ASSERT_TRUE(r.isOk()) << r.status().message();
+    EXPECT_EQ(r->colorProfile, "Adobe RGB (1998)");
+    ASSERT_EQ(r->warnings.size(), 1u) << r->warnings[0];
+    const std::string& w = r->warnings[0];
+    EXPECT_NE(w.find("2 of 3 images carry the ICC profile 'Adobe RGB (1998)'"), std::string::npos)
+        << w;
+    EXPECT_NE(w.find(dir.file("a.jpg")), std::string::npos) << w;
+    EXPECT_NE(w.find("not converted"), std::string::npos) << w;
+}
+
+// Mixed sizes: the error names the image that differs from the others, and both sizes, also
+// when it is the first one.
+TEST(DataSetInputs, MixedSizesNameTheOddImage) {
+    TempDir dir("mixed");
+    writeThree(dir, 3, SampleFormat::UInt8, ".png");
+    ASSERT_TRUE(writeImage(dir.file("a.png"), pattern(7, 4, 3, SampleFormat::UInt8, 0)).isOk());
+    auto r = loadDataSet(dir.path.string());
+    expectErrorNaming(r, {dir.file("lights.lp") + ":2: " + dir.file("a.png") + " is 7x4",
+                          "but " + dir.file("b.png") + " is 5x4", "every image must match"});
+    ASSERT_FALSE(r.isOk());
+    EXPECT_EQ(r.status().message().find('\n'), std::string::npos);
+    // The last one odd.
+    writeThree(dir, 3, SampleFormat::UInt8, ".png");
+    ASSERT_TRUE(writeImage(dir.file("c.png"), pattern(5, 6, 3, SampleFormat::UInt8, 2)).isOk());
+    expectErrorNaming(loadDataSet(dir.path.string()),
+                      {"lights.lp:4: " + dir.file("c.png") + " is 5x6", "a.png is 5x4"});
 }

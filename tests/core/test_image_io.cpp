@@ -5,6 +5,7 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <filesystem>
 #include <unistd.h>
@@ -183,4 +184,198 @@ TEST(ImageIo, OverwriteReplacesTheFile) {
     EXPECT_EQ(info->width, 8);
     EXPECT_EQ(info->channels, 1);
     EXPECT_EQ(dir.count(), 1u);
+}
+
+// ---- Inputs as real cameras write them ----
+
+namespace {
+
+void put32(std::vector<uint8_t>& b, size_t at, uint32_t v) {
+    b[at] = uint8_t(v >> 24);
+    b[at + 1] = uint8_t(v >> 16);
+    b[at + 2] = uint8_t(v >> 8);
+    b[at + 3] = uint8_t(v);
+}
+
+// A minimal, well-formed RGB display ICC profile whose only tag is its description: 'desc'
+// (ICC v2, ASCII) or, when mluc is set, 'mluc' (ICC v4, UTF-16BE).
+std::vector<uint8_t> iccProfile(const std::string& description, bool mluc = false) {
+    std::vector<uint8_t> tag;
+    auto append32 = [&](uint32_t v) {
+        tag.resize(tag.size() + 4);
+        put32(tag, tag.size() - 4, v);
+    };
+    if (!mluc) {
+        append32(0x64657363); // 'desc'
+        append32(0);
+        append32(uint32_t(description.size() + 1));
+        tag.insert(tag.end(), description.begin(), description.end());
+        tag.push_back(0);
+        tag.resize(tag.size() + 4 + 2 + 1 + 67, 0); // empty Unicode and ScriptCode parts
+    } else {
+        append32(0x6D6C7563); // 'mluc'
+        append32(0);
+        append32(1);  // one record
+        append32(12); // record size
+        tag.push_back('e');
+        tag.push_back('n');
+        tag.push_back('U');
+        tag.push_back('S');
+        append32(uint32_t(description.size() * 2));
+        append32(28);
+        for (char c : description) {
+            tag.push_back(0);
+            tag.push_back(uint8_t(c));
+        }
+    }
+    while (tag.size() % 4)
+        tag.push_back(0);
+    std::vector<uint8_t> b(144, 0);
+    put32(b, 8, mluc ? 0x04200000 : 0x02100000); // version
+    put32(b, 12, 0x6D6E7472);                    // 'mntr'
+    put32(b, 16, 0x52474220);                    // 'RGB '
+    put32(b, 20, 0x58595A20);                    // 'XYZ '
+    put32(b, 36, 0x61637370);                    // 'acsp'
+    put32(b, 68, 0x0000F6D6);                    // D50 illuminant
+    put32(b, 72, 0x00010000);
+    put32(b, 76, 0x0000D32D);
+    put32(b, 128, 1); // one tag
+    put32(b, 132, 0x64657363);
+    put32(b, 136, 144);
+    put32(b, 140, uint32_t(tag.size()));
+    b.insert(b.end(), tag.begin(), tag.end());
+    put32(b, 0, uint32_t(b.size()));
+    return b;
+}
+
+} // namespace
+
+// Every EXIF/TIFF orientation, on a lossless TIFF: the pixels come back upright, as the TIFF 6.0
+// and EXIF definitions say ("the 0th row is the visual ... side, the 0th column the visual ...").
+// (OpenImageIO 2.4's ImageBufAlgo::reorient swaps 5 and 7, its issue #4661: not used.)
+TEST(ImageIo, EveryOrientationIsTurnedUpright) {
+    TempDir dir("orient");
+    RawImage img;
+    img.info = {3, 2, 1, SampleFormat::UInt8};
+    img.u8 = {10, 20, 30, 40, 50, 60}; // stored rows: 10 20 30 / 40 50 60
+    const std::vector<std::vector<uint8_t>> upright = {
+        {10, 20, 30, 40, 50, 60}, // 1: as stored
+        {30, 20, 10, 60, 50, 40}, // 2: mirrored left-right
+        {60, 50, 40, 30, 20, 10}, // 3: upside down
+        {40, 50, 60, 10, 20, 30}, // 4: mirrored top-bottom
+        {10, 40, 20, 50, 30, 60}, // 5: transposed (2 x 3 from here on)
+        {40, 10, 50, 20, 60, 30}, // 6: stored turned a quarter clockwise
+        {60, 30, 50, 20, 40, 10}, // 7: transversed
+        {30, 60, 20, 50, 10, 40}, // 8: stored turned a quarter counter-clockwise
+    };
+    for (int o = 1; o <= 8; ++o) {
+        const std::string path = dir.file("o" + std::to_string(o) + ".tif");
+        WriteOptions options;
+        options.orientation = o;
+        ASSERT_TRUE(writeImage(path, img, options).isOk());
+        auto info = readImageInfo(path);
+        ASSERT_TRUE(info.isOk()) << info.status().message();
+        EXPECT_EQ(info->orientation, o);
+        EXPECT_EQ(info->width, o >= 5 ? 2 : 3) << "orientation " << o;
+        EXPECT_EQ(info->height, o >= 5 ? 3 : 2) << "orientation " << o;
+        auto back = readImage(path);
+        ASSERT_TRUE(back.isOk()) << back.status().message();
+        EXPECT_EQ(back->info.width, info->width);
+        EXPECT_EQ(back->u8, upright[size_t(o - 1)]) << "orientation " << o;
+    }
+}
+
+// A portrait photo as cameras write it: landscape pixels and EXIF orientation 6.
+TEST(ImageIo, JpegExifOrientationIsHonoured) {
+    TempDir dir("exif");
+    RawImage img;
+    img.info = {32, 16, 3, SampleFormat::UInt8};
+    for (int y = 0; y < 16; ++y)
+        for (int x = 0; x < 32; ++x) {
+            const bool left = x < 16; // stored left half red, right half blue
+            img.u8.push_back(left ? 220 : 20);
+            img.u8.push_back(20);
+            img.u8.push_back(left ? 20 : 220);
+        }
+    const std::string path = dir.file("portrait.jpg");
+    WriteOptions options;
+    options.orientation = 6;
+    options.quality = 95;
+    ASSERT_TRUE(writeImage(path, img, options).isOk());
+    auto back = readImage(path);
+    ASSERT_TRUE(back.isOk()) << back.status().message();
+    EXPECT_EQ(back->info.orientation, 6);
+    ASSERT_EQ(back->info.width, 16);
+    ASSERT_EQ(back->info.height, 32);
+    // Turned a quarter clockwise: the stored left half is now the top half.
+    auto at = [&](int x, int y, int c) { return int(back->u8[(size_t(y) * 16 + x) * 3 + c]); };
+    EXPECT_GT(at(8, 4, 0), 180);
+    EXPECT_LT(at(8, 4, 2), 60);
+    EXPECT_LT(at(8, 27, 0), 60);
+    EXPECT_GT(at(8, 27, 2), 180);
+}
+
+TEST(ImageIo, Tiff16RoundTripKeeps16Bits) {
+    TempDir dir("tif16");
+    RawImage img;
+    img.info = {6, 4, 3, SampleFormat::UInt16};
+    for (size_t i = 0; i < 6 * 4 * 3; ++i)
+        img.u16.push_back(uint16_t((i * 2741 + 3) % 65536)); // most are not 257 * an 8-bit value
+    const std::string path = dir.file("deep.tif");
+    ASSERT_TRUE(writeImage(path, img).isOk());
+    auto info = readImageInfo(path);
+    ASSERT_TRUE(info.isOk());
+    EXPECT_EQ(info->format, SampleFormat::UInt16);
+    auto back = readImage(path);
+    ASSERT_TRUE(back.isOk()) << back.status().message();
+    EXPECT_EQ(back->info.format, SampleFormat::UInt16);
+    EXPECT_EQ(back->u16, img.u16);
+}
+
+TEST(ImageIo, IccProfileDescriptions) {
+    EXPECT_EQ(iccProfileDescription(iccProfile("Adobe RGB (1998)")), "Adobe RGB (1998)");
+    EXPECT_EQ(iccProfileDescription(iccProfile("Display P3", true)), "Display P3");
+    EXPECT_EQ(iccProfileDescription({}), "");
+    std::vector<uint8_t> broken = iccProfile("Adobe RGB (1998)");
+    broken.resize(150); // the tag points past the end
+    EXPECT_EQ(iccProfileDescription(broken), "");
+    broken = iccProfile("x");
+    broken[36] = 'X'; // not 'acsp'
+    EXPECT_EQ(iccProfileDescription(broken), "");
+}
+
+// The embedded profile is reported (not converted); sRGB is recognised by its description.
+TEST(ImageIo, EmbeddedIccProfileIsReported) {
+    TempDir dir("icc");
+    RawImage img = makeU8(8, 8, 3);
+    for (const char* ext : {".jpg", ".png", ".tif"}) {
+        const std::string path = dir.file(std::string("adobe") + ext);
+        WriteOptions options;
+        options.iccProfile = iccProfile("Adobe RGB (1998)");
+        ASSERT_TRUE(writeImage(path, img, options).isOk()) << ext;
+        auto info = readImageInfo(path);
+        ASSERT_TRUE(info.isOk()) << info.status().message();
+        EXPECT_EQ(info->iccProfile, "Adobe RGB (1998)") << ext;
+        EXPECT_FALSE(info->iccIsSrgb) << ext;
+        auto back = readImage(path);
+        ASSERT_TRUE(back.isOk());
+        EXPECT_EQ(back->info.iccProfile, "Adobe RGB (1998)") << ext;
+        if (std::string(ext) != ".jpg") {
+            EXPECT_EQ(back->u8, img.u8) << ext << ": the pixels are read as stored";
+        }
+    }
+    const std::string srgb = dir.file("srgb.jpg");
+    WriteOptions options;
+    options.iccProfile = iccProfile("sRGB IEC61966-2.1");
+    ASSERT_TRUE(writeImage(srgb, img, options).isOk());
+    auto info = readImageInfo(srgb);
+    ASSERT_TRUE(info.isOk());
+    EXPECT_EQ(info->iccProfile, "sRGB IEC61966-2.1");
+    EXPECT_TRUE(info->iccIsSrgb);
+    const std::string none = dir.file("none.jpg");
+    ASSERT_TRUE(writeImage(none, img).isOk());
+    auto plain = readImageInfo(none);
+    ASSERT_TRUE(plain.isOk());
+    EXPECT_EQ(plain->iccProfile, "");
+    EXPECT_TRUE(plain->iccIsSrgb);
 }

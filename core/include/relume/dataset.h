@@ -63,6 +63,12 @@ struct DataSet {
     ImageStack stack;
     // The bytes of the image files as read (0 for a stack made in memory): what the user has.
     uint64_t fileBytes = 0;
+    // What was read otherwise than as written, one line each, for the user to see (the CLI prints
+    // them on stderr): light vectors normalised, image paths found beside the light file, dome
+    // positions read as directions, an embedded ICC profile that is not sRGB (not converted).
+    std::vector<std::string> warnings = {};
+    // The images' embedded ICC profile description ("" when none; the first image's).
+    std::string colorProfile = {};
 
     int count() const { return stack.count; }
 };
@@ -74,9 +80,11 @@ struct LoadOptions {
     int threads = 0; // 0: all cores
 };
 
-// Reads a .lp (or a folder holding one) and every image it names. Errors name the file (and the
-// .lp line): missing or unreadable image, size or channel-count mismatch, NaN or Inf in a float
-// image (file and pixel), plus every .lp error.
+// Reads a light file (.lp, Relight .dome/.relight/.json; or a folder holding one: see
+// light_file.h) and every image it names, each turned upright by its EXIF orientation. Errors
+// name the file (and the light file's line): missing or unreadable image, size or channel-count
+// mismatch (naming the image that differs from the others), NaN or Inf in a float image (file
+// and pixel), plus every light-file error. Warnings go to DataSet::warnings.
 Result<DataSet> loadDataSet(const std::string& input, const LoadOptions& options = {},
                             const ProgressFn& progress = {});
 

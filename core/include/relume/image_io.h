@@ -9,14 +9,22 @@
 namespace relume {
 
 struct ImageInfo {
-    int width = 0;
+    int width = 0; // as displayed: after the file's orientation is applied
     int height = 0;
     int channels = 0; // as stored in the file
     SampleFormat format = SampleFormat::UInt8;
+    // EXIF/TIFF orientation the file carries (1 upright .. 8); readImage applies it to the pixels
+    // (rotates and flips them upright), so width and height above are the upright ones.
+    int orientation = 1;
+    // An embedded ICC profile: its description ("" when the file carries no profile, "unnamed"
+    // when the profile has no description) and whether it is sRGB. Pixels are NOT converted
+    // from the profile: they are read as stored, and Relume takes 8/16-bit values as sRGB.
+    std::string iccProfile = {};
+    bool iccIsSrgb = true;
 };
 
-// Pixels as stored in the file, interleaved, channels as in the file. Only the vector that
-// matches info.format is filled.
+// Pixels as stored in the file (turned upright by its orientation), interleaved, channels as in
+// the file. Only the vector that matches info.format is filled.
 struct RawImage {
     ImageInfo info;
     std::vector<uint8_t> u8;
@@ -40,8 +48,16 @@ struct WriteOptions {
     // JPEG: keep chroma at full resolution (4:4:4) instead of the writer's 4:2:0; for images
     // whose three channels are independent data (relume/web_export.h's coefficient planes).
     bool fullChroma = false;
+    // Metadata recorded where the format has a place for it (JPEG, TIFF, PNG); the pixels are
+    // written as given. orientation: EXIF orientation 1..8 (0: none written); iccProfile: the
+    // bytes of an ICC profile to embed (empty: none).
+    int orientation = 0;
+    std::vector<uint8_t> iccProfile = {};
 };
 Status writeImage(const std::string& path, const RawImage& image, const WriteOptions& options);
+
+// The description of an ICC profile ("" when BYTES is not a profile or has no description).
+std::string iccProfileDescription(const std::vector<uint8_t>& bytes);
 
 // Convenience: quantise linear float RGB(A) to 8-bit with the given transfer and write it.
 Status writeImage8(const std::string& path, const ImageF& linear, Transfer transfer);
