@@ -518,6 +518,23 @@ ImageF SampleScene::render(const Eigen::Vector3d& lightDir, int threads) const {
     return img;
 }
 
+ImageF SampleScene::normals() const {
+    const Impl& s = *impl_;
+    ImageF out(s.width, s.height, 4);
+    for (size_t pix = 0; pix + 1 < s.firstSample.size(); ++pix) {
+        V3 n{};
+        for (uint32_t k = s.firstSample[pix]; k < s.firstSample[pix + 1]; ++k)
+            n = n + s.samples[k].weight * s.samples[k].normal;
+        n = normalize(n);
+        float* o = out.data.data() + pix * 4;
+        o[0] = n.x;
+        o[1] = n.y;
+        o[2] = n.z;
+        o[3] = s.firstSample[pix + 1] - s.firstSample[pix] == 1 ? 1.0f : 0.0f;
+    }
+    return out;
+}
+
 std::vector<Eigen::Vector3d> SampleScene::gridDirections(int thetaCount, int phiCount) {
     std::vector<Eigen::Vector3d> dirs;
     if (thetaCount <= 0 || phiCount <= 0)

@@ -50,6 +50,12 @@ public:
 
     static std::vector<Eigen::Vector3d> gridDirections(int thetaCount, int phiCount);
 
+    // The true surface normals the renders are shaded with (ground truth for normal
+    // estimation): 4 channels per pixel, the unit normal (x right, y up, z toward the camera;
+    // averaged over the pixel's shading samples) and its coverage, 1 where one surface fills
+    // the pixel and 0 on a silhouette pixel that mixes surfaces. Renders are not affected.
+    ImageF normals() const;
+
 private:
     struct Impl;
     std::unique_ptr<Impl> impl_;
