@@ -150,9 +150,16 @@ usage:
       Rebuild every sample image (same file names as the .lp) and OUT_DIR/lights.lp.
       --no-deblock (decode, relight, eval): without the filter at tile edges (profile rd).
   relume-cli relight BUNDLE -o OUT.png --light X,Y,Z[,INTENSITY[,R,G,B]] [--light ...]
-      [--exposure EV] [--threads N] [--no-deblock]
+      [--exposure EV] [--threads N] [--no-deblock] [--mode relit|normals|specular|raking]
       Relight under one or more directional lights (x right, y up, z toward the camera).
       OUT.exr writes linear float radiance; other extensions 8-bit with the source's transfer.
+      --mode normals (no --light): a normal map by robust photometric stereo on the decoded
+      images at up to --normal-lights N captured lights (default 64), OpenGL convention
+      (RGB = (n + 1) / 2, +Y up, +Z toward the viewer), 8-bit PNG.
+      --mode specular: the relit image plus a Blinn-Phong highlight from those normals
+      [--specular-exponent E (default 40)] [--specular-strength S (default 0.5)].
+      --mode raking (no --light): one light [--elevation DEG (default 15)] above the surface
+      at [--azimuth DEG (default 0, from +x toward +y)], [--contrast F (default 1, up to 4)].
   relume-cli info BUNDLE [--json]
   relume-cli eval INPUT BUNDLE [--json] [--transfer ...] [--threads N] [--no-deblock]
       Error of the bundle against the original stack.
@@ -371,58 +378,7 @@ int cmdDecode(const std::vector<std::string>& argv) {
     return 0;
 }
 
-int cmdRelight(const std::vector<std::string>& argv) {
-    Args a(argv, {"--no-deblock"}, {"-o", "--output", "--light", "--exposure", "--threads"});
-    int threads = 0;
-    double exposure = 0;
-    if (!a.ok() || !a.getInt("--threads", threads, 0, 256) ||
-        !a.getDouble("--exposure", exposure, -30, 30))
-        return usage("relight", a.error());
-    if (a.positional().size() != 1)
-        return usage("relight", "expected one BUNDLE");
-    const std::string out = a.get("-o", a.get("--output"));
-    if (out.empty())
-        return usage("relight", "missing -o OUT.png");
-    std::vector<Light> lights;
-    for (const std::string& text : a.all("--light")) {
-        Light l;
-        std::string err;
-        if (!parseLight(text, l, err))
-            return usage("relight", err);
-        lights.push_back(l);
-    }
-    if (lights.empty())
-        return usage("relight", "give at least one --light X,Y,Z");
-    const auto t0 = std::chrono::steady_clock::now();
-    auto model = loadBundle(a.positional()[0], threads);
-    if (!model)
-        return failure("relight", model.status());
-    model->deblock = !a.has("--no-deblock");
-    const double loadSeconds = seconds(t0);
-    auto shared = std::make_shared<const Model>(std::move(*model));
-    RelightEngine engine(shared);
-    const auto t1 = std::chrono::steady_clock::now();
-    ImageF img = engine.relight(lights, threads);
-    const double relightSeconds = seconds(t1);
-    const float gain = float(std::exp2(exposure));
-    for (float& v : img.data)
-        v *= gain;
-    Status s;
-    const std::string ext = fs::path(out).extension().string();
-    if (ext == ".exr" || ext == ".EXR") {
-        RawImage raw;
-        raw.info = {img.width, img.height, 3, SampleFormat::Float};
-        raw.f32 = img.data;
-        s = writeImage(out, raw);
-    } else {
-        s = writeImage8(out, img, displayTransfer(shared->sourceFormat, shared->transfer));
-    }
-    if (!s)
-        return failure("relight", s);
-    std::printf("relit %s under %zu light(s): %dx%d, load %.3f s, relight %.4f s\n", out.c_str(),
-                lights.size(), img.width, img.height, loadSeconds, relightSeconds);
-    return 0;
-}
+// cmdRelight: app/cli/cmd_relight.cpp.
 
 int cmdInfo(const std::vector<std::string>& argv) {
     Args a(argv, {"--json"}, {});
