@@ -118,10 +118,11 @@ void printUsage(std::FILE* to) {
     std::fprintf(to, R"(relume-cli %s - compressed image-based relighting (block-wise PCA)
 
 usage:
-  relume-cli sample OUT_DIR [--size N] [--theta T] [--phi P] [--backdrop lit|dark]
+  relume-cli sample OUT_DIR [--size N] [--theta T] [--phi P] [--backdrop lit|dark] [--sphere]
       Render the built-in sample scene (N x N, T x P light grid; default 512, 30 x 40) to
       OUT_DIR/img_TTT_PPP.png and OUT_DIR/lights.lp. --backdrop dark: the floor around the
       table is a black cloth the lights do not reach (a flat background); default lit.
+      --sphere: a black glossy reference sphere on the table (for relume-cli lights).
   relume-cli encode INPUT -o OUT.relume [--profile rd|paper] [--quality Q] [--k K]
       [--domain stored|linear|log] [--rb R] [--ra R] [--rmean R] [--block B]
       [--rank adaptive|fixed] [--split balanced|manual] [--color mixed|separated]
@@ -167,6 +168,13 @@ usage:
       [--only SECTION,...]
       The method's experiments, peers at matched PSNR and performance goals on the sample
       scene (or INPUT): DIR/report.md, DIR/*.csv, DIR/*.png, DIR/bench.json.
+  relume-cli lights IMAGES... --sphere X,Y,R|auto -o OUT.lp [--min-confidence C] [--threads N]
+      Light directions from a black glossy sphere in the frame (highlight RTI): each image's
+      highlight on the circle (centre X,Y and radius R in pixels, x right, y down, the top-left
+      pixel's centre at 0,0; auto finds the sphere and says where), mirrored about the
+      sphere's normal for a camera looking straight down. IMAGES: files or a folder. Prints
+      each direction and its confidence (0..1); images without a highlight (or under
+      --min-confidence) are listed with the reason and left out of OUT.lp.
   relume-cli --version | --help
 
 Exit status: 0 success, 1 bad input or failure, 2 usage error.
@@ -175,7 +183,7 @@ Exit status: 0 success, 1 bad input or failure, 2 usage error.
 }
 
 int cmdSample(const std::vector<std::string>& argv) {
-    Args a(argv, {}, {"--size", "--theta", "--phi", "--width", "--height", "--backdrop"});
+    Args a(argv, {"--sphere"}, {"--size", "--theta", "--phi", "--width", "--height", "--backdrop"});
     SampleSceneOptions o;
     int size = 512;
     if (!a.ok() || !a.getInt("--size", size, 1, 8192) ||
@@ -186,6 +194,7 @@ int cmdSample(const std::vector<std::string>& argv) {
         return usage("sample", a.error());
     if (a.has("--backdrop") && !parseBackdrop(a.get("--backdrop"), o.backdrop))
         return usage("sample", "--backdrop must be lit or dark");
+    o.sphere = a.has("--sphere");
     if (a.positional().size() != 1)
         return usage("sample", "expected one OUT_DIR");
     const auto t0 = std::chrono::steady_clock::now();
@@ -194,6 +203,11 @@ int cmdSample(const std::vector<std::string>& argv) {
         return failure("sample", s);
     std::printf("wrote %d images of %dx%d and %s in %.2f s\n", o.thetaCount * o.phiCount, o.width,
                 o.height, (fs::path(a.positional()[0]) / "lights.lp").c_str(), seconds(t0));
+    if (o.sphere) {
+        const SampleSphereCircle c = sampleSphereCircle(o.width, o.height);
+        std::printf("reference sphere at %.2f,%.2f radius %.2f pixels (x right, y down)\n", c.cx,
+                    c.cy, c.radius);
+    }
     return 0;
 }
 

@@ -15,6 +15,7 @@ int cmdRelight(const std::vector<std::string>& args);
 int cmdInfo(const std::vector<std::string>& args);
 int cmdEval(const std::vector<std::string>& args);
 int cmdBench(const std::vector<std::string>& args); // app/cli/bench.cpp
+int cmdLights(const std::vector<std::string>& args); // app/cli/cmd_lights.cpp
 
 void printUsage(std::FILE* to);
 

@@ -8,7 +8,12 @@
 //   table   slab [-0.85, 0.85]^2 x [-0.06, 0], planked wood with grain and fine noise;
 //   spheres red glossy, gold mirror-like, blue striped matte, small white glossy;
 //   box     teal with a checkered top; cylinder ivory with turned rings on its cap (the box
-//           and cylinder tops have rounded-edge shading: a normal bevel, not geometry).
+//           and cylinder tops have rounded-edge shading: a normal bevel, not geometry);
+//   with SampleSceneOptions::sphere, a black glossy reference sphere (radius 0.2) on the
+//           table's front right corner, shaded kFill * albedo + vis * (N.L * albedo + (R.V)^n)
+//           where N.L > 0, R the mirror of L: a Phong lobe without the cosine, whose peak is
+//           exactly where N is the half vector of L and V (what highlight RTI reads),
+//           supersampled 2x2 in every pixel.
 // Shading: radiance = S * vis * max(N.L, 0) * (albedo + ks * c * max(N.H, 0)^n)
 //          + kFill * albedo, with V = +z, S = kExposure and c = min((n + 8) / 8, 3). The
 //          constant fill term (3% of the albedo, the same in every image) keeps shadows from
@@ -80,6 +85,10 @@ constexpr float kPenumbra = 0.025f; // tan of the light's apparent half-size
 constexpr float kViewSpan = 2.2f;
 constexpr float kFloorZ = -0.2f;
 constexpr float kBevel = 0.03f;
+// The reference sphere (SampleSceneOptions::sphere): centre and radius, its albedo and exponent.
+constexpr float kRefX = 0.63f, kRefY = -0.63f, kRefRadius = 0.2f;
+constexpr float kRefAlbedo = 0.02f;
+constexpr float kRefExponent = 100.0f;
 
 // ---- procedural texture helpers -------------------------------------------------------------
 
@@ -189,6 +198,8 @@ Object makeCylinder(V3 base, float r, float h) {
 
 // Object ids (index into the scene's object list; the floor is not an occluder).
 enum Id : uint8_t { kTable, kRed, kGold, kBlue, kWhite, kBox, kCylinder, kObjects, kFloor = 255 };
+// The reference sphere, when there is one, comes after the scene's own objects.
+constexpr uint8_t kReference = kObjects;
 
 struct Material {
     V3 albedo;
@@ -212,7 +223,7 @@ struct GSample {
     uint8_t id = kFloor;
 };
 
-std::vector<Object> sceneObjects() {
+std::vector<Object> sceneObjects(bool sphere) {
     std::vector<Object> o(kObjects);
     o[kTable] = makeBox({-0.85f, -0.85f, -0.06f}, {0.85f, 0.85f, 0.0f});
     o[kRed] = makeSphere({-0.40f, 0.38f, 0.24f}, 0.24f);
@@ -221,6 +232,8 @@ std::vector<Object> sceneObjects() {
     o[kWhite] = makeSphere({0.06f, 0.16f, 0.085f}, 0.085f);
     o[kBox] = makeBox({0.22f, -0.22f, 0.0f}, {0.62f, 0.14f, 0.28f});
     o[kCylinder] = makeCylinder({-0.46f, -0.36f, 0.0f}, 0.15f, 0.5f);
+    if (sphere)
+        o.push_back(makeSphere({kRefX, kRefY, kRefRadius}, kRefRadius));
     return o;
 }
 
@@ -282,6 +295,15 @@ GSample primaryHit(const std::vector<Object>& objs, float x, float y) {
             s.mat = {{0.72f, 0.72f, 0.70f}, 0.5f, 120.0f};
         }
     }
+    if (objs.size() > kReference) {
+        const Object& o = objs[kReference];
+        const float dx = x - o.a.x, dy = y - o.a.y, r = o.b.x;
+        const float d2 = dx * dx + dy * dy;
+        if (d2 < r * r && take(o.a.z + std::sqrt(r * r - d2), kReference)) {
+            s.normal = normalize(s.pos - o.a);
+            s.mat = {{kRefAlbedo, kRefAlbedo, kRefAlbedo}, 1.0f, kRefExponent};
+        }
+    }
     const Object& box = objs[kBox];
     if (x >= box.a.x && x <= box.b.x && y >= box.a.y && y <= box.b.y && take(box.b.z, kBox)) {
         const float ex = std::min(x - box.a.x, box.b.x - x),
@@ -308,7 +330,7 @@ GSample primaryHit(const std::vector<Object>& objs, float x, float y) {
 // Visibility of the light from p (1 lit, 0 in shadow), soft at the edges.
 float visibility(const std::vector<Object>& objs, V3 p, V3 L, uint8_t own) {
     float vis = 1.0f;
-    for (uint8_t id = 0; id < kObjects; ++id) {
+    for (uint8_t id = 0; id < uint8_t(objs.size()); ++id) {
         if (id == own)
             continue; // every object is convex: it cannot shadow its own lit side
         const Object& o = objs[id];
@@ -381,7 +403,8 @@ struct SampleScene::Impl {
     std::vector<GSample> samples;
     std::vector<uint32_t> firstSample; // per pixel, plus one past the end
 
-    Impl(int w, int h, Backdrop b) : width(w), height(h), backdrop(b), objects(sceneObjects()) {
+    Impl(int w, int h, Backdrop b, bool sphere)
+        : width(w), height(h), backdrop(b), objects(sceneObjects(sphere)) {
         const float pixel = kViewSpan / float(std::min(w, h));
         firstSample.resize(size_t(w) * h + 1);
         std::vector<std::vector<GSample>> rows(static_cast<size_t>(h));
@@ -394,8 +417,10 @@ struct SampleScene::Impl {
                     const float fy = (0.5f * h - float(y) - 0.25f - 0.5f * float(k >> 1)) * pixel;
                     sub[k] = primaryHit(objects, fx, fy);
                 }
-                const bool same =
-                    sub[0].id == sub[1].id && sub[0].id == sub[2].id && sub[0].id == sub[3].id;
+                // The reference sphere is always shaded at all four samples: its highlight is
+                // sharper than a pixel at small sizes.
+                const bool same = sub[0].id == sub[1].id && sub[0].id == sub[2].id &&
+                                  sub[0].id == sub[3].id && sub[0].id != kReference;
                 if (same) {
                     // One surface: one shading sample with the averaged texture and normal.
                     GSample s = sub[0];
@@ -457,7 +482,16 @@ struct SampleScene::Impl {
                     V3 c = kFill * s.mat.albedo;
                     const float nl = dot(s.normal, L);
                     const bool reached = backdrop == Backdrop::Lit || s.id != kFloor;
-                    if (lit && reached && nl > 0.0f) {
+                    if (s.id == kReference) {
+                        if (lit && nl > 0.0f) {
+                            const float vis = visibility(objects, s.pos, L, s.id);
+                            // R.V with R = 2 (N.L) N - L and V = +z.
+                            const float rv = 2.0f * nl * s.normal.z - L.z;
+                            const float spec = rv > 0.0f ? s.mat.ks * std::pow(rv, s.mat.n) : 0.0f;
+                            const float e = vis * (nl * s.mat.albedo.x + spec);
+                            c = c + V3{e, e, e};
+                        }
+                    } else if (lit && reached && nl > 0.0f) {
                         const float vis = visibility(objects, s.pos, L, s.id);
                         if (vis > 0.0f) {
                             const float nh = dot(s.normal, H);
@@ -481,8 +515,20 @@ struct SampleScene::Impl {
     }
 };
 
-SampleScene::SampleScene(int width, int height, Backdrop backdrop)
-    : impl_(std::make_unique<Impl>(std::max(width, 1), std::max(height, 1), backdrop)) {}
+SampleScene::SampleScene(int width, int height, Backdrop backdrop, bool sphere)
+    : impl_(std::make_unique<Impl>(std::max(width, 1), std::max(height, 1), backdrop, sphere)) {}
+
+SampleSphereCircle sampleSphereCircle(int width, int height) {
+    width = std::max(width, 1);
+    height = std::max(height, 1);
+    // World x = (px + 0.5 - width / 2) * pixel for pixel column px (its centre), y likewise down.
+    const double pixel = double(kViewSpan) / double(std::min(width, height));
+    SampleSphereCircle c;
+    c.cx = double(kRefX) / pixel + 0.5 * width - 0.5;
+    c.cy = 0.5 * height - double(kRefY) / pixel - 0.5;
+    c.radius = double(kRefRadius) / pixel;
+    return c;
+}
 
 const char* backdropName(Backdrop b) {
     return b == Backdrop::Dark ? "dark" : "lit";
@@ -580,7 +626,7 @@ Status writeSampleDataSet(const std::string& outDir, const SampleSceneOptions& o
                                                      (ec ? ": " + ec.message() : ""));
     std::optional<SampleScene> built;
     try {
-        built.emplace(options.width, options.height, options.backdrop);
+        built.emplace(options.width, options.height, options.backdrop, options.sphere);
     } catch (const std::bad_alloc&) {
         return Status::error(ErrorCode::InvalidArgument,
                              "not enough memory for a " + std::to_string(options.width) + "x" +
@@ -633,7 +679,7 @@ DataSet makeSampleDataSet(const SampleSceneOptions& options) {
     o.height = std::clamp(o.height, 1, 16384);
     o.thetaCount = std::clamp(o.thetaCount, 1, 999);
     o.phiCount = std::clamp(o.phiCount, 1, 999);
-    const SampleScene scene(o.width, o.height, o.backdrop);
+    const SampleScene scene(o.width, o.height, o.backdrop, o.sphere);
     DataSet set;
     set.source = "sample";
     set.directions = SampleScene::gridDirections(o.thetaCount, o.phiCount);

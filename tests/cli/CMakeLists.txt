@@ -6,6 +6,10 @@ add_test(NAME cli_bench_quick
          COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/test_bench.sh $<TARGET_FILE:relume-cli>
                  ${CMAKE_CURRENT_BINARY_DIR}/bench_work)
 set_tests_properties(cli_bench_quick PROPERTIES TIMEOUT 600)
+add_test(NAME cli_lights
+         COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/test_lights.sh $<TARGET_FILE:relume-cli>
+                 ${CMAKE_CURRENT_BINARY_DIR}/lights_work)
+set_tests_properties(cli_lights PROPERTIES TIMEOUT 120)
 add_test(NAME cli_relight_modes
          COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/test_relight_modes.sh $<TARGET_FILE:relume-cli>
                  ${CMAKE_CURRENT_BINARY_DIR}/relight_modes_work)

@@ -29,14 +29,26 @@ struct SampleSceneOptions {
     int thetaCount = 30; // p: theta_i = (i + 0.5) / p * 90 degrees
     int phiCount = 40;   // q: phi_j = j / q * 360 degrees
     Backdrop backdrop = Backdrop::Lit;
+    // A black glossy sphere on the table's front right corner, the reference a highlight-RTI
+    // capture puts in the frame: its sharp mirror highlight sits where the normal is the half
+    // vector of the light and the view (sampleSphereCircle gives where it is in the image).
+    // Off by default; the scene without it is unchanged.
+    bool sphere = false;
 };
+
+// Where the reference sphere (SampleSceneOptions::sphere) is in a width x height image, in
+// pixels: x right, y down, the centre of the top-left pixel at (0, 0).
+struct SampleSphereCircle {
+    double cx = 0, cy = 0, radius = 0;
+};
+SampleSphereCircle sampleSphereCircle(int width, int height);
 
 const char* backdropName(Backdrop b); // "lit", "dark"
 bool parseBackdrop(const std::string& name, Backdrop& out);
 
 class SampleScene {
 public:
-    SampleScene(int width, int height, Backdrop backdrop = Backdrop::Lit);
+    SampleScene(int width, int height, Backdrop backdrop = Backdrop::Lit, bool sphere = false);
     ~SampleScene();
     SampleScene(SampleScene&&) noexcept;
     SampleScene& operator=(SampleScene&&) noexcept;
