@@ -1,7 +1,8 @@
 # relume_bench: the benchmark (app/bench), outside the core.
 add_subdirectory(bench)
 
-add_executable(relume-cli cli/main.cpp cli/commands.cpp cli/args.cpp cli/json_writer.cpp cli/report.cpp cli/bench.cpp)
+add_executable(relume-cli cli/main.cpp cli/commands.cpp cli/args.cpp cli/json_writer.cpp cli/report.cpp cli/bench.cpp
+  cli/cmd_eval_holdout.cpp)
 target_link_libraries(relume-cli PRIVATE relume_bench relume_core)
 target_sources(relume-cli PRIVATE cli/cmd_lights.cpp) # relume-cli lights (highlight RTI)
 target_sources(relume-cli PRIVATE cli/cmd_relight.cpp) # relume-cli relight (and its RTI views)

@@ -36,6 +36,8 @@ int main(int argc, char** argv) {
         return cmdEval(rest);
     if (cmd == "bench")
         return cmdBench(rest);
+    if (cmd == "export")
+        return cmdExport(rest);
     if (cmd == "lights")
         return cmdLights(rest);
     std::fprintf(stderr, "relume-cli: unknown command '%s' (see relume-cli --help)\n", cmd.c_str());
