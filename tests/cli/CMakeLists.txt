@@ -14,3 +14,7 @@ add_test(NAME cli_relight_modes
          COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/test_relight_modes.sh $<TARGET_FILE:relume-cli>
                  ${CMAKE_CURRENT_BINARY_DIR}/relight_modes_work)
 set_tests_properties(cli_relight_modes PROPERTIES TIMEOUT 120)
+add_test(NAME cli_export
+         COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/test_export.sh $<TARGET_FILE:relume-cli>
+                 ${CMAKE_CURRENT_BINARY_DIR}/export_work)
+set_tests_properties(cli_export PROPERTIES TIMEOUT 300)
