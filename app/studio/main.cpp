@@ -54,7 +54,8 @@ int main(int argc, char** argv) {
                                                  "eigen, tiles, plots, stats, start."),
                                   QStringLiteral("NAME"));
     const QCommandLineOption mode(QStringLiteral("preview-mode"),
-                                  QStringLiteral("Preview view: relit, side, diff."),
+                                  QStringLiteral("Preview view: relit, side, diff, normals, "
+                                                 "specular, raking."),
                                   QStringLiteral("MODE"));
     const QCommandLineOption compare(QStringLiteral("compare"),
                                      QStringLiteral("Eigenimage view: after, before, side, diff."),

@@ -10,6 +10,10 @@
 // two pixels each side, vertical edges first and horizontal ones over them (a pixel next to two
 // edges rebuilds 16 pixels, next to one 4, any other only itself). The eigenimages are read once
 // per group of four lights.
+// Then the display step: exposure and white balance (linear gains, the preview's own; the
+// bundle is not touched) and the sRGB encoding, whatever the source's transfer: the screen is
+// sRGB. Specular mode adds a Blinn-Phong lobe per light from the normal map first
+// (relume::addSpecular); Normals mode shows the map, (n + 1) / 2, as it is.
 in vec2 vUv;
 out vec4 fragColor;
 
@@ -24,8 +28,10 @@ uniform int uComponents;
 uniform int uBlock;
 uniform ivec2 uSize;            // cropped image size
 uniform float uGain;            // 2^exposure
-uniform int uSrgb;              // output transfer: 1 sRGB, 0 linear
-uniform int uMode;              // 0 relit, 1 original, 2 difference, 3 raw linear (readback)
+uniform vec3 uWhite;            // white-balance gains (linear)
+uniform int uOriginalSrgb;      // what the original's 8-bit values hold: 1 sRGB, 0 linear
+uniform int uMode;              // 0 relit, 1 original, 2 difference, 3 raw linear (readback),
+                                // 4 normal map
 uniform vec3 uOriginalScale;    // chosen light's intensity x colour
 uniform float uDiffGain;
 // Per-light evaluation (uDomain != 0).
@@ -38,6 +44,15 @@ uniform vec4 uLightMean[kLightGroups]; // the mean's weight of each light
 uniform vec4 uLightR[kLightGroups];    // intensity x colour of each light, per channel
 uniform vec4 uLightG[kLightGroups];
 uniform vec4 uLightB[kLightGroups];
+// The specular highlight (uSpecLights 0: none): per light its unit direction, half vector and
+// intensity x colour; the normal map holds the unit normal and 1 where it is valid.
+uniform sampler2D uNormals;
+uniform int uSpecLights;
+uniform vec3 uSpecL[16];
+uniform vec3 uSpecH[16];
+uniform vec3 uSpecRgb[16];
+uniform float uSpecStrength;
+uniform float uSpecExponent;
 // The deblocking filter in coded units (DeblockParams); uDbThreshold 0: off.
 uniform float uDbThreshold;
 uniform float uDbFlat;
@@ -146,19 +161,32 @@ vec3 relitPerLight(ivec2 p) {
     return sum;
 }
 
+vec3 specular(ivec2 p) {
+    vec3 s = vec3(0.0);
+    if (uSpecLights == 0)
+        return s;
+    vec4 n = texelFetch(uNormals, p, 0);
+    if (n.w < 0.5)
+        return s;
+    for (int i = 0; i < uSpecLights; ++i) {
+        float nl = dot(n.xyz, uSpecL[i]), nh = dot(n.xyz, uSpecH[i]);
+        if (nl > 0.0 && nh > 0.0)
+            s += (uSpecStrength * pow(nh, uSpecExponent) * nl) * uSpecRgb[i];
+    }
+    return s;
+}
+
 vec3 relit(ivec2 p) {
-    return uDomain == 0 ? relitLinear(p) : relitPerLight(p);
+    return (uDomain == 0 ? relitLinear(p) : relitPerLight(p)) + specular(p);
 }
 
 vec3 encodeDisplay(vec3 v) {
     v = clamp(v, 0.0, 1.0);
-    if (uSrgb == 1)
-        return mix(12.92 * v, 1.055 * pow(v, vec3(1.0 / 2.4)) - 0.055, step(vec3(0.0031308), v));
-    return v;
+    return mix(12.92 * v, 1.055 * pow(v, vec3(1.0 / 2.4)) - 0.055, step(vec3(0.0031308), v));
 }
 
-vec3 decodeDisplay(vec3 v) {
-    if (uSrgb == 1)
+vec3 decodeOriginal(vec3 v) {
+    if (uOriginalSrgb == 1)
         return mix(v / 12.92, pow((v + 0.055) / 1.055, vec3(2.4)), step(vec3(0.04045), v));
     return v;
 }
@@ -169,10 +197,15 @@ void main() {
         fragColor = vec4(relit(p), 1.0);
         return;
     }
-    vec3 lit = encodeDisplay(relit(p) * uGain);
+    if (uMode == 4) {
+        fragColor = vec4(clamp(texelFetch(uNormals, p, 0).xyz * 0.5 + 0.5, 0.0, 1.0), 1.0);
+        return;
+    }
+    vec3 lit = encodeDisplay(relit(p) * uGain * uWhite);
     vec3 orig = vec3(0.0);
     if (uMode != 0)
-        orig = encodeDisplay(decodeDisplay(texelFetch(uOriginal, p, 0).rgb) * uOriginalScale * uGain);
+        orig = encodeDisplay(decodeOriginal(texelFetch(uOriginal, p, 0).rgb) * uOriginalScale *
+                             uGain * uWhite);
     if (uMode == 1)
         fragColor = vec4(orig, 1.0);
     else if (uMode == 2)

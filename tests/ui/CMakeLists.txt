@@ -23,12 +23,15 @@ relume_ui_suite(test_ui_models)
 relume_ui_suite(test_ui_widgets)
 relume_ui_suite(test_ui_gl)
 relume_ui_suite(test_ui_studio)
+relume_ui_suite(test_ui_views)
+relume_ui_suite(test_ui_views_gl)
 
 add_test(NAME ui_worker COMMAND test_ui_worker)
 add_test(NAME ui_models COMMAND test_ui_models)
 add_test(NAME ui_widgets COMMAND test_ui_widgets)
 add_test(NAME ui_studio COMMAND test_ui_studio)
-set_tests_properties(ui_worker ui_models ui_widgets ui_studio PROPERTIES
+add_test(NAME ui_views COMMAND test_ui_views)
+set_tests_properties(ui_worker ui_models ui_widgets ui_studio ui_views PROPERTIES
     ENVIRONMENT "${RELUME_UI_TEST_ENV}" TIMEOUT 300)
 
 # relume --open sample --screenshot ... --quit, on the CPU preview.
@@ -47,6 +50,7 @@ set(RELUME_GL_ENV
 if(RELUME_XVFB_RUN)
   set(RELUME_GL_WRAP ${RELUME_XVFB_RUN} -a -s "-screen 0 1920x1200x24")
   add_test(NAME ui_gl COMMAND ${RELUME_GL_WRAP} $<TARGET_FILE:test_ui_gl>)
+  add_test(NAME ui_views_gl COMMAND ${RELUME_GL_WRAP} $<TARGET_FILE:test_ui_views_gl>)
   add_test(NAME ui_app_screenshot_gl
            COMMAND ${RELUME_GL_WRAP} $<TARGET_FILE:relume> --open sample
                    --screenshot ${CMAKE_CURRENT_BINARY_DIR}/shot_gl.png --quit --size 1366x768
@@ -57,6 +61,7 @@ if(RELUME_XVFB_RUN)
 else()
   # Without Xvfb the suite starts on offscreen and skips itself with a message.
   add_test(NAME ui_gl COMMAND test_ui_gl)
+  add_test(NAME ui_views_gl COMMAND test_ui_views_gl)
   list(APPEND RELUME_GL_ENV "QT_QPA_PLATFORM=offscreen")
 endif()
-set_tests_properties(ui_gl PROPERTIES ENVIRONMENT "${RELUME_GL_ENV}" TIMEOUT 300)
+set_tests_properties(ui_gl ui_views_gl PROPERTIES ENVIRONMENT "${RELUME_GL_ENV}" TIMEOUT 300)

@@ -196,6 +196,12 @@ void AutomationRunner::applyViewOptions() {
         preview->setMode(PreviewMode::SideBySide);
     else if (options_.previewMode == QLatin1String("diff"))
         preview->setMode(PreviewMode::Difference);
+    else if (options_.previewMode == QLatin1String("normals"))
+        preview->setMode(PreviewMode::Normals);
+    else if (options_.previewMode == QLatin1String("specular"))
+        preview->setMode(PreviewMode::Specular);
+    else if (options_.previewMode == QLatin1String("raking"))
+        preview->setMode(PreviewMode::Raking);
     auto* eigen = window_->eigenPanel();
     if (options_.plane >= 0)
         eigen->selectPlane(options_.plane);

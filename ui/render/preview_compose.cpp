@@ -20,30 +20,50 @@ static inline int to8(float v) {
     return int(std::lround(std::clamp(v, 0.0f, 1.0f) * 255.0f));
 }
 
-QImage linearToImage(const relume::ImageF& linear, relume::Transfer transfer, double ev) {
+Eigen::Vector3f whiteBalanceGains(double temperature, double tint) {
+    const double t = std::isfinite(temperature) ? std::clamp(temperature, -4.0, 4.0) : 0.0;
+    const double g = std::isfinite(tint) ? std::clamp(tint, -4.0, 4.0) : 0.0;
+    Eigen::Vector3d gains(std::exp2(0.5 * t), std::exp2(0.5 * g), std::exp2(-0.5 * t));
+    gains /= 0.2126 * gains[0] + 0.7152 * gains[1] + 0.0722 * gains[2];
+    return gains.cast<float>();
+}
+
+QImage linearToImage(const relume::ImageF& linear, relume::Transfer transfer, double ev,
+                     const Eigen::Vector3f& whiteBalance) {
     QImage out(linear.width, linear.height, QImage::Format_RGB888);
     const float gain = float(std::exp2(ev));
+    const float g[3] = {gain * whiteBalance[0], gain * whiteBalance[1], gain * whiteBalance[2]};
     const int ch = linear.channels;
     for (int y = 0; y < linear.height; ++y) {
         uchar* row = out.scanLine(y);
         for (int x = 0; x < linear.width; ++x)
             for (int c = 0; c < 3; ++c) {
                 const float v = ch >= 3 ? linear.at(x, y, c) : linear.at(x, y, 0);
-                row[x * 3 + c] = uchar(to8(encodeDisplay(v * gain, transfer)));
+                row[x * 3 + c] = uchar(to8(encodeDisplay(v * g[c], transfer)));
             }
     }
     return out;
 }
 
 QImage composePreview(const relume::ImageF& relit, const ComposeParams& p) {
-    QImage lit = linearToImage(relit, p.transfer, p.exposureEv);
-    if (p.mode == PreviewMode::Relit || p.original.isNull())
+    const bool haveNormals =
+        p.normals && p.normals->width == relit.width && p.normals->height == relit.height;
+    if (p.mode == PreviewMode::Normals && haveNormals) // data, not light: shown as stored
+        return linearToImage(relume::normalMapImage(*p.normals), relume::Transfer::Linear, 0.0);
+    if (p.mode == PreviewMode::Specular && haveNormals) {
+        relume::ImageF spec = relit;
+        relume::addSpecular(spec, *p.normals, p.lights, p.specular);
+        return linearToImage(spec, relume::Transfer::SRGB, p.exposureEv, p.whiteBalance);
+    }
+    QImage lit = linearToImage(relit, relume::Transfer::SRGB, p.exposureEv, p.whiteBalance);
+    if (!comparesOriginal(p.mode) || p.original.isNull())
         return lit;
     const QImage orig = p.original.convertToFormat(QImage::Format_RGB888);
     const int w = std::min(lit.width(), orig.width());
     const int h = std::min(lit.height(), orig.height());
     const float gain = float(std::exp2(p.exposureEv));
-    // The original under the chosen light's intensity and colour, at the same exposure.
+    // The original under the chosen light's intensity and colour, with the same display
+    // adjustments.
     QImage shown(w, h, QImage::Format_RGB888);
     for (int y = 0; y < h; ++y) {
         const uchar* src = orig.constScanLine(y);
@@ -51,8 +71,8 @@ QImage composePreview(const relume::ImageF& relit, const ComposeParams& p) {
         for (int x = 0; x < w; ++x)
             for (int c = 0; c < 3; ++c) {
                 const float lin = decodeDisplay(src[x * 3 + c] / 255.0f, p.transfer);
-                dst[x * 3 + c] =
-                    uchar(to8(encodeDisplay(lin * p.originalScale[c] * gain, p.transfer)));
+                dst[x * 3 + c] = uchar(to8(encodeDisplay(
+                    lin * p.originalScale[c] * gain * p.whiteBalance[c], relume::Transfer::SRGB)));
             }
     }
     if (p.mode == PreviewMode::Difference) {

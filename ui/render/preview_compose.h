@@ -1,17 +1,40 @@
-// What the preview shows, computed on the CPU: the relit image with exposure and the output
-// transfer, side by side with (or as a difference against) the original image nearest to the
-// chosen light. The OpenGL preview's shader does the same arithmetic; tests compare the two.
+// What the preview shows, computed on the CPU: the relit image with the display adjustments
+// (exposure and white balance, in linear light, never touching the bundle) encoded to sRGB for
+// the screen, side by side with (or as a difference against) the original image nearest to the
+// chosen light; or one of the RTI views: the normal map, the relit image with a specular
+// highlight from the normals, or a raking light (the panel replaces the lights). The OpenGL
+// preview's shader does the same arithmetic; tests compare the two.
 #pragma once
 
 #include "relume/image.h"
+#include "relume/normals.h"
+#include "relume/relight.h"
 
 #include <QImage>
 
 #include <Eigen/Core>
 
+#include <memory>
+#include <vector>
+
 namespace relume::ui {
 
-enum class PreviewMode { Relit = 0, SideBySide = 1, Difference = 2 };
+enum class PreviewMode {
+    Relit = 0,
+    SideBySide = 1,
+    Difference = 2,
+    Normals = 3,  // the estimated normal map, (n + 1) / 2, no exposure or white balance
+    Specular = 4, // relit plus a Blinn-Phong highlight from the normals (relume/normals.h)
+    Raking = 5,   // relit under one low light (the panel sets it)
+};
+// The modes that need a normal map.
+inline bool needsNormals(PreviewMode m) {
+    return m == PreviewMode::Normals || m == PreviewMode::Specular;
+}
+// The modes that compare with the captured original.
+inline bool comparesOriginal(PreviewMode m) {
+    return m == PreviewMode::SideBySide || m == PreviewMode::Difference;
+}
 
 // Gap in pixels between the two images of the side-by-side view.
 constexpr int kSideBySideGap = 4;
@@ -20,19 +43,34 @@ constexpr float kDifferenceGain = 4.0f;
 
 struct ComposeParams {
     double exposureEv = 0.0;
+    // Per-channel gains in linear light (whiteBalanceGains); display only.
+    Eigen::Vector3f whiteBalance{1.0f, 1.0f, 1.0f};
+    // What the original's 8-bit values hold (relume::displayTransfer of the source). The
+    // output is always sRGB.
     relume::Transfer transfer = relume::Transfer::SRGB;
     PreviewMode mode = PreviewMode::Relit;
     QImage original;                                 // display values (the stored 8-bit view)
     Eigen::Vector3f originalScale{1.0f, 1.0f, 1.0f}; // the chosen light's intensity x colour
+    // Normals and Specular: the model's normal map (null: relit is shown until it arrives).
+    std::shared_ptr<const relume::NormalMap> normals;
+    std::vector<relume::Light> lights; // Specular: the lights the highlight is added for
+    relume::SpecularParams specular;
 };
+
+// White balance as gains in linear light: temperature shifts red against blue, tint green
+// against magenta (each in stops, -1..1 sensible), normalised so that a grey keeps its
+// luminance (Rec. 709 weights): exposure alone sets brightness.
+Eigen::Vector3f whiteBalanceGains(double temperature, double tint);
 
 // Display value of a linear value with the output transfer (no clamping beyond [0, 1]).
 float encodeDisplay(float linear, relume::Transfer transfer);
 float decodeDisplay(float display, relume::Transfer transfer);
 
-// Linear RGB image -> 8-bit display image at exposure gain 2^ev.
-QImage linearToImage(const relume::ImageF& linear, relume::Transfer transfer, double ev);
-// The whole preview (one image, or two side by side with a gap).
+// Linear RGB image -> 8-bit display image at exposure gain 2^ev (and white-balance gains).
+QImage linearToImage(const relume::ImageF& linear, relume::Transfer transfer, double ev,
+                     const Eigen::Vector3f& whiteBalance = Eigen::Vector3f(1, 1, 1));
+// The whole preview (one image, or two side by side with a gap). Specular: the highlight is
+// added to relitLinear first (relume::addSpecular).
 QImage composePreview(const relume::ImageF& relitLinear, const ComposeParams& params);
 
 } // namespace relume::ui

@@ -2,6 +2,8 @@
 
 #include "session/studio_session.h"
 
+#include "relume/metrics.h"
+
 #include <QPainter>
 
 namespace relume::ui {
@@ -34,10 +36,15 @@ void CpuPreview::setState(const PreviewState& s) {
     r.snapshot = s.snapshot;
     r.lights = s.lights;
     r.compose.exposureEv = s.exposureEv;
-    r.compose.transfer = s.snapshot->model->transfer;
+    r.compose.whiteBalance = s.whiteBalance;
+    r.compose.transfer =
+        relume::displayTransfer(s.snapshot->model->sourceFormat, s.snapshot->model->transfer);
     r.compose.mode = s.mode;
     r.compose.original = s.original;
     r.compose.originalScale = s.originalScale;
+    r.compose.normals = s.normals;
+    r.compose.lights = s.lights;
+    r.compose.specular = s.specular;
     session_->requestRelight(std::move(r));
 }
 

@@ -10,6 +10,8 @@
 
 #include "relume/color.h"
 #include "relume/deblock.h"
+#include "relume/metrics.h"
+#include "relume/normals.h"
 
 #include <algorithm>
 #include <iterator>
@@ -59,6 +61,8 @@ void GlPreview::setState(const PreviewState& s) {
     coeffDirty_ = true; // combine() is cheap; the lights usually changed
     if (s.original.cacheKey() != state_.original.cacheKey())
         originalDirty_ = true;
+    if (s.normals != uploadedNormals_)
+        normalsDirty_ = true;
     state_ = s;
     ++stateSerial_;
     update();
@@ -100,13 +104,14 @@ void GlPreview::initializeGL() {
     glEnableVertexAttribArray(0);
     glVertexAttribPointer(0, 2, GL_FLOAT, GL_FALSE, 0, nullptr);
     vao_->release();
-    GLuint tex[5];
-    glGenTextures(5, tex);
+    GLuint tex[6];
+    glGenTextures(6, tex);
     texEigen_ = tex[0];
     texCoeff_ = tex[1];
     texMean_ = tex[2];
     texOriginal_ = tex[3];
     texLightCoeff_ = tex[4];
+    texNormals_ = tex[5];
     for (GLuint t : {texEigen_, texCoeff_, texLightCoeff_}) {
         glBindTexture(GL_TEXTURE_2D_ARRAY, t);
         glTexParameteri(GL_TEXTURE_2D_ARRAY, GL_TEXTURE_MIN_FILTER, GL_NEAREST);
@@ -116,13 +121,18 @@ void GlPreview::initializeGL() {
     const float none[4] = {0, 0, 0, 0};
     glBindTexture(GL_TEXTURE_2D_ARRAY, texLightCoeff_);
     glTexImage3D(GL_TEXTURE_2D_ARRAY, 0, GL_RGBA32F, 1, 1, 1, 0, GL_RGBA, GL_FLOAT, none);
-    for (GLuint t : {texMean_, texOriginal_}) {
+    for (GLuint t : {texMean_, texOriginal_, texNormals_}) {
         glBindTexture(GL_TEXTURE_2D, t);
         glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_MIN_FILTER, GL_NEAREST);
         glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_MAG_FILTER, GL_NEAREST);
     }
-    modelDirty_ = coeffDirty_ = originalDirty_ = true;
+    // Complete from the start (no normals yet).
+    glBindTexture(GL_TEXTURE_2D, texNormals_);
+    glTexImage2D(GL_TEXTURE_2D, 0, GL_RGBA32F, 1, 1, 0, GL_RGBA, GL_FLOAT, none);
+    modelDirty_ = coeffDirty_ = originalDirty_ = normalsDirty_ = true;
     uploadedModel_.reset();
+    uploadedNormals_.reset();
+    haveNormals_ = false;
     glReady_ = glGetError() == GL_NO_ERROR;
     if (!glReady_)
         fail(tr("OpenGL setup failed"));
@@ -131,9 +141,12 @@ void GlPreview::initializeGL() {
 void GlPreview::cleanupGl() {
     if (!glReady_)
         return;
-    const GLuint tex[5] = {texEigen_, texCoeff_, texMean_, texOriginal_, texLightCoeff_};
-    glDeleteTextures(5, tex);
-    texEigen_ = texCoeff_ = texMean_ = texOriginal_ = texLightCoeff_ = 0;
+    const GLuint tex[6] = {texEigen_,    texCoeff_,      texMean_,
+                           texOriginal_, texLightCoeff_, texNormals_};
+    glDeleteTextures(6, tex);
+    texEigen_ = texCoeff_ = texMean_ = texOriginal_ = texLightCoeff_ = texNormals_ = 0;
+    uploadedNormals_.reset();
+    haveNormals_ = false;
     vbo_.reset();
     vao_.reset();
     program_.reset();
@@ -280,6 +293,68 @@ void GlPreview::uploadOriginal() {
     haveOriginal_ = true;
 }
 
+// The normal map: RGBA32F, the unit normal and 1 where it is valid (0: no highlight).
+void GlPreview::uploadNormals() {
+    normalsDirty_ = false;
+    uploadedNormals_ = state_.normals;
+    haveNormals_ = false;
+    if (!uploadedNormals_ || uploadedNormals_->empty())
+        return;
+    const relume::NormalMap& n = *uploadedNormals_;
+    std::vector<float> rgba(size_t(n.width) * n.height * 4);
+    for (size_t i = 0; i < n.normal.size(); ++i) {
+        rgba[i * 4 + 0] = n.normal[i].x();
+        rgba[i * 4 + 1] = n.normal[i].y();
+        rgba[i * 4 + 2] = n.normal[i].z();
+        rgba[i * 4 + 3] = n.valid[i] ? 1.0f : 0.0f;
+    }
+    glPixelStorei(GL_UNPACK_ALIGNMENT, 4);
+    glBindTexture(GL_TEXTURE_2D, texNormals_);
+    glTexImage2D(GL_TEXTURE_2D, 0, GL_RGBA32F, n.width, n.height, 0, GL_RGBA, GL_FLOAT,
+                 rgba.data());
+    haveNormals_ = glGetError() == GL_NO_ERROR;
+}
+
+// The uniforms of the display step and of the specular highlight (the program bound).
+void GlPreview::setDisplayUniforms(const relume::Model& m, bool specular) {
+    program_->setUniformValue("uGain", float(std::exp2(state_.exposureEv)));
+    program_->setUniformValue("uWhite", state_.whiteBalance.x(), state_.whiteBalance.y(),
+                              state_.whiteBalance.z());
+    program_->setUniformValue(
+        "uOriginalSrgb",
+        relume::displayTransfer(m.sourceFormat, m.transfer) == relume::Transfer::SRGB ? 1 : 0);
+    glActiveTexture(GL_TEXTURE5);
+    glBindTexture(GL_TEXTURE_2D, texNormals_);
+    program_->setUniformValue("uNormals", 5);
+    const bool on = specular && haveNormals_ && uploadedNormals_ &&
+                    uploadedNormals_->width == m.layout.width &&
+                    uploadedNormals_->height == m.layout.height;
+    GLfloat l[kMaxLights][3] = {}, h[kMaxLights][3] = {}, rgb[kMaxLights][3] = {};
+    int count = 0;
+    for (const relume::Light& light : state_.lights) {
+        const double len = light.dir.norm();
+        if (!on || count >= kMaxLights || !(len > 0) || !std::isfinite(len))
+            continue;
+        const Eigen::Vector3f d = (light.dir / len).cast<float>();
+        const Eigen::Vector3f hv = (d + Eigen::Vector3f(0, 0, 1)).normalized();
+        const Eigen::Vector3f c = (light.color * light.intensity).cast<float>();
+        if (!hv.allFinite() || !c.allFinite())
+            continue;
+        for (int k = 0; k < 3; ++k) {
+            l[count][k] = d[k];
+            h[count][k] = hv[k];
+            rgb[count][k] = c[k];
+        }
+        ++count;
+    }
+    program_->setUniformValue("uSpecLights", count);
+    program_->setUniformValueArray("uSpecL", &l[0][0], kMaxLights, 3);
+    program_->setUniformValueArray("uSpecH", &h[0][0], kMaxLights, 3);
+    program_->setUniformValueArray("uSpecRgb", &rgb[0][0], kMaxLights, 3);
+    program_->setUniformValue("uSpecStrength", float(std::max(0.0, state_.specular.strength)));
+    program_->setUniformValue("uSpecExponent", float(std::max(0.0, state_.specular.exponent)));
+}
+
 // Binds the program, the quad and the model's textures, and sets the uniforms every relighting
 // draw needs (the current light combination's mean weights included).
 void GlPreview::bindRelight(const relume::Model& m) {
@@ -351,26 +426,28 @@ void GlPreview::paintGL() {
         uploadCoefficients();
     if (originalDirty_)
         uploadOriginal();
+    if (normalsDirty_)
+        uploadNormals();
     const auto& m = *uploadedModel_;
     timer.start(); // the draw, without the uploads
     const QSize image(m.layout.width, m.layout.height);
     const qreal dpr = devicePixelRatioF();
     const QSize vp(int(width() * dpr), int(height() * dpr));
-    const bool needOriginal = state_.mode != PreviewMode::Relit && haveOriginal_;
+    const bool needOriginal = comparesOriginal(state_.mode) && haveOriginal_;
     const PreviewMode mode = needOriginal ? state_.mode : PreviewMode::Relit;
     const auto rects = previewRects(vp, image, mode, haveOriginal_);
+    const bool normalsShown = state_.mode == PreviewMode::Normals && haveNormals_;
 
     bindRelight(m);
     glActiveTexture(GL_TEXTURE3);
     glBindTexture(GL_TEXTURE_2D, texOriginal_);
     program_->setUniformValue("uOriginal", 3);
-    program_->setUniformValue("uGain", float(std::exp2(state_.exposureEv)));
-    program_->setUniformValue("uSrgb", m.transfer == relume::Transfer::SRGB ? 1 : 0);
+    setDisplayUniforms(m, state_.mode == PreviewMode::Specular);
     program_->setUniformValue("uOriginalScale", state_.originalScale.x(), state_.originalScale.y(),
                               state_.originalScale.z());
     program_->setUniformValue("uDiffGain", kDifferenceGain);
     if (!rects.empty()) {
-        drawQuad(rects[0], vp, mode == PreviewMode::Difference ? 2 : 0);
+        drawQuad(rects[0], vp, normalsShown ? 4 : mode == PreviewMode::Difference ? 2 : 0);
         if (rects.size() > 1)
             drawQuad(rects[1], vp, 1);
     }
@@ -394,6 +471,8 @@ relume::ImageF GlPreview::renderLinear() {
     }
     if (coeffDirty_)
         uploadCoefficients();
+    if (normalsDirty_)
+        uploadNormals();
     const auto& m = *uploadedModel_;
     const int w = m.layout.width, h = m.layout.height;
     QOpenGLFramebufferObjectFormat fmt;
@@ -402,6 +481,7 @@ relume::ImageF GlPreview::renderLinear() {
     fbo.bind();
     glViewport(0, 0, w, h);
     bindRelight(m);
+    setDisplayUniforms(m, state_.mode == PreviewMode::Specular);
     drawQuad(QRectF(0, 0, w, h), QSize(w, h), 3);
     std::vector<float> rgba(size_t(w) * h * 4);
     glReadPixels(0, 0, w, h, GL_RGBA, GL_FLOAT, rgba.data());
@@ -441,7 +521,8 @@ double GlPreview::benchmarkFrames(const std::vector<std::vector<relume::Light>>&
         uploadCoefficients();
         bindRelight(m);
         program_->setUniformValue("uGain", 1.0f);
-        program_->setUniformValue("uSrgb", m.transfer == relume::Transfer::SRGB ? 1 : 0);
+        program_->setUniformValue("uWhite", 1.0f, 1.0f, 1.0f);
+        program_->setUniformValue("uSpecLights", 0);
         drawQuad(QRectF(0, 0, w, h), QSize(w, h), 0);
         vao_->release();
         program_->release();

@@ -4,7 +4,9 @@
 // only the small coefficient array. A model coded in linear radiance gets the lights summed in
 // coefficient space (one coefficient set); any other domain one coefficient set per light (up
 // to kMaxLights), which the shader rebuilds, clamps, takes to linear and weights one by one, as
-// the CPU engine does.
+// the CPU engine does. The display adjustments (exposure, white balance) and the sRGB encoding
+// are the shader's last step; the normal map (Normals, Specular) is a float texture, and the
+// specular highlight is added per light from it, as relume::addSpecular.
 #pragma once
 
 #include "panels/preview/preview_surface.h"
@@ -36,8 +38,9 @@ public:
     QString rendererName() const override;
     double lastFrameSeconds() const override { return frameSeconds_; }
 
-    // Renders the current state's relit image, unclamped linear RGB, at the model's size into a
-    // float framebuffer and reads it back (tests compare it with the CPU engine).
+    // Renders the current state's relit image (in Specular mode with the highlight added),
+    // unclamped linear RGB, before the display adjustments, at the model's size into a float
+    // framebuffer and reads it back (tests compare it with the CPU engine).
     relume::ImageF renderLinear();
     bool failed() const { return !error_.isEmpty(); }
 
@@ -66,13 +69,16 @@ private:
     void uploadCoefficients();
     void uploadLightCoefficients(const relume::Model& m, const relume::LightCombination& comb);
     void uploadOriginal();
+    void uploadNormals();
+    void setDisplayUniforms(const relume::Model& m, bool specular);
     void fail(const QString& reason);
     void bindRelight(const relume::Model& m);
     void drawQuad(const QRectF& rect, QSize viewport, int mode);
 
     PreviewState state_;
     std::shared_ptr<const relume::Model> uploadedModel_;
-    bool modelDirty_ = true, coeffDirty_ = true, originalDirty_ = true;
+    bool modelDirty_ = true, coeffDirty_ = true, originalDirty_ = true, normalsDirty_ = true;
+    std::shared_ptr<const relume::NormalMap> uploadedNormals_;
     float meanWeight_[3] = {0, 0, 0};
     // Per-light path: ceil(lights / 4) groups; the mean's weight and intensity x colour of each
     // light (zero past the last).
@@ -88,8 +94,9 @@ private:
     std::unique_ptr<QOpenGLShaderProgram> program_;
     std::unique_ptr<QOpenGLVertexArrayObject> vao_;
     std::unique_ptr<QOpenGLBuffer> vbo_;
-    GLuint texEigen_ = 0, texCoeff_ = 0, texMean_ = 0, texOriginal_ = 0, texLightCoeff_ = 0;
-    bool haveOriginal_ = false;
+    GLuint texEigen_ = 0, texCoeff_ = 0, texMean_ = 0, texOriginal_ = 0, texLightCoeff_ = 0,
+           texNormals_ = 0;
+    bool haveOriginal_ = false, haveNormals_ = false;
 };
 
 } // namespace relume::ui

@@ -8,12 +8,16 @@
 #include "util/format.h"
 #include "widgets/labeled_slider.h"
 
+#include "relume/color.h"
+#include "relume/encoder.h"
 #include "relume/light_grid.h"
+#include "relume/normals.h"
 
 #include <QComboBox>
 #include <QHBoxLayout>
 #include <QLabel>
 #include <QStandardItemModel>
+#include <QThreadPool>
 #include <QTimer>
 #include <QToolButton>
 #include <QVBoxLayout>
@@ -24,17 +28,54 @@
 namespace relume::ui {
 
 PreviewPanel::PreviewPanel(StudioSession* session, LightsModel* lights, QWidget* parent)
-    : QWidget(parent), session_(session), lights_(lights) {
+    : QWidget(parent), session_(session), lights_(lights), alive_(std::make_shared<Alive>()) {
+    alive_->panel = this;
     modeBox_ = new QComboBox(this);
     modeBox_->addItem(tr("Relit"), int(PreviewMode::Relit));
     modeBox_->addItem(tr("Side by side"), int(PreviewMode::SideBySide));
     modeBox_->addItem(tr("Difference ×%1").arg(kDifferenceGain), int(PreviewMode::Difference));
+    modeBox_->addItem(tr("Normals"), int(PreviewMode::Normals));
+    modeBox_->addItem(tr("Specular"), int(PreviewMode::Specular));
+    modeBox_->addItem(tr("Raking"), int(PreviewMode::Raking));
+    modeBox_->setItemData(3,
+                          tr("Surface normals by photometric stereo on the decoded images, "
+                             "(n + 1) / 2 as RGB (+Y up, +Z toward the viewer)"),
+                          Qt::ToolTipRole);
+    modeBox_->setItemData(4, tr("The relit image with a highlight added from the normals"),
+                          Qt::ToolTipRole);
+    modeBox_->setItemData(5, tr("One light low over the surface at the selected light's azimuth"),
+                          Qt::ToolTipRole);
     modeBox_->setToolTip(tr("Compare with the captured image nearest to the selected light: "
                             "side by side, or their difference amplified"));
     exposure_ = new LabeledSlider(tr("Exposure"), -6.0, 6.0, 0.1, 1, tr(" EV"), this);
     exposure_->setToolTips(tr("Exposure in stops: the image is multiplied by 2^EV"));
     exposure_->setValue(0.0);
     exposure_->slider()->setMinimumWidth(60);
+    temperature_ = new LabeledSlider(tr("Temperature"), -2.0, 2.0, 0.05, 2, tr(" st"), this);
+    temperature_->setToolTips(tr("White balance of the preview only: red against blue, in stops "
+                                 "(the bundle is not changed)"));
+    temperature_->setValue(0.0);
+    temperature_->slider()->setMinimumWidth(50);
+    tint_ = new LabeledSlider(tr("Tint"), -2.0, 2.0, 0.05, 2, tr(" st"), this);
+    tint_->setToolTips(tr("White balance of the preview only: green against magenta, in stops"));
+    tint_->setValue(0.0);
+    tint_->slider()->setMinimumWidth(50);
+    elevation_ = new LabeledSlider(tr("Elevation"), 1.0, 60.0, 1.0, 0, tr("°"), this);
+    elevation_->setToolTips(tr("Raking light: its elevation above the surface plane"));
+    elevation_->setValue(15.0);
+    elevation_->slider()->setMinimumWidth(50);
+    specExponent_ = new LabeledSlider(tr("Exponent"), 2.0, 200.0, 1.0, 0, QString(), this);
+    specExponent_->setToolTips(tr("Specular enhancement: the highlight's Blinn-Phong exponent"));
+    specExponent_->setValue(40.0);
+    specExponent_->slider()->setMinimumWidth(50);
+    specStrength_ = new LabeledSlider(tr("Strength"), 0.0, 2.0, 0.05, 2, QString(), this);
+    specStrength_->setToolTips(tr("Specular enhancement: the highlight's peak"));
+    specStrength_->setValue(0.5);
+    specStrength_->slider()->setMinimumWidth(50);
+    colorInfo_ = new QLabel(this);
+    colorInfo_->setTextInteractionFlags(Qt::TextSelectableByMouse);
+    colorInfo_->setWordWrap(true);
+    colorInfo_->setSizePolicy(QSizePolicy::Ignored, QSizePolicy::Preferred);
     notice_ = new QLabel(this);
     notice_->setWordWrap(true);
     notice_->setStyleSheet(QStringLiteral(
@@ -56,11 +97,24 @@ PreviewPanel::PreviewPanel(StudioSession* session, LightsModel* lights, QWidget*
     bar->addWidget(snapButton_);
     bar->addSpacing(12);
     bar->addWidget(exposure_, 1);
+    // The display's colour, then the controls of the RTI view shown (hidden in the others).
+    auto* adjust = new QHBoxLayout;
+    adjust->addWidget(temperature_, 1);
+    adjust->addWidget(tint_, 1);
+    auto* viewControls = new QHBoxLayout;
+    viewControls->addWidget(elevation_, 1);
+    viewControls->addWidget(specExponent_, 1);
+    viewControls->addWidget(specStrength_, 1);
     layout_ = new QVBoxLayout(this);
     layout_->setContentsMargins(4, 4, 4, 4);
     layout_->addLayout(bar);
+    layout_->addLayout(adjust);
+    layout_->addLayout(viewControls);
     layout_->addWidget(notice_);
     layout_->addWidget(info_);
+    layout_->addWidget(colorInfo_);
+    updateModeControls();
+    updateColorInfo();
 
     const GlProbe& probe = probeOpenGL();
     if (probe.ok) {
@@ -79,7 +133,12 @@ PreviewPanel::PreviewPanel(StudioSession* session, LightsModel* lights, QWidget*
         switchToCpu(probe.reason);
     }
 
-    connect(modeBox_, &QComboBox::currentIndexChanged, this, [this] { refresh(); });
+    connect(modeBox_, &QComboBox::currentIndexChanged, this, [this] {
+        updateModeControls();
+        refresh();
+    });
+    for (LabeledSlider* slider : {temperature_, tint_, elevation_, specExponent_, specStrength_})
+        connect(slider, &LabeledSlider::valueChanged, this, [this] { refresh(); });
     connect(snapButton_, &QToolButton::clicked, this, &PreviewPanel::snapLightToSample);
     connect(exposure_, &LabeledSlider::valueChanged, this, [this](double ev) {
         refresh();
@@ -95,6 +154,10 @@ PreviewPanel::PreviewPanel(StudioSession* session, LightsModel* lights, QWidget*
         snap_.reset();
         originals_.clear();
         nearest_ = -1;
+        normals_.reset();
+        normalsModel_.reset();
+        normalsError_.clear();
+        updateColorInfo();
         refresh();
     });
     connect(session_, &StudioSession::originalReady, this, [this](int sample, const QImage& img) {
@@ -104,6 +167,125 @@ PreviewPanel::PreviewPanel(StudioSession* session, LightsModel* lights, QWidget*
         if (sample == nearest_)
             refresh();
     });
+}
+
+PreviewPanel::~PreviewPanel() {
+    std::lock_guard<std::mutex> lock(alive_->mutex);
+    alive_->panel = nullptr;
+}
+
+void PreviewPanel::setWhiteBalance(double temperature, double tint) {
+    temperature_->setValue(temperature);
+    tint_->setValue(tint);
+    refresh();
+}
+
+Eigen::Vector3f PreviewPanel::whiteBalanceGains() const {
+    return relume::ui::whiteBalanceGains(temperature_->value(), tint_->value());
+}
+
+void PreviewPanel::setRakingElevation(double degrees) {
+    elevation_->setValue(degrees);
+    refresh();
+}
+
+void PreviewPanel::setSpecular(double exponent, double strength) {
+    specExponent_->setValue(exponent);
+    specStrength_->setValue(strength);
+    refresh();
+}
+
+std::shared_ptr<const relume::NormalMap> PreviewPanel::normals() const {
+    return snap_ && normalsModel_ == snap_->model ? normals_ : nullptr;
+}
+
+void PreviewPanel::updateModeControls() {
+    const PreviewMode m = mode();
+    elevation_->setVisible(m == PreviewMode::Raking);
+    specExponent_->setVisible(m == PreviewMode::Specular);
+    specStrength_->setVisible(m == PreviewMode::Specular);
+    snapButton_->setEnabled(m != PreviewMode::Normals && m != PreviewMode::Raking);
+}
+
+// The estimate runs on the global thread pool (it reads the model only); the result is
+// delivered to the GUI thread and kept for that model.
+void PreviewPanel::ensureNormals() {
+    if (!snap_ || !snap_->model)
+        return;
+    const auto model = snap_->model;
+    if (normalsModel_ == model || normalsPending_ == model)
+        return;
+    normalsPending_ = model;
+    std::weak_ptr<Alive> alive = alive_;
+    QThreadPool::globalInstance()->start([alive, model] {
+        auto r = relume::estimateNormals(*model);
+        std::shared_ptr<const relume::NormalMap> map;
+        QString error;
+        if (r)
+            map = std::make_shared<const relume::NormalMap>(std::move(*r));
+        else
+            error = QString::fromStdString(r.status().message());
+        const auto a = alive.lock();
+        if (!a)
+            return;
+        std::lock_guard<std::mutex> lock(a->mutex);
+        if (!a->panel)
+            return;
+        PreviewPanel* panel = a->panel;
+        QMetaObject::invokeMethod(
+            panel,
+            [panel, model, map, error] {
+                if (panel->normalsPending_ == model)
+                    panel->normalsPending_.reset();
+                if (!panel->snap_ || panel->snap_->model != model)
+                    return; // a newer model: its own estimate is asked for when needed
+                panel->normals_ = map;
+                panel->normalsModel_ = model;
+                panel->normalsError_ = error;
+                panel->refresh();
+                emit panel->normalsReady();
+            },
+            Qt::QueuedConnection);
+    });
+}
+
+QString PreviewPanel::colorInfo() const {
+    return colorInfo_->text();
+}
+
+void PreviewPanel::updateColorInfo() {
+    QStringList parts;
+    const DataInfo& info = session_->info();
+    if (snap_ && snap_->model) {
+        const relume::Model& m = *snap_->model;
+        const QString source = m.sourceFormat == relume::SampleFormat::UInt8    ? tr("8-bit")
+                               : m.sourceFormat == relume::SampleFormat::UInt16 ? tr("16-bit")
+                                                                                : tr("float");
+        const QString transfer =
+            m.transfer == relume::Transfer::SRGB ? tr("sRGB-encoded") : tr("linear");
+        parts << tr("Data: %1 %2").arg(source, transfer);
+        if (!info.format.isEmpty() && !info.fromBundle)
+            parts.last() += QStringLiteral(" (%1)").arg(info.format);
+        QString domain;
+        switch (m.domain) {
+        case relume::CodedDomain::Stored:
+            domain = tr("stored values (%1)")
+                         .arg(m.transfer == relume::Transfer::SRGB ? tr("sRGB") : tr("linear"));
+            break;
+        case relume::CodedDomain::Log:
+            domain = tr("log radiance");
+            break;
+        default:
+            domain = tr("linear radiance");
+        }
+        parts << tr("coded: %1").arg(domain);
+        parts << tr("profile %1")
+                     .arg(QString::fromLatin1(relume::profileName(snap_->settings.profile)));
+    } else if (!info.format.isEmpty()) {
+        parts << tr("Data: %1").arg(info.format);
+    }
+    parts << tr("display: sRGB, exposure and white balance on the preview only");
+    colorInfo_->setText(parts.join(QStringLiteral("  ·  ")));
 }
 
 void PreviewPanel::installSurface(PreviewSurface* s) {
@@ -135,7 +317,9 @@ QString PreviewPanel::notice() const {
 }
 
 bool PreviewPanel::upToDate() const {
-    return surface_ && surface_->upToDate();
+    // A view that needs the normals is not up to date while they are estimated.
+    const bool waiting = needsNormals(mode()) && snap_ && !normals() && normalsError_.isEmpty();
+    return surface_ && surface_->upToDate() && !waiting;
 }
 
 double PreviewPanel::exposure() const {
@@ -171,12 +355,14 @@ void PreviewPanel::onSnapshot(const SnapshotPtr& snap) {
     const bool comparable = session_->info().hasImages;
     if (auto* items = qobject_cast<QStandardItemModel*>(modeBox_->model()))
         for (int i = 1; i < items->rowCount(); ++i)
-            items->item(i)->setEnabled(comparable);
-    if (!comparable)
+            if (comparesOriginal(PreviewMode(items->item(i)->data(Qt::UserRole).toInt())))
+                items->item(i)->setEnabled(comparable);
+    if (!comparable && comparesOriginal(mode()))
         setMode(PreviewMode::Relit);
     modeBox_->setToolTip(comparable ? tr("Compare with the captured image nearest to the selected "
                                          "light")
                                     : tr("A bundle has no original images to compare with"));
+    updateColorInfo();
     updateNearest();
     refresh();
 }
@@ -224,8 +410,24 @@ void PreviewPanel::refresh() {
     s.snapshot = snap_;
     s.lights = lights_->lights();
     s.exposureEv = exposure_->value();
+    s.whiteBalance = whiteBalanceGains();
     s.mode = mode();
-    if (s.mode != PreviewMode::Relit && originals_.contains(nearest_)) {
+    s.specular.exponent = specExponent_->value();
+    s.specular.strength = specStrength_->value();
+    if (s.mode == PreviewMode::Raking && !s.lights.empty()) {
+        // The selected light's azimuth, intensity and colour, low over the surface.
+        const int row = std::clamp(currentLight_, 0, int(s.lights.size()) - 1);
+        const relume::Light& sel = s.lights[size_t(row)];
+        const double azimuth = std::atan2(sel.dir.y(), sel.dir.x()) * 180.0 / std::numbers::pi;
+        relume::Light l = relume::rakingLight(elevation_->value(), azimuth, sel.intensity);
+        l.color = sel.color;
+        s.lights = {l};
+    }
+    if (needsNormals(s.mode)) {
+        ensureNormals();
+        s.normals = normals();
+    }
+    if (comparesOriginal(s.mode) && originals_.contains(nearest_)) {
         s.original = originals_.value(nearest_);
         const int row = std::clamp(currentLight_, 0, std::max(0, lights_->rowCount() - 1));
         if (row < lights_->rowCount()) {
@@ -251,8 +453,16 @@ void PreviewPanel::updateInfo() {
     }
     if (surface_ && surface_->lastFrameSeconds() > 0)
         parts << tr("frame %1").arg(formatSeconds(surface_->lastFrameSeconds()));
-    if (mode() != PreviewMode::Relit && !session_->info().hasImages && snap_)
+    if (comparesOriginal(mode()) && !session_->info().hasImages && snap_)
         parts << tr("no original images in a bundle");
+    if (needsNormals(mode()) && snap_) {
+        if (normalsPending_)
+            parts << tr("estimating normals…");
+        else if (!normalsError_.isEmpty())
+            parts << tr("no normals: %1").arg(normalsError_);
+        else if (const auto n = normals())
+            parts << tr("normals from %1 lights").arg(n->lightsUsed);
+    }
     info_->setText(parts.join(QStringLiteral("  ·  ")));
 }
 

@@ -1,12 +1,17 @@
 // The relighting preview: the OpenGL renderer when a context can be made, else the CPU engine
 // with a notice; view mode (relit, side by side or difference against the original image
-// nearest to the chosen light) and exposure.
+// nearest to the chosen light; the RTI views: normal map, specular enhancement, raking light)
+// and the display's colour: what the data came in as, exposure and white balance (display
+// only: the bundle and the encode are never touched), shown in sRGB.
 #pragma once
 
 #include "panels/preview/preview_surface.h"
 
 #include <QHash>
 #include <QWidget>
+
+#include <memory>
+#include <mutex>
 
 class QComboBox;
 class QToolButton;
@@ -35,13 +40,28 @@ public:
     void setExposure(double ev);
     PreviewMode mode() const;
     void setMode(PreviewMode m);
+    // White balance in stops (temperature: red against blue; tint: green against magenta).
+    void setWhiteBalance(double temperature, double tint);
+    Eigen::Vector3f whiteBalanceGains() const;
+    // Raking mode: the light's elevation in degrees (its azimuth is the selected light's).
+    void setRakingElevation(double degrees);
+    void setSpecular(double exponent, double strength);
+    // The normal map of the current model (null until estimated; Normals and Specular ask
+    // for it, on a worker thread).
+    std::shared_ptr<const relume::NormalMap> normals() const;
+    bool normalsPending() const { return normalsPending_ != nullptr; }
+    // "8-bit sRGB · coded: stored values (sRGB) · profile rd · display sRGB" and the like.
+    QString colorInfo() const;
     int nearestSample() const { return nearest_; }
     // Moves the selected light onto the nearest captured direction (a fair comparison).
     void snapLightToSample();
 
+    ~PreviewPanel() override;
+
 signals:
     void frameReady();
     void exposureChanged(double ev);
+    void normalsReady();
 
 private:
     void installSurface(PreviewSurface* s);
@@ -52,6 +72,9 @@ private:
     // The captured light direction closest to the selected light (-1: none).
     int nearestSampleToSelectedLight() const;
     void updateInfo();
+    void updateColorInfo();
+    void updateModeControls();
+    void ensureNormals();
 
     StudioSession* session_;
     LightsModel* lights_;
@@ -63,9 +86,25 @@ private:
     QHash<int, QImage> originals_;
     QString noticeText_;
 
+    std::shared_ptr<const relume::NormalMap> normals_;
+    std::shared_ptr<const relume::Model> normalsModel_, normalsPending_;
+    QString normalsError_;
+    // Lets a worker deliver to this panel only while it lives.
+    struct Alive {
+        std::mutex mutex;
+        PreviewPanel* panel = nullptr;
+    };
+    std::shared_ptr<Alive> alive_;
+
     QComboBox* modeBox_;
     QToolButton* snapButton_;
     LabeledSlider* exposure_;
+    LabeledSlider* temperature_;
+    LabeledSlider* tint_;
+    LabeledSlider* elevation_;
+    LabeledSlider* specExponent_;
+    LabeledSlider* specStrength_;
+    QLabel* colorInfo_;
     QLabel* notice_;
     QLabel* info_;
     QVBoxLayout* layout_;

@@ -18,11 +18,16 @@ namespace relume::ui {
 
 struct PreviewState {
     SnapshotPtr snapshot;
-    std::vector<relume::Light> lights;
+    std::vector<relume::Light> lights; // Raking: the one raking light
     double exposureEv = 0.0;
+    Eigen::Vector3f whiteBalance{1.0f, 1.0f, 1.0f}; // linear gains (whiteBalanceGains)
     PreviewMode mode = PreviewMode::Relit;
     QImage original; // display values of the nearest sample (may be null)
     Eigen::Vector3f originalScale{1.0f, 1.0f, 1.0f};
+    // Normals and Specular: the snapshot model's normal map (null while it is estimated:
+    // the relit image is shown).
+    std::shared_ptr<const relume::NormalMap> normals;
+    relume::SpecularParams specular;
 };
 
 class PreviewSurface {
