@@ -181,6 +181,20 @@ usage:
       sphere's normal for a camera looking straight down. IMAGES: files or a folder. Prints
       each direction and its confidence (0..1); images without a highlight (or under
       --min-confidence) are listed with the reason and left out of OUT.lp.
+  relume-cli export BUNDLE --format openlime -o DIR [--model bilinear|hsh] [--planes N]
+      [--refine R] [--resolution G] [--quality Q] [--tiles none|deepzoom] [--tile-size T]
+      [--verify] [--json] [--threads N] [--no-deblock]
+  relume-cli export BUNDLE --format ptm -o OUT.ptm [--json] [--threads N] [--no-deblock]
+      For the RTI viewers: a global model fitted to the bundle's relighting at the captured
+      lights. openlime: DIR/info.json + plane_J.jpg as OpenLIME and Relight's web viewer load
+      them; --model bilinear (default): a PCA of the whole image, N components (default 18, a
+      multiple of 3), colorspace mrgb, basis on a G x G bilinear light grid (default: chosen,
+      8..32), plus R refinement planes (default 3) that carry the JPEG error of the strongest
+      components; --model hsh: hemispherical harmonics, colorspace rgb, 27 planes. JPEG
+      quality Q (default 0: the lowest of 95, 98, 100 within 1 dB of the fit). --tiles
+      deepzoom adds plane_J.dzi + plane_J_files/ pyramids (--tile-size, default 254). ptm:
+      PTM 1.2 PTM_FORMAT_LRGB for RTIViewer. Prints the PSNR of the fitted model and of the
+      files as written (re-read and evaluated by the format's arithmetic).
   relume-cli --version | --help
 
 Exit status: 0 success, 1 bad input or failure, 2 usage error.
