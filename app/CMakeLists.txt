@@ -1,8 +1,7 @@
 # relume_bench: the benchmark (app/bench), outside the core.
 add_subdirectory(bench)
 
-add_executable(relume-cli cli/main.cpp cli/commands.cpp cli/args.cpp cli/json_writer.cpp cli/report.cpp cli/bench.cpp
-  cli/cmd_eval_holdout.cpp)
+add_executable(relume-cli cli/main.cpp cli/commands.cpp cli/args.cpp cli/json_writer.cpp cli/report.cpp cli/bench.cpp)
 target_link_libraries(relume-cli PRIVATE relume_bench relume_core)
 target_sources(relume-cli PRIVATE cli/cmd_export.cpp) # relume-cli export (web viewers, PTM)
 target_sources(relume-cli PRIVATE cli/cmd_lights.cpp) # relume-cli lights (highlight RTI)
