@@ -3,7 +3,7 @@ add_subdirectory(bench)
 
 add_executable(relume-cli cli/main.cpp cli/commands.cpp cli/args.cpp cli/json_writer.cpp cli/report.cpp cli/bench.cpp)
 target_link_libraries(relume-cli PRIVATE relume_bench relume_core)
-target_sources(relume-cli PRIVATE cli/cmd_export.cpp) # relume-cli export (web viewers, PTM)
+target_sources(relume-cli PRIVATE cli/cmd_export.cpp cli/cmd_eval_holdout.cpp) # relume-cli export (web viewers, PTM)
 target_sources(relume-cli PRIVATE cli/cmd_lights.cpp) # relume-cli lights (highlight RTI)
 target_sources(relume-cli PRIVATE cli/cmd_relight.cpp) # relume-cli relight (and its RTI views)
 target_compile_options(relume-cli PRIVATE ${RELUME_WARNINGS})

@@ -14,6 +14,7 @@
 #include "relume/bundle.h"
 #include "relume/encoder.h"
 #include "relume/file_util.h"
+#include "relume/heldout.h"
 #include "relume/image_io.h"
 #include "relume/light_file.h"
 #include "relume/parallel.h"
@@ -818,6 +819,28 @@ Status runFrameRate(Context& c) {
                      "%.3f ms per added light\n",
                      size, 1e3 * perLight[1], 1e3 * perLight[8],
                      1e3 * (perLight[8] - perLight[1]) / 7);
+        // The kernel interpolation (INTP chunk): every light weighs all 48 samples (Gaussian
+        // RBF on a 9-term HSH trend), then the same frame; stored domain as a real capture's.
+        for (bool storedDomain : {false, true}) {
+            Model km = *model;
+            if (storedDomain) {
+                km.domain = CodedDomain::Stored;
+                km.transfer = Transfer::SRGB;
+            }
+            km.interpolation.kind = InterpolationParams::Kind::Kernel;
+            km.interpolation.trendTerms = 9;
+            km.interpolation.width = 0.3;
+            km.interpolation.lambda = 1e-3;
+            RelightEngine kernel(std::make_shared<const Model>(std::move(km)));
+            const auto lights = benchLights(*model, 1, false, 99);
+            const int runs = c.plan.quick && size > 1024 ? 2 : c.plan.runs;
+            ImageF frame;
+            const double sec = bestSeconds([&] { kernel.relight(lights, frame, c.threads); }, runs);
+            t.add({std::string("CPU (RelightEngine, kernel interpolation") +
+                       (storedDomain ? ", stored domain)" : ")"),
+                   std::to_string(size) + "^2", "9", "1", secondsText(sec), num(1.0 / sec, 1),
+                   integer(bytes), secondsText(stream), num(sec / stream, 2)});
+        }
     }
     // The OpenGL preview lives in the studio: run `relume --bench-preview synthetic:SIZE` (the
     // same model), under Xvfb when there is no display.
@@ -852,6 +875,61 @@ Status runFrameRate(Context& c) {
                    "sRGB-encoded, so that each light is rebuilt, clamped at 0, taken to linear "
                    "and weighted on its own (light adds in linear light)." +
                    glNote);
+    return Status::ok();
+}
+
+// --- 8. Held-out lights --------------------------------------------------------------------
+// Every 6th light left out, the rest encoded at the encoder's defaults, the bundle relit at the
+// held-out directions against those photographs, next to per-pixel PTM and HSH fits of the
+// kept lights (relume/heldout.h; the same as `relume-cli eval INPUT --holdout 6`).
+Status runHeldout(Context& c) {
+    c.section("8. Held-out lights (relighting where no photograph was taken)");
+    HoldoutSettings hs;
+    hs.every = 6;
+    hs.encode = c.defaults;
+    auto r = evaluateHoldout(c.data, hs);
+    if (!r)
+        return r.status();
+    const InterpolationParams& ip = r->interpolation;
+    std::string how = "piecewise (bilinear on a grid, barycentric otherwise)";
+    if (ip.kind == InterpolationParams::Kind::Kernel)
+        how = ip.width > 0
+                  ? "Gaussian RBF, width " + num(ip.width, 4) + ", ridge " + num(ip.lambda, 6) +
+                        ", on an HSH trend of " + std::to_string(ip.trendTerms) + " terms" +
+                        (ip.blend.empty() ? "" : ", blended per sample with barycentric")
+                  : "HSH least squares, " + std::to_string(ip.trendTerms) + " terms";
+    c.text("Every 6th light held out (" + std::to_string(r->heldOut) + " held out, " +
+           std::to_string(r->kept) + " kept), the kept lights encoded at the encoder's defaults (" +
+           integer(r->bundleBytes) +
+           " bytes). Interpolation chosen by leave-one-out over the kept "
+           "lights: " +
+           how +
+           (ip.looPiecewise > 0 ? " (LOO error " + num(ip.looKernel, 4) + ", piecewise " +
+                                      num(ip.looPiecewise, 4) + ")"
+                                : std::string()) +
+           ". Columns: Relume with its interpolation, the same bundle with the piecewise one, and "
+           "per-pixel least-squares fits of the kept photographs, uncompressed (each on the "
+           "stored 8-bit values or on linear radiance, whichever is better: PTM " +
+           r->ptmDomain + ", HSH9 " + r->hsh9Domain +
+           (r->hsh16Domain.empty() ? "" : ", HSH16 " + r->hsh16Domain) + ").\n");
+    BenchTable t{
+        "heldout",
+        {"image", "x", "y", "z", "relume_db", "piecewise_db", "ptm_db", "hsh9_db", "hsh16_db"},
+        {}};
+    for (const HoldoutImage& im : r->images)
+        t.add({im.name, num(im.dir.x(), 4), num(im.dir.y(), 4), num(im.dir.z(), 4),
+               num(im.psnr.relume, 2), num(im.psnr.piecewise, 2), num(im.psnr.ptm, 2),
+               num(im.psnr.hsh9, 2), im.psnr.hsh16 > 0 ? num(im.psnr.hsh16, 2) : ""});
+    t.add({"all held out", "", "", "", num(r->psnr.relume, 2), num(r->psnr.piecewise, 2),
+           num(r->psnr.ptm, 2), num(r->psnr.hsh9, 2),
+           r->psnr.hsh16 > 0 ? num(r->psnr.hsh16, 2) : ""});
+    c.table(t, "PSNR (dB) at each held-out light and over all of them:");
+    const double margin = r->psnr.relume - r->psnr.bestFit();
+    c.text("Relume against the better fit: " + std::string(margin >= 0 ? "+" : "") +
+           num(margin, 2) + " dB (goal: +0.5 dB or more: " + (margin >= 0.5 ? "met" : "NOT met") +
+           "). At the kept lights the bundle relights at " + num(r->capturedRelume, 2) +
+           " dB through its interpolation and " + num(r->capturedPiecewise, 2) +
+           " dB through the piecewise one. Took " + secondsText(r->seconds) + " s.\n");
     return Status::ok();
 }
 
@@ -1527,6 +1605,7 @@ int runBench(const RunConfig& cfg, const std::string& input, const std::string& 
         {"peers", [&] { return runPeers(c); }},
         {"frame_rate", [&] { return runFrameRate(c); }},
         {"codec", [&] { return runCodec(c); }},
+        {"heldout", [&] { return runHeldout(c); }},
         {"goals", [&] { return runGoals(c, inputLp); }},
     };
     // Everything measured so far is written after each section: a long run that fails late
@@ -1711,12 +1790,13 @@ int cmdBench(const std::vector<std::string>& argv) {
     // --only a,b: run only these sections (for long runs and development).
     const std::vector<std::string> sectionNames = {"components", "stage_rates", "rate_distortion",
                                                    "run_time",   "peers",       "frame_rate",
-                                                   "codec",      "goals"};
+                                                   "codec",      "heldout",     "goals"};
     if (a.has("--only")) {
         for (const std::string& item : splitList(a.get("--only"))) {
             if (std::find(sectionNames.begin(), sectionNames.end(), item) == sectionNames.end())
                 return usage("--only takes sections among components, stage_rates, "
-                             "rate_distortion, run_time, peers, frame_rate, codec, goals; got '" +
+                             "rate_distortion, run_time, peers, frame_rate, codec, heldout, "
+                             "goals; got '" +
                              item + "'");
             cfg.only.push_back(item);
         }

@@ -164,6 +164,12 @@ usage:
   relume-cli info BUNDLE [--json]
   relume-cli eval INPUT BUNDLE [--json] [--transfer ...] [--threads N] [--no-deblock]
       Error of the bundle against the original stack.
+  relume-cli eval INPUT --holdout N [--profile rd|paper] [--quality Q] [--k K] [--block B]
+      [--domain ...] [--transfer ...] [--threads N] [--json]
+      Held-out evaluation: every N-th light (the first, the N+1-th, ...) is left out, the rest
+      encoded in memory, the bundle relit at the held-out directions and compared with those
+      photographs (PSNR per image and over all), next to per-pixel least-squares PTM (6 terms)
+      and HSH (9 and 16 terms) fits of the same kept lights, uncompressed.
   relume-cli bench [INPUT] -o DIR [--quick] [--size N --theta T --phi P] [--threads N]
       [--only SECTION,...]
       The method's experiments, peers at matched PSNR and performance goals on the sample
@@ -427,6 +433,9 @@ int cmdInfo(const std::vector<std::string>& argv) {
 }
 
 int cmdEval(const std::vector<std::string>& argv) {
+    for (const std::string& arg : argv)
+        if (arg == "--holdout")
+            return cmdEvalHoldout(argv);
     Args a(argv, {"--json", "--no-deblock"}, {"--transfer", "--threads"});
     int threads = 0;
     if (!a.ok() || !a.getInt("--threads", threads, 0, 256))

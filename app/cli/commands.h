@@ -14,6 +14,8 @@ int cmdDecode(const std::vector<std::string>& args);
 int cmdRelight(const std::vector<std::string>& args);
 int cmdInfo(const std::vector<std::string>& args);
 int cmdEval(const std::vector<std::string>& args);
+// eval INPUT --holdout N: the held-out evaluation (app/cli/cmd_eval_holdout.cpp).
+int cmdEvalHoldout(const std::vector<std::string>& args);
 int cmdBench(const std::vector<std::string>& args); // app/cli/bench.cpp
 int cmdExport(const std::vector<std::string>& args); // app/cli/cmd_export.cpp
 int cmdLights(const std::vector<std::string>& args); // app/cli/cmd_lights.cpp

@@ -154,7 +154,11 @@ Status readHeader(const std::vector<Chunk>& chunks, Model& header, BundleSetting
     const Chunk* meta = findChunk(chunks, bundle::kTagMeta);
     if (!meta)
         return formatError("bundle has no META chunk");
-    return detail::readMeta(meta->payload, header, settings);
+    RELUME_TRY(detail::readMeta(meta->payload, header, settings));
+    // Optional: without it, the piecewise interpolation (bundles written before it existed).
+    if (const Chunk* interp = findChunk(chunks, bundle::kTagInterp))
+        RELUME_TRY(detail::readInterp(interp->payload, header.interpolation));
+    return Status::ok();
 }
 
 } // namespace

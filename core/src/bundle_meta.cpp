@@ -45,6 +45,65 @@ std::vector<uint8_t> writeMeta(const Model& h, const BundleSettings& s) {
     return w.take();
 }
 
+namespace {
+constexpr uint8_t kInterpRevision = 1;
+} // namespace
+
+std::vector<uint8_t> writeInterp(const InterpolationParams& p) {
+    ByteWriter w;
+    w.u8(kInterpRevision);
+    w.u8(uint8_t(p.kind));
+    w.u8(uint8_t(p.trendTerms));
+    w.u8(0); // reserved
+    w.f64(p.width);
+    w.f64(p.lambda);
+    w.f64(p.looPiecewise);
+    w.f64(p.looKernel);
+    w.u32(uint32_t(p.blend.size()));
+    for (uint8_t b : p.blend)
+        w.u8(b);
+    return w.take();
+}
+
+Status readInterp(std::span<const uint8_t> payload, InterpolationParams& out) {
+    ByteReader r(payload);
+    auto bad = [](const std::string& what) {
+        return Status::error(ErrorCode::FormatError, "INTP chunk: " + what);
+    };
+    const uint8_t revision = r.u8();
+    if (r.failed())
+        return bad("empty");
+    if (revision != kInterpRevision) {
+        out = {}; // a later revision: this reader's default interpolation
+        return Status::ok();
+    }
+    InterpolationParams p;
+    const uint8_t kind = r.u8(), terms = r.u8();
+    r.u8();
+    p.width = r.f64();
+    p.lambda = r.f64();
+    p.looPiecewise = r.f64();
+    p.looKernel = r.f64();
+    const uint32_t shares = r.u32();
+    if (r.failed() || r.remaining() != shares)
+        return bad(std::to_string(payload.size()) + " bytes, expected 40 + the shares declared");
+    p.blend.resize(shares);
+    for (uint32_t i = 0; i < shares; ++i)
+        p.blend[i] = r.u8();
+    if (kind > 1)
+        return bad("unknown kind " + std::to_string(kind));
+    if (terms != 1 && terms != 4 && terms != 9 && terms != 16)
+        return bad("trend terms " + std::to_string(terms) + " (1, 4, 9 or 16)");
+    if (!std::isfinite(p.width) || p.width < 0 || p.width > 10)
+        return bad("kernel width out of range");
+    if (!std::isfinite(p.lambda) || p.lambda < 0 || p.lambda > 1e6)
+        return bad("ridge out of range");
+    p.kind = InterpolationParams::Kind(kind);
+    p.trendTerms = terms;
+    out = p;
+    return Status::ok();
+}
+
 Status readMeta(std::span<const uint8_t> payload, Model& h, BundleSettings& s) {
     ByteReader r(payload);
     auto bad = [](const std::string& what) {

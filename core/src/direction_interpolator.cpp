@@ -2,7 +2,13 @@
 // in a Delaunay triangulation (Bowyer-Watson) of the stereographically projected directions.
 #include "relume/direction_interpolator.h"
 
+#include "relume/light_basis.h"
+#include "relume/model.h"
+
+#include <Eigen/Cholesky>
+#include <Eigen/Eigenvalues>
 #include <Eigen/Geometry>
+#include <Eigen/LU>
 
 #include <algorithm>
 #include <cmath>
@@ -157,8 +163,9 @@ double segmentParameter(const Eigen::Vector2d& p, const Eigen::Vector2d& a,
 } // namespace
 
 DirectionInterpolator::DirectionInterpolator(const std::vector<Eigen::Vector3d>& dirs,
-                                             const LightGrid& grid)
-    : grid_(grid) {
+                                             const LightGrid& grid,
+                                             const InterpolationParams& params)
+    : grid_(grid), params_(params) {
     dirs_.reserve(dirs.size());
     for (const auto& d : dirs) {
         const double n = d.norm();
@@ -173,8 +180,10 @@ DirectionInterpolator::DirectionInterpolator(const std::vector<Eigen::Vector3d>&
         if (!valid)
             grid_ = LightGrid{}; // inconsistent grid: treat the set as scattered
     }
-    if (!grid_.isGrid)
-        buildScattered();
+    if (!grid_.isGrid || params_.kind == InterpolationParams::Kind::Kernel)
+        buildScattered(); // kernel mode: the hull, for directions outside the captured cone
+    if (params_.kind == InterpolationParams::Kind::Kernel)
+        kernel_ = buildKernel();
 }
 
 Eigen::Vector2d DirectionInterpolator::project(const Eigen::Vector3d& dir) const {
@@ -285,6 +294,8 @@ std::vector<SampleWeight> DirectionInterpolator::weights(const Eigen::Vector3d& 
     const double n = dir.norm();
     const Eigen::Vector3d d =
         std::isfinite(n) && n > 0.0 ? Eigen::Vector3d(dir / n) : Eigen::Vector3d(0, 0, 1);
+    if (kernel_)
+        return kernelWeights(d);
     return grid_.isGrid ? gridWeights(d) : scatteredWeights(d);
 }
 
@@ -394,6 +405,585 @@ DirectionInterpolator::scatteredWeights(const Eigen::Vector3d& dir) const {
         }
     }
     return tidy(best);
+}
+
+// --- kernel mode ------------------------------------------------------------------------------
+
+namespace {
+
+int trendOrder(int terms) {
+    return terms >= 16 ? 4 : terms >= 9 ? 3 : terms >= 4 ? 2 : 1;
+}
+
+Eigen::MatrixXd trendMatrix(const std::vector<Eigen::Vector3d>& dirs, int terms) {
+    const int order = trendOrder(terms), T = order * order;
+    Eigen::MatrixXd H(Eigen::Index(dirs.size()), T);
+    std::vector<double> row(static_cast<size_t>(T));
+    for (size_t i = 0; i < dirs.size(); ++i) {
+        evaluateBasis(BasisKind::HemisphericalHarmonics, order, dirs[i], row.data());
+        for (int t = 0; t < T; ++t)
+            H(Eigen::Index(i), t) = row[size_t(t)];
+    }
+    return H;
+}
+
+Eigen::VectorXd trendRow(const Eigen::Vector3d& d, int terms) {
+    const int order = trendOrder(terms);
+    Eigen::VectorXd h(order * order);
+    evaluateBasis(BasisKind::HemisphericalHarmonics, order, d, h.data());
+    return h;
+}
+
+double kernelValue(const Eigen::Vector3d& a, const Eigen::Vector3d& b, double width) {
+    return std::exp(-(a - b).squaredNorm() / (2.0 * width * width));
+}
+
+Eigen::MatrixXd kernelMatrix(const std::vector<Eigen::Vector3d>& dirs, double width) {
+    const Eigen::Index n = Eigen::Index(dirs.size());
+    Eigen::MatrixXd K(n, n);
+    for (Eigen::Index i = 0; i < n; ++i)
+        for (Eigen::Index j = 0; j <= i; ++j)
+            K(i, j) = K(j, i) = kernelValue(dirs[size_t(i)], dirs[size_t(j)], width);
+    return K;
+}
+
+struct KernelEigen {
+    Eigen::MatrixXd U;
+    Eigen::VectorXd values;
+};
+
+KernelEigen kernelEigen(const std::vector<Eigen::Vector3d>& dirs, double width) {
+    Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> es(kernelMatrix(dirs, width));
+    return {es.eigenvectors(), es.eigenvalues().cwiseMax(0.0)};
+}
+
+// The operators of one kernel setting: the fit at a direction d is y^T (Q k(d) + B^T h(d)),
+// and the residual at the samples is lambda Q y (so leave-one-out residuals are (Q y)_i / Q_ii).
+struct KernelOperators {
+    Eigen::MatrixXd Q; // N x N, symmetric
+    Eigen::MatrixXd B; // T x N
+    bool ok = false;
+};
+
+KernelOperators kernelOperators(const KernelEigen& ke, const Eigen::MatrixXd& H, double lambda) {
+    KernelOperators op;
+    const Eigen::VectorXd dinv = (ke.values.array() + lambda).inverse().matrix();
+    const Eigen::MatrixXd Ainv = ke.U * dinv.asDiagonal() * ke.U.transpose();
+    const Eigen::MatrixXd M = Ainv * H; // N x T
+    Eigen::MatrixXd C = H.transpose() * M;
+    C.diagonal().array() +=
+        1e-12 * std::max(C.trace() / double(std::max<Eigen::Index>(1, C.rows())), 1e-300);
+    op.B = C.ldlt().solve(M.transpose());
+    op.Q = Ainv - M * op.B;
+    op.ok = op.B.allFinite() && op.Q.allFinite();
+    return op;
+}
+
+// Least-squares trend alone: B = (H^T H)^-1 H^T.
+Eigen::MatrixXd trendOperator(const Eigen::MatrixXd& H) {
+    Eigen::MatrixXd G = H.transpose() * H;
+    G.diagonal().array() +=
+        1e-9 * std::max(G.trace() / double(std::max<Eigen::Index>(1, G.rows())), 1e-300);
+    return G.ldlt().solve(H.transpose());
+}
+
+double nearestDistance(const std::vector<Eigen::Vector3d>& dirs, size_t i) {
+    double best = INFINITY;
+    for (size_t j = 0; j < dirs.size(); ++j) {
+        const double d = (dirs[i] - dirs[j]).norm();
+        if (j != i && d > 1e-9)
+            best = std::min(best, d);
+    }
+    return best;
+}
+
+std::vector<Eigen::Vector3d> unitDirections(const std::vector<Eigen::Vector3d>& dirs) {
+    std::vector<Eigen::Vector3d> out;
+    out.reserve(dirs.size());
+    for (const auto& d : dirs) {
+        const double n = d.norm();
+        out.push_back(std::isfinite(n) && n > 0.0 ? Eigen::Vector3d(d / n)
+                                                  : Eigen::Vector3d(0, 0, 1));
+    }
+    return out;
+}
+
+// Squared error of predicting sample i by weights w over the other samples: r^T G r with
+// r = e_i - w.
+double predictionError(const Eigen::MatrixXd& gram, int i, const std::vector<SampleWeight>& w) {
+    double e = gram(i, i);
+    for (const auto& a : w) {
+        e -= 2.0 * a.weight * gram(i, a.sample);
+        for (const auto& b : w)
+            e += a.weight * b.weight * gram(a.sample, b.sample);
+    }
+    return std::max(0.0, e);
+}
+
+// The piecewise interpolation's leave-one-out predictions. Scattered: sample i from the
+// triangulation of the others. Grid: the average of the linear predictions from its theta
+// neighbours and its phi neighbours (those that exist on both sides; else the nearest
+// neighbour in the grid). `tries` samples, evenly spread, are left out in turn.
+struct PiecewiseLoo {
+    std::vector<int> samples;                    // the samples left out
+    std::vector<std::vector<SampleWeight>> pred; // their prediction from the others
+    std::vector<double> error;                   // its squared error
+    double mean() const {
+        double s = 0;
+        for (double e : error)
+            s += e;
+        return error.empty() ? INFINITY : s / double(error.size());
+    }
+};
+
+PiecewiseLoo piecewiseLoo(const std::vector<Eigen::Vector3d>& dirs, const LightGrid& grid,
+                          const Eigen::MatrixXd& gram, int tries) {
+    PiecewiseLoo out;
+    const int n = int(dirs.size());
+    if (n < 2)
+        return out;
+    tries = std::min(n, tries);
+    for (int t = 0; t < tries; ++t) {
+        const int i = int((int64_t(t) * n) / tries);
+        std::vector<SampleWeight> w;
+        if (grid.isGrid) {
+            const int p = grid.p(), q = grid.q();
+            int a = -1, b = -1;
+            for (int k = 0; k < int(grid.sampleAt.size()); ++k)
+                if (grid.sampleAt[size_t(k)] == i) {
+                    a = k / q;
+                    b = k % q;
+                }
+            if (a < 0)
+                continue;
+            auto at = [&](int r, int c) { return grid.sampleAt[size_t(r) * q + size_t(c)]; };
+            std::vector<std::vector<SampleWeight>> preds;
+            if (a > 0 && a + 1 < p) {
+                const double u = (grid.theta[size_t(a)] - grid.theta[size_t(a - 1)]) /
+                                 (grid.theta[size_t(a + 1)] - grid.theta[size_t(a - 1)]);
+                preds.push_back({{at(a - 1, b), 1 - u}, {at(a + 1, b), u}});
+            }
+            const bool wraps = grid.phiWraps && q >= 3;
+            if (wraps || (b > 0 && b + 1 < q)) {
+                const int b0 = (b + q - 1) % q, b1 = (b + 1) % q;
+                double span = grid.phi[size_t(b1)] - grid.phi[size_t(b0)];
+                double off = grid.phi[size_t(b)] - grid.phi[size_t(b0)];
+                if (span <= 0)
+                    span += kTwoPi;
+                if (off < 0)
+                    off += kTwoPi;
+                const double u = span > 0 ? std::clamp(off / span, 0.0, 1.0) : 0.5;
+                preds.push_back({{at(a, b0), 1 - u}, {at(a, b1), u}});
+            }
+            if (preds.empty()) {
+                const int s = p > 1 ? at(a > 0 ? a - 1 : a + 1, b) : at(a, b > 0 ? b - 1 : b + 1);
+                preds.push_back({{s, 1.0}});
+            }
+            for (const auto& pr : preds)
+                for (const auto& e : pr)
+                    w.push_back({e.sample, e.weight / double(preds.size())});
+        } else {
+            std::vector<Eigen::Vector3d> others;
+            std::vector<int> index;
+            for (int j = 0; j < n; ++j)
+                if (j != i) {
+                    others.push_back(dirs[size_t(j)]);
+                    index.push_back(j);
+                }
+            const DirectionInterpolator di(others, LightGrid{});
+            for (const auto& e : di.weights(dirs[size_t(i)]))
+                w.push_back({index[size_t(e.sample)], e.weight});
+        }
+        out.samples.push_back(i);
+        out.error.push_back(predictionError(gram, i, w));
+        out.pred.push_back(std::move(w));
+    }
+    return out;
+}
+
+// A kernel setting's leave-one-out figures, from its residual operator R (symmetric; the LOO
+// residual of sample i is (R y)_i / R_ii): the kernel alone, and blended per sample with the
+// piecewise interpolation (pw must cover every sample, in order).
+struct KernelScore {
+    double kernel = INFINITY, blend = INFINITY;
+    std::vector<double> share; // per sample, the kernel's share that minimises its LOO error
+};
+
+KernelScore scoreOperator(const Eigen::MatrixXd& R, const Eigen::MatrixXd& gram,
+                          const PiecewiseLoo& pw) {
+    KernelScore sc;
+    const Eigen::Index n = R.rows();
+    const bool blend = Eigen::Index(pw.samples.size()) == n;
+    const Eigen::MatrixXd RG = R * gram;
+    std::vector<double> ekk(static_cast<size_t>(n)), ekp(static_cast<size_t>(n));
+    double sum = 0;
+    for (Eigen::Index i = 0; i < n; ++i) {
+        const double r = R(i, i);
+        const double num = RG.row(i).dot(R.row(i));
+        if (!(r * r > 1e-300) || !std::isfinite(num))
+            return sc;
+        ekk[size_t(i)] = std::max(0.0, num) / (r * r);
+        sum += ekk[size_t(i)];
+        if (blend) {
+            double cross = RG(i, i);
+            for (const auto& e : pw.pred[size_t(i)])
+                cross -= e.weight * RG(i, e.sample);
+            ekp[size_t(i)] = cross / r;
+        }
+    }
+    sc.kernel = n > 0 ? sum / double(n) : INFINITY;
+    if (!blend)
+        return sc;
+    sc.share.resize(size_t(n));
+    for (Eigen::Index i = 0; i < n; ++i) {
+        const double kk = ekk[size_t(i)], pp = pw.error[size_t(i)], kp = ekp[size_t(i)];
+        const double den = kk + pp - 2 * kp;
+        sc.share[size_t(i)] = den > 1e-300 ? std::clamp((pp - kp) / den, 0.0, 1.0) : 1.0;
+    }
+    // Honest: sample i's share interpolated from the others' (as a new direction gets it).
+    double b = 0;
+    for (Eigen::Index i = 0; i < n; ++i) {
+        double t = 0;
+        for (const auto& e : pw.pred[size_t(i)])
+            t += e.weight * sc.share[size_t(e.sample)];
+        t = std::clamp(t, 0.0, 1.0);
+        const double kk = ekk[size_t(i)], pp = pw.error[size_t(i)], kp = ekp[size_t(i)];
+        b += std::max(0.0, t * t * kk + (1 - t) * (1 - t) * pp + 2 * t * (1 - t) * kp);
+    }
+    sc.blend = b / double(n);
+    return sc;
+}
+
+KernelScore kernelScore(const KernelEigen* ke, const Eigen::MatrixXd& H, double lambda,
+                        const Eigen::MatrixXd& gram, const PiecewiseLoo& pw) {
+    if (!ke) { // trend alone: R = I - H B
+        const Eigen::MatrixXd B = trendOperator(H);
+        Eigen::MatrixXd R = -H * B;
+        R.diagonal().array() += 1.0;
+        return scoreOperator(R, gram, pw);
+    }
+    const KernelOperators op = kernelOperators(*ke, H, lambda);
+    return op.ok ? scoreOperator(op.Q, gram, pw) : KernelScore{};
+}
+
+} // namespace
+
+namespace {
+
+// Whether x (projected) lies in one of the triangles.
+bool insideTriangles(const Eigen::Vector2d& x, const std::vector<Eigen::Vector3i>& triangles,
+                     const std::vector<Eigen::Vector2d>& pts) {
+    for (const auto& tr : triangles) {
+        const auto &a = pts[tr[0]], &b = pts[tr[1]], &c = pts[tr[2]];
+        const double area = cross(b - a, c - a);
+        if (!(area > 0.0))
+            continue;
+        const double tol = -1e-9 * area;
+        if (cross(b - x, c - x) >= tol && cross(c - x, a - x) >= tol && cross(a - x, b - x) >= tol)
+            return true;
+    }
+    return false;
+}
+
+// Outside the hull the kernel's weights may sum their magnitudes to at most this; beyond, they
+// are blended toward the piecewise (non-negative) weights until they do.
+constexpr double kMaxOutsideGain = 3.0;
+
+} // namespace
+
+bool DirectionInterpolator::buildKernel() {
+    const int n = int(dirs_.size());
+    if (n < 8 || n > kMaxKernelSamples || triangles_.empty())
+        return false; // too few, too many, or all on one line: the piecewise interpolation
+    if (!params_.blend.empty() && params_.blend.size() != size_t(n))
+        params_.blend.clear(); // shares for another set of samples: the kernel alone
+    int terms = trendOrder(params_.trendTerms);
+    while (terms > 1 && terms * terms * 2 > n)
+        --terms;
+    params_.trendTerms = terms * terms;
+    const Eigen::MatrixXd H = trendMatrix(dirs_, params_.trendTerms);
+    if (params_.width > 0) {
+        const KernelOperators op =
+            kernelOperators(kernelEigen(dirs_, params_.width), H, std::max(params_.lambda, 1e-9));
+        if (!op.ok)
+            return false;
+        kernelQ_ = op.Q;
+        trendB_ = op.B;
+    } else {
+        trendB_ = trendOperator(H);
+        if (!trendB_.allFinite())
+            return false;
+    }
+    snapRadius_.resize(size_t(n));
+    std::vector<double> spacing;
+    for (int i = 0; i < n; ++i) {
+        const double d = nearestDistance(dirs_, size_t(i));
+        snapRadius_[size_t(i)] = std::isfinite(d) ? d / 3.0 : 0.0;
+        if (std::isfinite(d))
+            spacing.push_back(d);
+    }
+    // Extrapolation margin beyond the hull: the median spacing of the samples (chord ~ angle).
+    std::sort(spacing.begin(), spacing.end());
+    margin_ = spacing.empty() ? 0.0 : std::min(spacing[spacing.size() / 2], 0.35);
+    return true;
+}
+
+Eigen::Vector3d DirectionInterpolator::clampToHull(const Eigen::Vector3d& dir) const {
+    if (triangles_.empty())
+        return dir;
+    const Eigen::Vector2d x = project(dir);
+    if (insideTriangles(x, triangles_, projected_))
+        return dir; // inside the captured cone
+    double bestDist = INFINITY;
+    Eigen::Vector2d best = x;
+    for (const auto& e : hullEdges_) {
+        const auto &a = projected_[e[0]], &b = projected_[e[1]];
+        const Eigen::Vector2d p = a + segmentParameter(x, a, b) * (b - a);
+        const double dist = (p - x).squaredNorm();
+        if (dist < bestDist) {
+            bestDist = dist;
+            best = p;
+        }
+    }
+    // Inverse stereographic projection: the nearest direction of the hull.
+    const double r2 = best.squaredNorm();
+    const Eigen::Vector3d l(2 * best.x() / (1 + r2), 2 * best.y() / (1 + r2), (1 - r2) / (1 + r2));
+    const Eigen::Vector3d edge = (frame_.transpose() * l).normalized();
+    // Up to `margin_` (radians) beyond the hull the fit extrapolates (a held-out light of the
+    // lowest ring lies just outside the chords between its neighbours); further out, the
+    // direction at that margin on the great circle from the hull toward the query.
+    const double angle = std::acos(std::clamp(edge.dot(dir), -1.0, 1.0));
+    if (angle <= margin_)
+        return dir;
+    const Eigen::Vector3d away = dir - edge * edge.dot(dir);
+    if (!(away.norm() > 1e-12))
+        return edge;
+    return (std::cos(margin_) * edge + std::sin(margin_) * away.normalized()).normalized();
+}
+
+std::vector<SampleWeight> DirectionInterpolator::kernelWeights(const Eigen::Vector3d& dirIn) const {
+    const Eigen::Vector3d d = clampToHull(dirIn);
+    const int n = int(dirs_.size());
+    Eigen::VectorXd w = trendB_.transpose() * trendRow(d, params_.trendTerms);
+    if (kernelQ_.size() > 0) {
+        Eigen::VectorXd k(n);
+        for (int i = 0; i < n; ++i)
+            k[i] = kernelValue(d, dirs_[size_t(i)], params_.width);
+        w.noalias() += kernelQ_ * k;
+    }
+    if (!insideTriangles(project(d), triangles_, projected_)) {
+        // Extrapolating: toward the piecewise weights (the nearest point of the hull, a convex
+        // combination of captured images) as the direction leaves the hull, all of the way at
+        // the margin; and no weight set that amplifies the samples' differences much.
+        const std::vector<SampleWeight> pw = scatteredWeights(d);
+        Eigen::Vector3d onHull = Eigen::Vector3d::Zero();
+        for (const SampleWeight& e : pw)
+            onHull += e.weight * dirs_[size_t(e.sample)];
+        const double beyond = onHull.norm() > 1e-12
+                                  ? std::acos(std::clamp(d.dot(onHull.normalized()), -1.0, 1.0))
+                                  : margin_;
+        const double kernelShare = margin_ > 0 ? std::clamp(1.0 - beyond / margin_, 0.0, 1.0) : 0.0;
+        w *= kernelShare;
+        for (const SampleWeight& e : pw)
+            w[e.sample] += (1.0 - kernelShare) * e.weight;
+        const double gain = w.cwiseAbs().sum();
+        if (gain > kMaxOutsideGain) {
+            const double keep = (kMaxOutsideGain - 1.0) / (gain - 1.0);
+            w *= keep;
+            for (const SampleWeight& e : scatteredWeights(d))
+                w[e.sample] += (1.0 - keep) * e.weight;
+        }
+    }
+    // Near a sample: toward that sample alone (exact at the captured direction).
+    int nearest = 0;
+    double best = -INFINITY;
+    for (int i = 0; i < n; ++i) {
+        const double c = d.dot(dirs_[size_t(i)]);
+        if (c > best) {
+            best = c;
+            nearest = i;
+        }
+    }
+    const double dist = (d - dirs_[size_t(nearest)]).norm();
+    const double radius = snapRadius_[size_t(nearest)];
+    if (dist < radius) {
+        double t = 1.0 - dist / radius;
+        t = t * t * (3.0 - 2.0 * t);
+        w *= 1.0 - t;
+        w[nearest] += t;
+    }
+    if (!params_.blend.empty()) {
+        // The kernel's share here, from the samples' shares by the piecewise weights.
+        const std::vector<SampleWeight> pw = grid_.isGrid ? gridWeights(d) : scatteredWeights(d);
+        double share = 0;
+        for (const SampleWeight& e : pw)
+            share += e.weight * double(params_.blend[size_t(e.sample)]) / 255.0;
+        share = std::clamp(share, 0.0, 1.0);
+        w *= share;
+        for (const SampleWeight& e : pw)
+            w[e.sample] += (1.0 - share) * e.weight;
+    }
+    std::vector<SampleWeight> out;
+    const double floor = 1e-7 * w.cwiseAbs().maxCoeff();
+    for (int i = 0; i < n; ++i)
+        if (std::abs(w[i]) > floor && std::isfinite(w[i]))
+            out.push_back({i, w[i]});
+    if (out.empty())
+        out.push_back({nearest, 1.0});
+    // The trend holds the constant, so the weights sum to 1 up to the ridge and the dropped
+    // entries: make it exact (the mean's weight is their sum).
+    double sum = 0;
+    for (const SampleWeight& e : out)
+        sum += e.weight;
+    if (std::abs(sum - 1.0) < 0.5)
+        for (SampleWeight& e : out)
+            e.weight /= sum;
+    return out;
+}
+
+double leaveOneOutError(const std::vector<Eigen::Vector3d>& dirsIn, const LightGrid& grid,
+                        const Eigen::MatrixXd& gram, const InterpolationParams& params) {
+    const auto dirs = unitDirections(dirsIn);
+    const int n = int(dirs.size());
+    if (gram.rows() != n || gram.cols() != n)
+        return INFINITY;
+    const DirectionInterpolator probe(dirs, grid);
+    const LightGrid& g = probe.isGrid() ? grid : LightGrid{};
+    if (params.kind == InterpolationParams::Kind::Piecewise)
+        return piecewiseLoo(dirs, g, gram, n).mean();
+    const PiecewiseLoo pw = params.blend.empty() ? PiecewiseLoo{} : piecewiseLoo(dirs, g, gram, n);
+    const Eigen::MatrixXd H = trendMatrix(dirs, params.trendTerms);
+    KernelScore sc;
+    if (params.width > 0) {
+        const KernelEigen ke = kernelEigen(dirs, params.width);
+        sc = kernelScore(&ke, H, std::max(params.lambda, 1e-9), gram, pw);
+    } else {
+        sc = kernelScore(nullptr, H, 0, gram, pw);
+    }
+    return params.blend.empty() ? sc.kernel : sc.blend;
+}
+
+InterpolationParams chooseInterpolation(const std::vector<Eigen::Vector3d>& dirsIn,
+                                        const LightGrid& grid, const Eigen::MatrixXd& gram) {
+    InterpolationParams out;
+    const auto dirs = unitDirections(dirsIn);
+    const int n = int(dirs.size());
+    if (gram.rows() != n || gram.cols() != n || !gram.allFinite())
+        return out;
+    const DirectionInterpolator probe(dirs, grid);
+    const LightGrid& g = probe.isGrid() ? grid : LightGrid{};
+    const bool kernelOffered = n >= 8 && n <= kMaxKernelSamples &&
+                               !DirectionInterpolator(dirs, LightGrid{}).triangles().empty();
+    // Every sample once when the kernel is offered (the blend needs all); else a spread subset.
+    const PiecewiseLoo pw = piecewiseLoo(dirs, g, gram, kernelOffered ? n : 160);
+    out.looPiecewise = pw.mean();
+    if (!kernelOffered)
+        return out;
+    std::vector<double> spacing;
+    for (int i = 0; i < n; ++i) {
+        const double d = nearestDistance(dirs, size_t(i));
+        if (std::isfinite(d))
+            spacing.push_back(d);
+    }
+    if (spacing.empty())
+        return out;
+    std::nth_element(spacing.begin(), spacing.begin() + spacing.size() / 2, spacing.end());
+    const double h = spacing[spacing.size() / 2];
+
+    std::vector<int> trends;
+    for (int t : {1, 4, 9, 16})
+        if (2 * t <= n)
+            trends.push_back(t);
+    std::vector<std::pair<double, KernelEigen>> eigenCache;
+    auto eigenFor = [&](double width) -> const KernelEigen& {
+        for (const auto& e : eigenCache)
+            if (e.first == width)
+                return e.second;
+        eigenCache.emplace_back(width, kernelEigen(dirs, width));
+        return eigenCache.back().second;
+    };
+    std::vector<std::pair<int, Eigen::MatrixXd>> trendCache;
+    auto trendFor = [&](int terms) -> const Eigen::MatrixXd& {
+        for (const auto& e : trendCache)
+            if (e.first == terms)
+                return e.second;
+        trendCache.emplace_back(terms, trendMatrix(dirs, terms));
+        return trendCache.back().second;
+    };
+    InterpolationParams bestP;
+    bestP.kind = InterpolationParams::Kind::Kernel;
+    double bestE = INFINITY, bestKernelAlone = INFINITY;
+    std::vector<double> bestShare;
+    bool bestBlends = false;
+    auto tryOne = [&](int terms, double width, double lambda) {
+        const KernelScore sc =
+            width > 0 ? kernelScore(&eigenFor(width), trendFor(terms), lambda, gram, pw)
+                      : kernelScore(nullptr, trendFor(terms), 0, gram, pw);
+        const bool blends = sc.blend < sc.kernel;
+        const double e = std::min(sc.kernel, sc.blend);
+        if (e < bestE) {
+            bestE = e;
+            bestKernelAlone = sc.kernel;
+            bestBlends = blends;
+            bestShare = sc.share;
+            bestP.trendTerms = terms;
+            bestP.width = width;
+            bestP.lambda = width > 0 ? lambda : 0;
+        }
+    };
+    const bool large = n > 150;
+    const std::vector<double> widths =
+        large ? std::vector<double>{0.7, 1.0, 1.4, 2.0, 2.8, 4.0}
+              : std::vector<double>{0.5, 0.7, 1.0, 1.4, 2.0, 2.8, 4.0, 5.6};
+    const std::vector<double> lambdas =
+        large ? std::vector<double>{1e-6, 1e-4, 1e-3, 1e-2, 0.1, 1.0}
+              : std::vector<double>{1e-7, 1e-6, 1e-5, 1e-4, 1e-3, 3e-3, 1e-2, 3e-2, 0.1, 0.3, 1.0};
+    for (int t : trends) {
+        tryOne(t, 0, 0);
+        for (double f : widths)
+            tryOne(t, f * h, 1e-3);
+    }
+    for (int round = 0; round < (large ? 1 : 2) && bestP.width > 0; ++round) {
+        const double w0 = bestP.width;
+        for (double l : lambdas)
+            tryOne(bestP.trendTerms, w0, l);
+        const double l0 = bestP.lambda;
+        for (double f : {0.8, 0.9, 1.1, 1.25})
+            tryOne(bestP.trendTerms, w0 * f, l0);
+        const double w1 = bestP.width;
+        for (int t : trends)
+            tryOne(t, w1, bestP.lambda);
+    }
+    out.looKernel = bestE;
+    if (!(bestE < out.looPiecewise))
+        return out;
+    bestP.looPiecewise = out.looPiecewise;
+    bestP.looKernel = bestE;
+    if (bestBlends) {
+        bestP.blend.resize(size_t(n));
+        for (int i = 0; i < n; ++i)
+            bestP.blend[size_t(i)] = uint8_t(std::lround(255.0 * bestShare[size_t(i)]));
+    }
+    (void)bestKernelAlone;
+    return bestP;
+}
+
+InterpolationParams chooseInterpolation(const Model& m) {
+    const int n = m.count, p = m.components() * m.layout.count();
+    if (n <= 0 || p <= 0 || m.coeff.size() != size_t(n) * size_t(p) ||
+        m.directions.size() != size_t(n))
+        return {};
+    if (n > kMaxKernelSamples) {
+        InterpolationParams out; // the piecewise interpolation; no figures
+        return out;
+    }
+    using RowMajor = Eigen::Matrix<float, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>;
+    const Eigen::Map<const RowMajor> Y(m.coeff.data(), n, p);
+    const Eigen::MatrixXd Yd = Y.cast<double>();
+    Eigen::MatrixXd gram = Eigen::MatrixXd::Zero(n, n);
+    gram.selfadjointView<Eigen::Lower>().rankUpdate(Yd);
+    gram = gram.selfadjointView<Eigen::Lower>();
+    return chooseInterpolation(m.directions, m.grid, gram);
 }
 
 } // namespace relume

@@ -743,6 +743,16 @@ Result<EncodeResult> EncoderSession::encode(const EncodeSettings& requested,
         return Status::error(ErrorCode::Internal,
                              "the encoder's bundle does not decode: " + model.status().message());
     result.model = std::move(*model);
+    // The interpolation between the lights, chosen on what the reader decodes (leave-one-out
+    // over the captured lights, direction_interpolator.h), in the optional INTP chunk.
+    result.model.interpolation = chooseInterpolation(result.model);
+    if (result.model.interpolation.kind != InterpolationParams::Kind::Piecewise) {
+        chunks.push_back({bundle::kTagInterp, detail::writeInterp(result.model.interpolation)});
+        stats.metaBytes += chunks.back().payload.size() + bundle::kChunkOverhead;
+        result.bundle = writeChunks(chunks);
+        stats.bundleBytes = result.bundle.size();
+        stats.ratio = double(stats.inputBytes) / double(stats.bundleBytes);
+    }
     stats.phases.push_back({"decode", clock.lap()});
     if (!rep.report("decode", 0.95))
         return cancelledStatus();

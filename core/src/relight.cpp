@@ -538,7 +538,7 @@ bool setRelightSimd(bool allowed) {
 }
 
 RelightEngine::RelightEngine(std::shared_ptr<const Model> model)
-    : model_(std::move(model)), interp_(model_->directions, model_->grid),
+    : model_(std::move(model)), interp_(model_->directions, model_->grid, model_->interpolation),
       scratch_(std::make_shared<RelightScratch>()) {}
 
 LightCombination RelightEngine::combine(std::span<const Light> lights) const {

@@ -105,5 +105,7 @@ TEST(Bundle, InfoReadsHeaderOnly) {
     EXPECT_EQ(info->header.k, 4);
     EXPECT_EQ(info->header.layout.width, 32);
     EXPECT_TRUE(info->header.grid.isGrid);
-    EXPECT_EQ(info->chunkBytes.size(), 5u); // META RANK MEAN EIGN COEF
+    // META RANK MEAN EIGN COEF, and INTP when the encoder chose the kernel interpolation.
+    const bool kernel = info->header.interpolation.kind == InterpolationParams::Kind::Kernel;
+    EXPECT_EQ(info->chunkBytes.size(), kernel ? 6u : 5u);
 }

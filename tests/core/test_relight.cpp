@@ -170,7 +170,8 @@ TEST(Relight, ScatteredDirectionsInterpolate) {
     Light l;
     l.dir = anglesToDirection(0.6, 1.0);
     const auto w = engine.interpolator().weights(l.dir);
-    EXPECT_LE(w.size(), 3u);
+    // Barycentric: 3 samples; the kernel interpolation (when the encoder chose it) weighs all.
+    EXPECT_LE(w.size(), engine.interpolator().isKernel() ? size_t(engine.model().count) : 3u);
     EXPECT_GT(psnr8(engine.relight(std::span(&l, 1)), scene.render(l.dir)), 22.0);
 }
 

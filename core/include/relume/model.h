@@ -2,6 +2,7 @@
 #pragma once
 
 #include "relume/block_layout.h"
+#include "relume/direction_interpolator.h"
 #include "relume/image.h"
 #include "relume/light_grid.h"
 
@@ -31,6 +32,8 @@ struct Model {
     std::vector<std::string> names;          // one per sample, as in the .lp
     std::vector<Eigen::Vector3d> directions; // one per sample
     LightGrid grid;
+    // How relighting interpolates between the samples (the INTP chunk; absent: piecewise).
+    InterpolationParams interpolation;
     // The deblocking filter at tile edges (relume/deblock.h), in the coded domain, in
     // reconstruct() and in the relighting engine. codedStep: the quantisers' base step D of a
     // profile rd bundle (the decoder sets it; 0 for profile paper: no filter); deblock false

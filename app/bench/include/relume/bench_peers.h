@@ -5,6 +5,7 @@
 #pragma once
 
 #include "relume/dataset.h"
+#include "relume/light_basis.h"
 #include "relume/status.h"
 
 #include <Eigen/Core>
@@ -39,13 +40,7 @@ struct MatchedRatio {
 MatchedRatio ratioAtPsnr(const std::vector<PeerPoint>& points, double psnr);
 
 // --- per-pixel basis fits ---------------------------------------------------------------------
-enum class BasisKind { SphericalHarmonics, HemisphericalHarmonics, Ptm };
-const char* basisName(BasisKind kind);
-// Terms of a basis: order^2 for (hemi)spherical harmonics of bands 0..order-1; 6 for PTM.
-int basisTerms(BasisKind kind, int order);
-// The basis functions at a light direction (x right, y up, z toward the camera): `terms`
-// values. HSH is defined over the upper hemisphere (z >= 0; lower directions are mirrored).
-void evaluateBasis(BasisKind kind, int order, const Eigen::Vector3d& dir, double* out);
+// BasisKind, basisName, basisTerms, evaluateBasis: relume/light_basis.h (core).
 
 // Least-squares fit per pixel and YCrCb channel (linear radiance), one projection matrix for
 // all pixels. coeff[(channel * terms + term) * pixels + pixel] (pixels = width * height).

@@ -1,0 +1,210 @@
+// relume-cli eval INPUT --holdout N [encode options] [--json]: held-out evaluation
+// (relume/heldout.h). Every N-th light is left out, the rest encoded in memory, the bundle relit
+// at the held-out directions and compared with the photographs, next to per-pixel PTM and HSH
+// least-squares fits of the same kept lights.
+#include "args.h"
+#include "commands.h"
+#include "json_writer.h"
+
+#include "relume/color.h"
+#include "relume/heldout.h"
+
+#include <chrono>
+#include <cstdio>
+#include <string>
+#include <unistd.h>
+
+namespace relume::cli {
+
+namespace {
+
+int holdoutUsage(const std::string& message) {
+    std::fprintf(stderr, "relume-cli eval: %s (see relume-cli --help)\n", message.c_str());
+    return 2;
+}
+
+int holdoutFailure(const Status& s) {
+    std::fprintf(stderr, "relume-cli eval: %s\n", s.message().c_str());
+    return 1;
+}
+
+const char* kindText(const InterpolationParams& p) {
+    if (p.kind == InterpolationParams::Kind::Piecewise)
+        return "piecewise";
+    return p.width > 0 ? "kernel" : "trend";
+}
+
+std::string interpolationText(const InterpolationParams& p) {
+    char buf[200];
+    if (p.kind == InterpolationParams::Kind::Piecewise)
+        std::snprintf(buf, sizeof buf, "piecewise (bilinear/barycentric)");
+    else if (p.width > 0)
+        std::snprintf(buf, sizeof buf,
+                      "Gaussian RBF width %.4f, ridge %.3g, on an HSH trend of %d terms", p.width,
+                      p.lambda, p.trendTerms);
+    else
+        std::snprintf(buf, sizeof buf, "HSH least squares, %d terms", p.trendTerms);
+    return buf;
+}
+
+std::string holdoutJson(const HoldoutResult& r, int every) {
+    JsonWriter j;
+    j.beginObject();
+    j.value("holdout_every", every);
+    j.value("kept", r.kept);
+    j.value("held_out", r.heldOut);
+    j.value("bundle_bytes", (unsigned long long)r.bundleBytes);
+    j.beginObject("interpolation");
+    j.value("kind", kindText(r.interpolation));
+    j.value("trend_terms", r.interpolation.trendTerms);
+    j.value("width", r.interpolation.width);
+    j.value("ridge", r.interpolation.lambda);
+    j.value("loo_piecewise", r.interpolation.looPiecewise);
+    j.value("loo_kernel", r.interpolation.looKernel);
+    j.endObject();
+    auto scores = [&](const char* key, const HoldoutScores& s, bool withRelume) {
+        j.beginObject(key);
+        if (withRelume) {
+            j.value("relume", s.relume);
+            j.value("piecewise", s.piecewise);
+        }
+        j.value("ptm", s.ptm);
+        j.value("hsh9", s.hsh9);
+        if (s.hsh16 > 0)
+            j.value("hsh16", s.hsh16);
+        j.endObject();
+    };
+    scores("psnr", r.psnr, true);
+    j.value("best_fit", r.psnr.bestFit());
+    j.value("margin_db", r.psnr.relume - r.psnr.bestFit());
+    j.value("ptm_domain", r.ptmDomain);
+    j.value("hsh9_domain", r.hsh9Domain);
+    if (!r.hsh16Domain.empty())
+        j.value("hsh16_domain", r.hsh16Domain);
+    scores("fits_stored", r.storedFits, false);
+    scores("fits_linear", r.linearFits, false);
+    j.value("captured_psnr_relume", r.capturedRelume);
+    j.value("captured_psnr_piecewise", r.capturedPiecewise);
+    j.value("encode_seconds", r.encodeSeconds);
+    j.value("seconds", r.seconds);
+    j.beginArray("images");
+    for (const HoldoutImage& im : r.images) {
+        j.beginObject();
+        j.value("name", im.name);
+        j.value("x", im.dir.x());
+        j.value("y", im.dir.y());
+        j.value("z", im.dir.z());
+        j.value("relume", im.psnr.relume);
+        j.value("piecewise", im.psnr.piecewise);
+        j.value("ptm", im.psnr.ptm);
+        j.value("hsh9", im.psnr.hsh9);
+        if (im.psnr.hsh16 > 0)
+            j.value("hsh16", im.psnr.hsh16);
+        j.endObject();
+    }
+    j.endArray();
+    j.endObject();
+    return j.str() + "\n";
+}
+
+std::string holdoutText(const HoldoutResult& r, int every, const std::string& input) {
+    std::string s;
+    char buf[512];
+    std::snprintf(buf, sizeof buf,
+                  "held-out evaluation of %s: every %dth light left out (%d held out, %d kept), "
+                  "bundle %llu bytes\n",
+                  input.c_str(), every, r.heldOut, r.kept, (unsigned long long)r.bundleBytes);
+    s += buf;
+    s += "interpolation: " + interpolationText(r.interpolation);
+    if (r.interpolation.looPiecewise > 0) {
+        std::snprintf(buf, sizeof buf, " (leave-one-out error %.4g, piecewise %.4g)",
+                      r.interpolation.looKernel, r.interpolation.looPiecewise);
+        s += buf;
+    }
+    s += "\n";
+    std::snprintf(buf, sizeof buf, "%-24s %8s %9s %7s %7s %7s\n", "image", "relume", "piecewise",
+                  "PTM", "HSH9", "HSH16");
+    s += buf;
+    for (const HoldoutImage& im : r.images) {
+        std::snprintf(buf, sizeof buf, "%-24s %8.2f %9.2f %7.2f %7.2f %7.2f\n", im.name.c_str(),
+                      im.psnr.relume, im.psnr.piecewise, im.psnr.ptm, im.psnr.hsh9, im.psnr.hsh16);
+        s += buf;
+    }
+    std::snprintf(buf, sizeof buf, "%-24s %8.2f %9.2f %7.2f %7.2f %7.2f\n", "all held out (dB)",
+                  r.psnr.relume, r.psnr.piecewise, r.psnr.ptm, r.psnr.hsh9, r.psnr.hsh16);
+    s += buf;
+    std::snprintf(buf, sizeof buf,
+                  "relume - best fit: %+.2f dB (fits: PTM on %s values, HSH9 on %s%s%s)\n",
+                  r.psnr.relume - r.psnr.bestFit(), r.ptmDomain.c_str(), r.hsh9Domain.c_str(),
+                  r.hsh16Domain.empty() ? "" : ", HSH16 on ", r.hsh16Domain.c_str());
+    s += buf;
+    std::snprintf(buf, sizeof buf,
+                  "at the kept lights: %.2f dB through the interpolation, %.2f dB piecewise\n",
+                  r.capturedRelume, r.capturedPiecewise);
+    s += buf;
+    std::snprintf(buf, sizeof buf, "time: encode %.2f s, all %.2f s\n", r.encodeSeconds, r.seconds);
+    s += buf;
+    return s;
+}
+
+} // namespace
+
+int cmdEvalHoldout(const std::vector<std::string>& argv) {
+    Args a(argv, {"--json"},
+           {"--holdout", "--profile", "--quality", "--k", "--block", "--domain", "--threads",
+            "--transfer"});
+    HoldoutSettings hs;
+    EncodeSettings& s = hs.encode;
+    if (a.ok() && a.has("--profile")) {
+        if (!parseProfile(a.get("--profile"), s.profile))
+            return holdoutUsage("--profile must be rd or paper");
+        if (s.profile == Profile::Paper) {
+            s.rank = RankMode::Fixed;
+            s.k = 9;
+        }
+    }
+    if (a.ok() && a.has("--domain")) {
+        CodedDomain d;
+        if (!parseCodedDomain(a.get("--domain").c_str(), d))
+            return holdoutUsage("--domain must be stored, linear or log");
+        s.domain = d;
+    }
+    if (!a.ok() || !a.getInt("--holdout", hs.every, 2, 1000000) || !a.getInt("--k", s.k, 0, 255) ||
+        !a.getInt("--block", s.block, 8, 32) || !a.getInt("--threads", s.threads, 0, 256) ||
+        !a.getDouble("--quality", s.quality, 0, 100))
+        return holdoutUsage(a.error());
+    if (s.block != 8 && s.block != 16 && s.block != 32)
+        return holdoutUsage("--block must be 8, 16 or 32");
+    if (a.positional().size() != 1)
+        return holdoutUsage("with --holdout, expected one INPUT (no BUNDLE: it encodes the kept "
+                            "lights itself)");
+    LoadOptions lo;
+    lo.threads = s.threads;
+    if (a.has("--transfer")) {
+        const std::string t = a.get("--transfer");
+        if (t == "auto")
+            lo.transfer = TransferOption::Auto;
+        else if (t == "srgb")
+            lo.transfer = TransferOption::SRGB;
+        else if (t == "linear")
+            lo.transfer = TransferOption::Linear;
+        else
+            return holdoutUsage("--transfer must be auto, srgb or linear");
+    }
+    auto data = loadDataSet(a.positional()[0], lo);
+    if (!data)
+        return data.status().code() == ErrorCode::InvalidArgument
+                   ? holdoutUsage(data.status().message())
+                   : holdoutFailure(data.status());
+    auto r = evaluateHoldout(*data, hs);
+    if (!r)
+        return r.status().code() == ErrorCode::InvalidArgument ? holdoutUsage(r.status().message())
+                                                               : holdoutFailure(r.status());
+    std::fputs(
+        (a.has("--json") ? holdoutJson(*r, hs.every) : holdoutText(*r, hs.every, a.positional()[0]))
+            .c_str(),
+        stdout);
+    return 0;
+}
+
+} // namespace relume::cli
