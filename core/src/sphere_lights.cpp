@@ -713,6 +713,11 @@ Highlight findHighlight(const GrayImage& img, const SphereCircle& c, const Highl
         return hl;
     }
     const double rs = std::min(o.rim * c.radius, c.radius - 1.0);
+    if (!(std::abs(c.cx) < 1e7 && std::abs(c.cy) < 1e7 && c.radius < 1e7) || c.cx + rs < 0 ||
+        c.cy + rs < 0 || c.cx - rs > img.width - 1 || c.cy - rs > img.height - 1) {
+        hl.reason = "the sphere lies outside the image";
+        return hl;
+    }
     const int bx0 = std::max(0, int(std::ceil(c.cx - rs))),
               by0 = std::max(0, int(std::ceil(c.cy - rs)));
     const int bx1 = std::min(img.width - 1, int(std::floor(c.cx + rs)));

@@ -154,6 +154,13 @@ TEST(SphereLights, NoHighlightIsReportedNotGuessed) {
     const Highlight wrong = findHighlight(renderGray(scene, light(50, 30)), {30.0, 70.0, 10.0});
     EXPECT_FALSE(wrong.found);
     EXPECT_FALSE(wrong.reason.empty());
+    // Circles off the image, absurd or not a number: reported, no crash.
+    for (const SphereCircle& off : {SphereCircle{-500, 40, 20}, SphereCircle{40, 40, 1e12},
+                                    SphereCircle{std::nan(""), 40, 20}}) {
+        const Highlight h = findHighlight(renderGray(scene, light(50, 30)), off);
+        EXPECT_FALSE(h.found);
+        EXPECT_FALSE(h.reason.empty());
+    }
     // A matte grey ball (nothing stands out of its lit side), and a black one with a broad
     // glossy lobe (too spread out to be a light's mirror image).
     const SphereCircle m{32, 32, 24};
