@@ -18,3 +18,7 @@ add_test(NAME cli_export
          COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/test_export.sh $<TARGET_FILE:relume-cli>
                  ${CMAKE_CURRENT_BINARY_DIR}/export_work)
 set_tests_properties(cli_export PROPERTIES TIMEOUT 300)
+add_test(NAME cli_eval_holdout
+         COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/test_eval_holdout.sh $<TARGET_FILE:relume-cli>
+                 ${CMAKE_CURRENT_BINARY_DIR}/eval_holdout_work)
+set_tests_properties(cli_eval_holdout PROPERTIES TIMEOUT 120)
