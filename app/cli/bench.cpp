@@ -884,6 +884,16 @@ Status runFrameRate(Context& c) {
 // kept lights (relume/heldout.h; the same as `relume-cli eval INPUT --holdout 6`).
 Status runHeldout(Context& c) {
     c.section("8. Held-out lights (relighting where no photograph was taken)");
+    if (c.data.count() > kMaxKernelSamples) {
+        // Dense sets keep the piecewise interpolation, and the per-pixel fits over a thousand
+        // kept lights would take most of the run: the section is for sparse captures.
+        c.text("Skipped: " + std::to_string(c.data.count()) +
+               " lights (the kernel interpolation "
+               "is offered up to " +
+               std::to_string(kMaxKernelSamples) +
+               "; run `relume-cli eval INPUT --holdout 6` to measure anyway).\n");
+        return Status::ok();
+    }
     HoldoutSettings hs;
     hs.every = 6;
     hs.encode = c.defaults;
