@@ -61,6 +61,27 @@ private:
 
 } // namespace
 
+struct SamplePlanes::Impl {
+    LinearSource src;
+    BlockLayout layout;
+    Impl(const DataSet& d, const Model& h) : src(d.stack, h.domain), layout(h.layout) {}
+};
+
+SamplePlanes::SamplePlanes(const DataSet& data, const Model& header)
+    : impl_(std::make_unique<Impl>(data, header)) {}
+SamplePlanes::~SamplePlanes() = default;
+
+void SamplePlanes::plane(int i, int ch, float* out) const {
+    const BlockLayout& L = impl_->layout;
+    for (int y = 0; y < L.paddedHeight; ++y)
+        for (int x = 0; x < L.paddedWidth; ++x) {
+            float rgb[3] = {0, 0, 0}, ycc[3];
+            impl_->src.rgb(i, std::min(x, L.width - 1), std::min(y, L.height - 1), rgb);
+            rgbToYcc(rgb[0], rgb[1], rgb[2], ycc[0], ycc[1], ycc[2]);
+            out[size_t(y) * L.paddedWidth + x] = ycc[ch];
+        }
+}
+
 Decomposition decomposeBlocks(const DataSet& data, const Model& h, const EncodeSettings& settings,
                               const std::function<bool()>& onBlockDone, bool& cancelled) {
     const BlockLayout& L = h.layout;

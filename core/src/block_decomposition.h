@@ -8,6 +8,7 @@
 
 #include <atomic>
 #include <functional>
+#include <memory>
 #include <vector>
 
 namespace relume::detail {
@@ -29,5 +30,19 @@ struct Decomposition {
 Decomposition decomposeBlocks(const DataSet& data, const Model& header,
                               const EncodeSettings& settings,
                               const std::function<bool()>& onBlockDone, bool& cancelled);
+
+// The samples themselves as planes of the layout, in the coded domain: channel ch (Y, Cr, Cb) of
+// image i, padded by repeating the last row and column (as decomposeBlocks reads them).
+class SamplePlanes {
+public:
+    SamplePlanes(const DataSet& data, const Model& header);
+    ~SamplePlanes();
+    // out: paddedWidth x paddedHeight floats.
+    void plane(int i, int ch, float* out) const;
+
+private:
+    struct Impl;
+    std::unique_ptr<Impl> impl_;
+};
 
 } // namespace relume::detail

@@ -227,8 +227,10 @@ Result<Model> decodeChunks(const std::vector<uint8_t>& bytes, int threads) {
                         {&m.meanYcc, ps * 3},
                         {&m.meanRgb, ps * 3}},
                        threads);
-        RELUME_TRY(detail::decodeRdStreams(m, settings.quality, mean->payload, eigen->payload,
-                                           coeff->payload, threads));
+        const Chunk* mode = findChunk(*chunks, bundle::kTagMode);
+        RELUME_TRY(detail::decodeRdStreams(
+            m, settings.quality, mean->payload, eigen->payload, coeff->payload,
+            mode ? std::span<const uint8_t>(mode->payload) : std::span<const uint8_t>(), threads));
         m.buildRgb(threads);
         return m;
     }

@@ -561,11 +561,19 @@ Result<EncodeResult> EncoderSession::encode(const EncodeSettings& requested,
         Model readBack;
         BundleSettings readSettings;
         RELUME_TRY(detail::readMeta(meta, readBack, readSettings));
-        auto rd = detail::encodeRdStreams(h, dec, settings, readBack.directions, [&](double f) {
-            return rep.report("coding", pcaEnd + (0.92 - pcaEnd) * f);
-        });
+        const detail::SamplePlanes samples(data, h);
+        auto rd =
+            detail::encodeRdStreams(h, dec, settings, readBack.directions, &samples, [&](double f) {
+                return rep.report("coding", pcaEnd + (0.92 - pcaEnd) * f);
+            });
         if (!rd)
             return rd.status();
+        // Sample blocks keep m components: the model written has k = max(k, m).
+        const int pcaK = h.k;
+        if (rd->k != h.k) {
+            h.k = rd->k;
+            meta = detail::writeMeta(h, bs);
+        }
         stats.codingPasses = rd->passes;
         stats.split = RateSplit::Manual;
         stats.meanPlaneMse = rd->meanPlaneMse;
@@ -575,8 +583,10 @@ Result<EncodeResult> EncoderSession::encode(const EncodeSettings& requested,
         for (int b = 0; b < blocks; ++b) {
             TileStats& tile = stats.tiles[size_t(b)];
             const int kept = rd->ranks[size_t(b)];
-            for (int j = kept; j < h.k; ++j) {
-                const double sv = dec.singular[size_t(b) * h.k + j];
+            if (!rd->modes.empty() && rd->modes[size_t(b)] == detail::kBlockSamples)
+                tile.discarded = 0; // the samples themselves: nothing left out
+            for (int j = kept; j < pcaK; ++j) {
+                const double sv = dec.singular[size_t(b) * pcaK + j];
                 tile.discarded += sv * sv;
             }
             tile.rank = kept;
@@ -592,6 +602,8 @@ Result<EncodeResult> EncoderSession::encode(const EncodeSettings& requested,
                                     {bundle::kTagMean, std::move(rd->mean)},
                                     {bundle::kTagEigen, std::move(rd->eigen)},
                                     {bundle::kTagCoeff, std::move(rd->coeff)}};
+        if (!rd->modes.empty())
+            chunks.push_back({bundle::kTagMode, std::move(rd->modes)});
     } else {
         // 2. The rate split and the ranks, from coding passes at full rank: a balanced split probes
         // every stream at the given rates and half a bit above, then shares the budget (the bits of
@@ -728,6 +740,8 @@ Result<EncodeResult> EncoderSession::encode(const EncodeSettings& requested,
     } // Profile::Paper
     stats.metaBytes = chunks[0].payload.size() + chunks[1].payload.size() + bundle::kHeaderSize +
                       2 * bundle::kChunkOverhead;
+    for (size_t i = 5; i < chunks.size(); ++i) // optional chunks (MODE)
+        stats.metaBytes += chunks[i].payload.size() + bundle::kChunkOverhead;
     stats.meanBytes = chunks[2].payload.size() + bundle::kChunkOverhead;
     stats.eigenBytes = chunks[3].payload.size() + bundle::kChunkOverhead;
     stats.coeffBytes = chunks[4].payload.size() + bundle::kChunkOverhead;

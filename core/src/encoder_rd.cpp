@@ -3,6 +3,7 @@
 #include "bundle_meta.h"
 #include "masked_layout.h"
 #include "rank_allocation.h"
+#include "relume/bundle_format.h"
 #include "relume/color.h"
 #include "relume/parallel.h"
 
@@ -65,9 +66,23 @@ std::vector<float> eigenSteps(const BlockLayout& L, const std::vector<double>& s
     return steps;
 }
 
-std::vector<float> meanSteps(const BlockLayout& L, int samples, int channel, double base) {
+// The mean's steps: D / sqrt(N w); 0 (not coded) in sample blocks, which hold no mean.
+std::vector<float> meanSteps(const BlockLayout& L, int samples, int channel, double base,
+                             const std::vector<uint8_t>& modes) {
+    const int dct = (L.paddedWidth / 8) * (L.paddedHeight / 8);
+    std::vector<float> steps(size_t(dct),
+                             float(base / std::sqrt(double(samples) * kWeights.w[channel])));
+    if (!modes.empty())
+        for (int d = 0; d < dct; ++d)
+            if (modes[size_t(tileOfDctBlock(L, d))] == kBlockSamples)
+                steps[size_t(d)] = 0.0f;
+    return steps;
+}
+
+// The steps of a sample plane: D / sqrt(w) everywhere (an error shows in one image only).
+std::vector<float> sampleSteps(const BlockLayout& L, int channel, double base) {
     const size_t dct = size_t(L.paddedWidth / 8) * (L.paddedHeight / 8);
-    return std::vector<float>(dct, float(base / std::sqrt(double(samples) * kWeights.w[channel])));
+    return std::vector<float>(dct, float(base / std::sqrt(kWeights.w[channel])));
 }
 
 int contextClass(int c) {
@@ -138,18 +153,21 @@ struct PlanePass {
     std::vector<std::vector<uint8_t>> payloads;
     std::vector<std::vector<float>> recon; // per plane (when kept)
     std::vector<std::vector<double>> bits; // per plane, per 8x8 block
+    std::vector<std::vector<double>> se;   // per plane, per 8x8 block (when measured)
 };
 
-// Codes `count` planes of `planes` with the steps stepsOf(i) gives.
-template <class StepsOf>
-Result<PlanePass> codePlanes(const BlockLayout& L, const float* planes, int count, int dcGroup,
-                             StepsOf stepsOf, const RdQuantiser& q, bool keepRecon, int threads,
-                             const std::function<bool()>& cancelledFn) {
-    const size_t ps = size_t(L.paddedWidth) * L.paddedHeight;
+// Codes `count` planes: planeOf(i, scratch) gives plane i (in scratch or elsewhere), stepsOf(i)
+// its steps. measure: the squared error of every 8x8 block, against the plane given.
+template <class PlaneOf, class StepsOf>
+Result<PlanePass> codePlanes(const BlockLayout& L, PlaneOf planeOf, int count, int dcGroup,
+                             StepsOf stepsOf, const RdQuantiser& q, bool keepRecon, bool measure,
+                             int threads, const std::function<bool()>& cancelledFn) {
+    const int w = L.paddedWidth, bw = w / 8;
     PlanePass out;
     out.payloads.resize(size_t(count));
     out.recon.resize(size_t(count));
     out.bits.resize(size_t(count));
+    out.se.resize(size_t(count));
     std::vector<Status> status(static_cast<size_t>(count));
     parallelFor(count, threads, [&](int i, int) {
         if (cancelledFn())
@@ -160,19 +178,40 @@ Result<PlanePass> codePlanes(const BlockLayout& L, const float* planes, int coun
             any = any || s > 0;
         if (!any) { // no block keeps this plane: an empty part
             out.bits[size_t(i)].assign(steps.size(), 0.0);
+            if (measure)
+                out.se[size_t(i)].assign(steps.size(), 0.0);
             return;
         }
-        ByteWriter w;
+        std::vector<float> scratch, rec;
+        const float* plane = planeOf(i, scratch);
+        ByteWriter wr;
         status[size_t(i)] =
-            encodeRdPlane(planes + size_t(i) * ps, L.paddedWidth, L.paddedHeight, steps, dcGroup, q,
-                          w, keepRecon ? &out.recon[size_t(i)] : nullptr, &out.bits[size_t(i)]);
-        out.payloads[size_t(i)] = w.take();
+            encodeRdPlane(plane, w, L.paddedHeight, steps, dcGroup, q, wr,
+                          keepRecon || measure ? &rec : nullptr, &out.bits[size_t(i)]);
+        if (measure && status[size_t(i)]) {
+            std::vector<double>& se = out.se[size_t(i)];
+            se.assign(steps.size(), 0.0);
+            for (int y = 0; y < L.paddedHeight; ++y)
+                for (int x = 0; x < w; ++x) {
+                    const size_t at = size_t(y) * w + x;
+                    const double d = double(rec[at]) - plane[at];
+                    se[size_t(y / 8) * bw + size_t(x / 8)] += d * d;
+                }
+        }
+        if (keepRecon)
+            out.recon[size_t(i)] = std::move(rec);
+        out.payloads[size_t(i)] = wr.take();
     });
     if (cancelledFn())
         return cancelled();
     for (const Status& s : status)
         RELUME_TRY(s);
     return out;
+}
+
+// Planes held in one array, plane i at planes + i * planeSize.
+auto planesIn(const float* planes, size_t planeSize) {
+    return [=](int i, std::vector<float>&) { return planes + size_t(i) * planeSize; };
 }
 
 } // namespace
@@ -183,6 +222,7 @@ double rdBaseStep(double quality) {
 
 Result<RdStreams> encodeRdStreams(const Model& h, const Decomposition& dec, const EncodeSettings& s,
                                   const std::vector<Eigen::Vector3d>& pathDirections,
+                                  const SamplePlanes* samples,
                                   const std::function<bool(double)>& progress) {
     const BlockLayout& L = h.layout;
     const int nc = h.components(), blocks = L.count(), m = h.count, k = h.k;
@@ -232,9 +272,9 @@ Result<RdStreams> encodeRdStreams(const Model& h, const Decomposition& dec, cons
     if (!report(0.15))
         return cancelled();
     auto e1 = codePlanes(
-        L, V.data(), nc * 3, L.block / 8,
-        [&](int i) { return eigenSteps(L, sigma, i / 3, i % 3, full, base); }, q, true, s.threads,
-        isCancelled);
+        L, planesIn(V.data(), ps), nc * 3, L.block / 8,
+        [&](int i) { return eigenSteps(L, sigma, i / 3, i % 3, full, base); }, q, true, false,
+        s.threads, isCancelled);
     if (!e1)
         return e1.status();
     out.passes = 1;
@@ -285,41 +325,153 @@ Result<RdStreams> encodeRdStreams(const Model& h, const Decomposition& dec, cons
     double eigenErr = 0;
     for (double e : eigenErrOf)
         eigenErr += e;
-    out.ranks = s.rank == RankMode::Fixed ? full : chooseRanks(p, kRankLambda * base * base);
+    const double lambda = kRankLambda * base * base;
+    std::vector<uint8_t> ranks = s.rank == RankMode::Fixed ? full : chooseRanks(p, lambda);
     for (int b = 0; b < blocks; ++b)
-        out.ranks[size_t(b)] = std::min(out.ranks[size_t(b)], full[size_t(b)]);
+        ranks[size_t(b)] = std::min(ranks[size_t(b)], full[size_t(b)]);
     e1->recon.clear();
     if (!report(0.6))
         return cancelled();
 
+    // Block modes: where coding the samples themselves costs less than the block's PCA at the
+    // same slope (sharp detail that differs from light to light, such as a JPEG capture's own
+    // 8x8 DCT noise), the block keeps its samples: coefficients the identity, no mean.
+    std::vector<uint8_t> modes;
+    if (samples && s.sampleBlocks && s.rank == RankMode::Adaptive && m <= bundle::kMaxK) {
+        const int dctW = L.paddedWidth / 8, per = L.block / 8;
+        auto tileSum = [&](const std::vector<double>& v, int b) {
+            const int bx = b % L.blocksX, by = b / L.blocksX;
+            double t = 0;
+            for (int dy = 0; dy < per; ++dy)
+                for (int dx = 0; dx < per; ++dx)
+                    t += v[size_t(by * per + dy) * dctW + size_t(bx * per + dx)];
+            return t;
+        };
+        const std::vector<uint8_t> none;
+        auto mean0 = codePlanes(
+            L, planesIn(dec.meanYcc.data(), ps), 3, 0,
+            [&](int i) { return meanSteps(L, m, i, base, none); }, q, false, true, s.threads,
+            isCancelled);
+        if (!mean0)
+            return mean0.status();
+        auto raw = codePlanes(
+            L,
+            [&](int i, std::vector<float>& scratch) {
+                scratch.resize(ps);
+                samples->plane(i / 3, i % 3, scratch.data());
+                return static_cast<const float*>(scratch.data());
+            },
+            m * 3, L.block / 8, [&](int i) { return sampleSteps(L, i % 3, base); }, q, false, true,
+            s.threads, isCancelled);
+        if (!raw)
+            return raw.status();
+        std::vector<uint8_t> mode(size_t(blocks), kBlockPca);
+        bool any = false;
+        for (int b = 0; b < blocks; ++b) {
+            // The block's PCA: what its ranks leave out and its quantisers add, plus the mean's
+            // error in every image; its bits.
+            double seP = dec.tiles[size_t(b)].discarded, bitsP = 0;
+            for (int c = 0; c < full[size_t(b)]; ++c) {
+                const double sig = dec.singular[size_t(b) * k + c];
+                if (c < ranks[size_t(b)]) {
+                    seP += sig * sig - p.gain[size_t(b) * k + c];
+                    bitsP += p.bits[size_t(b) * k + c];
+                } else {
+                    seP += sig * sig;
+                }
+            }
+            double seS = 0, bitsS = 0;
+            for (int ch = 0; ch < 3; ++ch) {
+                seP += double(m) * kWeights.w[ch] * tileSum(mean0->se[size_t(ch)], b);
+                bitsP += tileSum(mean0->bits[size_t(ch)], b);
+                for (int i = 0; i < m; ++i) {
+                    seS += kWeights.w[ch] * tileSum(raw->se[size_t(i) * 3 + ch], b);
+                    bitsS += tileSum(raw->bits[size_t(i) * 3 + ch], b);
+                }
+            }
+            if (seS + lambda * bitsS < seP + lambda * bitsP) {
+                mode[size_t(b)] = kBlockSamples;
+                any = true;
+            }
+        }
+        if (any)
+            modes = std::move(mode);
+        if (!report(0.7))
+            return cancelled();
+    }
+    const bool anySamples = !modes.empty();
+    // Ranks as written (a sample block keeps m components) and as the coefficient streams see
+    // them (a sample block codes none: they are the identity).
+    std::vector<uint8_t> codedRanks = ranks;
+    out.k = anySamples ? std::max(nc, m) : nc;
+    out.ranks = ranks;
+    if (anySamples)
+        for (int b = 0; b < blocks; ++b)
+            if (modes[size_t(b)] == kBlockSamples) {
+                codedRanks[size_t(b)] = 0;
+                out.ranks[size_t(b)] = uint8_t(m);
+            }
+    const int ncOut = out.k;
+    // The eigenvector steps' scale per component and block: the coefficients' energy, 1 for the
+    // identity of a sample block (as the decoder computes them).
+    std::vector<double> sigmaOut(size_t(ncOut) * blocks, 0.0);
+    for (int c = 0; c < ncOut; ++c)
+        for (int b = 0; b < blocks; ++b)
+            sigmaOut[size_t(c) * blocks + b] = anySamples && modes[size_t(b)] == kBlockSamples
+                                                   ? (c < m ? 1.0 : 0.0)
+                                               : c < nc ? sigma[size_t(c) * blocks + b]
+                                                        : 0.0;
+
     // Pass 2: the streams written, over the ranks chosen.
-    auto c2 = codeCoefficients(h, A, out.ranks, path, base, q, s.threads);
+    auto c2 = codeCoefficients(h, A, codedRanks, path, base, q, s.threads);
     if (!c2)
         return c2.status();
+    c2->payloads.resize(size_t(ncOut));
+    auto eigenPlane = [&](int i, std::vector<float>& scratch) -> const float* {
+        const int c = i / 3, ch = i % 3;
+        if (!anySamples)
+            return V.data() + size_t(i) * ps;
+        scratch.assign(ps, 0.0f);
+        if (c < nc)
+            std::copy_n(V.data() + size_t(i) * ps, ps, scratch.data());
+        if (c < m) {
+            std::vector<float> sample(ps);
+            samples->plane(c, ch, sample.data());
+            for (int b = 0; b < blocks; ++b)
+                if (modes[size_t(b)] == kBlockSamples)
+                    forTile(L, b, [&](size_t at) { scratch[at] = sample[at]; });
+        }
+        return scratch.data();
+    };
     auto e2 = codePlanes(
-        L, V.data(), nc * 3, L.block / 8,
-        [&](int i) { return eigenSteps(L, sigma, i / 3, i % 3, out.ranks, base); }, q, false,
-        s.threads, isCancelled);
+        L, eigenPlane, ncOut * 3, L.block / 8,
+        [&](int i) { return eigenSteps(L, sigmaOut, i / 3, i % 3, out.ranks, base); }, q, false,
+        false, s.threads, isCancelled);
     if (!e2)
         return e2.status();
     if (!report(0.9))
         return cancelled();
     auto mp = codePlanes(
-        L, dec.meanYcc.data(), 3, 0, [&](int i) { return meanSteps(L, m, i, base); }, q, true,
-        s.threads, isCancelled);
+        L, planesIn(dec.meanYcc.data(), ps), 3, 0,
+        [&](int i) { return meanSteps(L, m, i, base, modes); }, q, true, false, s.threads,
+        isCancelled);
     if (!mp)
         return mp.status();
+    out.modes = modes;
     out.passes = 2;
 
     double meanErr = 0;
     for (int ch = 0; ch < 3; ++ch)
-        for (size_t i = 0; i < ps; ++i) {
-            const double d = double(mp->recon[size_t(ch)][i]) - dec.meanYcc[size_t(ch) * ps + i];
-            meanErr += d * d;
-        }
+        for (int b = 0; b < blocks; ++b)
+            if (!anySamples || modes[size_t(b)] != kBlockSamples)
+                forTile(L, b, [&](size_t i) {
+                    const double d =
+                        double(mp->recon[size_t(ch)][i]) - dec.meanYcc[size_t(ch) * ps + i];
+                    meanErr += d * d;
+                });
     for (int c = 0; c < nc; ++c)
         for (int b = 0; b < blocks; ++b) {
-            if (c >= out.ranks[size_t(b)])
+            if (c >= codedRanks[size_t(b)])
                 continue;
             for (int i = 0; i < m; ++i) {
                 const size_t at = (size_t(i) * nc + c) * blocks + b;
@@ -349,7 +501,7 @@ Result<RdStreams> encodeRdStreams(const Model& h, const Decomposition& dec, cons
 
 Status decodeRdStreams(Model& m, double quality, std::span<const uint8_t> mean,
                        std::span<const uint8_t> eigen, std::span<const uint8_t> coeff,
-                       int threads) {
+                       std::span<const uint8_t> modeChunk, int threads) {
     const BlockLayout& L = m.layout;
     const int nc = m.components(), blocks = L.count();
     const size_t ps = m.planeSize();
@@ -362,6 +514,28 @@ Status decodeRdStreams(Model& m, double quality, std::span<const uint8_t> mean,
     RELUME_TRY(readParts(coeff, size_t(nc), coeffParts, "COEF"));
     const std::vector<uint8_t> ranks =
         m.rank.empty() ? std::vector<uint8_t>(size_t(blocks), uint8_t(m.k)) : m.rank;
+    // Sample blocks: rank m, no coefficients coded (the identity), no mean.
+    std::vector<uint8_t> modes, codedRanks = ranks;
+    if (!modeChunk.empty()) {
+        if (modeChunk.size() != size_t(blocks))
+            return Status::error(ErrorCode::FormatError,
+                                 "MODE chunk: " + std::to_string(modeChunk.size()) +
+                                     " entries for " + std::to_string(blocks) + " blocks");
+        modes.assign(modeChunk.begin(), modeChunk.end());
+        for (int b = 0; b < blocks; ++b) {
+            if (modes[size_t(b)] > kBlockSamples)
+                return Status::error(ErrorCode::FormatError, "MODE chunk: unknown block mode " +
+                                                                 std::to_string(modes[size_t(b)]));
+            if (modes[size_t(b)] == kBlockSamples) {
+                if (ranks[size_t(b)] != m.count || m.count > nc)
+                    return Status::error(
+                        ErrorCode::FormatError,
+                        "MODE chunk: a sample block needs rank m = " + std::to_string(m.count) +
+                            " (k = " + std::to_string(nc) + ")");
+                codedRanks[size_t(b)] = 0;
+            }
+        }
+    }
     const LightPath path = makeLightPath(m.directions);
 
     std::mutex errorMutex;
@@ -372,7 +546,7 @@ Status decodeRdStreams(Model& m, double quality, std::span<const uint8_t> mean,
             first = s;
     };
     parallelFor(nc, threads, [&](int c, int) {
-        const std::vector<int> tiles = activeTiles(m, ranks, c);
+        const std::vector<int> tiles = activeTiles(m, codedRanks, c);
         const std::string name = "COEF component " + std::to_string(c) + ": ";
         if (tiles.empty()) {
             if (!coeffParts[size_t(c)].empty())
@@ -397,12 +571,16 @@ Status decodeRdStreams(Model& m, double quality, std::span<const uint8_t> mean,
                     table[size_t(i) * t + j];
     });
     RELUME_TRY(first);
+    for (int b = 0; b < blocks; ++b)
+        if (!modes.empty() && modes[size_t(b)] == kBlockSamples)
+            for (int i = 0; i < m.count; ++i)
+                m.coeff[(size_t(i) * nc + i) * blocks + b] = 1.0f;
     const std::vector<double> sigma = coefficientNorms(m, m.coeff);
     parallelFor(3 + nc * 3, threads, [&](int i, int) {
         const bool isMean = i < 3;
         const int plane = isMean ? i : i - 3;
         const std::vector<float> steps =
-            isMean ? meanSteps(L, m.count, plane, base)
+            isMean ? meanSteps(L, m.count, plane, base, modes)
                    : eigenSteps(L, sigma, plane / 3, plane % 3, ranks, base);
         const std::span<const uint8_t> part =
             isMean ? meanParts[size_t(plane)] : eigenParts[size_t(plane)];

@@ -23,8 +23,16 @@
 
 namespace relume::detail {
 
+// Block modes (the optional MODE chunk, one byte per block; absent: every block kBlockPca).
+// kBlockPca: the block's own PCA. kBlockSamples: the block keeps its m samples themselves as its
+// components (coefficients the identity, not coded; no mean; rank m), where that costs less at
+// the quantisers' slope, e.g. sharp detail that differs from light to light.
+constexpr uint8_t kBlockPca = 0, kBlockSamples = 1;
+
 struct RdStreams {
+    int k = 0;                               // components of the model written (>= m with samples)
     std::vector<uint8_t> ranks;              // [group * blocks + block]
+    std::vector<uint8_t> modes;              // per block; empty: every block kBlockPca
     std::vector<uint8_t> mean, eigen, coeff; // chunk payloads (writeParts)
     double meanPlaneMse = 0, eigenPlaneMse = 0, coeffMse = 0;
     std::vector<double> tileBytes;
@@ -35,13 +43,17 @@ struct RdStreams {
 double rdBaseStep(double quality);
 
 // Codes the decomposition (A = U sqrt(S), B = sqrt(S) V^T as decomposeBlocks gives them).
-// progress(f) with f in [0, 1]; false cancels (the result is then a Cancelled status).
+// samples (optional): the data set's planes, for the choice of sample blocks (adaptive ranks,
+// m <= 255). progress(f) with f in [0, 1]; false cancels (the result is a Cancelled status).
 Result<RdStreams> encodeRdStreams(const Model& h, const Decomposition& dec, const EncodeSettings& s,
                                   const std::vector<Eigen::Vector3d>& pathDirections,
+                                  const SamplePlanes* samples,
                                   const std::function<bool(double)>& progress);
 
-// Decodes the three chunks into m (whose header, ranks and quality are read already).
+// Decodes the three chunks into m (whose header, ranks and quality are read already); modes:
+// the MODE chunk's payload (empty when the bundle has none).
 Status decodeRdStreams(Model& m, double quality, std::span<const uint8_t> mean,
-                       std::span<const uint8_t> eigen, std::span<const uint8_t> coeff, int threads);
+                       std::span<const uint8_t> eigen, std::span<const uint8_t> coeff,
+                       std::span<const uint8_t> modes, int threads);
 
 } // namespace relume::detail

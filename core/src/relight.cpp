@@ -355,6 +355,13 @@ void rowTerms(const Model& m, const LightCombination& comb, int by, RowTerms& t)
             const int group = m.k > 0 ? j / m.k : 0, order = m.k > 0 ? j % m.k : 0;
             if (order >= m.rankOf(group, b))
                 continue;
+            // A component no light weighs costs nothing (a sample block under a light between
+            // samples: only the neighbouring samples' components).
+            bool any = false;
+            for (int l = 0; l < lights && !any; ++l)
+                any = comb.lightCoeff[(size_t(l) * nc + j) * blocks + b] != 0.0f;
+            if (!any)
+                continue;
             t.planes.push_back(&m.eigenRgb[size_t(j) * ps * 3]);
             for (int l = 0; l < lights; ++l)
                 t.weights.push_back(comb.lightCoeff[(size_t(l) * nc + j) * blocks + b]);
@@ -649,9 +656,13 @@ void RelightEngine::render(const LightCombination& comb, ImageF& out, int thread
                     continue;
                 Term t;
                 t.eigen = &m.eigenRgb[size_t(j) * ps * 3];
-                for (int i = 0; i < kPeriod; ++i)
+                bool any = false;
+                for (int i = 0; i < kPeriod; ++i) {
                     t.weight[i] = comb.coeff[(size_t(i % 3) * nc + j) * blocks + b];
-                terms.push_back(t);
+                    any = any || t.weight[i] != 0.0f;
+                }
+                if (any) // a component no light weighs costs nothing
+                    terms.push_back(t);
             }
             first[size_t(bx) + 1] = int(terms.size());
         }

@@ -19,6 +19,7 @@ std::vector<uint8_t> smallBundle() {
         DataSet d = test::smallSample(32, 3, 4);
         EncodeSettings s;
         s.k = 4;
+        s.sampleBlocks = false; // k stays 4 (sample blocks would keep all 12 samples)
         s.evaluate = false;
         auto r = encodeDataSet(d, s);
         EXPECT_TRUE(r.isOk()) << r.status().message();

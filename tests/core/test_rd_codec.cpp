@@ -4,15 +4,19 @@
 #include "rd_codec.h"
 
 #include "relume/bundle.h"
+#include "relume/bundle_format.h"
 #include "relume/color.h"
+#include "relume/dct.h"
 #include "relume/encoder.h"
 #include "relume/rate_control.h"
+#include "relume/relight.h"
 
 #include "test_util.h"
 
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <functional>
 #include <random>
 
 using namespace relume;
@@ -241,6 +245,7 @@ TEST(RdRateControl, ATargetAboveWhatKGivesRaisesK) {
     EncoderSession session(d);
     EncodeSettings s;
     s.k = 2;
+    s.sampleBlocks = false; // the PCA's cap alone (sample blocks would reach it at k 2)
     auto low = session.encode(s);
     ASSERT_TRUE(low.isOk());
     const double target = low->stats.metrics.psnr + 4.0;
@@ -249,4 +254,134 @@ TEST(RdRateControl, ATargetAboveWhatKGivesRaisesK) {
     EXPECT_TRUE(rc->reached) << rc->note;
     EXPECT_GT(rc->settings.k, 2);
     EXPECT_NEAR(rc->result.stats.metrics.psnr, target, kPsnrTolerance);
+}
+
+namespace {
+
+// m images whose 8x8 blocks each hold a DC and two DCT basis functions of their own, drawn
+// independently for every image (like a JPEG capture's own noise, on the JPEG grid): nothing a
+// block's PCA over the lights could share, everything an 8x8 DCT codes in a few values.
+DataSet sparseDctNoise(int w, int h, int m, uint32_t seed) {
+    std::mt19937 rng(seed);
+    std::uniform_int_distribution<int> pos(1, 63);
+    std::uniform_real_distribution<float> amp(-0.5f, 0.5f);
+    std::vector<float> planes(size_t(m) * w * h);
+    for (int i = 0; i < m; ++i)
+        for (int by = 0; by < h / 8; ++by)
+            for (int bx = 0; bx < w / 8; ++bx) {
+                float f[64] = {}, px[64];
+                f[0] = 4.0f;
+                f[pos(rng)] = amp(rng);
+                f[pos(rng)] = amp(rng);
+                inverseDct8x8(f, px);
+                for (int y = 0; y < 8; ++y)
+                    for (int x = 0; x < 8; ++x)
+                        planes[(size_t(i) * h + by * 8 + y) * w + bx * 8 + x] = px[y * 8 + x];
+            }
+    return test::syntheticU8(w, h, m, [&](int i, int x, int y, int) {
+        return int(std::clamp(std::lround(255.0f * planes[(size_t(i) * h + y) * w + x]), 0L, 255L));
+    });
+}
+
+const Chunk* chunkOf(const std::vector<Chunk>& chunks, uint32_t tag) {
+    for (const Chunk& c : chunks)
+        if (c.tag == tag)
+            return &c;
+    return nullptr;
+}
+
+} // namespace
+
+TEST(RdSampleBlocks, BlocksNoBasisSharesKeepTheirSamplesAtFewerBytes) {
+    const int m = 12;
+    const DataSet d = sparseDctNoise(32, 32, m, 7);
+    auto with = encodeDataSet(d, EncodeSettings{});
+    EncodeSettings off;
+    off.sampleBlocks = false;
+    auto without = encodeDataSet(d, off);
+    ASSERT_TRUE(with.isOk()) << with.status().message();
+    ASSERT_TRUE(without.isOk()) << without.status().message();
+    auto chunks = readChunks(with->bundle.data(), with->bundle.size());
+    ASSERT_TRUE(chunks.isOk());
+    const Chunk* mode = chunkOf(*chunks, bundle::kTagMode);
+    ASSERT_NE(mode, nullptr) << "no block kept its samples";
+    int sampleBlocks = 0;
+    for (int b = 0; b < int(mode->payload.size()); ++b)
+        if (mode->payload[size_t(b)] == kBlockSamples) {
+            ++sampleBlocks;
+            EXPECT_EQ(with->model.rankOf(0, b), m) << b;
+        }
+    EXPECT_GT(sampleBlocks, 0);
+    EXPECT_EQ(with->model.k, m);
+    auto offChunks = readChunks(without->bundle.data(), without->bundle.size());
+    ASSERT_TRUE(offChunks.isOk());
+    EXPECT_EQ(chunkOf(*offChunks, bundle::kTagMode), nullptr);
+    // Fewer bytes, and no worse (the samples' own DCT zeros are exact).
+    EXPECT_LT(with->stats.bundleBytes, without->stats.bundleBytes);
+    EXPECT_GT(with->stats.metrics.psnr, without->stats.metrics.psnr - 0.1);
+    EXPECT_GT(with->stats.metrics.psnr, 36.0);
+    // What a reader decodes is what the encoder reconstructed, and a light at a sample's
+    // direction gives that sample's image.
+    auto model = decodeBundle(with->bundle, 1);
+    ASSERT_TRUE(model.isOk()) << model.status().message();
+    EXPECT_EQ(model->coeff, with->model.coeff);
+    EXPECT_EQ(model->eigenYcc, with->model.eigenYcc);
+    const auto shared = std::make_shared<const Model>(std::move(*model));
+    const RelightEngine engine(shared);
+    for (int i : {0, 5, 11}) {
+        Light l;
+        l.dir = d.directions[size_t(i)];
+        const ImageF lit = engine.relight(std::span<const Light>(&l, 1), 1);
+        const ImageF want = shared->reconstruct(i);
+        ASSERT_EQ(lit.data.size(), want.data.size());
+        double err = 0;
+        for (size_t p = 0; p < lit.data.size(); ++p)
+            err += std::abs(double(lit.data[p]) - want.data[p]);
+        EXPECT_LT(err / double(lit.data.size()), 1.0 / 255) << i;
+    }
+}
+
+TEST(RdSampleBlocks, ASmoothSceneKeepsItsPcaEverywhere) {
+    auto r = encodeDataSet(test::smallSample(48, 5, 6), EncodeSettings{});
+    ASSERT_TRUE(r.isOk()) << r.status().message();
+    auto chunks = readChunks(r->bundle.data(), r->bundle.size());
+    ASSERT_TRUE(chunks.isOk());
+    EXPECT_EQ(chunkOf(*chunks, bundle::kTagMode), nullptr);
+}
+
+TEST(RdSampleBlocks, BadModeChunksAreRejectedWithTheReason) {
+    EncodeSettings s;
+    s.evaluate = false;
+    auto r = encodeDataSet(sparseDctNoise(32, 32, 12, 7), s);
+    ASSERT_TRUE(r.isOk()) << r.status().message();
+    auto chunks = readChunks(r->bundle.data(), r->bundle.size());
+    ASSERT_TRUE(chunks.isOk());
+    auto withMode = [&](const std::function<void(std::vector<uint8_t>&)>& edit) {
+        std::vector<Chunk> c = *chunks;
+        for (Chunk& x : c)
+            if (x.tag == bundle::kTagMode)
+                edit(x.payload);
+        return decodeBundle(writeChunks(c), 1);
+    };
+    auto unknown = withMode([](std::vector<uint8_t>& p) { p[0] = 7; });
+    ASSERT_FALSE(unknown.isOk());
+    EXPECT_NE(unknown.status().message().find("MODE chunk: unknown block mode 7"),
+              std::string::npos)
+        << unknown.status().message();
+    auto shorter = withMode([](std::vector<uint8_t>& p) { p.pop_back(); });
+    ASSERT_FALSE(shorter.isOk());
+    EXPECT_NE(shorter.status().message().find("MODE chunk"), std::string::npos);
+    // A sample block must keep all m samples.
+    const Chunk* rank = chunkOf(*chunks, bundle::kTagRank);
+    ASSERT_NE(rank, nullptr);
+    int pcaBlock = -1;
+    for (size_t b = 0; b < rank->payload.size(); ++b)
+        if (rank->payload[b] < 12)
+            pcaBlock = int(b);
+    if (pcaBlock >= 0) {
+        auto wrongRank = withMode([&](std::vector<uint8_t>& p) { p[size_t(pcaBlock)] = 1; });
+        ASSERT_FALSE(wrongRank.isOk());
+        EXPECT_NE(wrongRank.status().message().find("needs rank m"), std::string::npos)
+            << wrongRank.status().message();
+    }
 }

@@ -23,6 +23,7 @@ constexpr uint32_t kTagMean = tag('M', 'E', 'A', 'N');  // 3 coded mean planes (
 constexpr uint32_t kTagEigen = tag('E', 'I', 'G', 'N'); // 3 * components coded planes
 constexpr uint32_t kTagCoeff = tag('C', 'O', 'E', 'F'); // coded relighting coefficients
 constexpr uint32_t kTagRank = tag('R', 'A', 'N', 'K');  // components kept per group and block
+constexpr uint32_t kTagMode = tag('M', 'O', 'D', 'E');  // optional (rd): each block's mode
 
 // Limits a reader enforces before allocating anything.
 constexpr int kMaxSide = 65536;

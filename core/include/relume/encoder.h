@@ -52,6 +52,9 @@ struct EncodeSettings {
     // the number of samples - 1.
     int k = 32;
     RankMode rank = RankMode::Adaptive;
+    // Rd with an adaptive rank, up to 255 samples: a block may keep its samples themselves
+    // instead of its PCA where that costs less at the same slope (the MODE chunk).
+    bool sampleBlocks = true;
     // Unset: balanced with an adaptive rank, manual with a fixed one (the method as published).
     std::optional<RateSplit> split;
     double rateEigen = 3.0; // R_B, bits per eigenimage pixel averaged over Y, Cr, Cb (2:1:1)
