@@ -32,7 +32,7 @@ expect 0 "wrote 4 images" -- "$CLI" sample "$W/sd" --size 32 --theta 2 --phi 2 -
 
 expect 0 "PSNR +[0-9.]+ dB" -- "$CLI" encode "$W/s" -o "$W/s.relume"
 [ -s "$W/s.relume" ] && ok || bad "no bundle written"
-json=$("$CLI" encode "$W/s/lights.lp" -o "$W/s2.relume" --k 6 --rb 2.5 --json)
+json=$("$CLI" encode "$W/s/lights.lp" -o "$W/s2.relume" --k 6 --rb 2.5 --no-sample-blocks --json)
 psnr=$(sed -n 's/^  "psnr": \([0-9.]*\),*$/\1/p' <<<"$json")
 if awk -v p="$psnr" 'BEGIN { exit !(p > 22) }'; then ok; else bad "json psnr '$psnr' not > 22: $json"; fi
 grep -q '"ratio"' <<<"$json" && grep -q '"worst_tile"' <<<"$json" && ok || bad "json lacks fields"
@@ -54,6 +54,7 @@ expect 0 "rate control to 36.00 dB: [0-9]+ trial encodes, chose quality" -- "$CL
 expect 0 "codec +paper, k 9, block 16" -- bash -c "'$CLI' encode '$W/s' -o '$W/p.relume' --profile paper >/dev/null && '$CLI' info '$W/p.relume'"
 expect 0 "profile paper, k 9 \(fixed rank\), R_B 3.00, R_A 4.00, mean 3.00 bits" -- "$CLI" encode "$W/s" -o "$W/x.relume" --profile paper
 expect 0 "fixed rank" -- "$CLI" encode "$W/s" -o "$W/fixed.relume" --rank fixed --profile paper
+expect 0 "profile rd, quality 38.0" -- "$CLI" encode "$W/s" -o "$W/nosb.relume" --no-sample-blocks
 expect 2 "--rank must be adaptive or fixed" -- "$CLI" encode "$W/s" -o "$W/x.relume" --rank some
 # The paper profile's rate split: balanced with an adaptive rank, manual with --rank fixed (what
 # --profile paper brings) or when asked.

@@ -71,7 +71,7 @@ done
 options=$(grep -oE -- '--[a-z][a-z-]+' <<<"$help" | sort -u)
 [ "$(wc -l <<<"$options")" -ge 15 ] && ok || bad "--help names only: $options"
 "$CLI" sample "$W/s" --size 32 --theta 3 --phi 4 >/dev/null && ok || bad "installed sample failed"
-"$CLI" encode "$W/s" -o "$W/s.relume" --k 4 >"$W/encode.log" 2>&1 && grep -q "PSNR" "$W/encode.log" && ok ||
+"$CLI" encode "$W/s" -o "$W/s.relume" --k 4 --no-sample-blocks >"$W/encode.log" 2>&1 && grep -q "PSNR" "$W/encode.log" && ok ||
   bad "installed encode failed: $(cat "$W/encode.log")"
 "$CLI" decode "$W/s.relume" -o "$W/dec" >/dev/null && [ "$(ls "$W/dec" | grep -c '\.png$')" = 12 ] && ok ||
   bad "installed decode did not write 12 images"
