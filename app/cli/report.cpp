@@ -199,7 +199,7 @@ std::string infoText(const BundleInfo& info, const std::string& path) {
                     h.grid.phiWraps ? ", phi wraps around" : "");
     else
         o += format("lights       %d scattered directions\n", h.count);
-    if (info.settings.method == 1)
+    if (info.settings.method >= 1)
         o += format("codec        rd, quality %.1f, %s domain, k up to %d, block %d (%d x %d "
                     "blocks), %s colour, solver %s\n",
                     info.settings.quality, codedDomainName(h.domain), h.k, h.layout.block,
@@ -231,9 +231,9 @@ std::string infoJson(const BundleInfo& info, const std::string& path) {
         j.value("theta", h.grid.p()).value("phi", h.grid.q());
     j.endObject();
     j.value("k", h.k).value("block", h.layout.block).value("color", colorModeName(h.color));
-    j.value("method", info.settings.method == 1 ? "rd" : "paper")
+    j.value("method", info.settings.method >= 1 ? "rd" : "paper")
         .value("domain", codedDomainName(h.domain));
-    if (info.settings.method == 1)
+    if (info.settings.method >= 1)
         j.value("quality", info.settings.quality);
     j.value("rb", info.settings.rateEigen)
         .value("ra", info.settings.rateCoeff)

@@ -217,9 +217,9 @@ Result<Model> decodeChunks(const std::vector<uint8_t>& bytes, int threads) {
                 std::to_string(m.layout.height) + " image, " + std::to_string(nc) +
                 " components, " + std::to_string(m.count) + " light samples)"));
     }
-    if (settings.method == 1 && m.color != ColorMode::Mixed)
+    if (settings.method >= 1 && m.color != ColorMode::Mixed)
         return formatError("META chunk: the rd method codes mixed channels only");
-    if (settings.method == 1) {
+    if (settings.method >= 1) {
         m.codedStep = float(detail::rdBaseStep(settings.quality)); // the deblocking filter's scale
         allocateZeroed({{&m.coeff, size_t(m.count) * nc * m.layout.count()},
                         {&m.eigenYcc, ps * 3 * size_t(nc)},
@@ -227,7 +227,12 @@ Result<Model> decodeChunks(const std::vector<uint8_t>& bytes, int threads) {
                         {&m.meanYcc, ps * 3},
                         {&m.meanRgb, ps * 3}},
                        threads);
+        // Method 2: rd with block modes, whose MODE chunk an older reader (method 1 only) would
+        // not know it needs: it refuses the method instead of decoding the wrong images.
         const Chunk* mode = findChunk(*chunks, bundle::kTagMode);
+        if ((settings.method == 2) != (mode != nullptr))
+            return formatError(mode ? "MODE chunk in a bundle of method 1"
+                                    : "bundle of method 2 lacks its MODE chunk");
         RELUME_TRY(detail::decodeRdStreams(
             m, settings.quality, mean->payload, eigen->payload, coeff->payload,
             mode ? std::span<const uint8_t>(mode->payload) : std::span<const uint8_t>(), threads));

@@ -570,8 +570,9 @@ Result<EncodeResult> EncoderSession::encode(const EncodeSettings& requested,
             return rd.status();
         // Sample blocks keep m components: the model written has k = max(k, m).
         const int pcaK = h.k;
-        if (rd->k != h.k) {
+        if (rd->k != h.k || !rd->modes.empty()) {
             h.k = rd->k;
+            bs.method = rd->modes.empty() ? 1 : 2; // 2: with the MODE chunk
             meta = detail::writeMeta(h, bs);
         }
         stats.codingPasses = rd->passes;

@@ -313,6 +313,9 @@ TEST(RdSampleBlocks, BlocksNoBasisSharesKeepTheirSamplesAtFewerBytes) {
         }
     EXPECT_GT(sampleBlocks, 0);
     EXPECT_EQ(with->model.k, m);
+    auto info = readBundleInfo(with->bundle);
+    ASSERT_TRUE(info.isOk());
+    EXPECT_EQ(info->settings.method, 2) << "an older reader must refuse it, not misread it";
     auto offChunks = readChunks(without->bundle.data(), without->bundle.size());
     ASSERT_TRUE(offChunks.isOk());
     EXPECT_EQ(chunkOf(*offChunks, bundle::kTagMode), nullptr);
@@ -368,6 +371,17 @@ TEST(RdSampleBlocks, BadModeChunksAreRejectedWithTheReason) {
     EXPECT_NE(unknown.status().message().find("MODE chunk: unknown block mode 7"),
               std::string::npos)
         << unknown.status().message();
+    // Without its MODE chunk a method-2 bundle is refused (it would decode the wrong images).
+    {
+        std::vector<Chunk> c;
+        for (const Chunk& x : *chunks)
+            if (x.tag != bundle::kTagMode)
+                c.push_back(x);
+        auto lacking = decodeBundle(writeChunks(c), 1);
+        ASSERT_FALSE(lacking.isOk());
+        EXPECT_NE(lacking.status().message().find("lacks its MODE chunk"), std::string::npos)
+            << lacking.status().message();
+    }
     auto shorter = withMode([](std::vector<uint8_t>& p) { p.pop_back(); });
     ASSERT_FALSE(shorter.isOk());
     EXPECT_NE(shorter.status().message().find("MODE chunk"), std::string::npos);

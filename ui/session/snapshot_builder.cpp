@@ -171,8 +171,8 @@ relume::Result<SnapshotPtr> buildBundleSnapshot(const QString& path, std::vector
     // What the bundle records: its method (0 paper, 1 rd) with the quality or the rates coded
     // (exactly those: a manual split), the rank mode, the solver and the coded domain.
     const relume::BundleSettings& bs = header->settings;
-    snap.settings.profile = bs.method == 1 ? relume::Profile::Rd : relume::Profile::Paper;
-    snap.settings.quality = bs.method == 1 ? bs.quality : relume::EncodeSettings{}.quality;
+    snap.settings.profile = bs.method >= 1 ? relume::Profile::Rd : relume::Profile::Paper;
+    snap.settings.quality = bs.method >= 1 ? bs.quality : relume::EncodeSettings{}.quality;
     snap.settings.rateEigen = bs.rateEigen;
     snap.settings.rateCoeff = bs.rateCoeff;
     snap.settings.rateMean = bs.rateMean;
