@@ -134,7 +134,7 @@ usage:
       larger), the nominal PSNR in dB the quantisers aim at; every step (mean, eigenimages,
       coefficients) is weighted by how much its error shows in the images, and each block keeps
       the components worth their bits (k, default 32, is the cap, at most the lights - 1), or,
-      where that costs less (up to 255 lights), its samples themselves: sharp detail that
+      where that costs less (lights at most 2k and 255), its samples themselves: sharp detail that
       differs from light to light, such as a JPEG capture's own noise (--no-sample-blocks: PCA
       everywhere).
       Coded in the stored values of 8/16-bit files (--domain stored) or a log curve for float

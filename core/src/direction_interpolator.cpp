@@ -977,12 +977,49 @@ InterpolationParams chooseInterpolation(const Model& m) {
         InterpolationParams out; // the piecewise interpolation; no figures
         return out;
     }
-    using RowMajor = Eigen::Matrix<float, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>;
-    const Eigen::Map<const RowMajor> Y(m.coeff.data(), n, p);
-    const Eigen::MatrixXd Yd = Y.cast<double>();
+    // The Gram matrix of what the samples' images hold, sum over blocks of A M A^T with M the
+    // inner products of the block's eigenimage patches: a coefficient error costs what it does
+    // in the image (rd: unit eigenvectors, M ~ I; paper: M = S; a block that keeps its samples
+    // themselves: identity coefficients, M the samples' own Gram).
+    const int nc = m.components(), blocks = m.layout.count(), B = m.layout.block;
+    const size_t ps = m.planeSize();
     Eigen::MatrixXd gram = Eigen::MatrixXd::Zero(n, n);
-    gram.selfadjointView<Eigen::Lower>().rankUpdate(Yd);
-    gram = gram.selfadjointView<Eigen::Lower>();
+    if (m.eigenYcc.size() != ps * 3 * size_t(nc)) {
+        using RowMajor = Eigen::Matrix<float, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>;
+        const Eigen::Map<const RowMajor> Y(m.coeff.data(), n, p);
+        const Eigen::MatrixXd Yd = Y.cast<double>();
+        gram.selfadjointView<Eigen::Lower>().rankUpdate(Yd);
+        gram = gram.selfadjointView<Eigen::Lower>();
+        return chooseInterpolation(m.directions, m.grid, gram);
+    }
+    std::vector<int> comps;
+    for (int b = 0; b < blocks; ++b) {
+        comps.clear();
+        for (int j = 0; j < nc; ++j) {
+            const int group = m.k > 0 ? j / m.k : 0, order = m.k > 0 ? j % m.k : 0;
+            if (order < m.rankOf(group, b))
+                comps.push_back(j);
+        }
+        const int r = int(comps.size());
+        if (r == 0)
+            continue;
+        const int bx = b % m.layout.blocksX, by = b / m.layout.blocksX;
+        Eigen::MatrixXd E(r, 3 * B * B);
+        for (int c = 0; c < r; ++c)
+            for (int ch = 0; ch < 3; ++ch)
+                for (int y = 0; y < B; ++y)
+                    for (int x = 0; x < B; ++x)
+                        E(c, (ch * B + y) * B + x) =
+                            m.eigenYcc[(size_t(comps[size_t(c)]) * 3 + ch) * ps +
+                                       size_t(by * B + y) * m.layout.paddedWidth +
+                                       size_t(bx * B + x)];
+        const Eigen::MatrixXd M = E * E.transpose();
+        Eigen::MatrixXd A(n, r);
+        for (int i = 0; i < n; ++i)
+            for (int c = 0; c < r; ++c)
+                A(i, c) = m.coeff[(size_t(i) * nc + comps[size_t(c)]) * blocks + b];
+        gram.noalias() += A * M * A.transpose();
+    }
     return chooseInterpolation(m.directions, m.grid, gram);
 }
 

@@ -337,7 +337,10 @@ Result<RdStreams> encodeRdStreams(const Model& h, const Decomposition& dec, cons
     // same slope (sharp detail that differs from light to light, such as a JPEG capture's own
     // 8x8 DCT noise), the block keeps its samples: coefficients the identity, no mean.
     std::vector<uint8_t> modes;
-    if (samples && s.sampleBlocks && s.rank == RankMode::Adaptive && m <= bundle::kMaxK) {
+    // Only where the samples are at most twice the PCA's cap: k still bounds what a block costs
+    // to relight (within a factor 2; 3 samples between lights with the piecewise weights).
+    if (samples && s.sampleBlocks && s.rank == RankMode::Adaptive && m <= bundle::kMaxK &&
+        m <= 2 * s.k) {
         const int dctW = L.paddedWidth / 8, per = L.block / 8;
         auto tileSum = [&](const std::vector<double>& v, int b) {
             const int bx = b % L.blocksX, by = b / L.blocksX;

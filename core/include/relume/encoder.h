@@ -52,8 +52,8 @@ struct EncodeSettings {
     // the number of samples - 1.
     int k = 32;
     RankMode rank = RankMode::Adaptive;
-    // Rd with an adaptive rank, up to 255 samples: a block may keep its samples themselves
-    // instead of its PCA where that costs less at the same slope (the MODE chunk).
+    // Rd with an adaptive rank, up to 255 samples and at most 2k: a block may keep its samples
+    // themselves instead of its PCA where that costs less at the same slope (the MODE chunk).
     bool sampleBlocks = true;
     // Unset: balanced with an adaptive rank, manual with a fixed one (the method as published).
     std::optional<RateSplit> split;
