@@ -946,12 +946,6 @@ Result<SphereLightsResult> lightsFromSphere(const std::vector<std::string>& path
     out.width = info->width;
     out.height = info->height;
     const int n = int(paths.size()), w = out.width, h = out.height;
-    auto sizeError = [&](size_t i, int iw, int ih) {
-        return Status::error(ErrorCode::BadInput,
-                             paths[i] + ": the image is " + std::to_string(iw) + "x" +
-                                 std::to_string(ih) + ", the others are " + std::to_string(w) +
-                                 "x" + std::to_string(h) + " (as " + paths[0] + ")");
-    };
     if (!options.autoDetect) {
         const SphereCircle& c = options.circle;
         if (!(c.radius >= 3.0) || !std::isfinite(c.cx) || !std::isfinite(c.cy) ||
@@ -968,6 +962,22 @@ Result<SphereLightsResult> lightsFromSphere(const std::vector<std::string>& path
     std::mutex mutex;
     std::vector<Status> errors(static_cast<size_t>(n));
     std::atomic<bool> stop{false};
+    // Image i, read and checked against the first one's size; on failure its error is kept and
+    // every worker stops.
+    auto readSameSize = [&](int i) {
+        auto raw = readImage(paths[size_t(i)]);
+        if (raw && (raw->info.width != w || raw->info.height != h))
+            raw = Status::error(
+                ErrorCode::BadInput,
+                paths[size_t(i)] + ": the image is " + std::to_string(raw->info.width) + "x" +
+                    std::to_string(raw->info.height) + ", the others are " + std::to_string(w) +
+                    "x" + std::to_string(h) + " (as " + paths[0] + ")");
+        if (!raw) {
+            errors[size_t(i)] = raw.status();
+            stop.store(true);
+        }
+        return raw;
+    };
     int done = 0;
     const double readShare = options.autoDetect ? 0.5 : 0.0;
     auto report = [&](const char* stage, double base, double share) {
@@ -989,17 +999,9 @@ Result<SphereLightsResult> lightsFromSphere(const std::vector<std::string>& path
         parallelFor(n, options.threads, [&](int i, int) {
             if (stop.load())
                 return;
-            auto raw = readImage(paths[size_t(i)]);
-            if (!raw) {
-                errors[size_t(i)] = raw.status();
-                stop.store(true);
+            auto raw = readSameSize(i);
+            if (!raw)
                 return;
-            }
-            if (raw->info.width != w || raw->info.height != h) {
-                errors[size_t(i)] = sizeError(size_t(i), raw->info.width, raw->info.height);
-                stop.store(true);
-                return;
-            }
             GrayImage g = linearLuminance(*raw);
             GrayImage small = downscale(g, s.scale);
             std::lock_guard<std::mutex> lock(mutex);
@@ -1040,17 +1042,9 @@ Result<SphereLightsResult> lightsFromSphere(const std::vector<std::string>& path
         if (!kept.empty()) {
             hl = findHighlight(kept[size_t(i)], c, options.highlight);
         } else {
-            auto raw = readImage(paths[size_t(i)]);
-            if (!raw) {
-                errors[size_t(i)] = raw.status();
-                stop.store(true);
+            auto raw = readSameSize(i);
+            if (!raw)
                 return;
-            }
-            if (raw->info.width != w || raw->info.height != h) {
-                errors[size_t(i)] = sizeError(size_t(i), raw->info.width, raw->info.height);
-                stop.store(true);
-                return;
-            }
             const GrayImage crop = luminanceWindow(*raw, x0, y0, x1 - x0 + 1, y1 - y0 + 1);
             hl = findHighlight(crop, {c.cx - x0, c.cy - y0, c.radius}, options.highlight);
             hl.x += x0;
