@@ -8,7 +8,6 @@
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
-#include <unistd.h>
 
 namespace fs = std::filesystem;
 
@@ -63,18 +62,6 @@ std::string nameFor(const std::string& path, const fs::path& lpFolder) {
     return rel.empty() ? abs.generic_string() : rel.generic_string();
 }
 
-ProgressFn terminalProgressLights() {
-    if (!isatty(fileno(stderr)))
-        return {};
-    return [](std::string_view stage, double f) {
-        std::fprintf(stderr, "\r%-12.*s %5.1f%%", int(stage.size()), stage.data(), f * 100.0);
-        if (f >= 1.0)
-            std::fprintf(stderr, "\r%30s\r", "");
-        std::fflush(stderr);
-        return true;
-    };
-}
-
 } // namespace
 
 int cmdLights(const std::vector<std::string>& argv) {
@@ -113,7 +100,7 @@ int cmdLights(const std::vector<std::string>& argv) {
         }
     }
 
-    auto res = lightsFromSphere(paths, o, terminalProgressLights());
+    auto res = lightsFromSphere(paths, o, terminalProgress());
     if (!res)
         return failed(res.status().message());
     const SphereLightsResult& r = *res;

@@ -46,19 +46,6 @@ double seconds(std::chrono::steady_clock::time_point since) {
     return std::chrono::duration<double>(std::chrono::steady_clock::now() - since).count();
 }
 
-// Progress on stderr, only when it is a terminal.
-ProgressFn terminalProgress() {
-    if (!isatty(fileno(stderr)))
-        return {};
-    return [](std::string_view stage, double f) {
-        std::fprintf(stderr, "\r%-12.*s %5.1f%%", int(stage.size()), stage.data(), f * 100.0);
-        if (f >= 1.0)
-            std::fprintf(stderr, "\r%30s\r", "");
-        std::fflush(stderr);
-        return true;
-    };
-}
-
 bool parseTransfer(const std::string& s, TransferOption& out) {
     if (s == "auto")
         out = TransferOption::Auto;
@@ -489,6 +476,18 @@ int cmdEval(const std::vector<std::string>& argv) {
     Report r{&*data, &*model, &st, info ? &*info : nullptr, bundlePath, s};
     std::fputs((a.has("--json") ? reportJson(r) : reportText(r)).c_str(), stdout);
     return 0;
+}
+
+ProgressFn terminalProgress() {
+    if (!isatty(fileno(stderr)))
+        return {};
+    return [](std::string_view stage, double f) {
+        std::fprintf(stderr, "\r%-12.*s %5.1f%%", int(stage.size()), stage.data(), f * 100.0);
+        if (f >= 1.0)
+            std::fprintf(stderr, "\r%30s\r", "");
+        std::fflush(stderr);
+        return true;
+    };
 }
 
 } // namespace relume::cli

@@ -2,6 +2,8 @@
 // failure (one line on stderr), 2 usage error.
 #pragma once
 
+#include "relume/progress.h"
+
 #include <cstdio>
 #include <string>
 #include <vector>
@@ -16,10 +18,12 @@ int cmdInfo(const std::vector<std::string>& args);
 int cmdEval(const std::vector<std::string>& args);
 // eval INPUT --holdout N: the held-out evaluation (app/cli/cmd_eval_holdout.cpp).
 int cmdEvalHoldout(const std::vector<std::string>& args);
-int cmdBench(const std::vector<std::string>& args); // app/cli/bench.cpp
+int cmdBench(const std::vector<std::string>& args);  // app/cli/bench.cpp
 int cmdExport(const std::vector<std::string>& args); // app/cli/cmd_export.cpp
 int cmdLights(const std::vector<std::string>& args); // app/cli/cmd_lights.cpp
 
 void printUsage(std::FILE* to);
+// Progress on stderr, only when it is a terminal (app/cli/commands.cpp).
+ProgressFn terminalProgress();
 
 } // namespace relume::cli
