@@ -5,13 +5,8 @@
 # each and a summary). Usage: test_bench.sh CLI WORKDIR
 # RELUME_BENCH_MAX_SECONDS overrides the time limit (120 s, the issue's budget on 2 cores).
 set -u
-CLI=$1
-W=$2
+. "$(dirname "$0")/lib.sh" "$@"
 MAX=${RELUME_BENCH_MAX_SECONDS:-120}
-rm -rf "$W" && mkdir -p "$W"
-pass=0 fail=0
-ok() { pass=$((pass + 1)); }
-bad() { fail=$((fail + 1)); echo "FAIL: $*"; }
 
 # Usage errors first (cheap).
 "$CLI" bench >/dev/null 2>&1; [ $? -eq 2 ] && ok || bad "bench without -o should exit 2"

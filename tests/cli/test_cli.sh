@@ -1,21 +1,7 @@
 #!/usr/bin/env bash
 # The relume-cli contract: commands, exit codes, messages, outputs. Usage: test_cli.sh CLI WORKDIR
 set -u
-CLI=$1
-W=$2
-rm -rf "$W" && mkdir -p "$W"
-pass=0 fail=0
-ok() { pass=$((pass + 1)); }
-bad() { fail=$((fail + 1)); echo "FAIL: $*"; }
-# expect CODE PATTERN -- command...: exit code and a pattern in stdout+stderr
-expect() {
-  local code=$1 pat=$2; shift 3
-  local out rc
-  out=$("$@" 2>&1); rc=$?
-  if [ "$rc" -ne "$code" ]; then bad "'$*' exited $rc, expected $code: $out"; return; fi
-  if [ -n "$pat" ] && ! grep -qE -- "$pat" <<<"$out"; then bad "'$*' output lacks /$pat/: $out"; return; fi
-  ok
-}
+. "$(dirname "$0")/lib.sh" "$@"
 
 expect 2 "usage" -- "$CLI"
 expect 0 "relume-cli sample" -- "$CLI" --help

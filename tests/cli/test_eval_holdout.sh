@@ -2,21 +2,7 @@
 # relume-cli eval INPUT --holdout N: the held-out evaluation's contract.
 # Usage: test_eval_holdout.sh CLI WORKDIR
 set -u
-CLI=$1
-W=$2
-rm -rf "$W" && mkdir -p "$W"
-pass=0 fail=0
-ok() { pass=$((pass + 1)); }
-bad() { fail=$((fail + 1)); echo "FAIL: $*"; }
-# expect CODE PATTERN -- command...: exit code and a pattern in stdout+stderr
-expect() {
-  local code=$1 pat=$2; shift 3
-  local out rc
-  out=$("$@" 2>&1); rc=$?
-  if [ "$rc" -ne "$code" ]; then bad "'$*' exited $rc, expected $code: $out"; return; fi
-  if [ -n "$pat" ] && ! grep -qE -- "$pat" <<<"$out"; then bad "'$*' output lacks /$pat/: $out"; return; fi
-  ok
-}
+. "$(dirname "$0")/lib.sh" "$@"
 "$CLI" sample "$W/s" --size 32 --theta 6 --phi 8 >/dev/null || bad "sample"
 # 48 lights, every 6th held out: 8 held out, 40 kept; a table row per held-out image.
 expect 0 "8 held out, 40 kept" -- "$CLI" eval "$W/s" --holdout 6 --threads 2

@@ -1,20 +1,7 @@
 #!/usr/bin/env bash
 # relume-cli export: exit codes, messages, outputs. Usage: test_export.sh CLI WORKDIR
 set -u
-CLI=$1
-W=$2
-rm -rf "$W" && mkdir -p "$W"
-pass=0 fail=0
-ok() { pass=$((pass + 1)); }
-bad() { fail=$((fail + 1)); echo "FAIL: $*"; }
-expect() { # expect CODE PATTERN -- command...
-  local code=$1 pat=$2; shift 3
-  local out rc
-  out=$("$@" 2>&1); rc=$?
-  if [ "$rc" -ne "$code" ]; then bad "'$*' exited $rc, expected $code: $out"; return; fi
-  if [ -n "$pat" ] && ! grep -qE -- "$pat" <<<"$out"; then bad "'$*' output lacks /$pat/: $out"; return; fi
-  ok
-}
+. "$(dirname "$0")/lib.sh" "$@"
 
 # A bad bundle path: one line naming the file, exit 1, nothing written.
 expect 1 "no_such\.relume" -- "$CLI" export "$W/no_such.relume" --format openlime -o "$W/out"

@@ -2,21 +2,7 @@
 # relume-cli lights: light directions from the sample scene's black glossy reference sphere.
 # Usage: test_lights.sh CLI WORKDIR
 set -u
-CLI=$1
-W=$2
-rm -rf "$W" && mkdir -p "$W"
-pass=0 fail=0
-ok() { pass=$((pass + 1)); }
-bad() { fail=$((fail + 1)); echo "FAIL: $*"; }
-# expect CODE PATTERN -- command...: exit code and a pattern in stdout+stderr
-expect() {
-  local code=$1 pat=$2; shift 3
-  local out rc
-  out=$("$@" 2>&1); rc=$?
-  if [ "$rc" -ne "$code" ]; then bad "'$*' exited $rc, expected $code: $out"; return; fi
-  if [ -n "$pat" ] && ! grep -qE -- "$pat" <<<"$out"; then bad "'$*' output lacks /$pat/: $out"; return; fi
-  ok
-}
+. "$(dirname "$0")/lib.sh" "$@"
 # max_error TRUTH.lp FOUND.lp: the largest angle (degrees) between the two files' directions of
 # the same image (by file name), over lights above 15 degrees of elevation; and how many were compared.
 max_error() {

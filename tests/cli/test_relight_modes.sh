@@ -2,21 +2,7 @@
 # relume-cli relight --mode normals|specular|raking: exit codes, messages and outputs.
 # Usage: test_relight_modes.sh CLI WORKDIR
 set -u
-CLI=$1
-W=$2
-rm -rf "$W" && mkdir -p "$W"
-pass=0 fail=0
-ok() { pass=$((pass + 1)); }
-bad() { fail=$((fail + 1)); echo "FAIL: $*"; }
-# expect CODE PATTERN -- command...: exit code and a pattern in stdout+stderr
-expect() {
-  local code=$1 pat=$2; shift 3
-  local out rc
-  out=$("$@" 2>&1); rc=$?
-  if [ "$rc" -ne "$code" ]; then bad "'$*' exited $rc, expected $code: $out"; return; fi
-  if [ -n "$pat" ] && ! grep -qE -- "$pat" <<<"$out"; then bad "'$*' output lacks /$pat/: $out"; return; fi
-  ok
-}
+. "$(dirname "$0")/lib.sh" "$@"
 
 expect 0 "wrote 48 images" -- "$CLI" sample "$W/s" --size 48 --theta 6 --phi 8
 expect 0 "" -- "$CLI" encode "$W/s" -o "$W/s.relume"
