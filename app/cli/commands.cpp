@@ -115,7 +115,7 @@ usage:
       [--rank adaptive|fixed] [--split balanced|manual] [--color mixed|separated]
       [--solver randomized|gram|exact] [--transfer auto|srgb|linear]
       [--target-psnr DB | --target-size BYTES[K|M]]
-      [--threads N] [--no-eval] [--no-sample-blocks] [--json]
+      [--threads N] [--no-eval] [--no-sample-blocks] [--no-light-transform] [--json]
       INPUT is a .lp file or a folder holding one.
       --profile rd (the default): one knob, --quality Q (default 38; higher is better and
       larger), the nominal PSNR in dB the quantisers aim at; every step (mean, eigenimages,
@@ -123,7 +123,9 @@ usage:
       the components worth their bits (k, default 32, is the cap, at most the lights - 1), or,
       where that costs less (lights at most 2k and 255), its samples themselves: sharp detail that
       differs from light to light, such as a JPEG capture's own noise (--no-sample-blocks: PCA
-      everywhere).
+      everywhere). With at most 400 lights the coefficients are coded in one basis of principal
+      modes over the lights, shared by all blocks, where that is smaller (--no-light-transform:
+      predicted along the light path).
       Coded in the stored values of 8/16-bit files (--domain stored) or a log curve for float
       files (--domain log); --domain linear codes linear radiance. Mixed colour only.
       --profile paper: the method as published (Lloyd-Max, bit allocation, k 9 fixed, linear
@@ -222,12 +224,13 @@ int cmdSample(const std::vector<std::string>& argv) {
 }
 
 int cmdEncode(const std::vector<std::string>& argv) {
-    Args a(argv, {"--json", "--no-eval", "--no-sample-blocks"},
+    Args a(argv, {"--json", "--no-eval", "--no-sample-blocks", "--no-light-transform"},
            {"-o", "--output", "--k", "--rb", "--ra", "--rmean", "--block", "--color", "--solver",
             "--transfer", "--threads", "--rank", "--split", "--target-psnr", "--target-size",
             "--profile", "--quality", "--domain"});
     EncodeSettings s;
     s.sampleBlocks = !a.has("--no-sample-blocks");
+    s.lightTransform = !a.has("--no-light-transform");
     if (a.ok() && a.has("--profile")) {
         if (!parseProfile(a.get("--profile"), s.profile))
             return usage("encode", "--profile must be rd or paper");

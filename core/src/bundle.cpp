@@ -232,14 +232,22 @@ Result<Model> decodeChunks(const std::vector<uint8_t>& bytes, int threads) {
                         {&m.meanRgb, ps * 3}},
                        threads);
         // Method 2: rd with block modes, whose MODE chunk an older reader (method 1 only) would
-        // not know it needs: it refuses the method instead of decoding the wrong images.
+        // not know it needs: it refuses the method instead of decoding the wrong images. Method
+        // 3: rd with the light basis (LBAS), MODE where a block needs it.
         const Chunk* mode = findChunk(*chunks, bundle::kTagMode);
-        if ((settings.method == 2) != (mode != nullptr))
+        const Chunk* basis = findChunk(*chunks, bundle::kTagLightBasis);
+        if (settings.method < 3 && (settings.method == 2) != (mode != nullptr))
             return formatError(mode ? "MODE chunk in a bundle of method 1"
                                     : "bundle of method 2 lacks its MODE chunk");
-        RELUME_TRY(detail::decodeRdStreams(
-            m, settings.quality, mean->payload, eigen->payload, coeff->payload,
-            mode ? std::span<const uint8_t>(mode->payload) : std::span<const uint8_t>(), threads));
+        if ((settings.method == 3) != (basis != nullptr))
+            return formatError(basis ? "LBAS chunk in a bundle of method " +
+                                           std::to_string(settings.method)
+                                     : "bundle of method 3 lacks its LBAS chunk");
+        auto payload = [](const Chunk* c) {
+            return c ? std::span<const uint8_t>(c->payload) : std::span<const uint8_t>();
+        };
+        RELUME_TRY(detail::decodeRdStreams(m, settings.quality, mean->payload, eigen->payload,
+                                           coeff->payload, payload(mode), payload(basis), threads));
         m.buildRgb(threads);
         return m;
     }

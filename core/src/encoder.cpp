@@ -570,9 +570,10 @@ Result<EncodeResult> EncoderSession::encode(const EncodeSettings& requested,
             return rd.status();
         // Sample blocks keep m components: the model written has k = max(k, m).
         const int pcaK = h.k;
-        if (rd->k != h.k || !rd->modes.empty()) {
+        if (rd->k != h.k || !rd->modes.empty() || !rd->lightBasis.empty()) {
             h.k = rd->k;
-            bs.method = rd->modes.empty() ? 1 : 2; // 2: with the MODE chunk
+            // 2: with the MODE chunk; 3: with the LBAS chunk (and MODE where any block needs it).
+            bs.method = !rd->lightBasis.empty() ? 3 : rd->modes.empty() ? 1 : 2;
             meta = detail::writeMeta(h, bs);
         }
         stats.codingPasses = rd->passes;
@@ -605,6 +606,8 @@ Result<EncodeResult> EncoderSession::encode(const EncodeSettings& requested,
                                     {bundle::kTagCoeff, std::move(rd->coeff)}};
         if (!rd->modes.empty())
             chunks.push_back({bundle::kTagMode, std::move(rd->modes)});
+        if (!rd->lightBasis.empty())
+            chunks.push_back({bundle::kTagLightBasis, std::move(rd->lightBasis)});
     } else {
         // 2. The rate split and the ranks, from coding passes at full rank: a balanced split probes
         // every stream at the given rates and half a bit above, then shares the budget (the bits of

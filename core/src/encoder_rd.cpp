@@ -1,12 +1,14 @@
 #include "encoder_rd.h"
 
 #include "bundle_meta.h"
+#include "light_transform.h"
 #include "masked_layout.h"
 #include "rank_allocation.h"
 #include "relume/bundle_format.h"
 #include "relume/color.h"
 #include "relume/parallel.h"
 
+#include <Eigen/Eigenvalues>
 #include <atomic>
 #include <cmath>
 #include <cstdlib>
@@ -231,7 +233,7 @@ Result<RdStreams> encodeRdStreams(const Model& h, const Decomposition& dec, cons
     const RdQuantiser q;
     if (pathDirections.size() != size_t(m))
         return Status::error(ErrorCode::Internal, "rd encoder: one direction per sample needed");
-    const LightPath path = makeLightPath(pathDirections);
+    LightPath path = makeLightPath(pathDirections);
     std::atomic<bool> stop{false};
     auto report = [&](double f) {
         if (progress && !progress(f))
@@ -268,6 +270,64 @@ Result<RdStreams> encodeRdStreams(const Model& h, const Decomposition& dec, cons
     auto c1 = codeCoefficients(h, A, full, path, base, q, s.threads);
     if (!c1)
         return c1.status();
+    // The light transform (method 3): the columns coded in their principal modes over the
+    // lights, where that costs fewer bits, basis included (the error is the same: the basis is
+    // orthonormal and the step the same).
+    const bool offerTransform = s.lightTransform && m >= 2 && m <= kMaxTransformSamples;
+    const LightPath predictedPath = path;
+    // The coefficients over the blocks and components `rk` keeps, coded in their principal
+    // modes; the LBAS payload in `payload`.
+    auto transformed = [&](const std::vector<uint8_t>& rk, std::vector<uint8_t>& payload,
+                           LightPath& tpath) -> Result<CoeffPass> {
+        std::vector<Eigen::MatrixXd> grams(static_cast<size_t>(nc));
+        std::vector<int> columnsOf(size_t(nc), 0);
+        parallelFor(nc, s.threads, [&](int c, int) {
+            Eigen::MatrixXd& G = grams[size_t(c)];
+            G = Eigen::MatrixXd::Zero(m, m);
+            Eigen::VectorXd x(m);
+            for (int b = 0; b < blocks; ++b) {
+                if (c >= rk[size_t(b)])
+                    continue;
+                for (int i = 0; i < m; ++i)
+                    x[i] = A[(size_t(i) * nc + c) * blocks + b];
+                G.selfadjointView<Eigen::Lower>().rankUpdate(x);
+                ++columnsOf[size_t(c)];
+            }
+        });
+        Eigen::MatrixXd gram = Eigen::MatrixXd::Zero(m, m);
+        int columns = 0;
+        for (int c = 0; c < nc; ++c) {
+            gram += grams[size_t(c)];
+            columns += columnsOf[size_t(c)];
+        }
+        gram = gram.selfadjointView<Eigen::Lower>();
+        Eigen::MatrixXd basis;
+        payload = writeLightBasis(principalLightModes(gram, columns), base, basis);
+        tpath = predictedPath;
+        tpath.transform = std::make_shared<const Eigen::MatrixXd>(std::move(basis));
+        return codeCoefficients(h, A, rk, tpath, base, q, s.threads);
+    };
+    auto totalBits = [&](const CoeffPass& pass) {
+        double t = 0;
+        for (const auto& perBlock : pass.bits)
+            for (double b : perBlock)
+                t += b;
+        return t;
+    };
+    // The light transform (method 3) where it costs fewer bits, basis included (the error is
+    // the same: the basis is orthonormal and the step the same). Chosen here for the ranks and
+    // modes, and again in pass 2 over the blocks that then code coefficients.
+    if (offerTransform) {
+        std::vector<uint8_t> payload;
+        LightPath tpath;
+        auto t1 = transformed(full, payload, tpath);
+        if (!t1)
+            return t1.status();
+        if (totalBits(*t1) + 8.0 * double(payload.size()) < totalBits(*c1)) {
+            path = std::move(tpath);
+            c1 = std::move(t1);
+        }
+    }
     const std::vector<double> sigma = coefficientNorms(h, c1->recon);
     if (!report(0.15))
         return cancelled();
@@ -426,9 +486,26 @@ Result<RdStreams> encodeRdStreams(const Model& h, const Decomposition& dec, cons
                                                         : 0.0;
 
     // Pass 2: the streams written, over the ranks chosen.
-    auto c2 = codeCoefficients(h, A, codedRanks, path, base, q, s.threads);
+    auto c2 = codeCoefficients(h, A, codedRanks, predictedPath, base, q, s.threads);
     if (!c2)
         return c2.status();
+    if (offerTransform) {
+        std::vector<uint8_t> payload;
+        LightPath tpath;
+        auto t2 = transformed(codedRanks, payload, tpath);
+        if (!t2)
+            return t2.status();
+        if (totalBits(*t2) + 8.0 * double(payload.size()) < totalBits(*c2)) {
+            c2 = std::move(t2);
+            out.lightBasis = std::move(payload);
+        }
+    }
+    // The eigenimage steps from the coefficients as the decoder will have them.
+    const std::vector<double> sigma2 = coefficientNorms(h, c2->recon);
+    for (int c = 0; c < nc; ++c)
+        for (int b = 0; b < blocks; ++b)
+            if (!anySamples || modes[size_t(b)] != kBlockSamples)
+                sigmaOut[size_t(c) * blocks + b] = sigma2[size_t(c) * blocks + b];
     c2->payloads.resize(size_t(ncOut));
     auto eigenPlane = [&](int i, std::vector<float>& scratch) -> const float* {
         const int c = i / 3, ch = i % 3;
@@ -504,7 +581,8 @@ Result<RdStreams> encodeRdStreams(const Model& h, const Decomposition& dec, cons
 
 Status decodeRdStreams(Model& m, double quality, std::span<const uint8_t> mean,
                        std::span<const uint8_t> eigen, std::span<const uint8_t> coeff,
-                       std::span<const uint8_t> modeChunk, int threads) {
+                       std::span<const uint8_t> modeChunk, std::span<const uint8_t> lightBasis,
+                       int threads) {
     const BlockLayout& L = m.layout;
     const int nc = m.components(), blocks = L.count();
     const size_t ps = m.planeSize();
@@ -539,7 +617,12 @@ Status decodeRdStreams(Model& m, double quality, std::span<const uint8_t> mean,
             }
         }
     }
-    const LightPath path = makeLightPath(m.directions);
+    LightPath path = makeLightPath(m.directions);
+    if (!lightBasis.empty()) {
+        Eigen::MatrixXd basis;
+        RELUME_TRY(readLightBasis(lightBasis, m.count, basis));
+        path.transform = std::make_shared<const Eigen::MatrixXd>(std::move(basis));
+    }
 
     std::mutex errorMutex;
     Status first;

@@ -34,6 +34,7 @@ struct RdStreams {
     std::vector<uint8_t> ranks;              // [group * blocks + block]
     std::vector<uint8_t> modes;              // per block; empty: every block kBlockPca
     std::vector<uint8_t> mean, eigen, coeff; // chunk payloads (writeParts)
+    std::vector<uint8_t> lightBasis;         // LBAS payload; empty: coefficients predicted
     double meanPlaneMse = 0, eigenPlaneMse = 0, coeffMse = 0;
     std::vector<double> tileBytes;
     int passes = 0;
@@ -51,9 +52,10 @@ Result<RdStreams> encodeRdStreams(const Model& h, const Decomposition& dec, cons
                                   const std::function<bool(double)>& progress);
 
 // Decodes the three chunks into m (whose header, ranks and quality are read already); modes:
-// the MODE chunk's payload (empty when the bundle has none).
+// the MODE chunk's payload, lightBasis the LBAS chunk's (each empty when the bundle has none).
 Status decodeRdStreams(Model& m, double quality, std::span<const uint8_t> mean,
                        std::span<const uint8_t> eigen, std::span<const uint8_t> coeff,
-                       std::span<const uint8_t> modes, int threads);
+                       std::span<const uint8_t> modes, std::span<const uint8_t> lightBasis,
+                       int threads);
 
 } // namespace relume::detail

@@ -503,12 +503,107 @@ Status checkTable(int samples, int blocks, const LightPath& path, double step) {
     return Status::ok();
 }
 
+// Transform-coded columns (method 3): each block's column of m values over the lights, taken
+// to the light basis (modes strongest first) and quantised with the same step. A magnitude's
+// context: its mode's band (0, 1, 2-3, 4-7, ...), the magnitude of the mode before it in the
+// column and of the same mode in the previous block's column.
+constexpr int kTBands = 8;
+int tBand(int u) {
+    return std::min(int(std::bit_width(unsigned(u))), kTBands - 1);
+}
+int tContext(int contextClass, int u, uint32_t prev, uint32_t above) {
+    const int c = std::clamp(contextClass, 0, kCoeffClasses - 1);
+    return ((c * kTBands + tBand(u)) * 3 + int(std::min<uint32_t>(prev, 2))) * 3 +
+           int(std::min<uint32_t>(above, 2));
+}
+constexpr int kTContexts = kCoeffClasses * kTBands * 9;
+
+Status encodeTransformed(const float* table, int samples, int blocks, const Eigen::MatrixXd& W,
+                         double step, int contextClass, const RdQuantiser& q, ByteWriter& out,
+                         std::vector<float>* recon, std::vector<double>* bitsPerBlock) {
+    const int m = samples;
+    std::vector<float> rec(size_t(samples) * blocks, 0.0f);
+    if (bitsPerBlock)
+        bitsPerBlock->assign(size_t(blocks), 0.0);
+    RangeEncoder enc;
+    MagnitudeCoder coder(kTContexts);
+    std::vector<uint8_t> above(size_t(m), 0);
+    Eigen::VectorXd x(m), yq(m);
+    for (int j = 0; j < blocks; ++j) {
+        for (int i = 0; i < m; ++i) {
+            x[i] = table[size_t(i) * blocks + j];
+            if (!std::isfinite(x[i]))
+                return Status::error(ErrorCode::InvalidArgument,
+                                     "rd coefficients: a value is NaN or infinite");
+        }
+        const Eigen::VectorXd y = W.transpose() * x;
+        uint32_t prev = 0;
+        double bits = 0;
+        for (int u = 0; u < m; ++u) {
+            const uint32_t mag = quantiseMagnitude(std::abs(y[u]) / step, q.acOffset);
+            bits += coder.encode(enc, tContext(contextClass, u, prev, above[size_t(u)]), mag);
+            if (mag) {
+                encodeBypass(enc, y[u] < 0);
+                bits += 1;
+            }
+            yq[u] = dequantise(y[u] < 0 ? -int(mag) : int(mag), kCoeffShrink) * step;
+            prev = mag;
+            above[size_t(u)] = uint8_t(std::min<uint32_t>(mag, 255));
+        }
+        const Eigen::VectorXd xr = W * yq;
+        for (int i = 0; i < m; ++i)
+            rec[size_t(i) * blocks + j] = float(xr[i]);
+        if (bitsPerBlock)
+            (*bitsPerBlock)[size_t(j)] = bits;
+    }
+    out.blob(enc.finish());
+    if (recon)
+        *recon = std::move(rec);
+    return Status::ok();
+}
+
+Status decodeTransformed(ByteReader& in, int samples, int blocks, const Eigen::MatrixXd& W,
+                         double step, int contextClass, float* table) {
+    const int m = samples;
+    const std::span<const uint8_t> stream = in.blob();
+    if (in.failed())
+        return Status::error(ErrorCode::FormatError,
+                             "rd coefficients: coded stream length exceeds the remaining data");
+    RangeDecoder dec(stream.data(), stream.size());
+    MagnitudeCoder coder(kTContexts);
+    std::vector<uint8_t> above(size_t(m), 0);
+    Eigen::VectorXd yq(m);
+    for (int j = 0; j < blocks; ++j) {
+        uint32_t prev = 0;
+        for (int u = 0; u < m; ++u) {
+            uint32_t mag = 0, sign = 0;
+            if (!coder.decode(dec, tContext(contextClass, u, prev, above[size_t(u)]), mag) ||
+                mag > uint32_t(kMaxIndex) || (mag && !decodeBypass(dec, sign)))
+                return Status::error(ErrorCode::FormatError,
+                                     "rd coefficients: stream is corrupt or truncated");
+            yq[u] = dequantise(sign ? -int(mag) : int(mag), kCoeffShrink) * step;
+            prev = mag;
+            above[size_t(u)] = uint8_t(std::min<uint32_t>(mag, 255));
+        }
+        const Eigen::VectorXd xr = W * yq;
+        for (int i = 0; i < m; ++i)
+            table[size_t(i) * blocks + j] = float(xr[i]);
+    }
+    if (dec.failed())
+        return Status::error(ErrorCode::FormatError,
+                             "rd coefficients: stream is corrupt or truncated");
+    return Status::ok();
+}
+
 } // namespace
 
 Status encodeRdCoefficients(const float* table, int samples, int blocks, const LightPath& path,
                             double step, int contextClass, const RdQuantiser& q, ByteWriter& out,
                             std::vector<float>* recon, std::vector<double>* bitsPerBlock) {
     RELUME_TRY(checkTable(samples, blocks, path, step));
+    if (path.transform)
+        return encodeTransformed(table, samples, blocks, *path.transform, step, contextClass, q,
+                                 out, recon, bitsPerBlock);
     std::vector<float> rec(size_t(samples) * blocks, 0.0f);
     if (bitsPerBlock)
         bitsPerBlock->assign(size_t(blocks), 0.0);
@@ -549,6 +644,8 @@ Status encodeRdCoefficients(const float* table, int samples, int blocks, const L
 Status decodeRdCoefficients(ByteReader& in, int samples, int blocks, const LightPath& path,
                             double step, int contextClass, float* table) {
     RELUME_TRY(checkTable(samples, blocks, path, step));
+    if (path.transform)
+        return decodeTransformed(in, samples, blocks, *path.transform, step, contextClass, table);
     const std::span<const uint8_t> stream = in.blob();
     if (in.failed())
         return Status::error(ErrorCode::FormatError,

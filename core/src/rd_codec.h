@@ -11,6 +11,7 @@
 #include <Eigen/Core>
 #include <array>
 #include <cstdint>
+#include <memory>
 #include <vector>
 
 namespace relume::detail {
@@ -49,12 +50,17 @@ struct LightPath {
     // Indexed by sample: the samples it is predicted from (-1: none) and their weights.
     std::vector<std::array<int, kNeighbours>> from;
     std::vector<std::array<double, kNeighbours>> weight;
+    // Method 3: an orthonormal basis over the samples (m x m, column u = mode u, strongest
+    // first; light_transform.h). When set, each block's column is coded in it instead of being
+    // predicted along the path.
+    std::shared_ptr<const Eigen::MatrixXd> transform;
 };
 LightPath makeLightPath(const std::vector<Eigen::Vector3d>& directions);
 
 // One component's coefficients: table[sample * blocks + j] for the `blocks` blocks that keep
 // it. Each value is predicted from its path predictor's reconstruction (closed loop) and the
-// residual quantised with `step`. recon (optional) receives the decoder's table, bitsPerBlock
+// residual quantised with `step`; with path.transform, each block's column is coded in the
+// light basis instead. recon (optional) receives the decoder's table, bitsPerBlock
 // (optional) the estimated bits per block.
 Status encodeRdCoefficients(const float* table, int samples, int blocks, const LightPath& path,
                             double step, int contextClass, const RdQuantiser& q, ByteWriter& out,

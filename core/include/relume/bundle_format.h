@@ -18,13 +18,14 @@ constexpr uint32_t tag(char a, char b, char c, char d) {
     return uint32_t(uint8_t(a)) | uint32_t(uint8_t(b)) << 8 | uint32_t(uint8_t(c)) << 16 |
            uint32_t(uint8_t(d)) << 24;
 }
-constexpr uint32_t kTagMeta = tag('M', 'E', 'T', 'A');   // layout, settings, lights, names
-constexpr uint32_t kTagMean = tag('M', 'E', 'A', 'N');   // 3 coded mean planes (Y, Cr, Cb)
-constexpr uint32_t kTagEigen = tag('E', 'I', 'G', 'N');  // 3 * components coded planes
-constexpr uint32_t kTagCoeff = tag('C', 'O', 'E', 'F');  // coded relighting coefficients
-constexpr uint32_t kTagRank = tag('R', 'A', 'N', 'K');   // components kept per group and block
-constexpr uint32_t kTagInterp = tag('I', 'N', 'T', 'P'); // optional: how to interpolate lights
-constexpr uint32_t kTagMode = tag('M', 'O', 'D', 'E');   // optional (rd): each block's mode
+constexpr uint32_t kTagMeta = tag('M', 'E', 'T', 'A');       // layout, settings, lights, names
+constexpr uint32_t kTagMean = tag('M', 'E', 'A', 'N');       // 3 coded mean planes (Y, Cr, Cb)
+constexpr uint32_t kTagEigen = tag('E', 'I', 'G', 'N');      // 3 * components coded planes
+constexpr uint32_t kTagCoeff = tag('C', 'O', 'E', 'F');      // coded relighting coefficients
+constexpr uint32_t kTagRank = tag('R', 'A', 'N', 'K');       // components kept per group and block
+constexpr uint32_t kTagInterp = tag('I', 'N', 'T', 'P');     // optional: how to interpolate lights
+constexpr uint32_t kTagMode = tag('M', 'O', 'D', 'E');       // optional (rd): each block's mode
+constexpr uint32_t kTagLightBasis = tag('L', 'B', 'A', 'S'); // method 3: the light basis
 
 // Limits a reader enforces before allocating anything.
 constexpr int kMaxSide = 65536;

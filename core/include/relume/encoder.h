@@ -55,6 +55,10 @@ struct EncodeSettings {
     // Rd with an adaptive rank, up to 255 samples and at most 2k: a block may keep its samples
     // themselves instead of its PCA where that costs less at the same slope (the MODE chunk).
     bool sampleBlocks = true;
+    // Rd with at most 400 samples: the coefficients are coded in one basis of principal modes
+    // over the lights, shared by every block (the LBAS chunk, META method 3), where that costs
+    // fewer bits than predicting them along the light path.
+    bool lightTransform = true;
     // Unset: balanced with an adaptive rank, manual with a fixed one (the method as published).
     std::optional<RateSplit> split;
     double rateEigen = 3.0; // R_B, bits per eigenimage pixel averaged over Y, Cr, Cb (2:1:1)
