@@ -7,11 +7,13 @@
 #include "json_writer.h"
 
 #include "relume/bench_codec.h"
+#include "relume/bench_frame.h"
 #include "relume/bench_peers.h"
 #include "relume/bench_plot.h"
 #include "relume/bench_sweeps.h"
 #include "relume/bench_table.h"
 #include "relume/bundle.h"
+#include "relume/color.h"
 #include "relume/encoder.h"
 #include "relume/file_util.h"
 #include "relume/heldout.h"
@@ -31,6 +33,7 @@
 #include <map>
 #include <memory>
 #include <numbers>
+#include <optional>
 #include <sys/resource.h>
 #include <sys/wait.h>
 #include <unistd.h>
@@ -230,6 +233,7 @@ struct Context {
     EncodeResult relume;     // the method's suggested setting on the data set
     double relumeSeconds = 0;
     std::string relumeBundle;
+    std::optional<Model> inputModel; // INPUT was a bundle (section frame_rate only)
     FfmpegInfo ffmpeg;
 
     std::vector<BenchTable> tables;
@@ -775,6 +779,65 @@ GlRun runStudioPreviewBench(const std::vector<int>& sizes, const std::vector<int
     return r;
 }
 
+// One light change (combine + render), 1 and 8 lights, piecewise and kernel interpolation, on
+// the 512^2 synthetic model taken as sRGB-encoded (each light rebuilt and taken to linear on its
+// own, as a real capture's bundle) and on the input's own bundle (the default encode, or the
+// bundle given as INPUT).
+Status runFrameTimes(Context& c) {
+    BenchTable t{"frame_time",
+                 {"model", "size", "samples", "components", "domain", "interpolation",
+                  "kernel_used", "ms_1_light", "ms_8_lights", "ms_per_added_light", "ms_combine_1",
+                  "ms_combine_8", "cpu_ms_1_light", "cpu_ms_8_lights"},
+                 {}};
+    auto measure = [&](const std::string& label, const Model& model) {
+        const std::string size =
+            std::to_string(model.layout.width) + "x" + std::to_string(model.layout.height);
+        for (const FrameTimes& f : measureFrameTimes(model, c.threads, c.plan.runs * 3)) {
+            const std::string interp =
+                f.interpolation + (f.kernelSetting.empty() ? "" : " (" + f.kernelSetting + ")");
+            t.add({label, size, std::to_string(model.count), std::to_string(model.components()),
+                   codedDomainName(model.domain), interp,
+                   f.interpolation == "kernel" ? (f.kernelActive ? "yes" : "no") : "",
+                   num(1e3 * f.oneLight, 3), num(1e3 * f.eightLights, 3),
+                   num(1e3 * f.perAddedLight(), 3), num(1e3 * f.combineOne, 3),
+                   num(1e3 * f.combineEight, 3), num(1e3 * f.cpuOne, 3), num(1e3 * f.cpuEight, 3)});
+            std::fprintf(
+                stderr, "bench:   frame %s %s, %s%s: %s\n", label.c_str(), size.c_str(),
+                f.interpolation.c_str(),
+                f.interpolation == "kernel" && !f.kernelActive ? " (not offered: piecewise)" : "",
+                frameTimesText(f).c_str());
+        }
+    };
+    {
+        Model synthetic = syntheticModel(512, 512, 9, 6, 8, 42);
+        synthetic.domain = CodedDomain::Stored;
+        synthetic.transfer = Transfer::SRGB;
+        measure("synthetic k 9, 6x8 lights, stored domain", synthetic);
+    }
+    if (c.inputModel) {
+        measure("input bundle", *c.inputModel);
+    } else {
+        auto model = decodeBundle(c.relume.bundle, c.threads);
+        if (!model)
+            return model.status();
+        measure("input at defaults", *model);
+    }
+    c.table(t, "Frame time of the CPU engine (" + std::to_string(resolveThreads(c.threads)) +
+                   " threads): one light change, the lights' weights and coefficients "
+                   "(combine) and the frame (render), the lights moved before every frame, best "
+                   "of " +
+                   std::to_string(c.plan.runs * 3) +
+                   " frames. Kernel rows: the bundle's own kernel setting when it has one, "
+                   "else a Gaussian RBF of width 0.3, ridge 1e-3 on a 9-term HSH trend; the "
+                   "kernel is offered for 8 to " +
+                   std::to_string(kMaxKernelSamples) +
+                   " samples (kernel_used no: the piecewise interpolation ran). Per added "
+                   "light: (8 lights - 1 light) / 7. CPU: the process's CPU time of a frame "
+                   "(all threads; best of the same frames), the work itself where other jobs "
+                   "share the cores.");
+    return Status::ok();
+}
+
 Status runFrameRate(Context& c) {
     c.section("6. Relighting frame rate");
     BenchTable t{"frame_rate",
@@ -842,6 +905,7 @@ Status runFrameRate(Context& c) {
                    integer(bytes), secondsText(stream), num(sec / stream, 2)});
         }
     }
+    RELUME_TRY(runFrameTimes(c));
     // The OpenGL preview lives in the studio: run `relume --bench-preview synthetic:SIZE` (the
     // same model), under Xvfb when there is no display.
     const GlRun gl =
@@ -1529,6 +1593,34 @@ struct RunConfig {
 
 // The bench on one data set (INPUT empty or "sample": the sample scene) into outDir. Fills
 // `summary` with section 7's figures when it ran. Returns the exit status.
+// `bench BUNDLE --only frame_rate`: the frame-time table on the bundle and the synthetic model.
+int runBundleFrameTimes(Context& c, bool print) {
+    const Model& m = *c.inputModel;
+    c.report = "# Relume benchmark\n\nData: " + c.dataLabel + " (" + std::to_string(m.count) +
+               " light samples, " + std::to_string(m.layout.width) + "x" +
+               std::to_string(m.layout.height) + ", " + std::to_string(m.components()) +
+               " components). Threads: " + std::to_string(resolveThreads(c.threads)) + ".\n";
+    c.section("6. Relighting frame rate");
+    const auto t0 = Clock::now();
+    if (Status s = runFrameTimes(c); !s)
+        return failure(s);
+    c.seconds["frame_rate"] = since(t0);
+    for (const BenchTable& t : c.tables)
+        if (Status s =
+                writeTextFileAtomic((fs::path(c.outDir) / (t.name + ".csv")).string(), t.csv());
+            !s)
+            return failure(s);
+    if (Status s = writeTextFileAtomic((fs::path(c.outDir) / "report.md").string(), c.report); !s)
+        return failure(s);
+    std::error_code ec;
+    fs::remove_all(c.tmpDir, ec);
+    if (print) {
+        std::fputs(c.report.c_str(), stdout);
+        std::printf("\nwrote %s/report.md, %zu CSV tables\n", c.outDir.c_str(), c.tables.size());
+    }
+    return 0;
+}
+
 int runBench(const RunConfig& cfg, const std::string& input, const std::string& outDir, bool print,
              CodecSummary* summary) {
     Context c;
@@ -1547,7 +1639,17 @@ int runBench(const RunConfig& cfg, const std::string& input, const std::string& 
     const std::string loadStart = loadAverage();
     auto t0 = Clock::now();
     std::string inputLp;
-    if (!input.empty() && input != "sample") {
+    // A bundle as INPUT: only the frame time is measured, on it (nothing to encode).
+    const bool bundleInput = !input.empty() && fs::path(input).extension() == ".relume";
+    if (bundleInput) {
+        if (cfg.only != std::vector<std::string>{"frame_rate"})
+            return usage("a bundle as INPUT (" + input + ") takes --only frame_rate");
+        auto m = loadBundle(input, c.threads);
+        if (!m)
+            return failure(m.status());
+        c.inputModel = std::move(*m);
+        c.dataLabel = "bundle " + input;
+    } else if (!input.empty() && input != "sample") {
         auto lp = findLightFile(input);
         if (!lp)
             return failure(lp.status());
@@ -1568,6 +1670,8 @@ int runBench(const RunConfig& cfg, const std::string& input, const std::string& 
                       std::to_string(c.plan.sample.phiCount) + " lights";
     }
     c.prepareSeconds = since(t0);
+    if (bundleInput)
+        return runBundleFrameTimes(c, print);
     if (c.data.count() < 2)
         return failure(Status::error(ErrorCode::BadInput, "the bench needs at least 2 images"));
     c.defaults.threads = c.threads;
