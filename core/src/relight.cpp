@@ -43,6 +43,54 @@ struct RelightScratch {
     }
 };
 
+// The coefficients a light sum can need: those of the components within each block's rank (the
+// others are zero, relume/model.h). With adaptive rank most of a sample's components x blocks
+// coefficients lie beyond it (a real capture at the defaults: 4.4 of 32 components per block on
+// average), and the kernel interpolation weighs every sample: combine sums only these, packed
+// per sample, then places them.
+struct ActiveCoefficients {
+    size_t full = 0;           // components x blocks: one sample's coefficients
+    bool valid = false;        // the model holds every sample's coefficients
+    std::vector<uint32_t> at;  // where each packed entry sits in a sample's full vector
+    std::vector<float> values; // [sample * at.size() + i]; empty: all are active (Model::coeff)
+
+    explicit ActiveCoefficients(const Model& m) {
+        const int nc = m.components(), blocks = m.layout.count();
+        full = size_t(nc) * size_t(std::max(blocks, 0));
+        valid = m.coeff.size() >= full * size_t(std::max(m.count, 0));
+        if (!valid || full > UINT32_MAX)
+            return;
+        for (int j = 0; j < nc; ++j) {
+            const int group = m.k > 0 ? j / m.k : 0, order = m.k > 0 ? j % m.k : 0;
+            for (int b = 0; b < blocks; ++b)
+                if (order < m.rankOf(group, b))
+                    at.push_back(uint32_t(size_t(j) * blocks + b));
+        }
+        if (at.size() * 4 > full * 3) { // most are active: the model's own array
+            at.clear();
+            return;
+        }
+        values.resize(at.size() * size_t(m.count));
+        for (int s = 0; s < m.count; ++s) {
+            const float* src = m.coeff.data() + size_t(s) * full;
+            float* dst = values.data() + size_t(s) * at.size();
+            for (size_t i = 0; i < at.size(); ++i)
+                dst[i] = src[at[i]];
+        }
+    }
+    bool packed() const { return !values.empty(); }
+    size_t count() const { return packed() ? at.size() : full; }
+    const float* row(const Model& m, int sample) const {
+        return packed() ? values.data() + size_t(sample) * at.size()
+                        : m.coeff.data() + size_t(sample) * full;
+    }
+    // Sums of the active entries [a, b) (acc[0 .. b - a)) into dst, a full vector.
+    void place(const double* acc, size_t a, size_t b, float* dst) const {
+        for (size_t i = a; i < b; ++i)
+            dst[packed() ? at[i] : i] = float(acc[i - a]);
+    }
+};
+
 namespace {
 
 // --- coded domain -> linear: tables ----------------------------------------------------------
@@ -546,45 +594,84 @@ bool setRelightSimd(bool allowed) {
 
 RelightEngine::RelightEngine(std::shared_ptr<const Model> model)
     : model_(std::move(model)), interp_(model_->directions, model_->grid, model_->interpolation),
-      scratch_(std::make_shared<RelightScratch>()) {}
+      scratch_(std::make_shared<RelightScratch>()),
+      active_(std::make_shared<const ActiveCoefficients>(*model_)) {}
 
-LightCombination RelightEngine::combine(std::span<const Light> lights) const {
+namespace {
+
+// combine's sums: `sources` weighted sums (a light, or an RGB channel) of the samples' active
+// coefficients, each into its own full vector. A job is one source over one stretch of the
+// coefficients (every value summed over the samples in the same order, whatever the threads).
+struct WeightedSum {
+    std::vector<std::vector<SampleWeight>> weights; // per source: sample, weight (0 skipped)
+    float* out = nullptr;                           // source s: out + s * full
+};
+
+void sumSamples(const Model& m, const ActiveCoefficients& active, const WeightedSum& ws,
+                int threads) {
+    constexpr size_t kStretch = 4096;
+    const size_t count = active.count(), full = active.full;
+    const int sources = int(ws.weights.size());
+    if (sources == 0 || count == 0 || !active.valid)
+        return; // (a model without its coefficients relights as its mean)
+    const int stretches = int((count + kStretch - 1) / kStretch);
+    size_t work = 0;
+    for (const auto& w : ws.weights)
+        work += w.size() * count;
+    // A few hundred thousand multiply-adds are not worth waking a thread for.
+    const int used = work < 200000 ? 1 : resolveThreads(threads);
+    std::vector<std::vector<double>> acc(size_t(std::min(used, sources * stretches)));
+    parallelFor(sources * stretches, used, [&](int job, int slot) {
+        const int s = job / stretches;
+        const size_t a = size_t(job % stretches) * kStretch, b = std::min(count, a + kStretch);
+        std::vector<double>& sum = acc[size_t(slot)];
+        sum.assign(b - a, 0.0);
+        for (const SampleWeight& sw : ws.weights[size_t(s)]) {
+            if (sw.weight == 0)
+                continue;
+            const float* src = active.row(m, sw.sample) + a;
+            const double w = sw.weight;
+            for (size_t i = 0; i < b - a; ++i)
+                sum[i] += w * src[i];
+        }
+        active.place(sum.data(), a, b, ws.out + size_t(s) * full);
+    });
+}
+
+} // namespace
+
+LightCombination RelightEngine::combine(std::span<const Light> lights, int threads) const {
     const Model& m = *model_;
-    const int nc = m.components(), blocks = m.layout.count();
+    const ActiveCoefficients& active = *active_;
+    const size_t full = active.full;
+    auto gives = [](const Light& l) { return !(!(l.intensity != 0) || l.dir.norm() < 1e-12); };
+    WeightedSum ws;
     if (m.domain != CodedDomain::Linear) {
         // Each light on its own: its interpolated coefficients, in the coded domain.
         LightCombination out;
-        std::vector<double> acc;
         for (const Light& l : lights) {
-            if (!(l.intensity != 0) || l.dir.norm() < 1e-12)
-                continue;
             const Eigen::Vector3d rgb = l.intensity * l.color;
-            if (rgb.isZero(0.0))
+            if (!gives(l) || rgb.isZero(0.0))
                 continue;
-            acc.assign(size_t(nc) * blocks, 0.0);
+            ws.weights.push_back(interp_.weights(l.dir.normalized()));
             double meanWeight = 0;
-            for (const SampleWeight& sw : interp_.weights(l.dir.normalized())) {
+            for (const SampleWeight& sw : ws.weights.back())
                 meanWeight += sw.weight;
-                if (sw.weight == 0)
-                    continue;
-                const float* src = m.coeff.data() + size_t(sw.sample) * nc * blocks;
-                for (size_t i = 0; i < acc.size(); ++i)
-                    acc[i] += sw.weight * src[i];
-            }
             ++out.lights;
             out.lightMean.push_back(float(meanWeight));
             for (int c = 0; c < 3; ++c)
                 out.lightRgb.push_back(float(rgb[c]));
-            for (double v : acc)
-                out.lightCoeff.push_back(float(v));
         }
+        out.lightCoeff.assign(size_t(out.lights) * full, 0.0f); // one allocation for all
+        ws.out = out.lightCoeff.data();
+        sumSamples(m, active, ws, threads);
         return out;
     }
     // First the weight of every sample per RGB channel, then one pass over the coefficients.
     std::vector<double> sampleWeight(size_t(m.count) * 3, 0.0);
     std::vector<int> used;
     for (const Light& l : lights) {
-        if (!(l.intensity != 0) || l.dir.norm() < 1e-12)
+        if (!gives(l))
             continue;
         for (const SampleWeight& sw : interp_.weights(l.dir.normalized())) {
             for (int c = 0; c < 3; ++c) {
@@ -596,24 +683,19 @@ LightCombination RelightEngine::combine(std::span<const Light> lights) const {
         }
     }
     LightCombination out;
-    out.coeff.assign(size_t(3) * nc * blocks, 0.0f);
-    std::vector<double> acc(size_t(3) * nc * blocks, 0.0);
+    out.coeff.assign(size_t(3) * full, 0.0f);
     std::sort(used.begin(), used.end());
     used.erase(std::unique(used.begin(), used.end()), used.end());
-    for (int s : used) {
+    ws.weights.resize(3);
+    for (int s : used)
         for (int c = 0; c < 3; ++c) {
             const double w = sampleWeight[size_t(s) * 3 + c];
             out.meanWeight[c] += float(w);
-            if (w == 0)
-                continue;
-            const float* src = m.coeff.data() + size_t(s) * nc * blocks;
-            double* dst = acc.data() + size_t(c) * nc * blocks;
-            for (size_t i = 0; i < size_t(nc) * blocks; ++i)
-                dst[i] += w * src[i];
+            if (w != 0)
+                ws.weights[size_t(c)].push_back({s, w});
         }
-    }
-    for (size_t i = 0; i < acc.size(); ++i)
-        out.coeff[i] = float(acc[i]);
+    ws.out = out.coeff.data();
+    sumSamples(m, active, ws, threads);
     return out;
 }
 
@@ -707,11 +789,11 @@ ImageF RelightEngine::render(const LightCombination& comb, int threads) const {
 }
 
 ImageF RelightEngine::relight(std::span<const Light> lights, int threads) const {
-    return render(combine(lights), threads);
+    return render(combine(lights, threads), threads);
 }
 
 void RelightEngine::relight(std::span<const Light> lights, ImageF& out, int threads) const {
-    render(combine(lights), out, threads);
+    render(combine(lights, threads), out, threads);
 }
 
 bool parseLight(const std::string& text, Light& out, std::string& error) {

@@ -19,7 +19,8 @@
 
 namespace relume {
 
-struct RelightScratch; // buffers the engine reuses from frame to frame (relight.cpp)
+struct RelightScratch;     // buffers the engine reuses from frame to frame (relight.cpp)
+struct ActiveCoefficients; // the coefficients within the blocks' ranks, packed (relight.cpp)
 
 struct Light {
     Eigen::Vector3d dir{0, 0, 1};
@@ -47,7 +48,11 @@ public:
     const Model& model() const { return *model_; }
     const DirectionInterpolator& interpolator() const { return interp_; }
 
-    LightCombination combine(std::span<const Light> lights) const;
+    // Each light's sample weights (one interpolation per light), then the weighted sums of the
+    // samples' coefficients within the blocks' ranks (beyond a block's rank: 0), in parallel
+    // over the lights and stretches of the coefficients (threads <= 0: all cores); the same
+    // values whatever the thread count.
+    LightCombination combine(std::span<const Light> lights, int threads = 0) const;
     // Linear RGB radiance, width x height, 3 channels.
     ImageF render(const LightCombination& combination, int threads = 0) const;
     ImageF relight(std::span<const Light> lights, int threads = 0) const;
@@ -64,7 +69,8 @@ public:
 private:
     std::shared_ptr<const Model> model_;
     DirectionInterpolator interp_;
-    std::shared_ptr<RelightScratch> scratch_; // thread-safe; shared by copies
+    std::shared_ptr<RelightScratch> scratch_;          // thread-safe; shared by copies
+    std::shared_ptr<const ActiveCoefficients> active_; // built once; shared by copies
 };
 
 // The curve the engine takes coded values to linear radiance with: domainToLinear (color.h)
