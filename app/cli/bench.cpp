@@ -248,6 +248,7 @@ struct Context {
     std::map<std::string, double> seconds; // per section
     std::vector<PeerPoint> relumeGrid;     // section 3's settings, for section 5
     std::vector<FrameRow> frameRows;       // section 6's rows, for the goals
+    std::vector<FrameTimes> frameTimes;    // section 6's 512^2 synthetic stored-domain frames
     CodecSummary codec;                    // section 7
     std::string x265Cache;                 // --x265-cache DIR
 
@@ -792,7 +793,8 @@ Status runFrameTimes(Context& c) {
     auto measure = [&](const std::string& label, const Model& model) {
         const std::string size =
             std::to_string(model.layout.width) + "x" + std::to_string(model.layout.height);
-        for (const FrameTimes& f : measureFrameTimes(model, c.threads, c.plan.runs * 3)) {
+        const std::vector<FrameTimes> times = measureFrameTimes(model, c.threads, c.plan.runs * 3);
+        for (const FrameTimes& f : times) {
             const std::string interp =
                 f.interpolation + (f.kernelSetting.empty() ? "" : " (" + f.kernelSetting + ")");
             t.add({label, size, std::to_string(model.count), std::to_string(model.components()),
@@ -807,12 +809,13 @@ Status runFrameTimes(Context& c) {
                 f.interpolation == "kernel" && !f.kernelActive ? " (not offered: piecewise)" : "",
                 frameTimesText(f).c_str());
         }
+        return times;
     };
     {
         Model synthetic = syntheticModel(512, 512, 9, 6, 8, 42);
         synthetic.domain = CodedDomain::Stored;
         synthetic.transfer = Transfer::SRGB;
-        measure("synthetic k 9, 6x8 lights, stored domain", synthetic);
+        c.frameTimes = measure("synthetic k 9 6x8 lights stored", synthetic);
     }
     if (c.inputModel) {
         measure("input bundle", *c.inputModel);
@@ -1468,6 +1471,11 @@ Status runGoals(Context& c, const std::string& inputLp) {
     goal("CPU relight, 8 lights <= 2x streaming the eigenimages", f8, 2 * stream, "s",
          "lights summed in coefficient space: " + secondsText(f8) + " s vs " + secondsText(f1) +
              " s for one light");
+    for (const FrameTimes& f : c.frameTimes)
+        goal("CPU relight 512^2, 8 lights, stored domain, " + f.interpolation + " <= 4 ms",
+             f.eightLights, 0.004, "s",
+             "section 6 (frame_time): one light change, synthetic k 9, 48 samples; CPU time " +
+                 num(1e3 * f.cpuEight, 2) + " ms over the threads");
     for (const FrameRow& r : c.frameRows)
         goal("CPU relight " + std::to_string(r.size) + "^2 synthetic, " + std::to_string(r.lights) +
                  " light(s) <= 2x memcpy",

@@ -607,6 +607,40 @@ struct WeightedSum {
     float* out = nullptr;                           // source s: out + s * full
 };
 
+// sum[i] += w * src[i] in double: the same multiply and add, four at a time where the CPU has
+// AVX2 (no FMA: every value as the plain loop gives it).
+void addWeightedPlain(double* sum, const float* src, double w, size_t n) {
+    for (size_t i = 0; i < n; ++i)
+        sum[i] += w * src[i];
+}
+
+#ifdef RELUME_RELIGHT_AVX2
+__attribute__((target("avx2"))) void addWeightedAvx2(double* sum, const float* src, double w,
+                                                     size_t n) {
+    const __m256d wv = _mm256_set1_pd(w);
+    size_t i = 0;
+    for (; i + 8 <= n; i += 8) {
+        const __m256d x0 = _mm256_cvtps_pd(_mm_loadu_ps(src + i));
+        const __m256d x1 = _mm256_cvtps_pd(_mm_loadu_ps(src + i + 4));
+        _mm256_storeu_pd(sum + i, _mm256_add_pd(_mm256_loadu_pd(sum + i), _mm256_mul_pd(wv, x0)));
+        _mm256_storeu_pd(sum + i + 4,
+                         _mm256_add_pd(_mm256_loadu_pd(sum + i + 4), _mm256_mul_pd(wv, x1)));
+    }
+    addWeightedPlain(sum + i, src + i, w, n - i);
+}
+#endif
+
+void addWeighted(double* sum, const float* src, double w, size_t n, bool simd) {
+#ifdef RELUME_RELIGHT_AVX2
+    if (simd) {
+        addWeightedAvx2(sum, src, w, n);
+        return;
+    }
+#endif
+    (void)simd;
+    addWeightedPlain(sum, src, w, n);
+}
+
 void sumSamples(const Model& m, const ActiveCoefficients& active, const WeightedSum& ws,
                 int threads) {
     constexpr size_t kStretch = 4096;
@@ -621,6 +655,11 @@ void sumSamples(const Model& m, const ActiveCoefficients& active, const Weighted
     // A few hundred thousand multiply-adds are not worth waking a thread for.
     const int used = work < 200000 ? 1 : resolveThreads(threads);
     std::vector<std::vector<double>> acc(size_t(std::min(used, sources * stretches)));
+#ifdef RELUME_RELIGHT_AVX2
+    const bool simd = gSimdAllowed.load(std::memory_order_relaxed) && cpuHasAvx2();
+#else
+    const bool simd = false;
+#endif
     parallelFor(sources * stretches, used, [&](int job, int slot) {
         const int s = job / stretches;
         const size_t a = size_t(job % stretches) * kStretch, b = std::min(count, a + kStretch);
@@ -629,10 +668,7 @@ void sumSamples(const Model& m, const ActiveCoefficients& active, const Weighted
         for (const SampleWeight& sw : ws.weights[size_t(s)]) {
             if (sw.weight == 0)
                 continue;
-            const float* src = active.row(m, sw.sample) + a;
-            const double w = sw.weight;
-            for (size_t i = 0; i < b - a; ++i)
-                sum[i] += w * src[i];
+            addWeighted(sum.data(), active.row(m, sw.sample) + a, sw.weight, b - a, simd);
         }
         active.place(sum.data(), a, b, ws.out + size_t(s) * full);
     });

@@ -164,5 +164,23 @@ grep -q "^# Relume benchmark: several data sets" "$M/report.md" && grep -q '"dat
 out=$("$CLI" bench -o "$W/x" --only bogus 2>&1); [ $? -eq 2 ] && grep -q "codec" <<<"$out" && ok ||
   bad "--only bogus should list the sections: $out"
 
+# Frame time (section 6): one light change under 1 and 8 lights, piecewise and kernel, on the
+# synthetic 512^2 model and the input's bundle; a bundle given as INPUT measures just that.
+for model in "synthetic k 9" "input at defaults"; do
+  for interp in piecewise kernel; do
+    awk -F, -v m="$model" -v i="$interp" 'index($1, m) == 1 && index($6, i) == 1 && $8 > 0 && $9 > 0 { n++ }
+      END { exit n != 1 }' "$D/frame_time.csv" && ok || bad "frame_time.csv lacks the $model $interp row"
+  done
+done
+grep -q "512\^2, 8 lights, stored domain, piecewise <= 4 ms" "$D/goals.csv" && ok || bad "goals lack the 8-light frame"
+S=$W/fsample
+"$CLI" sample "$S" --size 40 --theta 3 --phi 4 >/dev/null 2>&1 && "$CLI" encode "$S" -o "$W/f.relume" >/dev/null 2>&1 &&
+  ok || bad "could not make a bundle for the frame-time run"
+out=$("$CLI" bench "$W/f.relume" --only frame_rate -o "$W/fb" 2>&1)
+[ $? -eq 0 ] && [ "$(grep -c '^input bundle,' "$W/fb/frame_time.csv")" -eq 2 ] && grep -q "kernel" <<<"$out" && ok ||
+  bad "bench BUNDLE --only frame_rate failed: $(tail -3 <<<"$out")"
+out=$("$CLI" bench "$W/f.relume" -o "$W/fb2" 2>&1); [ $? -eq 2 ] && grep -q "only frame_rate" <<<"$out" && ok ||
+  bad "a bundle INPUT without --only frame_rate should be a usage error: $out"
+
 echo "passed $pass, failed $fail"
 [ "$fail" -eq 0 ]

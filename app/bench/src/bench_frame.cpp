@@ -53,9 +53,9 @@ std::vector<FrameTimes> measureFrameTimes(const Model& model, int threads, int r
         }
         if (kernel) {
             char buf[128];
-            std::snprintf(buf, sizeof buf, "width %.3g, ridge %.3g, %d-term trend%s",
+            std::snprintf(buf, sizeof buf, "width %.3g; ridge %.3g; %d-term trend%s",
                           m.interpolation.width, m.interpolation.lambda, m.interpolation.trendTerms,
-                          m.interpolation.blend.empty() ? "" : ", blended");
+                          m.interpolation.blend.empty() ? "" : "; blended");
             t.kernelSetting = buf;
         }
         const RelightEngine engine(std::make_shared<const Model>(std::move(m)));
