@@ -271,6 +271,114 @@ Result<RawImage> readImage(const std::string& path) {
     return image;
 }
 
+struct RowReader::Impl {
+    std::string path;
+    std::unique_ptr<OIIO::ImageInput> in;
+    ImageInfo info;
+    int next = 0; // the first row a sequential read continues from
+};
+
+RowReader::RowReader() : impl_(std::make_unique<Impl>()) {}
+RowReader::~RowReader() {
+    close();
+}
+RowReader::RowReader(RowReader&&) noexcept = default;
+RowReader& RowReader::operator=(RowReader&&) noexcept = default;
+
+Status RowReader::open(const std::string& path) {
+    close();
+    if (!impl_)
+        impl_ = std::make_unique<Impl>();
+    auto info = openInput(path, impl_->in);
+    if (!info) {
+        impl_->in.reset();
+        return info.status();
+    }
+    impl_->path = path;
+    impl_->info = *info;
+    impl_->next = 0;
+    return Status::ok();
+}
+
+bool RowReader::isOpen() const {
+    return impl_ && impl_->in;
+}
+
+const ImageInfo& RowReader::info() const {
+    return impl_->info;
+}
+
+void RowReader::close() {
+    if (impl_ && impl_->in) {
+        impl_->in->close();
+        impl_->in.reset();
+    }
+}
+
+Status RowReader::readRows(int y0, int y1, RawImage& out) {
+    if (!isOpen())
+        return Status::error(ErrorCode::Internal, "RowReader: no file open");
+    Impl& d = *impl_;
+    const ImageInfo& info = d.info;
+    if (y0 < 0 || y1 > info.height || y0 >= y1)
+        return Status::error(ErrorCode::InvalidArgument,
+                             "cannot read rows " + std::to_string(y0) + ".." + std::to_string(y1) +
+                                 " of " + d.path + " (" + std::to_string(info.height) + " rows)");
+    out.info = info;
+    out.info.height = y1 - y0;
+    const size_t rowValues = size_t(info.width) * info.channels;
+    const size_t values = rowValues * size_t(y1 - y0);
+    out.u8.clear();
+    out.u16.clear();
+    out.f32.clear();
+    if (info.orientation != 1) { // rows of the upright image are not rows of the file
+        auto whole = readImage(d.path);
+        if (!whole)
+            return whole.status();
+        auto copyRows = [&](const auto& src, auto& dst) {
+            dst.assign(src.begin() + ptrdiff_t(rowValues * y0),
+                       src.begin() + ptrdiff_t(rowValues * y1));
+        };
+        copyRows(whole->u8, out.u8);
+        copyRows(whole->u16, out.u16);
+        copyRows(whole->f32, out.f32);
+        return Status::ok();
+    }
+    if (y0 < d.next) { // before the rows already read: start again
+        const std::string path = d.path;
+        RELUME_TRY(open(path));
+    }
+    void* data = nullptr;
+    try {
+        switch (info.format) {
+        case SampleFormat::UInt8:
+            out.u8.resize(values);
+            data = out.u8.data();
+            break;
+        case SampleFormat::UInt16:
+            out.u16.resize(values);
+            data = out.u16.data();
+            break;
+        case SampleFormat::Float:
+            out.f32.resize(values);
+            data = out.f32.data();
+            break;
+        }
+    } catch (const std::bad_alloc&) {
+        return Status::error(ErrorCode::BadInput,
+                             "cannot read " + d.path + ": not enough memory for its rows");
+    }
+    const OIIO::ImageSpec& spec = d.in->spec();
+    if (!d.in->read_scanlines(0, 0, spec.y + y0, spec.y + y1, 0, 0, info.channels,
+                              typeOf(info.format), data)) {
+        const std::string message = oiioError(d.in->geterror());
+        d.next = info.height + 1; // the next read starts again
+        return Status::error(ErrorCode::BadInput, "cannot read " + d.path + ": " + message);
+    }
+    d.next = y1;
+    return Status::ok();
+}
+
 Status writeImage(const std::string& path, const RawImage& image) {
     return writeImage(path, image, WriteOptions{});
 }

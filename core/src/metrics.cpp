@@ -1,8 +1,10 @@
 #include "relume/metrics.h"
 
 #include "relume/color.h"
+#include "relume/deblock.h"
 #include "relume/parallel.h"
 
+#include <algorithm>
 #include <array>
 #include <atomic>
 #include <cmath>
@@ -28,6 +30,49 @@ std::vector<uint8_t> toDisplay8(const ImageF& img, Transfer transfer) {
     return out;
 }
 
+namespace {
+
+// Model::reconstruct(sample) into a buffer reused from image to image, with the same arithmetic
+// (mean, then each component in order, then the filter and the curve) except that a product
+// whose coefficient is zero is not formed: adding it changes no value, and beyond a block's rank
+// (adaptive ranks keep few of the k components) every coefficient is zero. So the 8-bit view is
+// exactly that of the images `decode` writes.
+void reconstructInto(const Model& model, int sample, const DeblockParams& filter, ImageF& out) {
+    const BlockLayout& L = model.layout;
+    const int pw = L.paddedWidth, nc = model.components(), blocks = L.count(), B = L.block;
+    const size_t ps = model.planeSize();
+    if (out.width != L.width || out.height != L.height || out.channels != 3)
+        out = ImageF(L.width, L.height, 3);
+    const float* coeffs = model.coeff.data() + size_t(sample) * nc * blocks;
+    for (int y = 0; y < L.height; ++y) {
+        const int rowBlock = (y / B) * L.blocksX;
+        float* dst = &out.data[size_t(y) * L.width * 3];
+        const float* mean = &model.meanRgb[size_t(y) * pw * 3];
+        std::copy(mean, mean + size_t(L.width) * 3, dst);
+        for (int c = 0; c < nc; ++c) {
+            const float* eig = &model.eigenRgb[(size_t(c) * ps + size_t(y) * pw) * 3];
+            const float* cb = coeffs + size_t(c) * blocks + rowBlock;
+            for (int bx = 0; bx < L.blocksX; ++bx) {
+                const float a = cb[bx];
+                if (a == 0.0f)
+                    continue;
+                const int x1 = std::min(L.width, (bx + 1) * B);
+                for (int x = bx * B; x < x1; ++x) {
+                    dst[x * 3 + 0] += a * eig[x * 3 + 0];
+                    dst[x * 3 + 1] += a * eig[x * 3 + 1];
+                    dst[x * 3 + 2] += a * eig[x * 3 + 2];
+                }
+            }
+        }
+    }
+    deblockImage(out, filter);
+    if (model.domain != CodedDomain::Linear)
+        for (float& v : out.data)
+            v = domainToLinear(model.domain, model.transfer, v);
+}
+
+} // namespace
+
 Result<StackMetrics> evaluateModel(const DataSet& data, const Model& model, int threads,
                                    const ProgressFn& progress) {
     const ImageStack& st = data.stack;
@@ -44,31 +89,55 @@ Result<StackMetrics> evaluateModel(const DataSet& data, const Model& model, int 
     const int m = st.count, w = st.width, h = st.height, blocks = model.layout.count();
     // Per image sums kept separately and reduced in index order: the figures do not depend on
     // the thread count.
-    std::vector<std::array<double, 3>> sse(static_cast<size_t>(m));
+    std::vector<std::array<long long, 3>> sse(static_cast<size_t>(m));
     std::vector<std::vector<double>> tileSse(size_t(resolveThreads(threads)),
                                              std::vector<double>(size_t(blocks), 0.0));
     std::atomic<int> done{0};
     std::atomic<bool> cancelled{false};
     std::mutex progressMutex;
+    // One pass over the images, each rebuilt into its thread's buffer and compared as it comes
+    // (nothing is kept but the sums): memory is one image per thread whatever the stack.
+    const int slots = resolveThreads(threads);
+    std::vector<ImageF> rebuilt(static_cast<size_t>(slots));
+    std::vector<std::vector<uint8_t>> refs(static_cast<size_t>(slots));
+    const DeblockParams filter = deblockParams(model);
+    const bool srgbView = displayTransfer(model.sourceFormat, model.transfer) == Transfer::SRGB;
+    const int B = model.layout.block;
     parallelFor(m, threads, [&](int i, int slot) {
         if (cancelled)
             return;
-        const std::vector<uint8_t> ref = st.display8(i);
-        const std::vector<uint8_t> got =
-            toDisplay8(model.reconstruct(i), displayTransfer(model.sourceFormat, model.transfer));
-        std::array<double, 3> s{0, 0, 0};
+        const uint8_t* ref = nullptr;
+        if (st.format == SampleFormat::UInt8 && !st.u8.empty()) {
+            ref = st.u8.data() + size_t(i) * w * h * 3; // display8 is the stored bytes
+        } else {
+            refs[size_t(slot)] = st.display8(i);
+            ref = refs[size_t(slot)].data();
+        }
+        ImageF& img = rebuilt[size_t(slot)];
+        reconstructInto(model, i, filter, img);
+        std::array<long long, 3> s{0, 0, 0};
         std::vector<double>& tiles = tileSse[size_t(slot)];
-        for (int y = 0; y < h; ++y)
+        const int bw = model.layout.blocksX;
+        std::vector<long long> rowTiles(static_cast<size_t>(bw));
+        for (int y = 0; y < h; ++y) {
+            std::fill(rowTiles.begin(), rowTiles.end(), 0);
+            const float* got = img.data.data() + size_t(y) * w * 3;
+            const uint8_t* want = ref + size_t(y) * w * 3;
             for (int x = 0; x < w; ++x) {
-                double px = 0;
+                long long px = 0;
                 for (int c = 0; c < 3; ++c) {
-                    const size_t at = (size_t(y) * w + x) * 3 + c;
-                    const double d = double(ref[at]) - double(got[at]);
+                    const float v = got[x * 3 + c];
+                    const int d = int(want[x * 3 + c]) - int(srgbView ? linearToSrgb8(v)
+                                                                      : linearTo8(v));
                     s[size_t(c)] += d * d;
                     px += d * d;
                 }
-                tiles[size_t(model.layout.blockOf(x, y))] += px;
+                rowTiles[size_t(x / B)] += px;
             }
+            const int rowBlock = (y / B) * bw;
+            for (int bx = 0; bx < bw; ++bx)
+                tiles[size_t(rowBlock + bx)] += double(rowTiles[size_t(bx)]);
+        }
         sse[size_t(i)] = s;
         if (progress) {
             std::lock_guard lock(progressMutex);
@@ -86,10 +155,10 @@ Result<StackMetrics> evaluateModel(const DataSet& data, const Model& model, int 
     double worst = 1e300;
     for (int i = 0; i < m; ++i) {
         const auto& s = sse[size_t(i)];
-        const double e = s[0] + s[1] + s[2];
+        const double e = double(s[0] + s[1] + s[2]);
         total += e;
         for (int c = 0; c < 3; ++c)
-            ch[c] += s[size_t(c)];
+            ch[c] += double(s[size_t(c)]);
         r.psnrPerImage[size_t(i)] = psnrFromMse(e / perImage);
         if (r.psnrPerImage[size_t(i)] < worst) {
             worst = r.psnrPerImage[size_t(i)];

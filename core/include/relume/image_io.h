@@ -4,6 +4,7 @@
 #include "relume/image.h"
 #include "relume/status.h"
 
+#include <memory>
 #include <string>
 
 namespace relume {
@@ -35,6 +36,31 @@ struct RawImage {
 Result<ImageInfo> readImageInfo(const std::string& path);
 // 8-bit and 16-bit integer files keep their format; everything else is read as float.
 Result<RawImage> readImage(const std::string& path);
+
+// Rows of an image without the whole image in memory (the out-of-core encoder's reads): the file
+// stays open between calls, and rows asked for in increasing order are decoded once (OpenImageIO
+// scanline reads; PNG and JPEG decode row by row). Rows before the last ones read re-open the
+// file (sequential formats decode again from the top). A file stored turned (EXIF orientation
+// other than 1) is read whole on each call and its rows copied out.
+class RowReader {
+public:
+    RowReader();
+    ~RowReader();
+    RowReader(RowReader&&) noexcept;
+    RowReader& operator=(RowReader&&) noexcept;
+
+    Status open(const std::string& path); // errors name the file
+    bool isOpen() const;
+    const ImageInfo& info() const; // as readImageInfo gives it
+    // Rows [y0, y1) of the upright image (0 <= y0 < y1 <= height), interleaved, channels as in
+    // the file, into the vector of out.info.format (out.info is info() with height y1 - y0).
+    Status readRows(int y0, int y1, RawImage& out);
+    void close();
+
+private:
+    struct Impl;
+    std::unique_ptr<Impl> impl_;
+};
 
 // Writes by extension (.png .jpg .tif .exr ...), atomically: a temporary file beside the target
 // is renamed over it only when complete. PNG/JPEG take UInt8 (PNG/TIFF also UInt16); EXR Float.
