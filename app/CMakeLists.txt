@@ -6,6 +6,7 @@ target_link_libraries(relume-cli PRIVATE relume_bench relume_core)
 target_sources(relume-cli PRIVATE cli/cmd_export.cpp cli/cmd_eval_holdout.cpp) # relume-cli export (web viewers, PTM)
 target_sources(relume-cli PRIVATE cli/cmd_lights.cpp) # relume-cli lights (highlight RTI)
 target_sources(relume-cli PRIVATE cli/cmd_relight.cpp) # relume-cli relight (and its RTI views)
+target_sources(relume-cli PRIVATE cli/cmd_tiled.cpp cli/bench_large.cpp) # tiled bundles: encode --tile/--memory, --region, info
 target_compile_options(relume-cli PRIVATE ${RELUME_WARNINGS})
 install(TARGETS relume-cli RUNTIME DESTINATION bin)
 

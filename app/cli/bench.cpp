@@ -4,6 +4,7 @@
 #include "bench.h"
 
 #include "args.h"
+#include "bench_large.h"
 #include "json_writer.h"
 
 #include "relume/bench_codec.h"
@@ -1262,11 +1263,13 @@ struct ChildRun {
 };
 
 ChildRun runChildEncode(const std::string& lp, const std::string& bundle,
-                        const std::string& logPath, int threads) {
+                        const std::string& logPath, int threads, bool evaluate = false) {
     ChildRun r;
     std::vector<std::string> args = {
         "relume-cli", "encode",    lp,          "-o",
         bundle,       "--no-eval", "--threads", std::to_string(threads)};
+    if (evaluate)
+        args.erase(args.begin() + 5);
     std::vector<char*> argv;
     for (auto& a : args)
         argv.push_back(a.data());
@@ -1359,6 +1362,12 @@ Status runGoals(Context& c, const std::string& inputLp) {
         lp, bundle, (fs::path(c.tmpDir) / "goal_encode.log").string(), resolveThreads(c.threads));
     if (!enc.ok)
         return Status::error(ErrorCode::Internal, "goal encode failed: " + enc.error);
+    // The same encode with its evaluation pass (PSNR over the stack), for its share.
+    const ChildRun encEval =
+        runChildEncode(lp, bundle, (fs::path(c.tmpDir) / "goal_encode_eval.log").string(),
+                       resolveThreads(c.threads), true);
+    if (!encEval.ok)
+        return Status::error(ErrorCode::Internal, "goal encode failed: " + encEval.error);
     const double load = bestSeconds([&] { (void)loadBundle(bundle, c.threads); }, c.plan.runs);
     auto model = loadBundle(bundle, c.threads);
     if (!model)
@@ -1388,6 +1397,10 @@ Status runGoals(Context& c, const std::string& inputLp) {
          "`relume-cli encode --no-eval` in a child process (process start, read, PCA, coding, "
          "write) against `loadDataSet` of the same files (read + PNG decode): " +
              secondsText(read) + " s");
+    goal("encode with evaluation <= 2x reading the input", encEval.seconds, 2 * read, "s",
+         "the same encode without --no-eval: the evaluation pass (every image rebuilt and "
+         "compared, streamed over the threads) takes " +
+             secondsText(std::max(0.0, encEval.seconds - enc.seconds)) + " s of it");
     const bool is512 = shared->layout.width == 512 && shared->layout.height == 512;
     goal("load a " + std::to_string(shared->layout.width) + "^2 k=" + std::to_string(shared->k) +
              " bundle <= 100 ms",
@@ -1617,6 +1630,21 @@ int runBench(const RunConfig& cfg, const std::string& input, const std::string& 
         {"codec", [&] { return runCodec(c); }},
         {"heldout", [&] { return runHeldout(c); }},
         {"goals", [&] { return runGoals(c, inputLp); }},
+        {"large",
+         [&]() -> Status { // app/cli/bench_large.cpp; only with --only large
+             LargeCaseOptions lo;
+             lo.size = c.plan.quick ? 1024 : 4096;
+             lo.budget = c.plan.quick ? uint64_t(256) << 20 : uint64_t(2) << 30;
+             lo.tmpDir = c.tmpDir;
+             lo.threads = c.threads;
+             lo.runs = c.plan.quick ? 2 : 3;
+             auto r = runLargeCase(lo);
+             if (!r)
+                 return r.status();
+             c.section("Large case: out-of-core encode and a tiled bundle");
+             c.table(r->table, r->text);
+             return Status::ok();
+         }},
     };
     // Everything measured so far is written after each section: a long run that fails late
     // (or is stopped) keeps its figures.
@@ -1629,7 +1657,7 @@ int runBench(const RunConfig& cfg, const std::string& input, const std::string& 
     };
     std::vector<Step> run;
     for (const Step& s : steps)
-        if (cfg.only.empty() ||
+        if ((cfg.only.empty() && std::string(s.name) != "large") ||
             std::find(cfg.only.begin(), cfg.only.end(), s.name) != cfg.only.end())
             run.push_back(s);
     for (size_t i = 0; i < run.size(); ++i) {
@@ -1798,15 +1826,15 @@ int cmdBench(const std::vector<std::string>& argv) {
         return items;
     };
     // --only a,b: run only these sections (for long runs and development).
-    const std::vector<std::string> sectionNames = {"components", "stage_rates", "rate_distortion",
-                                                   "run_time",   "peers",       "frame_rate",
-                                                   "codec",      "heldout",     "goals"};
+    const std::vector<std::string> sectionNames = {
+        "components", "stage_rates", "rate_distortion", "run_time", "peers",
+        "frame_rate", "codec",       "heldout",         "goals",    "large"};
     if (a.has("--only")) {
         for (const std::string& item : splitList(a.get("--only"))) {
             if (std::find(sectionNames.begin(), sectionNames.end(), item) == sectionNames.end())
                 return usage("--only takes sections among components, stage_rates, "
                              "rate_distortion, run_time, peers, frame_rate, codec, heldout, "
-                             "goals; got '" +
+                             "goals, large; got '" +
                              item + "'");
             cfg.only.push_back(item);
         }

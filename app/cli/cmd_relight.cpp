@@ -3,6 +3,7 @@
 #include "commands.h"
 
 #include "args.h"
+#include "cmd_tiled.h"
 
 #include "relume/bundle.h"
 #include "relume/image_io.h"
@@ -58,7 +59,7 @@ int cmdRelight(const std::vector<std::string>& argv) {
     Args a(argv, {"--no-deblock"},
            {"-o", "--output", "--light", "--exposure", "--threads", "--mode", "--elevation",
             "--azimuth", "--contrast", "--specular-exponent", "--specular-strength",
-            "--normal-lights"});
+            "--normal-lights", "--region"});
     int threads = 0, normalLights = 64;
     double exposure = 0, elevation = 15, azimuth = 0, contrast = 1;
     SpecularParams spec;
@@ -106,12 +107,16 @@ int cmdRelight(const std::vector<std::string>& argv) {
         lights.push_back(rakingLight(elevation, azimuth));
 
     const auto t0 = std::chrono::steady_clock::now();
-    auto model = loadBundle(a.positional()[0], threads);
-    if (!model)
-        return failure(model.status());
-    model->deblock = !a.has("--no-deblock");
+    if (mode == Mode::Normals && a.has("--region"))
+        return usage("--region does not go with --mode normals");
+    auto region = loadRegion(a.positional()[0], a.get("--region"), threads); // cmd_tiled.cpp
+    if (!region)
+        return region.status().code() == ErrorCode::InvalidArgument
+                   ? usage(region.status().message())
+                   : failure(region.status());
+    region->model.deblock = !a.has("--no-deblock");
     const double loadSeconds = seconds(t0);
-    auto shared = std::make_shared<const Model>(std::move(*model));
+    auto shared = std::make_shared<const Model>(std::move(region->model));
 
     NormalMap normals;
     double normalSeconds = 0;
@@ -150,6 +155,7 @@ int cmdRelight(const std::vector<std::string>& argv) {
     if (mode == Mode::Raking)
         boostContrast(img, contrast);
     const double relightSeconds = seconds(t1);
+    img = cropToRegion(*region, img);
     const float gain = float(std::exp2(exposure));
     for (float& v : img.data)
         v *= gain;
@@ -171,7 +177,8 @@ int cmdRelight(const std::vector<std::string>& argv) {
                 img.width, img.height, loadSeconds);
     if (mode == Mode::Specular)
         std::printf("normals %.3f s, ", normalSeconds);
-    std::printf("relight %.4f s\n", relightSeconds);
+    const std::string note = regionNote(*region);
+    std::printf("relight %.4f s%s%s\n", relightSeconds, note.empty() ? "" : "; ", note.c_str());
     return 0;
 }
 

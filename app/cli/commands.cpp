@@ -1,6 +1,7 @@
 #include "commands.h"
 
 #include "args.h"
+#include "cmd_tiled.h"
 #include "json_writer.h"
 #include "report.h"
 
@@ -115,8 +116,15 @@ usage:
       [--rank adaptive|fixed] [--split balanced|manual] [--color mixed|separated]
       [--solver randomized|gram|exact] [--transfer auto|srgb|linear]
       [--target-psnr DB | --target-size BYTES[K|M]]
-      [--threads N] [--no-eval] [--no-sample-blocks] [--json]
-      INPUT is a .lp file or a folder holding one.
+      [--threads N] [--no-eval] [--no-sample-blocks] [--json] [--tile T] [--memory BYTES]
+      [--overview N]
+      INPUT is a .lp file or a folder holding one. --no-eval: no PSNR pass after coding.
+      --tile T: a tiled bundle (format version 2): T x T pixel tiles (a multiple of the block)
+      coded apart, an index and an overview (the image downsampled, at most N px a side, default
+      512), read
+      band by band from the files under --memory (default: half the RAM, at most 8G; 0: the
+      stack read whole). Images over 16 megapixels, or a stack that does not fit --memory, are
+      tiled (256 px) by default under profile rd; --tile 0: never.
       --profile rd (the default): one knob, --quality Q (default 38; higher is better and
       larger), the nominal PSNR in dB the quantisers aim at; every step (mean, eigenimages,
       coefficients) is weighted by how much its error shows in the images, and each block keeps
@@ -137,11 +145,14 @@ usage:
       they search the quality (and raise k when the target needs more components), under paper
       they shift R_B, R_A and the mean rate together; both say how many trial encodes they
       needed.
-  relume-cli decode BUNDLE -o OUT_DIR [--threads N] [--no-deblock]
+  relume-cli decode BUNDLE -o OUT_DIR [--threads N] [--no-deblock] [--region X,Y,W,H]
       Rebuild every sample image (same file names as the .lp) and OUT_DIR/lights.lp.
+      --region (decode, relight): only that pixel rectangle; of a tiled bundle only the tiles
+      it touches are read (the command says how many bytes).
       --no-deblock (decode, relight, eval): without the filter at tile edges (profile rd).
   relume-cli relight BUNDLE -o OUT.png --light X,Y,Z[,INTENSITY[,R,G,B]] [--light ...]
       [--exposure EV] [--threads N] [--no-deblock] [--mode relit|normals|specular|raking]
+      [--region X,Y,W,H]
       Relight under one or more directional lights (x right, y up, z toward the camera).
       OUT.exr writes linear float radiance; other extensions 8-bit with the source's transfer.
       --mode normals (no --light): a normal map by robust photometric stereo on the decoded
@@ -164,6 +175,9 @@ usage:
       [--only SECTION,...]
       The method's experiments, peers at matched PSNR and performance goals on the sample
       scene (or INPUT): DIR/report.md, DIR/*.csv, DIR/*.png, DIR/bench.json.
+      --only large (not in the default run): a 4096^2 sample under 8 lights (1024^2 with
+      --quick) encoded tiled under --memory 2G (256M), its peak RSS and wall time against
+      decoding the images, and the time to the first relit frame and to a 1920x1080 viewport.
   relume-cli lights IMAGES... --sphere X,Y,R|auto -o OUT.lp [--min-confidence C] [--threads N]
       Light directions from a black glossy sphere in the frame (highlight RTI): each image's
       highlight on the circle (centre X,Y and radius R in pixels, x right, y down, the top-left
@@ -223,9 +237,10 @@ int cmdSample(const std::vector<std::string>& argv) {
 
 int cmdEncode(const std::vector<std::string>& argv) {
     Args a(argv, {"--json", "--no-eval", "--no-sample-blocks"},
-           {"-o", "--output", "--k", "--rb", "--ra", "--rmean", "--block", "--color", "--solver",
-            "--transfer", "--threads", "--rank", "--split", "--target-psnr", "--target-size",
-            "--profile", "--quality", "--domain"});
+           {"-o",      "--output",      "--k",           "--rb",       "--ra",      "--rmean",
+            "--block", "--color",       "--solver",      "--transfer", "--threads", "--rank",
+            "--split", "--target-psnr", "--target-size", "--profile",  "--quality", "--domain",
+            "--tile",  "--memory",      "--overview"});
     EncodeSettings s;
     s.sampleBlocks = !a.has("--no-sample-blocks");
     if (a.ok() && a.has("--profile")) {
@@ -288,6 +303,17 @@ int cmdEncode(const std::vector<std::string>& argv) {
             return usage("encode", "--target-size must be a byte count (suffix K or M allowed)");
     }
 
+    { // A tiled bundle (app/cli/cmd_tiled.cpp) when --tile asks or the input is large.
+        LoadOptions lo;
+        lo.threads = s.threads;
+        if (a.has("--transfer") && !parseTransfer(a.get("--transfer"), lo.transfer))
+            return usage("encode", "--transfer must be auto, srgb or linear");
+        const int code =
+            encodeTiledIfAsked(a.positional()[0], out, s, lo, a.get("--tile"), a.get("--memory"),
+                               a.get("--overview"), a.has("--json"), bool(target));
+        if (code >= 0)
+            return code;
+    }
     double readSeconds = 0;
     auto data = loadInput(a.positional()[0], a, readSeconds);
     if (!data)
@@ -345,7 +371,7 @@ int cmdEncode(const std::vector<std::string>& argv) {
 }
 
 int cmdDecode(const std::vector<std::string>& argv) {
-    Args a(argv, {"--no-deblock"}, {"-o", "--output", "--threads"});
+    Args a(argv, {"--no-deblock"}, {"-o", "--output", "--threads", "--region"});
     int threads = 0;
     if (!a.ok() || !a.getInt("--threads", threads, 0, 256))
         return usage("decode", a.error());
@@ -355,9 +381,12 @@ int cmdDecode(const std::vector<std::string>& argv) {
     if (outDir.empty())
         return usage("decode", "missing -o OUT_DIR");
     const auto t0 = std::chrono::steady_clock::now();
-    auto model = loadBundle(a.positional()[0], threads);
-    if (!model)
-        return failure("decode", model.status());
+    auto region = loadRegion(a.positional()[0], a.get("--region"), threads); // cmd_tiled.cpp
+    if (!region)
+        return region.status().code() == ErrorCode::InvalidArgument
+                   ? usage("decode", region.status().message())
+                   : failure("decode", region.status());
+    Model* model = &region->model;
     model->deblock = !a.has("--no-deblock");
     const double loadSeconds = seconds(t0);
     std::error_code ec;
@@ -371,7 +400,7 @@ int cmdDecode(const std::vector<std::string>& argv) {
         const std::string name = safeName(m.names[size_t(i)]);
         const fs::path path = fs::path(outDir) / name;
         fs::create_directories(path.parent_path(), ec);
-        const ImageF img = m.reconstruct(i);
+        const ImageF img = cropToRegion(*region, m.reconstruct(i));
         Status s;
         if (m.sourceFormat == SampleFormat::UInt8) {
             s = writeImage8(path.string(), img, m.transfer);
@@ -398,8 +427,11 @@ int cmdDecode(const std::vector<std::string>& argv) {
     Status s = writeLightFile((fs::path(outDir) / "lights.lp").string(), files, m.directions);
     if (!s)
         return failure("decode", s);
-    std::printf("decoded %d images of %dx%d into %s (bundle load %.3f s, total %.2f s)\n", m.count,
-                m.layout.width, m.layout.height, outDir.c_str(), loadSeconds, seconds(t0));
+    const std::string note = regionNote(*region);
+    std::printf("decoded %d images of %dx%d into %s (bundle load %.3f s, total %.2f s)%s%s\n",
+                m.count, region->cropped ? region->cropW : m.layout.width,
+                region->cropped ? region->cropH : m.layout.height, outDir.c_str(), loadSeconds,
+                seconds(t0), note.empty() ? "" : "; ", note.c_str());
     return 0;
 }
 
@@ -412,6 +444,8 @@ int cmdInfo(const std::vector<std::string>& argv) {
     if (a.positional().size() != 1)
         return usage("info", "expected one BUNDLE");
     const std::string path = a.positional()[0];
+    if (const int code = infoTiled(path, a.has("--json")); code >= 0) // cmd_tiled.cpp
+        return code;
     auto bytes = readFile(path);
     if (!bytes)
         return failure("info", bytes.status());

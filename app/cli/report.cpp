@@ -89,6 +89,8 @@ std::string reportText(const Report& r) {
                     e.psnrPerImage[size_t(e.worstImage)]);
         o +=
             format("worst tile   %s: %.2f dB\n", tileName(m, e.worstTile).c_str(), e.worstTilePsnr);
+    } else {
+        o += "PSNR         not evaluated (--no-eval)\n";
     }
     o += "time        ";
     double total = 0;
@@ -145,6 +147,7 @@ std::string reportJson(const Report& r) {
     if (r.data && r.data->fileBytes > 0)
         j.value("input_file_bytes", (unsigned long long)r.data->fileBytes)
             .value("ratio_to_files", double(r.data->fileBytes) / double(s.bundleBytes));
+    j.value("evaluated", s.evaluated);
     if (s.evaluated) {
         const StackMetrics& e = s.metrics;
         j.value("psnr", e.psnr).value("mse", e.mse);

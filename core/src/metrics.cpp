@@ -127,8 +127,8 @@ Result<StackMetrics> evaluateModel(const DataSet& data, const Model& model, int 
                 long long px = 0;
                 for (int c = 0; c < 3; ++c) {
                     const float v = got[x * 3 + c];
-                    const int d = int(want[x * 3 + c]) - int(srgbView ? linearToSrgb8(v)
-                                                                      : linearTo8(v));
+                    const int d =
+                        int(want[x * 3 + c]) - int(srgbView ? linearToSrgb8(v) : linearTo8(v));
                     s[size_t(c)] += d * d;
                     px += d * d;
                 }

@@ -33,11 +33,12 @@ constexpr uint32_t kIndexRevision = 1;
 constexpr int kMaxTiles = 1 << 20;
 // META offsets of the fields a tile's header differs in (BUNDLE_FORMAT.md, META).
 constexpr size_t kMetaWidth = 4, kMetaHeight = 8, kMetaK = 20, kMetaMethod = 53;
-// Working memory of encoding one tile, in bytes per 8-bit input value (m * w * h * 3) on top of
-// the tile's own pixels: the encoder's float planes, the PCA and the coded streams (peak RSS of
-// `relume-cli encode --no-eval` less its start on the 256^2 sample, 120 lights: about 4; with a
-// margin).
-constexpr double kEncodeBytesPerValue = 6.0;
+// Working memory of encoding w x h pixels under m lights with k components: the encoder's float
+// copies of the samples (per value) and of the eigenimage planes (per pixel, component and
+// channel: the decomposition, the coded planes, the decoded model's YCrCb and RGB copies). Fitted
+// to the peak RSS of encodes less their start (8 lights at 512^2: ~380 bytes a pixel; 120 lights at
+// 256^2, k 32: ~1440), with a margin: 4 bytes a value and 16 bytes a plane value.
+constexpr double kEncodeBytesPerValue = 4.0, kEncodeBytesPerPlaneValue = 16.0;
 
 using Clock = std::chrono::steady_clock;
 double since(Clock::time_point t0) {
@@ -320,9 +321,20 @@ Status checkOptions(const EncodeSettings& s, const TiledOptions& o) {
     return Status::ok();
 }
 
-uint64_t tileWorkBytes(int m, int T, SampleFormat f) {
-    const double values = double(m) * T * T * 3;
-    return uint64_t(values * (bytesPerValue(f) + kEncodeBytesPerValue));
+// Components the decoded model holds: k (at most m - 1), or m where sample blocks may be chosen.
+int componentsHeld(const EncodeSettings& s, int m) {
+    const EncodeSettings r = resolveSettings(s, m);
+    int k = std::max(1, r.k);
+    if (r.sampleBlocks && r.rank == RankMode::Adaptive && m <= 255 && m <= 2 * r.k)
+        k = std::max(k, m);
+    return k;
+}
+
+// The pixels themselves (in their format) and the encode's working memory.
+uint64_t encodeBytes(uint64_t pixels, int m, int k, SampleFormat f) {
+    const double values = double(pixels) * m * 3;
+    return uint64_t(values * (bytesPerValue(f) + kEncodeBytesPerValue) +
+                    double(pixels) * 3 * k * kEncodeBytesPerPlaneValue);
 }
 
 // The encode proper, over any band reader.
@@ -358,9 +370,9 @@ Result<TiledEncodeStats> encodeBands(const StackHeader& hd, const EncodeSettings
     const int bps = bytesPerValue(hd.format);
     const uint64_t ovPixels = uint64_t(index.overviewWidth) * index.overviewHeight;
     const uint64_t overviewStack = ovPixels * m * 3 * bps;
-    const uint64_t overviewWork =
-        overviewStack + uint64_t(double(ovPixels) * m * 3 * kEncodeBytesPerValue);
-    const uint64_t tileWork = tileWorkBytes(m, T, hd.format);
+    const int kHeld = componentsHeld(s, m);
+    const uint64_t overviewWork = encodeBytes(ovPixels, m, kHeld, hd.format);
+    const uint64_t tileWork = encodeBytes(uint64_t(T) * T, m, kHeld, hd.format);
     auto bandBytes = [&](int cols) { return uint64_t(m) * cols * T * 3 * bps; };
     int group = index.tilesX;
     if (o.memoryBudget > 0) {

@@ -218,7 +218,9 @@ TEST(TiledBundle, OutOfCoreIdenticalAtAnyBudgetAndThreads) {
     ASSERT_TRUE(whole) << whole.status().message();
     EXPECT_EQ(whole->budget, 0u);
     // A budget that holds one tile column of a band: three column groups per band row.
-    const uint64_t tileWork = uint64_t(12.0 * 32 * 32 * 3 * 7); // kEncodeBytesPerValue 6 + 1
+    // What the plan counts for one 32 x 32 tile under 12 lights, 12 components held (sample
+    // blocks possible): 5 bytes a value, 16 a plane value (tiled_bundle.cpp).
+    const uint64_t tileWork = 1024 * 12 * 3 * 5 + 1024 * 3 * 12 * 16;
     const uint64_t ovStack = uint64_t(12) * 8 * 12 * 3;
     o.memoryBudget = tileWork + ovStack + 96 * 32 * 3 + 12 * 32 * 32 * 3 + 1000;
     s.threads = 1;
