@@ -78,6 +78,7 @@ struct Plan {
     std::vector<int> frameSizes{512, 2048};
     std::vector<int> frameLights{1, 8};
     SampleSceneOptions goalSample; // the 512^2 set of the goals when the main set is smaller
+    int largeSize = 0;             // --large-size: section "large"'s side (0: 4096, 1024 quick)
     int runs = 5;
     // Section 7: Relume's curves and x265's.
     std::vector<double> rdQualities; // Rd profile: nominal PSNR (dB)
@@ -1633,8 +1634,8 @@ int runBench(const RunConfig& cfg, const std::string& input, const std::string& 
         {"large",
          [&]() -> Status { // app/cli/bench_large.cpp; only with --only large
              LargeCaseOptions lo;
-             lo.size = c.plan.quick ? 1024 : 4096;
-             lo.budget = c.plan.quick ? uint64_t(256) << 20 : uint64_t(2) << 30;
+             lo.size = c.plan.largeSize > 0 ? c.plan.largeSize : c.plan.quick ? 1024 : 4096;
+             lo.budget = lo.size >= 2048 ? uint64_t(2) << 30 : uint64_t(256) << 20;
              lo.tmpDir = c.tmpDir;
              lo.threads = c.threads;
              lo.runs = c.plan.quick ? 2 : 3;
@@ -1800,7 +1801,7 @@ int writeSummary(const std::string& outDir, const std::vector<std::string>& slug
 int cmdBench(const std::vector<std::string>& argv) {
     Args a(argv, {"--quick", "--keep-temp"},
            {"-o", "--output", "--threads", "--size", "--theta", "--phi", "--only", "--x265-presets",
-            "--x265-tunes", "--x265-cache"});
+            "--x265-tunes", "--x265-cache", "--large-size"});
     RunConfig cfg;
     cfg.plan = makePlan(a.has("--quick"));
     cfg.keepTemp = a.has("--keep-temp");
@@ -1809,7 +1810,8 @@ int cmdBench(const std::vector<std::string>& argv) {
     if (!a.ok() || !a.getInt("--threads", cfg.threads, 0, 256) ||
         !a.getInt("--size", size, 16, 8192) ||
         !a.getInt("--theta", cfg.plan.sample.thetaCount, 2, 200) ||
-        !a.getInt("--phi", cfg.plan.sample.phiCount, 2, 200))
+        !a.getInt("--phi", cfg.plan.sample.phiCount, 2, 200) ||
+        !a.getInt("--large-size", cfg.plan.largeSize, 256, 8192))
         return usage(a.error());
     cfg.plan.sample.width = cfg.plan.sample.height = size;
     auto splitList = [](const std::string& list) {

@@ -176,7 +176,8 @@ usage:
       The method's experiments, peers at matched PSNR and performance goals on the sample
       scene (or INPUT): DIR/report.md, DIR/*.csv, DIR/*.png, DIR/bench.json.
       --only large (not in the default run): a 4096^2 sample under 8 lights (1024^2 with
-      --quick) encoded tiled under --memory 2G (256M), its peak RSS and wall time against
+      --quick; --large-size N) encoded tiled under --memory 2G (256M under 2048^2), its peak RSS
+      and wall time against
       decoding the images, and the time to the first relit frame and to a 1920x1080 viewport.
   relume-cli lights IMAGES... --sphere X,Y,R|auto -o OUT.lp [--min-confidence C] [--threads N]
       Light directions from a black glossy sphere in the frame (highlight RTI): each image's

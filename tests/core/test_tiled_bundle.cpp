@@ -5,6 +5,7 @@
 #include "relume/color.h"
 #include "relume/file_util.h"
 #include "relume/image_io.h"
+#include "relume/light_file.h"
 #include "relume/metrics.h"
 #include "relume/relight.h"
 #include "relume/sample_scene.h"
@@ -411,4 +412,48 @@ TEST(StreamingEvaluation, EqualsTheDecodedImages) {
         for (int i = 0; i < d.count(); ++i)
             EXPECT_DOUBLE_EQ(e->psnrPerImage[size_t(i)], perImage[size_t(i)]) << i;
     }
+}
+
+// 16-bit files, grey (one channel, replicated): read by rows exactly as loadDataSet reads them.
+TEST(TiledBundle, SixteenBitGreyFilesOutOfCoreMatchInMemory) {
+    const std::string dir = tempDir("u16");
+    const int w = 72, h = 40, m = 6;
+    std::vector<std::string> files;
+    std::vector<Eigen::Vector3d> dirs;
+    for (int i = 0; i < m; ++i) {
+        RawImage img;
+        img.info = {w, h, 1, SampleFormat::UInt16};
+        img.u16.resize(size_t(w) * h);
+        for (int y = 0; y < h; ++y)
+            for (int x = 0; x < w; ++x)
+                img.u16[size_t(y) * w + x] =
+                    uint16_t(20000 + 15000 * std::sin(0.1 * x + 0.7 * i) * std::cos(0.13 * y));
+        files.push_back("g" + std::to_string(i) + ".png");
+        ASSERT_TRUE(writeImage(dir + "/" + files.back(), img));
+        const double a = 2 * 3.14159265 * i / m;
+        dirs.push_back(Eigen::Vector3d(0.5 * std::cos(a), 0.5 * std::sin(a), 0.8).normalized());
+    }
+    ASSERT_TRUE(writeLightFile(dir + "/lights.lp", files, dirs));
+    EncodeSettings s = fastSettings();
+    TiledOptions o;
+    o.tileSize = 32;
+    o.overviewMax = 16;
+    LoadOptions lo;
+    auto whole = encodeTiledFiles(dir + "/lights.lp", lo, s, o, dir + "/a.relume");
+    ASSERT_TRUE(whole) << whole.status().message();
+    o.memoryBudget = 2 << 20;
+    auto banded = encodeTiledFiles(dir + "/lights.lp", lo, s, o, dir + "/b.relume");
+    ASSERT_TRUE(banded) << banded.status().message();
+    EXPECT_GT(banded->bands, 1);
+    EXPECT_EQ(fileBytes(dir + "/a.relume"), fileBytes(dir + "/b.relume"));
+    auto r = TiledBundleReader::open(dir + "/b.relume");
+    ASSERT_TRUE(r);
+    int ox = 0, oy = 0;
+    auto model = (*r)->region(0, 0, w, h, ox, oy);
+    ASSERT_TRUE(model) << model.status().message();
+    EXPECT_EQ(model->sourceFormat, SampleFormat::UInt16);
+    auto data = loadDataSet(dir + "/lights.lp");
+    ASSERT_TRUE(data);
+    EXPECT_GT(psnrAgainst(*data, 2, model->reconstruct(2), 0, 0), 30.0);
+    fs::remove_all(dir);
 }
