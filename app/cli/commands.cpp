@@ -121,9 +121,8 @@ usage:
       INPUT is a .lp file or a folder holding one. --no-eval: no PSNR pass after coding.
       --tile T: a tiled bundle (format version 2): T x T pixel tiles (a multiple of the block)
       coded apart, an index and an overview (the image downsampled, at most N px a side, default
-      512), read
-      band by band from the files under --memory (default: half the RAM, at most 8G; 0: the
-      stack read whole). Images over 16 megapixels, or a stack that does not fit --memory, are
+      256), read band by band from the files under --memory (default: half the RAM, at most 8G;
+      0: the stack read whole). Images over 16 megapixels, or a stack that does not fit --memory, are
       tiled (256 px) by default under profile rd; --tile 0: never.
       --profile rd (the default): one knob, --quality Q (default 38; higher is better and
       larger), the nominal PSNR in dB the quantisers aim at; every step (mean, eigenimages,

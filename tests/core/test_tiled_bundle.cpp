@@ -457,3 +457,18 @@ TEST(TiledBundle, SixteenBitGreyFilesOutOfCoreMatchInMemory) {
     EXPECT_GT(psnrAgainst(*data, 2, model->reconstruct(2), 0, 0), 30.0);
     fs::remove_all(dir);
 }
+
+TEST(TiledBundle, CancelLeavesNoFile) {
+    Fixture f;
+    const std::string dir = tempDir("cancel");
+    TiledOptions o;
+    o.tileSize = 32;
+    int calls = 0;
+    auto r = encodeTiled(
+        f.data, fastSettings(), o, dir + "/c.relume",
+        [&](std::string_view stage, double) { return stage != "tiles" || ++calls < 5; });
+    ASSERT_FALSE(r);
+    EXPECT_EQ(r.status().code(), ErrorCode::Cancelled);
+    EXPECT_TRUE(fs::is_empty(dir)) << "a cancelled encode left a file";
+    fs::remove_all(dir);
+}

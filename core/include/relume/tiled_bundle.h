@@ -31,7 +31,7 @@ inline constexpr size_t kTiledHeaderSize = 40;
 
 struct TiledOptions {
     int tileSize = 256;    // pixels, a multiple of the block (16 by default), 16..4096
-    int overviewMax = 512; // the overview's longest side is at most this (halved at least once)
+    int overviewMax = 256; // the overview's longest side is at most this (halved at least once)
     // Out-of-core encode: the most the encode may add to the process's memory (bytes; 0: no
     // bound, the stack is read whole as `encode` does without tiles).
     uint64_t memoryBudget = 0;
