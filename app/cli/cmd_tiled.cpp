@@ -290,6 +290,18 @@ ImageF cropToRegion(const RegionModel& r, const ImageF& img) {
     return cropImage(img, r.cropX, r.cropY, r.cropW, r.cropH);
 }
 
+bool tiledBundleInfo(const std::string& path, BundleInfo& out) {
+    if (!isTiledBundleFile(path))
+        return false;
+    auto reader = TiledBundleReader::open(path);
+    if (!reader)
+        return true; // loadRegion reports the error
+    auto info = (*reader)->info();
+    if (info)
+        out = std::move(*info);
+    return true;
+}
+
 int infoTiled(const std::string& path, bool json) {
     if (!isTiledBundleFile(path))
         return -1;

@@ -2,6 +2,7 @@
 // relight and decode --region, info of a tiled bundle.
 #pragma once
 
+#include "relume/bundle.h"
 #include "relume/dataset.h"
 #include "relume/encoder.h"
 #include "relume/model.h"
@@ -36,6 +37,9 @@ Result<RegionModel> loadRegion(const std::string& path, const std::string& regio
 std::string regionNote(const RegionModel& r);
 // Crops an image of r.model's size to the region (no-op when not cropped).
 ImageF cropToRegion(const RegionModel& r, const ImageF& img);
+
+// The header of a tiled bundle (the whole image's size); false when the file is not one.
+bool tiledBundleInfo(const std::string& path, BundleInfo& out);
 
 // info of a tiled bundle; -1 when the file is not one.
 int infoTiled(const std::string& path, bool json);

@@ -478,7 +478,16 @@ int cmdEval(const std::vector<std::string>& argv) {
     auto bytes = readFile(bundlePath);
     if (!bytes)
         return failure("eval", bytes.status());
-    auto model = decodeBundle(*bytes, threads);
+    BundleInfo tiled;
+    const bool isTiled = tiledBundleInfo(bundlePath, tiled); // cmd_tiled.cpp
+    auto model = isTiled ? Result<Model>(Status::error(ErrorCode::Internal, "unread"))
+                         : decodeBundle(*bytes, threads);
+    if (isTiled) { // every tile, joined
+        auto region = loadRegion(bundlePath, "", threads);
+        if (!region)
+            return failure("eval", region.status());
+        model = std::move(region->model);
+    }
     if (!model)
         return failure("eval", Status::error(model.status().code(),
                                              bundlePath + ": " + model.status().message()));
@@ -495,7 +504,7 @@ int cmdEval(const std::vector<std::string>& argv) {
     st.metrics = *metrics;
     st.evaluated = true;
     st.phases = {{"read", readSeconds}, {"decode", loadSeconds}, {"evaluate", seconds(t1)}};
-    auto info = readBundleInfo(*bytes);
+    auto info = isTiled ? Result<BundleInfo>(tiled) : readBundleInfo(*bytes);
     EncodeSettings s;
     if (info) {
         s.k = info->header.k;

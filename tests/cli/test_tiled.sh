@@ -68,7 +68,12 @@ expect 0 "PSNR         not evaluated \(--no-eval\)" -- "$CLI" encode "$W/s" -o "
 expect 0 "relit .*: 40x30" -- "$CLI" relight "$W/p.relume" -o "$W/pr.png" --light 0,0,1 --region 40,40,40,30
 expect 2 "lies outside the 384x384 image" -- "$CLI" relight "$B" -o "$W/x.png" --light 0,0,1 --region 400,0,10,10
 expect 2 "--region must be X,Y,W,H" -- "$CLI" relight "$B" -o "$W/x.png" --light 0,0,1 --region 1,2,3
-expect 1 "unsupported bundle version 2" -- "$CLI" eval "$W/s" "$B"
+# eval joins every tile: within 1.5 dB of the untiled bundle at the same settings.
+pt=$("$CLI" eval "$W/s" "$B" | sed -n 's/^PSNR *\([0-9.]*\) dB.*/\1/p')
+pp=$("$CLI" eval "$W/s" "$W/p.relume" | sed -n 's/^PSNR *\([0-9.]*\) dB.*/\1/p')
+echo "eval: tiled (32 px tiles) $pt dB, untiled $pp dB"
+awk -v t="$pt" -v p="$pp" 'BEGIN { exit !(t + 0 > 25 && t + 1.5 > p + 0) }' && ok \
+  || bad "eval of the tiled bundle: $pt dB against $pp dB untiled"
 
 echo "cli_tiled: $pass passed, $fail failed"
 [ "$fail" -eq 0 ]
