@@ -1,5 +1,6 @@
 #include "main_window.h"
 
+#include "import/sphere_import_dialog.h"
 #include "models/history_model.h"
 #include "models/lights_model.h"
 #include "models/plane_model.h"
@@ -18,6 +19,7 @@
 #include "util/app_icon.h"
 #include "util/app_settings.h"
 #include "util/format.h"
+#include "widgets/input_warnings_bar.h"
 
 #include <QApplication>
 #include <QCloseEvent>
@@ -123,6 +125,7 @@ MainWindow::MainWindow(QWidget* parent) : QMainWindow(parent) {
                std::min(avail.height(), std::max(700, avail.height() * 9 / 10)));
     }
     restoreState(AppSettings::windowState());
+    installInputWarnings(this, session_); // after restoreState: hidden until an input warns
 }
 
 MainWindow::~MainWindow() = default;
@@ -369,6 +372,8 @@ void MainWindow::openPath(const QString& path) {
                                      .arg(path));
         return;
     }
+    if (!quiet_ && offerSphereImport(this, path, [this](const QString& lp) { openPath(lp); }))
+        return; // a folder of images without a light file: lights from a sphere
     session_->openPath(path);
 }
 

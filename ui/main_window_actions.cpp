@@ -2,6 +2,8 @@
 #include "main_window.h"
 
 #include "export/exporter.h"
+#include "export/web_export_dialog.h"
+#include "import/sphere_import_dialog.h"
 #include "models/history_model.h"
 #include "models/plane_model.h"
 #include "models/sweep_model.h"
@@ -32,6 +34,8 @@
 
 namespace relume::ui {
 
+static QString stemOf(const DataInfo& info);
+
 void MainWindow::createActions() {
     QMenu* file = menuBar()->addMenu(tr("&File"));
     QAction* open = file->addAction(tr("&Open…"), this, &MainWindow::openDialog);
@@ -39,6 +43,9 @@ void MainWindow::createActions() {
     file->addAction(tr("Open &Folder…"), QKeySequence(tr("Ctrl+Shift+O")), this,
                     &MainWindow::openFolderDialog);
     file->addAction(tr("Open &Sample Scene"), this, [this] { openSample(128, 128, 10, 12); });
+    file->addAction(tr("&Lights from Sphere…"), this, [this] {
+        sphereImportFromFileDialog(this, [this](const QString& lp) { openPath(lp); });
+    });
     recentMenu_ = file->addMenu(tr("Open &Recent"));
     updateRecentMenu();
     file->addSeparator();
@@ -51,6 +58,11 @@ void MainWindow::createActions() {
     exp->addAction(tr("P&review Image…"), this, &MainWindow::exportPreviewDialog);
     exp->addAction(tr("&Report (JSON)…"), QKeySequence(tr("Ctrl+E")), this,
                    &MainWindow::exportReportDialog);
+    file->addAction(tr("Export for &Web Viewers…"), this, [this] {
+        const auto snap = session_->current();
+        if (!openWebExportDialog(this, snap ? snap->model : nullptr, stemOf(session_->info())))
+            showError(tr("Export"), tr("Nothing has been encoded yet."));
+    });
     file->addSeparator();
     QAction* quit = file->addAction(tr("&Quit"), this, &QWidget::close);
     quit->setShortcut(QKeySequence::Quit);

@@ -25,6 +25,11 @@ relume_ui_suite(test_ui_gl)
 relume_ui_suite(test_ui_studio)
 relume_ui_suite(test_ui_views)
 relume_ui_suite(test_ui_views_gl)
+relume_ui_suite(test_ui_sphere_import)
+relume_ui_suite(test_ui_web_export)
+relume_ui_suite(test_ui_input_warnings)
+target_compile_definitions(test_ui_input_warnings PRIVATE
+    RELUME_TEST_DATA_DIR="${PROJECT_SOURCE_DIR}/tests/data")
 
 add_test(NAME ui_worker COMMAND test_ui_worker)
 add_test(NAME ui_models COMMAND test_ui_models)
@@ -32,6 +37,12 @@ add_test(NAME ui_widgets COMMAND test_ui_widgets)
 add_test(NAME ui_studio COMMAND test_ui_studio)
 add_test(NAME ui_views COMMAND test_ui_views)
 set_tests_properties(ui_worker ui_models ui_widgets ui_studio ui_views PROPERTIES
+    ENVIRONMENT "${RELUME_UI_TEST_ENV}" TIMEOUT 300)
+# The RTI import and export steps (issue 13): sphere lights, web export, input warnings.
+add_test(NAME ui_sphere_import COMMAND test_ui_sphere_import)
+add_test(NAME ui_web_export COMMAND test_ui_web_export)
+add_test(NAME ui_input_warnings COMMAND test_ui_input_warnings)
+set_tests_properties(ui_sphere_import ui_web_export ui_input_warnings PROPERTIES
     ENVIRONMENT "${RELUME_UI_TEST_ENV}" TIMEOUT 300)
 
 # relume --open sample --screenshot ... --quit, on the CPU preview.

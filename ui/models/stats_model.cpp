@@ -1,6 +1,7 @@
 #include "models/stats_model.h"
 
 #include "util/format.h"
+#include "widgets/input_warnings_bar.h"
 
 #include "relume/color.h"
 
@@ -31,6 +32,14 @@ void StatsModel::setData(const DataInfo& info, const SnapshotPtr& snap) {
                               ? QStringLiteral("%1 x %2 (theta x phi)").arg(info.p).arg(info.q)
                               : tr("scattered"));
     row(tr("Format"), info.format);
+    if (info.hasImages) {
+        row(tr("Colour profile"), describeColorProfile(info.colorProfile),
+            tr("The images' embedded ICC profile. Pixels are not converted from it: 8- and "
+               "16-bit values are taken as sRGB"));
+        if (!info.warnings.isEmpty())
+            row(tr("Input warnings"), QString::number(info.warnings.size()),
+                info.warnings.join(QLatin1Char('\n')));
+    }
     row(tr("Input size"), formatBytes(info.inputBytes), tr("m x W x H x 3 at 8 bits"));
     if (info.fileBytes > 0)
         row(tr("Input files"), formatBytes(info.fileBytes),

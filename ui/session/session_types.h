@@ -8,6 +8,7 @@
 
 #include <QMetaType>
 #include <QString>
+#include <QStringList>
 
 #include <Eigen/Core>
 #include <cstdint>
@@ -30,6 +31,8 @@ struct DataInfo {
     uint64_t fileBytes = 0;  // bytes of the input image files (0: in memory, or a bundle)
     double loadSeconds = 0;
     std::vector<Eigen::Vector3d> directions;
+    QString colorProfile; // the images' embedded ICC profile ("": none; DataSet::colorProfile)
+    QStringList warnings; // what was read otherwise than as written (DataSet::warnings)
 };
 
 // What an encode request aims at: the sliders as they are (Manual), or a PSNR or a bundle size

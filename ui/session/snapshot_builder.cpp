@@ -224,6 +224,9 @@ DataInfo describeDataSet(const relume::DataSet& data, const QString& source, dou
     info.fileBytes = data.fileBytes;
     info.loadSeconds = seconds;
     info.directions = data.directions;
+    info.colorProfile = QString::fromStdString(data.colorProfile);
+    for (const std::string& w : data.warnings)
+        info.warnings << QString::fromStdString(w);
     return info;
 }
 
