@@ -120,13 +120,21 @@ private slots:
         QVERIFY(b->list()->isVisible());
         QCOMPARE(b->list()->count(), 2);
         const QByteArray shots = qgetenv("RELUME_SHOT_DIR");
-        if (!shots.isEmpty())
+        if (!shots.isEmpty()) {
+            QTest::qWait(100);
             w.grab().save(QDir(QString::fromLocal8Bit(shots)).filePath("input_warnings.png"));
+        }
 
         // The statistics (filled once the encode is done).
         QCOMPARE(w.statsModel()->value(QStringLiteral("Colour profile")),
                  QStringLiteral("Adobe RGB (1998) (not converted)"));
         QCOMPARE(w.statsModel()->value(QStringLiteral("Input warnings")), QStringLiteral("2"));
+        if (!shots.isEmpty()) {
+            show->click(); // collapsed again
+            w.showView(QStringLiteral("stats"));
+            QTest::qWait(100);
+            w.grab().save(QDir(QString::fromLocal8Bit(shots)).filePath("input_stats.png"));
+        }
 
         // A data set without warnings: the banner goes, the profile is "none".
         w.session()->openDataSet(test::tinyData(), QStringLiteral("tiny"));

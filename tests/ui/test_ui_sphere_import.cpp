@@ -52,8 +52,10 @@ class SphereImportTest : public QObject {
     }
     void saveShot(QWidget* w, const char* name) {
         const QByteArray dir = qgetenv("RELUME_SHOT_DIR");
-        if (!dir.isEmpty())
-            w->grab().save(QDir(QString::fromLocal8Bit(dir)).filePath(QLatin1String(name)));
+        if (dir.isEmpty())
+            return;
+        QTest::qWait(100); // the layout after the last change
+        w->grab().save(QDir(QString::fromLocal8Bit(dir)).filePath(QLatin1String(name)));
     }
 
 private slots:
@@ -163,6 +165,9 @@ private slots:
               high, worst, checked);
         d->selectRow(10);
         saveShot(d.get(), "sphere_step2.png");
+        d->selectRow(int(images_.size()) - 1); // the black image
+        QVERIFY(d->cropView()->isVisible());
+        saveShot(d.get(), "sphere_no_highlight.png");
     }
 
     void aClickSetsALightAndAnImageCanBeLeftOut() {

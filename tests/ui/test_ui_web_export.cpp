@@ -34,8 +34,10 @@ class WebExportTest : public QObject {
     }
     void saveShot(QWidget* w, const char* name) {
         const QByteArray dir = qgetenv("RELUME_SHOT_DIR");
-        if (!dir.isEmpty())
-            w->grab().save(QDir(QString::fromLocal8Bit(dir)).filePath(QLatin1String(name)));
+        if (dir.isEmpty())
+            return;
+        QTest::qWait(100); // the layout after the last change
+        w->grab().save(QDir(QString::fromLocal8Bit(dir)).filePath(QLatin1String(name)));
     }
 
 private slots:

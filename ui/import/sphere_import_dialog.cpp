@@ -315,14 +315,18 @@ void SphereImportDialog::buildUi(const QString& note) {
     l2->addWidget(h2);
     auto* split = new QSplitter(Qt::Horizontal, p2);
     table_ = new QTableWidget(0, 6, split);
-    table_->setHorizontalHeaderLabels({tr("Image"), tr("Elevation"), tr("Azimuth"),
-                                       tr("Confidence"), tr("Direction (x, y, z)"), tr("Status")});
+    table_->setHorizontalHeaderLabels({tr("Image"), tr("Status"), tr("Elevation"), tr("Azimuth"),
+                                       tr("Confidence"), tr("Direction (x, y, z)")});
     table_->verticalHeader()->hide();
     table_->verticalHeader()->setDefaultSectionSize(table_->fontMetrics().height() + 6);
     table_->setSelectionBehavior(QAbstractItemView::SelectRows);
     table_->setSelectionMode(QAbstractItemView::SingleSelection);
     table_->setEditTriggers(QAbstractItemView::NoEditTriggers);
     table_->horizontalHeader()->setSectionResizeMode(QHeaderView::ResizeToContents);
+    // A missing highlight's reason is long: the column elides it (the tooltip holds it all).
+    table_->horizontalHeader()->setSectionResizeMode(ColStatus, QHeaderView::Interactive);
+    table_->setColumnWidth(ColStatus, table_->fontMetrics().horizontalAdvance(
+                                          QStringLiteral("found (low confidence)MM")));
     table_->horizontalHeader()->setStretchLastSection(true);
     auto* side = new QWidget(split);
     auto* sl = new QVBoxLayout(side);
@@ -332,6 +336,7 @@ void SphereImportDialog::buildUi(const QString& note) {
     sl->addWidget(cropView_, 3);
     rowInfo_ = new QLabel(side);
     rowInfo_->setWordWrap(true);
+    rowInfo_->setMinimumHeight(2 * rowInfo_->fontMetrics().height() + 4);
     sl->addWidget(rowInfo_);
     auto* buttons = new QHBoxLayout;
     exclude_ = new QPushButton(tr("Leave Out"), side);
@@ -349,6 +354,7 @@ void SphereImportDialog::buildUi(const QString& note) {
     split->addWidget(side);
     split->setStretchFactor(0, 3);
     split->setStretchFactor(1, 2);
+    split->setSizes({700, 400});
     l2->addWidget(split, 1);
     summary_ = new QLabel(p2);
     summary_->setWordWrap(true);
@@ -426,7 +432,7 @@ void SphereImportDialog::buildUi(const QString& note) {
     pages_->setCurrentIndex(0);
     back_->hide();
     open_->hide();
-    resize(980, 700);
+    resize(1160, 720);
 }
 
 int SphereImportDialog::page() const {
@@ -892,7 +898,7 @@ void SphereImportDialog::refreshCrop() {
                     .arg(e.manualX, 0, 'f', 1)
                     .arg(e.manualY, 0, 'f', 1);
     else if (e.detected.found)
-        info += tr("highlight at %1, %2 (%3 px, spread %4°, peak %5, %6 bright blobs)")
+        info += tr("highlight at %1, %2: %3 px, spread %4°, peak %5, %6 blob(s)")
                     .arg(e.detected.x, 0, 'f', 1)
                     .arg(e.detected.y, 0, 'f', 1)
                     .arg(e.detected.pixels)

@@ -55,7 +55,7 @@ public:
         Crop crop;
     };
     // The table's columns.
-    enum Column { ColImage = 0, ColElevation, ColAzimuth, ColConfidence, ColDirection, ColStatus };
+    enum Column { ColImage = 0, ColStatus, ColElevation, ColAzimuth, ColConfidence, ColDirection };
 
     // `note` is shown above the steps (why the dialog opened), may be empty.
     explicit SphereImportDialog(const QStringList& images, const QString& note = {},

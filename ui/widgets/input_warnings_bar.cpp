@@ -9,9 +9,12 @@
 #include <QListWidget>
 #include <QMainWindow>
 #include <QPushButton>
+#include <QResizeEvent>
 #include <QStyle>
 #include <QToolBar>
 #include <QVBoxLayout>
+
+#include <algorithm>
 
 namespace relume::ui {
 
@@ -55,24 +58,36 @@ void InputWarningsBar::setWarnings(const QString& source, const QStringList& war
     warnings_ = warnings;
     list_->clear();
     list_->addItems(warnings);
+    list_->setMaximumHeight(
+        std::min(120, int(warnings.size()) * (list_->fontMetrics().height() + 4) + 8));
     const QString name =
         QFileInfo(source).fileName().isEmpty() ? source : QFileInfo(source).fileName();
-    if (warnings.isEmpty()) {
-        summary_->clear();
-    } else {
+    summaryFull_.clear();
+    if (!warnings.isEmpty()) {
         const QString head = warnings.size() == 1 ? tr("Reading %1: %2").arg(name, warnings[0])
                                                   : tr("%1 warnings reading %2. First: %3")
                                                         .arg(warnings.size())
                                                         .arg(name, warnings[0]);
-        summary_->setText(head);
+        summaryFull_ = head;
         summary_->setToolTip(warnings.join(QLatin1Char('\n')));
     }
     toggle_->setVisible(warnings.size() > 1);
     setExpanded(false);
+    elide();
 }
 
 QString InputWarningsBar::summaryText() const {
-    return summary_->text();
+    return summaryFull_;
+}
+
+void InputWarningsBar::elide() {
+    summary_->setText(summary_->fontMetrics().elidedText(summaryFull_, Qt::ElideRight,
+                                                         std::max(40, summary_->width())));
+}
+
+void InputWarningsBar::resizeEvent(QResizeEvent* e) {
+    QWidget::resizeEvent(e);
+    elide();
 }
 
 void InputWarningsBar::setExpanded(bool expanded) {
@@ -81,6 +96,12 @@ void InputWarningsBar::setExpanded(bool expanded) {
     toggle_->setChecked(expanded);
     toggle_->blockSignals(false);
     toggle_->setText(expanded ? tr("Hide") : tr("Show All"));
+    // The tool bar holding the banner takes its new height.
+    updateGeometry();
+    if (parentWidget()) {
+        parentWidget()->updateGeometry();
+        parentWidget()->adjustSize();
+    }
 }
 
 bool InputWarningsBar::expanded() const {

@@ -32,8 +32,13 @@ public:
 signals:
     void dismissed();
 
+protected:
+    void resizeEvent(QResizeEvent*) override;
+
 private:
+    void elide(); // the summary to the label's width
     QStringList warnings_;
+    QString summaryFull_;
     QLabel* summary_;
     QListWidget* list_;
     QPushButton* toggle_;
