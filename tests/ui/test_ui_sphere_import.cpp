@@ -266,6 +266,27 @@ private slots:
         QVERIFY(worst < 1.0);
     }
 
+    void anImageOfAnotherSizeIsNamed() {
+        QTemporaryDir tmp;
+        relume::RawImage small;
+        small.info.width = small.info.height = 64;
+        small.info.channels = 3;
+        small.info.format = relume::SampleFormat::UInt8;
+        small.u8.assign(size_t(64) * 64 * 3, 30);
+        const QString odd = tmp.filePath(QStringLiteral("odd.png"));
+        QVERIFY(relume::writeImage(odd.toStdString(), small).isOk());
+        SphereImportDialog d({images_[0], images_[1], odd});
+        QTRY_VERIFY_WITH_TIMEOUT(d.scanned(), 60000);
+        QVERIFY2(d.scanError().contains(odd) && d.scanError().contains(QStringLiteral("64x64")),
+                 qPrintable(d.scanError()));
+        QVERIFY(!d.busy());
+        d.findHighlights(); // nothing to find on: stays
+        QCOMPARE(d.page(), 0);
+        QString error;
+        QVERIFY(!d.writeLightFile(&error));
+        QVERIFY(!error.isEmpty());
+    }
+
     void aFolderWithoutLightFileStartsTheImport() {
         QWidget parent;
         QString opened;
