@@ -6,6 +6,7 @@
 #include "relume/color.h"
 #include "relume/image_io.h"
 #include "relume/light_file.h"
+#include "relume/parallel.h"
 
 #include <QCheckBox>
 #include <QCoreApplication>
@@ -34,6 +35,7 @@
 #include <algorithm>
 #include <cmath>
 #include <filesystem>
+#include <mutex>
 
 namespace relume::ui {
 
@@ -43,6 +45,7 @@ constexpr double kPi = 3.14159265358979323846;
 constexpr int kOverviewSide = 1024; // the overview image's longest side at most
 constexpr int kCropSide = 360;      // a crop's longest side at most
 constexpr double kLowConfidence = 0.3;
+constexpr double kKeepBytes = 384.0 * 1024 * 1024; // frames kept for the crops up to this
 
 // One stored value as 8-bit sRGB for display.
 uint8_t display8(const relume::RawImage& raw, size_t i) {
@@ -224,6 +227,7 @@ struct SphereImportDialog::ScanResult {
     bool haveHighlights = false;
     std::vector<relume::Highlight> highlights;
     std::vector<Crop> crops;
+    Frames frames; // scan: the images at full resolution, 8-bit, when they are small
 };
 
 SphereImportDialog::SphereImportDialog(const QStringList& images, const QString& note,
@@ -516,8 +520,74 @@ void SphereImportDialog::runJob(std::function<void(Job&, ScanResult&)> work, boo
     });
 }
 
-// Reads every image (the overview: the brightest of all, downscaled), finds the sphere and the
-// highlights (relume::lightsFromSphere, autoDetect) and crops each image around it.
+namespace {
+
+// The crop of a kept full-resolution frame around a circle: the region cropAround takes.
+SphereImportDialog::Crop cropFrame(const QImage& frame, const relume::SphereCircle& c) {
+    const int W = frame.width(), H = frame.height();
+    const double half = 1.3 * c.radius + 2.0;
+    const int x0 = std::clamp(int(std::floor(c.cx - half)), 0, W - 1);
+    const int y0 = std::clamp(int(std::floor(c.cy - half)), 0, H - 1);
+    const int x1 = std::clamp(int(std::ceil(c.cx + half)), x0, W - 1);
+    const int y1 = std::clamp(int(std::ceil(c.cy + half)), y0, H - 1);
+    const int w = x1 - x0 + 1, h = y1 - y0 + 1;
+    const int s = std::max(1, (std::max(w, h) + kCropSide - 1) / kCropSide);
+    const int ow = std::max(1, w / s), oh = std::max(1, h / s);
+    SphereImportDialog::Crop crop;
+    crop.image = frame.copy(x0, y0, ow * s, oh * s);
+    if (s > 1)
+        crop.image = crop.image.scaled(ow, oh, Qt::IgnoreAspectRatio, Qt::SmoothTransformation);
+    crop.origin = QPointF(x0, y0);
+    crop.scale = s;
+    return crop;
+}
+
+} // namespace
+
+// Every image's crop around the circle (from the kept frames, else read again), in parallel.
+// False when cancelled (r.cancelled) or an image cannot be read (r.error).
+bool SphereImportDialog::cropAll(Job& job, const std::vector<std::string>& paths,
+                                 const relume::SphereCircle& circle, const Frames& frames,
+                                 double base, double share, ScanResult& r) {
+    const int n = int(paths.size());
+    r.crops.assign(size_t(n), Crop{});
+    std::vector<QString> errors(static_cast<size_t>(n));
+    std::mutex mutex;
+    int done = 0;
+    relume::parallelFor(n, 0, [&](int i, int) {
+        if (job.cancel.load())
+            return;
+        Crop crop;
+        if (frames && size_t(i) < frames->size()) {
+            crop = cropFrame((*frames)[size_t(i)], circle);
+        } else {
+            auto raw = relume::readImage(paths[size_t(i)]);
+            if (!raw) {
+                errors[size_t(i)] = QString::fromStdString(raw.status().message());
+                job.cancel.store(true);
+                return;
+            }
+            crop = cropAround(*raw, circle);
+        }
+        std::lock_guard<std::mutex> lock(mutex);
+        r.crops[size_t(i)] = std::move(crop);
+        job.progress(tr("crop"), base + share * double(++done) / n);
+    });
+    for (const QString& e : errors)
+        if (!e.isEmpty()) {
+            r.error = e;
+            return false;
+        }
+    if (job.cancel.load()) {
+        r.cancelled = true;
+        return false;
+    }
+    return true;
+}
+
+// Reads every image (the overview: the brightest of all, downscaled; the frames themselves kept
+// when they are small), finds the sphere and the highlights (relume::lightsFromSphere,
+// autoDetect) and crops each image around it.
 void SphereImportDialog::startScan() {
     setBusy(true, tr("read"));
     std::vector<std::string> paths;
@@ -531,35 +601,42 @@ void SphereImportDialog::startScan() {
                 return;
             }
             // 1. The overview (and every image's size checked on the way).
-            int W = 0, H = 0, s = 1;
+            auto first = relume::readImageInfo(paths[0]);
+            if (!first) {
+                r.error = QString::fromStdString(first.status().message());
+                return;
+            }
+            const int W = first->width, H = first->height;
+            const int s = std::max(1, (std::max(W, H) + kOverviewSide - 1) / kOverviewSide);
+            const bool keep = s == 1 && double(W) * H * 3 * n <= kKeepBytes;
+            auto frames = std::make_shared<std::vector<QImage>>(keep ? size_t(n) : 0);
             QImage over;
-            for (int i = 0; i < n; ++i) {
-                if (!job.progress(tr("read"), 0.3 * i / n)) {
-                    r.cancelled = true;
+            std::vector<QString> errors(static_cast<size_t>(n));
+            std::mutex mutex;
+            int done = 0;
+            relume::parallelFor(n, 0, [&](int i, int) {
+                if (job.cancel.load())
                     return;
-                }
                 auto raw = relume::readImage(paths[size_t(i)]);
-                if (!raw) {
-                    r.error = QString::fromStdString(raw.status().message());
-                    return;
+                if (raw && (raw->info.width != W || raw->info.height != H)) {
+                    errors[size_t(i)] = tr("%1: the image is %2x%3, the others are %4x%5 (as %6)")
+                                            .arg(QString::fromStdString(paths[size_t(i)]))
+                                            .arg(raw->info.width)
+                                            .arg(raw->info.height)
+                                            .arg(W)
+                                            .arg(H)
+                                            .arg(QString::fromStdString(paths[0]));
+                } else if (!raw) {
+                    errors[size_t(i)] = QString::fromStdString(raw.status().message());
                 }
-                if (i == 0) {
-                    W = raw->info.width;
-                    H = raw->info.height;
-                    s = std::max(1, (std::max(W, H) + kOverviewSide - 1) / kOverviewSide);
-                } else if (raw->info.width != W || raw->info.height != H) {
-                    r.error = tr("%1: the image is %2x%3, the others are %4x%5 (as %6)")
-                                  .arg(QString::fromStdString(paths[size_t(i)]))
-                                  .arg(raw->info.width)
-                                  .arg(raw->info.height)
-                                  .arg(W)
-                                  .arg(H)
-                                  .arg(QString::fromStdString(paths[0]));
+                if (!errors[size_t(i)].isEmpty()) {
+                    job.cancel.store(true);
                     return;
                 }
                 QImage img = displayRegion(*raw, 0, 0, W, H, s);
+                std::lock_guard<std::mutex> lock(mutex);
                 if (over.isNull()) {
-                    over = img;
+                    over = img.copy();
                 } else {
                     for (int y = 0; y < img.height(); ++y) {
                         uchar* o = over.scanLine(y);
@@ -568,17 +645,31 @@ void SphereImportDialog::startScan() {
                             o[x] = std::max(o[x], v[x]);
                     }
                 }
+                if (keep)
+                    (*frames)[size_t(i)] = std::move(img);
+                job.progress(tr("read"), 0.3 * double(++done) / n);
+            });
+            for (const QString& e : errors)
+                if (!e.isEmpty()) {
+                    r.error = e;
+                    return;
+                }
+            if (job.cancel.load()) {
+                r.cancelled = true;
+                return;
             }
             r.frame = QSize(W, H);
             r.overview = over;
             r.overviewScale = s;
+            if (keep)
+                r.frames = frames;
             // 2. The sphere and the highlights: the core's call, as relume-cli lights makes it.
             relume::SphereLightsOptions o;
             o.autoDetect = true;
             auto found =
                 relume::lightsFromSphere(paths, o, [&job](std::string_view stage, double f) {
                     return job.progress(QString::fromUtf8(stage.data(), int(stage.size())),
-                                        0.3 + 0.5 * f);
+                                        0.3 + 0.6 * f);
                 });
             if (!found) {
                 if (found.status().code() == relume::ErrorCode::Cancelled || job.cancel.load()) {
@@ -595,20 +686,8 @@ void SphereImportDialog::startScan() {
             r.detectionText = QString::fromStdString(found->detection.describe());
             r.circle = found->circle;
             r.highlights = found->highlights;
-            r.haveHighlights = true;
             // 3. The crops around the sphere.
-            for (int i = 0; i < n; ++i) {
-                if (!job.progress(tr("crop"), 0.8 + 0.2 * i / n)) {
-                    r.cancelled = true;
-                    return;
-                }
-                auto raw = relume::readImage(paths[size_t(i)]);
-                if (!raw) {
-                    r.error = QString::fromStdString(raw.status().message());
-                    return;
-                }
-                r.crops.push_back(cropAround(*raw, r.circle));
-            }
+            r.haveHighlights = cropAll(job, paths, r.circle, r.frames, 0.9, 0.1, r);
         },
         true);
 }
@@ -622,14 +701,14 @@ void SphereImportDialog::startHighlights() {
         paths.push_back(p.toStdString());
     const relume::SphereCircle circle = circle_;
     runJob(
-        [paths, circle](Job& job, ScanResult& r) {
+        [paths, circle, frames = frames_](Job& job, ScanResult& r) {
             relume::SphereLightsOptions o;
             o.autoDetect = false;
             o.circle = circle;
             auto found =
                 relume::lightsFromSphere(paths, o, [&job](std::string_view stage, double f) {
                     return job.progress(QString::fromUtf8(stage.data(), int(stage.size())),
-                                        0.7 * f);
+                                        0.8 * f);
                 });
             if (!found) {
                 if (found.status().code() == relume::ErrorCode::Cancelled || job.cancel.load())
@@ -640,20 +719,7 @@ void SphereImportDialog::startHighlights() {
             }
             r.circle = circle;
             r.highlights = found->highlights;
-            r.haveHighlights = true;
-            const int n = int(paths.size());
-            for (int i = 0; i < n; ++i) {
-                if (!job.progress(tr("crop"), 0.7 + 0.3 * i / n)) {
-                    r.cancelled = true;
-                    return;
-                }
-                auto raw = relume::readImage(paths[size_t(i)]);
-                if (!raw) {
-                    r.error = QString::fromStdString(raw.status().message());
-                    return;
-                }
-                r.crops.push_back(cropAround(*raw, circle));
-            }
+            r.haveHighlights = cropAll(job, paths, circle, frames, 0.8, 0.2, r);
         },
         false);
 }
@@ -670,6 +736,7 @@ void SphereImportDialog::onJobDone(const std::shared_ptr<ScanResult>& r, bool sc
         frame_ = r->frame;
         overview_ = r->overview;
         overviewScale_ = r->overviewScale;
+        frames_ = r->frames;
         circleView_->setFrameSize(frame_);
         circleView_->setImage(overview_, QPointF(0, 0), overviewScale_);
         detected_ = r->detected;

@@ -22,6 +22,7 @@
 #include <atomic>
 #include <functional>
 #include <memory>
+#include <string>
 #include <vector>
 
 class QLabel;
@@ -109,6 +110,10 @@ public slots:
 private:
     struct Job;
     struct ScanResult;
+    using Frames = std::shared_ptr<const std::vector<QImage>>;
+    static bool cropAll(Job& job, const std::vector<std::string>& paths,
+                        const relume::SphereCircle& circle, const Frames& frames, double base,
+                        double share, ScanResult& r);
     void buildUi(const QString& note);
     void startScan();
     void startHighlights();
@@ -126,6 +131,7 @@ private:
     QSize frame_;
     QImage overview_; // the brightest of all images, downscaled
     double overviewScale_ = 1.0;
+    Frames frames_; // the images, 8-bit, kept for the crops when small (else read again)
     relume::SphereCircle circle_;
     relume::SphereCircle highlightsCircle_; // the circle entries_' highlights belong to
     bool haveHighlights_ = false;
