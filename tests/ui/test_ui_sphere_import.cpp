@@ -3,9 +3,12 @@
 // it, every light above 15 degrees of elevation comes back within 2 degrees and is listed, the
 // black image is listed without a highlight and left out (not guessed); a click on a crop sets
 // a light by hand, an image can be left out, the circle can be dragged, and the .lp written
-// holds what the table shows. A folder of images without a light file starts the import.
+// holds what the table shows, and the studio opens it. A folder of images without a light file
+// starts the import.
 #include "import/sphere_import_dialog.h"
 #include "import/sphere_view.h"
+#include "main_window.h"
+#include "session/studio_session.h"
 #include "support/test_support.h"
 
 #include "relume/image_io.h"
@@ -285,6 +288,29 @@ private slots:
         QString error;
         QVERIFY(!d.writeLightFile(&error));
         QVERIFY(!error.isEmpty());
+    }
+
+    void acceptingOpensTheDataSetInTheStudio() {
+        MainWindow w;
+        w.setQuiet(true);
+        w.session()->setSweepsEnabled(false);
+        w.session()->setRequestedSettings(test::quickSettings(3));
+        w.show();
+        SphereImportDialog* d =
+            startSphereImport(&w, images_, {}, [&w](const QString& lp) { w.openPath(lp); });
+        QTRY_VERIFY_WITH_TIMEOUT(d->scanned(), 60000);
+        d->findHighlights();
+        d->setExcluded(0, true);
+        const int usable = d->usableCount();
+        const QString lp = dir_.filePath(QStringLiteral("studio.lp"));
+        d->setLightFilePath(lp);
+        d->accept();
+        QTRY_VERIFY_WITH_TIMEOUT(w.ready(), 60000);
+        QVERIFY2(w.lastError().isEmpty(), qPrintable(w.lastError()));
+        QCOMPARE(w.session()->info().source, lp);
+        QCOMPARE(w.session()->info().count, usable);
+        QCOMPARE(int(w.session()->info().directions.size()), usable);
+        QFile::remove(lp); // the folder stays without a light file for the next test
     }
 
     void aFolderWithoutLightFileStartsTheImport() {
