@@ -15,7 +15,8 @@ qt_add_resources(relume_ui relume_resources
     FILES
         ${RELUME_RESOURCE_DIR}/shaders/relight.vert
         ${RELUME_RESOURCE_DIR}/shaders/relight.frag
-        ${RELUME_RESOURCE_DIR}/icons/relume.svg)
+        ${RELUME_RESOURCE_DIR}/icons/relume.svg
+        ${RELUME_RESOURCE_DIR}/help/getting_started.html)
 
 install(FILES ${RELUME_RESOURCE_DIR}/relume.desktop DESTINATION share/applications)
 install(FILES ${RELUME_RESOURCE_DIR}/icons/relume.svg

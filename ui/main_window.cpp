@@ -18,6 +18,7 @@
 #include "util/app_icon.h"
 #include "util/app_settings.h"
 #include "util/format.h"
+#include "util/help.h"
 
 #include <QApplication>
 #include <QCloseEvent>
@@ -32,10 +33,33 @@
 #include <QScrollBar>
 #include <QStackedWidget>
 #include <QStatusBar>
+#include <QTimer>
 
 #include <cstdio>
+#include <functional>
 
 namespace relume::ui {
+
+namespace {
+// Calls `fn` once the watched widget's layout changed (its contents grew or shrank).
+class LayoutWatcher : public QObject {
+public:
+    LayoutWatcher(QWidget* watched, std::function<void()> fn)
+        : QObject(watched), fn_(std::move(fn)) {
+        watched->installEventFilter(this);
+    }
+
+protected:
+    bool eventFilter(QObject*, QEvent* e) override {
+        if (e->type() == QEvent::LayoutRequest)
+            QTimer::singleShot(0, this, fn_);
+        return false;
+    }
+
+private:
+    std::function<void()> fn_;
+};
+} // namespace
 
 MainWindow::MainWindow(QWidget* parent) : QMainWindow(parent) {
     setWindowTitle(tr("Relume Studio"));
@@ -78,8 +102,21 @@ MainWindow::MainWindow(QWidget* parent) : QMainWindow(parent) {
                                     settingsScroll->verticalScrollBar()->sizeHint().width() + 4);
     addPanel(QStringLiteral("settings"), tr("Compression"), settingsScroll, Qt::LeftDockWidgetArea);
     addPanel(QStringLiteral("lights"), tr("Lights"), lightsPanel_, Qt::LeftDockWidgetArea);
-    addPanel(QStringLiteral("eigen"), tr("Eigenimages"), eigen_, Qt::RightDockWidgetArea);
-    addPanel(QStringLiteral("tiles"), tr("Tiles"), tiles_, Qt::RightDockWidgetArea);
+    // The inspectors scroll when a short window gives them less than their minimum height (the
+    // Lights dock then shares their column), rather than growing the window off the screen.
+    auto scrolling = [this](QWidget* panel) {
+        auto* scroll = new QScrollArea(this);
+        scroll->setWidget(panel);
+        scroll->setWidgetResizable(true);
+        scroll->setFrameShape(QFrame::NoFrame);
+        scroll->setHorizontalScrollBarPolicy(Qt::ScrollBarAlwaysOff);
+        scroll->setMinimumHeight(120);
+        scroll->setWhatsThis(panel->whatsThis());
+        return scroll;
+    };
+    addPanel(QStringLiteral("eigen"), tr("Eigenimages"), scrolling(eigen_),
+             Qt::RightDockWidgetArea);
+    addPanel(QStringLiteral("tiles"), tr("Tiles"), scrolling(tiles_), Qt::RightDockWidgetArea);
     addPanel(QStringLiteral("plots"), tr("Error plots"), plots_, Qt::RightDockWidgetArea);
     addPanel(QStringLiteral("stats"), tr("Statistics"), stats_, Qt::RightDockWidgetArea);
 
@@ -100,7 +137,15 @@ MainWindow::MainWindow(QWidget* parent) : QMainWindow(parent) {
     statusBar()->addPermanentWidget(summary_);
     connect(cancel_, &QPushButton::clicked, session_, &StudioSession::cancel);
 
+    // The figures (a rate control note) may grow the panel: the dock follows.
+    new LayoutWatcher(settings_, [this] { fitSettingsDock(); });
     createActions();
+    // The window's size first: the default layout depends on it.
+    if (!restoreGeometry(AppSettings::windowGeometry())) {
+        const QRect avail = screen() ? screen()->availableGeometry() : QRect(0, 0, 1366, 768);
+        resize(std::min(avail.width(), std::max(1024, avail.width() * 9 / 10)),
+               std::min(avail.height(), std::max(700, avail.height() * 9 / 10)));
+    }
     defaultLayout();
     connectSession();
 
@@ -117,11 +162,6 @@ MainWindow::MainWindow(QWidget* parent) : QMainWindow(parent) {
     start_->setRecentFiles(AppSettings::recentFiles());
     updateSummary();
 
-    if (!restoreGeometry(AppSettings::windowGeometry())) {
-        const QRect avail = screen() ? screen()->availableGeometry() : QRect(0, 0, 1366, 768);
-        resize(std::min(avail.width(), std::max(1024, avail.width() * 9 / 10)),
-               std::min(avail.height(), std::max(700, avail.height() * 9 / 10)));
-    }
     restoreState(AppSettings::windowState());
 }
 
@@ -132,6 +172,9 @@ QDockWidget* MainWindow::addPanel(const QString& name, const QString& title, QWi
     auto* dock = new QDockWidget(title, this);
     dock->setObjectName(QStringLiteral("dock_") + name);
     dock->setWidget(panel);
+    panel->setWhatsThis(panelWhatsThis(name));
+    if (auto* scroll = qobject_cast<QScrollArea*>(panel); scroll && scroll->widget())
+        scroll->widget()->setWhatsThis(panel->whatsThis());
     dock->setFeatures(QDockWidget::DockWidgetMovable | QDockWidget::DockWidgetFloatable |
                       QDockWidget::DockWidgetClosable);
     addDockWidget(area, dock);
@@ -142,11 +185,21 @@ QDockWidget* MainWindow::addPanel(const QString& name, const QString& title, QWi
 void MainWindow::defaultLayout() {
     for (auto* d : docks_)
         d->setFloating(false);
+    // The compression controls get their full height. When the lights then keep too little
+    // for a usable dome (a short window), they go to the top of the right column instead.
+    const int h = std::max(height(), 600);
+    const int want = settings_->sizeHint().height() + 30;
+    const bool lightsRight = h - want < kLightsDockHeight + 80;
+    QDockWidget* lights = docks_[QStringLiteral("lights")];
     addDockWidget(Qt::LeftDockWidgetArea, docks_[QStringLiteral("settings")]);
-    splitDockWidget(docks_[QStringLiteral("settings")], docks_[QStringLiteral("lights")],
-                    Qt::Vertical);
     QDockWidget* first = docks_[QStringLiteral("eigen")];
-    addDockWidget(Qt::RightDockWidgetArea, first);
+    if (lightsRight) {
+        addDockWidget(Qt::RightDockWidgetArea, lights);
+        splitDockWidget(lights, first, Qt::Vertical);
+    } else {
+        addDockWidget(Qt::RightDockWidgetArea, first);
+        splitDockWidget(docks_[QStringLiteral("settings")], lights, Qt::Vertical);
+    }
     for (const char* n : {"tiles", "plots", "stats"})
         tabifyDockWidget(first, docks_[QString::fromLatin1(n)]);
     for (auto* d : docks_)
@@ -156,11 +209,12 @@ void MainWindow::defaultLayout() {
     resizeDocks({docks_[QStringLiteral("settings")]}, {std::clamp(w / 4, 300, 380)},
                 Qt::Horizontal);
     resizeDocks({first}, {std::clamp(w * 9 / 25, 380, 900)}, Qt::Horizontal);
-    // The compression controls get their full height, the lights the rest.
-    const int h = std::max(height(), 600);
-    const int want = settings_->sizeHint().height() + 30;
-    resizeDocks({docks_[QStringLiteral("settings")], docks_[QStringLiteral("lights")]},
-                {std::min(want, h * 3 / 5), std::max(200, h - want)}, Qt::Vertical);
+    if (lightsRight)
+        resizeDocks({lights, first}, {kLightsDockHeight, std::max(200, h - kLightsDockHeight)},
+                    Qt::Vertical);
+    else
+        resizeDocks({docks_[QStringLiteral("settings")], lights},
+                    {std::min(want, h * 3 / 5), std::max(200, h - want)}, Qt::Vertical);
 }
 
 void MainWindow::fitSettingsDock() {
@@ -176,7 +230,7 @@ void MainWindow::fitSettingsDock() {
                                          settings_->minimumSizeHint().width() +
                                              scroll->verticalScrollBar()->sizeHint().width() + 4));
     const int overhead = scroll ? sd->height() - scroll->viewport()->height() : 30;
-    int need = settings_->sizeHint().height();
+    int need = std::max(settings_->sizeHint().height(), settings_->minimumSizeHint().height());
     if (scroll && settings_->hasHeightForWidth()) // wrapped labels: the height at this width
         need = std::max(need, settings_->heightForWidth(scroll->viewport()->width()));
     const int want = need + std::max(overhead, 0);
@@ -227,6 +281,9 @@ void MainWindow::connectSession() {
     connect(start_, &StartPage::openFolderRequested, this, &MainWindow::openFolderDialog);
     connect(start_, &StartPage::openSampleRequested, this, &MainWindow::openSample);
     connect(start_, &StartPage::openPathRequested, this, &MainWindow::openPath);
+    connect(start_, &StartPage::helpRequested, this, &MainWindow::showGettingStarted);
+    connect(lightsModel_, &LightsModel::inputRejected, this,
+            [this](const QString& message) { statusBar()->showMessage(message, 10000); });
 
     // What was open stays on show until the new source has loaded (onOpened): a source that
     // fails to open leaves the window as it was.
@@ -243,7 +300,9 @@ void MainWindow::connectSession() {
     connect(session_, &StudioSession::sweepPointReady, sweepModel_, &SweepModel::addPoint);
     connect(session_, &StudioSession::sweepProgress, this, [this](int done, int total) {
         plots_->setSweepProgress(done, total);
-        sweepLabel_->setText(done < total ? tr("plots %1/%2").arg(done).arg(total) : QString());
+        sweepLabel_->setText(
+            done < total ? tr("Error plots: %1 of %2 background encodes").arg(done).arg(total)
+                         : QString());
     });
     connect(session_, &StudioSession::failed, this, &MainWindow::showError);
     connect(session_, &StudioSession::progressed, this, [this](const QString& stage, double f) {
@@ -265,6 +324,8 @@ void MainWindow::onOpened(const DataInfo& info) {
     tileModel_->setSnapshot(nullptr);
     planeModel_->setSnapshot(nullptr);
     settings_->clearFigures();
+    settings_->setInputFileBytes(info.fileBytes);
+    plots_->setHasImages(info.hasImages);
     setWindowTitle(tr("%1 — Relume Studio").arg(info.title));
     central_->setCurrentWidget(preview_);
     lightsPanel_->setSamples(info.directions);

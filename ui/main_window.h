@@ -77,7 +77,10 @@ private:
     // main_window.cpp: construction and the session's results.
     QDockWidget* addPanel(const QString& name, const QString& title, QWidget* panel,
                           Qt::DockWidgetArea area);
+    // The docks' default places for the window's size: the Lights dock under the compression
+    // controls, or at the top of the right column when the window is too short for both.
     void defaultLayout();
+    static constexpr int kLightsDockHeight = 420; // a dome of at least 200 px
     // Grows the compression dock (from the lights below it) when the profile's controls need
     // more height than it has and the window can give it.
     void fitSettingsDock();
@@ -99,6 +102,7 @@ private:
     void exportReportDialog();
     void exportPreviewDialog();
     void about();
+    void showGettingStarted();
     QString askSavePath(const QString& title, const QString& name, const QString& filter);
     QString askFolder(const QString& title);
     void reportWrite(const QString& what, const QStringList& errors, const QString& where);

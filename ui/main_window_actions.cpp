@@ -15,6 +15,7 @@
 #include "session/studio_session.h"
 #include "util/app_settings.h"
 #include "util/format.h"
+#include "util/help.h"
 #include "widgets/plot_widget.h"
 
 #include <QAction>
@@ -29,6 +30,7 @@
 #include <QMessageBox>
 #include <QMimeData>
 #include <QStatusBar>
+#include <QWhatsThis>
 
 namespace relume::ui {
 
@@ -87,6 +89,9 @@ void MainWindow::createActions() {
             [this](bool on) { on ? showFullScreen() : showNormal(); });
 
     QMenu* help = menuBar()->addMenu(tr("&Help"));
+    help->addAction(tr("&Getting started"), this, &MainWindow::showGettingStarted);
+    help->addAction(QWhatsThis::createAction(this));
+    help->addSeparator();
     help->addAction(tr("&About Relume Studio"), this, &MainWindow::about);
     help->addAction(tr("About &Qt"), qApp, &QApplication::aboutQt);
 }
@@ -262,6 +267,16 @@ void MainWindow::exportReportDialog() {
     const QString err = saveReport(
         buildReport(session_->info(), session_->current(), historyModel_, sweepModel_), path);
     reportWrite(tr("Report"), err.isEmpty() ? QStringList() : QStringList{err}, path);
+}
+
+void MainWindow::showGettingStarted() {
+    auto* dialog = findChild<HelpDialog*>();
+    if (!dialog) {
+        dialog = new HelpDialog(this);
+        dialog->setModal(false);
+    }
+    dialog->show();
+    dialog->raise();
 }
 
 void MainWindow::about() {

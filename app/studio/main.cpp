@@ -4,6 +4,8 @@
 #include "preview_bench.h"
 #include "render/gl_probe.h"
 #include "util/app_icon.h"
+#include "util/app_settings.h"
+#include "util/light_text.h"
 
 #include <QApplication>
 #include <QCommandLineParser>
@@ -54,8 +56,8 @@ int main(int argc, char** argv) {
                                                  "eigen, tiles, plots, stats, start."),
                                   QStringLiteral("NAME"));
     const QCommandLineOption mode(QStringLiteral("preview-mode"),
-                                  QStringLiteral("Preview view: relit, side, diff, normals, "
-                                                 "specular, raking."),
+                                  QStringLiteral("Preview view: relit, side, split, diff, "
+                                                 "normals, specular, raking."),
                                   QStringLiteral("MODE"));
     const QCommandLineOption compare(QStringLiteral("compare"),
                                      QStringLiteral("Eigenimage view: after, before, side, diff."),
@@ -69,8 +71,9 @@ int main(int argc, char** argv) {
     const QCommandLineOption tile(QStringLiteral("tile"), QStringLiteral("Tile to select."),
                                   QStringLiteral("INDEX"));
     const QCommandLineOption lights(QStringLiteral("lights"),
-                                    QStringLiteral("Preview lights: X,Y,Z[,I[,R,G,B]] separated "
-                                                   "by ';'."),
+                                    QStringLiteral("Preview lights: X,Y,Z[,I[,COLOUR]] separated "
+                                                   "by ';'; COLOUR is R,G,B in 0-1, R,G,B/255 "
+                                                   "or #rrggbb."),
                                     QStringLiteral("LIST"));
     const QCommandLineOption settings(
         QStringLiteral("settings"),
@@ -92,8 +95,13 @@ int main(int argc, char** argv) {
     const QCommandLineOption timeout(QStringLiteral("timeout"),
                                      QStringLiteral("Seconds to wait before giving up (600)."),
                                      QStringLiteral("S"));
+    const QCommandLineOption scratch(
+        QStringLiteral("scratch-settings"),
+        QStringLiteral("Keep this run's settings apart: the user's settings and Recent list are "
+                       "neither read nor written (implied by --screenshot, --busy-screenshot and "
+                       "--quit, and by RELUME_SCRATCH_SETTINGS=1)."));
     cli.addOptions({open, shot, busy, quit, view, mode, compare, overlay, plane, tile, lights,
-                    settings, target, sweeps, size, timeout});
+                    settings, target, sweeps, size, timeout, scratch});
     cli.addPositionalArgument(QStringLiteral("file"),
                               QStringLiteral("A .relume bundle, .lp file or folder to open (as "
                                              "--open; the desktop entry passes the file this "
@@ -136,6 +144,19 @@ int main(int argc, char** argv) {
             cli.isSet(benchFrames) ? std::max(2, cli.value(benchFrames).toInt()) : 30;
         return relume::studio::runPreviewBenchmark(cli.value(benchPreview), counts, frames);
     }
+    // Lights are checked before anything opens: a colour must say its scale (0–1, /255 or #hex).
+    for (const QString& text : cli.value(lights).split(QLatin1Char(';'), Qt::SkipEmptyParts)) {
+        relume::Light l;
+        QString error;
+        if (!relume::ui::parseStudioLight(text, l, error)) {
+            std::fprintf(stderr, "relume: --lights: %s\n", qPrintable(error));
+            return 2;
+        }
+    }
+    // Automation and tests never touch the user's settings or Recent list.
+    if (cli.isSet(scratch) || cli.isSet(shot) || cli.isSet(busy) || cli.isSet(quit) ||
+        qEnvironmentVariable("RELUME_SCRATCH_SETTINGS") == QLatin1String("1"))
+        relume::ui::AppSettings::useScratchScope();
     relume::ui::MainWindow window;
     if (cli.isSet(size)) {
         const QStringList wh = cli.value(size).split(QLatin1Char('x'));

@@ -25,13 +25,18 @@ relume_ui_suite(test_ui_gl)
 relume_ui_suite(test_ui_studio)
 relume_ui_suite(test_ui_views)
 relume_ui_suite(test_ui_views_gl)
+relume_ui_suite(test_ui_preview)
+relume_ui_suite(test_ui_layout)
+relume_ui_suite(test_ui_inputs)
 
 add_test(NAME ui_worker COMMAND test_ui_worker)
 add_test(NAME ui_models COMMAND test_ui_models)
 add_test(NAME ui_widgets COMMAND test_ui_widgets)
 add_test(NAME ui_studio COMMAND test_ui_studio)
 add_test(NAME ui_views COMMAND test_ui_views)
-set_tests_properties(ui_worker ui_models ui_widgets ui_studio ui_views PROPERTIES
+add_test(NAME ui_preview COMMAND test_ui_preview)
+add_test(NAME ui_inputs COMMAND test_ui_inputs)
+set_tests_properties(ui_worker ui_models ui_widgets ui_studio ui_views ui_preview ui_inputs PROPERTIES
     ENVIRONMENT "${RELUME_UI_TEST_ENV}" TIMEOUT 300)
 
 # relume --open sample --screenshot ... --quit, on the CPU preview.
@@ -42,6 +47,12 @@ set_tests_properties(ui_app_screenshot_cpu PROPERTIES
     ENVIRONMENT "${RELUME_UI_TEST_ENV}" TIMEOUT 180
     PASS_REGULAR_EXPRESSION "relume: screenshot .*shot_cpu.png \\(1366x768\\)")
 
+# Automation runs keep out of the user's settings; light colours say their scale.
+add_test(NAME ui_settings_scope
+         COMMAND sh ${CMAKE_CURRENT_SOURCE_DIR}/settings_scope.sh $<TARGET_FILE:relume>
+                 $<TARGET_FILE:relume-cli>)
+set_tests_properties(ui_settings_scope PROPERTIES TIMEOUT 240)
+
 find_program(RELUME_XVFB_RUN xvfb-run)
 set(RELUME_GL_ENV
     "XDG_CONFIG_HOME=${CMAKE_CURRENT_BINARY_DIR}/config"
@@ -51,6 +62,8 @@ if(RELUME_XVFB_RUN)
   set(RELUME_GL_WRAP ${RELUME_XVFB_RUN} -a -s "-screen 0 1920x1200x24")
   add_test(NAME ui_gl COMMAND ${RELUME_GL_WRAP} $<TARGET_FILE:test_ui_gl>)
   add_test(NAME ui_views_gl COMMAND ${RELUME_GL_WRAP} $<TARGET_FILE:test_ui_views_gl>)
+  # The window at 1366x768, 1440x900 and 1920x1080; screenshots layout_*.png in the build folder.
+  add_test(NAME ui_layout COMMAND ${RELUME_GL_WRAP} $<TARGET_FILE:test_ui_layout>)
   add_test(NAME ui_app_screenshot_gl
            COMMAND ${RELUME_GL_WRAP} $<TARGET_FILE:relume> --open sample
                    --screenshot ${CMAKE_CURRENT_BINARY_DIR}/shot_gl.png --quit --size 1366x768
@@ -62,6 +75,8 @@ else()
   # Without Xvfb the suite starts on offscreen and skips itself with a message.
   add_test(NAME ui_gl COMMAND test_ui_gl)
   add_test(NAME ui_views_gl COMMAND test_ui_views_gl)
+  add_test(NAME ui_layout COMMAND test_ui_layout)
   list(APPEND RELUME_GL_ENV "QT_QPA_PLATFORM=offscreen")
 endif()
-set_tests_properties(ui_gl ui_views_gl PROPERTIES ENVIRONMENT "${RELUME_GL_ENV}" TIMEOUT 300)
+set_tests_properties(ui_gl ui_views_gl ui_layout PROPERTIES ENVIRONMENT "${RELUME_GL_ENV}" TIMEOUT 300)
+set_tests_properties(ui_layout PROPERTIES WORKING_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR})

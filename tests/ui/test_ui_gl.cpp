@@ -260,6 +260,64 @@ private slots:
                 QStringLiteral("%1 %2 %3").arg(qRed(right)).arg(qGreen(right)).arg(qBlue(right))));
     }
 
+    void zoomSplitAndDifferenceOnTheGlPreview() {
+        auto gl = makePreview({lightFrom(0.3, 0.2, 0.9)});
+        QVERIFY(gl);
+        QTRY_VERIFY_WITH_TIMEOUT(gl->upToDate(), 10000);
+        const QImage fit = gl->grabFramebuffer();
+        // Zoom 2 about the centre: widget pixel X shows image pixel (X + 32) / 2.
+        PreviewView z;
+        z.zoom = 2.0;
+        gl->setView(z);
+        QTRY_VERIFY_WITH_TIMEOUT(gl->upToDate(), 10000);
+        const QImage zoomed = gl->grabFramebuffer();
+        for (QPoint w : {QPoint(10, 10), QPoint(40, 30), QPoint(63, 47)}) {
+            const QPoint i((w.x() + 32) / 2, (w.y() + 24) / 2);
+            const QRgb a = zoomed.pixel(w), b = fit.pixel(i);
+            QVERIFY2(std::abs(qRed(a) - qRed(b)) <= 1 && std::abs(qGreen(a) - qGreen(b)) <= 1,
+                     qPrintable(QStringLiteral("widget (%1, %2) %3 against image (%4, %5) %6")
+                                    .arg(w.x())
+                                    .arg(w.y())
+                                    .arg(qGreen(a))
+                                    .arg(i.x())
+                                    .arg(i.y())
+                                    .arg(qGreen(b))));
+        }
+        // Split at a quarter: the captured image right of column 16, the relit one left of it.
+        QImage original(64, 48, QImage::Format_RGB888);
+        original.fill(QColor(200, 40, 90));
+        PreviewState s;
+        s.snapshot = snap_;
+        s.lights = {lightFrom(0.3, 0.2, 0.9)};
+        s.mode = PreviewMode::Split;
+        s.original = original;
+        s.split = 0.25;
+        gl->setState(s);
+        QTRY_VERIFY_WITH_TIMEOUT(gl->upToDate(), 10000);
+        const QImage split = gl->grabFramebuffer();
+        QCOMPARE(split.pixel(10, 20), fit.pixel(10, 20));
+        const QRgb right = split.pixel(17, 20);
+        QVERIFY(std::abs(qRed(right) - 200) <= 1 && std::abs(qGreen(right) - 40) <= 1);
+        QCOMPARE(split.pixel(60, 40), right);
+        // Difference: the gain comes from the frame (the 99th percentile shown as white).
+        s.mode = PreviewMode::Difference;
+        gl->setState(s);
+        QTRY_VERIFY_WITH_TIMEOUT(gl->upToDate(), 10000);
+        QVERIFY2(gl->differenceGain() >= kMinDifferenceGain &&
+                     gl->differenceGain() <= kMaxDifferenceGain,
+                 qPrintable(QString::number(gl->differenceGain())));
+        // The same gain as the CPU composition of the same frame (within a level of rounding).
+        ComposeParams p;
+        p.mode = PreviewMode::Difference;
+        p.original = original;
+        const QImage cpu =
+            composePreview(snap_->engine->render(snap_->engine->combine(s.lights), 0), p);
+        const double cpuGain = cpu.text(QString::fromLatin1(kDifferenceGainKey)).toDouble();
+        QVERIFY2(
+            std::abs(cpuGain - gl->differenceGain()) <= 0.05 * cpuGain,
+            qPrintable(QStringLiteral("GL %1, CPU %2").arg(gl->differenceGain()).arg(cpuGain)));
+    }
+
     void theStudioUsesOpenGl() {
         MainWindow w;
         w.setQuiet(true);

@@ -450,7 +450,10 @@ private slots:
         QVERIFY(view->rect().contains(at));
         QTest::mouseMove(view, at);
         QTRY_VERIFY_WITH_TIMEOUT(!tiles->hoverText().isEmpty(), 3000);
-        const QString expect = QStringLiteral("Tile %1 at").arg(low);
+        // Named as relume-cli names tiles: (column, row).
+        const QString expect = QStringLiteral("Tile (%1, %2) at pixel")
+                                   .arg(low % m.layout.blocksX)
+                                   .arg(low / m.layout.blocksX);
         QVERIFY2(tiles->hoverText().startsWith(expect), qPrintable(tiles->hoverText()));
         QVERIFY2(tiles->hoverText().contains(QStringLiteral("rank %1 of 8").arg(*lo)),
                  qPrintable(tiles->hoverText()));

@@ -230,7 +230,10 @@ private slots:
         TilePanel* t = w->tilePanel();
         t->selectTile(4);
         QCOMPARE(t->selectedTile(), 4);
-        QVERIFY(t->detailText().contains(QStringLiteral("Tile 4")));
+        // Tile 4 of a 3 x 2 grid, named as relume-cli names it.
+        QVERIFY2(t->detailText().contains(QStringLiteral("Tile</b> (1, 1) at pixel")) ||
+                     t->detailText().contains(QStringLiteral("Tile (1, 1) at pixel")),
+                 qPrintable(t->detailText()));
         QVERIFY(!t->spectrumPlot()->series().empty());
         QCOMPARE(int(t->curvesPlot()->series().size()), 3); // k = 3 components
         QCOMPARE(int(t->curvesPlot()->series()[0].points.size()), data_->count());

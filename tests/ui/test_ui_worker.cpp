@@ -101,6 +101,83 @@ private slots:
         QCOMPARE(order, (std::vector<QString>{"encode", "sweep"}));
     }
 
+    void interactiveWaitsForARunningSweepAndRunsBeforeQueuedOnes() {
+        TaskRunner runner;
+        QSemaphore gate;
+        std::atomic<bool> bgStarted{false}, bgCancelled{false};
+        std::mutex m;
+        std::vector<QString> order;
+        runner.post(
+            "sweep",
+            [&](TaskContext& ctx) {
+                bgStarted = true;
+                gate.acquire();
+                bgCancelled = ctx.cancelled();
+                std::lock_guard lock(m);
+                order.push_back(QStringLiteral("sweep"));
+            },
+            TaskPriority::Background);
+        QTRY_VERIFY_WITH_TIMEOUT(bgStarted.load(), 5000);
+        runner.post(
+            "sweep2",
+            [&](TaskContext&) {
+                std::lock_guard lock(m);
+                order.push_back(QStringLiteral("sweep2"));
+            },
+            TaskPriority::Background);
+        runner.post(
+            "original",
+            [&](TaskContext&) {
+                std::lock_guard lock(m);
+                order.push_back(QStringLiteral("original"));
+            },
+            TaskPriority::Interactive);
+        QSignalSpy idle(&runner, &TaskRunner::idle);
+        gate.release();
+        // (idle may come before a wait() would start: count it instead)
+        QTRY_VERIFY_WITH_TIMEOUT(idle.count() > 0, 5000);
+        QVERIFY(!bgCancelled.load()); // the sweep was not stopped
+        std::lock_guard lock(m);
+        QCOMPARE(order, (std::vector<QString>{"sweep", "original", "sweep2"}));
+    }
+
+    void relightingDoesNotWaitForTheWorker() {
+        StudioSession session;
+        session.setSweepsEnabled(false);
+        session.setRequestedSettings(test::quickSettings(2));
+        QSignalSpy encoded(&session, &StudioSession::encoded);
+        session.openDataSet(test::tinyData(), QStringLiteral("tiny"));
+        QVERIFY(encoded.wait(20000));
+        // A long background job holds the main worker (as a sweep does) ...
+        QSemaphore gate;
+        std::atomic<bool> started{false}, stopped{false};
+        session.runner().post(
+            "sweep",
+            [&](TaskContext& ctx) {
+                started = true;
+                while (!gate.tryAcquire(1, 5))
+                    if (ctx.cancelled()) {
+                        stopped = true;
+                        return;
+                    }
+            },
+            TaskPriority::Background);
+        QTRY_VERIFY_WITH_TIMEOUT(started.load(), 5000);
+        // ... and a relight is still answered, without stopping it.
+        QSignalSpy relit(&session, &StudioSession::relit);
+        RelightRequest r;
+        r.id = 7;
+        r.snapshot = session.current();
+        relume::Light l;
+        l.dir = Eigen::Vector3d(0, 0, 1);
+        r.lights = {l};
+        session.requestRelight(r);
+        QVERIFY(relit.wait(10000));
+        QCOMPARE(relit.first().at(0).toULongLong(), quint64(7));
+        QVERIFY(!stopped.load());
+        gate.release();
+    }
+
     void cancelAllDropsQueuedForegroundAndStopsRunning() {
         TaskRunner runner;
         std::atomic<bool> started{false}, stopped{false}, queuedRan{false};

@@ -9,6 +9,7 @@
 #include "panels/tiles/tile_panel.h"
 #include "session/studio_session.h"
 #include "util/format.h"
+#include "util/light_text.h"
 
 #include "relume/color.h"
 
@@ -180,11 +181,11 @@ void AutomationRunner::applyViewOptions() {
         std::vector<relume::Light> lights;
         for (const QString& text : options_.lights.split(QLatin1Char(';'), Qt::SkipEmptyParts)) {
             relume::Light l;
-            std::string error;
-            if (relume::parseLight(text.toStdString(), l, error))
+            QString error;
+            if (parseStudioLight(text, l, error))
                 lights.push_back(l);
             else
-                std::fprintf(stderr, "relume: --lights: %s\n", error.c_str());
+                std::fprintf(stderr, "relume: --lights: %s\n", qPrintable(error));
         }
         if (!lights.empty())
             window_->lightsModel()->setLights(lights);
@@ -194,6 +195,8 @@ void AutomationRunner::applyViewOptions() {
     auto* preview = window_->previewPanel();
     if (options_.previewMode == QLatin1String("side"))
         preview->setMode(PreviewMode::SideBySide);
+    else if (options_.previewMode == QLatin1String("split"))
+        preview->setMode(PreviewMode::Split);
     else if (options_.previewMode == QLatin1String("diff"))
         preview->setMode(PreviewMode::Difference);
     else if (options_.previewMode == QLatin1String("normals"))

@@ -1,5 +1,7 @@
 #include "models/lights_model.h"
 
+#include "util/light_text.h"
+
 #include "relume/light_grid.h"
 
 #include <QPixmap>
@@ -155,6 +157,20 @@ bool LightsModel::setData(const QModelIndex& index, const QVariant& value, int r
         return true;
     }
     case Colour: {
+        if (value.typeId() == QMetaType::QString) {
+            // Text says its scale: R,G,B in 0-1, R,G,B/255 or #rrggbb (util/light_text.h).
+            Eigen::Vector3d rgb;
+            QString error;
+            if (!parseLightColour(value.toString(), rgb, error)) {
+                lastError_ = error;
+                emit inputRejected(error);
+                return false;
+            }
+            lastError_.clear();
+            lights_[size_t(row)].color = rgb;
+            changed(row);
+            return true;
+        }
         const QColor c = value.value<QColor>();
         if (!c.isValid())
             return false;

@@ -36,12 +36,17 @@ public:
     Qt::ItemFlags flags(const QModelIndex& index) const override;
     QVariant headerData(int section, Qt::Orientation o, int role) const override;
 
+    // Why the last edit was refused (a colour without its scale, ...); empty when it was not.
+    const QString& lastError() const { return lastError_; }
+
 signals:
     void lightsChanged();
+    void inputRejected(const QString& message);
 
 private:
     void changed(int row);
     std::vector<relume::Light> lights_;
+    QString lastError_;
 };
 
 } // namespace relume::ui

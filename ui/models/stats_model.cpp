@@ -58,6 +58,15 @@ void StatsModel::setData(const DataInfo& info, const SnapshotPtr& snap) {
         else
             row(tr("Codec"), tr("Profile paper (as published), %1 domain").arg(domain),
                 tr("Lloyd-Max quantisers, bit allocation, the R_B / R_A / mean rates"));
+        if (!rd)
+            row(tr("Rates asked"),
+                tr("R_B %1, R_A %2, mean %3")
+                    .arg(snap->settings.rateEigen, 0, 'f', 2)
+                    .arg(snap->settings.rateCoeff, 0, 'f', 2)
+                    .arg(snap->settings.rateMean, 0, 'f', 2),
+                snap->rateControl.used
+                    ? tr("What rate control asked the encoder for (the sliders show them)")
+                    : tr("The sliders: what the encoder was asked for"));
         if (!rd && !snap->fromBundle && s.codingPasses > 0)
             row(tr("Rates coded"),
                 tr("R_B %1, R_A %2, mean %3 (%4 split)")
@@ -104,7 +113,13 @@ void StatsModel::setData(const DataInfo& info, const SnapshotPtr& snap) {
                                            .arg(m.worstImage)
                                            .arg(formatDb(m.psnrPerImage[size_t(m.worstImage)])));
             row(tr("Worst tile"),
-                QStringLiteral("#%1 (%2)").arg(m.worstTile).arg(formatDb(m.worstTilePsnr)));
+                snap->model
+                    ? QStringLiteral("%1: %2").arg(tileName(m.worstTile,
+                                                            snap->model->layout.blocksX,
+                                                            snap->model->layout.block),
+                                                   formatDb(m.worstTilePsnr))
+                    : QStringLiteral("#%1 (%2)").arg(m.worstTile).arg(formatDb(m.worstTilePsnr)),
+                tr("(column, row) of the codec's blocks, as relume-cli names it"));
         } else {
             row(tr("PSNR"), tr("n/a"), tr("needs the source images"));
         }
@@ -116,8 +131,19 @@ void StatsModel::setData(const DataInfo& info, const SnapshotPtr& snap) {
         }
         section(tr("Time"));
         row(snap->fromBundle ? tr("Decode") : tr("Encode"), formatSeconds(snap->encodeSeconds));
-        for (const auto& ph : s.phases)
-            row(QStringLiteral("  ") + QString::fromStdString(ph.name), formatSeconds(ph.seconds));
+        // The phases are those of the last encode run; under rate control it is the last of
+        // the trial encodes, and a PCA reused from an earlier one took no time.
+        if (snap->rateControl.used && snap->rateControl.trials > 1)
+            row(tr("  phases below"),
+                tr("of the last of %n trial encodes", nullptr, snap->rateControl.trials),
+                tr("The encode time above is the whole search"));
+        for (const auto& ph : s.phases) {
+            const QString name = QString::fromStdString(ph.name);
+            row(QStringLiteral("  ") + name,
+                name == QLatin1String("pca") && s.pcaReused
+                    ? tr("%1 (reused from an earlier encode)").arg(formatSeconds(ph.seconds))
+                    : formatSeconds(ph.seconds));
+        }
         row(tr("Relight (CPU, 1 frame)"), formatSeconds(snap->relightSeconds));
     }
     endResetModel();

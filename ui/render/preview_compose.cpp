@@ -45,6 +45,25 @@ QImage linearToImage(const relume::ImageF& linear, relume::Transfer transfer, do
     return out;
 }
 
+float autoDifferenceGain(const std::vector<uint64_t>& histogram) {
+    uint64_t total = 0;
+    for (uint64_t n : histogram)
+        total += n;
+    if (total == 0)
+        return kMaxDifferenceGain;
+    const double want = kDifferencePercentile * double(total);
+    uint64_t seen = 0;
+    size_t level = 0;
+    for (; level < histogram.size(); ++level) {
+        seen += histogram[level];
+        if (double(seen) >= want)
+            break;
+    }
+    if (level == 0)
+        return kMaxDifferenceGain;
+    return std::clamp(255.0f / float(level), kMinDifferenceGain, kMaxDifferenceGain);
+}
+
 QImage composePreview(const relume::ImageF& relit, const ComposeParams& p) {
     const bool haveNormals =
         p.normals && p.normals->width == relit.width && p.normals->height == relit.height;
@@ -76,15 +95,32 @@ QImage composePreview(const relume::ImageF& relit, const ComposeParams& p) {
             }
     }
     if (p.mode == PreviewMode::Difference) {
+        std::vector<uint64_t> histogram(256, 0);
+        for (int y = 0; y < h; ++y) {
+            const uchar* a = lit.constScanLine(y);
+            const uchar* b = shown.constScanLine(y);
+            for (int i = 0; i < w * 3; ++i)
+                ++histogram[size_t(std::abs(a[i] - b[i]))];
+        }
+        const float diffGain = autoDifferenceGain(histogram);
         QImage diff(w, h, QImage::Format_RGB888);
         for (int y = 0; y < h; ++y) {
             const uchar* a = lit.constScanLine(y);
             const uchar* b = shown.constScanLine(y);
             uchar* d = diff.scanLine(y);
             for (int i = 0; i < w * 3; ++i)
-                d[i] = uchar(to8(std::abs(a[i] - b[i]) / 255.0f * kDifferenceGain));
+                d[i] = uchar(to8(std::abs(a[i] - b[i]) / 255.0f * diffGain));
         }
+        diff.setText(QString::fromLatin1(kDifferenceGainKey), QString::number(diffGain));
         return diff;
+    }
+    if (p.mode == PreviewMode::Split) {
+        // One image: the relit columns left of the divider, the captured ones right of it.
+        QImage split = lit.copy(0, 0, w, h);
+        const int at = std::clamp(int(std::lround(p.split * w)), 0, w);
+        for (int y = 0; y < h; ++y)
+            std::copy_n(shown.constScanLine(y) + at * 3, (w - at) * 3, split.scanLine(y) + at * 3);
+        return split;
     }
     QImage both(lit.width() + kSideBySideGap + w, std::max(lit.height(), h), QImage::Format_RGB888);
     both.fill(QColor(40, 40, 40));

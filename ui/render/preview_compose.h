@@ -14,6 +14,7 @@
 
 #include <Eigen/Core>
 
+#include <cstdint>
 #include <memory>
 #include <vector>
 
@@ -26,6 +27,7 @@ enum class PreviewMode {
     Normals = 3,  // the estimated normal map, (n + 1) / 2, no exposure or white balance
     Specular = 4, // relit plus a Blinn-Phong highlight from the normals (relume/normals.h)
     Raking = 5,   // relit under one low light (the panel sets it)
+    Split = 6,    // relit left of a divider, the captured image right of it
 };
 // The modes that need a normal map.
 inline bool needsNormals(PreviewMode m) {
@@ -33,13 +35,20 @@ inline bool needsNormals(PreviewMode m) {
 }
 // The modes that compare with the captured original.
 inline bool comparesOriginal(PreviewMode m) {
-    return m == PreviewMode::SideBySide || m == PreviewMode::Difference;
+    return m == PreviewMode::SideBySide || m == PreviewMode::Difference || m == PreviewMode::Split;
 }
 
 // Gap in pixels between the two images of the side-by-side view.
 constexpr int kSideBySideGap = 4;
-// The difference view amplifies |relit - original| by this factor.
-constexpr float kDifferenceGain = 4.0f;
+// The difference view amplifies |relit - original| (8-bit display levels) by an automatic gain:
+// the one that shows the 99th percentile of the differences as white, within these bounds.
+constexpr float kMinDifferenceGain = 1.0f, kMaxDifferenceGain = 64.0f;
+constexpr double kDifferencePercentile = 0.99;
+// The gain for a histogram of |relit - original| over every channel of every pixel (256 bins
+// of 8-bit levels).
+float autoDifferenceGain(const std::vector<uint64_t>& histogram);
+// The key of the gain in a composed difference image's text (QImage::text).
+inline constexpr const char* kDifferenceGainKey = "relume.differenceGain";
 
 struct ComposeParams {
     double exposureEv = 0.0;
@@ -55,6 +64,7 @@ struct ComposeParams {
     std::shared_ptr<const relume::NormalMap> normals;
     std::vector<relume::Light> lights; // Specular: the lights the highlight is added for
     relume::SpecularParams specular;
+    double split = 0.5; // Split: the divider, as a fraction of the width
 };
 
 // White balance as gains in linear light: temperature shifts red against blue, tint green
@@ -70,7 +80,8 @@ float decodeDisplay(float display, relume::Transfer transfer);
 QImage linearToImage(const relume::ImageF& linear, relume::Transfer transfer, double ev,
                      const Eigen::Vector3f& whiteBalance = Eigen::Vector3f(1, 1, 1));
 // The whole preview (one image, or two side by side with a gap). Specular: the highlight is
-// added to relitLinear first (relume::addSpecular).
+// added to relitLinear first (relume::addSpecular). Difference: the gain chosen is in the
+// image's text under kDifferenceGainKey.
 QImage composePreview(const relume::ImageF& relitLinear, const ComposeParams& params);
 
 } // namespace relume::ui

@@ -1,8 +1,6 @@
-// The eigenimages before quantisation, for the before/after comparison of the inspector. The
-// core's encoder does not return them, so they are recomputed here with the core's own PCA over
-// the same block matrices (mean removed, Y Cr Cb of a block in one vector when mixed), in the
-// coded domain of the settings (rd: the source's stored values or log; paper: linear) and
-// scaled as the profile's model holds them (paper: sqrt(S) V^T; rd: unit eigenvectors).
+// The eigenimages before quantisation, for the before/after comparison of the inspector: the
+// core's own block PCA (relume::computePcaReference, the encoder's first stage, parallel over
+// blocks), scaled as the profile's model holds them (paper: sqrt(S) V^T; rd: unit eigenvectors).
 #pragma once
 
 #include "session/session_types.h"

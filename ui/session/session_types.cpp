@@ -123,16 +123,34 @@ QString describeRateControl(const EncodeSnapshot& snap) {
     const QString target = psnr ? formatDb(rc.target) : formatBytes(uint64_t(rc.target));
     const QString got = psnr ? (snap.evaluated() ? formatDb(snap.psnr()) : QStringLiteral("-"))
                              : formatBytes(snap.stats().bundleBytes);
+    if (rc.reached)
+        return QObject::tr("Target %1: reached %2 in %n trial encode(s); chose %3", nullptr,
+                           rc.trials)
+            .arg(target, got, describeChoice(snap.settings));
+    // Not reached: said first, then what would reach it (why in rateControlWhy).
+    const bool rd = snap.settings.profile == relume::Profile::Rd;
     QString text =
-        QObject::tr("Target %1: %2 %3 in %n trial encode(s); chose %4", nullptr, rc.trials)
-            .arg(target, rc.reached ? QObject::tr("reached") : QObject::tr("got"), got,
-                 describeChoice(snap.settings));
-    if (!rc.reached && !rc.note.isEmpty()) {
-        QString note = rc.note;
-        note.replace(QStringLiteral("--k"), QStringLiteral("k")); // the core words it for the CLI
-        text += QStringLiteral(" (") + note + QStringLiteral(")");
-    }
+        QObject::tr("Target %1 NOT reached: kept %2 after %n trial encode(s).", nullptr, rc.trials)
+            .arg(target, got);
+    if (psnr && !rc.note.contains(QStringLiteral("below")))
+        text += rd ? QObject::tr(" To reach it: raise the k cap, or aim at %1 or less.").arg(got)
+                   : QObject::tr(" To reach it: raise k, or aim at %1 or less.").arg(got);
+    else if (psnr)
+        text += QObject::tr(" To reach it: aim at %1 or more.").arg(got);
+    else if (!rc.note.contains(QStringLiteral("no trial landed")))
+        text += QObject::tr(" To reach it: lower k, or allow %1 or more.").arg(got);
     return text;
+}
+
+QString describeRateControlWhy(const EncodeSnapshot& snap) {
+    const RateControlInfo& rc = snap.rateControl;
+    QString why;
+    if (rc.used && !rc.reached && !rc.note.isEmpty()) {
+        why = rc.note;
+        why.replace(QStringLiteral("--k"), QStringLiteral("the k cap")); // worded for the CLI
+        why = why.left(1).toUpper() + why.mid(1) + QStringLiteral(". ");
+    }
+    return why + QObject::tr("Chose %1").arg(describeSettings(snap.settings));
 }
 
 } // namespace relume::ui

@@ -8,6 +8,7 @@
 
 #include <QMetaType>
 #include <QString>
+#include <QStringList>
 
 #include <Eigen/Core>
 #include <cstdint>
@@ -30,6 +31,7 @@ struct DataInfo {
     uint64_t fileBytes = 0;  // bytes of the input image files (0: in memory, or a bundle)
     double loadSeconds = 0;
     std::vector<Eigen::Vector3d> directions;
+    QStringList names; // the images' file names as in the light file (empty for a bundle)
 };
 
 // What an encode request aims at: the sliders as they are (Manual), or a PSNR or a bundle size
@@ -137,7 +139,11 @@ HistoryEntry historyEntryOf(const EncodeSnapshot& snap);
 // Mean components kept per block and PCA group (the rank map's mean; k when the rank is fixed).
 double meanRankOf(const relume::Model& model);
 // "Target 36.00 dB: reached 36.08 dB in 3 trial encodes", empty when not rate controlled.
+// Not reached: "Target 40.00 dB NOT reached: kept 30.45 dB after 6 trial encodes. To reach it:
+// raise the k cap, or aim at 30.45 dB or less."
 QString describeRateControl(const EncodeSnapshot& snap);
+// Why a target was not reached (the search's note) and the settings it chose, for a tooltip.
+QString describeRateControlWhy(const EncodeSnapshot& snap);
 
 } // namespace relume::ui
 

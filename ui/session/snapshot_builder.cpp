@@ -224,6 +224,8 @@ DataInfo describeDataSet(const relume::DataSet& data, const QString& source, dou
     info.fileBytes = data.fileBytes;
     info.loadSeconds = seconds;
     info.directions = data.directions;
+    for (const std::string& name : data.names)
+        info.names << QString::fromStdString(name);
     return info;
 }
 

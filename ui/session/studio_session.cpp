@@ -77,7 +77,7 @@ bool looksLikeBundle(const QString& path) {
 
 StudioSession::StudioSession(QObject* parent)
     : QObject(parent), state_(std::make_shared<WorkerState>()),
-      runner_(std::make_unique<TaskRunner>()) {
+      runner_(std::make_unique<TaskRunner>()), relightRunner_(std::make_unique<TaskRunner>()) {
     qRegisterMetaType<SnapshotPtr>();
     qRegisterMetaType<EigenReferencePtr>();
     qRegisterMetaType<DataInfo>();
@@ -100,7 +100,9 @@ StudioSession::StudioSession(QObject* parent)
 }
 
 StudioSession::~StudioSession() {
-    runner_.reset(); // joins the worker before anything it could deliver to goes away
+    // Join the workers before anything they could deliver to goes away.
+    relightRunner_.reset();
+    runner_.reset();
 }
 
 template <class F> void StudioSession::w_deliver(int generation, F&& fn) {
@@ -343,7 +345,7 @@ void StudioSession::requestRelight(RelightRequest request) {
     if (!request.snapshot || !request.snapshot->engine)
         return;
     const int gen = generation_;
-    runner_->post(kTagRelight, [this, gen, request](TaskContext& ctx) {
+    relightRunner_->post(kTagRelight, [this, gen, request](TaskContext& ctx) {
         QElapsedTimer t;
         t.start();
         const auto& engine = *request.snapshot->engine;
@@ -364,12 +366,15 @@ void StudioSession::requestOriginal(int sample) {
         return;
     const int gen = generation_;
     auto state = state_;
-    runner_->post(kTagOriginal, [this, gen, state, sample](TaskContext&) {
-        if (!state->data)
-            return;
-        QImage img = originalImage(*state->data, sample);
-        w_deliver(gen, [this, sample, img] { emit originalReady(sample, img); });
-    });
+    runner_->post(
+        kTagOriginal,
+        [this, gen, state, sample](TaskContext&) {
+            if (!state->data)
+                return;
+            QImage img = originalImage(*state->data, sample);
+            w_deliver(gen, [this, sample, img] { emit originalReady(sample, img); });
+        },
+        TaskPriority::Interactive);
 }
 
 void StudioSession::requestEigenReference() {
@@ -382,25 +387,28 @@ void StudioSession::requestEigenReference() {
     }
     const int gen = generation_;
     auto state = state_;
-    runner_->post(kTagReference, [this, gen, state, s](TaskContext& ctx) {
-        if (!state->data)
-            return;
-        auto ref = computeEigenReference(*state->data, s, ctx.progressFn());
-        if (!ref) {
-            const bool cancelled = ref.status().code() == relume::ErrorCode::Cancelled;
-            const QString msg = QString::fromStdString(ref.status().message());
-            w_deliver(gen, [this, msg, cancelled] {
-                if (!cancelled)
-                    emit failed(tr("Eigenimage reference"), msg);
+    runner_->post(
+        kTagReference,
+        [this, gen, state, s](TaskContext& ctx) {
+            if (!state->data)
+                return;
+            auto ref = computeEigenReference(*state->data, s, ctx.progressFn());
+            if (!ref) {
+                const bool cancelled = ref.status().code() == relume::ErrorCode::Cancelled;
+                const QString msg = QString::fromStdString(ref.status().message());
+                w_deliver(gen, [this, msg, cancelled] {
+                    if (!cancelled)
+                        emit failed(tr("Eigenimage reference"), msg);
+                });
+                return;
+            }
+            auto shared = std::make_shared<const EigenReference>(std::move(ref.value()));
+            w_deliver(gen, [this, shared] {
+                reference_ = shared;
+                emit eigenReferenceReady(shared);
             });
-            return;
-        }
-        auto shared = std::make_shared<const EigenReference>(std::move(ref.value()));
-        w_deliver(gen, [this, shared] {
-            reference_ = shared;
-            emit eigenReferenceReady(shared);
-        });
-    });
+        },
+        TaskPriority::Interactive);
 }
 
 void StudioSession::cancel() {

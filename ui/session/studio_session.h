@@ -69,6 +69,9 @@ public:
     bool sweepsComplete() const;
     int maxK() const;
     TaskRunner& runner() { return *runner_; }
+    // Relighting has its own worker (it reads only the immutable snapshot): a light drag never
+    // waits for, nor stops, an encode or a background sweep.
+    TaskRunner& relightRunner() { return *relightRunner_; }
 
 signals:
     void opening(const QString& source);
@@ -117,7 +120,9 @@ private:
     QSet<QString> known_; // settings keys with a known PSNR (sweeps and user encodes)
     EigenReferencePtr reference_;
     std::shared_ptr<WorkerState> state_; // touched by tasks only
-    std::unique_ptr<TaskRunner> runner_; // last: destroyed (joined) first
+    // Last: destroyed (joined) first (the destructor joins them explicitly, relighting first).
+    std::unique_ptr<TaskRunner> runner_;
+    std::unique_ptr<TaskRunner> relightRunner_;
 };
 
 } // namespace relume::ui

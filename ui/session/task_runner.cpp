@@ -78,7 +78,7 @@ void TaskRunner::cancelTag(const QString& tag) {
 
 void TaskRunner::cancelAll() {
     std::lock_guard lock(mutex_);
-    std::erase_if(queue_, [](const Item& i) { return i.priority == TaskPriority::Foreground; });
+    std::erase_if(queue_, [](const Item& i) { return i.priority != TaskPriority::Background; });
     if (hasRunning_)
         running_.cancel->store(true);
 }
@@ -99,6 +99,9 @@ bool TaskRunner::takeNext(Item& out) {
         return false;
     auto it = std::find_if(queue_.begin(), queue_.end(),
                            [](const Item& i) { return i.priority == TaskPriority::Foreground; });
+    if (it == queue_.end())
+        it = std::find_if(queue_.begin(), queue_.end(),
+                          [](const Item& i) { return i.priority == TaskPriority::Interactive; });
     if (it == queue_.end())
         it = queue_.begin();
     out = std::move(*it);

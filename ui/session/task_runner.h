@@ -1,7 +1,9 @@
-// The one worker thread of the studio. Requests are tagged: a newer request with the same tag
+// A worker thread of the studio. Requests are tagged: a newer request with the same tag
 // replaces a queued one and asks a running one to stop, so while a slider or a light is being
-// dragged only the latest request is worked on. Foreground tasks run before background ones, and
-// a foreground request stops a running background task (the sweeps that feed the plots).
+// dragged only the latest request is worked on. Foreground tasks run first, then interactive
+// ones, then background ones; a foreground request stops a running background task (the sweeps
+// that feed the plots), an interactive one (a captured image, the eigenimage reference) waits
+// for it instead, so that looking at things does not restart the sweeps.
 //
 // Thread prefixes: w_ functions run on the worker thread, everything else on the GUI thread.
 #pragma once
@@ -23,7 +25,7 @@ class QThread;
 
 namespace relume::ui {
 
-enum class TaskPriority { Foreground, Background };
+enum class TaskPriority { Foreground, Background, Interactive };
 
 class TaskRunner;
 

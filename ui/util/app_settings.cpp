@@ -5,6 +5,7 @@
 #include <QDir>
 #include <QFileInfo>
 #include <QSettings>
+#include <QTemporaryDir>
 
 #include <algorithm>
 #include <cmath>
@@ -12,12 +13,35 @@
 namespace relume::ui {
 
 namespace {
+QTemporaryDir* scratchDir() {
+    static QTemporaryDir dir(QDir::tempPath() + QStringLiteral("/relume-settings-XXXXXX"));
+    return &dir;
+}
+bool gScratch = false;
+
 double finiteOr(const QVariant& v, double fallback, double lo, double hi) {
     bool ok = false;
     const double d = v.toDouble(&ok);
     return ok && std::isfinite(d) ? std::clamp(d, lo, hi) : fallback;
 }
 } // namespace
+
+void AppSettings::useScratchScope() {
+    if (gScratch || !scratchDir()->isValid())
+        return;
+    gScratch = true;
+    for (QSettings::Format f : {QSettings::NativeFormat, QSettings::IniFormat})
+        for (QSettings::Scope s : {QSettings::UserScope, QSettings::SystemScope})
+            QSettings::setPath(f, s, scratchDir()->path());
+}
+
+bool AppSettings::scratchScope() {
+    return gScratch;
+}
+
+QString AppSettings::scratchFolder() {
+    return gScratch ? scratchDir()->path() : QString();
+}
 
 relume::EncodeSettings AppSettings::encodeSettings() {
     QSettings q;

@@ -19,6 +19,15 @@ public:
     // The qualities (dB) kept of a stored one: what rate control may choose under rd.
     static constexpr double kMinQuality = 10.0, kMaxQuality = 70.0;
 
+    // Automation runs (--screenshot, --quit, --scratch-settings, RELUME_SCRATCH_SETTINGS=1) and
+    // the tests keep their settings apart: from here on every QSettings of the process reads and
+    // writes a temporary folder, so the user's settings and Recent list are never touched.
+    // Call before anything reads the settings.
+    static void useScratchScope();
+    static bool scratchScope();
+    // The folder the settings go to in the scratch scope (empty otherwise).
+    static QString scratchFolder();
+
     static relume::EncodeSettings encodeSettings();
     static void setEncodeSettings(const relume::EncodeSettings& s);
     static RateGoal rateGoal();

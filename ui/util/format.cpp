@@ -45,4 +45,13 @@ QString channelName(int channel) {
     }
 }
 
+QString tileName(int tile, int blocksX, int block) {
+    const int bx = blocksX > 0 ? tile % blocksX : 0, by = blocksX > 0 ? tile / blocksX : 0;
+    return QStringLiteral("(%1, %2) at pixel (%3, %4)")
+        .arg(bx)
+        .arg(by)
+        .arg(bx * block)
+        .arg(by * block);
+}
+
 } // namespace relume::ui

@@ -1,5 +1,7 @@
 #include "support/test_support.h"
 
+#include "util/app_settings.h"
+
 #include "session/snapshot_builder.h"
 
 #include "relume/sample_scene.h"
@@ -43,6 +45,7 @@ SnapshotPtr encodeSnapshot(const relume::DataSet& data, const relume::EncodeSett
 void setTestApplicationNames() {
     QCoreApplication::setOrganizationName(QStringLiteral("RelumeTests"));
     QCoreApplication::setApplicationName(QStringLiteral("relume-ui-tests"));
+    AppSettings::useScratchScope();
 }
 
 } // namespace relume::ui::test

@@ -13,6 +13,7 @@
 #include <QHeaderView>
 #include <QItemSelectionModel>
 #include <QLabel>
+#include <QScrollBar>
 #include <QSplitter>
 #include <QTableView>
 #include <QToolButton>
@@ -23,6 +24,10 @@
 
 namespace relume::ui {
 
+namespace {
+constexpr int kTableWidth = 400; // every column of the plane table at its content's width
+} // namespace
+
 EigenPanel::EigenPanel(StudioSession* session, PlaneModel* planes, QWidget* parent)
     : QWidget(parent), session_(session), planes_(planes) {
     table_ = new QTableView(this);
@@ -31,8 +36,13 @@ EigenPanel::EigenPanel(StudioSession* session, PlaneModel* planes, QWidget* pare
     table_->setSelectionMode(QAbstractItemView::SingleSelection);
     table_->verticalHeader()->hide();
     table_->verticalHeader()->setDefaultSectionSize(table_->fontMetrics().height() + 4);
+    // The figures keep their width; the plane's name takes what is left (and elides), so that
+    // every column is on screen in a narrow dock.
     table_->horizontalHeader()->setSectionResizeMode(QHeaderView::ResizeToContents);
-    table_->horizontalHeader()->setStretchLastSection(true);
+    table_->horizontalHeader()->setSectionResizeMode(PlaneModel::Name, QHeaderView::Stretch);
+    table_->horizontalHeader()->setStretchLastSection(false);
+    table_->setHorizontalScrollBarPolicy(Qt::ScrollBarAlwaysOff);
+    table_->setTextElideMode(Qt::ElideRight);
     energy_ = new PlotWidget(this);
     energy_->setTitle(tr("Energy per component"));
     energy_->setAxisLabels(tr("component"), tr("energy (Σ s_j over tiles)"));
@@ -98,6 +108,11 @@ EigenPanel::EigenPanel(StudioSession* session, PlaneModel* planes, QWidget* pare
     split->setInner(info);
     split->setStretchFactor(0, 3);
     split->setStretchFactor(1, 2);
+    // The table shows every column: a short, wide panel stacks the image over the table rather
+    // than squeezing the table beside it, and the energy plot goes under the table when the
+    // panel is too narrow for both side by side.
+    split->setRatio(2.0);
+    split->setInnerMinWidth(kTableWidth + 240, kTableWidth);
     auto* top = new QVBoxLayout(this);
     top->setContentsMargins(4, 4, 4, 4);
     top->addWidget(split);
@@ -117,6 +132,12 @@ EigenPanel::EigenPanel(StudioSession* session, PlaneModel* planes, QWidget* pare
             });
     connect(planes_, &QAbstractItemModel::modelReset, this,
             [this] { onSnapshot(planes_->snapshot()); });
+    // While the first encode of a data set runs there is nothing to show yet: say so.
+    connect(session_, &StudioSession::opened, this, [this](const DataInfo& opened) {
+        viewA_->setPlaceholder(opened.hasImages ? tr("Encoding… the eigenimages appear when the "
+                                                     "first encode is done")
+                                                : tr("Open a data set to see its eigenimages"));
+    });
     connect(session_, &StudioSession::eigenReferenceReady, this,
             [this](const EigenReferencePtr& ref) {
                 if (snap_ && ref->key == pcaKey(snap_->settings)) {

@@ -77,6 +77,15 @@ std::vector<std::pair<QString, PlotWidget*>> PlotsPanel::plots() const {
     return out;
 }
 
+void PlotsPanel::setHasImages(bool hasImages) {
+    for (int i = 0; i < 5; ++i)
+        plots_[i]->setEmptyText(
+            !hasImages ? tr("A bundle has no source images to encode: open the data set (.lp) "
+                            "for the error plots")
+            : i != 3   ? tr("Computed in the background after the first encode")
+                       : tr("Every encode you try adds a point"));
+}
+
 void PlotsPanel::setCurrentSettings(const relume::EncodeSettings& s) {
     current_ = s;
     const bool rd = s.profile == relume::Profile::Rd;

@@ -23,6 +23,8 @@ class PlotsPanel : public QWidget {
     Q_OBJECT
 public:
     PlotsPanel(SweepModel* sweeps, HistoryModel* history, QWidget* parent = nullptr);
+    // A bundle has no images: the plots say so instead of promising background encodes.
+    void setHasImages(bool hasImages);
 
     void setCurrentSettings(const relume::EncodeSettings& s);
     void setSweepProgress(int done, int total);

@@ -6,6 +6,8 @@
 
 #include <QPainter>
 
+#include <algorithm>
+
 namespace relume::ui {
 
 CpuPreview::CpuPreview(StudioSession* session, QWidget* parent)
@@ -17,6 +19,11 @@ CpuPreview::CpuPreview(StudioSession* session, QWidget* parent)
                     return; // an older frame: a newer one is on its way
                 frame_ = image;
                 shownId_ = id;
+                frameMode_ = state_.mode;
+                differenceGain_ =
+                    state_.mode == PreviewMode::Difference
+                        ? image.text(QString::fromLatin1(kDifferenceGainKey)).toDouble()
+                        : 0.0;
                 frameSeconds_ = seconds;
                 update();
                 emit frameReady();
@@ -45,7 +52,19 @@ void CpuPreview::setState(const PreviewState& s) {
     r.compose.normals = s.normals;
     r.compose.lights = s.lights;
     r.compose.specular = s.specular;
+    r.compose.split = s.split;
     session_->requestRelight(std::move(r));
+}
+
+void CpuPreview::setView(const PreviewView& view) {
+    state_.view = view;
+    update();
+}
+
+QSize CpuPreview::imageSize() const {
+    if (state_.snapshot && state_.snapshot->model)
+        return {state_.snapshot->model->layout.width, state_.snapshot->model->layout.height};
+    return frame_.size();
 }
 
 void CpuPreview::paintEvent(QPaintEvent*) {
@@ -53,12 +72,22 @@ void CpuPreview::paintEvent(QPaintEvent*) {
     p.fillRect(rect(), QColor(41, 41, 43));
     if (frame_.isNull())
         return;
-    // The composed frame already holds both images when side by side: fit it as one.
-    const auto rects = previewRects(size(), frame_.size(), PreviewMode::Relit, false);
+    // The composed frame holds both images when side by side (the relit one, a gap, the
+    // captured one): each is drawn where the shared geometry puts it.
+    const QSize image = imageSize();
+    const bool two = frameMode_ == PreviewMode::SideBySide && frame_.width() > image.width();
+    const auto rects = previewRects(
+        size(), image, two ? PreviewMode::SideBySide : PreviewMode::Relit, two, state_.view);
     if (rects.empty())
         return;
-    p.setRenderHint(QPainter::SmoothPixmapTransform, rects[0].width() < frame_.width());
-    p.drawImage(rects[0], frame_);
+    p.setRenderHint(QPainter::SmoothPixmapTransform, rects[0].width() < image.width());
+    p.drawImage(rects[0], frame_,
+                QRectF(0, 0, std::min(image.width(), frame_.width()),
+                       std::min(image.height(), frame_.height())));
+    if (two && rects.size() > 1)
+        p.drawImage(rects[1], frame_,
+                    QRectF(image.width() + kSideBySideGap, 0,
+                           frame_.width() - image.width() - kSideBySideGap, frame_.height()));
 }
 
 } // namespace relume::ui

@@ -22,6 +22,9 @@ public:
     bool upToDate() const override { return shownId_ == requestedId_; }
     QString rendererName() const override { return tr("CPU engine"); }
     double lastFrameSeconds() const override { return frameSeconds_; }
+    void setView(const PreviewView& view) override;
+    double differenceGain() const override { return differenceGain_; }
+    QSize imageSize() const override;
     const QImage& frame() const { return frame_; }
 
     QSize sizeHint() const override { return {640, 480}; }
@@ -39,6 +42,8 @@ private:
     QImage frame_;
     quint64 requestedId_ = 0, shownId_ = 0;
     double frameSeconds_ = 0;
+    double differenceGain_ = 0;
+    PreviewMode frameMode_ = PreviewMode::Relit; // the mode the frame shown was composed in
 };
 
 } // namespace relume::ui

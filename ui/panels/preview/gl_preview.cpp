@@ -68,6 +68,16 @@ void GlPreview::setState(const PreviewState& s) {
     update();
 }
 
+void GlPreview::setView(const PreviewView& view) {
+    state_.view = view;
+    update();
+}
+
+QSize GlPreview::imageSize() const {
+    const auto model = state_.snapshot ? state_.snapshot->model : nullptr;
+    return model ? QSize(model->layout.width, model->layout.height) : QSize();
+}
+
 bool GlPreview::upToDate() const {
     return error_.isEmpty() && glReady_ && drawnSerial_ == stateSerial_ && !modelDirty_;
 }
@@ -435,7 +445,10 @@ void GlPreview::paintGL() {
     const QSize vp(int(width() * dpr), int(height() * dpr));
     const bool needOriginal = comparesOriginal(state_.mode) && haveOriginal_;
     const PreviewMode mode = needOriginal ? state_.mode : PreviewMode::Relit;
-    const auto rects = previewRects(vp, image, mode, haveOriginal_);
+    // The shared geometry in logical pixels (as the overlay and the CPU preview), then device.
+    std::vector<QRectF> rects = previewRects(size(), image, mode, haveOriginal_, state_.view);
+    for (QRectF& r : rects)
+        r = QRectF(r.topLeft() * dpr, r.size() * dpr);
     const bool normalsShown = state_.mode == PreviewMode::Normals && haveNormals_;
 
     bindRelight(m);
@@ -445,17 +458,56 @@ void GlPreview::paintGL() {
     setDisplayUniforms(m, state_.mode == PreviewMode::Specular);
     program_->setUniformValue("uOriginalScale", state_.originalScale.x(), state_.originalScale.y(),
                               state_.originalScale.z());
-    program_->setUniformValue("uDiffGain", kDifferenceGain);
+    differenceGain_ = 0;
+    if (mode == PreviewMode::Difference) {
+        differenceGain_ = measureDifferenceGain(m);
+        glViewport(0, 0, vp.width(), vp.height());
+        bindRelight(m);
+        setDisplayUniforms(m, false);
+    }
+    program_->setUniformValue("uDiffGain", float(std::max(1.0, differenceGain_)));
     if (!rects.empty()) {
         drawQuad(rects[0], vp, normalsShown ? 4 : mode == PreviewMode::Difference ? 2 : 0);
         if (rects.size() > 1)
             drawQuad(rects[1], vp, 1);
+        if (mode == PreviewMode::Split) {
+            // The captured image right of the divider, over the relit one.
+            const QRectF& r = rects[0];
+            const double at =
+                r.left() + std::round(std::clamp(state_.split, 0.0, 1.0) * image.width()) *
+                               r.width() / image.width();
+            const int x0 = std::max(0, int(std::lround(at)));
+            glEnable(GL_SCISSOR_TEST);
+            glScissor(x0, 0, std::max(0, vp.width() - x0), vp.height());
+            drawQuad(r, vp, 1);
+            glDisable(GL_SCISSOR_TEST);
+        }
     }
     vao_->release();
     program_->release();
     glFinish(); // so that the time is the GPU's too
     frameSeconds_ = double(timer.nsecsElapsed()) * 1e-9;
     drawnSerial_ = stateSerial_;
+}
+
+float GlPreview::measureDifferenceGain(const relume::Model& m) {
+    const int w = m.layout.width, h = m.layout.height;
+    const GLuint screen = defaultFramebufferObject();
+    QOpenGLFramebufferObject fbo(w, h); // RGBA8: the display's 8-bit levels
+    fbo.bind();
+    glViewport(0, 0, w, h);
+    program_->setUniformValue("uDiffGain", 1.0f);
+    drawQuad(QRectF(0, 0, w, h), QSize(w, h), 2);
+    std::vector<uchar> rgba(size_t(w) * h * 4);
+    glPixelStorei(GL_PACK_ALIGNMENT, 1);
+    glReadPixels(0, 0, w, h, GL_RGBA, GL_UNSIGNED_BYTE, rgba.data());
+    fbo.release();
+    glBindFramebuffer(GL_FRAMEBUFFER, screen);
+    std::vector<uint64_t> histogram(256, 0);
+    for (size_t i = 0; i < size_t(w) * h; ++i)
+        for (int c = 0; c < 3; ++c)
+            ++histogram[rgba[i * 4 + size_t(c)]];
+    return autoDifferenceGain(histogram);
 }
 
 relume::ImageF GlPreview::renderLinear() {

@@ -37,6 +37,9 @@ public:
     bool upToDate() const override;
     QString rendererName() const override;
     double lastFrameSeconds() const override { return frameSeconds_; }
+    void setView(const PreviewView& view) override;
+    double differenceGain() const override { return differenceGain_; }
+    QSize imageSize() const override;
 
     // Renders the current state's relit image (in Specular mode with the highlight added),
     // unclamped linear RGB, before the display adjustments, at the model's size into a float
@@ -74,6 +77,9 @@ private:
     void fail(const QString& reason);
     void bindRelight(const relume::Model& m);
     void drawQuad(const QRectF& rect, QSize viewport, int mode);
+    // Difference: draws |relit - original| at gain 1 at the model's size offscreen, reads it
+    // back and returns the automatic gain (autoDifferenceGain) of its histogram.
+    float measureDifferenceGain(const relume::Model& m);
 
     PreviewState state_;
     std::shared_ptr<const relume::Model> uploadedModel_;
@@ -87,6 +93,7 @@ private:
     float lightRgb_[3][kMaxLights] = {};
     quint64 stateSerial_ = 0, drawnSerial_ = 0;
     double frameSeconds_ = 0;
+    double differenceGain_ = 0;
     QString error_, renderer_;
 
     bool glReady_ = false;

@@ -3,6 +3,7 @@
 #include "models/lights_model.h"
 #include "panels/preview/cpu_preview.h"
 #include "panels/preview/gl_preview.h"
+#include "panels/preview/preview_overlay.h"
 #include "render/gl_probe.h"
 #include "session/studio_session.h"
 #include "util/format.h"
@@ -33,18 +34,32 @@ PreviewPanel::PreviewPanel(StudioSession* session, LightsModel* lights, QWidget*
     modeBox_ = new QComboBox(this);
     modeBox_->addItem(tr("Relit"), int(PreviewMode::Relit));
     modeBox_->addItem(tr("Side by side"), int(PreviewMode::SideBySide));
-    modeBox_->addItem(tr("Difference ×%1").arg(kDifferenceGain), int(PreviewMode::Difference));
+    modeBox_->addItem(tr("Split"), int(PreviewMode::Split));
+    modeBox_->addItem(tr("Difference (auto gain)"), int(PreviewMode::Difference));
     modeBox_->addItem(tr("Normals"), int(PreviewMode::Normals));
     modeBox_->addItem(tr("Specular"), int(PreviewMode::Specular));
     modeBox_->addItem(tr("Raking"), int(PreviewMode::Raking));
-    modeBox_->setItemData(3,
+    modeBox_->setItemData(modeBox_->findData(int(PreviewMode::Split)),
+                          tr("Relit left of a divider, the captured image right of it: drag the "
+                             "divider"),
+                          Qt::ToolTipRole);
+    modeBox_->setItemData(modeBox_->findData(int(PreviewMode::Difference)),
+                          tr("|relit − captured|, amplified so that the 99th percentile is "
+                             "white (the scale bar gives the gain)"),
+                          Qt::ToolTipRole);
+    modeBox_->setItemData(modeBox_->findData(int(PreviewMode::Normals)),
                           tr("Surface normals by photometric stereo on the decoded images, "
                              "(n + 1) / 2 as RGB (+Y up, +Z toward the viewer)"),
                           Qt::ToolTipRole);
-    modeBox_->setItemData(4, tr("The relit image with a highlight added from the normals"),
+    modeBox_->setItemData(modeBox_->findData(int(PreviewMode::Specular)),
+                          tr("The relit image with a highlight added from the normals"),
                           Qt::ToolTipRole);
-    modeBox_->setItemData(5, tr("One light low over the surface at the selected light's azimuth"),
+    modeBox_->setItemData(modeBox_->findData(int(PreviewMode::Raking)),
+                          tr("One light low over the surface at the selected light's azimuth"),
                           Qt::ToolTipRole);
+    // The list's longest entries do not set the preview's minimum width.
+    modeBox_->setSizeAdjustPolicy(QComboBox::AdjustToMinimumContentsLengthWithIcon);
+    modeBox_->setMinimumContentsLength(10);
     modeBox_->setToolTip(tr("Compare with the captured image nearest to the selected light: "
                             "side by side, or their difference amplified"));
     exposure_ = new LabeledSlider(tr("Exposure"), -6.0, 6.0, 0.1, 1, tr(" EV"), this);
@@ -91,10 +106,19 @@ PreviewPanel::PreviewPanel(StudioSession* session, LightsModel* lights, QWidget*
     snapButton_->setToolTip(
         tr("Move the selected light onto the nearest captured light direction, so "
            "that the comparison shows the codec's error only"));
+    fitButton_ = new QToolButton(this);
+    fitButton_->setText(tr("Fit"));
+    fitButton_->setToolTip(tr("Fit the image to the preview (zoom with the wheel; pan with the "
+                              "middle button or Space + drag)"));
+    oneToOneButton_ = new QToolButton(this);
+    oneToOneButton_->setText(tr("1:1"));
+    oneToOneButton_->setToolTip(tr("Zoom to 100%: one image pixel per screen pixel"));
     auto* bar = new QHBoxLayout;
     bar->addWidget(new QLabel(tr("View"), this));
     bar->addWidget(modeBox_);
     bar->addWidget(snapButton_);
+    bar->addWidget(fitButton_);
+    bar->addWidget(oneToOneButton_);
     bar->addSpacing(12);
     bar->addWidget(exposure_, 1);
     // The display's colour, then the controls of the RTI view shown (hidden in the others).
@@ -121,6 +145,7 @@ PreviewPanel::PreviewPanel(StudioSession* session, LightsModel* lights, QWidget*
         auto* gl = new GlPreview(this);
         connect(gl, &GlPreview::frameReady, this, [this] {
             updateInfo();
+            followDifferenceGain();
             emit frameReady();
         });
         connect(gl, &GlPreview::glFailed, this, [this](const QString& reason) {
@@ -140,6 +165,17 @@ PreviewPanel::PreviewPanel(StudioSession* session, LightsModel* lights, QWidget*
     for (LabeledSlider* slider : {temperature_, tint_, elevation_, specExponent_, specStrength_})
         connect(slider, &LabeledSlider::valueChanged, this, [this] { refresh(); });
     connect(snapButton_, &QToolButton::clicked, this, &PreviewPanel::snapLightToSample);
+    connect(fitButton_, &QToolButton::clicked, this, [this] { setView(PreviewView{}); });
+    connect(oneToOneButton_, &QToolButton::clicked, this, [this] {
+        if (overlay_)
+            overlay_->zoomTo(1.0);
+    });
+    connect(session_, &StudioSession::encodeStarted, this, [this] { refresh(); });
+    setWhatsThis(tr("<b>Preview</b><br>The data set relit from the compressed bundle under the "
+                    "lights of the Lights panel. Drag on the image to move the selected light; "
+                    "wheel to zoom, middle button or Space + drag to pan. The View list compares "
+                    "with the captured image nearest to the light (side by side, split, "
+                    "difference) or shows the RTI views (normals, specular, raking)."));
     connect(exposure_, &LabeledSlider::valueChanged, this, [this](double ev) {
         refresh();
         emit exposureChanged(ev);
@@ -157,14 +193,16 @@ PreviewPanel::PreviewPanel(StudioSession* session, LightsModel* lights, QWidget*
         normals_.reset();
         normalsModel_.reset();
         normalsError_.clear();
+        coverage_ = LightCoverage(session_->info().directions);
         updateColorInfo();
+        updateNearest();
         refresh();
     });
     connect(session_, &StudioSession::originalReady, this, [this](int sample, const QImage& img) {
         if (originals_.size() > 8)
             originals_.clear();
         originals_.insert(sample, img);
-        if (sample == nearest_)
+        if (sample == nearest_ || !snap_)
             refresh();
     });
 }
@@ -295,6 +333,22 @@ void PreviewPanel::installSurface(PreviewSurface* s) {
     }
     surface_ = s;
     layout_->insertWidget(1, s->widget(), 1);
+    overlay_ = new PreviewOverlay(s, s->widget());
+    overlay_->setView(view_);
+    overlay_->setSplit(split_);
+    connect(overlay_, &PreviewOverlay::viewChanged, this, [this](const PreviewView& v) {
+        view_ = v;
+        if (surface_)
+            surface_->setView(v);
+    });
+    connect(overlay_, &PreviewOverlay::lightDragged, this, [this](const Eigen::Vector3d& d) {
+        if (lights_->rowCount() > 0)
+            lights_->setDirection(std::clamp(currentLight_, 0, lights_->rowCount() - 1), d);
+    });
+    connect(overlay_, &PreviewOverlay::splitChanged, this, [this](double f) {
+        split_ = f;
+        refresh();
+    });
     refresh();
 }
 
@@ -307,6 +361,7 @@ void PreviewPanel::switchToCpu(const QString& reason) {
     auto* cpu = new CpuPreview(session_, this);
     connect(cpu, &CpuPreview::frameReady, this, [this] {
         updateInfo();
+        followDifferenceGain();
         emit frameReady();
     });
     installSurface(cpu);
@@ -337,6 +392,84 @@ void PreviewPanel::setMode(PreviewMode m) {
     modeBox_->setCurrentIndex(modeBox_->findData(int(m)));
 }
 
+// The scale bar shows the gain of the frame on screen (computed with the frame): redrawn when
+// it changed only (an overlay repaint may repaint the surface under it).
+void PreviewPanel::followDifferenceGain() {
+    const double g = surface_ ? surface_->differenceGain() : 0.0;
+    if (overlay_ && g != shownGain_) {
+        shownGain_ = g;
+        overlay_->update();
+    }
+}
+
+PreviewView PreviewPanel::view() const {
+    return view_;
+}
+
+void PreviewPanel::setView(const PreviewView& view) {
+    view_ = view;
+    if (overlay_)
+        overlay_->setView(view); // emits viewChanged when it differs
+    if (surface_)
+        surface_->setView(view);
+}
+
+void PreviewPanel::setSplit(double split) {
+    split_ = std::clamp(split, 0.0, 1.0);
+    if (overlay_)
+        overlay_->setSplit(split_);
+    refresh();
+}
+
+const std::vector<Eigen::Vector3d>& PreviewPanel::capturedDirections() const {
+    return snap_ && snap_->model ? snap_->model->directions : session_->info().directions;
+}
+
+QString PreviewPanel::capturedLabel() const {
+    const auto& dirs = capturedDirections();
+    if (nearest_ < 0 || size_t(nearest_) >= dirs.size() || lights_->rowCount() == 0)
+        return {};
+    const int row = std::clamp(currentLight_, 0, lights_->rowCount() - 1);
+    const Eigen::Vector3d l = lights_->lights()[size_t(row)].dir.normalized();
+    const double angle =
+        std::acos(std::clamp(dirs[size_t(nearest_)].normalized().dot(l), -1.0, 1.0)) * 180.0 /
+        std::numbers::pi;
+    const QStringList& names = session_->info().names;
+    const QString name =
+        nearest_ < names.size() ? QStringLiteral(" ") + names[nearest_] : QString();
+    return tr("Captured #%1%2 · %3° from the light").arg(nearest_).arg(name).arg(angle, 0, 'f', 1);
+}
+
+void PreviewPanel::updateOverlay(const PreviewState& s) {
+    if (!overlay_)
+        return;
+    // The lights outside what was captured.
+    QStringList outside;
+    if (!coverage_.empty())
+        for (size_t i = 0; i < s.lights.size(); ++i) {
+            const LightCheck c = coverage_.check(s.lights[i].dir);
+            if (c.outside)
+                outside << tr("light %1: %2").arg(i + 1).arg(QString::fromStdString(c.reason));
+        }
+    lightWarning_ = outside.isEmpty() ? QString()
+                                      : tr("⚠ Outside the captured directions (%1): the relighting "
+                                           "extrapolates")
+                                            .arg(outside.join(QStringLiteral("; ")));
+    OverlayContent c;
+    c.mode = s.mode;
+    c.originalShown = comparesOriginal(s.mode) && !s.original.isNull();
+    c.relitLabel = tr("Relit from the bundle");
+    c.capturedLabel = capturedLabel();
+    c.warning = lightWarning_;
+    if (session_->encodePending())
+        c.status = snap_ ? tr("Encoding… showing the previous encode") : tr("Encoding…");
+    if (!snap_ && session_->info().hasImages && originals_.contains(nearest_)) {
+        c.placeholder = originals_.value(nearest_);
+        c.placeholderLabel = tr("%1 (the relit image follows the encode)").arg(capturedLabel());
+    }
+    overlay_->setContent(c);
+}
+
 void PreviewPanel::setCurrentLight(int row) {
     currentLight_ = row;
     updateNearest();
@@ -347,6 +480,8 @@ void PreviewPanel::onSnapshot(const SnapshotPtr& snap) {
     const bool newModelDirections =
         !snap_ || !snap || snap_->model->directions.size() != snap->model->directions.size();
     snap_ = snap;
+    if (newModelDirections)
+        coverage_ = LightCoverage(snap ? snap->model->directions : session_->info().directions);
     if (newModelDirections) {
         nearest_ = -1;
         if (snap)
@@ -368,11 +503,11 @@ void PreviewPanel::onSnapshot(const SnapshotPtr& snap) {
 }
 
 int PreviewPanel::nearestSampleToSelectedLight() const {
-    if (!snap_ || lights_->rowCount() == 0)
+    if (lights_->rowCount() == 0)
         return -1;
     const int row = std::clamp(currentLight_, 0, lights_->rowCount() - 1);
     const Eigen::Vector3d d = lights_->lights()[size_t(row)].dir;
-    const auto& dirs = snap_->model->directions;
+    const auto& dirs = capturedDirections();
     int best = -1;
     double bestDot = -2;
     for (size_t i = 0; i < dirs.size(); ++i) {
@@ -393,7 +528,7 @@ void PreviewPanel::snapLightToSample() {
 }
 
 void PreviewPanel::updateNearest() {
-    if (!snap_ || lights_->rowCount() == 0)
+    if (lights_->rowCount() == 0)
         return;
     const int best = nearestSampleToSelectedLight();
     if (best != nearest_) {
@@ -427,7 +562,7 @@ void PreviewPanel::refresh() {
         ensureNormals();
         s.normals = normals();
     }
-    if (comparesOriginal(s.mode) && originals_.contains(nearest_)) {
+    if (comparesOriginal(s.mode) && snap_ && originals_.contains(nearest_)) {
         s.original = originals_.value(nearest_);
         const int row = std::clamp(currentLight_, 0, std::max(0, lights_->rowCount() - 1));
         if (row < lights_->rowCount()) {
@@ -435,7 +570,10 @@ void PreviewPanel::refresh() {
             s.originalScale = (l.color * l.intensity).cast<float>();
         }
     }
+    s.view = view_;
+    s.split = split_;
     surface_->setState(s);
+    updateOverlay(s);
     updateInfo();
 }
 

@@ -6,6 +6,7 @@
 #pragma once
 
 #include "panels/preview/preview_surface.h"
+#include "render/light_coverage.h"
 
 #include <QHash>
 #include <QWidget>
@@ -23,6 +24,7 @@ namespace relume::ui {
 
 class LabeledSlider;
 class LightsModel;
+class PreviewOverlay;
 class StudioSession;
 
 class PreviewPanel : public QWidget {
@@ -55,6 +57,17 @@ public:
     int nearestSample() const { return nearest_; }
     // Moves the selected light onto the nearest captured direction (a fair comparison).
     void snapLightToSample();
+    // Zoom and pan (shared by every mode and both renderers), the split divider.
+    PreviewOverlay* overlay() const { return overlay_; }
+    PreviewView view() const;
+    void setView(const PreviewView& view);
+    void setSplit(double split);
+    // The warning shown when a light is outside the captured directions (empty: none).
+    QString lightWarning() const { return lightWarning_; }
+    // The label naming the captured image compared with ("Captured #3 img.png · 4.1° from the
+    // light"), empty when there is none.
+    QString capturedLabel() const;
+    const LightCoverage& coverage() const { return coverage_; }
 
     ~PreviewPanel() override;
 
@@ -75,6 +88,9 @@ private:
     void updateColorInfo();
     void updateModeControls();
     void ensureNormals();
+    void updateOverlay(const PreviewState& s);
+    void followDifferenceGain();
+    const std::vector<Eigen::Vector3d>& capturedDirections() const;
 
     StudioSession* session_;
     LightsModel* lights_;
@@ -85,6 +101,12 @@ private:
     int nearest_ = -1;
     QHash<int, QImage> originals_;
     QString noticeText_;
+    PreviewOverlay* overlay_ = nullptr;
+    PreviewView view_;
+    double split_ = 0.5;
+    double shownGain_ = 0;
+    LightCoverage coverage_;
+    QString lightWarning_;
 
     std::shared_ptr<const relume::NormalMap> normals_;
     std::shared_ptr<const relume::Model> normalsModel_, normalsPending_;
@@ -98,6 +120,8 @@ private:
 
     QComboBox* modeBox_;
     QToolButton* snapButton_;
+    QToolButton* fitButton_;
+    QToolButton* oneToOneButton_;
     LabeledSlider* exposure_;
     LabeledSlider* temperature_;
     LabeledSlider* tint_;

@@ -47,8 +47,12 @@ SettingsPanel::SettingsPanel(QWidget* parent) : QWidget(parent) {
     psnr_ = figureLabel(figures);
     psnr_->setObjectName(QStringLiteral("psnrLabel"));
     int col = 0;
-    for (auto [name, label] : {std::pair{tr("Bundle"), size_}, std::pair{tr("Ratio"), ratio_},
-                               std::pair{tr("PSNR"), psnr_}}) {
+    fileRatio_ = figureLabel(figures);
+    fileRatio_->setObjectName(QStringLiteral("fileRatioLabel"));
+    ratio_->setToolTip(tr("Bundle against the raw pixels: m x W x H x 3 bytes (8-bit RGB)"));
+    for (auto [name, label] :
+         {std::pair{tr("Bundle"), size_}, std::pair{tr("Ratio raw"), ratio_},
+          std::pair{tr("Ratio files"), fileRatio_}, std::pair{tr("PSNR"), psnr_}}) {
         auto* caption = new QLabel(name, figures);
         caption->setAlignment(Qt::AlignCenter);
         fg->addWidget(caption, 0, col);
@@ -58,13 +62,13 @@ SettingsPanel::SettingsPanel(QWidget* parent) : QWidget(parent) {
     state_ = new QLabel(figures);
     state_->setAlignment(Qt::AlignCenter);
     state_->setWordWrap(true);
-    fg->addWidget(state_, 2, 0, 1, 3);
+    fg->addWidget(state_, 2, 0, 1, 4);
     rateControl_ = new QLabel(figures);
     rateControl_->setObjectName(QStringLiteral("rateControlLabel"));
     rateControl_->setAlignment(Qt::AlignCenter);
     rateControl_->setWordWrap(true);
     rateControl_->hide();
-    fg->addWidget(rateControl_, 3, 0, 1, 3);
+    fg->addWidget(rateControl_, 3, 0, 1, 4);
 
     auto* controls = new QGroupBox(tr("Encoder"), this);
     auto* cl = new QVBoxLayout(controls);
@@ -446,6 +450,7 @@ void SettingsPanel::setEncoding(bool encoding) {
 void SettingsPanel::clearFigures() {
     size_->setText(QStringLiteral("-"));
     ratio_->setText(QStringLiteral("-"));
+    fileRatio_->setText(QStringLiteral("-"));
     psnr_->setText(QStringLiteral("-"));
     state_->setText(tr("Nothing open"));
     rateControl_->clear();
@@ -460,6 +465,21 @@ void SettingsPanel::showSnapshot(const SnapshotPtr& snap) {
     const auto& st = snap->stats();
     size_->setText(formatBytes(st.bundleBytes));
     ratio_->setText(formatRatio(st.ratio));
+    if (fileBytes_ > 0 && st.bundleBytes > 0) {
+        const double r = double(fileBytes_) / double(st.bundleBytes);
+        const bool larger = st.bundleBytes >= fileBytes_;
+        fileRatio_->setText(larger ? tr("%1 (larger)").arg(formatRatio(r)) : formatRatio(r));
+        fileRatio_->setStyleSheet(larger ? QStringLiteral("color: #d08020;") : QString());
+        fileRatio_->setToolTip(larger
+                                   ? tr("The bundle (%1) is not smaller than the input files (%2)")
+                                         .arg(formatBytes(st.bundleBytes), formatBytes(fileBytes_))
+                                   : tr("Bundle against the input image files as read (%1)")
+                                         .arg(formatBytes(fileBytes_)));
+    } else {
+        fileRatio_->setText(QStringLiteral("-"));
+        fileRatio_->setStyleSheet(QString());
+        fileRatio_->setToolTip(tr("No input files: a bundle, or a data set made in memory"));
+    }
     psnr_->setText(snap->evaluated() ? formatDb(snap->psnr()) : tr("n/a"));
     psnr_->setToolTip(snap->evaluated() ? tr("PSNR over all images on the 8-bit view")
                                         : tr("A bundle alone has no originals to measure against"));
@@ -468,11 +488,27 @@ void SettingsPanel::showSnapshot(const SnapshotPtr& snap) {
             ? tr("Bundle decoded in %1").arg(formatSeconds(snap->encodeSeconds))
             : tr("Encoded in %1 · relight %2")
                   .arg(formatSeconds(snap->encodeSeconds), formatSeconds(snap->relightSeconds)));
+    if (snap->settings.profile == relume::Profile::Paper && !snap->fromBundle &&
+        st.codingPasses > 0)
+        state_->setText(state_->text() +
+                        tr("\nRates asked R_B %1, R_A %2, mean %3 · coded R_B %4, R_A %5, mean %6")
+                            .arg(snap->settings.rateEigen, 0, 'f', 2)
+                            .arg(snap->settings.rateCoeff, 0, 'f', 2)
+                            .arg(snap->settings.rateMean, 0, 'f', 2)
+                            .arg(st.rateEigen, 0, 'f', 2)
+                            .arg(st.rateCoeff, 0, 'f', 2)
+                            .arg(st.rateMean, 0, 'f', 2));
     const QString rc = describeRateControl(*snap);
     rateControl_->setText(rc);
+    rateControl_->setStyleSheet(snap->rateControl.used && !snap->rateControl.reached
+                                    ? QStringLiteral("color: #e08a2a; font-weight: bold;")
+                                    : QString());
     rateControl_->setVisible(!rc.isEmpty());
-    rateControl_->setToolTip(rc.isEmpty() ? QString()
-                                          : tr("Chose %1").arg(describeSettings(snap->settings)));
+    rateControl_->setToolTip(rc.isEmpty() ? QString() : describeRateControlWhy(*snap));
+}
+
+void SettingsPanel::setInputFileBytes(uint64_t bytes) {
+    fileBytes_ = bytes;
 }
 
 void SettingsPanel::emitChanged() {

@@ -39,6 +39,9 @@ public:
     void setEditable(bool editable, const QString& why = {});
     void setEncoding(bool encoding);
     void showSnapshot(const SnapshotPtr& snap);
+    // The bytes of the input image files (0: none): the second ratio.
+    void setInputFileBytes(uint64_t bytes);
+    QLabel* fileRatioLabel() const { return fileRatio_; }
     void clearFigures();
 
     LabeledSlider* kSlider() const { return k_; }
@@ -79,7 +82,8 @@ private:
     QWidget *psnrRow_, *sizeRow_, *blockRow_, *rankRow_;
     QFormLayout *modeForm_, *form_;
     QPushButton* reset_;
-    QLabel *size_, *ratio_, *psnr_, *state_, *readOnly_, *rateControl_;
+    QLabel *size_, *ratio_, *psnr_, *state_, *readOnly_, *rateControl_, *fileRatio_;
+    uint64_t fileBytes_ = 0;
     bool editable_ = true;
     double targetBytes_ = 64e3;
     relume::EncodeSettings base_; // solver options etc. that have no control here

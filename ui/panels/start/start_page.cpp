@@ -42,6 +42,12 @@ StartPage::StartPage(QWidget* parent) : QWidget(parent) {
     hint->setWordWrap(true);
     ol->addWidget(hint);
 
+    auto* help = new QPushButton(tr("Getting started…"), open);
+    help->setObjectName(QStringLiteral("gettingStartedButton"));
+    help->setToolTip(tr("A short tour: opening, compressing, looking closely, saving"));
+    ol->addWidget(help);
+    connect(help, &QPushButton::clicked, this, &StartPage::helpRequested);
+
     auto* recentBox = new QGroupBox(tr("Recent"), this);
     auto* rl = new QVBoxLayout(recentBox);
     recent_ = new QListWidget(recentBox);

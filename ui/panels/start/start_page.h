@@ -19,6 +19,7 @@ signals:
     void openFolderRequested();
     void openSampleRequested(int width, int height, int thetas, int phis);
     void openPathRequested(const QString& path);
+    void helpRequested();
 
 private:
     QListWidget* recent_;

@@ -160,11 +160,7 @@ QString TilePanel::tileTip(int tile) const {
                     .arg(tiles_->tileRank(0, tile))
                     .arg(tiles_->tileRank(1, tile))
                     .arg(tiles_->tileRank(2, tile));
-    QString text = tr("Tile %1 at (%2, %3): %4")
-                       .arg(tile)
-                       .arg((tile % L.blocksX) * L.block)
-                       .arg((tile / L.blocksX) * L.block)
-                       .arg(rank);
+    QString text = tr("Tile %1: %2").arg(tileName(tile, L.blocksX, L.block)).arg(rank);
     if (snap_->evaluated())
         text += tr(" · PSNR %1").arg(formatDb(tiles_->tilePsnr(tile)));
     if (size_t(tile) < snap_->stats().tiles.size())
@@ -344,11 +340,9 @@ void TilePanel::updateDetail() {
     const TileStats* ts = size_t(tile_) < tiles.size() ? &tiles[size_t(tile_)] : nullptr;
     const int k = tiles_->tileK(tile_);
     detail_->setText(
-        tr("<b>Tile %1</b> at (%2, %3), %4×%4 px<br>k = %5 · rank %9 of %10 · %6 bytes · PSNR %7 "
+        tr("<b>Tile %1</b>, %4×%4 px<br>k = %5 · rank %9 of %10 · %6 bytes · PSNR %7 "
            "· energy kept %8")
-            .arg(tile_)
-            .arg((tile_ % L.blocksX) * L.block)
-            .arg((tile_ / L.blocksX) * L.block)
+            .arg(tileName(tile_, L.blocksX, L.block))
             .arg(L.block)
             .arg(k)
             .arg(ts ? QString::number(ts->bytes, 'f', 0) : QStringLiteral("-"))
