@@ -40,6 +40,7 @@ bool PreviewOverlay::eventFilter(QObject* watched, QEvent* event) {
 
 void PreviewOverlay::setContent(const OverlayContent& content) {
     content_ = content;
+    setToolTip(content.warning);
     update();
 }
 
@@ -88,10 +89,13 @@ double PreviewOverlay::splitX() const {
 }
 
 namespace {
-// A label on a dark rounded box at `at` (top-left), clipped to `bounds`.
-QRectF drawTag(QPainter& p, QPointF at, const QString& text, const QColor& bg,
-               const QColor& fg = QColor(240, 240, 240)) {
+// A label on a dark rounded box at `at` (top-left), elided to end `maxRight` at the latest.
+QRectF drawTag(QPainter& p, QPointF at, const QString& full, const QColor& bg,
+               const QColor& fg = QColor(240, 240, 240), double maxRight = 1e9) {
     const QFontMetrics fm(p.font());
+    // (QFontMetrics works in 26.6 fixed point: a huge width would overflow)
+    const int room = int(std::clamp(maxRight - at.x() - 12, 40.0, 30000.0));
+    const QString text = fm.elidedText(full, Qt::ElideRight, room);
     const QRectF box(at, QSizeF(fm.horizontalAdvance(text) + 12, fm.height() + 6));
     p.setPen(Qt::NoPen);
     p.setBrush(bg);
@@ -106,6 +110,8 @@ void PreviewOverlay::paintEvent(QPaintEvent*) {
     QPainter p(this);
     p.setRenderHint(QPainter::Antialiasing);
     const QColor tagBg(20, 20, 22, 200);
+    const QColor tagFg(240, 240, 240);
+    const double right = width() - 6.0;
     const auto rects = imageRects();
     const bool haveFrame = surface_ && !surface_->imageSize().isEmpty();
     if (!haveFrame && !content_.placeholder.isNull()) {
@@ -124,8 +130,9 @@ void PreviewOverlay::paintEvent(QPaintEvent*) {
         };
         if (content_.mode == PreviewMode::SideBySide && content_.originalShown &&
             rects.size() > 1) {
-            drawTag(p, tagAt(rects[0]), content_.relitLabel, tagBg);
-            drawTag(p, tagAt(rects[1]), content_.capturedLabel, tagBg);
+            drawTag(p, tagAt(rects[0]), content_.relitLabel, tagBg, tagFg,
+                    std::min(right, rects[1].left() - 4));
+            drawTag(p, tagAt(rects[1]), content_.capturedLabel, tagBg, tagFg, right);
         } else if (content_.mode == PreviewMode::Split && content_.originalShown) {
             const double x = splitX();
             p.setPen(QPen(QColor(255, 255, 255, 220), 2));
@@ -136,11 +143,11 @@ void PreviewOverlay::paintEvent(QPaintEvent*) {
             p.drawEllipse(QPointF(x, cy), 7, 7);
             const QFontMetrics fm(font());
             const QString left = tr("◀ %1").arg(content_.relitLabel);
-            const QString right = tr("%1 ▶").arg(content_.capturedLabel);
+            const QString rightText = tr("%1 ▶").arg(content_.capturedLabel);
             const double top = tagAt(rects[0]).y();
             drawTag(p, QPointF(std::max(6.0, x - 8 - fm.horizontalAdvance(left) - 12), top), left,
                     tagBg);
-            drawTag(p, QPointF(x + 8, top + fm.height() + 10), right, tagBg);
+            drawTag(p, QPointF(x + 8, top + fm.height() + 10), rightText, tagBg, tagFg, right);
         } else if (content_.mode == PreviewMode::Difference && content_.originalShown) {
             const double gain = surface_->differenceGain();
             if (gain > 0) {
@@ -169,14 +176,15 @@ void PreviewOverlay::paintEvent(QPaintEvent*) {
             drawTag(
                 p, tagAt(rects[0]),
                 tr("Difference: %1 against %2").arg(content_.relitLabel, content_.capturedLabel),
-                tagBg);
+                tagBg, tagFg, right);
         }
     }
     double y = 6;
     if (!content_.warning.isEmpty()) {
-        const QRectF box = drawTag(p, QPointF(6, height() - 32), content_.warning,
-                                   QColor(120, 70, 0, 230), QColor(255, 236, 180));
-        Q_UNUSED(box);
+        // Left of the difference view's scale bar; the whole text is the tooltip.
+        const bool bar = content_.mode == PreviewMode::Difference && content_.originalShown;
+        drawTag(p, QPointF(6, height() - 32), content_.warning, QColor(120, 70, 0, 230),
+                QColor(255, 236, 180), bar ? width() - 206.0 : right);
     }
     if (!content_.status.isEmpty())
         drawTag(
