@@ -227,6 +227,8 @@ DataInfo describeDataSet(const relume::DataSet& data, const QString& source, dou
     info.colorProfile = QString::fromStdString(data.colorProfile);
     for (const std::string& w : data.warnings)
         info.warnings << QString::fromStdString(w);
+    for (const std::string& name : data.names)
+        info.names << QString::fromStdString(name);
     return info;
 }
 
