@@ -13,8 +13,17 @@ endif()
 option(RELUME_BUILD_UI "Build the Qt studio (relume)" ON)
 option(RELUME_BUILD_TESTS "Build the test suites" ON)
 option(RELUME_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
+# Warnings as errors: on in scripts/test.sh (what .ci/run runs), off for a plain build.
+option(RELUME_WERROR "Treat compiler warnings as errors" OFF)
 
 set(RELUME_WARNINGS -Wall -Wextra -Wpedantic -Wshadow=local -Wno-deprecated-enum-enum-conversion)
+# GCC 12's -Wrestrict misfires inside libstdc++'s operator+ ("." + str) at -O2 (GCC PR 105329).
+if(CMAKE_CXX_COMPILER_ID STREQUAL "GNU" AND CMAKE_CXX_COMPILER_VERSION VERSION_LESS 13)
+  list(APPEND RELUME_WARNINGS -Wno-restrict)
+endif()
+if(RELUME_WERROR)
+  list(APPEND RELUME_WARNINGS -Werror)
+endif()
 if(RELUME_SANITIZE)
   add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=undefined)
   add_link_options(-fsanitize=address,undefined)
@@ -25,6 +34,8 @@ find_package(PkgConfig REQUIRED)
 pkg_check_modules(OIIO REQUIRED IMPORTED_TARGET OpenImageIO)
 find_package(Eigen3 3.4 REQUIRED NO_MODULE)
 find_package(Threads REQUIRED)
+find_package(ZLIB REQUIRED)                      # the bundle's CRC-32
+find_package(nlohmann_json 3.10 REQUIRED CONFIG) # JSON (web export, relume-cli --json)
 
 add_subdirectory(core)
 if(RELUME_BUILD_UI)

@@ -3,6 +3,8 @@ file(GLOB RELUME_CORE_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/src/
 add_library(relume_core STATIC ${RELUME_CORE_SOURCES})
 target_include_directories(relume_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_link_libraries(relume_core PUBLIC Eigen3::Eigen Threads::Threads PRIVATE PkgConfig::OIIO)
+# The bundle's CRC-32 (core/src/crc32.cpp) is zlib's; web_export reads JSON with nlohmann-json.
+target_link_libraries(relume_core PRIVATE ZLIB::ZLIB nlohmann_json::nlohmann_json)
 target_compile_options(relume_core PRIVATE ${RELUME_WARNINGS})
 target_compile_definitions(relume_core PUBLIC RELUME_VERSION="${PROJECT_VERSION}"
                            EIGEN_DONT_PARALLELIZE)

@@ -253,7 +253,11 @@ Result<RawImage> readImage(const std::string& path) {
         return Status::error(ErrorCode::BadInput,
                              "cannot read " + path + ": not enough memory for the image");
     }
-    if (!in->read_image(0, 0, 0, info->channels, typeOf(info->format), data)) {
+    // A file cut short may still "read": libjpeg fills the missing rows with grey and warns
+    // ("Premature end of JPEG file"), which OpenImageIO keeps as the input's error. Either way
+    // the pixels are not the file's: bad input, named.
+    const bool read = in->read_image(0, 0, 0, info->channels, typeOf(info->format), data);
+    if (!read || in->has_error()) {
         std::string message = oiioError(in->geterror());
         return Status::error(ErrorCode::BadInput, "cannot read " + path + ": " + message);
     }

@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <optional>
 
 namespace relume {
@@ -10,7 +11,7 @@ namespace {
 
 constexpr int kMaxTrials = 10;
 // The rates the studio's sliders span (and the balanced split's lower bound).
-constexpr double kMinRate = 0.25, kMaxRate = 12.0;
+constexpr double kMinRate = kMinShiftedRate, kMaxRate = kMaxShiftedRate;
 // The qualities an Rd search spans (dB), and a bit's worth of quality.
 constexpr double kMinQuality = 10.0, kMaxQuality = 70.0, kDbPerBit = 6.02;
 
@@ -228,6 +229,20 @@ Result<RateControlResult> encodeToTarget(EncoderSession& session, const EncodeSe
     if (!std::isfinite(target.value) || target.value <= 0)
         return Status::error(ErrorCode::InvalidArgument, "the rate-control target must be > 0");
     Search s{session, base, progress, {}};
+    if (base.profile == Profile::Paper) {
+        const std::pair<const char*, double> rates[] = {
+            {"R_B", base.rateEigen}, {"R_A", base.rateCoeff}, {"the mean rate", base.rateMean}};
+        for (const auto& [name, rate] : rates) {
+            if (rate >= kMinRate && rate <= kMaxRate)
+                continue;
+            char buf[200];
+            std::snprintf(buf, sizeof buf,
+                          "%s %.2f bits is outside the range rate control moves the rates in "
+                          "(%.2f to %.0f bits): the search clamps it, starting from %.2f",
+                          name, rate, kMinRate, kMaxRate, std::clamp(rate, kMinRate, kMaxRate));
+            s.out.warnings.push_back(buf);
+        }
+    }
     return target.kind == RateTarget::Kind::Psnr ? searchPsnr(s, target.value)
                                                  : searchSize(s, target.value);
 }

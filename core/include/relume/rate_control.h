@@ -31,7 +31,14 @@ struct RateControlResult {
     std::vector<RateTrial> trials;
     bool reached = false; // the target is met within tolerance
     std::string note;     // why not, when not reached
+    // What the search changed of the settings given, for the caller to show: under the paper
+    // profile, a rate outside kMinShiftedRate..kMaxShiftedRate, which every trial clamps.
+    std::vector<std::string> warnings;
 };
+
+// The range every rate stays in while the paper profile's search shifts them (bits; the studio's
+// sliders span the same).
+constexpr double kMinShiftedRate = 0.25, kMaxShiftedRate = 12.0;
 
 constexpr double kPsnrTolerance = 0.3;  // dB
 constexpr double kSizeTolerance = 0.03; // fraction under the target
