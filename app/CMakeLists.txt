@@ -1,8 +1,12 @@
 # relume_bench: the benchmark (app/bench), outside the core.
 add_subdirectory(bench)
 
-add_executable(relume-cli cli/main.cpp cli/commands.cpp cli/args.cpp cli/json_writer.cpp cli/report.cpp cli/bench.cpp)
+add_executable(relume-cli cli/main.cpp cli/commands.cpp cli/args.cpp cli/report.cpp cli/bench.cpp)
 target_link_libraries(relume-cli PRIVATE relume_bench relume_core)
+# Arguments parsed with CLI11, --json written with nlohmann-json (both header-only, Debian
+# libcli11-dev and nlohmann-json3-dev).
+find_package(CLI11 2.1 REQUIRED CONFIG)
+target_link_libraries(relume-cli PRIVATE CLI11::CLI11 nlohmann_json::nlohmann_json)
 target_sources(relume-cli PRIVATE cli/cmd_export.cpp cli/cmd_eval_holdout.cpp) # relume-cli export (web viewers, PTM)
 target_sources(relume-cli PRIVATE cli/cmd_lights.cpp) # relume-cli lights (highlight RTI)
 target_sources(relume-cli PRIVATE cli/cmd_relight.cpp) # relume-cli relight (and its RTI views)

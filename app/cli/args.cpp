@@ -1,5 +1,8 @@
 #include "args.h"
 
+#include <CLI/CLI.hpp>
+
+#include <algorithm>
 #include <cctype>
 #include <cmath>
 #include <cstdio>
@@ -7,50 +10,85 @@
 
 namespace relume::cli {
 
+namespace {
+
+// A flag's explicit value (`--json=0`): the booleans CLI11 converts, anything else refused.
+std::string checkBoolean(std::string& v) {
+    static const char* const known[] = {"1", "0", "true", "false", "on", "off", "yes", "no"};
+    std::string lower = v;
+    std::transform(lower.begin(), lower.end(), lower.begin(),
+                   [](unsigned char c) { return char(std::tolower(c)); });
+    for (const char* k : known)
+        if (lower == k)
+            return {};
+    return "takes no value, or one of 1/0, true/false, on/off, yes/no (got '" + v + "')";
+}
+
+} // namespace
+
 Args::Args(const std::vector<std::string>& argv, const std::set<std::string>& flags,
-           const std::set<std::string>& valued) {
-    for (size_t i = 0; i < argv.size(); ++i) {
-        const std::string& a = argv[i];
-        if (a.size() > 1 && a[0] == '-' && !(a.size() > 1 && (std::isdigit(a[1]) || a[1] == '.'))) {
-            std::string name = a, val;
-            const size_t eq = a.find('=');
-            const bool hasEq = eq != std::string::npos;
-            if (hasEq) {
-                name = a.substr(0, eq);
-                val = a.substr(eq + 1);
-            }
-            if (flags.count(name)) {
-                values_.emplace(name, "1");
-            } else if (valued.count(name)) {
-                if (!hasEq) {
-                    if (i + 1 >= argv.size()) {
-                        error_ = "option " + name + " needs a value";
-                        return;
-                    }
-                    val = argv[++i];
-                }
-                values_.emplace(name, val);
-            } else {
-                error_ = "unknown option " + name;
-                return;
-            }
-        } else {
-            positional_.push_back(a);
+           const std::set<std::string>& valued, const std::set<std::string>& repeatable) {
+    CLI::App app;
+    app.set_help_flag();    // the commands print their own usage
+    app.allow_extras(true); // unknown options come back in remaining(), reported below by name
+    app.add_option("positional", positional_);
+    // -o and --output are one option (given both, it is given twice).
+    const bool output = valued.count("-o") && valued.count("--output");
+    for (const std::string& name : valued)
+        if (!(output && name == "--output"))
+            app.add_option(output && name == "-o" ? "-o,--output" : name, values_[name])
+                ->take_all()
+                ->allow_extra_args(false);
+    for (const std::string& name : flags)
+        app.add_flag(name, flags_[name])
+            ->check(CLI::Validator(checkBoolean, "BOOLEAN"))
+            ->multi_option_policy(CLI::MultiOptionPolicy::TakeLast);
+    std::vector<std::string> reversed(argv.rbegin(), argv.rend()); // CLI11 pops from the back
+    try {
+        app.parse(reversed);
+    } catch (const CLI::ArgumentMismatch& e) {
+        // "--k: 1 required TEXT missing": the option is the text before the first ':'.
+        const std::string what = e.what();
+        error_ = "option " + what.substr(0, what.find(':')) + " needs a value";
+        return;
+    } catch (const CLI::ParseError& e) {
+        error_ = e.what();
+        return;
+    }
+    for (const std::string& extra : app.remaining()) {
+        if (extra == "--")
+            continue;
+        error_ = "unknown option " + extra.substr(0, extra.find('='));
+        return;
+    }
+    if (output)
+        values_["--output"] = values_["-o"];
+    for (const auto& [name, v] : values_) {
+        if (output && name == "--output")
+            continue; // reported as -o/--output
+        if (v.size() > 1 && !repeatable.count(name)) {
+            error_ = "option " + (output && name == "-o" ? "-o/--output" : name) +
+                     " given more than once ('" + v[0] + "', then '" + v[1] + "'): give it once";
+            return;
         }
     }
 }
 
+bool Args::has(const std::string& opt) const {
+    if (auto f = flags_.find(opt); f != flags_.end())
+        return f->second;
+    auto it = values_.find(opt);
+    return it != values_.end() && !it->second.empty();
+}
+
 std::string Args::get(const std::string& opt, const std::string& fallback) const {
     auto it = values_.find(opt);
-    return it == values_.end() ? fallback : it->second;
+    return it == values_.end() || it->second.empty() ? fallback : it->second.front();
 }
 
 std::vector<std::string> Args::all(const std::string& opt) const {
-    std::vector<std::string> v;
-    auto [a, b] = values_.equal_range(opt);
-    for (auto it = a; it != b; ++it)
-        v.push_back(it->second);
-    return v;
+    auto it = values_.find(opt);
+    return it == values_.end() ? std::vector<std::string>{} : it->second;
 }
 
 bool Args::getInt(const std::string& opt, int& out, int lo, int hi) {

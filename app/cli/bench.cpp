@@ -4,7 +4,7 @@
 #include "bench.h"
 
 #include "args.h"
-#include "json_writer.h"
+#include "json.h"
 
 #include "relume/bench_codec.h"
 #include "relume/bench_peers.h"
@@ -173,19 +173,17 @@ struct CodecSummary {
     Cmp vsX265, paperVsX265, vsPaper;
 };
 
-void cmpJson(JsonWriter& j, const char* name, const CodecSummary::Cmp& x) {
-    j.beginObject(name)
-        .value("bd_rate_ok", x.bdOk)
-        .value("bd_rate_pchip", x.bdOk ? x.bdPchip : 0.0)
-        .value("bd_rate_cubic", std::isfinite(x.bdCubic) ? x.bdCubic : 0.0)
-        .value("bd_rate_linear", std::isfinite(x.bdLinear) ? x.bdLinear : 0.0)
-        .value("psnr_lo", x.bdOk ? x.psnrLo : 0.0)
-        .value("psnr_hi", x.bdOk ? x.psnrHi : 0.0)
-        .value("matched", x.matched)
-        .value("reference_ratio_at_psnr", x.matched ? x.refRatio : 0.0)
-        .value("ratio_gain", x.matched ? x.gain : 0.0)
-        .value("note", x.note)
-        .endObject();
+Json cmpJson(const CodecSummary::Cmp& x) {
+    return {{"bd_rate_ok", x.bdOk},
+            {"bd_rate_pchip", x.bdOk ? x.bdPchip : 0.0},
+            {"bd_rate_cubic", std::isfinite(x.bdCubic) ? x.bdCubic : 0.0},
+            {"bd_rate_linear", std::isfinite(x.bdLinear) ? x.bdLinear : 0.0},
+            {"psnr_lo", x.bdOk ? x.psnrLo : 0.0},
+            {"psnr_hi", x.bdOk ? x.psnrHi : 0.0},
+            {"matched", x.matched},
+            {"reference_ratio_at_psnr", x.matched ? x.refRatio : 0.0},
+            {"ratio_gain", x.matched ? x.gain : 0.0},
+            {"note", x.note}};
 }
 
 // "profile rd, quality 38, k 9 adaptive" / "profile paper, k 9 fixed, R_B 3, R_A 4, mean 3".
@@ -1427,76 +1425,63 @@ bool isNumber(const std::string& s) {
 }
 
 std::string benchJson(const Context& c) {
-    JsonWriter j;
-    j.beginObject();
-    j.beginObject("data")
-        .value("source", c.dataLabel)
-        .value("images", c.data.count())
-        .value("width", c.data.stack.width)
-        .value("height", c.data.stack.height)
-        .value("quick", c.plan.quick)
-        .value("threads", resolveThreads(c.threads))
-        .endObject();
-    j.beginObject("relume")
-        .value("profile", profileName(c.defaults.profile))
-        .value("quality", c.defaults.quality)
-        .value("k", c.defaults.k)
-        .value("rate_eigen", c.defaults.rateEigen)
-        .value("rate_coeff", c.defaults.rateCoeff)
-        .value("rate_mean", c.defaults.rateMean)
-        .value("bundle_bytes", (unsigned long long)c.relume.stats.bundleBytes)
-        .value("ratio", c.relume.stats.ratio)
-        .value("psnr", c.relume.stats.metrics.psnr)
-        .value("encode_seconds", c.relumeSeconds)
-        .endObject();
-    j.beginObject("ffmpeg")
-        .value("found", c.ffmpeg.found)
-        .value("x264", c.ffmpeg.x264)
-        .value("x265", c.ffmpeg.x265)
-        .value("version", c.ffmpeg.version)
-        .endObject();
+    Json j;
+    j["data"] = {{"source", c.dataLabel},       {"images", c.data.count()},
+                 {"width", c.data.stack.width}, {"height", c.data.stack.height},
+                 {"quick", c.plan.quick},       {"threads", resolveThreads(c.threads)}};
+    j["relume"] = {{"profile", profileName(c.defaults.profile)},
+                   {"quality", c.defaults.quality},
+                   {"k", c.defaults.k},
+                   {"rate_eigen", c.defaults.rateEigen},
+                   {"rate_coeff", c.defaults.rateCoeff},
+                   {"rate_mean", c.defaults.rateMean},
+                   {"bundle_bytes", c.relume.stats.bundleBytes},
+                   {"ratio", c.relume.stats.ratio},
+                   {"psnr", c.relume.stats.metrics.psnr},
+                   {"encode_seconds", c.relumeSeconds}};
+    j["ffmpeg"] = {{"found", c.ffmpeg.found},
+                   {"x264", c.ffmpeg.x264},
+                   {"x265", c.ffmpeg.x265},
+                   {"version", c.ffmpeg.version}};
     if (c.codec.ran) {
         const CodecSummary& s = c.codec;
-        j.beginObject("codec")
-            .value("default_curve", s.defaultCurve)
-            .value("rd_honours_quality", s.rdHonoursQuality)
-            .value("default_setting", s.defaultSetting)
-            .value("default_bytes", (unsigned long long)s.defaultBytes)
-            .value("default_psnr", s.defaultPsnr)
-            .value("default_ratio", s.defaultRatio)
-            .value("x265_strongest", s.strongest)
-            .value("nn_path_degrees", s.nnPathDegrees)
-            .value("theta_path_degrees", s.thetaPathDegrees)
-            .value("source_file_bytes", (unsigned long long)s.sourceBytes)
-            .value("bundle_over_files",
-                   s.sourceBytes ? double(s.defaultBytes) / double(s.sourceBytes) : 0.0);
-        cmpJson(j, "vs_x265", s.vsX265);
-        cmpJson(j, "paper_vs_x265", s.paperVsX265);
-        cmpJson(j, "vs_paper", s.vsPaper);
-        j.endObject();
+        Json codec = {{"default_curve", s.defaultCurve},
+                      {"rd_honours_quality", s.rdHonoursQuality},
+                      {"default_setting", s.defaultSetting},
+                      {"default_bytes", s.defaultBytes},
+                      {"default_psnr", s.defaultPsnr},
+                      {"default_ratio", s.defaultRatio},
+                      {"x265_strongest", s.strongest},
+                      {"nn_path_degrees", s.nnPathDegrees},
+                      {"theta_path_degrees", s.thetaPathDegrees},
+                      {"source_file_bytes", s.sourceBytes},
+                      {"bundle_over_files",
+                       s.sourceBytes ? double(s.defaultBytes) / double(s.sourceBytes) : 0.0}};
+        codec["vs_x265"] = cmpJson(s.vsX265);
+        codec["paper_vs_x265"] = cmpJson(s.paperVsX265);
+        codec["vs_paper"] = cmpJson(s.vsPaper);
+        j["codec"] = std::move(codec);
     }
-    j.beginObject("tables");
+    Json tables = Json::object();
     for (const BenchTable& t : c.tables) {
-        j.beginArray(t.name.c_str());
+        Json rows = Json::array();
         for (const auto& r : t.rows) {
-            j.beginObject();
+            Json row = Json::object();
             for (size_t i = 0; i < t.columns.size() && i < r.size(); ++i) {
                 if (isNumber(r[i]))
-                    j.value(t.columns[i].c_str(), std::strtod(r[i].c_str(), nullptr));
+                    row[t.columns[i]] = std::strtod(r[i].c_str(), nullptr);
                 else
-                    j.value(t.columns[i].c_str(), r[i]);
+                    row[t.columns[i]] = r[i];
             }
-            j.endObject();
+            rows.push_back(std::move(row));
         }
-        j.endArray();
+        tables[t.name] = std::move(rows);
     }
-    j.endObject();
-    j.beginObject("section_seconds");
+    j["tables"] = std::move(tables);
+    Json& seconds = j["section_seconds"] = Json::object();
     for (const auto& [k, v] : c.seconds)
-        j.value(k.c_str(), v);
-    j.endObject();
-    j.endObject();
-    return j.str();
+        seconds[k] = v;
+    return jsonText(j);
 }
 
 // The 1-minute load average: other jobs on the cores inflate every timing of the run.
@@ -1700,10 +1685,9 @@ int writeSummary(const std::string& outDir, const std::vector<std::string>& slug
                   "default_bd_rate_vs_paper_pct", "source_file_bytes", "bundle_over_files",
                   "quarter_of_files_met", "default_curve"},
                  {}};
-    JsonWriter j;
-    j.beginObject();
-    j.value("quick", quick);
-    j.beginArray("datasets");
+    Json j;
+    j["quick"] = quick;
+    Json datasets = Json::array();
     for (size_t i = 0; i < rows.size(); ++i) {
         const CodecSummary& r = rows[i];
         const bool files = r.sourceBytes > 0;
@@ -1719,29 +1703,27 @@ int writeSummary(const std::string& outDir, const std::vector<std::string>& slug
                r.vsPaper.bdOk ? pctCell(r.vsPaper.bdPchip) : "",
                files ? integer(r.sourceBytes) : "", files ? num(overFiles, 4) : "",
                files ? (overFiles <= 0.25 ? "yes" : "NO") : "", r.defaultCurve});
-        j.beginObject();
-        j.value("name", slugs[i])
-            .value("source", r.dataLabel)
-            .value("images", r.images)
-            .value("width", r.width)
-            .value("height", r.height)
-            .value("codec_ran", r.ran)
-            .value("default_curve", r.defaultCurve)
-            .value("default_setting", r.defaultSetting)
-            .value("default_bytes", (unsigned long long)r.defaultBytes)
-            .value("default_psnr", r.defaultPsnr)
-            .value("default_ratio", r.defaultRatio)
-            .value("x265_strongest", r.strongest)
-            .value("source_file_bytes", (unsigned long long)r.sourceBytes)
-            .value("bundle_over_files", files ? overFiles : 0.0);
-        cmpJson(j, "vs_x265", r.vsX265);
-        cmpJson(j, "paper_vs_x265", r.paperVsX265);
-        cmpJson(j, "vs_paper", r.vsPaper);
-        j.endObject();
+        Json d = {{"name", slugs[i]},
+                  {"source", r.dataLabel},
+                  {"images", r.images},
+                  {"width", r.width},
+                  {"height", r.height},
+                  {"codec_ran", r.ran},
+                  {"default_curve", r.defaultCurve},
+                  {"default_setting", r.defaultSetting},
+                  {"default_bytes", r.defaultBytes},
+                  {"default_psnr", r.defaultPsnr},
+                  {"default_ratio", r.defaultRatio},
+                  {"x265_strongest", r.strongest},
+                  {"source_file_bytes", r.sourceBytes},
+                  {"bundle_over_files", files ? overFiles : 0.0}};
+        d["vs_x265"] = cmpJson(r.vsX265);
+        d["paper_vs_x265"] = cmpJson(r.paperVsX265);
+        d["vs_paper"] = cmpJson(r.vsPaper);
+        datasets.push_back(std::move(d));
     }
-    j.endArray();
-    j.value("seconds", seconds);
-    j.endObject();
+    j["datasets"] = std::move(datasets);
+    j["seconds"] = seconds;
     std::string md = "# Relume benchmark: several data sets\n\n";
     md += std::string("Mode: ") + (quick ? "--quick" : "full") +
           ". Each data set's own report, tables and plots are in its folder (`" +
@@ -1758,7 +1740,7 @@ int writeSummary(const std::string& outDir, const std::vector<std::string>& slug
     md += "Took " + secondsText(seconds) + " s.\n";
     Status st = writeTextFileAtomic((fs::path(outDir) / "codec_summary.csv").string(), t.csv());
     if (st)
-        st = writeTextFileAtomic((fs::path(outDir) / "bench.json").string(), j.str());
+        st = writeTextFileAtomic((fs::path(outDir) / "bench.json").string(), jsonText(j));
     if (st)
         st = writeTextFileAtomic((fs::path(outDir) / "report.md").string(), md);
     if (!st)

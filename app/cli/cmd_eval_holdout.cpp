@@ -4,7 +4,7 @@
 // least-squares fits of the same kept lights.
 #include "args.h"
 #include "commands.h"
-#include "json_writer.h"
+#include "json.h"
 
 #include "relume/color.h"
 #include "relume/heldout.h"
@@ -48,63 +48,54 @@ std::string interpolationText(const InterpolationParams& p) {
 }
 
 std::string holdoutJson(const HoldoutResult& r, int every) {
-    JsonWriter j;
-    j.beginObject();
-    j.value("holdout_every", every);
-    j.value("kept", r.kept);
-    j.value("held_out", r.heldOut);
-    j.value("bundle_bytes", (unsigned long long)r.bundleBytes);
-    j.beginObject("interpolation");
-    j.value("kind", kindText(r.interpolation));
-    j.value("trend_terms", r.interpolation.trendTerms);
-    j.value("width", r.interpolation.width);
-    j.value("ridge", r.interpolation.lambda);
-    j.value("loo_piecewise", r.interpolation.looPiecewise);
-    j.value("loo_kernel", r.interpolation.looKernel);
-    j.endObject();
-    auto scores = [&](const char* key, const HoldoutScores& s, bool withRelume) {
-        j.beginObject(key);
+    Json j;
+    j["holdout_every"] = every;
+    j["kept"] = r.kept;
+    j["held_out"] = r.heldOut;
+    j["bundle_bytes"] = r.bundleBytes;
+    j["interpolation"] = {{"kind", kindText(r.interpolation)},
+                          {"trend_terms", r.interpolation.trendTerms},
+                          {"width", r.interpolation.width},
+                          {"ridge", r.interpolation.lambda},
+                          {"loo_piecewise", r.interpolation.looPiecewise},
+                          {"loo_kernel", r.interpolation.looKernel}};
+    auto scores = [](const HoldoutScores& s, bool withRelume) {
+        Json o = Json::object();
         if (withRelume) {
-            j.value("relume", s.relume);
-            j.value("piecewise", s.piecewise);
+            o["relume"] = s.relume;
+            o["piecewise"] = s.piecewise;
         }
-        j.value("ptm", s.ptm);
-        j.value("hsh9", s.hsh9);
+        o["ptm"] = s.ptm;
+        o["hsh9"] = s.hsh9;
         if (s.hsh16 > 0)
-            j.value("hsh16", s.hsh16);
-        j.endObject();
+            o["hsh16"] = s.hsh16;
+        return o;
     };
-    scores("psnr", r.psnr, true);
-    j.value("best_fit", r.psnr.bestFit());
-    j.value("margin_db", r.psnr.relume - r.psnr.bestFit());
-    j.value("ptm_domain", r.ptmDomain);
-    j.value("hsh9_domain", r.hsh9Domain);
+    j["psnr"] = scores(r.psnr, true);
+    j["best_fit"] = r.psnr.bestFit();
+    j["margin_db"] = r.psnr.relume - r.psnr.bestFit();
+    j["ptm_domain"] = r.ptmDomain;
+    j["hsh9_domain"] = r.hsh9Domain;
     if (!r.hsh16Domain.empty())
-        j.value("hsh16_domain", r.hsh16Domain);
-    scores("fits_stored", r.storedFits, false);
-    scores("fits_linear", r.linearFits, false);
-    j.value("captured_psnr_relume", r.capturedRelume);
-    j.value("captured_psnr_piecewise", r.capturedPiecewise);
-    j.value("encode_seconds", r.encodeSeconds);
-    j.value("seconds", r.seconds);
-    j.beginArray("images");
+        j["hsh16_domain"] = r.hsh16Domain;
+    j["fits_stored"] = scores(r.storedFits, false);
+    j["fits_linear"] = scores(r.linearFits, false);
+    j["captured_psnr_relume"] = r.capturedRelume;
+    j["captured_psnr_piecewise"] = r.capturedPiecewise;
+    j["encode_seconds"] = r.encodeSeconds;
+    j["seconds"] = r.seconds;
+    Json images = Json::array();
     for (const HoldoutImage& im : r.images) {
-        j.beginObject();
-        j.value("name", im.name);
-        j.value("x", im.dir.x());
-        j.value("y", im.dir.y());
-        j.value("z", im.dir.z());
-        j.value("relume", im.psnr.relume);
-        j.value("piecewise", im.psnr.piecewise);
-        j.value("ptm", im.psnr.ptm);
-        j.value("hsh9", im.psnr.hsh9);
+        Json o = {{"name", im.name},          {"x", im.dir.x()},
+                  {"y", im.dir.y()},          {"z", im.dir.z()},
+                  {"relume", im.psnr.relume}, {"piecewise", im.psnr.piecewise},
+                  {"ptm", im.psnr.ptm},       {"hsh9", im.psnr.hsh9}};
         if (im.psnr.hsh16 > 0)
-            j.value("hsh16", im.psnr.hsh16);
-        j.endObject();
+            o["hsh16"] = im.psnr.hsh16;
+        images.push_back(std::move(o));
     }
-    j.endArray();
-    j.endObject();
-    return j.str() + "\n";
+    j["images"] = std::move(images);
+    return jsonText(j);
 }
 
 std::string holdoutText(const HoldoutResult& r, int every, const std::string& input) {

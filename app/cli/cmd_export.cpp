@@ -2,7 +2,7 @@
 // legacy PTM 1.2 LRGB file for RTIViewer). The work is in relume/web_export.h.
 #include "args.h"
 #include "commands.h"
-#include "json_writer.h"
+#include "json.h"
 
 #include "relume/bundle.h"
 #include "relume/web_export.h"
@@ -82,20 +82,17 @@ int cmdExport(const std::vector<std::string>& argv) {
         const double secs =
             std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
         if (json) {
-            JsonWriter w;
-            w.beginObject()
-                .value("output", out)
-                .value("format", "ptm")
-                .value("ptm_format", "PTM_FORMAT_LRGB")
-                .value("width", r->width)
-                .value("height", r->height)
-                .value("lights", ref.count)
-                .value("bytes", (unsigned long long)r->bytes)
-                .value("model_psnr", r->modelPsnr)
-                .value("export_psnr", r->exportPsnr)
-                .value("seconds", secs)
-                .endObject();
-            std::printf("%s\n", w.str().c_str());
+            Json w = {{"output", out},
+                      {"format", "ptm"},
+                      {"ptm_format", "PTM_FORMAT_LRGB"},
+                      {"width", r->width},
+                      {"height", r->height},
+                      {"lights", ref.count},
+                      {"bytes", r->bytes},
+                      {"model_psnr", r->modelPsnr},
+                      {"export_psnr", r->exportPsnr},
+                      {"seconds", secs}};
+            std::fputs(jsonText(w).c_str(), stdout);
         } else {
             std::printf("%s: PTM 1.2 LRGB, %dx%d, %d lights, %llu bytes\n", out.c_str(), r->width,
                         r->height, ref.count, (unsigned long long)r->bytes);
@@ -119,26 +116,23 @@ int cmdExport(const std::vector<std::string>& argv) {
         r->exportPsnr = *again;
     }
     if (json) {
-        JsonWriter w;
-        w.beginObject()
-            .value("output", out)
-            .value("format", "openlime")
-            .value("type", r->type)
-            .value("colorspace", r->colorspace)
-            .value("nplanes", r->planes)
-            .value("resolution", r->resolution)
-            .value("quality", r->quality)
-            .value("width", r->width)
-            .value("height", r->height)
-            .value("lights", r->lights)
-            .value("tiles", tiles)
-            .value("files", (unsigned long long)r->files.size())
-            .value("bytes", (unsigned long long)r->bytes)
-            .value("model_psnr", r->modelPsnr)
-            .value("export_psnr", r->exportPsnr)
-            .value("seconds", secs)
-            .endObject();
-        std::printf("%s\n", w.str().c_str());
+        Json w = {{"output", out},
+                  {"format", "openlime"},
+                  {"type", r->type},
+                  {"colorspace", r->colorspace},
+                  {"nplanes", r->planes},
+                  {"resolution", r->resolution},
+                  {"quality", r->quality},
+                  {"width", r->width},
+                  {"height", r->height},
+                  {"lights", r->lights},
+                  {"tiles", tiles},
+                  {"files", r->files.size()},
+                  {"bytes", r->bytes},
+                  {"model_psnr", r->modelPsnr},
+                  {"export_psnr", r->exportPsnr},
+                  {"seconds", secs}};
+        std::fputs(jsonText(w).c_str(), stdout);
     } else {
         std::printf("%s: OpenLIME/Relight %s, colorspace %s, %d planes", out.c_str(),
                     r->type.c_str(), r->colorspace.c_str(), r->planes);

@@ -58,7 +58,8 @@ int cmdRelight(const std::vector<std::string>& argv) {
     Args a(argv, {"--no-deblock"},
            {"-o", "--output", "--light", "--exposure", "--threads", "--mode", "--elevation",
             "--azimuth", "--contrast", "--specular-exponent", "--specular-strength",
-            "--normal-lights"});
+            "--normal-lights"},
+           {"--light"});
     int threads = 0, normalLights = 64;
     double exposure = 0, elevation = 15, azimuth = 0, contrast = 1;
     SpecularParams spec;

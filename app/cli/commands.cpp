@@ -1,7 +1,6 @@
 #include "commands.h"
 
 #include "args.h"
-#include "json_writer.h"
 #include "report.h"
 
 #include "relume/bundle.h"
@@ -187,6 +186,8 @@ usage:
       files as written (re-read and evaluated by the format's arithmetic).
   relume-cli --version | --help
 
+Options: --name VALUE or --name=VALUE, each given once (--light repeats); -o is --output; a
+flag takes an explicit boolean too (--json=0 or =false is off); an unknown option is an error.
 Exit status: 0 success, 1 bad input or failure, 2 usage error.
 )",
                  RELUME_VERSION);
@@ -301,6 +302,8 @@ int cmdEncode(const std::vector<std::string>& argv) {
         auto rc = encodeToTarget(session, s, *target, terminalProgress());
         if (!rc)
             return failure("encode", rc.status());
+        for (const std::string& w : rc->warnings)
+            std::fprintf(stderr, "relume-cli: warning: %s\n", w.c_str());
         char what[64];
         if (target->kind == RateTarget::Kind::Psnr)
             std::snprintf(what, sizeof what, "to %.2f dB", target->value);
@@ -425,7 +428,7 @@ int cmdInfo(const std::vector<std::string>& argv) {
 
 int cmdEval(const std::vector<std::string>& argv) {
     for (const std::string& arg : argv)
-        if (arg == "--holdout")
+        if (arg == "--holdout" || arg.rfind("--holdout=", 0) == 0)
             return cmdEvalHoldout(argv);
     Args a(argv, {"--json", "--no-deblock"}, {"--transfer", "--threads"});
     int threads = 0;

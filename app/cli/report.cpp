@@ -1,6 +1,6 @@
 #include "report.h"
 
-#include "json_writer.h"
+#include "json.h"
 
 #include "relume/color.h"
 #include "relume/pca.h"
@@ -103,88 +103,74 @@ std::string reportText(const Report& r) {
 std::string reportJson(const Report& r) {
     const EncodeStats& s = *r.stats;
     const Model& m = *r.model;
-    JsonWriter j;
-    j.beginObject();
-    j.beginObject("input")
-        .value("images", m.count)
-        .value("width", m.layout.width)
-        .value("height", m.layout.height)
-        .value("format", formatName(m.sourceFormat))
-        .value("bytes", (unsigned long long)s.inputBytes)
-        .endObject();
-    j.beginObject("settings")
-        .value("profile", profileName(r.settings.profile))
-        .value("quality", r.settings.quality)
-        .value("domain", codedDomainName(m.domain))
-        .value("k", r.settings.k)
-        .value("rank", rankModeName(r.settings.rank))
-        .value("rb", r.settings.rateEigen)
-        .value("ra", r.settings.rateCoeff)
-        .value("rmean", r.settings.rateMean)
-        .value("block", r.settings.block)
-        .value("color", colorModeName(r.settings.color))
-        .value("solver", pcaSolverName(r.settings.pca.solver))
-        .endObject();
+    Json j;
+    j["input"] = {{"images", m.count},
+                  {"width", m.layout.width},
+                  {"height", m.layout.height},
+                  {"format", formatName(m.sourceFormat)},
+                  {"bytes", s.inputBytes}};
+    j["settings"] = {{"profile", profileName(r.settings.profile)},
+                     {"quality", r.settings.quality},
+                     {"domain", codedDomainName(m.domain)},
+                     {"k", r.settings.k},
+                     {"rank", rankModeName(r.settings.rank)},
+                     {"rb", r.settings.rateEigen},
+                     {"ra", r.settings.rateCoeff},
+                     {"rmean", r.settings.rateMean},
+                     {"block", r.settings.block},
+                     {"color", colorModeName(r.settings.color)},
+                     {"solver", pcaSolverName(r.settings.pca.solver)}};
     if (s.codingPasses > 0)
-        j.beginObject("coded_rates")
-            .value("split", rateSplitName(s.split))
-            .value("rb", s.rateEigen)
-            .value("ra", s.rateCoeff)
-            .value("rmean", s.rateMean)
-            .endObject();
-    j.beginObject("bundle")
-        .value("path", r.bundlePath)
-        .value("bytes", (unsigned long long)s.bundleBytes);
-    if (s.eigenBytes)
-        j.value("meta_bytes", (unsigned long long)s.metaBytes)
-            .value("mean_bytes", (unsigned long long)s.meanBytes)
-            .value("eigen_bytes", (unsigned long long)s.eigenBytes)
-            .value("coeff_bytes", (unsigned long long)s.coeffBytes);
-    j.endObject();
-    j.value("ratio", s.ratio);
-    if (r.data && r.data->fileBytes > 0)
-        j.value("input_file_bytes", (unsigned long long)r.data->fileBytes)
-            .value("ratio_to_files", double(r.data->fileBytes) / double(s.bundleBytes));
+        j["coded_rates"] = {{"split", rateSplitName(s.split)},
+                            {"rb", s.rateEigen},
+                            {"ra", s.rateCoeff},
+                            {"rmean", s.rateMean}};
+    Json& bundle = j["bundle"];
+    bundle["path"] = r.bundlePath;
+    bundle["bytes"] = s.bundleBytes;
+    if (s.eigenBytes) {
+        bundle["meta_bytes"] = s.metaBytes;
+        bundle["mean_bytes"] = s.meanBytes;
+        bundle["eigen_bytes"] = s.eigenBytes;
+        bundle["coeff_bytes"] = s.coeffBytes;
+    }
+    j["ratio"] = s.ratio;
+    if (r.data && r.data->fileBytes > 0) {
+        j["input_file_bytes"] = r.data->fileBytes;
+        j["ratio_to_files"] = double(r.data->fileBytes) / double(s.bundleBytes);
+    }
     if (s.evaluated) {
         const StackMetrics& e = s.metrics;
-        j.value("psnr", e.psnr).value("mse", e.mse);
-        j.beginArray("psnr_rgb");
+        j["psnr"] = e.psnr;
+        j["mse"] = e.mse;
+        j["psnr_rgb"] = Json::array();
         for (double v : e.psnrChannel)
-            j.value(nullptr, v);
-        j.endArray();
-        j.beginObject("worst_image")
-            .value("index", e.worstImage)
-            .value("name", m.names[size_t(e.worstImage)])
-            .value("psnr", e.psnrPerImage[size_t(e.worstImage)])
-            .endObject();
-        j.beginObject("worst_tile")
-            .value("index", e.worstTile)
-            .value("x", e.worstTile % m.layout.blocksX)
-            .value("y", e.worstTile / m.layout.blocksX)
-            .value("psnr", e.worstTilePsnr)
-            .endObject();
-        j.beginArray("psnr_per_image");
-        for (double v : e.psnrPerImage)
-            j.value(nullptr, v);
-        j.endArray();
+            j["psnr_rgb"].push_back(v);
+        j["worst_image"] = {{"index", e.worstImage},
+                            {"name", m.names[size_t(e.worstImage)]},
+                            {"psnr", e.psnrPerImage[size_t(e.worstImage)]}};
+        j["worst_tile"] = {{"index", e.worstTile},
+                           {"x", e.worstTile % m.layout.blocksX},
+                           {"y", e.worstTile / m.layout.blocksX},
+                           {"psnr", e.worstTilePsnr}};
+        j["psnr_per_image"] = e.psnrPerImage;
     }
-    if (s.eigenBytes)
-        j.value("pca_mse", s.pcaMse)
-            .value("eigen_plane_mse", s.eigenPlaneMse)
-            .value("mean_plane_mse", s.meanPlaneMse)
-            .value("coeff_mse", s.coeffMse)
-            .value("mean_rank", s.meanRank)
-            .value("coding_passes", s.codingPasses);
-    j.beginObject("seconds");
+    if (s.eigenBytes) {
+        j["pca_mse"] = s.pcaMse;
+        j["eigen_plane_mse"] = s.eigenPlaneMse;
+        j["mean_plane_mse"] = s.meanPlaneMse;
+        j["coeff_mse"] = s.coeffMse;
+        j["mean_rank"] = s.meanRank;
+        j["coding_passes"] = s.codingPasses;
+    }
+    Json& seconds = j["seconds"] = Json::object();
     double total = 0;
     for (const auto& p : s.phases) {
-        j.value(p.name.c_str(), p.seconds);
+        seconds[p.name] = p.seconds;
         total += p.seconds;
     }
-    j.value("total", total);
-    j.endObject();
-    j.endObject();
-    return j.str();
+    seconds["total"] = total;
+    return jsonText(j);
 }
 
 std::string infoText(const BundleInfo& info, const std::string& path) {
@@ -220,31 +206,36 @@ std::string infoText(const BundleInfo& info, const std::string& path) {
 
 std::string infoJson(const BundleInfo& info, const std::string& path) {
     const Model& h = info.header;
-    JsonWriter j;
-    j.beginObject();
-    j.value("path", path).value("bytes", (unsigned long long)info.fileBytes).value("version", 1);
-    j.value("images", h.count).value("width", h.layout.width).value("height", h.layout.height);
-    j.value("source_format", formatName(h.sourceFormat))
-        .value("transfer", h.transfer == Transfer::SRGB ? "srgb" : "linear");
-    j.beginObject("lights").value("grid", h.grid.isGrid);
-    if (h.grid.isGrid)
-        j.value("theta", h.grid.p()).value("phi", h.grid.q());
-    j.endObject();
-    j.value("k", h.k).value("block", h.layout.block).value("color", colorModeName(h.color));
-    j.value("method", info.settings.method >= 1 ? "rd" : "paper")
-        .value("domain", codedDomainName(h.domain));
+    Json j;
+    j["path"] = path;
+    j["bytes"] = info.fileBytes;
+    j["version"] = 1;
+    j["images"] = h.count;
+    j["width"] = h.layout.width;
+    j["height"] = h.layout.height;
+    j["source_format"] = formatName(h.sourceFormat);
+    j["transfer"] = h.transfer == Transfer::SRGB ? "srgb" : "linear";
+    Json& lights = j["lights"];
+    lights["grid"] = h.grid.isGrid;
+    if (h.grid.isGrid) {
+        lights["theta"] = h.grid.p();
+        lights["phi"] = h.grid.q();
+    }
+    j["k"] = h.k;
+    j["block"] = h.layout.block;
+    j["color"] = colorModeName(h.color);
+    j["method"] = info.settings.method >= 1 ? "rd" : "paper";
+    j["domain"] = codedDomainName(h.domain);
     if (info.settings.method >= 1)
-        j.value("quality", info.settings.quality);
-    j.value("rb", info.settings.rateEigen)
-        .value("ra", info.settings.rateCoeff)
-        .value("rmean", info.settings.rateMean)
-        .value("solver", pcaSolverName(PcaSolver(info.settings.solver)));
-    j.beginObject("chunks");
+        j["quality"] = info.settings.quality;
+    j["rb"] = info.settings.rateEigen;
+    j["ra"] = info.settings.rateCoeff;
+    j["rmean"] = info.settings.rateMean;
+    j["solver"] = pcaSolverName(PcaSolver(info.settings.solver));
+    Json& chunks = j["chunks"] = Json::object();
     for (const auto& [name, bytes] : info.chunkBytes)
-        j.value(name.c_str(), (unsigned long long)bytes);
-    j.endObject();
-    j.endObject();
-    return j.str();
+        chunks[name] = bytes;
+    return jsonText(j);
 }
 
 } // namespace relume::cli

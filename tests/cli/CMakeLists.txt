@@ -22,3 +22,7 @@ add_test(NAME cli_eval_holdout
          COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/test_eval_holdout.sh $<TARGET_FILE:relume-cli>
                  ${CMAKE_CURRENT_BINARY_DIR}/eval_holdout_work)
 set_tests_properties(cli_eval_holdout PROPERTIES TIMEOUT 120)
+add_test(NAME cli_args
+         COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/test_args.sh $<TARGET_FILE:relume-cli>
+                 ${CMAKE_CURRENT_BINARY_DIR}/args_work)
+set_tests_properties(cli_args PROPERTIES TIMEOUT 120)
