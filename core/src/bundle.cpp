@@ -1,6 +1,7 @@
 #include "relume/bundle.h"
 
 #include "bundle_meta.h"
+#include "format_error.h"
 #include "encoder_rd.h"
 #include "masked_layout.h"
 #include "memory_budget.h"
@@ -24,10 +25,6 @@
 namespace relume {
 
 namespace {
-
-Status formatError(const std::string& what) {
-    return Status::error(ErrorCode::FormatError, what);
-}
 
 std::string tagName(uint32_t tag) {
     std::string s;

@@ -6,6 +6,7 @@
 // codes smallest. Layout: CODED_STREAMS.md, "Coefficients".
 #include "relume/coefficient_codec.h"
 
+#include "format_error.h"
 #include "signed_index_coder.h"
 
 #include "relume/bit_allocation.h"
@@ -28,7 +29,6 @@ namespace {
 
 constexpr int kContexts = 10;
 constexpr uint64_t kMaxValues = uint64_t(1) << 31;
-constexpr int kMaxIndex = 16383; // UniformQuantizer::forRate's cap
 // Inputs beyond kMaxValueMagnitude are rejected; a decoder accepts steps whose largest value
 // stays below kMaxReconstruction (so every value decoded is a finite float).
 constexpr float kMaxValueMagnitude = 1e30f;
@@ -295,8 +295,8 @@ Status encodeCoefficients(const std::vector<float>& coeff, int samples, int sour
 
 namespace {
 
-Status formatError(const std::string& what) {
-    return Status::error(ErrorCode::FormatError, "coefficients: " + what);
+Status coefficientsError(const std::string& what) {
+    return formatError("coefficients: " + what);
 }
 
 struct SourceHeader {
@@ -311,7 +311,7 @@ Status readSources(ByteReader& in, int samples, int sources, uint32_t& rowLength
                    std::vector<SourceHeader>& src) {
     rowLength = in.u32();
     if (in.failed())
-        return formatError("truncated header");
+        return coefficientsError("truncated header");
     src.assign(static_cast<size_t>(sources), SourceHeader{});
     for (int j = 0; j < sources; ++j) {
         SourceHeader& c = src[size_t(j)];
@@ -322,25 +322,27 @@ Status readSources(ByteReader& in, int samples, int sources, uint32_t& rowLength
         }
         const std::string name = "source " + std::to_string(j) + ": ";
         if (in.failed())
-            return formatError(name + "truncated header");
-        if (c.maxIndex > kMaxIndex)
-            return formatError(name + "index range " + std::to_string(c.maxIndex) + " exceeds " +
-                               std::to_string(kMaxIndex));
+            return coefficientsError(name + "truncated header");
+        if (c.maxIndex > UniformQuantizer::kMaxIndex)
+            return coefficientsError(name + "index range " + std::to_string(c.maxIndex) +
+                                     " exceeds " + std::to_string(UniformQuantizer::kMaxIndex));
         if (c.maxIndex > 0 && !(c.step > 0 && c.step * c.maxIndex <= kMaxReconstruction))
-            return formatError(name + "quantiser step is not positive with step * range <= 1e32");
+            return coefficientsError(name +
+                                     "quantiser step is not positive with step * range <= 1e32");
         if (c.predictor >= kPredictorCount)
-            return formatError(name + "unknown predictor " + std::to_string(int(c.predictor)));
+            return coefficientsError(name + "unknown predictor " +
+                                     std::to_string(int(c.predictor)));
         if (c.predictor == kPlanar && !(rowLength >= 2 && rowLength < uint32_t(samples)))
-            return formatError(name + "grid prediction with row length " +
-                               std::to_string(rowLength) + " for " + std::to_string(samples) +
-                               " samples");
+            return coefficientsError(name + "grid prediction with row length " +
+                                     std::to_string(rowLength) + " for " + std::to_string(samples) +
+                                     " samples");
     }
     for (int j = 0; j < sources; ++j)
         if (src[size_t(j)].maxIndex > 0) {
             src[size_t(j)].stream = in.blob();
             if (in.failed())
-                return formatError("source " + std::to_string(j) +
-                                   ": stream length exceeds the remaining data");
+                return coefficientsError("source " + std::to_string(j) +
+                                         ": stream length exceeds the remaining data");
         }
     return Status::ok();
 }
@@ -383,8 +385,8 @@ Status decodeCoefficients(ByteReader& in, int samples, int sources, int blocks, 
     }
     if (firstBad.load() < sources) {
         coeff.assign(total, 0.0f);
-        return formatError("source " + std::to_string(firstBad.load()) +
-                           ": stream is corrupt or truncated");
+        return coefficientsError("source " + std::to_string(firstBad.load()) +
+                                 ": stream is corrupt or truncated");
     }
     return Status::ok();
 }
@@ -414,7 +416,7 @@ Status decodeCoefficientsInto(ByteReader& in, int samples, std::span<const size_
     };
     try {
         if (!decodeSource(c.stream, samples, nb, c.maxIndex, c.predictor, int(rowLength), sink))
-            return formatError("source 0: stream is corrupt or truncated");
+            return coefficientsError("source 0: stream is corrupt or truncated");
     } catch (const std::bad_alloc&) {
         return Status::error(ErrorCode::Internal, "coefficients: out of memory decoding " +
                                                       std::to_string(total) + " values");

@@ -643,7 +643,7 @@ Result<EncodeResult> EncoderSession::encode(const EncodeSettings& requested,
                  b->eigenError},
                 {settings.rateCoeff, a->coeffBits, a->coeffError, up.rateCoeff, b->coeffBits,
                  b->coeffError}};
-            const detail::RateSplit split = detail::splitRates(
+            const detail::BalancedRates split = detail::splitRates(
                 probes, a->meanBits + a->eigenBits + a->coeffBits, kMinSplitRate, kMaxSplitRate);
             splitSlope = split.slope;
             rated.rateMean = split.rates[0];

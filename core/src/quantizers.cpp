@@ -162,7 +162,6 @@ LloydMaxQuantizer designLloydMax(std::span<const float> samples, int levels, int
 // ---------------------------------------------------------------------------------------------
 
 UniformQuantizer UniformQuantizer::forRate(double maxAbs, double rate) {
-    constexpr int kMaxIndex = 16383;
     UniformQuantizer u;
     if (!(maxAbs > 0) || !std::isfinite(maxAbs) || !(rate > 0))
         return u; // step 1, maxIndex 0: everything quantises to 0

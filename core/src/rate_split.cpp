@@ -12,7 +12,7 @@ constexpr double kMaxMove = 3.0;
 constexpr double kMinSlopeFraction = 1e-3;
 
 // Error D(R) = floor + q exp(-decay (R - r0)), bits linear in R.
-struct Model {
+struct StreamModel {
     bool usable = false;
     double r0 = 0, b0 = 0, q = 0;
     double beta = 0;       // bits per unit rate
@@ -20,8 +20,8 @@ struct Model {
     double lo = 0, hi = 0; // the rates the fit is trusted over
 };
 
-Model fit(const StreamProbe& p, double minRate, double maxRate) {
-    Model m;
+StreamModel fit(const StreamProbe& p, double minRate, double maxRate) {
+    StreamModel m;
     m.r0 = p.rate0;
     m.b0 = p.bits0;
     const double dr = p.rate1 - p.rate0;
@@ -51,21 +51,21 @@ Model fit(const StreamProbe& p, double minRate, double maxRate) {
 
 // The rate at which the stream's slope -dD/dbit = decay q exp(-decay (R - r0)) / beta equals
 // `slope`, within the rates the fit is trusted over.
-double rateAt(const Model& m, double slope) {
+double rateAt(const StreamModel& m, double slope) {
     const double r = m.r0 + std::log(m.decay * m.q / (m.beta * slope)) / m.decay;
     return std::clamp(r, m.lo, m.hi);
 }
 
-double bitsAt(const Model& m, double rate) {
+double bitsAt(const StreamModel& m, double rate) {
     return std::max(0.0, m.b0 + m.beta * (rate - m.r0));
 }
 
 } // namespace
 
-RateSplit splitRates(const std::vector<StreamProbe>& streams, double budgetBits, double minRate,
-                     double maxRate) {
-    RateSplit out;
-    std::vector<Model> models;
+BalancedRates splitRates(const std::vector<StreamProbe>& streams, double budgetBits, double minRate,
+                         double maxRate) {
+    BalancedRates out;
+    std::vector<StreamModel> models;
     double fixedBits = 0, lo = INFINITY, hi = 0, error = 0, bits = 0;
     for (const StreamProbe& p : streams) {
         if (std::isfinite(p.error0) && p.error0 > 0)
@@ -73,7 +73,7 @@ RateSplit splitRates(const std::vector<StreamProbe>& streams, double budgetBits,
         if (std::isfinite(p.bits0) && p.bits0 > 0)
             bits += p.bits0;
         models.push_back(fit(p, minRate, maxRate));
-        const Model& m = models.back();
+        const StreamModel& m = models.back();
         out.rates.push_back(p.rate0);
         if (!m.usable) {
             fixedBits += p.bits0;
@@ -87,7 +87,7 @@ RateSplit splitRates(const std::vector<StreamProbe>& streams, double budgetBits,
         return out;
     auto total = [&](double slope) {
         double b = fixedBits;
-        for (const Model& m : models)
+        for (const StreamModel& m : models)
             if (m.usable)
                 b += bitsAt(m, rateAt(m, slope));
         return b;

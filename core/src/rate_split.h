@@ -19,7 +19,7 @@ struct StreamProbe {
     double rate1 = 0, bits1 = 0, error1 = 0; // at the higher rate
 };
 
-struct RateSplit {
+struct BalancedRates {
     std::vector<double> rates; // per stream
     double slope = 0;          // the common -dD/dbit (0 when no stream could be balanced)
     double bits = 0;           // the model's bits at these rates
@@ -27,7 +27,7 @@ struct RateSplit {
 
 // Streams whose probe shows no gain (error1 >= error0, bits1 <= bits0, or no error) keep rate0
 // and count bits0 against the budget. Rates are clamped to [minRate, maxRate] as well.
-RateSplit splitRates(const std::vector<StreamProbe>& streams, double budgetBits, double minRate,
-                     double maxRate);
+BalancedRates splitRates(const std::vector<StreamProbe>& streams, double budgetBits, double minRate,
+                         double maxRate);
 
 } // namespace relume::detail

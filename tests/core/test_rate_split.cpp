@@ -25,7 +25,7 @@ TEST(RateSplit, EqualSlopesWithinTheBudget) {
     const double K0 = 1e4, N0 = 1000, K1 = 1000, N1 = 4000;
     const std::vector<StreamProbe> s = {exactStream(K0, N0, 3, 3.5), exactStream(K1, N1, 3, 3.5)};
     const double budget = N0 * 3 + N1 * 3;
-    const RateSplit r = splitRates(s, budget, 0.0, 16.0);
+    const BalancedRates r = splitRates(s, budget, 0.0, 16.0);
     ASSERT_EQ(r.rates.size(), 2u);
     EXPECT_GT(r.rates[0], 3.0);
     EXPECT_LT(r.rates[1], 3.0);
@@ -48,7 +48,7 @@ TEST(RateSplit, EqualSlopesWithinTheBudget) {
 TEST(RateSplit, BalancedStreamsKeepTheirRates) {
     const std::vector<StreamProbe> s = {exactStream(100, 100, 2, 2.5),
                                         exactStream(400, 400, 2, 2.5)};
-    const RateSplit r = splitRates(s, 1000, 0.0, 16.0);
+    const BalancedRates r = splitRates(s, 1000, 0.0, 16.0);
     EXPECT_NEAR(r.rates[0], 2.0, 1e-9);
     EXPECT_NEAR(r.rates[1], 2.0, 1e-9);
 }
@@ -59,7 +59,7 @@ TEST(RateSplit, StreamWithoutGainKeepsItsRateAndItsBits) {
     StreamProbe flat{4, 800, 5, 4.5, 900, 5};
     StreamProbe none{3, 0, 0, 3.5, 0, 0};
     const std::vector<StreamProbe> s = {exactStream(1e3, 1000, 3, 3.5), flat, none};
-    const RateSplit r = splitRates(s, 1000 * 2.5 + 800, 0.0, 16.0);
+    const BalancedRates r = splitRates(s, 1000 * 2.5 + 800, 0.0, 16.0);
     EXPECT_NEAR(r.rates[0], 2.5, 1e-6);
     EXPECT_EQ(r.rates[1], 4.0);
     EXPECT_EQ(r.rates[2], 3.0);
@@ -73,7 +73,7 @@ TEST(RateSplit, ErrorWithAFloorIsNotExtrapolatedToNothing) {
     const double floorError = 0.26, noise = 1e-5;
     StreamProbe flat{11, 5000, floorError + noise, 11.5, 5200, floorError + noise / 2};
     const std::vector<StreamProbe> s = {exactStream(5e4, 1e5, 10, 10.5), flat};
-    const RateSplit r = splitRates(s, 1e5 * 10 + 5000, 0.25, 12.0);
+    const BalancedRates r = splitRates(s, 1e5 * 10 + 5000, 0.25, 12.0);
     EXPECT_GE(r.rates[1], 11.0 - 3.0);
     EXPECT_GT(r.rates[0], 10.0);
     const double d1 = floorError + noise * std::exp2(-2 * (r.rates[1] - 11));
@@ -83,17 +83,18 @@ TEST(RateSplit, ErrorWithAFloorIsNotExtrapolatedToNothing) {
 TEST(RateSplit, RatesStayWithinTheBounds) {
     const std::vector<StreamProbe> s = {exactStream(1e12, 10, 3, 3.5),
                                         exactStream(1e-6, 1e6, 3, 3.5)};
-    const RateSplit r = splitRates(s, 10 * 3 + 1e6 * 3, 0.25, 12.0);
+    const BalancedRates r = splitRates(s, 10 * 3 + 1e6 * 3, 0.25, 12.0);
     EXPECT_EQ(r.rates[0], 3.5 + 3.0); // wants far more: at most 3 bits beyond its probes
     EXPECT_GE(r.rates[1], 0.25);
     EXPECT_LE(r.rates[1], 3.0);
-    const RateSplit c = splitRates({exactStream(1e12, 10, 10, 10.5), exactStream(1, 1e6, 3, 3.5)},
-                                   10 * 10 + 1e6 * 3, 0.25, 12.0);
+    const BalancedRates c =
+        splitRates({exactStream(1e12, 10, 10, 10.5), exactStream(1, 1e6, 3, 3.5)},
+                   10 * 10 + 1e6 * 3, 0.25, 12.0);
     EXPECT_EQ(c.rates[0], 12.0); // the global bound
     for (double v : r.rates)
         EXPECT_TRUE(std::isfinite(v));
     // Nothing usable at all: the rates given, slope 0.
-    const RateSplit z = splitRates({{3, 0, 0, 3.5, 0, 0}}, 100, 0.25, 12.0);
+    const BalancedRates z = splitRates({{3, 0, 0, 3.5, 0, 0}}, 100, 0.25, 12.0);
     EXPECT_EQ(z.rates[0], 3.0);
     EXPECT_EQ(z.slope, 0.0);
 }
@@ -105,7 +106,7 @@ TEST(RateSplit, BitsThatBuyNothingAreNotSpent) {
     const std::vector<StreamProbe> s = {exactStream(1e-2, 5e4, 3, 3.5),
                                         exactStream(1e-12, 4e5, 3, 3.5)};
     const double budget = 5e4 * 3 + 4e5 * 3;
-    const RateSplit r = splitRates(s, budget, 0.25, 12.0);
+    const BalancedRates r = splitRates(s, budget, 0.25, 12.0);
     EXPECT_EQ(r.rates[0], 6.5);
     EXPECT_EQ(r.rates[1], 0.25);
     EXPECT_LT(r.bits, 0.5 * budget);

@@ -1,4 +1,6 @@
-// libFuzzer target: decodeCoefficients, the reader behind the COEF chunk.
+// libFuzzer target: decodeCoefficients, the paper profile's reader of a whole coefficient table.
+// (The bundle's COEF chunk reads each component's table with decodeCoefficientsInto, which
+// shares the stream and its checks; fuzz_bundle reaches that one through the bundle reader.)
 // Input: u16 samples, u16 sources, u16 blocks (little-endian), then the coded table
 // (CODED_STREAMS.md 3).
 #include "fuzz_util.h"

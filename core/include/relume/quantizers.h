@@ -26,6 +26,7 @@ LloydMaxQuantizer designLloydMax(std::span<const float> samples, int levels,
 // Mid-tread uniform quantiser on [-maxAbs, maxAbs] with step^2 = maxAbs^2 / 2^(2R), i.e.
 // step = maxAbs / 2^R. Indices run over [-maxIndex, maxIndex].
 struct UniformQuantizer {
+    static constexpr int kMaxIndex = 16383; // forRate's cap (the coefficient streams check it)
     double step = 1.0;
     int maxIndex = 0;
     static UniformQuantizer forRate(double maxAbs, double rate);

@@ -1,4 +1,6 @@
-// The method's experiments as sweeps over one data set (Qt-free; the studio plots these too):
+// The method's experiments as sweeps over one data set, for `relume-cli bench` (Qt-free; the
+// studio runs its own background sweeps through the encoder, not these; it only borrows the
+// synthetic preview model below for `relume --bench-preview`):
 // PSNR against k before quantisation, against the eigenimage rate R_B and the coefficient rate
 // R_A with the other stage unquantised, the whole codec's rate-distortion grid, error against
 // run time per PCA solver, and the decode and relighting times.
