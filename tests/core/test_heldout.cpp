@@ -235,12 +235,12 @@ TEST(Holdout, ExtrapolatedLightIsFiniteAndLit) {
     ASSERT_EQ(enc->model.interpolation.kind, InterpolationParams::Kind::Kernel);
     const RelightEngine engine(std::make_shared<const Model>(enc->model));
     auto meanOf = [](const ImageF& im) {
-        double s = 0;
+        double sum = 0;
         for (float v : im.data) {
             EXPECT_TRUE(std::isfinite(v));
-            s += v;
+            sum += v;
         }
-        return s / double(im.data.size());
+        return sum / double(im.data.size());
     };
     Light edge;
     edge.dir = anglesToDirection(45 * kPi / 180, 0.7);

@@ -243,7 +243,9 @@ std::vector<uint8_t> iccProfile(const std::string& description, bool mluc = fals
     put32(b, 132, 0x64657363);
     put32(b, 136, 144);
     put32(b, 140, uint32_t(tag.size()));
-    b.insert(b.end(), tag.begin(), tag.end());
+    // Grown then copied: GCC 12 warns -Warray-bounds (falsely) on insert at the end here.
+    b.resize(144 + tag.size());
+    std::copy(tag.begin(), tag.end(), b.begin() + 144);
     put32(b, 0, uint32_t(b.size()));
     return b;
 }

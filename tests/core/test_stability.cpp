@@ -121,8 +121,9 @@ void checkRelight(const Model& model) {
             double sum = 0;
             for (const SampleWeight& w : engine.interpolator().weights(l.dir)) {
                 // Piecewise weights are convex; the kernel interpolation's are signed.
-                if (!engine.interpolator().isKernel())
+                if (!engine.interpolator().isKernel()) {
                     EXPECT_GE(w.weight, 0.0);
+                }
                 EXPECT_TRUE(std::isfinite(w.weight));
                 EXPECT_LT(w.sample, model.count);
                 sum += w.weight;
