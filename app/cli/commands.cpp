@@ -186,8 +186,8 @@ usage:
       files as written (re-read and evaluated by the format's arithmetic).
   relume-cli --version | --help
 
-Options: --name VALUE or --name=VALUE, each given once (--light repeats); -o is --output; a
-flag takes an explicit boolean too (--json=0 or =false is off); an unknown option is an error.
+Options: given as --k 5 or --k=5, each once (--light repeats); -o is --output; a flag takes
+an explicit boolean too (--json=0 or =false is off); an unknown option is an error.
 Exit status: 0 success, 1 bad input or failure, 2 usage error.
 )",
                  RELUME_VERSION);
