@@ -1,7 +1,7 @@
 #include "cmd_tiled.h"
 
 #include "commands.h"
-#include "json_writer.h"
+#include "json.h"
 #include "report.h"
 
 #include "relume/bundle.h"
@@ -150,40 +150,28 @@ int encodeTiledIfAsked(const std::string& input, const std::string& out, const E
     const uint64_t peak = peakResidentBytes();
     const TiledEncodeStats& t = *r;
     if (json) {
-        JsonWriter j;
-        j.beginObject();
-        j.value("bundle", out).value("bytes", (unsigned long long)t.bundleBytes);
-        j.value("input_bytes", (unsigned long long)t.inputBytes)
-            .value("ratio", double(t.inputBytes) / double(t.bundleBytes));
-        j.beginObject("tiles")
-            .value("size", t.tileSize)
-            .value("x", t.tilesX)
-            .value("y", t.tilesY)
-            .value("bytes", (unsigned long long)t.tileBytes)
-            .endObject();
-        j.beginObject("overview")
-            .value("width", t.overviewWidth)
-            .value("height", t.overviewHeight)
-            .value("factor", t.overviewFactor)
-            .value("bytes", (unsigned long long)t.overviewBytes)
-            .endObject();
-        j.value("index_bytes", (unsigned long long)t.indexBytes);
-        j.beginObject("memory")
-            .value("budget", (unsigned long long)t.budget)
-            .value("planned", (unsigned long long)t.plannedBytes)
-            .value("peak_rss", (unsigned long long)peak)
-            .value("start_rss", (unsigned long long)startRss)
-            .value("band_passes", t.bands)
-            .value("column_groups", t.columnGroups)
-            .endObject();
-        j.value("evaluated", false).value("evaluation", "skipped: a tiled encode is not evaluated");
-        j.beginObject("seconds");
+        Json j;
+        j["bundle"] = out;
+        j["bytes"] = t.bundleBytes;
+        j["input_bytes"] = t.inputBytes;
+        j["ratio"] = double(t.inputBytes) / double(t.bundleBytes);
+        j["tiles"] = {
+            {"size", t.tileSize}, {"x", t.tilesX}, {"y", t.tilesY}, {"bytes", t.tileBytes}};
+        j["overview"] = {{"width", t.overviewWidth},
+                         {"height", t.overviewHeight},
+                         {"factor", t.overviewFactor},
+                         {"bytes", t.overviewBytes}};
+        j["index_bytes"] = t.indexBytes;
+        j["memory"] = {{"budget", t.budget},     {"planned", t.plannedBytes},
+                       {"peak_rss", peak},       {"start_rss", startRss},
+                       {"band_passes", t.bands}, {"column_groups", t.columnGroups}};
+        j["evaluated"] = false;
+        j["evaluation"] = "skipped: a tiled encode is not evaluated";
+        Json& seconds = j["seconds"];
         for (const auto& p : t.phases)
-            j.value(p.name.c_str(), p.seconds);
-        j.value("total", t.totalSeconds);
-        j.endObject();
-        j.endObject();
-        std::fputs(j.str().c_str(), stdout);
+            seconds[p.name] = p.seconds;
+        seconds["total"] = t.totalSeconds;
+        std::fputs(jsonText(j).c_str(), stdout);
         return 0;
     }
     std::printf("tiled        %d x %d tiles of %d px, overview %dx%d (1/%d)\n", t.tilesX, t.tilesY,
@@ -321,31 +309,27 @@ int infoTiled(const std::string& path, bool json) {
     const double mean = ix.tiles.empty() ? 0 : double(sum) / double(ix.tiles.size());
     if (json) {
         // The tiling, then the shared header as `info` prints a plain bundle's.
-        JsonWriter j;
-        j.beginObject();
-        j.value("tile_size", ix.tileSize).value("tiles_x", ix.tilesX).value("tiles_y", ix.tilesY);
-        j.value("tile_bytes_min", (unsigned long long)minB)
-            .value("tile_bytes_max", (unsigned long long)maxB)
-            .value("tile_bytes_mean", mean);
-        j.beginObject("overview")
-            .value("width", ix.overviewWidth)
-            .value("height", ix.overviewHeight)
-            .value("factor", ix.overviewFactor)
-            .value("bytes", (unsigned long long)ix.overviewSize)
-            .endObject();
-        j.value("index_bytes", (unsigned long long)ix.indexSize);
-        j.value("shared_interpolation", ix.interp.empty() ? "piecewise" : "kernel");
-        j.endObject();
-        std::string header = infoJson(*info, path);
-        while (!header.empty() && (header.back() == '\n' || header.back() == ' '))
-            header.pop_back();
-        std::string tiling = j.str();
-        while (!tiling.empty() && (tiling.back() == '\n' || tiling.back() == ' '))
-            tiling.pop_back();
-        const std::string base =
-            "{\"path\": " + jsonEscape(path) + ", \"bytes\": " + std::to_string(ix.fileBytes) +
-            ", \"version\": " + std::to_string(kTiledVersion) +
-            ", \"tiled\": true,\n\"tiling\": " + tiling + ",\n\"header\": " + header + "\n}\n";
+        Json tiling;
+        tiling["tile_size"] = ix.tileSize;
+        tiling["tiles_x"] = ix.tilesX;
+        tiling["tiles_y"] = ix.tilesY;
+        tiling["tile_bytes_min"] = minB;
+        tiling["tile_bytes_max"] = maxB;
+        tiling["tile_bytes_mean"] = mean;
+        tiling["overview"] = {{"width", ix.overviewWidth},
+                              {"height", ix.overviewHeight},
+                              {"factor", ix.overviewFactor},
+                              {"bytes", ix.overviewSize}};
+        tiling["index_bytes"] = ix.indexSize;
+        tiling["shared_interpolation"] = ix.interp.empty() ? "piecewise" : "kernel";
+        Json j;
+        j["path"] = path;
+        j["bytes"] = ix.fileBytes;
+        j["version"] = kTiledVersion;
+        j["tiled"] = true;
+        j["tiling"] = std::move(tiling);
+        j["header"] = Json::parse(infoJson(*info, path));
+        const std::string base = jsonText(j);
         std::fputs(base.c_str(), stdout);
         return 0;
     }

@@ -26,3 +26,7 @@ add_test(NAME cli_tiled
          COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/test_tiled.sh $<TARGET_FILE:relume-cli>
                  ${CMAKE_CURRENT_BINARY_DIR}/tiled_work)
 set_tests_properties(cli_tiled PROPERTIES TIMEOUT 120)
+add_test(NAME cli_args
+         COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/test_args.sh $<TARGET_FILE:relume-cli>
+                 ${CMAKE_CURRENT_BINARY_DIR}/args_work)
+set_tests_properties(cli_args PROPERTIES TIMEOUT 120)
