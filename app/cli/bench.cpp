@@ -1336,38 +1336,12 @@ ChildRun runChildEncode(const std::string& lp, const std::string& bundle,
         bundle,       "--no-eval", "--threads", std::to_string(threads)};
     if (evaluate)
         args.erase(args.begin() + 5);
-    std::vector<char*> argv;
-    for (auto& a : args)
-        argv.push_back(a.data());
-    argv.push_back(nullptr);
-    const auto t0 = Clock::now();
-    std::fflush(nullptr);
-    const pid_t pid = fork();
-    if (pid < 0) {
-        r.error = "fork failed";
-        return r;
-    }
-    if (pid == 0) {
-        FILE* log = std::fopen(logPath.c_str(), "w");
-        if (log) {
-            dup2(fileno(log), 1);
-            dup2(fileno(log), 2);
-        }
-        execv("/proc/self/exe", argv.data());
-        _exit(127);
-    }
-    int status = 0;
-    struct rusage ru {};
-    if (wait4(pid, &status, 0, &ru) < 0) {
-        r.error = "wait4 failed";
-        return r;
-    }
-    r.seconds = since(t0);
-    r.peakBytes = double(ru.ru_maxrss) * 1024.0;
-    r.ok = WIFEXITED(status) && WEXITSTATUS(status) == 0;
-    if (!r.ok)
-        r.error = "encode exited with status " + std::to_string(WEXITSTATUS(status)) + " (" +
-                  logPath + ")";
+    const Child c = runChild(std::move(args), logPath);
+    r.ok = c.ok;
+    r.seconds = c.seconds;
+    r.peakBytes = double(c.peakBytes);
+    if (!c.ok)
+        r.error = "encode " + c.error;
     return r;
 }
 

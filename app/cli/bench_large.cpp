@@ -34,51 +34,6 @@ std::string fmt(const char* f, double v) {
     return buf;
 }
 
-struct Child {
-    bool ok = false;
-    double seconds = 0;
-    uint64_t peakBytes = 0;
-    std::string error;
-};
-
-// This executable with `args`, output to logPath: its wall time and peak RSS (wait4).
-Child runChild(std::vector<std::string> args, const std::string& logPath) {
-    Child r;
-    std::vector<char*> argv;
-    for (auto& a : args)
-        argv.push_back(a.data());
-    argv.push_back(nullptr);
-    std::fflush(nullptr);
-    const auto t0 = Clock::now();
-    const pid_t pid = fork();
-    if (pid < 0) {
-        r.error = "fork failed";
-        return r;
-    }
-    if (pid == 0) {
-        FILE* log = std::fopen(logPath.c_str(), "w");
-        if (log) {
-            dup2(fileno(log), 1);
-            dup2(fileno(log), 2);
-        }
-        execv("/proc/self/exe", argv.data());
-        _exit(127);
-    }
-    int status = 0;
-    struct rusage ru {};
-    if (wait4(pid, &status, 0, &ru) < 0) {
-        r.error = "wait4 failed";
-        return r;
-    }
-    r.seconds = since(t0);
-    r.peakBytes = uint64_t(ru.ru_maxrss) * 1024;
-    r.ok = WIFEXITED(status) && WEXITSTATUS(status) == 0;
-    if (!r.ok)
-        r.error =
-            "exited with status " + std::to_string(WEXITSTATUS(status)) + " (" + logPath + ")";
-    return r;
-}
-
 std::string mib(uint64_t b) {
     return fmt("%.1f MiB", double(b) / 1048576.0);
 }
@@ -204,6 +159,43 @@ Result<LargeCaseResult> runLargeCase(const LargeCaseOptions& o) {
                " lights, encoded into a tiled bundle (" + std::to_string(o.tile) +
                " px tiles) under --memory " + mib(o.budget) + ", then opened as a viewer would.";
     return out;
+}
+
+Child runChild(std::vector<std::string> args, const std::string& logPath) {
+    Child r;
+    std::vector<char*> argv;
+    for (auto& a : args)
+        argv.push_back(a.data());
+    argv.push_back(nullptr);
+    std::fflush(nullptr);
+    const auto t0 = Clock::now();
+    const pid_t pid = fork();
+    if (pid < 0) {
+        r.error = "fork failed";
+        return r;
+    }
+    if (pid == 0) {
+        FILE* log = std::fopen(logPath.c_str(), "w");
+        if (log) {
+            dup2(fileno(log), 1);
+            dup2(fileno(log), 2);
+        }
+        execv("/proc/self/exe", argv.data());
+        _exit(127);
+    }
+    int status = 0;
+    struct rusage ru {};
+    if (wait4(pid, &status, 0, &ru) < 0) {
+        r.error = "wait4 failed";
+        return r;
+    }
+    r.seconds = since(t0);
+    r.peakBytes = uint64_t(ru.ru_maxrss) * 1024;
+    r.ok = WIFEXITED(status) && WEXITSTATUS(status) == 0;
+    if (!r.ok)
+        r.error =
+            "exited with status " + std::to_string(WEXITSTATUS(status)) + " (" + logPath + ")";
+    return r;
 }
 
 } // namespace relume::cli

@@ -9,6 +9,7 @@
 
 #include <cstdint>
 #include <string>
+#include <vector>
 
 namespace relume::cli {
 
@@ -28,5 +29,15 @@ struct LargeCaseResult {
 };
 
 Result<LargeCaseResult> runLargeCase(const LargeCaseOptions& o);
+
+// This executable run again with `args` (args[0] is its name), stdout and stderr to logPath:
+// whether it exited 0, its wall time and its peak resident memory (wait4).
+struct Child {
+    bool ok = false;
+    double seconds = 0;
+    uint64_t peakBytes = 0;
+    std::string error;
+};
+Child runChild(std::vector<std::string> args, const std::string& logPath);
 
 } // namespace relume::cli

@@ -49,12 +49,7 @@ std::vector<Eigen::Vector3d> someDirections(int m) {
     return d;
 }
 
-const Chunk* chunkOf(const std::vector<Chunk>& chunks, uint32_t tag) {
-    for (const Chunk& c : chunks)
-        if (c.tag == tag)
-            return &c;
-    return nullptr;
-}
+using test::chunkOf;
 
 } // namespace
 

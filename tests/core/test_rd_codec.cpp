@@ -283,12 +283,7 @@ DataSet sparseDctNoise(int w, int h, int m, uint32_t seed) {
     });
 }
 
-const Chunk* chunkOf(const std::vector<Chunk>& chunks, uint32_t tag) {
-    for (const Chunk& c : chunks)
-        if (c.tag == tag)
-            return &c;
-    return nullptr;
-}
+using test::chunkOf;
 
 } // namespace
 

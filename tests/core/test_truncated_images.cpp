@@ -6,6 +6,8 @@
 #include "relume/image_io.h"
 #include "relume/light_file.h"
 
+#include "test_util.h"
+
 #include <gtest/gtest.h>
 
 #include <filesystem>
@@ -17,19 +19,8 @@ using namespace relume;
 
 namespace {
 
-struct TempDir {
-    fs::path path;
-    explicit TempDir(const std::string& tag) {
-        path = fs::temp_directory_path() /
-               ("relume-test-truncated-" + tag + "-" + std::to_string(::getpid()));
-        fs::remove_all(path);
-        fs::create_directories(path);
-    }
-    ~TempDir() {
-        std::error_code ec;
-        fs::remove_all(path, ec);
-    }
-    std::string file(const std::string& name) const { return (path / name).string(); }
+struct TempDir : test::TempDir {
+    explicit TempDir(const std::string& tag) : test::TempDir("truncated", tag) {}
 };
 
 // 64 x 48 RGB with detail everywhere (so every part of the file carries pixels).

@@ -1,14 +1,17 @@
 // Helpers shared by the core suites: small data sets built in memory.
 #pragma once
 
+#include "relume/bundle.h"
 #include "relume/dataset.h"
 #include "relume/encoder.h"
 #include "relume/light_grid.h"
 #include "relume/sample_scene.h"
 
 #include <cmath>
+#include <filesystem>
 #include <functional>
 #include <string>
+#include <unistd.h>
 
 namespace relume::test {
 
@@ -49,6 +52,33 @@ inline DataSet syntheticU8(int w, int h, int m, const std::function<int(int, int
     }
     d.grid = detectGrid(d.directions);
     return d;
+}
+
+// A fresh folder under the system's temporary one, removed with everything in it at the end:
+// relume-test-<suite>-<tag>-<pid>.
+struct TempDir {
+    std::filesystem::path path;
+    TempDir(const std::string& suite, const std::string& tag) {
+        path = std::filesystem::temp_directory_path() /
+               ("relume-test-" + suite + "-" + tag + "-" + std::to_string(::getpid()));
+        std::filesystem::remove_all(path);
+        std::filesystem::create_directories(path);
+    }
+    ~TempDir() {
+        std::error_code ec;
+        std::filesystem::remove_all(path, ec);
+    }
+    TempDir(const TempDir&) = delete;
+    TempDir& operator=(const TempDir&) = delete;
+    std::string file(const std::string& name) const { return (path / name).string(); }
+};
+
+// The first chunk with this tag, or nullptr.
+inline const Chunk* chunkOf(const std::vector<Chunk>& chunks, uint32_t tag) {
+    for (const Chunk& c : chunks)
+        if (c.tag == tag)
+            return &c;
+    return nullptr;
 }
 
 } // namespace relume::test
