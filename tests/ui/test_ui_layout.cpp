@@ -128,6 +128,12 @@ class LayoutTest : public QObject {
         w.session()->openDataSet(data_, QStringLiteral("layout"));
         QTRY_VERIFY_WITH_TIMEOUT(w.ready(), 60000);
         QTest::qWait(200); // docks settle
+        // The Compression dock is fitted to its contents once they are laid out, which under a
+        // loaded machine can come after the first 200 ms: wait for it (at most 5 s) before
+        // judging the layout.
+        if (auto* dock = w.findChild<QDockWidget*>(QStringLiteral("dock_settings")))
+            if (auto* area = qobject_cast<QScrollArea*>(dock->widget()))
+                QTRY_VERIFY_WITH_TIMEOUT(!area->verticalScrollBar()->isVisible(), 5000);
         if (qEnvironmentVariableIsSet("RELUME_DEBUG_LAYOUT"))
             for (auto* d : w.findChildren<QDockWidget*>())
                 qInfo("%s: %dx%d, minimum %dx%d", qPrintable(d->objectName()), d->width(),

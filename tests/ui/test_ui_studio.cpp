@@ -28,6 +28,7 @@
 #include <QFile>
 #include <QLabel>
 #include <QMessageBox>
+#include <QMouseEvent>
 #include <QSignalSpy>
 #include <QTemporaryDir>
 #include <QtTest>
@@ -446,10 +447,16 @@ private slots:
         auto* view = tiles->findChild<ImageView*>();
         QVERIFY(view);
         QTRY_VERIFY_WITH_TIMEOUT(view->isVisible() && view->width() > 50, 5000);
-        const QPoint at = view->imageToWidget(QPointF(px) + QPointF(0.5, 0.5)).toPoint();
-        QVERIFY(view->rect().contains(at));
-        QTest::mouseMove(view, at);
-        QTRY_VERIFY_WITH_TIMEOUT(!tiles->hoverText().isEmpty(), 3000);
+        // The move goes straight to the view (not through the window system's cursor), again
+        // until it lands: under load the view can still be laid out anew after it shows.
+        auto hover = [&] {
+            const QPointF at = view->imageToWidget(QPointF(px) + QPointF(0.5, 0.5));
+            QMouseEvent move(QEvent::MouseMove, at, view->mapToGlobal(at), Qt::NoButton,
+                             Qt::NoButton, Qt::NoModifier);
+            QCoreApplication::sendEvent(view, &move);
+            return view->rect().contains(at.toPoint()) && !tiles->hoverText().isEmpty();
+        };
+        QTRY_VERIFY_WITH_TIMEOUT(hover(), 3000);
         // Named as relume-cli names tiles: (column, row).
         const QString expect = QStringLiteral("Tile (%1, %2) at pixel")
                                    .arg(low % m.layout.blocksX)
