@@ -12,7 +12,7 @@ SIZE=${SIZE:-512}; THETA=${THETA:-30}; PHI=${PHI:-40}
 mkdir -p "$OUT"
 echo "== generate: sample scene ${SIZE}x${SIZE}, ${THETA} x ${PHI} lights"
 "$BIN/relume-cli" sample "$OUT/images" --size "$SIZE" --theta "$THETA" --phi "$PHI"
-echo "== encode (defaults: k 9, R_B 3.0, R_A 4.0, mean 3.0) and report"
+echo "== encode (the defaults: profile rd, quality 38, k up to 32) and report"
 "$BIN/relume-cli" encode "$OUT/images" -o "$OUT/sample.relume"
 "$BIN/relume-cli" info "$OUT/sample.relume"
 echo "== relight: a light between grid samples, and two coloured lights"
