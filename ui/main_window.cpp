@@ -19,8 +19,8 @@
 #include "util/app_icon.h"
 #include "util/app_settings.h"
 #include "util/format.h"
-#include "widgets/input_warnings_bar.h"
 #include "util/help.h"
+#include "widgets/input_warnings_bar.h"
 
 #include <QApplication>
 #include <QCloseEvent>

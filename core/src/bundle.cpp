@@ -1,8 +1,8 @@
 #include "relume/bundle.h"
 
 #include "bundle_meta.h"
-#include "format_error.h"
 #include "encoder_rd.h"
+#include "format_error.h"
 #include "masked_layout.h"
 #include "memory_budget.h"
 #include "relume/bundle_format.h"

@@ -33,7 +33,7 @@ struct DataInfo {
     std::vector<Eigen::Vector3d> directions;
     QString colorProfile; // the images' embedded ICC profile ("": none; DataSet::colorProfile)
     QStringList warnings; // what was read otherwise than as written (DataSet::warnings)
-    QStringList names; // the images' file names as in the light file (empty for a bundle)
+    QStringList names;    // the images' file names as in the light file (empty for a bundle)
 };
 
 // What an encode request aims at: the sliders as they are (Manual), or a PSNR or a bundle size
