@@ -167,4 +167,16 @@ Decomposition decomposeBlocks(const DataSet& data, const Model& h, const EncodeS
     return d;
 }
 
+Model pcaHeader(const EncodeSettings& settings, const ImageStack& st) {
+    Model h;
+    h.layout = BlockLayout(st.width, st.height, settings.block);
+    h.count = st.count;
+    h.k = settings.k;
+    h.color = settings.color;
+    h.transfer = st.transfer;
+    h.sourceFormat = st.format;
+    h.domain = effectiveDomain(settings, st.format);
+    return h;
+}
+
 } // namespace relume::detail

@@ -25,6 +25,10 @@ struct Decomposition {
     double discardedEnergy = 0; // sum over blocks
 };
 
+// The header EncoderSession::encode builds for `st` under (resolved) `settings`: layout, counts,
+// colour, transfer and coded domain, what decomposeBlocks reads.
+Model pcaHeader(const EncodeSettings& settings, const ImageStack& st);
+
 // Runs the PCA of every block; onBlockDone() is called after each block (from worker threads)
 // and returns false to stop early (then the result is incomplete and `cancelled` is set).
 Decomposition decomposeBlocks(const DataSet& data, const Model& header,

@@ -510,14 +510,7 @@ Result<EncodeResult> EncoderSession::encode(const EncodeSettings& requested,
     EncodeResult result;
     EncodeStats& stats = result.stats;
 
-    Model h;
-    h.layout = BlockLayout(st.width, st.height, settings.block);
-    h.count = st.count;
-    h.k = settings.k;
-    h.color = settings.color;
-    h.transfer = st.transfer;
-    h.sourceFormat = st.format;
-    h.domain = effectiveDomain(settings, st.format);
+    Model h = detail::pcaHeader(settings, st);
     h.names = data.names;
     h.directions = data.directions;
     h.grid = data.grid;

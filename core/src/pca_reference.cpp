@@ -15,14 +15,7 @@ Result<PcaReference> computePcaReference(const DataSet& data, const EncodeSettin
         return Status::error(ErrorCode::BadInput, "the data set holds no images");
     const EncodeSettings settings = resolveSettings(requested, st.count);
     // The header as EncoderSession::encode builds it (what decomposeBlocks reads).
-    Model h;
-    h.layout = BlockLayout(st.width, st.height, settings.block);
-    h.count = st.count;
-    h.k = settings.k;
-    h.color = settings.color;
-    h.transfer = st.transfer;
-    h.sourceFormat = st.format;
-    h.domain = effectiveDomain(settings, st.format);
+    Model h = detail::pcaHeader(settings, st);
     const int blocks = h.layout.count();
     std::atomic<int> done{0};
     detail::SerialProgress rep(progress); // called from the worker threads
