@@ -13,6 +13,7 @@
 #include <deque>
 #include <exception>
 #include <mutex>
+#include <pthread.h>
 #include <thread>
 #include <vector>
 
@@ -121,10 +122,19 @@ private:
     }
 };
 
+Pool* g_pool = nullptr;
+
 Pool& pool() {
-    // Never destroyed: workers may still be parked on it while the process exits.
-    static Pool* p = new Pool;
-    return *p;
+    // Never destroyed: workers may still be parked on it while the process exits. A forked
+    // child has none of the parent's workers (and maybe a mutex held by one): it starts a pool
+    // of its own.
+    static const bool once = [] {
+        g_pool = new Pool;
+        pthread_atfork(nullptr, nullptr, [] { g_pool = new Pool; });
+        return true;
+    }();
+    (void)once;
+    return *g_pool;
 }
 
 } // namespace
