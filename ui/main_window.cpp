@@ -20,6 +20,7 @@
 #include "util/app_settings.h"
 #include "util/format.h"
 #include "util/help.h"
+#include "widgets/image_view.h"
 #include "widgets/input_warnings_bar.h"
 
 #include <QApplication>
@@ -102,25 +103,29 @@ MainWindow::MainWindow(QWidget* parent) : QMainWindow(parent) {
     settingsScroll->setHorizontalScrollBarPolicy(Qt::ScrollBarAlwaysOff);
     settingsScroll->setMinimumWidth(settings_->minimumSizeHint().width() +
                                     settingsScroll->verticalScrollBar()->sizeHint().width() + 4);
-    addPanel(QStringLiteral("settings"), tr("Compression"), settingsScroll, Qt::LeftDockWidgetArea);
-    addPanel(QStringLiteral("lights"), tr("Lights"), lightsPanel_, Qt::LeftDockWidgetArea);
     // The inspectors scroll when a short window gives them less than their minimum height (the
-    // Lights dock then shares their column), rather than growing the window off the screen.
-    auto scrolling = [this](QWidget* panel) {
+    // Lights dock then shares their column), rather than growing the window off the screen; and
+    // sideways when a narrow one (1024 wide) gives them less than their minimum width, so that
+    // the window keeps the size asked for.
+    auto scrolling = [this](QWidget* panel, int minHeight = 120) {
         auto* scroll = new QScrollArea(this);
         scroll->setWidget(panel);
         scroll->setWidgetResizable(true);
         scroll->setFrameShape(QFrame::NoFrame);
-        scroll->setHorizontalScrollBarPolicy(Qt::ScrollBarAlwaysOff);
-        scroll->setMinimumHeight(120);
+        scroll->setHorizontalScrollBarPolicy(Qt::ScrollBarAsNeeded);
+        scroll->setMinimumHeight(minHeight);
         scroll->setWhatsThis(panel->whatsThis());
         return scroll;
     };
+    addPanel(QStringLiteral("settings"), tr("Compression"), settingsScroll, Qt::LeftDockWidgetArea);
+    addPanel(QStringLiteral("lights"), tr("Lights"),
+             scrolling(lightsPanel_, lightsPanel_->minimumSizeHint().height()),
+             Qt::LeftDockWidgetArea);
     addPanel(QStringLiteral("eigen"), tr("Eigenimages"), scrolling(eigen_),
              Qt::RightDockWidgetArea);
     addPanel(QStringLiteral("tiles"), tr("Tiles"), scrolling(tiles_), Qt::RightDockWidgetArea);
     addPanel(QStringLiteral("plots"), tr("Error plots"), plots_, Qt::RightDockWidgetArea);
-    addPanel(QStringLiteral("stats"), tr("Statistics"), stats_, Qt::RightDockWidgetArea);
+    addPanel(QStringLiteral("stats"), tr("Statistics"), scrolling(stats_), Qt::RightDockWidgetArea);
 
     summary_ = new QLabel(this);
     summary_->setObjectName(QStringLiteral("summaryLabel"));
@@ -280,6 +285,7 @@ void MainWindow::connectSession() {
     connect(lightsPanel_, &LightsPanel::currentLightChanged, preview_,
             &PreviewPanel::setCurrentLight);
     connect(preview_, &PreviewPanel::exposureChanged, this, &AppSettings::setExposure);
+    connect(preview_, &PreviewPanel::viewChanged, this, &MainWindow::followPreviewView);
     connect(start_, &StartPage::openFileRequested, this, &MainWindow::openDialog);
     connect(start_, &StartPage::openFolderRequested, this, &MainWindow::openFolderDialog);
     connect(start_, &StartPage::openSampleRequested, this, &MainWindow::openSample);
@@ -373,7 +379,21 @@ void MainWindow::onEncoded(const SnapshotPtr& snap) {
         settings_->setSettings(snap->settings);
         plots_->setCurrentSettings(snap->settings);
     }
+    followPreviewView(); // the views got new images: back to the preview's view
     updateSummary();
+}
+
+void MainWindow::followPreviewView() {
+    const bool fit = preview_->view().fit();
+    const QRectF shown = preview_->visibleImageRect();
+    for (ImageView* v : {eigen_->imageView(), tiles_->imageView()}) {
+        if (v->image().isNull())
+            continue;
+        if (!fit && !shown.isEmpty())
+            v->showImageRect(shown);
+        else if (v->following()) // back to fit with the preview (a view zoomed by hand stays)
+            v->fitToWindow();
+    }
 }
 
 void MainWindow::onSettingsChanged(const relume::EncodeSettings& s) {

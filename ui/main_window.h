@@ -8,6 +8,7 @@
 #include <QHash>
 #include <QMainWindow>
 
+class QAction;
 class QDockWidget;
 class QLabel;
 class QMenu;
@@ -64,6 +65,8 @@ public:
     LightsModel* lightsModel() const { return lightsModel_; }
     SweepModel* sweepModel() const { return sweepModel_; }
     HistoryModel* historyModel() const { return historyModel_; }
+    // View → Tile Grid (checkable).
+    QAction* tileGridAction() const { return tileGridAction_; }
 
 signals:
     void errorOccurred(const QString& message);
@@ -90,6 +93,8 @@ private:
     void onSettingsChanged(const relume::EncodeSettings& s);
     void showError(const QString& what, const QString& message);
     void updateSummary();
+    // The eigenimage and tile views show what the zoomed preview shows (the same image pixels).
+    void followPreviewView();
     // main_window_actions.cpp: menus, dialogs, export.
     void createActions();
     void updateRecentMenu();
@@ -127,6 +132,7 @@ private:
     QHash<QString, QDockWidget*> docks_;
     QMenu* recentMenu_ = nullptr;
     QMenu* viewMenu_ = nullptr;
+    QAction* tileGridAction_ = nullptr;
 
     QLabel* summary_;
     QLabel* sweepLabel_;

@@ -18,6 +18,7 @@
 #include "util/app_settings.h"
 #include "util/format.h"
 #include "util/help.h"
+#include "widgets/coefficient_map.h"
 #include "widgets/plot_widget.h"
 
 #include <QAction>
@@ -32,6 +33,7 @@
 #include <QMessageBox>
 #include <QMimeData>
 #include <QStatusBar>
+#include <QToolButton>
 #include <QWhatsThis>
 
 namespace relume::ui {
@@ -90,6 +92,25 @@ void MainWindow::createActions() {
         a->setShortcut(QKeySequence(QString::fromLatin1(key)));
         viewMenu_->addAction(a);
     }
+    viewMenu_->addSeparator();
+    // The tile grid over the eigenimage and tile views: remembered (in the scratch scope of an
+    // automation run, for that run only); each panel's Grid button toggles it too.
+    tileGridAction_ = viewMenu_->addAction(tr("Tile &Grid"));
+    tileGridAction_->setObjectName(QStringLiteral("tileGridAction"));
+    tileGridAction_->setCheckable(true);
+    tileGridAction_->setShortcut(QKeySequence(tr("Ctrl+G")));
+    tileGridAction_->setToolTip(tr("Draw the tile grid over the eigenimages and the tiles"));
+    connect(tileGridAction_, &QAction::toggled, this, [this](bool on) {
+        tiles_->setGridShown(on);
+        eigen_->setGridShown(on);
+        AppSettings::setTileGridShown(on);
+    });
+    for (QToolButton* b : {tiles_->gridButton(), eigen_->gridButton()})
+        connect(b, &QToolButton::toggled, tileGridAction_, &QAction::setChecked);
+    const bool grid = AppSettings::tileGridShown();
+    tileGridAction_->setChecked(grid);
+    tiles_->setGridShown(grid);
+    eigen_->setGridShown(grid);
     viewMenu_->addSeparator();
     viewMenu_->addAction(tr("&Start Page"), this, [this] { showView(QStringLiteral("start")); });
     viewMenu_->addAction(tr("&Preview"), this, [this] { showView(QStringLiteral("preview")); });
@@ -243,7 +264,6 @@ void MainWindow::exportPlotsDialog() {
     QStringList errors;
     auto all = plots_->plots();
     all.push_back({QStringLiteral("tile_spectrum"), tiles_->spectrumPlot()});
-    all.push_back({QStringLiteral("tile_coefficients"), tiles_->curvesPlot()});
     all.push_back({QStringLiteral("eigen_energy"), eigen_->energyPlot()});
     for (const auto& [stem, plot] : all) {
         const QString err =
@@ -251,7 +271,13 @@ void MainWindow::exportPlotsDialog() {
         if (!err.isEmpty())
             errors << err;
     }
-    reportWrite(tr("%1 plots").arg(all.size()), errors, dir);
+    // The selected tile's coefficients over the light dome (a map, not a plot).
+    const QString err =
+        saveImageAtomic(tiles_->coefficientMap()->renderImage(QSize(900, 960)),
+                        QDir(dir).filePath(QStringLiteral("tile_coefficients.png")));
+    if (!err.isEmpty())
+        errors << err;
+    reportWrite(tr("%1 plots").arg(all.size() + 1), errors, dir);
 }
 
 void MainWindow::exportPreviewDialog() {

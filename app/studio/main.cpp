@@ -167,8 +167,16 @@ int main(int argc, char** argv) {
         }
         window.resize(w, h);
         window.show();
-        // Default dock sizes for this window size, once it is laid out.
-        QTimer::singleShot(0, &window, [&window] { window.resetLayout(); });
+        // Default dock sizes for this window size, once it is laid out. The docks shrink and
+        // scroll down to a small window; one smaller than the window's minimum is said.
+        QTimer::singleShot(0, &window, [&window, w, h] {
+            window.resetLayout();
+            if (window.size() != QSize(w, h))
+                std::fprintf(stderr,
+                             "relume: --size %dx%d: the window needs at least %dx%d; using %dx%d\n",
+                             w, h, window.minimumSizeHint().width(),
+                             window.minimumSizeHint().height(), window.width(), window.height());
+        });
     }
     window.show();
 

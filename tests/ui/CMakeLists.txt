@@ -33,6 +33,7 @@ target_compile_definitions(test_ui_input_warnings PRIVATE
 relume_ui_suite(test_ui_preview)
 relume_ui_suite(test_ui_layout)
 relume_ui_suite(test_ui_inputs)
+relume_ui_suite(test_ui_inspect)
 
 add_test(NAME ui_worker COMMAND test_ui_worker)
 add_test(NAME ui_models COMMAND test_ui_models)
@@ -41,7 +42,8 @@ add_test(NAME ui_studio COMMAND test_ui_studio)
 add_test(NAME ui_views COMMAND test_ui_views)
 add_test(NAME ui_preview COMMAND test_ui_preview)
 add_test(NAME ui_inputs COMMAND test_ui_inputs)
-set_tests_properties(ui_worker ui_models ui_widgets ui_studio ui_views ui_preview ui_inputs PROPERTIES
+add_test(NAME ui_inspect COMMAND test_ui_inspect)
+set_tests_properties(ui_worker ui_models ui_widgets ui_studio ui_views ui_preview ui_inputs ui_inspect PROPERTIES
     ENVIRONMENT "${RELUME_UI_TEST_ENV}" TIMEOUT 300)
 # The RTI import and export steps (issue 13): sphere lights, web export, input warnings.
 add_test(NAME ui_sphere_import COMMAND test_ui_sphere_import)
@@ -57,6 +59,15 @@ add_test(NAME ui_app_screenshot_cpu
 set_tests_properties(ui_app_screenshot_cpu PROPERTIES
     ENVIRONMENT "${RELUME_UI_TEST_ENV}" TIMEOUT 180
     PASS_REGULAR_EXPRESSION "relume: screenshot .*shot_cpu.png \\(1366x768\\)")
+
+# Asked for 1024 x 700, the window is 1024 x 700 (the docks shrink and scroll).
+add_test(NAME ui_app_size_1024
+         COMMAND relume --open sample --screenshot ${CMAKE_CURRENT_BINARY_DIR}/shot_1024.png
+                 --quit --size 1024x700 --timeout 120)
+set_tests_properties(ui_app_size_1024 PROPERTIES
+    ENVIRONMENT "${RELUME_UI_TEST_ENV}" TIMEOUT 180
+    PASS_REGULAR_EXPRESSION "relume: screenshot .*shot_1024.png \\(1024x700\\)"
+    FAIL_REGULAR_EXPRESSION "--size 1024x700: ")
 
 # Automation runs keep out of the user's settings; light colours say their scale.
 add_test(NAME ui_settings_scope

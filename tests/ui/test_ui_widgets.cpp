@@ -18,6 +18,7 @@
 #include "session/studio_session.h"
 #include "support/test_support.h"
 #include "util/format.h"
+#include "widgets/coefficient_map.h"
 #include "widgets/image_view.h"
 #include "widgets/labeled_slider.h"
 #include "widgets/light_dome.h"
@@ -235,8 +236,8 @@ private slots:
                      t->detailText().contains(QStringLiteral("Tile (1, 1) at pixel")),
                  qPrintable(t->detailText()));
         QVERIFY(!t->spectrumPlot()->series().empty());
-        QCOMPARE(int(t->curvesPlot()->series().size()), 3); // k = 3 components
-        QCOMPARE(int(t->curvesPlot()->series()[0].points.size()), data_->count());
+        QCOMPARE(t->componentBox()->count(), 3); // k = 3 components
+        QCOMPARE(int(t->coefficientMap()->values().size()), data_->count());
         const QImage heat = t->heatMapImage(TilePanel::Overlay::Error);
         QCOMPARE(heat.size(), QSize(3, 2));
         QVERIFY(t->heatMapImage(TilePanel::Overlay::None).isNull());

@@ -4,7 +4,9 @@
 
 #include "relume/light_grid.h"
 
+#include <QApplication>
 #include <QPixmap>
+#include <QStyle>
 
 #include <algorithm>
 #include <cmath>
@@ -81,6 +83,19 @@ void LightsModel::setColor(int row, const QColor& color) {
     changed(row);
 }
 
+void LightsModel::setCaptured(const std::vector<Eigen::Vector3d>& directions) {
+    coverage_ = LightCoverage(directions);
+    if (!lights_.empty())
+        emit dataChanged(index(0, 0), index(int(lights_.size()) - 1, ColumnCount - 1));
+}
+
+QString LightsModel::outsideReason(int row) const {
+    if (row < 0 || row >= int(lights_.size()) || coverage_.empty())
+        return {};
+    const LightCheck c = coverage_.check(lights_[size_t(row)].dir);
+    return c.outside ? QString::fromStdString(c.reason) : QString();
+}
+
 QColor LightsModel::toQColor(const Eigen::Vector3d& c) {
     return QColor::fromRgbF(float(std::clamp(c.x(), 0.0, 1.0)), float(std::clamp(c.y(), 0.0, 1.0)),
                             float(std::clamp(c.z(), 0.0, 1.0)));
@@ -100,6 +115,23 @@ QVariant LightsModel::data(const QModelIndex& index, int role) const {
     const auto& l = lights_[size_t(index.row())];
     double theta = 0, phi = 0;
     relume::directionToAngles(l.dir, theta, phi);
+    // A light outside the captured directions: flagged by its θ, the reason on the whole row.
+    if (role == Qt::ToolTipRole || role == Qt::BackgroundRole ||
+        (index.column() == Theta && (role == Qt::DecorationRole || role == Qt::DisplayRole))) {
+        const QString why = outsideReason(index.row());
+        if (!why.isEmpty()) {
+            if (role == Qt::ToolTipRole)
+                return tr("Outside the captured directions (%1): the relighting extrapolates")
+                    .arg(why);
+            if (role == Qt::BackgroundRole)
+                return QColor(255, 236, 200);
+            if (role == Qt::DecorationRole)
+                return QApplication::style()->standardIcon(QStyle::SP_MessageBoxWarning);
+            return tr("%1 outside").arg(theta * kDeg, 0, 'f', 1);
+        }
+        if (role != Qt::DisplayRole)
+            return {};
+    }
     if (index.column() == Colour) {
         if (role == Qt::DecorationRole) {
             QPixmap swatch(12, 12);

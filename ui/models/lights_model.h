@@ -2,6 +2,8 @@
 // colour. Editable; the light-dome widget and the table both edit through it.
 #pragma once
 
+#include "render/light_coverage.h"
+
 #include "relume/relight.h"
 
 #include <QAbstractTableModel>
@@ -28,6 +30,12 @@ public:
     void setIntensity(int row, double intensity);           // clamped to [0, 100]
     void setColor(int row, const QColor& color);            // components taken as linear RGB
     static QColor toQColor(const Eigen::Vector3d& linear);
+    // The data set's captured light directions: a light outside them (LightCoverage: below the
+    // horizon or the lowest captured light, or far from every captured one) is flagged in its
+    // row (a warning icon and "outside" by θ, the reason as the row's tooltip).
+    void setCaptured(const std::vector<Eigen::Vector3d>& directions);
+    // Why the light of this row is outside the captured directions; empty when inside.
+    QString outsideReason(int row) const;
 
     int rowCount(const QModelIndex& parent = {}) const override;
     int columnCount(const QModelIndex& parent = {}) const override;
@@ -46,6 +54,7 @@ signals:
 private:
     void changed(int row);
     std::vector<relume::Light> lights_;
+    LightCoverage coverage_;
     QString lastError_;
 };
 

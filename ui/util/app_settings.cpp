@@ -165,6 +165,13 @@ void AppSettings::setSweepsEnabled(bool on) {
     QSettings().setValue(QStringLiteral("plots/sweeps"), on);
 }
 
+bool AppSettings::tileGridShown() {
+    return QSettings().value(QStringLiteral("view/tileGrid"), true).toBool();
+}
+void AppSettings::setTileGridShown(bool on) {
+    QSettings().setValue(QStringLiteral("view/tileGrid"), on);
+}
+
 QByteArray AppSettings::windowGeometry() {
     return QSettings().value(QStringLiteral("window/geometry")).toByteArray();
 }

@@ -40,6 +40,9 @@ public:
     static void setExposure(double ev);
     static bool sweepsEnabled();
     static void setSweepsEnabled(bool on);
+    // The tile grid over the eigenimage and tile views (View → Tile Grid).
+    static bool tileGridShown();
+    static void setTileGridShown(bool on);
     static QByteArray windowGeometry();
     static QByteArray windowState();
     static void setWindow(const QByteArray& geometry, const QByteArray& state);

@@ -18,6 +18,8 @@ ImageView::ImageView(QWidget* parent) : QWidget(parent) {
 void ImageView::setImage(const QImage& image) {
     const bool sameSize = image.size() == image_.size();
     image_ = image;
+    if (!sameSize)
+        followRect_ = QRectF();
     if (!sameSize || fitted_)
         fitToWindow();
     update();
@@ -32,6 +34,11 @@ void ImageView::setOverlay(const QImage& overlay, double opacity, QSize covered)
 
 void ImageView::setGrid(int cellPixels) {
     grid_ = std::max(0, cellPixels);
+    update();
+}
+
+void ImageView::setGridShown(bool shown) {
+    gridShown_ = shown;
     update();
 }
 
@@ -69,17 +76,42 @@ void ImageView::applyView(double zoom, QPointF center, bool propagate) {
     emit viewChanged(zoom_, center_);
 }
 
+QRectF ImageView::visibleImageRect() const {
+    return QRectF(widgetToImage(QPointF(0, 0)), widgetToImage(QPointF(width(), height())));
+}
+
+void ImageView::showImageRect(const QRectF& r) {
+    if (!(r.width() > 0) || !(r.height() > 0))
+        return;
+    followRect_ = r;
+    if (linked_)
+        linked_->followRect_ = r;
+    if (width() <= 0 || height() <= 0)
+        return; // applied when the widget gets its size
+    fitted_ = false;
+    applyView(std::min(width() / r.width(), height() / r.height()), r.center(), true);
+}
+
+void ImageView::stopFollowing() {
+    followRect_ = QRectF();
+    if (linked_)
+        linked_->followRect_ = QRectF();
+}
+
 void ImageView::setView(double zoom, QPointF center) {
+    stopFollowing();
     fitted_ = false;
     applyView(zoom, center, true);
 }
 
 void ImageView::zoomBy(double factor) {
+    stopFollowing();
     fitted_ = false;
     applyView(zoom_ * factor, center_, true);
 }
 
 void ImageView::fitToWindow() {
+    stopFollowing();
     fitted_ = true;
     if (image_.isNull() || width() <= 0 || height() <= 0) {
         zoom_ = 1.0;
@@ -121,7 +153,7 @@ void ImageView::paintEvent(QPaintEvent*) {
         p.restore();
         p.setOpacity(1.0);
     }
-    if (grid_ > 0 && grid_ * zoom_ >= 6.0) {
+    if (gridShown_ && grid_ > 0 && grid_ * zoom_ >= 6.0) {
         p.setPen(QPen(QColor(255, 255, 255, 60), 1));
         for (int x = grid_; x < image_.width(); x += grid_) {
             const double wx = tl.x() + x * zoom_;
@@ -157,6 +189,7 @@ void ImageView::wheelEvent(QWheelEvent* e) {
     const QPointF anchor = widgetToImage(e->position());
     const double z = std::clamp(zoom_ * factor, 0.02, 64.0);
     const QPointF c = anchor - (e->position() - QPointF(width() / 2.0, height() / 2.0)) / z;
+    stopFollowing();
     fitted_ = false;
     applyView(z, c, true);
     e->accept();
@@ -173,6 +206,7 @@ void ImageView::mouseMoveEvent(QMouseEvent* e) {
         if ((pos - pressPos_).manhattanLength() > 3)
             dragging_ = true;
         if (dragging_) {
+            stopFollowing();
             fitted_ = false;
             applyView(zoom_, center_ - QPointF(pos - lastPos_) / zoom_, true);
         }
@@ -198,7 +232,9 @@ void ImageView::mouseDoubleClickEvent(QMouseEvent*) {
 }
 
 void ImageView::resizeEvent(QResizeEvent*) {
-    if (fitted_)
+    if (!followRect_.isNull())
+        showImageRect(followRect_);
+    else if (fitted_)
         fitToWindow();
 }
 

@@ -21,6 +21,9 @@ public:
     // whole image), e.g. one overlay pixel per tile over the padded tile grid.
     void setOverlay(const QImage& overlay, double opacity = 0.6, QSize covered = {});
     void setGrid(int cellPixels); // 0: none
+    // Whether the grid is drawn (kept when the cell size changes; the View menu's Tile Grid).
+    void setGridShown(bool shown);
+    bool gridShown() const { return gridShown_; }
     void setHighlight(const QRect& imageRect);
     void setPlaceholder(const QString& text);
     void setCaption(const QString& text); // drawn in the top-left corner
@@ -30,6 +33,12 @@ public:
     void zoomBy(double factor);
     void fitToWindow();
     void linkTo(ImageView* other); // both ways
+    // The image pixels the view shows now (its whole widget, mapped; may reach past the image).
+    QRectF visibleImageRect() const;
+    // Shows `imageRect` whole, centred, as large as the widget allows, and keeps showing it when
+    // the widget is resized, until the user zooms or pans here (the views follow the preview).
+    void showImageRect(const QRectF& imageRect);
+    bool following() const { return !followRect_.isNull(); }
     QPointF widgetToImage(QPointF p) const;
     QPointF imageToWidget(QPointF p) const;
 
@@ -53,15 +62,18 @@ protected:
 
 private:
     void applyView(double zoom, QPointF center, bool propagate);
+    void stopFollowing(); // the user took over this view (and its linked one)
     QImage image_, overlay_;
     double overlayOpacity_ = 0.6;
     QSize overlayCovered_;
     int grid_ = 0;
+    bool gridShown_ = true;
     QRect highlight_;
     QString placeholder_, caption_;
     double zoom_ = 1.0;
     QPointF center_;
     bool fitted_ = true;
+    QRectF followRect_;
     QPoint pressPos_, lastPos_;
     bool dragging_ = false;
     QPointer<ImageView> linked_;

@@ -67,6 +67,12 @@ EigenPanel::EigenPanel(StudioSession* session, PlaneModel* planes, QWidget* pare
     fit->setText(tr("Fit"));
     fit->setToolTip(tr("Fit to the window (double-click, Ctrl+0)"));
     fit->setShortcut(QKeySequence(tr("Ctrl+0")));
+    gridButton_ = new QToolButton(this);
+    gridButton_->setObjectName(QStringLiteral("eigenGridButton"));
+    gridButton_->setText(tr("Grid"));
+    gridButton_->setCheckable(true);
+    gridButton_->setChecked(true);
+    gridButton_->setToolTip(tr("Show the tile grid over the eigenimages (View → Tile Grid)"));
     viewA_ = new ImageView(this);
     viewB_ = new ImageView(this);
     viewA_->linkTo(viewB_);
@@ -86,6 +92,7 @@ EigenPanel::EigenPanel(StudioSession* session, PlaneModel* planes, QWidget* pare
     bar->addWidget(zoomOut);
     bar->addWidget(zoomIn);
     bar->addWidget(fit);
+    bar->addWidget(gridButton_);
     auto* views = new QHBoxLayout;
     views->addWidget(viewA_, 1);
     views->addWidget(viewB_, 1);
@@ -120,6 +127,7 @@ EigenPanel::EigenPanel(StudioSession* session, PlaneModel* planes, QWidget* pare
     connect(zoomIn, &QToolButton::clicked, this, [this] { viewA_->zoomBy(1.25); });
     connect(zoomOut, &QToolButton::clicked, this, [this] { viewA_->zoomBy(0.8); });
     connect(fit, &QToolButton::clicked, this, [this] { viewA_->fitToWindow(); });
+    connect(gridButton_, &QToolButton::toggled, this, &EigenPanel::setGridShown);
     connect(compare_, &QComboBox::currentIndexChanged, this, [this] {
         if (compare() != Compare::After && !reference_)
             session_->requestEigenReference();
@@ -177,6 +185,17 @@ void EigenPanel::selectPlane(int row) {
     table_->selectRow(row);
     row_ = row;
     showPlane();
+}
+
+void EigenPanel::setGridShown(bool shown) {
+    viewA_->setGridShown(shown);
+    viewB_->setGridShown(shown);
+    if (gridButton_->isChecked() != shown)
+        gridButton_->setChecked(shown);
+}
+
+bool EigenPanel::gridShown() const {
+    return viewA_->gridShown();
 }
 
 void EigenPanel::setCompare(Compare c) {

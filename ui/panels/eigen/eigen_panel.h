@@ -10,6 +10,7 @@
 class QComboBox;
 class QLabel;
 class QTableView;
+class QToolButton;
 
 namespace relume::ui {
 
@@ -34,6 +35,12 @@ public:
     PlotWidget* energyPlot() const { return energy_; }
     // Quantisation PSNR of the selected eigenimage (0 until the reference is known).
     double comparePsnr() const { return comparePsnr_; }
+    // The tile grid over the eigenimages (the Grid button; the View menu's Tile Grid drives it).
+    void setGridShown(bool shown);
+    bool gridShown() const;
+    QToolButton* gridButton() const { return gridButton_; }
+    // The first (or only) image view; the second follows it.
+    ImageView* imageView() const { return viewA_; }
 
 private:
     void onSnapshot(const SnapshotPtr& snap);
@@ -50,6 +57,7 @@ private:
 
     QTableView* table_;
     QComboBox* compare_;
+    QToolButton* gridButton_;
     ImageView* viewA_;
     ImageView* viewB_;
     QLabel* legend_;

@@ -90,6 +90,7 @@ LightsPanel::LightsPanel(LightsModel* lights, QWidget* parent) : QWidget(parent)
 }
 
 void LightsPanel::setSamples(std::vector<Eigen::Vector3d> directions) {
+    lights_->setCaptured(directions); // the table flags lights outside them
     dome_->setSamples(std::move(directions));
 }
 

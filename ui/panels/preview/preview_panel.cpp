@@ -340,6 +340,7 @@ void PreviewPanel::installSurface(PreviewSurface* s) {
         view_ = v;
         if (surface_)
             surface_->setView(v);
+        emit viewChanged(v);
     });
     connect(overlay_, &PreviewOverlay::lightDragged, this, [this](const Eigen::Vector3d& d) {
         if (lights_->rowCount() > 0)
@@ -412,6 +413,19 @@ void PreviewPanel::setView(const PreviewView& view) {
         overlay_->setView(view); // emits viewChanged when it differs
     if (surface_)
         surface_->setView(view);
+}
+
+QRectF PreviewPanel::visibleImageRect() const {
+    if (!overlay_ || !surface_)
+        return {};
+    const auto rects = overlay_->imageRects();
+    const QSize image = surface_->imageSize();
+    if (rects.empty() || image.isEmpty() || rects[0].isEmpty())
+        return {};
+    const QRectF& r = rects[0];
+    const double sx = image.width() / r.width(), sy = image.height() / r.height();
+    return QRectF(QPointF(-r.left() * sx, -r.top() * sy),
+                  QSizeF(overlay_->width() * sx, overlay_->height() * sy));
 }
 
 void PreviewPanel::setSplit(double split) {

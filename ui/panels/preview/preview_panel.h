@@ -62,6 +62,9 @@ public:
     PreviewView view() const;
     void setView(const PreviewView& view);
     void setSplit(double split);
+    // The image pixels the preview shows now (the relit image's coordinates; the whole surface
+    // mapped, so it may reach past the image). Null when nothing is shown.
+    QRectF visibleImageRect() const;
     // The warning shown when a light is outside the captured directions (empty: none).
     QString lightWarning() const { return lightWarning_; }
     // The label naming the captured image compared with ("Captured #3 img.png · 4.1° from the
@@ -75,6 +78,8 @@ signals:
     void frameReady();
     void exposureChanged(double ev);
     void normalsReady();
+    // Zoom or pan changed (view.fit(): back to fit); the eigenimage and tile views follow.
+    void viewChanged(const relume::ui::PreviewView& view);
 
 private:
     void installSurface(PreviewSurface* s);

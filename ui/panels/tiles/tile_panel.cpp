@@ -4,6 +4,7 @@
 #include "util/color_maps.h"
 #include "util/format.h"
 #include "widgets/adaptive_splitter.h"
+#include "widgets/coefficient_map.h"
 #include "widgets/image_view.h"
 #include "widgets/plot_widget.h"
 
@@ -15,9 +16,11 @@
 #include <QItemSelectionModel>
 #include <QLabel>
 #include <QPainter>
+#include <QSignalBlocker>
 #include <QSortFilterProxyModel>
 #include <QSplitter>
 #include <QTableView>
+#include <QToolButton>
 #include <QVBoxLayout>
 
 #include <algorithm>
@@ -36,6 +39,12 @@ TilePanel::TilePanel(TileModel* tiles, QWidget* parent) : QWidget(parent), tiles
     overlay_->addItem(tr("Rank map (components kept)"), int(Overlay::Rank));
     overlay_->setObjectName(QStringLiteral("tileOverlayBox"));
     overlay_->setCurrentIndex(1);
+    gridButton_ = new QToolButton(this);
+    gridButton_->setObjectName(QStringLiteral("tileGridButton"));
+    gridButton_->setText(tr("Grid"));
+    gridButton_->setCheckable(true);
+    gridButton_->setChecked(true);
+    gridButton_->setToolTip(tr("Show the tile grid over the image (View → Tile Grid)"));
     legend_ = new QLabel(this);
     legend_->setFixedHeight(16);
     legend_->setScaledContents(true);
@@ -55,13 +64,12 @@ TilePanel::TilePanel(TileModel* tiles, QWidget* parent) : QWidget(parent), tiles
     spectrum_->setLogY(true);
     spectrum_->setIntegerX(true);
     spectrum_->setEmptyText(tr("Click a tile"));
-    curves_ = new PlotWidget(this);
-    curves_->setTitle(tr("Coefficients over the light grid"));
-    curves_->setAxisLabels(tr("light sample"), tr("a_j"));
-    curves_->setToolTip(tr("Coefficients of the first components for every light sample, in grid "
-                           "order (θ-major, φ-minor)"));
-    curves_->setEmptyText(tr("Click a tile"));
-    curves_->setIntegerX(true);
+    coefMap_ = new CoefficientMap(this);
+    coefMap_->setObjectName(QStringLiteral("tileCoefficientMap"));
+    coefMap_->setEmptyText(tr("Click a tile"));
+    component_ = new QComboBox(this);
+    component_->setObjectName(QStringLiteral("tileComponentBox"));
+    component_->setToolTip(tr("The component whose coefficients the map shows"));
     proxy_ = new QSortFilterProxyModel(this);
     proxy_->setSourceModel(tiles_);
     proxy_->setSortRole(TileModel::SortRole);
@@ -78,7 +86,10 @@ TilePanel::TilePanel(TileModel* tiles, QWidget* parent) : QWidget(parent), tiles
     auto* left = new QWidget(this);
     auto* ll = new QVBoxLayout(left);
     ll->setContentsMargins(0, 0, 0, 0);
-    ll->addWidget(overlay_);
+    auto* bar = new QHBoxLayout;
+    bar->addWidget(overlay_, 1);
+    bar->addWidget(gridButton_);
+    ll->addLayout(bar);
     ll->addWidget(view_, 1);
     ll->addWidget(legend_);
     ll->addWidget(legendText_);
@@ -89,9 +100,17 @@ TilePanel::TilePanel(TileModel* tiles, QWidget* parent) : QWidget(parent), tiles
     tl->setContentsMargins(0, 0, 0, 0);
     tl->addWidget(detail_);
     tl->addWidget(table_, 1);
+    auto* mapBox = new QWidget(this);
+    auto* ml = new QVBoxLayout(mapBox);
+    ml->setContentsMargins(0, 0, 0, 0);
+    auto* mapBar = new QHBoxLayout;
+    mapBar->addWidget(new QLabel(tr("Coefficients over the light dome:"), mapBox), 1);
+    mapBar->addWidget(component_);
+    ml->addLayout(mapBar);
+    ml->addWidget(coefMap_, 1);
     auto* plotsBox = new QSplitter(Qt::Vertical, this);
     plotsBox->addWidget(spectrum_);
-    plotsBox->addWidget(curves_);
+    plotsBox->addWidget(mapBox);
     auto* info = new QSplitter(Qt::Vertical, this);
     info->addWidget(plotsBox);
     info->addWidget(textAndTable);
@@ -106,6 +125,8 @@ TilePanel::TilePanel(TileModel* tiles, QWidget* parent) : QWidget(parent), tiles
     top->addWidget(split);
 
     connect(overlay_, &QComboBox::currentIndexChanged, this, [this] { updateOverlay(); });
+    connect(gridButton_, &QToolButton::toggled, this, &TilePanel::setGridShown);
+    connect(component_, &QComboBox::currentIndexChanged, this, [this] { updateDetail(); });
     connect(view_, &ImageView::clicked, this, [this](QPoint p) {
         if (!snap_)
             return;
@@ -136,16 +157,52 @@ void TilePanel::onSnapshot() {
         tile_ = -1;
     hover_->clear();
     view_->setToolTip(QString());
+    // One entry per component, the selection kept when it still exists.
+    {
+        const int keep = std::max(0, component_->currentIndex());
+        const QSignalBlocker block(component_);
+        component_->clear();
+        const int n = snap_ ? snap_->model->components() : 0;
+        const int k = snap_ ? snap_->model->k : 0;
+        for (int j = 0; j < n; ++j)
+            component_->addItem(snap_->model->groups() == 3
+                                    ? tr("a%1 (%2)").arg(j % k + 1).arg(channelName(j / k))
+                                    : tr("a%1").arg(j + 1),
+                                j);
+        component_->setCurrentIndex(n > 0 ? std::min(keep, n - 1) : -1);
+    }
     updateOverlay();
     selectTile(tile_);
+}
+
+void TilePanel::setGridShown(bool shown) {
+    view_->setGridShown(shown);
+    if (gridButton_->isChecked() != shown)
+        gridButton_->setChecked(shown);
+}
+
+bool TilePanel::gridShown() const {
+    return view_->gridShown();
+}
+
+void TilePanel::setComponent(int comp) {
+    const int i = component_->findData(comp);
+    if (i >= 0)
+        component_->setCurrentIndex(i);
 }
 
 std::vector<int> TilePanel::rankMapValues() const {
     return tiles_->rankMap();
 }
 
+int TilePanel::rankScaleTop() const {
+    const std::vector<int> ranks = tiles_->rankMap();
+    return ranks.empty() ? std::max(1, tiles_->maxRank())
+                         : std::max(1, *std::max_element(ranks.begin(), ranks.end()));
+}
+
 QRgb TilePanel::rankColor(int rank) const {
-    const int top = std::max(1, tiles_->maxRank());
+    const int top = rankScaleTop();
     return heatColor(float(std::clamp(rank, 0, top)) / float(top));
 }
 
@@ -242,7 +299,9 @@ QImage TilePanel::heatMapImage(Overlay o) const {
     const auto& L = snap_->model->layout;
     QImage img(L.blocksX, L.blocksY, QImage::Format_ARGB32);
     if (o == Overlay::Rank) {
-        // A fixed scale, 0..components, so that maps of two encodes compare.
+        // The scale runs from 0 to the highest rank here, not to the cap k: under profile rd
+        // the cap (32) is far above what blocks keep (3 to 14 on a real capture), and ranks 4
+        // and 5 would read as one colour.
         for (int t = 0; t < int(v.size()); ++t)
             img.setPixel(t % L.blocksX, t / L.blocksX, rankColor(int(v[size_t(t)])));
         return img;
@@ -283,12 +342,13 @@ void TilePanel::updateOverlay() {
     const auto [lo, hi] = std::minmax_element(v.begin(), v.end());
     legend_->setVisible(true);
     if (o == Overlay::Rank) {
-        const int top = tiles_->maxRank();
+        const int top = rankScaleTop();
         legend_->setPixmap(QPixmap::fromImage(rankLegend(*this, top)));
         legendText_->setText(
-            tr("Components kept per block: 0 (the block is its mean) … %1 (%2) · here %3 … %4 · "
-               "mean rank %5")
+            tr("Components kept per block: 0 (the block is its mean) … %1, the most kept here "
+               "(of at most %2, %3) · here %4 … %5 · mean rank %6")
                 .arg(top)
+                .arg(tiles_->maxRank())
                 .arg(snap_->model->groups() == 3 ? tr("3k, channels summed") : tr("k"))
                 .arg(*lo, 0, 'f', 0)
                 .arg(*hi, 0, 'f', 0)
@@ -331,7 +391,7 @@ void TilePanel::updateDetail() {
     if (!snap_ || tile_ < 0) {
         detail_->setText(tr("No tile selected."));
         spectrum_->setSeries({});
-        curves_->setSeries({});
+        coefMap_->clear();
         return;
     }
     const auto& m = *snap_->model;
@@ -375,40 +435,38 @@ void TilePanel::updateDetail() {
     PlotMarker kMark{double(snap_->settings.k) + 0.5, tr("k = %1").arg(snap_->settings.k)};
     kMark.labelAtBottom = true;
     spectrum_->setMarkers({kMark});
-    // Coefficient curves of the first components, samples in grid order.
-    std::vector<int> order;
-    if (m.grid.isGrid && m.grid.sampleAt.size() == size_t(m.count))
-        order = m.grid.sampleAt;
-    else
-        for (int i = 0; i < m.count; ++i)
-            order.push_back(i);
-    const QColor palette[6] = {QColor(31, 119, 180), QColor(255, 127, 14),  QColor(44, 160, 44),
-                               QColor(214, 39, 40),  QColor(148, 103, 189), QColor(140, 86, 75)};
-    std::vector<PlotSeries> curves;
-    const int shown = std::min(6, m.components());
+    // The selected component's coefficient at every captured light, over the light dome.
+    const int j = component_->currentData().isValid() ? component_->currentData().toInt() : 0;
     constexpr double deg = 180.0 / std::numbers::pi;
-    if (m.coeff.size() >= size_t(m.count) * m.components() * L.count())
-        for (int j = 0; j < shown; ++j) {
-            PlotSeries s;
-            s.name = tr("a%1").arg(j + 1);
-            s.color = palette[j];
-            s.markers = order.size() <= 60;
-            for (size_t pos = 0; pos < order.size(); ++pos) {
-                const int i = order[pos];
-                double t = 0, ph = 0;
-                relume::directionToAngles(m.directions[size_t(i)], t, ph);
-                const double a = m.coefficient(i, j, tile_);
-                s.points.push_back({double(pos), a,
-                                    tr("sample #%1 (θ %2°, φ %3°)\na%4 = %5")
-                                        .arg(i)
-                                        .arg(t * deg, 0, 'f', 1)
-                                        .arg(ph * deg, 0, 'f', 1)
-                                        .arg(j + 1)
-                                        .arg(a, 0, 'g', 4)});
-            }
-            curves.push_back(std::move(s));
+    if (j >= 0 && j < m.components() && int(m.directions.size()) == m.count &&
+        m.coeff.size() >= size_t(m.count) * m.components() * L.count()) {
+        std::vector<double> values(size_t(m.count));
+        std::vector<QString> tips(size_t(m.count));
+        const QString name = component_->currentText();
+        for (int i = 0; i < m.count; ++i) {
+            double t = 0, ph = 0;
+            relume::directionToAngles(m.directions[size_t(i)], t, ph);
+            values[size_t(i)] = m.coefficient(i, j, tile_);
+            tips[size_t(i)] =
+                tr("light #%1%2 (θ %3°, φ %4°)\n%5 = %6")
+                    .arg(i)
+                    .arg(size_t(i) < m.names.size()
+                             ? QStringLiteral(" ") + QString::fromStdString(m.names[size_t(i)])
+                             : QString())
+                    .arg(t * deg, 0, 'f', 1)
+                    .arg(ph * deg, 0, 'f', 1)
+                    .arg(name)
+                    .arg(values[size_t(i)], 0, 'g', 4);
         }
-    curves_->setSeries(std::move(curves));
+        const int group = m.groups() == 3 ? j / m.k : 0;
+        const int order = m.groups() == 3 ? j % m.k : j;
+        QString title = tr("%1 of tile %2").arg(name, tileName(tile_, L.blocksX, L.block));
+        if (order >= m.rankOf(group, tile_))
+            title += tr(" (beyond its rank: 0)");
+        coefMap_->setValues(m.directions, std::move(values), title, std::move(tips));
+    } else {
+        coefMap_->clear();
+    }
 }
 
 } // namespace relume::ui
