@@ -55,6 +55,8 @@ EigenPanel::EigenPanel(StudioSession* session, PlaneModel* planes, QWidget* pare
     compare_->addItem(tr("Before | after"), int(Compare::SideBySide));
     compare_->addItem(tr("Difference"), int(Compare::Difference));
     compare_->setToolTip(tr("Compare the selected eigenimage before and after quantisation"));
+    compare_->setSizeAdjustPolicy(QComboBox::AdjustToMinimumContentsLengthWithIcon);
+    compare_->setMinimumContentsLength(12);
     auto* zoomIn = new QToolButton(this);
     zoomIn->setText(QStringLiteral("+"));
     zoomIn->setToolTip(tr("Zoom in (wheel, Ctrl++)"));

@@ -39,6 +39,9 @@ TilePanel::TilePanel(TileModel* tiles, QWidget* parent) : QWidget(parent), tiles
     overlay_->addItem(tr("Rank map (components kept)"), int(Overlay::Rank));
     overlay_->setObjectName(QStringLiteral("tileOverlayBox"));
     overlay_->setCurrentIndex(1);
+    // The longest entry does not set the panel's minimum width (the Grid button shares the row).
+    overlay_->setSizeAdjustPolicy(QComboBox::AdjustToMinimumContentsLengthWithIcon);
+    overlay_->setMinimumContentsLength(12);
     gridButton_ = new QToolButton(this);
     gridButton_->setObjectName(QStringLiteral("tileGridButton"));
     gridButton_->setText(tr("Grid"));
@@ -86,9 +89,9 @@ TilePanel::TilePanel(TileModel* tiles, QWidget* parent) : QWidget(parent), tiles
     auto* left = new QWidget(this);
     auto* ll = new QVBoxLayout(left);
     ll->setContentsMargins(0, 0, 0, 0);
-    auto* bar = new QHBoxLayout;
-    bar->addWidget(overlay_, 1);
+    auto* bar = new QHBoxLayout; // the Grid button first: on screen in the narrowest dock
     bar->addWidget(gridButton_);
+    bar->addWidget(overlay_, 1);
     ll->addLayout(bar);
     ll->addWidget(view_, 1);
     ll->addWidget(legend_);
