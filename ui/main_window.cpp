@@ -124,7 +124,8 @@ MainWindow::MainWindow(QWidget* parent) : QMainWindow(parent) {
     addPanel(QStringLiteral("eigen"), tr("Eigenimages"), scrolling(eigen_),
              Qt::RightDockWidgetArea);
     addPanel(QStringLiteral("tiles"), tr("Tiles"), scrolling(tiles_), Qt::RightDockWidgetArea);
-    addPanel(QStringLiteral("plots"), tr("Error plots"), scrolling(plots_), Qt::RightDockWidgetArea);
+    addPanel(QStringLiteral("plots"), tr("Error plots"), scrolling(plots_),
+             Qt::RightDockWidgetArea);
     addPanel(QStringLiteral("stats"), tr("Statistics"), scrolling(stats_), Qt::RightDockWidgetArea);
 
     summary_ = new QLabel(this);
