@@ -91,6 +91,66 @@ struct ActiveCoefficients {
     }
 };
 
+// The eigenimages as the engine streams them: 16-bit integers with one scale per component and
+// block (over its RGB values), value = q * scale, |error| <= scale / 2 = (the block's largest
+// magnitude) / 65534. A frame reads half the bytes of the model's floats (the planes' traffic is
+// what a frame costs); the scale goes into the terms' weights, so the kernels only widen the
+// integers. The layout is the model's (eigenRgb[((comp * ph + y) * pw + x) * 3 + c]).
+struct CompactEigen {
+    bool valid = false;
+    int blocks = 0;
+    std::vector<int16_t> values;
+    std::vector<float> scale; // [comp * blocks + block]
+
+    explicit CompactEigen(const Model& m) {
+        const BlockLayout& L = m.layout;
+        const int nc = m.components();
+        blocks = L.count();
+        const size_t ps = m.planeSize();
+        if (nc <= 0 || blocks <= 0 || m.eigenRgb.size() < size_t(nc) * ps * 3)
+            return;
+        values.resize(size_t(nc) * ps * 3);
+        scale.assign(size_t(nc) * blocks, 0.0f);
+        const int B = L.block, pw = L.paddedWidth;
+        std::atomic<bool> finite{true};
+        parallelFor(nc * L.blocksY, 0, [&](int job, int) {
+            const int j = job / L.blocksY, by = job % L.blocksY;
+            const float* src = m.eigenRgb.data() + size_t(j) * ps * 3;
+            int16_t* dst = values.data() + size_t(j) * ps * 3;
+            for (int bx = 0; bx < L.blocksX; ++bx) {
+                const size_t x0 = size_t(bx) * B * 3, n = size_t(B) * 3;
+                float largest = 0;
+                bool bad = false;
+                for (int y = by * B; y < (by + 1) * B; ++y) {
+                    const float* row = src + size_t(y) * pw * 3 + x0;
+                    for (size_t i = 0; i < n; ++i) {
+                        bad = bad || !std::isfinite(row[i]);
+                        largest = std::max(largest, std::abs(row[i]));
+                    }
+                }
+                if (bad)
+                    finite = false;
+                const float sc = largest > 0 ? largest / 32767.0f : 0.0f;
+                const float inv = largest > 0 ? 32767.0f / largest : 0.0f;
+                scale[size_t(j) * blocks + size_t(by) * L.blocksX + bx] = sc;
+                for (int y = by * B; y < (by + 1) * B; ++y) {
+                    const float* row = src + size_t(y) * pw * 3 + x0;
+                    int16_t* out = dst + size_t(y) * pw * 3 + x0;
+                    for (size_t i = 0; i < n; ++i)
+                        out[i] = int16_t(std::clamp(std::lrint(row[i] * inv), -32767L, 32767L));
+                }
+            }
+        });
+        valid = finite; // a non-finite plane keeps the floats (their NaN shows as it does)
+        if (!valid) {
+            values.clear();
+            scale.clear();
+        }
+    }
+    const int16_t* plane(int j, size_t ps) const { return values.data() + size_t(j) * ps * 3; }
+    float scaleOf(int j, int b) const { return scale[size_t(j) * blocks + b]; }
+};
+
 namespace {
 
 // --- coded domain -> linear: tables ----------------------------------------------------------
@@ -147,6 +207,7 @@ float applyCurve(const CurveTable* t, float v) {
 }
 
 std::atomic<bool> gSimdAllowed{true};
+std::atomic<bool> gCompactAllowed{true};
 
 // --- per-light frames ------------------------------------------------------------------------
 // One row segment of one block (n values, RGB interleaved, starting on a pixel) for a group of
@@ -160,6 +221,7 @@ constexpr int kPattern = 24; // lcm(3, 8): a light's RGB weights repeated
 struct Segment {
     const float* mean;          // at the segment
     const float* const* planes; // the block's terms (component RGB planes, from their start)
+    const int16_t* const* qplanes = nullptr; // or their 16-bit planes (CompactEigen)
     int terms;
     size_t at;            // offset of the segment in every plane
     const float* weights; // weights[e * stride + g]: term e, light g of the group
@@ -174,14 +236,15 @@ struct Segment {
     size_t codedStride = 0;
 };
 
-template <int G, bool Coded> void segmentScalar(const Segment& s, int from) {
+template <int G, bool Coded, bool Q> void segmentScalar(const Segment& s, int from) {
     for (int i = from; i < s.n; ++i) {
         float acc[G];
         const float mean = s.mean[i];
         for (int g = 0; g < G; ++g)
             acc[g] = s.meanWeight[g] * mean;
         for (int e = 0; e < s.terms; ++e) {
-            const float ev = s.planes[e][s.at + size_t(i)];
+            const float ev =
+                Q ? float(s.qplanes[e][s.at + size_t(i)]) : s.planes[e][s.at + size_t(i)];
             const float* w = s.weights + size_t(e) * size_t(s.stride);
             for (int g = 0; g < G; ++g)
                 acc[g] += w[g] * ev;
@@ -261,7 +324,7 @@ RELUME_AVX2 inline __attribute__((always_inline)) __m256 curveAvx2(const CurveTa
 
 // C runs of eight values at once (more independent work in flight when G is small), from
 // value i while C runs fit in [i, end); returns where it stopped.
-template <int G, int C, bool Coded>
+template <int G, int C, bool Coded, bool Q>
 RELUME_AVX2 inline __attribute__((always_inline)) int chunksAvx2(const Segment& s, int i, int end) {
     for (; i + 8 * C <= end; i += 8 * C) {
         __m256 acc[C][G];
@@ -273,12 +336,20 @@ RELUME_AVX2 inline __attribute__((always_inline)) int chunksAvx2(const Segment& 
                 acc[c][g] = _mm256_mul_ps(_mm256_set1_ps(s.meanWeight[g]), mean);
         }
         for (int e = 0; e < s.terms; ++e) {
-            const float* plane = s.planes[e] + s.at + size_t(i);
             const float* w = s.weights + size_t(e) * size_t(s.stride);
             __m256 ev[C];
+            if constexpr (Q) {
+                const int16_t* plane = s.qplanes[e] + s.at + size_t(i);
 #pragma GCC unroll 2
-            for (int c = 0; c < C; ++c)
-                ev[c] = _mm256_loadu_ps(plane + 8 * c);
+                for (int c = 0; c < C; ++c)
+                    ev[c] = _mm256_cvtepi32_ps(_mm256_cvtepi16_epi32(
+                        _mm_loadu_si128(reinterpret_cast<const __m128i*>(plane + 8 * c))));
+            } else {
+                const float* plane = s.planes[e] + s.at + size_t(i);
+#pragma GCC unroll 2
+                for (int c = 0; c < C; ++c)
+                    ev[c] = _mm256_loadu_ps(plane + 8 * c);
+            }
 #pragma GCC unroll 8
             for (int g = 0; g < G; ++g) {
                 const __m256 wg = _mm256_set1_ps(w[g]);
@@ -311,13 +382,13 @@ RELUME_AVX2 inline __attribute__((always_inline)) int chunksAvx2(const Segment& 
     return i;
 }
 
-template <int G, bool Coded> RELUME_AVX2 void segmentAvx2(const Segment& s) {
+template <int G, bool Coded, bool Q> RELUME_AVX2 void segmentAvx2(const Segment& s) {
     const int whole = s.n - s.n % 8;
     int i = 0;
     if constexpr (G <= 4)
-        i = chunksAvx2<G, 2, Coded>(s, i, whole);
-    i = chunksAvx2<G, 1, Coded>(s, i, whole);
-    segmentScalar<G, Coded>(s, i);
+        i = chunksAvx2<G, 2, Coded, Q>(s, i, whole);
+    i = chunksAvx2<G, 1, Coded, Q>(s, i, whole);
+    segmentScalar<G, Coded, Q>(s, i);
 }
 
 RELUME_AVX2 void curveSumAvx2(const float* coded, size_t stride, int lights, const float* pattern,
@@ -348,51 +419,61 @@ void curveSum(const float* coded, size_t stride, int lights, const float* patter
     curveSumScalar(coded, stride, lights, pattern, curve, 0, n, dst, accumulate);
 }
 
-template <int G, bool Coded> void segment(const Segment& s, bool simd) {
+template <int G, bool Coded, bool Q> void segment(const Segment& s, bool simd) {
 #ifdef RELUME_RELIGHT_AVX2
     if (simd) {
-        segmentAvx2<G, Coded>(s);
+        segmentAvx2<G, Coded, Q>(s);
         return;
     }
 #endif
     (void)simd;
-    segmentScalar<G, Coded>(s, 0);
+    segmentScalar<G, Coded, Q>(s, 0);
+}
+
+template <bool Coded, bool Q> void segmentGroupOf(const Segment& s, int lights, bool simd) {
+    switch (lights) {
+    case 1:
+        return segment<1, Coded, Q>(s, simd);
+    case 2:
+        return segment<2, Coded, Q>(s, simd);
+    case 3:
+        return segment<3, Coded, Q>(s, simd);
+    case 4:
+        return segment<4, Coded, Q>(s, simd);
+    case 5:
+        return segment<5, Coded, Q>(s, simd);
+    case 6:
+        return segment<6, Coded, Q>(s, simd);
+    case 7:
+        return segment<7, Coded, Q>(s, simd);
+    default:
+        return segment<8, Coded, Q>(s, simd);
+    }
 }
 
 template <bool Coded> void segmentGroup(const Segment& s, int lights, bool simd) {
-    switch (lights) {
-    case 1:
-        return segment<1, Coded>(s, simd);
-    case 2:
-        return segment<2, Coded>(s, simd);
-    case 3:
-        return segment<3, Coded>(s, simd);
-    case 4:
-        return segment<4, Coded>(s, simd);
-    case 5:
-        return segment<5, Coded>(s, simd);
-    case 6:
-        return segment<6, Coded>(s, simd);
-    case 7:
-        return segment<7, Coded>(s, simd);
-    default:
-        return segment<8, Coded>(s, simd);
-    }
+    if (s.qplanes)
+        segmentGroupOf<Coded, true>(s, lights, simd);
+    else
+        segmentGroupOf<Coded, false>(s, lights, simd);
 }
 
 // One block row's terms: per block, the components its rank keeps, each with the coefficients
 // of every light (weights[e * lights + l]); block bx's are [first[bx], first[bx + 1]).
 struct RowTerms {
     std::vector<const float*> planes;
+    std::vector<const int16_t*> qplanes; // with CompactEigen (weights then times the scales)
     std::vector<float> weights;
     std::vector<int> first;
 };
 
-void rowTerms(const Model& m, const LightCombination& comb, int by, RowTerms& t) {
+void rowTerms(const Model& m, const CompactEigen* ce, const LightCombination& comb, int by,
+              RowTerms& t) {
     const BlockLayout& L = m.layout;
     const int nc = m.components(), blocks = L.count(), lights = comb.lights;
     const size_t ps = m.planeSize();
     t.planes.clear();
+    t.qplanes.clear();
     t.weights.clear();
     t.first.assign(size_t(L.blocksX) + 1, 0);
     t.planes.reserve(size_t(L.blocksX) * nc);
@@ -411,8 +492,11 @@ void rowTerms(const Model& m, const LightCombination& comb, int by, RowTerms& t)
             if (!any)
                 continue;
             t.planes.push_back(&m.eigenRgb[size_t(j) * ps * 3]);
+            const float scale = ce ? ce->scaleOf(j, b) : 1.0f;
+            if (ce)
+                t.qplanes.push_back(ce->plane(j, ps));
             for (int l = 0; l < lights; ++l)
-                t.weights.push_back(comb.lightCoeff[(size_t(l) * nc + j) * blocks + b]);
+                t.weights.push_back(comb.lightCoeff[(size_t(l) * nc + j) * blocks + b] * scale);
         }
         t.first[size_t(bx) + 1] = int(t.planes.size());
     }
@@ -426,9 +510,10 @@ void rowTerms(const Model& m, const LightCombination& comb, int by, RowTerms& t)
 // row y0, which the edge above changes, is the task above's. Rows y1 - 2 .. y1 + 1 wait in a
 // band buffer for the horizontal edge; the others are taken to linear as they come. Every pixel
 // gets what deblockImage gives that light's coded image (float rounding aside).
-void renderPerLightDeblocked(const Model& m, const LightCombination& comb, ImageF& out, int threads,
-                             const DeblockParams& db, const CurveTable* curve, bool simd,
-                             const std::vector<float>& pattern, RelightScratch& scratch) {
+void renderPerLightDeblocked(const Model& m, const CompactEigen* ce, const LightCombination& comb,
+                             ImageF& out, int threads, const DeblockParams& db,
+                             const CurveTable* curve, bool simd, const std::vector<float>& pattern,
+                             RelightScratch& scratch) {
     const BlockLayout& L = m.layout;
     const int W = L.width, H = L.height, B = L.block, pw = L.paddedWidth;
     const int lights = comb.lights;
@@ -457,9 +542,9 @@ void renderPerLightDeblocked(const Model& m, const LightCombination& comb, Image
         if (outStart >= outEnd)
             return;
         RowTerms cur, next;
-        rowTerms(m, comb, by, cur);
+        rowTerms(m, ce, comb, by, cur);
         if (below)
-            rowTerms(m, comb, by + 1, next);
+            rowTerms(m, ce, comb, by + 1, next);
         float* buf = buffers.list[size_t(slot)].data();
         const int bandFirst = y1 - kRead;
         auto rowBuffer = [&](int y) {
@@ -496,6 +581,7 @@ void renderPerLightDeblocked(const Model& m, const LightCombination& comb, Image
                     s.at = rowIn + size_t(x0) * 3;
                     s.mean = m.meanRgb.data() + s.at;
                     s.planes = t.planes.data() + t.first[size_t(bx)];
+                    s.qplanes = ce ? t.qplanes.data() + t.first[size_t(bx)] : nullptr;
                     s.terms = t.first[size_t(bx) + 1] - t.first[size_t(bx)];
                     s.stride = lights;
                     s.curve = curve;
@@ -519,8 +605,8 @@ void renderPerLightDeblocked(const Model& m, const LightCombination& comb, Image
     });
 }
 
-void renderPerLight(const Model& m, const LightCombination& comb, ImageF& out, int threads,
-                    RelightScratch& scratch) {
+void renderPerLight(const Model& m, const CompactEigen* ce, const LightCombination& comb,
+                    ImageF& out, int threads, RelightScratch& scratch) {
     const BlockLayout& L = m.layout;
     const int nc = m.components(), blocks = L.count(), pw = L.paddedWidth, B = L.block;
     const int lights = comb.lights;
@@ -544,12 +630,12 @@ void renderPerLight(const Model& m, const LightCombination& comb, ImageF& out, i
                 comb.lightRgb[size_t(l) * 3 + size_t(t % 3)];
     const DeblockParams db = deblockParams(m);
     if (db.active()) {
-        renderPerLightDeblocked(m, comb, out, threads, db, curve, simd, pattern, scratch);
+        renderPerLightDeblocked(m, ce, comb, out, threads, db, curve, simd, pattern, scratch);
         return;
     }
     parallelFor(L.blocksY, threads, [&](int by, int) {
         RowTerms terms;
-        rowTerms(m, comb, by, terms);
+        rowTerms(m, ce, comb, by, terms);
         const auto& planes = terms.planes;
         const auto& weights = terms.weights;
         const auto& first = terms.first;
@@ -563,6 +649,7 @@ void renderPerLight(const Model& m, const LightCombination& comb, ImageF& out, i
                 s.at = rowIn + size_t(x0) * 3;
                 s.mean = m.meanRgb.data() + s.at;
                 s.planes = planes.data() + first[size_t(bx)];
+                s.qplanes = ce ? terms.qplanes.data() + first[size_t(bx)] : nullptr;
                 s.terms = first[size_t(bx) + 1] - first[size_t(bx)];
                 s.stride = lights;
                 s.curve = curve;
@@ -592,10 +679,15 @@ bool setRelightSimd(bool allowed) {
     return gSimdAllowed.exchange(allowed);
 }
 
+bool setRelightCompact(bool allowed) {
+    return gCompactAllowed.exchange(allowed);
+}
+
 RelightEngine::RelightEngine(std::shared_ptr<const Model> model)
     : model_(std::move(model)), interp_(model_->directions, model_->grid, model_->interpolation),
       scratch_(std::make_shared<RelightScratch>()),
-      active_(std::make_shared<const ActiveCoefficients>(*model_)) {}
+      active_(std::make_shared<const ActiveCoefficients>(*model_)),
+      compact_(std::make_shared<const CompactEigen>(*model_)) {}
 
 namespace {
 
@@ -749,14 +841,18 @@ void RelightEngine::render(const LightCombination& comb, ImageF& out, int thread
     }
     if (out.data.empty())
         return;
+    const CompactEigen* ce = compact_->valid && gCompactAllowed.load(std::memory_order_relaxed)
+                                 ? compact_.get()
+                                 : nullptr;
     if (m.domain != CodedDomain::Linear) {
-        renderPerLight(m, comb, out, threads, *scratch_);
+        renderPerLight(m, ce, comb, out, threads, *scratch_);
         return;
     }
     // RGB interleaved, 4-wide vectors: a per-channel weight repeats every 12 floats.
     constexpr int kPeriod = 12;
     struct Term {
-        const float* eigen; // the component's RGB plane
+        const float* eigen;    // the component's RGB plane
+        const int16_t* qeigen; // or its 16-bit plane (CompactEigen: the weights times its scale)
         float weight[kPeriod];
     };
     const bool hasCoeff = comb.coeff.size() >= size_t(3) * nc * blocks;
@@ -774,10 +870,13 @@ void RelightEngine::render(const LightCombination& comb, ImageF& out, int thread
                     continue;
                 Term t;
                 t.eigen = &m.eigenRgb[size_t(j) * ps * 3];
+                t.qeigen = ce ? ce->plane(j, ps) : nullptr;
+                const float scale = ce ? ce->scaleOf(j, b) : 1.0f;
                 bool any = false;
                 for (int i = 0; i < kPeriod; ++i) {
                     t.weight[i] = comb.coeff[(size_t(i % 3) * nc + j) * blocks + b];
                     any = any || t.weight[i] != 0.0f;
+                    t.weight[i] *= scale;
                 }
                 if (any) // a component no light weighs costs nothing
                     terms.push_back(t);
@@ -806,6 +905,15 @@ void RelightEngine::render(const LightCombination& comb, ImageF& out, int thread
                     dst[i] = meanWeight[i % kPeriod] * mean[i];
                 for (int e = first[size_t(bx)]; e < first[size_t(bx) + 1]; ++e) {
                     const Term& term = terms[size_t(e)];
+                    if (term.qeigen) {
+                        const int16_t* eig = term.qeigen + at;
+                        for (int i = 0; i < whole; i += kPeriod)
+                            for (int t = 0; t < kPeriod; ++t)
+                                dst[i + t] += term.weight[t] * float(eig[i + t]);
+                        for (int i = whole; i < n; ++i)
+                            dst[i] += term.weight[i % kPeriod] * float(eig[i]);
+                        continue;
+                    }
                     const float* eig = term.eigen + at;
                     for (int i = 0; i < whole; i += kPeriod)
                         for (int t = 0; t < kPeriod; ++t)

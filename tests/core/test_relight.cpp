@@ -428,6 +428,13 @@ struct SimdScope {
     ~SimdScope() { setRelightSimd(previous); }
 };
 
+// The float eigenimages for a scope (these tests check the float arithmetic; the 16-bit planes
+// have their own bound in test_relight_compact.cpp).
+struct FloatPlanesScope {
+    bool previous = setRelightCompact(false);
+    ~FloatPlanesScope() { setRelightCompact(previous); }
+};
+
 } // namespace
 
 TEST(RelightCoded, TheTableFollowsTheCurve) {
@@ -465,6 +472,7 @@ TEST(RelightCoded, TheTableFollowsTheCurve) {
 }
 
 TEST(RelightCoded, OneWhiteLightAtASampleEqualsReconstruct) {
+    const FloatPlanesScope floats;
     const auto& f = fixture();
     for (CodedDomain domain : {CodedDomain::Stored, CodedDomain::Log})
         for (bool simd : {true, false}) {
@@ -554,6 +562,7 @@ TEST(RelightCoded, ANegativeLobeGivesNoLight) {
 }
 
 TEST(RelightCoded, RenderEqualsThePlainPerLightFrame) {
+    const FloatPlanesScope floats;
     // Random planes (negative lobes, edge blocks, dropped components with garbage), eleven
     // lights (a group of eight and one of three), every domain's curve, both kernels.
     std::vector<Light> lights;

@@ -21,6 +21,7 @@ namespace relume {
 
 struct RelightScratch;     // buffers the engine reuses from frame to frame (relight.cpp)
 struct ActiveCoefficients; // the coefficients within the blocks' ranks, packed (relight.cpp)
+struct CompactEigen;       // the eigenimages as 16-bit integers with per-block scales (relight.cpp)
 
 struct Light {
     Eigen::Vector3d dir{0, 0, 1};
@@ -71,6 +72,7 @@ private:
     DirectionInterpolator interp_;
     std::shared_ptr<RelightScratch> scratch_;          // thread-safe; shared by copies
     std::shared_ptr<const ActiveCoefficients> active_; // built once; shared by copies
+    std::shared_ptr<const CompactEigen> compact_;      // built once; shared by copies
 };
 
 // The curve the engine takes coded values to linear radiance with: domainToLinear (color.h)
@@ -83,6 +85,11 @@ float codedToLinear(CodedDomain domain, Transfer transfer, float v);
 // default); false: the portable kernel (same tables, float rounding aside). Returns the
 // previous setting. For tests and measurements; process-wide.
 bool setRelightSimd(bool allowed);
+// Whether frames stream the eigenimages as 16-bit integers with one scale per component and
+// block (the default: half the bytes of the floats, the frame's main cost; each value within
+// 1/65534 of its block's largest magnitude, well under one level of an 8-bit image); false: the
+// model's floats. Returns the previous setting. For tests and measurements; process-wide.
+bool setRelightCompact(bool allowed);
 
 // Parses "X,Y,Z[,INTENSITY[,R,G,B]]".
 bool parseLight(const std::string& text, Light& out, std::string& error);
