@@ -137,14 +137,20 @@ void checkRelight(const Model& model) {
         EXPECT_TRUE(sameBits(one.data, two.data)) << "light case " << c;
     }
     // At a sample direction the relit image is that sample's decoded image (float sums in a
-    // different order: 1e-5 of the largest magnitude).
+    // different order: 1e-5 of the largest magnitude) with the engine's float eigenimages; with
+    // its 16-bit ones (the default, relume/relight.h) within 1e-3 of it.
+    const bool compact = setRelightCompact(false);
     const ImageF relit = engine.relight(cases[0], 1);
+    setRelightCompact(compact);
+    const ImageF relit16 = engine.relight(cases[0], 1);
     const ImageF decoded = model.reconstruct(0);
     float scale = 1e-30f;
     for (float v : decoded.data)
         scale = std::max(scale, std::abs(v));
-    for (size_t i = 0; i < relit.data.size(); ++i)
+    for (size_t i = 0; i < relit.data.size(); ++i) {
         ASSERT_NEAR(relit.data[i], decoded.data[i], 1e-5f * scale) << "value " << i;
+        ASSERT_NEAR(relit16.data[i], decoded.data[i], 1e-3f * scale) << "value " << i;
+    }
 }
 
 struct PcaTotals {
