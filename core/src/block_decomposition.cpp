@@ -1,5 +1,7 @@
 #include "block_decomposition.h"
 
+#include "fresh_memory.h"
+
 #include "relume/color.h"
 #include "relume/parallel.h"
 #include "relume/pca.h"
@@ -46,6 +48,38 @@ public:
         }
     }
 
+    // Channel ch (Y, Cr, Cb) of row y of image i, the image's width of values: rgb() and
+    // rgbToYcc per pixel, the format's branch taken once per row.
+    void channelRow(int i, int y, int ch, float* out) const {
+        const size_t at = (size_t(i) * s_.height + y) * s_.width * 3;
+        auto put = [&](int x, float r, float g, float b) {
+            float ycc[3];
+            rgbToYcc(r, g, b, ycc[0], ycc[1], ycc[2]);
+            out[x] = ycc[ch];
+        };
+        const float* lut = lut_.data();
+        switch (s_.format) {
+        case SampleFormat::UInt8: {
+            const uint8_t* p = s_.u8.data() + at;
+            for (int x = 0; x < s_.width; ++x, p += 3)
+                put(x, lut[p[0]], lut[p[1]], lut[p[2]]);
+            break;
+        }
+        case SampleFormat::UInt16: {
+            const uint16_t* p = s_.u16.data() + at;
+            for (int x = 0; x < s_.width; ++x, p += 3)
+                put(x, lut[p[0]], lut[p[1]], lut[p[2]]);
+            break;
+        }
+        case SampleFormat::Float: {
+            const float* p = s_.f32.data() + at;
+            for (int x = 0; x < s_.width; ++x, p += 3)
+                put(x, toDomain(p[0]), toDomain(p[1]), toDomain(p[2]));
+            break;
+        }
+        }
+    }
+
 private:
     const ImageStack& s_;
     CodedDomain domain_;
@@ -73,13 +107,15 @@ SamplePlanes::~SamplePlanes() = default;
 
 void SamplePlanes::plane(int i, int ch, float* out) const {
     const BlockLayout& L = impl_->layout;
-    for (int y = 0; y < L.paddedHeight; ++y)
-        for (int x = 0; x < L.paddedWidth; ++x) {
-            float rgb[3] = {0, 0, 0}, ycc[3];
-            impl_->src.rgb(i, std::min(x, L.width - 1), std::min(y, L.height - 1), rgb);
-            rgbToYcc(rgb[0], rgb[1], rgb[2], ycc[0], ycc[1], ycc[2]);
-            out[size_t(y) * L.paddedWidth + x] = ycc[ch];
-        }
+    const size_t pw = size_t(L.paddedWidth);
+    for (int y = 0; y < L.paddedHeight; ++y) {
+        float* row = out + size_t(y) * pw;
+        if (y < L.height)
+            impl_->src.channelRow(i, y, ch, row);
+        else // padding: the last row repeated
+            std::copy_n(out + size_t(L.height - 1) * pw, pw, row);
+        std::fill(row + L.width, row + pw, row[L.width - 1]); // and the last column
+    }
 }
 
 Decomposition decomposeBlocks(const DataSet& data, const Model& h, const EncodeSettings& settings,
@@ -92,9 +128,9 @@ Decomposition decomposeBlocks(const DataSet& data, const Model& h, const EncodeS
     const bool mixed = h.color == ColorMode::Mixed;
 
     Decomposition d;
-    d.meanYcc.assign(ps * 3, 0.0f);
-    d.eigenYcc.assign(ps * 3 * size_t(nc), 0.0f);
-    d.coeff.assign(size_t(m) * nc * blocks, 0.0f);
+    assignZeroed(d.meanYcc, ps * 3);
+    assignZeroed(d.eigenYcc, ps * 3 * size_t(nc));
+    assignZeroed(d.coeff, size_t(m) * nc * blocks);
     d.tiles.resize(size_t(blocks));
     d.k = settings.k;
     d.singular.assign(size_t(mixed ? 1 : 3) * blocks * settings.k, 0.0f);

@@ -1,6 +1,7 @@
 #include "encoder_rd.h"
 
 #include "bundle_meta.h"
+#include "fresh_memory.h"
 #include "light_transform.h"
 #include "masked_layout.h"
 #include "rank_allocation.h"
@@ -171,7 +172,13 @@ Result<PlanePass> codePlanes(const BlockLayout& L, PlaneOf planeOf, int count, i
     out.bits.resize(size_t(count));
     out.se.resize(size_t(count));
     std::vector<Status> status(static_cast<size_t>(count));
-    parallelFor(count, threads, [&](int i, int) {
+    // Per worker: the plane's scratch and (when not kept) its reconstruction, reused from plane
+    // to plane (fresh 1 MB buffers per plane cost their pages' faults every time).
+    struct Buffers {
+        std::vector<float> scratch, rec;
+    };
+    std::vector<Buffers> buffers(size_t(std::max(1, resolveThreads(threads))));
+    parallelFor(count, threads, [&](int i, int slot) {
         if (cancelledFn())
             return;
         const std::vector<float> steps = stepsOf(i);
@@ -184,7 +191,10 @@ Result<PlanePass> codePlanes(const BlockLayout& L, PlaneOf planeOf, int count, i
                 out.se[size_t(i)].assign(steps.size(), 0.0);
             return;
         }
-        std::vector<float> scratch, rec;
+        Buffers& own = buffers[size_t(slot)];
+        std::vector<float> kept;
+        std::vector<float>& scratch = own.scratch;
+        std::vector<float>& rec = keepRecon ? kept : own.rec;
         const float* plane = planeOf(i, scratch);
         ByteWriter wr;
         status[size_t(i)] =
@@ -243,7 +253,8 @@ Result<RdStreams> encodeRdStreams(const Model& h, const Decomposition& dec, cons
     auto isCancelled = [&] { return bool(stop); };
 
     // A = U S and B = V^T from the sqrt(S) split.
-    std::vector<float> A(dec.coeff.size()), V(dec.eigenYcc.size(), 0.0f);
+    std::vector<float> A(dec.coeff.size()), V;
+    assignZeroed(V, dec.eigenYcc.size());
     std::vector<uint8_t> full(size_t(blocks), 0);
     for (int c = 0; c < nc; ++c)
         for (int b = 0; b < blocks; ++b) {
@@ -333,7 +344,7 @@ Result<RdStreams> encodeRdStreams(const Model& h, const Decomposition& dec, cons
         return cancelled();
     auto e1 = codePlanes(
         L, planesIn(V.data(), ps), nc * 3, L.block / 8,
-        [&](int i) { return eigenSteps(L, sigma, i / 3, i % 3, full, base); }, q, true, false,
+        [&](int i) { return eigenSteps(L, sigma, i / 3, i % 3, full, base); }, q, false, true,
         s.threads, isCancelled);
     if (!e1)
         return e1.status();
@@ -364,18 +375,19 @@ Result<RdStreams> encodeRdStreams(const Model& h, const Decomposition& dec, cons
             const double s2 = sigma[size_t(c) * blocks + b] * sigma[size_t(c) * blocks + b];
             for (int ch = 0; ch < 3; ++ch) {
                 const size_t plane = size_t(c) * 3 + ch;
-                const float* orig = V.data() + plane * ps;
-                const std::vector<float>& rec = e1->recon[plane];
-                if (!rec.empty())
-                    forTile(L, b, [&](size_t at) {
-                        const double d = double(rec[at]) - orig[at];
-                        dB += kWeights.w[ch] * d * d;
-                    });
+                // The plane's squared error over the tile (its 8x8 blocks' sums, measured while
+                // coding: the reconstructions are not kept).
+                const std::vector<double>& se = e1->se[plane];
                 const std::vector<double>& pb = e1->bits[plane];
                 const int bx = b % L.blocksX, by = b / L.blocksX;
+                double tileSe = 0;
                 for (int dy = 0; dy < per; ++dy)
-                    for (int dx = 0; dx < per; ++dx)
-                        bits += pb[size_t(by * per + dy) * dctW + size_t(bx * per + dx)];
+                    for (int dx = 0; dx < per; ++dx) {
+                        const size_t d = size_t(by * per + dy) * dctW + size_t(bx * per + dx);
+                        bits += pb[d];
+                        tileSe += se.empty() ? 0.0 : se[d];
+                    }
+                dB += kWeights.w[ch] * tileSe;
             }
             p.gain[size_t(b) * k + c] = sig * sig - dA - s2 * dB;
             eigenErrOf[size_t(c)] += s2 * dB;
@@ -389,7 +401,7 @@ Result<RdStreams> encodeRdStreams(const Model& h, const Decomposition& dec, cons
     std::vector<uint8_t> ranks = s.rank == RankMode::Fixed ? full : chooseRanks(p, lambda);
     for (int b = 0; b < blocks; ++b)
         ranks[size_t(b)] = std::min(ranks[size_t(b)], full[size_t(b)]);
-    e1->recon.clear();
+    e1->se.clear();
     if (!report(0.6))
         return cancelled();
 
@@ -515,7 +527,8 @@ Result<RdStreams> encodeRdStreams(const Model& h, const Decomposition& dec, cons
         if (c < nc)
             std::copy_n(V.data() + size_t(i) * ps, ps, scratch.data());
         if (c < m) {
-            std::vector<float> sample(ps);
+            thread_local std::vector<float> sample; // reused: a fresh one faults its pages
+            sample.resize(ps);
             samples->plane(c, ch, sample.data());
             for (int b = 0; b < blocks; ++b)
                 if (modes[size_t(b)] == kBlockSamples)
