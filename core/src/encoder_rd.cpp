@@ -257,11 +257,14 @@ Result<RdStreams> encodeRdStreams(const Model& h, const Decomposition& dec, cons
     assignZeroed(V, dec.eigenYcc.size());
     std::vector<uint8_t> full(size_t(blocks), 0);
     for (int c = 0; c < nc; ++c)
+        for (int b = 0; b < blocks; ++b)
+            if (dec.singular[size_t(b) * k + c] > 0)
+                full[size_t(b)] = uint8_t(c + 1);
+    // Per component (each writes its own entries of A and planes of V).
+    parallelFor(nc, s.threads, [&](int c, int) {
         for (int b = 0; b < blocks; ++b) {
             const double sig = dec.singular[size_t(b) * k + c];
             const double r = std::sqrt(std::max(sig, 0.0));
-            if (sig > 0)
-                full[size_t(b)] = uint8_t(c + 1);
             for (int i = 0; i < m; ++i) {
                 const size_t at = (size_t(i) * nc + c) * blocks + b;
                 A[at] = float(dec.coeff[at] * r);
@@ -273,6 +276,7 @@ Result<RdStreams> encodeRdStreams(const Model& h, const Decomposition& dec, cons
                     forTile(L, b, [&](size_t at) { dst[at] = float(src[at] / r); });
                 }
         }
+    });
     if (!report(0.05))
         return cancelled();
 
