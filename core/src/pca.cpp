@@ -89,9 +89,11 @@ void gramFromLeft(const Mat& X, Index kk, MatrixXd& P, MatrixXd& Q, VectorXd& al
     P.resize(dim, kk);
     Q.resize(X.cols(), kk);
     VectorXd kept(kk);
-    for (Index i = 0; i < kk; ++i) {
+    for (Index i = 0; i < kk; ++i)
         P.col(i) = eig.eigenvectors().col(dim - 1 - i);
-        Q.col(i).noalias() = X.transpose() * P.col(i);
+    Q.noalias() =
+        X.transpose() * P; // one blocked product (kk matrix-vector ones cost 4% of an encode)
+    for (Index i = 0; i < kk; ++i) {
         // ||X^T p|| is the Rayleigh quotient of the computed vector: it makes the reported
         // energy match the reconstruction exactly, and it is ~0 for a null-space vector.
         const double s = Q.col(i).norm();
