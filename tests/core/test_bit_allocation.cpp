@@ -1,4 +1,4 @@
-#include "relume/bit_allocation.h"
+#include "codec/bit_allocation.h"
 
 #include <gtest/gtest.h>
 

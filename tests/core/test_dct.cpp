@@ -1,4 +1,4 @@
-#include "relume/dct.h"
+#include "codec/dct.h"
 
 #include <gtest/gtest.h>
 

@@ -1,7 +1,7 @@
 // The deblocking filter at tile edges (relume/deblock.h): what it touches and what it leaves,
 // its settings from the bundle, the same filter in Model::reconstruct and in the relighting
 // engine, and that it pays on an encoded sample.
-#include "encoder_rd.h"
+#include "encode/encoder_rd.h"
 #include "relume/color.h"
 #include "relume/deblock.h"
 #include "relume/encoder.h"

@@ -1,6 +1,6 @@
 // The light transform of the rd coefficients (META method 3, LBAS chunk).
-#include "light_transform.h"
-#include "rd_codec.h"
+#include "codec/light_transform.h"
+#include "codec/rd_codec.h"
 
 #include "relume/bundle.h"
 #include "relume/bundle_format.h"

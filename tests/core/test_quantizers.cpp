@@ -1,4 +1,4 @@
-#include "relume/quantizers.h"
+#include "codec/quantizers.h"
 
 #include <gtest/gtest.h>
 

@@ -1,4 +1,4 @@
-#include "relume/range_coder.h"
+#include "codec/range_coder.h"
 
 #include <gtest/gtest.h>
 

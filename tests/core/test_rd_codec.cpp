@@ -1,12 +1,12 @@
 // Profile rd: the value coders (dead-zone quantisers with context models), the light path, and
 // whole bundles: the coded domain, the quality knob, the decoder's mirror and bad input.
-#include "encoder_rd.h"
-#include "rd_codec.h"
+#include "encode/encoder_rd.h"
+#include "codec/rd_codec.h"
 
 #include "relume/bundle.h"
 #include "relume/bundle_format.h"
 #include "relume/color.h"
-#include "relume/dct.h"
+#include "codec/dct.h"
 #include "relume/encoder.h"
 #include "relume/rate_control.h"
 #include "relume/relight.h"

@@ -4,7 +4,7 @@
 
 #include "relume/bench_sweeps.h"
 #include "relume/light_file.h"
-#include "serial_progress.h"
+#include "util/serial_progress.h"
 
 #include <Eigen/Dense>
 #include <algorithm>

@@ -3,14 +3,14 @@
 // the bundle encodeDataSet would write for the same settings.
 #include "relume/bench_sweeps.h"
 
-#include "block_decomposition.h"
+#include "pca/block_decomposition.h"
 #include "relume/coefficient_codec.h"
 #include "relume/color.h"
 #include "relume/light_grid.h"
 #include "relume/metrics.h"
 #include "relume/parallel.h"
 #include "relume/plane_codec.h"
-#include "serial_progress.h"
+#include "util/serial_progress.h"
 
 #include <algorithm>
 #include <atomic>

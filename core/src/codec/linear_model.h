@@ -4,7 +4,7 @@
 // Private to the codecs.
 #pragma once
 
-#include "relume/range_coder.h"
+#include "codec/range_coder.h"
 
 #include <algorithm>
 #include <cstdint>

@@ -1,4 +1,4 @@
-#include "rank_allocation.h"
+#include "pca/rank_allocation.h"
 
 #include <cmath>
 

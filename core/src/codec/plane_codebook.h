@@ -4,10 +4,10 @@
 // coded in the plane's range-coded stream as differences from the previous k.
 #pragma once
 
-#include "exp_golomb_model.h"
+#include "codec/exp_golomb_model.h"
 
 #include "relume/byte_io.h"
-#include "relume/range_coder.h"
+#include "codec/range_coder.h"
 #include "relume/status.h"
 
 #include <cstdint>

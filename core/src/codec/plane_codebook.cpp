@@ -1,4 +1,4 @@
-#include "plane_codebook.h"
+#include "codec/plane_codebook.h"
 
 #include <algorithm>
 #include <cmath>

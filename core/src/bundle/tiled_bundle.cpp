@@ -2,7 +2,7 @@
 // (header, index, then only the tiles asked for) and the viewer's LRU of decoded tiles.
 #include "relume/tiled_bundle.h"
 
-#include "memory_budget.h"
+#include "util/memory_budget.h"
 #include "relume/bundle_format.h"
 #include "relume/byte_io.h"
 #include "relume/color.h"

@@ -3,7 +3,7 @@
 // go through a zigzag map. Private to the codecs.
 #pragma once
 
-#include "relume/range_coder.h"
+#include "codec/range_coder.h"
 
 #include <cstdint>
 

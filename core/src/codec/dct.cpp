@@ -1,6 +1,6 @@
 // Separable orthonormal 8x8 DCT-II: out = C * in * C^T with C[k][n] = c_k cos((2n+1) k pi / 16),
 // c_0 = sqrt(1/8), c_k = sqrt(2/8). Products accumulate in double.
-#include "relume/dct.h"
+#include "codec/dct.h"
 
 #include <array>
 #include <bit>

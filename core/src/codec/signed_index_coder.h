@@ -4,9 +4,9 @@
 // model and the rest raw. Private to the coefficient codec.
 #pragma once
 
-#include "linear_model.h"
+#include "codec/linear_model.h"
 
-#include "relume/range_coder.h"
+#include "codec/range_coder.h"
 
 #include <vector>
 

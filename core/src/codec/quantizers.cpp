@@ -1,6 +1,6 @@
 // Lloyd-Max design on sorted training samples (cell sums from prefix sums, so one iteration
 // costs O(L log N)) and the uniform mid-tread quantiser.
-#include "relume/quantizers.h"
+#include "codec/quantizers.h"
 
 #include <algorithm>
 #include <cmath>

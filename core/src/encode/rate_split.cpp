@@ -1,4 +1,4 @@
-#include "rate_split.h"
+#include "encode/rate_split.h"
 
 #include <algorithm>
 #include <cmath>

@@ -1,4 +1,4 @@
-#include "block_decomposition.h"
+#include "pca/block_decomposition.h"
 
 #include "relume/color.h"
 #include "relume/parallel.h"

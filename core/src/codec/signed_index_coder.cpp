@@ -1,6 +1,6 @@
-#include "signed_index_coder.h"
+#include "codec/signed_index_coder.h"
 
-#include "exp_golomb_model.h"
+#include "codec/exp_golomb_model.h"
 
 #include <algorithm>
 #include <bit>

@@ -2,10 +2,10 @@
 // stream per plane or per coefficient component; magnitudes through adaptive multi-symbol models
 // chosen by context, signs and escapes as bypass bits. Layout: CODED_STREAMS.md, "Rd plane" and
 // "Rd coefficients".
-#include "rd_codec.h"
+#include "codec/rd_codec.h"
 
-#include "relume/dct.h"
-#include "relume/range_coder.h"
+#include "codec/dct.h"
+#include "codec/range_coder.h"
 
 #include <algorithm>
 #include <array>

@@ -11,8 +11,8 @@
 // (Y, Cr and Cb errors land in R, G, B with different gains). D = sqrt(12) 10^(-quality / 20).
 #pragma once
 
-#include "block_decomposition.h"
-#include "rd_codec.h"
+#include "pca/block_decomposition.h"
+#include "codec/rd_codec.h"
 #include "relume/bundle.h"
 #include "relume/encoder.h"
 #include "relume/model.h"

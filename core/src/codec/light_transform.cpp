@@ -1,9 +1,9 @@
-#include "light_transform.h"
+#include "codec/light_transform.h"
 
-#include "signed_index_coder.h"
+#include "codec/signed_index_coder.h"
 
 #include "relume/byte_io.h"
-#include "relume/range_coder.h"
+#include "codec/range_coder.h"
 
 #include <Eigen/Eigenvalues>
 #include <algorithm>

@@ -1,4 +1,4 @@
-#include "exp_golomb_model.h"
+#include "codec/exp_golomb_model.h"
 
 #include <algorithm>
 #include <bit>

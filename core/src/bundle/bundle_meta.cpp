@@ -1,4 +1,4 @@
-#include "bundle_meta.h"
+#include "bundle/bundle_meta.h"
 
 #include "relume/bundle_format.h"
 #include "relume/byte_io.h"

@@ -4,7 +4,7 @@
 // Stream conventions (see CODED_STREAMS.md): the first byte LZMA would write is always 0 and is
 // not stored; the flush picks the value with the most trailing zero bytes inside the final
 // interval and drops up to kMaxOverread trailing zero bytes, which the decoder reads back as 0.
-#include "relume/range_coder.h"
+#include "codec/range_coder.h"
 
 #include <algorithm>
 

@@ -1,4 +1,4 @@
-#include "masked_layout.h"
+#include "codec/masked_layout.h"
 
 #include <cmath>
 

@@ -2,12 +2,12 @@
 // adaptive model per source in one range-coded stream. Layout: CODED_STREAMS.md, "Plane".
 #include "relume/plane_codec.h"
 
-#include "plane_codebook.h"
+#include "codec/plane_codebook.h"
 
-#include "relume/bit_allocation.h"
-#include "relume/dct.h"
-#include "relume/quantizers.h"
-#include "relume/range_coder.h"
+#include "codec/bit_allocation.h"
+#include "codec/dct.h"
+#include "codec/quantizers.h"
+#include "codec/range_coder.h"
 
 #include <algorithm>
 #include <array>

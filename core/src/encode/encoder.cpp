@@ -1,18 +1,18 @@
 #include "relume/encoder.h"
 
-#include "block_decomposition.h"
-#include "bundle_meta.h"
-#include "encoder_rd.h"
-#include "masked_layout.h"
-#include "rank_allocation.h"
-#include "rate_split.h"
-#include "relume/bit_allocation.h"
+#include "pca/block_decomposition.h"
+#include "bundle/bundle_meta.h"
+#include "encode/encoder_rd.h"
+#include "codec/masked_layout.h"
+#include "pca/rank_allocation.h"
+#include "encode/rate_split.h"
+#include "codec/bit_allocation.h"
 #include "relume/bundle_format.h"
 #include "relume/coefficient_codec.h"
 #include "relume/color.h"
 #include "relume/parallel.h"
 #include "relume/plane_codec.h"
-#include "serial_progress.h"
+#include "util/serial_progress.h"
 
 #include <atomic>
 #include <chrono>

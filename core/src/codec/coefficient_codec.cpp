@@ -6,13 +6,13 @@
 // codes smallest. Layout: CODED_STREAMS.md, "Coefficients".
 #include "relume/coefficient_codec.h"
 
-#include "format_error.h"
-#include "signed_index_coder.h"
+#include "bundle/format_error.h"
+#include "codec/signed_index_coder.h"
 
-#include "relume/bit_allocation.h"
+#include "codec/bit_allocation.h"
 #include "relume/parallel.h"
-#include "relume/quantizers.h"
-#include "relume/range_coder.h"
+#include "codec/quantizers.h"
+#include "codec/range_coder.h"
 
 #include <algorithm>
 #include <atomic>

@@ -1,5 +1,5 @@
 // High-resolution bit allocation with iterative removal of sources that get no positive rate.
-#include "relume/bit_allocation.h"
+#include "codec/bit_allocation.h"
 
 #include <algorithm>
 #include <cmath>

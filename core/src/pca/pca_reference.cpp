@@ -1,7 +1,7 @@
 #include "relume/pca_reference.h"
 
-#include "block_decomposition.h"
-#include "serial_progress.h"
+#include "pca/block_decomposition.h"
+#include "util/serial_progress.h"
 
 #include <atomic>
 
