@@ -1,6 +1,7 @@
 #include "session/snapshot_builder.h"
 
 #include "relume/bundle.h"
+#include "relume/stream_rates.h"
 
 #include <QElapsedTimer>
 #include <QFileInfo>
@@ -53,14 +54,13 @@ std::vector<PlaneSummary> summarisePlanes(const relume::Model& model,
         out.push_back(s);
     };
     // Y : Cr : Cb = 2 : 1 : 1 around the overall rate (paper); rd has no rates (0: unknown).
-    const double split[3] = {1.5, 0.75, 0.75};
     const double meanRate = settings.profile == relume::Profile::Paper ? settings.rateMean : 0.0;
     if (model.meanYcc.size() >= 3 * plane)
         for (int c = 0; c < 3; ++c) {
             PlaneSummary s;
             s.mean = true;
             s.channel = c;
-            s.rate = meanRate * split[c];
+            s.rate = relume::channelRate(meanRate, c);
             summarise(model.meanYcc.data() + size_t(c) * plane, s);
         }
     const int comps = model.components();

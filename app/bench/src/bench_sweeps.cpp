@@ -1,15 +1,15 @@
-// The benchmark's sweeps over the codec's stages. Stages are coded exactly as the encoder codes
-// them (same plane and coefficient coders, same 2:1:1 channel split), so a sweep point equals
-// the bundle encodeDataSet would write for the same settings.
+// The benchmark's sweeps over the codec's stages. Stages are coded by the encoder's own stage
+// functions (encode/paper_stages.h: the plane and coefficient streams, the 2:1:1 channel split),
+// so a sweep point is the stream encodeDataSet would write for the same settings.
 #include "relume/bench_sweeps.h"
 
+#include "encode/paper_stages.h"
 #include "pca/block_decomposition.h"
-#include "relume/coefficient_codec.h"
 #include "relume/color.h"
 #include "relume/light_grid.h"
 #include "relume/metrics.h"
 #include "relume/parallel.h"
-#include "relume/plane_codec.h"
+#include "relume/stream_rates.h"
 #include "util/serial_progress.h"
 
 #include <algorithm>
@@ -22,9 +22,6 @@
 namespace relume {
 
 namespace {
-
-// R_Y : R_Cr : R_Cb = 2 : 1 : 1 around the stage's mean rate (as the encoder splits it).
-constexpr double kChannelRateFactor[3] = {1.5, 0.75, 0.75};
 
 double secondsSince(std::chrono::steady_clock::time_point t0) {
     return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
@@ -44,32 +41,24 @@ double uniform01(uint64_t& s) {
     return double(splitmix(s) >> 11) * (1.0 / 9007199254740992.0);
 }
 
-Result<CodedStage> codePlaneStage(const std::vector<float>& planes, int count, int pw, int ph,
+// A plane stream of an unquantised model, every tile coded: the encoder's own plane coder
+// (paper_stages.h) at the stream's rate split over Y, Cr, Cb as the encoder splits it.
+Result<CodedStage> codePlaneStage(const Model& exact, const std::vector<float>& planes, int count,
                                   double rate, int threads) {
-    const size_t ps = size_t(pw) * ph;
+    const ProgressFn none;
+    detail::SerialProgress rep(none);
+    auto coded =
+        detail::codePlanes(exact.layout, planes, count, detail::wholePlanes(exact.layout, count),
+                           detail::planeRates(rate, count), true, threads, rep, "", 0, 0);
+    if (!coded)
+        return coded.status();
     CodedStage out;
-    out.values.assign(planes.size(), 0.0f);
-    out.payloads.resize(size_t(count));
-    std::vector<double> mse(size_t(count), 0.0);
-    std::vector<Status> status(static_cast<size_t>(count));
-    parallelFor(count, threads, [&](int i, int) {
-        ByteWriter w;
-        std::vector<float> recon;
-        PlaneStats st;
-        status[size_t(i)] = encodePlane(planes.data() + size_t(i) * ps, pw, ph,
-                                        rate * kChannelRateFactor[i % 3], w, &recon, &st);
-        if (recon.size() == ps)
-            std::copy(recon.begin(), recon.end(), out.values.begin() + ptrdiff_t(size_t(i) * ps));
-        mse[size_t(i)] = st.mse;
-        out.payloads[size_t(i)] = w.take();
-    });
-    for (const Status& s : status)
-        if (!s)
-            return s;
+    out.values = std::move(coded->reconstructed);
+    out.payloads = std::move(coded->payloads);
     double sum = 0;
     for (int i = 0; i < count; ++i) {
         out.bytes += out.payloads[size_t(i)].size();
-        sum += mse[size_t(i)];
+        sum += coded->stats[size_t(i)].mse;
     }
     out.mse = count > 0 ? sum / count : 0;
     return out;
@@ -267,24 +256,25 @@ Result<std::vector<ComponentRow>> sweepComponents(const DataSet& data, ColorMode
 }
 
 Result<CodedStage> codeMeanStage(const Model& exact, double rate, int threads) {
-    return codePlaneStage(exact.meanYcc, 3, exact.layout.paddedWidth, exact.layout.paddedHeight,
-                          rate, threads);
+    return codePlaneStage(exact, exact.meanYcc, 3, rate, threads);
 }
 
 Result<CodedStage> codeEigenStage(const Model& exact, double rate, int threads) {
-    return codePlaneStage(exact.eigenYcc, exact.components() * 3, exact.layout.paddedWidth,
-                          exact.layout.paddedHeight, rate, threads);
+    return codePlaneStage(exact, exact.eigenYcc, exact.components() * 3, rate, threads);
 }
 
+// The encoder's coefficient coder (paper_stages.h), every block keeping every component.
 Result<CodedStage> codeCoefficientStage(const Model& exact, double rate, int threads) {
+    const std::vector<uint8_t> full(size_t(exact.groups()) * exact.layout.count(),
+                                    uint8_t(exact.k));
+    auto coded = detail::codeCoefficients(exact, full, exact.coeff, rate, threads, true);
+    if (!coded)
+        return coded.status();
     CodedStage out;
-    ByteWriter w;
-    CoefficientStats st;
-    RELUME_TRY(encodeCoefficients(exact.coeff, exact.count, exact.components(),
-                                  exact.layout.count(), rate, threads, w, &out.values, &st));
-    out.payloads.push_back(w.take());
+    out.values = std::move(coded->reconstructed);
+    out.payloads.push_back(std::move(coded->payload));
     out.bytes = out.payloads[0].size();
-    out.mse = st.mse;
+    out.mse = coded->stats.mse;
     if (out.values.size() != exact.coeff.size())
         return Status::error(ErrorCode::Internal, "coefficient coder returned no reconstruction");
     return out;

@@ -1,16 +1,17 @@
 #include "relume/bundle.h"
 
 #include "bundle/bundle_meta.h"
-#include "encode/encoder_rd.h"
 #include "bundle/format_error.h"
+#include "bundle/stream_method.h"
 #include "codec/masked_layout.h"
-#include "util/memory_budget.h"
+#include "encode/encoder_rd.h"
 #include "relume/bundle_format.h"
 #include "relume/byte_io.h"
 #include "relume/coefficient_codec.h"
 #include "relume/file_util.h"
 #include "relume/parallel.h"
 #include "relume/plane_codec.h"
+#include "util/memory_budget.h"
 
 #include <algorithm>
 #include <atomic>
@@ -177,103 +178,117 @@ Result<BundleInfo> readBundleInfo(const std::vector<uint8_t>& bytes) {
 
 namespace {
 
-Result<Model> decodeChunks(const std::vector<uint8_t>& bytes, int threads) {
-    auto chunks = readChunks(bytes.data(), bytes.size());
-    if (!chunks)
-        return chunks.status();
-    Model m;
-    BundleSettings settings;
-    RELUME_TRY(readHeader(*chunks, m, settings));
-    const Chunk* mean = findChunk(*chunks, bundle::kTagMean);
-    const Chunk* eigen = findChunk(*chunks, bundle::kTagEigen);
-    const Chunk* coeff = findChunk(*chunks, bundle::kTagCoeff);
-    if (!mean || !eigen || !coeff)
-        return formatError("bundle lacks a MEAN, EIGN or COEF chunk");
+// The RANK chunk, when present: one rank per block and group, none above k.
+Status readRanks(const std::vector<Chunk>& chunks, Model& m) {
+    const Chunk* rank = findChunk(chunks, bundle::kTagRank);
+    if (!rank)
+        return Status::ok();
+    const size_t units = size_t(m.groups()) * m.layout.count();
+    if (rank->payload.size() != units)
+        return formatError("RANK chunk: " + std::to_string(rank->payload.size()) + " entries for " +
+                           std::to_string(units) + " blocks");
+    for (uint8_t r : rank->payload)
+        if (r > m.k)
+            return formatError("RANK chunk: rank " + std::to_string(r) +
+                               " exceeds k = " + std::to_string(m.k));
+    m.rank = rank->payload;
+    return Status::ok();
+}
 
-    if (const Chunk* rank = findChunk(*chunks, bundle::kTagRank)) {
-        const size_t units = size_t(m.groups()) * m.layout.count();
-        if (rank->payload.size() != units)
-            return formatError("RANK chunk: " + std::to_string(rank->payload.size()) +
-                               " entries for " + std::to_string(units) + " blocks");
-        for (uint8_t r : rank->payload)
-            if (r > m.k)
-                return formatError("RANK chunk: rank " + std::to_string(r) +
-                                   " exceeds k = " + std::to_string(m.k));
-        m.rank = rank->payload;
-    }
-
+// META's sizes are believed only as far as the memory they ask for exists: a tiny file may
+// legitimately declare a huge constant image, but no decode should die of std::bad_alloc.
+Status checkDecodeMemory(const Model& m, int threads) {
     const size_t ps = m.planeSize();
     const int nc = m.components();
-    // META's sizes are believed only as far as the memory they ask for exists: a tiny file may
-    // legitimately declare a huge constant image, but no decode should die of std::bad_alloc.
-    {
-        const double planes = double(ps) * 3.0 * (1 + nc);
-        const double coeffs = double(m.count) * nc * m.layout.count();
-        // YCrCb and RGB copies of every plane, the coefficients, one packed plane per thread.
-        const double need =
-            4.0 * (2.0 * planes + coeffs + double(ps) * std::max(1, resolveThreads(threads)));
-        RELUME_TRY(detail::checkAllocation(
-            need >= 1.8e19 ? UINT64_MAX : uint64_t(need),
-            "decoding this bundle (a " + std::to_string(m.layout.width) + "x" +
-                std::to_string(m.layout.height) + " image, " + std::to_string(nc) +
-                " components, " + std::to_string(m.count) + " light samples)"));
-    }
-    if (settings.method >= 1 && m.color != ColorMode::Mixed)
-        return formatError("META chunk: the rd method codes mixed channels only");
-    if (settings.method >= 1) {
-        m.codedStep = float(detail::rdBaseStep(settings.quality)); // the deblocking filter's scale
-        allocateZeroed({{&m.coeff, size_t(m.count) * nc * m.layout.count()},
-                        {&m.eigenYcc, ps * 3 * size_t(nc)},
-                        {&m.eigenRgb, ps * 3 * size_t(nc)},
-                        {&m.meanYcc, ps * 3},
-                        {&m.meanRgb, ps * 3}},
-                       threads);
-        // Method 2: rd with block modes, whose MODE chunk an older reader (method 1 only) would
-        // not know it needs: it refuses the method instead of decoding the wrong images. Method
-        // 3: rd with the light basis (LBAS), MODE where a block needs it.
-        const Chunk* mode = findChunk(*chunks, bundle::kTagMode);
-        const Chunk* basis = findChunk(*chunks, bundle::kTagLightBasis);
-        if (settings.method < 3 && (settings.method == 2) != (mode != nullptr))
-            return formatError(mode ? "MODE chunk in a bundle of method 1"
-                                    : "bundle of method 2 lacks its MODE chunk");
-        if ((settings.method == 3) != (basis != nullptr))
-            return formatError(basis ? "LBAS chunk in a bundle of method " +
-                                           std::to_string(settings.method)
-                                     : "bundle of method 3 lacks its LBAS chunk");
-        auto payload = [](const Chunk* c) {
-            return c ? std::span<const uint8_t>(c->payload) : std::span<const uint8_t>();
-        };
-        RELUME_TRY(detail::decodeRdStreams(m, settings.quality, mean->payload, eigen->payload,
-                                           coeff->payload, payload(mode), payload(basis), threads));
-        m.buildRgb(threads);
-        return m;
-    }
-    std::vector<std::span<const uint8_t>> meanParts, eigenParts;
-    RELUME_TRY(detail::readParts(mean->payload, 3, meanParts, "MEAN"));
-    RELUME_TRY(detail::readParts(eigen->payload, size_t(nc) * 3, eigenParts, "EIGN"));
+    const double planes = double(ps) * 3.0 * (1 + nc);
+    const double coeffs = double(m.count) * nc * m.layout.count();
+    // YCrCb and RGB copies of every plane, the coefficients, one packed plane per thread.
+    const double need =
+        4.0 * (2.0 * planes + coeffs + double(ps) * std::max(1, resolveThreads(threads)));
+    return detail::checkAllocation(need >= 1.8e19 ? UINT64_MAX : uint64_t(need),
+                                   "decoding this bundle (a " + std::to_string(m.layout.width) +
+                                       "x" + std::to_string(m.layout.height) + " image, " +
+                                       std::to_string(nc) + " components, " +
+                                       std::to_string(m.count) + " light samples)");
+}
 
-    // Without a RANK chunk every block keeps k components.
-    const std::vector<uint8_t> ranks =
-        m.rank.empty() ? std::vector<uint8_t>(size_t(m.groups()) * m.layout.count(), uint8_t(m.k))
-                       : m.rank;
-    std::vector<detail::PackedPlane> layouts;
-    {
-        std::vector<int> all(size_t(m.layout.count()));
-        for (int b = 0; b < m.layout.count(); ++b)
-            all[size_t(b)] = b;
-        layouts.assign(3, detail::packLayout(m.layout, all));
-        for (int c = 0; c < nc; ++c)
-            layouts.insert(layouts.end(), 3,
-                           detail::packLayout(m.layout, detail::activeTiles(m, ranks, c)));
-    }
-
-    // The model's arrays, zero-filled: the largest on one thread, the rest on the other.
+// The model's arrays, zero-filled: the largest on one thread, the rest on the other.
+void allocateModel(Model& m, int threads) {
+    const size_t ps = m.planeSize();
+    const int nc = m.components();
     allocateZeroed({{&m.coeff, size_t(m.count) * nc * m.layout.count()},
                     {&m.eigenYcc, ps * 3 * size_t(nc)},
                     {&m.eigenRgb, ps * 3 * size_t(nc)},
                     {&m.meanYcc, ps * 3},
                     {&m.meanRgb, ps * 3}},
                    threads);
+}
+
+// The chunks a stream method reads: MEAN, EIGN and COEF, and the optional MODE and LBAS.
+struct StreamChunks {
+    const Chunk& mean;
+    const Chunk& eigen;
+    const Chunk& coeff;
+    const Chunk* mode;
+    const Chunk* basis;
+};
+
+// Methods 1-3 (profile rd): the streams of encoder_rd.h.
+Status decodeRdChunks(const StreamChunks& in, const BundleSettings& settings, Model& m,
+                      int threads) {
+    m.codedStep = float(detail::rdBaseStep(settings.quality)); // the deblocking filter's scale
+    allocateModel(m, threads);
+    // Method 2: rd with block modes, whose MODE chunk an older reader (method 1 only) would
+    // not know it needs: it refuses the method instead of decoding the wrong images. Method
+    // 3: rd with the light basis (LBAS), MODE where a block needs it.
+    const Chunk* mode = in.mode;
+    const Chunk* basis = in.basis;
+    if (settings.method < 3 && (settings.method == 2) != (mode != nullptr))
+        return formatError(mode ? "MODE chunk in a bundle of method 1"
+                                : "bundle of method 2 lacks its MODE chunk");
+    if ((settings.method == 3) != (basis != nullptr))
+        return formatError(basis ? "LBAS chunk in a bundle of method " +
+                                       std::to_string(settings.method)
+                                 : "bundle of method 3 lacks its LBAS chunk");
+    auto payload = [](const Chunk* c) {
+        return c ? std::span<const uint8_t>(c->payload) : std::span<const uint8_t>();
+    };
+    RELUME_TRY(detail::decodeRdStreams(m, settings.quality, in.mean.payload, in.eigen.payload,
+                                       in.coeff.payload, payload(mode), payload(basis), threads));
+    m.buildRgb(threads);
+    return Status::ok();
+}
+
+// Where each plane's coded blocks go: the mean's 3 planes whole, then 3 planes per component
+// over the tiles that keep it.
+std::vector<detail::PackedPlane> planeLayouts(const Model& m, const std::vector<uint8_t>& ranks) {
+    std::vector<int> all(size_t(m.layout.count()));
+    for (int b = 0; b < m.layout.count(); ++b)
+        all[size_t(b)] = b;
+    std::vector<detail::PackedPlane> layouts(3, detail::packLayout(m.layout, all));
+    for (int c = 0; c < m.components(); ++c)
+        layouts.insert(layouts.end(), 3,
+                       detail::packLayout(m.layout, detail::activeTiles(m, ranks, c)));
+    return layouts;
+}
+
+// Method 0 (profile paper): the plane and coefficient streams of CODED_STREAMS.md.
+Status decodePaperChunks(const StreamChunks& in, const BundleSettings&, Model& m, int threads) {
+    const Chunk& mean = in.mean;
+    const Chunk& eigen = in.eigen;
+    const Chunk& coeff = in.coeff;
+    const size_t ps = m.planeSize();
+    const int nc = m.components();
+    std::vector<std::span<const uint8_t>> meanParts, eigenParts;
+    RELUME_TRY(detail::readParts(mean.payload, 3, meanParts, "MEAN"));
+    RELUME_TRY(detail::readParts(eigen.payload, size_t(nc) * 3, eigenParts, "EIGN"));
+
+    // Without a RANK chunk every block keeps k components.
+    const std::vector<uint8_t> ranks =
+        m.rank.empty() ? std::vector<uint8_t>(size_t(m.groups()) * m.layout.count(), uint8_t(m.k))
+                       : m.rank;
+    const std::vector<detail::PackedPlane> layouts = planeLayouts(m, ranks);
+    allocateModel(m, threads);
 
     // Planes and coefficient components are independent streams: decode them all in parallel,
     // the costliest first (cost ~ coded bytes; a coefficient byte holds more symbols). Each
@@ -283,7 +298,7 @@ Result<Model> decodeChunks(const std::vector<uint8_t>& bytes, int threads) {
     // plane's before the coefficients', the first of each kind.
     std::vector<std::span<const uint8_t>> coeffParts;
     const Status coeffPartsStatus =
-        detail::readParts(coeff->payload, size_t(nc), coeffParts, "COEF");
+        detail::readParts(coeff.payload, size_t(nc), coeffParts, "COEF");
     std::mutex errorMutex;
     Status planeError, coeffError;
     std::atomic<bool> failed{false};
@@ -376,6 +391,52 @@ Result<Model> decodeChunks(const std::vector<uint8_t>& bytes, int threads) {
     if (!coeffError)
         return coeffError;
     m.buildRgb(threads);
+    return Status::ok();
+}
+
+// The stream methods this build reads, by META's method byte (bundle_meta.h): the seam where
+// a new quantiser or entropy coder plugs in.
+struct StreamMethodEntry {
+    uint8_t method;
+    bool mixedOnly; // codes mixed channels only
+    Status (*decode)(const StreamChunks&, const BundleSettings&, Model&, int threads);
+};
+constexpr StreamMethodEntry kStreamMethods[] = {
+    {detail::kMethodLloydMax, false, decodePaperChunks},
+    {detail::kMethodRd, true, decodeRdChunks},
+    {detail::kMethodRdModes, true, decodeRdChunks},
+    {detail::kMethodRdLightBasis, true, decodeRdChunks},
+};
+
+const StreamMethodEntry* findStreamMethod(uint8_t method) {
+    for (const StreamMethodEntry& e : kStreamMethods)
+        if (e.method == method)
+            return &e;
+    return nullptr;
+}
+
+Result<Model> decodeChunks(const std::vector<uint8_t>& bytes, int threads) {
+    auto chunks = readChunks(bytes.data(), bytes.size());
+    if (!chunks)
+        return chunks.status();
+    Model m;
+    BundleSettings settings;
+    RELUME_TRY(readHeader(*chunks, m, settings));
+    const Chunk* mean = findChunk(*chunks, bundle::kTagMean);
+    const Chunk* eigen = findChunk(*chunks, bundle::kTagEigen);
+    const Chunk* coeff = findChunk(*chunks, bundle::kTagCoeff);
+    if (!mean || !eigen || !coeff)
+        return formatError("bundle lacks a MEAN, EIGN or COEF chunk");
+    RELUME_TRY(readRanks(*chunks, m));
+    RELUME_TRY(checkDecodeMemory(m, threads));
+    const StreamMethodEntry* method = findStreamMethod(settings.method);
+    if (!method) // readMeta refuses it first
+        return formatError("unknown coding method " + std::to_string(settings.method));
+    if (method->mixedOnly && m.color != ColorMode::Mixed)
+        return formatError("META chunk: the rd method codes mixed channels only");
+    const StreamChunks in{*mean, *eigen, *coeff, findChunk(*chunks, bundle::kTagMode),
+                          findChunk(*chunks, bundle::kTagLightBasis)};
+    RELUME_TRY(method->decode(in, settings, m, threads));
     return m;
 }
 

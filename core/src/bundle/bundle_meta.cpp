@@ -1,5 +1,6 @@
 #include "bundle/bundle_meta.h"
 
+#include "bundle/stream_method.h"
 #include "relume/bundle_format.h"
 #include "relume/byte_io.h"
 
@@ -141,8 +142,11 @@ Status readMeta(std::span<const uint8_t> payload, Model& h, BundleSettings& s) {
         return bad("k = " + std::to_string(k) + " out of range");
     if (color > 1 || transfer > 1 || format > 2 || s.rankMode > 1)
         return bad("unknown colour mode, transfer or sample format");
-    if (s.method > 3 || domain > 2)
-        return bad("unknown coding method or coded domain");
+    if (s.method > kMaxStreamMethod)
+        return bad("unknown coding method " + std::to_string(s.method) +
+                   " (this build reads 0 to " + std::to_string(kMaxStreamMethod) + ")");
+    if (domain > 2)
+        return bad("unknown coded domain");
     if (s.method >= 1 && (!std::isfinite(s.quality) || s.quality < -100 || s.quality > 400))
         return bad("quality out of range");
     // Each sample needs at least 4 + 24 bytes: reject absurd counts before allocating.

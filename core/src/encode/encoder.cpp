@@ -1,17 +1,21 @@
+// The encoder: data set -> bundle. EncoderSession::encode runs the pipeline's named stages in
+// order: checkInput, the PCA (Impl::decompose), the profile's streams (encodeRdStreamsStage or
+// encodePaperStreams: balanceRates, chooseRanksStage, codeAll, paperChunks, tileBytes),
+// assembleBundle, decodeCheck and the evaluation.
 #include "relume/encoder.h"
 
-#include "pca/block_decomposition.h"
 #include "bundle/bundle_meta.h"
-#include "encode/encoder_rd.h"
-#include "codec/masked_layout.h"
-#include "pca/rank_allocation.h"
-#include "encode/rate_split.h"
 #include "codec/bit_allocation.h"
+#include "codec/masked_layout.h"
+#include "encode/encoder_rd.h"
+#include "encode/paper_stages.h"
+#include "encode/rate_split.h"
+#include "pca/block_decomposition.h"
+#include "pca/rank_allocation.h"
 #include "relume/bundle_format.h"
-#include "relume/coefficient_codec.h"
 #include "relume/color.h"
 #include "relume/parallel.h"
-#include "relume/plane_codec.h"
+#include "relume/stream_rates.h"
 #include "util/serial_progress.h"
 
 #include <atomic>
@@ -23,9 +27,6 @@
 namespace relume {
 
 namespace {
-
-// R_Y : R_Cr : R_Cb = 2 : 1 : 1 with the mean over the three channels equal to the given rate.
-constexpr double kChannelRateFactor[3] = {1.5, 0.75, 0.75};
 
 // The balanced split's second probe lies this many bits above the given rates; its rates stay
 // within these bounds.
@@ -60,26 +61,28 @@ Status cancelledStatus() {
     return Status::error(ErrorCode::Cancelled, "encoding cancelled");
 }
 
-struct CodedPlanes {
-    std::vector<std::vector<uint8_t>> payloads;
-    std::vector<PlaneStats> stats;
-    std::vector<std::vector<double>> bits; // per plane, per 8x8 block
-    std::vector<float> reconstructed;      // all planes, when asked for
-};
+} // namespace
 
-struct CodedParts {
-    CodedPlanes mean, eigen;
-    std::vector<uint8_t> coeff;
-    CoefficientStats coeffStats;
-    std::vector<float> coeffReconstructed;
-};
+namespace detail {
 
-// Codes `count` planes; plane i is coded over layouts[i] (the tiles its component keeps).
-// bits and reconstructed are mapped back to the full plane.
+std::vector<double> planeRates(double streamRate, int planes) {
+    std::vector<double> rates(size_t(std::max(0, planes)), 0.0);
+    for (size_t i = 0; i < rates.size(); ++i)
+        rates[i] = channelRate(streamRate, int(i % 3));
+    return rates;
+}
+
+std::vector<PackedPlane> wholePlanes(const BlockLayout& L, int count) {
+    std::vector<int> all(size_t(L.count()));
+    for (int b = 0; b < L.count(); ++b)
+        all[size_t(b)] = b;
+    return std::vector<PackedPlane>(size_t(std::max(0, count)), packLayout(L, all));
+}
+
 Result<CodedPlanes> codePlanes(const BlockLayout& L, const std::vector<float>& planes, int count,
-                               const std::vector<detail::PackedPlane>& layouts,
+                               const std::vector<PackedPlane>& layouts,
                                const std::vector<double>& rates, bool keepReconstruction,
-                               int threads, Reporter& rep, const char* stage, double f0,
+                               int threads, SerialProgress& rep, const char* stage, double f0,
                                double f1) {
     const size_t ps = size_t(L.paddedWidth) * L.paddedHeight;
     CodedPlanes out;
@@ -94,13 +97,13 @@ Result<CodedPlanes> codePlanes(const BlockLayout& L, const std::vector<float>& p
     parallelFor(count, threads, [&](int i, int) {
         if (rep.cancelled())
             return;
-        const detail::PackedPlane& pk = layouts[size_t(i)];
+        const PackedPlane& pk = layouts[size_t(i)];
         out.bits[size_t(i)].assign(ps / 64, 0.0);
         if (pk.width == 0) { // nothing kept: an empty part
             rep.report(stage, f0 + (f1 - f0) * (++done) / count);
             return;
         }
-        const std::vector<float> packed = detail::gather(pk, L, planes.data() + size_t(i) * ps);
+        const std::vector<float> packed = gather(pk, L, planes.data() + size_t(i) * ps);
         ByteWriter w;
         std::vector<float> recon;
         std::vector<double> bits(packed.size() / 64, 0.0);
@@ -113,7 +116,7 @@ Result<CodedPlanes> codePlanes(const BlockLayout& L, const std::vector<float>& p
             return;
         }
         if (keepReconstruction && recon.size() == packed.size())
-            detail::scatter(pk, L, recon.data(), out.reconstructed.data() + size_t(i) * ps);
+            scatter(pk, L, recon.data(), out.reconstructed.data() + size_t(i) * ps);
         // Packed block b came from full-plane DCT block dctBlocks[b]; padding blocks map nowhere.
         for (size_t b = 0; b < bits.size(); ++b) {
             if (pk.identity)
@@ -131,16 +134,14 @@ Result<CodedPlanes> codePlanes(const BlockLayout& L, const std::vector<float>& p
     return out;
 }
 
-// The coefficients, one part per component over the blocks that keep it. Rates are allocated
-// among the components by the variances of the values sent.
-Status codeCoefficients(const Model& h, const std::vector<uint8_t>& ranks,
-                        const std::vector<float>& coeff, const EncodeSettings& s,
-                        bool keepReconstruction, CodedParts& parts) {
+Result<CodedCoefficients> codeCoefficients(const Model& h, const std::vector<uint8_t>& ranks,
+                                           const std::vector<float>& coeff, double rate,
+                                           int threads, bool keepReconstruction) {
     const int nc = h.components(), blocks = h.layout.count(), m = h.count;
     std::vector<std::vector<int>> tiles(static_cast<size_t>(nc));
     std::vector<double> variance(size_t(nc), 0.0), alpha(size_t(nc), kAlphaLaplacian);
     for (int c = 0; c < nc; ++c) {
-        tiles[size_t(c)] = detail::activeTiles(h, ranks, c);
+        tiles[size_t(c)] = activeTiles(h, ranks, c);
         double sum = 0;
         for (int i = 0; i < m; ++i)
             for (int b : tiles[size_t(c)]) {
@@ -150,16 +151,17 @@ Status codeCoefficients(const Model& h, const std::vector<uint8_t>& ranks,
         const size_t n = size_t(m) * tiles[size_t(c)].size();
         variance[size_t(c)] = n ? sum / double(n) : 0.0;
     }
-    const std::vector<double> rates = allocateBits(variance, alpha, s.rateCoeff);
+    const std::vector<double> rates = allocateBits(variance, alpha, rate);
     const int rowLength = h.grid.isGrid ? identityRowLength(h.grid) : 0;
     std::vector<std::vector<uint8_t>> payloads(static_cast<size_t>(nc));
     std::vector<Status> status(static_cast<size_t>(nc));
-    parts.coeffStats.rates = rates;
-    parts.coeffStats.bytes.assign(size_t(nc), 0);
+    CodedCoefficients out;
+    out.stats.rates = rates;
+    out.stats.bytes.assign(size_t(nc), 0);
     std::vector<double> sse(size_t(nc), 0.0);
     if (keepReconstruction)
-        parts.coeffReconstructed.assign(coeff.size(), 0.0f);
-    parallelFor(nc, s.threads, [&](int c, int) {
+        out.reconstructed.assign(coeff.size(), 0.0f);
+    parallelFor(nc, threads, [&](int c, int) {
         const auto& t = tiles[size_t(c)];
         if (t.empty())
             return;
@@ -178,49 +180,46 @@ Status codeCoefficients(const Model& h, const std::vector<uint8_t>& ranks,
         if (keepReconstruction)
             for (int i = 0; i < m; ++i)
                 for (size_t j = 0; j < t.size(); ++j)
-                    parts.coeffReconstructed[(size_t(i) * nc + c) * blocks + t[j]] =
+                    out.reconstructed[(size_t(i) * nc + c) * blocks + t[j]] =
                         recon[size_t(i) * t.size() + j];
         payloads[size_t(c)] = w.take();
-        parts.coeffStats.bytes[size_t(c)] = payloads[size_t(c)].size();
+        out.stats.bytes[size_t(c)] = payloads[size_t(c)].size();
     });
     for (const Status& st : status)
         RELUME_TRY(st);
     double total = 0;
     for (double v : sse)
         total += v;
-    parts.coeffStats.mse = coeff.empty() ? 0 : total / double(coeff.size());
-    parts.coeff = detail::writeParts(payloads);
-    return Status::ok();
+    out.stats.mse = coeff.empty() ? 0 : total / double(coeff.size());
+    out.payload = writeParts(payloads);
+    return out;
 }
 
-// Rates of the eigenimage planes, as the method has them: every plane of a channel gets that
-// channel's rate (R_Y : R_Cr : R_Cb = 2 : 1 : 1) whatever its order, in bits per coded pixel.
-// (Weighting planes by their components' energy was tried and measured worse in PSNR per byte
-// on the sample scene.)
-std::vector<double> eigenPlaneRates(int components, const EncodeSettings& s) {
-    std::vector<double> rates(size_t(components) * 3, 0.0);
-    for (size_t i = 0; i < rates.size(); ++i)
-        rates[i] = s.rateEigen * kChannelRateFactor[i % 3];
-    return rates;
-}
+} // namespace detail
 
+namespace {
+
+struct CodedParts {
+    detail::CodedPlanes mean, eigen;
+    detail::CodedCoefficients coeff;
+};
+
+// Profile Paper's three streams at `rates` over the rank map: the mean image (every tile), the
+// eigenimages (plane i of component i / 3 over the tiles that keep it; every plane of a channel
+// at that channel's rate whatever its order, in bits per coded pixel: weighting planes by their
+// components' energy was tried and measured worse in PSNR per byte on the sample scene) and the
+// coefficients.
 Result<CodedParts> codeAll(const Model& h, const std::vector<uint8_t>& ranks,
                            const std::vector<float>& meanYcc, const std::vector<float>& eigenYcc,
-                           const std::vector<float>& coeff, const EncodeSettings& s,
+                           const std::vector<float>& coeff, const StreamRates& rates, int threads,
                            bool keepReconstruction, Reporter& rep, double f0, double f1) {
     const BlockLayout& L = h.layout;
     const int nc = h.components();
     const double span = f1 - f0;
     CodedParts parts;
-    std::vector<int> all(size_t(L.count()));
-    for (int b = 0; b < L.count(); ++b)
-        all[size_t(b)] = b;
-    const std::vector<detail::PackedPlane> meanLayouts(3, detail::packLayout(L, all));
-    const std::vector<double> meanRates = {s.rateMean * kChannelRateFactor[0],
-                                           s.rateMean * kChannelRateFactor[1],
-                                           s.rateMean * kChannelRateFactor[2]};
-    auto mean = codePlanes(L, meanYcc, 3, meanLayouts, meanRates, false, s.threads, rep, "mean", f0,
-                           f0 + 0.1 * span);
+    auto mean = detail::codePlanes(L, meanYcc, 3, detail::wholePlanes(L, 3),
+                                   detail::planeRates(rates.mean, 3), false, threads, rep, "mean",
+                                   f0, f0 + 0.1 * span);
     if (!mean)
         return mean.status();
     parts.mean = std::move(*mean);
@@ -229,13 +228,17 @@ Result<CodedParts> codeAll(const Model& h, const std::vector<uint8_t>& ranks,
         const detail::PackedPlane p = detail::packLayout(L, detail::activeTiles(h, ranks, c));
         layouts.insert(layouts.end(), 3, p);
     }
-    const std::vector<double> rates = eigenPlaneRates(nc, s);
-    auto eigen = codePlanes(L, eigenYcc, nc * 3, layouts, rates, keepReconstruction, s.threads, rep,
-                            "eigenimages", f0 + 0.1 * span, f0 + 0.8 * span);
+    auto eigen = detail::codePlanes(L, eigenYcc, nc * 3, layouts,
+                                    detail::planeRates(rates.eigen, nc * 3), keepReconstruction,
+                                    threads, rep, "eigenimages", f0 + 0.1 * span, f0 + 0.8 * span);
     if (!eigen)
         return eigen.status();
     parts.eigen = std::move(*eigen);
-    RELUME_TRY(codeCoefficients(h, ranks, coeff, s, keepReconstruction, parts));
+    auto coded =
+        detail::codeCoefficients(h, ranks, coeff, rates.coeff, threads, keepReconstruction);
+    if (!coded)
+        return coded.status();
+    parts.coeff = std::move(*coded);
     if (!rep.report("coefficients", f1))
         return cancelledStatus();
     return parts;
@@ -281,7 +284,7 @@ PassMeasure measurePass(const Model& h, const detail::Decomposition& dec, const 
     for (int c = 0; c < nc; ++c) {
         const int g = c / k, j = c % k;
         const double coeffBitsPerBlock =
-            8.0 * double(pass.coeffStats.bytes.empty() ? 0 : pass.coeffStats.bytes[size_t(c)]) /
+            8.0 * double(pass.coeff.stats.bytes.empty() ? 0 : pass.coeff.stats.bytes[size_t(c)]) /
             blocks;
         for (int b = 0; b < blocks; ++b) {
             const double s = dec.singular[(size_t(g) * blocks + b) * k + j];
@@ -303,7 +306,7 @@ PassMeasure measurePass(const Model& h, const detail::Decomposition& dec, const 
             double dA = 0;
             for (int i = 0; i < m; ++i) {
                 const size_t at = (size_t(i) * nc + c) * blocks + b;
-                const double d = double(pass.coeffReconstructed[at]) - dec.coeff[at];
+                const double d = double(pass.coeff.reconstructed[at]) - dec.coeff[at];
                 dA += d * d;
             }
             // ||a|| ^ 2 = ||b|| ^ 2 = s: the error of a_hat b_hat^T about a b^T.
@@ -321,7 +324,7 @@ PassMeasure measurePass(const Model& h, const detail::Decomposition& dec, const 
         out.meanBits += 8.0 * double(payload.size());
     for (const auto& payload : pass.eigen.payloads)
         out.eigenBits += 8.0 * double(payload.size());
-    for (size_t bytes : pass.coeffStats.bytes)
+    for (size_t bytes : pass.coeff.stats.bytes)
         out.coeffBits += 8.0 * double(bytes);
     const double coded = double(m) * blocks * nc + 3.0 * nc * double(ps);
     out.slope = detail::quantiserSlope(out.eigenError + out.coeffError, coded);
@@ -390,6 +393,336 @@ Status checkFiniteSamples(const DataSet& data) {
                                  std::to_string(p / size_t(st.width)) + ") channel " +
                                  std::to_string(k % 3) + " is " +
                                  (std::isnan(v) ? "NaN" : "infinite"));
+    }
+    return Status::ok();
+}
+
+// Stage 0: what encode refuses before any work.
+Status checkInput(const DataSet& data) {
+    const ImageStack& st = data.stack;
+    if (st.count <= 0 || st.width <= 0 || st.height <= 0)
+        return Status::error(ErrorCode::BadInput, "the data set holds no images");
+    if (data.names.size() != size_t(st.count) || data.directions.size() != size_t(st.count))
+        return Status::error(ErrorCode::BadInput, "the data set's lights and images disagree");
+    return checkFiniteSamples(data);
+}
+
+// The model header of the bundle: the PCA's header with the data set's names, lights and grid.
+Model modelHeader(const DataSet& data, const EncodeSettings& settings) {
+    Model h = detail::pcaHeader(settings, data.stack);
+    h.names = data.names;
+    h.directions = data.directions;
+    h.grid = data.grid;
+    return h;
+}
+
+// Stage 1: the PCA of every block, unless `cached` holds it for this key already (then
+// stats.pcaReused). Progress runs from 0 to pcaEnd.
+Status decomposeStage(const DataSet& data, const Model& h, const EncodeSettings& settings,
+                      const DecompositionKey& key, std::optional<DecompositionKey>& cachedKey,
+                      detail::Decomposition& cached, Reporter& rep, double pcaEnd,
+                      EncodeStats& stats) {
+    if (pcaEnd > 0) {
+        cachedKey.reset();
+        std::atomic<int> blocksDone{0};
+        bool cancelled = false;
+        const int blocks = h.layout.count();
+        cached = detail::decomposeBlocks(
+            data, h, settings, [&] { return rep.report("pca", pcaEnd * (++blocksDone) / blocks); },
+            cancelled);
+        if (cancelled || rep.cancelled())
+            return cancelledStatus();
+        cachedKey = key;
+    } else {
+        stats.pcaReused = true;
+    }
+    stats.tiles = cached.tiles;
+    stats.pcaMse = cached.discardedEnergy /
+                   (double(h.count) * h.layout.paddedWidth * h.layout.paddedHeight * 3);
+    return Status::ok();
+}
+
+// Stage 2-3, profile Rd: one quality sets ranks and streams (encoder_rd.h). h.k becomes the
+// streams' k (sample blocks keep m components); returns the bundle's chunks.
+Result<std::vector<Chunk>> encodeRdStreamsStage(const DataSet& data, Model& h,
+                                                const detail::Decomposition& dec,
+                                                const EncodeSettings& settings, Reporter& rep,
+                                                double pcaEnd, EncodeStats& stats) {
+    const int blocks = h.layout.count();
+    const int pw = h.layout.paddedWidth, ph = h.layout.paddedHeight;
+    BundleSettings bs;
+    bs.rateEigen = bs.rateCoeff = bs.rateMean = 0;
+    bs.solver = uint8_t(settings.pca.solver);
+    bs.rankMode = uint8_t(settings.rank);
+    bs.method = 1;
+    bs.quality = settings.quality;
+    std::vector<uint8_t> meta = detail::writeMeta(h, bs);
+    Model readBack;
+    BundleSettings readSettings;
+    RELUME_TRY(detail::readMeta(meta, readBack, readSettings));
+    const detail::SamplePlanes samples(data, h);
+    auto rd =
+        detail::encodeRdStreams(h, dec, settings, readBack.directions, &samples, [&](double f) {
+            return rep.report("coding", pcaEnd + (0.92 - pcaEnd) * f);
+        });
+    if (!rd)
+        return rd.status();
+    // Sample blocks keep m components: the model written has k = max(k, m).
+    const int pcaK = h.k;
+    if (rd->k != h.k || !rd->modes.empty() || !rd->lightBasis.empty()) {
+        h.k = rd->k;
+        // 2: with the MODE chunk; 3: with the LBAS chunk (and MODE where any block needs it).
+        bs.method = !rd->lightBasis.empty() ? 3 : rd->modes.empty() ? 1 : 2;
+        meta = detail::writeMeta(h, bs);
+    }
+    stats.codingPasses = rd->passes;
+    stats.split = RateSplit::Manual;
+    stats.meanPlaneMse = rd->meanPlaneMse;
+    stats.eigenPlaneMse = rd->eigenPlaneMse;
+    stats.coeffMse = rd->coeffMse;
+    double rankSum = 0, discarded = 0;
+    for (int b = 0; b < blocks; ++b) {
+        TileStats& tile = stats.tiles[size_t(b)];
+        const int kept = rd->ranks[size_t(b)];
+        if (!rd->modes.empty() && rd->modes[size_t(b)] == detail::kBlockSamples)
+            tile.discarded = 0; // the samples themselves: nothing left out
+        for (int j = kept; j < pcaK; ++j) {
+            const double sv = dec.singular[size_t(b) * pcaK + j];
+            tile.discarded += sv * sv;
+        }
+        tile.rank = kept;
+        tile.bytes = rd->tileBytes[size_t(b)];
+        rankSum += kept;
+        discarded += tile.discarded;
+    }
+    stats.pcaMse = discarded / (double(h.count) * pw * ph * 3);
+    stats.meanRank = blocks ? rankSum / double(blocks) : 0;
+    std::vector<Chunk> chunks{{bundle::kTagMeta, std::move(meta)},
+                              {bundle::kTagRank, rd->ranks},
+                              {bundle::kTagMean, std::move(rd->mean)},
+                              {bundle::kTagEigen, std::move(rd->eigen)},
+                              {bundle::kTagCoeff, std::move(rd->coeff)}};
+    if (!rd->modes.empty())
+        chunks.push_back({bundle::kTagMode, std::move(rd->modes)});
+    if (!rd->lightBasis.empty())
+        chunks.push_back({bundle::kTagLightBasis, std::move(rd->lightBasis)});
+    return chunks;
+}
+
+// Profile Paper's coding passes at full rank, which the rate split and the adaptive rank
+// measure: pass i of `passes` reports progress over its share of [f0, f1].
+struct FullPasses {
+    const Model& h;
+    const detail::Decomposition& dec;
+    int threads;
+    Reporter& rep;
+    double f0, f1;
+    int passes;
+    EncodeStats& stats;
+    int index = 0;
+
+    Result<PassMeasure> run(const StreamRates& rates) {
+        const std::vector<uint8_t> full(size_t(h.groups()) * h.layout.count(), uint8_t(h.k));
+        const double a = f0 + (f1 - f0) * index / std::max(1, passes);
+        const double b = f0 + (f1 - f0) * (index + 1) / std::max(1, passes);
+        ++index;
+        auto pass =
+            codeAll(h, full, dec.meanYcc, dec.eigenYcc, dec.coeff, rates, threads, true, rep, a, b);
+        if (!pass)
+            return pass.status();
+        stats.codingPasses++;
+        return measurePass(h, dec, *pass);
+    }
+};
+
+struct SplitResult {
+    StreamRates rates;
+    double slope = 0; // 0: no common slope (the rates as given)
+};
+
+// Stage 2a, a balanced split: every stream probed at the given rates and half a bit above, the
+// budget (the bits of the first probe) shared by equal slopes (rate_split.h).
+Result<SplitResult> balanceRates(const StreamRates& given, FullPasses& passes) {
+    StreamRates up;
+    up.mean = std::min(kMaxSplitRate, given.mean + kSplitProbeStep);
+    up.eigen = std::min(kMaxSplitRate, given.eigen + kSplitProbeStep);
+    up.coeff = std::min(kMaxSplitRate, given.coeff + kSplitProbeStep);
+    auto a = passes.run(given);
+    if (!a)
+        return a.status();
+    auto b = passes.run(up);
+    if (!b)
+        return b.status();
+    const detail::StreamProbes probes{
+        {given.mean, a->meanBits, a->meanError, up.mean, b->meanBits, b->meanError},
+        {given.eigen, a->eigenBits, a->eigenError, up.eigen, b->eigenBits, b->eigenError},
+        {given.coeff, a->coeffBits, a->coeffError, up.coeff, b->coeffBits, b->coeffError}};
+    const detail::BalancedStreamRates split = detail::splitStreamRates(
+        probes, a->meanBits + a->eigenBits + a->coeffBits, kMinSplitRate, kMaxSplitRate);
+    return SplitResult{split.rates, split.slope};
+}
+
+// Stage 2b, adaptive rank: one pass at the final rates; a component is kept where it removes
+// more error than its bits buy at the split's slope (the quantisers' own without a split).
+Result<std::vector<uint8_t>> chooseRanksStage(const StreamRates& rates, double splitSlope,
+                                              FullPasses& passes) {
+    auto pass = passes.run(rates);
+    if (!pass)
+        return pass.status();
+    return detail::chooseRanks(pass->problem, splitSlope > 0 ? splitSlope : pass->slope);
+}
+
+// The ranks' figures: components kept and the energy of those computed but not kept.
+void rankStats(const Model& h, const detail::Decomposition& dec, const std::vector<uint8_t>& ranks,
+               EncodeStats& stats) {
+    const int blocks = h.layout.count();
+    double rankSum = 0, discarded = 0;
+    for (int b = 0; b < blocks; ++b) {
+        int r = 0;
+        TileStats& tile = stats.tiles[size_t(b)];
+        for (int g = 0; g < h.groups(); ++g) {
+            const int kept = ranks[size_t(g) * blocks + b];
+            r += kept;
+            // Components computed but not kept add their energy (a sum, no cancellation).
+            for (int j = kept; j < h.k; ++j) {
+                const double s = dec.singular[(size_t(g) * blocks + b) * h.k + j];
+                tile.discarded += s * s;
+            }
+        }
+        tile.rank = r;
+        rankSum += r;
+        discarded += tile.discarded;
+    }
+    stats.pcaMse = discarded / (double(h.count) * h.layout.paddedWidth * h.layout.paddedHeight * 3);
+    stats.meanRank = rankSum / (double(blocks) * h.groups());
+}
+
+// Bytes per tile: the coded bits of each 8x8 DCT block of every plane, plus an equal share of
+// each coefficient source's bytes among the blocks that keep that component.
+void tileBytes(const Model& h, const std::vector<uint8_t>& ranks, const CodedParts& coded,
+               EncodeStats& stats) {
+    const int blocks = h.layout.count(), nc = h.components();
+    const int per = h.layout.block / 8, dctW = h.layout.paddedWidth / 8;
+    for (auto& t : stats.tiles)
+        t.bytes = 0;
+    for (const detail::CodedPlanes* cp : {&coded.mean, &coded.eigen})
+        for (const auto& bits : cp->bits)
+            for (size_t i = 0; i < bits.size(); ++i) {
+                const int dx = int(i) % dctW, dy = int(i) / dctW;
+                stats.tiles[size_t((dy / per) * h.layout.blocksX + dx / per)].bytes +=
+                    bits[i] / 8.0;
+            }
+    const std::vector<size_t>& coeffBytes = coded.coeff.stats.bytes;
+    for (int c = 0; c < nc && !coeffBytes.empty(); ++c) {
+        const int g = c / std::max(1, h.k), j = c % std::max(1, h.k);
+        int keeping = 0;
+        for (int b = 0; b < blocks; ++b)
+            keeping += j < ranks[size_t(g) * blocks + b];
+        for (int b = 0; b < blocks && keeping > 0; ++b)
+            if (j < ranks[size_t(g) * blocks + b])
+                stats.tiles[size_t(b)].bytes += double(coeffBytes[size_t(c)]) / keeping;
+    }
+}
+
+// Stage 2-3, profile Paper: the rate split and the ranks from coding passes at full rank, then
+// the mean image, the eigenimages and the coefficients at the final rates. Returns the chunks.
+Result<std::vector<Chunk>> encodePaperStreams(const Model& h, const detail::Decomposition& dec,
+                                              const EncodeSettings& settings, Reporter& rep,
+                                              double pcaEnd, double passEnd, bool balanced,
+                                              Clock& clock, EncodeStats& stats) {
+    const bool adaptive = settings.rank == RankMode::Adaptive;
+    FullPasses passes{
+        h, dec, settings.threads, rep, pcaEnd, passEnd, int(balanced) * 2 + int(adaptive), stats};
+    const StreamRates given{settings.rateMean, settings.rateEigen, settings.rateCoeff};
+    SplitResult split{given, 0.0};
+    if (balanced) {
+        auto s = balanceRates(given, passes);
+        if (!s)
+            return s.status();
+        split = *s;
+        stats.phases.push_back({"split", clock.lap()});
+    }
+    const StreamRates& rates = split.rates;
+    stats.rateMean = rates.mean;
+    stats.rateEigen = rates.eigen;
+    stats.rateCoeff = rates.coeff;
+    stats.split = balanced ? RateSplit::Balanced : RateSplit::Manual;
+    std::vector<uint8_t> ranks;
+    if (adaptive) {
+        auto r = chooseRanksStage(rates, split.slope, passes);
+        if (!r)
+            return r.status();
+        ranks = std::move(*r);
+        stats.phases.push_back({"rank", clock.lap()});
+    } else {
+        ranks = fixedRanks(h, dec);
+    }
+    std::vector<float> eigenYcc = dec.eigenYcc, coeff = dec.coeff;
+    applyRanks(h, ranks, eigenYcc, coeff);
+    rankStats(h, dec, ranks, stats);
+
+    auto coded = codeAll(h, ranks, dec.meanYcc, eigenYcc, coeff, rates, settings.threads, false,
+                         rep, passEnd, 0.92);
+    if (!coded)
+        return coded.status();
+    stats.codingPasses++;
+    stats.meanPlaneMse = meanMse(coded->mean.stats);
+    stats.eigenPlaneMse = meanMse(coded->eigen.stats);
+    for (const auto& p : coded->eigen.stats)
+        stats.eigenPlaneRates.push_back(p.rate);
+    stats.coeffMse = coded->coeff.stats.mse;
+    stats.phases.push_back({"coding", clock.lap()});
+
+    BundleSettings bs;
+    bs.rateEigen = rates.eigen;
+    bs.rateCoeff = rates.coeff;
+    bs.rateMean = rates.mean;
+    bs.solver = uint8_t(settings.pca.solver);
+    bs.rankMode = uint8_t(settings.rank);
+    std::vector<Chunk> chunks(5);
+    chunks[0] = {bundle::kTagMeta, detail::writeMeta(h, bs)};
+    chunks[1] = {bundle::kTagRank, ranks};
+    chunks[2] = {bundle::kTagMean, detail::writeParts(coded->mean.payloads)};
+    chunks[3] = {bundle::kTagEigen, detail::writeParts(coded->eigen.payloads)};
+    chunks[4] = {bundle::kTagCoeff, std::move(coded->coeff.payload)};
+    tileBytes(h, ranks, *coded, stats);
+    return chunks;
+}
+
+// Stage 4: the bundle's bytes and the byte figures of its parts (META, RANK and the optional
+// chunks count as meta).
+void assembleBundle(const std::vector<Chunk>& chunks, const Model& h, EncodeResult& result) {
+    EncodeStats& stats = result.stats;
+    stats.metaBytes = chunks[0].payload.size() + chunks[1].payload.size() + bundle::kHeaderSize +
+                      2 * bundle::kChunkOverhead;
+    for (size_t i = 5; i < chunks.size(); ++i) // optional chunks (MODE)
+        stats.metaBytes += chunks[i].payload.size() + bundle::kChunkOverhead;
+    stats.meanBytes = chunks[2].payload.size() + bundle::kChunkOverhead;
+    stats.eigenBytes = chunks[3].payload.size() + bundle::kChunkOverhead;
+    stats.coeffBytes = chunks[4].payload.size() + bundle::kChunkOverhead;
+    result.bundle = writeChunks(chunks);
+    stats.bundleBytes = result.bundle.size();
+    stats.inputBytes = uint64_t(h.count) * h.layout.width * h.layout.height * 3;
+    stats.ratio = double(stats.inputBytes) / double(stats.bundleBytes);
+}
+
+// Stage 5: decode what was written (the model a reader gets, and the check that it mirrors),
+// then choose the interpolation between the lights on it (leave-one-out over the captured
+// lights, direction_interpolator.h), written as the optional INTP chunk.
+Status decodeCheck(std::vector<Chunk>& chunks, int threads, EncodeResult& result) {
+    EncodeStats& stats = result.stats;
+    auto model = decodeBundle(result.bundle, threads);
+    if (!model)
+        return Status::error(ErrorCode::Internal,
+                             "the encoder's bundle does not decode: " + model.status().message());
+    result.model = std::move(*model);
+    result.model.interpolation = chooseInterpolation(result.model);
+    if (result.model.interpolation.kind != InterpolationParams::Kind::Piecewise) {
+        chunks.push_back({bundle::kTagInterp, detail::writeInterp(result.model.interpolation)});
+        stats.metaBytes += chunks.back().payload.size() + bundle::kChunkOverhead;
+        result.bundle = writeChunks(chunks);
+        stats.bundleBytes = result.bundle.size();
+        stats.ratio = double(stats.inputBytes) / double(stats.bundleBytes);
     }
     return Status::ok();
 }
@@ -497,277 +830,52 @@ Result<EncodeResult> EncoderSession::encode(const EncodeSettings& requested,
                                             const ProgressFn& progress) {
     RELUME_TRY(validateSettings(requested));
     const DataSet& data = impl_->data;
-    const ImageStack& st = data.stack;
-    const EncodeSettings settings = resolveSettings(requested, st.count);
-    if (st.count <= 0 || st.width <= 0 || st.height <= 0)
-        return Status::error(ErrorCode::BadInput, "the data set holds no images");
-    if (data.names.size() != size_t(st.count) || data.directions.size() != size_t(st.count))
-        return Status::error(ErrorCode::BadInput, "the data set's lights and images disagree");
-    RELUME_TRY(checkFiniteSamples(data));
+    const EncodeSettings settings = resolveSettings(requested, data.stack.count);
+    RELUME_TRY(checkInput(data));
 
     Reporter rep(progress);
     Clock clock, total;
     EncodeResult result;
     EncodeStats& stats = result.stats;
-
-    Model h = detail::pcaHeader(settings, st);
-    h.names = data.names;
-    h.directions = data.directions;
-    h.grid = data.grid;
-    const int nc = h.components(), blocks = h.layout.count();
-    const int pw = h.layout.paddedWidth, ph = h.layout.paddedHeight;
+    Model h = modelHeader(data, settings);
 
     // 1. PCA per block (kept for the next call when its key is unchanged).
     const DecompositionKey key{settings.block, settings.k, settings.color, h.domain, settings.pca};
     const bool adaptive = settings.rank == RankMode::Adaptive;
     const double pcaEnd = impl_->key && *impl_->key == key ? 0.0 : 0.7;
-    const bool balanced = effectiveSplit(settings) == RateSplit::Balanced && nc > 0;
+    const bool balanced = effectiveSplit(settings) == RateSplit::Balanced && h.components() > 0;
     const double passEnd = adaptive || balanced ? pcaEnd + (0.9 - pcaEnd) / 2 : pcaEnd;
-    if (pcaEnd > 0) {
-        impl_->key.reset();
-        std::atomic<int> blocksDone{0};
-        bool cancelled = false;
-        impl_->dec = detail::decomposeBlocks(
-            data, h, settings, [&] { return rep.report("pca", pcaEnd * (++blocksDone) / blocks); },
-            cancelled);
-        if (cancelled || rep.cancelled())
-            return cancelledStatus();
-        impl_->key = key;
-    } else {
-        stats.pcaReused = true;
-    }
+    RELUME_TRY(decomposeStage(data, h, settings, key, impl_->key, impl_->dec, rep, pcaEnd, stats));
     const detail::Decomposition& dec = impl_->dec;
-    stats.tiles = dec.tiles;
-    stats.pcaMse = dec.discardedEnergy / (double(h.count) * pw * ph * 3);
     stats.phases.push_back({"pca", clock.lap()});
 
+    // 2-3. The profile's streams: ranks, rates and the coded mean, eigenimages and coefficients.
     std::vector<Chunk> chunks;
     if (settings.profile == Profile::Rd) {
-        // 2-3. One quality: ranks and streams (encoder_rd.h).
-        BundleSettings bs;
-        bs.rateEigen = bs.rateCoeff = bs.rateMean = 0;
-        bs.solver = uint8_t(settings.pca.solver);
-        bs.rankMode = uint8_t(settings.rank);
-        bs.method = 1;
-        bs.quality = settings.quality;
-        std::vector<uint8_t> meta = detail::writeMeta(h, bs);
-        Model readBack;
-        BundleSettings readSettings;
-        RELUME_TRY(detail::readMeta(meta, readBack, readSettings));
-        const detail::SamplePlanes samples(data, h);
-        auto rd =
-            detail::encodeRdStreams(h, dec, settings, readBack.directions, &samples, [&](double f) {
-                return rep.report("coding", pcaEnd + (0.92 - pcaEnd) * f);
-            });
+        auto rd = encodeRdStreamsStage(data, h, dec, settings, rep, pcaEnd, stats);
         if (!rd)
             return rd.status();
-        // Sample blocks keep m components: the model written has k = max(k, m).
-        const int pcaK = h.k;
-        if (rd->k != h.k || !rd->modes.empty() || !rd->lightBasis.empty()) {
-            h.k = rd->k;
-            // 2: with the MODE chunk; 3: with the LBAS chunk (and MODE where any block needs it).
-            bs.method = !rd->lightBasis.empty() ? 3 : rd->modes.empty() ? 1 : 2;
-            meta = detail::writeMeta(h, bs);
-        }
-        stats.codingPasses = rd->passes;
-        stats.split = RateSplit::Manual;
-        stats.meanPlaneMse = rd->meanPlaneMse;
-        stats.eigenPlaneMse = rd->eigenPlaneMse;
-        stats.coeffMse = rd->coeffMse;
-        double rankSum = 0, discarded = 0;
-        for (int b = 0; b < blocks; ++b) {
-            TileStats& tile = stats.tiles[size_t(b)];
-            const int kept = rd->ranks[size_t(b)];
-            if (!rd->modes.empty() && rd->modes[size_t(b)] == detail::kBlockSamples)
-                tile.discarded = 0; // the samples themselves: nothing left out
-            for (int j = kept; j < pcaK; ++j) {
-                const double sv = dec.singular[size_t(b) * pcaK + j];
-                tile.discarded += sv * sv;
-            }
-            tile.rank = kept;
-            tile.bytes = rd->tileBytes[size_t(b)];
-            rankSum += kept;
-            discarded += tile.discarded;
-        }
-        stats.pcaMse = discarded / (double(h.count) * pw * ph * 3);
-        stats.meanRank = blocks ? rankSum / double(blocks) : 0;
+        chunks = std::move(*rd);
         stats.phases.push_back({"coding", clock.lap()});
-        chunks = std::vector<Chunk>{{bundle::kTagMeta, std::move(meta)},
-                                    {bundle::kTagRank, rd->ranks},
-                                    {bundle::kTagMean, std::move(rd->mean)},
-                                    {bundle::kTagEigen, std::move(rd->eigen)},
-                                    {bundle::kTagCoeff, std::move(rd->coeff)}};
-        if (!rd->modes.empty())
-            chunks.push_back({bundle::kTagMode, std::move(rd->modes)});
-        if (!rd->lightBasis.empty())
-            chunks.push_back({bundle::kTagLightBasis, std::move(rd->lightBasis)});
     } else {
-        // 2. The rate split and the ranks, from coding passes at full rank: a balanced split probes
-        // every stream at the given rates and half a bit above, then shares the budget (the bits of
-        // the first probe) by equal slopes; adaptive ranks are chosen at the final rates.
-        EncodeSettings rated = settings;
-        const int passes = int(balanced) * 2 + int(adaptive);
-        int passIndex = 0;
-        const std::vector<uint8_t> full(size_t(h.groups()) * blocks, uint8_t(h.k));
-        auto fullPass = [&](const EncodeSettings& s) -> Result<PassMeasure> {
-            const double f0 = pcaEnd + (passEnd - pcaEnd) * passIndex / std::max(1, passes);
-            const double f1 = pcaEnd + (passEnd - pcaEnd) * (passIndex + 1) / std::max(1, passes);
-            ++passIndex;
-            auto pass =
-                codeAll(h, full, dec.meanYcc, dec.eigenYcc, dec.coeff, s, true, rep, f0, f1);
-            if (!pass)
-                return pass.status();
-            stats.codingPasses++;
-            return measurePass(h, dec, *pass);
-        };
-        double splitSlope = 0;
-        if (balanced) {
-            EncodeSettings up = settings;
-            up.rateMean = std::min(kMaxSplitRate, settings.rateMean + kSplitProbeStep);
-            up.rateEigen = std::min(kMaxSplitRate, settings.rateEigen + kSplitProbeStep);
-            up.rateCoeff = std::min(kMaxSplitRate, settings.rateCoeff + kSplitProbeStep);
-            auto a = fullPass(settings);
-            if (!a)
-                return a.status();
-            auto b = fullPass(up);
-            if (!b)
-                return b.status();
-            const std::vector<detail::StreamProbe> probes = {
-                {settings.rateMean, a->meanBits, a->meanError, up.rateMean, b->meanBits,
-                 b->meanError},
-                {settings.rateEigen, a->eigenBits, a->eigenError, up.rateEigen, b->eigenBits,
-                 b->eigenError},
-                {settings.rateCoeff, a->coeffBits, a->coeffError, up.rateCoeff, b->coeffBits,
-                 b->coeffError}};
-            const detail::BalancedRates split = detail::splitRates(
-                probes, a->meanBits + a->eigenBits + a->coeffBits, kMinSplitRate, kMaxSplitRate);
-            splitSlope = split.slope;
-            rated.rateMean = split.rates[0];
-            rated.rateEigen = split.rates[1];
-            rated.rateCoeff = split.rates[2];
-            stats.phases.push_back({"split", clock.lap()});
-        }
-        stats.rateMean = rated.rateMean;
-        stats.rateEigen = rated.rateEigen;
-        stats.rateCoeff = rated.rateCoeff;
-        stats.split = balanced ? RateSplit::Balanced : RateSplit::Manual;
-        std::vector<uint8_t> ranks;
-        if (adaptive) {
-            auto pass = fullPass(rated);
-            if (!pass)
-                return pass.status();
-            // Under a balanced split every stream's bits buy error at the split's slope, so a
-            // component is worth its bits when it removes more than that.
-            ranks = detail::chooseRanks(pass->problem, splitSlope > 0 ? splitSlope : pass->slope);
-            stats.phases.push_back({"rank", clock.lap()});
-        } else {
-            ranks = fixedRanks(h, dec);
-        }
-        std::vector<float> eigenYcc = dec.eigenYcc, coeff = dec.coeff;
-        applyRanks(h, ranks, eigenYcc, coeff);
-        double rankSum = 0, discarded = 0;
-        for (int b = 0; b < blocks; ++b) {
-            int r = 0;
-            TileStats& tile = stats.tiles[size_t(b)];
-            for (int g = 0; g < h.groups(); ++g) {
-                const int kept = ranks[size_t(g) * blocks + b];
-                r += kept;
-                // Components computed but not kept add their energy (a sum, no cancellation).
-                for (int j = kept; j < h.k; ++j) {
-                    const double s = dec.singular[(size_t(g) * blocks + b) * h.k + j];
-                    tile.discarded += s * s;
-                }
-            }
-            tile.rank = r;
-            rankSum += r;
-            discarded += tile.discarded;
-        }
-        stats.pcaMse = discarded / (double(h.count) * pw * ph * 3);
-        stats.meanRank = rankSum / (double(blocks) * h.groups());
+        auto paper =
+            encodePaperStreams(h, dec, settings, rep, pcaEnd, passEnd, balanced, clock, stats);
+        if (!paper)
+            return paper.status();
+        chunks = std::move(*paper);
+    }
 
-        // 3. Mean, eigenimages and coefficients.
-        auto coded =
-            codeAll(h, ranks, dec.meanYcc, eigenYcc, coeff, rated, false, rep, passEnd, 0.92);
-        if (!coded)
-            return coded.status();
-        stats.codingPasses++;
-        stats.meanPlaneMse = meanMse(coded->mean.stats);
-        stats.eigenPlaneMse = meanMse(coded->eigen.stats);
-        for (const auto& p : coded->eigen.stats)
-            stats.eigenPlaneRates.push_back(p.rate);
-        stats.coeffMse = coded->coeffStats.mse;
-        stats.phases.push_back({"coding", clock.lap()});
-
-        // 4. The bundle.
-        BundleSettings bs;
-        bs.rateEigen = rated.rateEigen;
-        bs.rateCoeff = rated.rateCoeff;
-        bs.rateMean = rated.rateMean;
-        bs.solver = uint8_t(settings.pca.solver);
-        bs.rankMode = uint8_t(settings.rank);
-        chunks.resize(5);
-        chunks[0] = {bundle::kTagMeta, detail::writeMeta(h, bs)};
-        chunks[1] = {bundle::kTagRank, ranks};
-        chunks[2] = {bundle::kTagMean, detail::writeParts(coded->mean.payloads)};
-        chunks[3] = {bundle::kTagEigen, detail::writeParts(coded->eigen.payloads)};
-        chunks[4] = {bundle::kTagCoeff, std::move(coded->coeff)};
-
-        // Bytes per tile: the coded bits of each 8x8 DCT block of every plane, plus an equal share
-        // of each coefficient source's bytes among the blocks that keep that component.
-        const int per = h.layout.block / 8, dctW = pw / 8;
-        for (auto& t : stats.tiles)
-            t.bytes = 0;
-        for (const CodedPlanes* cp : {&coded->mean, &coded->eigen})
-            for (const auto& bits : cp->bits)
-                for (size_t i = 0; i < bits.size(); ++i) {
-                    const int dx = int(i) % dctW, dy = int(i) / dctW;
-                    stats.tiles[size_t((dy / per) * h.layout.blocksX + dx / per)].bytes +=
-                        bits[i] / 8.0;
-                }
-        for (int c = 0; c < nc && !coded->coeffStats.bytes.empty(); ++c) {
-            const int g = c / std::max(1, h.k), j = c % std::max(1, h.k);
-            int keeping = 0;
-            for (int b = 0; b < blocks; ++b)
-                keeping += j < ranks[size_t(g) * blocks + b];
-            for (int b = 0; b < blocks && keeping > 0; ++b)
-                if (j < ranks[size_t(g) * blocks + b])
-                    stats.tiles[size_t(b)].bytes +=
-                        double(coded->coeffStats.bytes[size_t(c)]) / keeping;
-        }
-    } // Profile::Paper
-    stats.metaBytes = chunks[0].payload.size() + chunks[1].payload.size() + bundle::kHeaderSize +
-                      2 * bundle::kChunkOverhead;
-    for (size_t i = 5; i < chunks.size(); ++i) // optional chunks (MODE)
-        stats.metaBytes += chunks[i].payload.size() + bundle::kChunkOverhead;
-    stats.meanBytes = chunks[2].payload.size() + bundle::kChunkOverhead;
-    stats.eigenBytes = chunks[3].payload.size() + bundle::kChunkOverhead;
-    stats.coeffBytes = chunks[4].payload.size() + bundle::kChunkOverhead;
-    result.bundle = writeChunks(chunks);
-    stats.bundleBytes = result.bundle.size();
-    stats.inputBytes = uint64_t(h.count) * st.width * st.height * 3;
-    stats.ratio = double(stats.inputBytes) / double(stats.bundleBytes);
+    // 4. The bundle.
+    assembleBundle(chunks, h, result);
     stats.phases.push_back({"bundle", clock.lap()});
 
-    // 5. Decode what was written: the model a reader gets, and the check that it mirrors.
-    auto model = decodeBundle(result.bundle, settings.threads);
-    if (!model)
-        return Status::error(ErrorCode::Internal,
-                             "the encoder's bundle does not decode: " + model.status().message());
-    result.model = std::move(*model);
-    // The interpolation between the lights, chosen on what the reader decodes (leave-one-out
-    // over the captured lights, direction_interpolator.h), in the optional INTP chunk.
-    result.model.interpolation = chooseInterpolation(result.model);
-    if (result.model.interpolation.kind != InterpolationParams::Kind::Piecewise) {
-        chunks.push_back({bundle::kTagInterp, detail::writeInterp(result.model.interpolation)});
-        stats.metaBytes += chunks.back().payload.size() + bundle::kChunkOverhead;
-        result.bundle = writeChunks(chunks);
-        stats.bundleBytes = result.bundle.size();
-        stats.ratio = double(stats.inputBytes) / double(stats.bundleBytes);
-    }
+    // 5. Decode what was written.
+    RELUME_TRY(decodeCheck(chunks, settings.threads, result));
     stats.phases.push_back({"decode", clock.lap()});
     if (!rep.report("decode", 0.95))
         return cancelledStatus();
 
+    // 6. The error against the input.
     if (settings.evaluate) {
         auto metrics =
             evaluateModel(data, result.model, settings.threads, [&](std::string_view, double f) {

@@ -118,4 +118,14 @@ BalancedRates splitRates(const std::vector<StreamProbe>& streams, double budgetB
     return out;
 }
 
+BalancedStreamRates splitStreamRates(const StreamProbes& probes, double budgetBits, double minRate,
+                                     double maxRate) {
+    const BalancedRates split =
+        splitRates({probes.mean, probes.eigen, probes.coeff}, budgetBits, minRate, maxRate);
+    BalancedStreamRates out;
+    out.rates = {split.rates[0], split.rates[1], split.rates[2]};
+    out.slope = split.slope;
+    return out;
+}
+
 } // namespace relume::detail

@@ -10,6 +10,8 @@
 // stream's rate stays within 3 bits of its probes.
 #pragma once
 
+#include "relume/stream_rates.h"
+
 #include <vector>
 
 namespace relume::detail {
@@ -29,5 +31,17 @@ struct BalancedRates {
 // and count bits0 against the budget. Rates are clamped to [minRate, maxRate] as well.
 BalancedRates splitRates(const std::vector<StreamProbe>& streams, double budgetBits, double minRate,
                          double maxRate);
+
+// The bundle's three streams by name: splitRates over the mean image, the eigenimages and the
+// coefficients.
+struct StreamProbes {
+    StreamProbe mean, eigen, coeff;
+};
+struct BalancedStreamRates {
+    StreamRates rates;
+    double slope = 0; // as BalancedRates
+};
+BalancedStreamRates splitStreamRates(const StreamProbes& probes, double budgetBits, double minRate,
+                                     double maxRate);
 
 } // namespace relume::detail

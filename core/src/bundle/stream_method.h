@@ -1,0 +1,19 @@
+// META's method byte names the coder of the MEAN, EIGN and COEF chunks (BUNDLE_FORMAT.md, "Stream
+// methods"): the seam for the quantiser and the entropy coder. A new coder is a new method value
+// and an entry in the methods table of bundle.cpp (its encoder writes the byte), with no new
+// bundle version: a reader that does not know the method refuses the bundle and says which.
+#pragma once
+
+#include <cstdint>
+
+namespace relume::detail {
+
+enum StreamMethod : uint8_t {
+    kMethodLloydMax = 0,     // profile paper: Lloyd-Max planes, uniform coefficients
+    kMethodRd = 1,           // profile rd: dead-zone quantisers with context models
+    kMethodRdModes = 2,      // rd with block modes (the MODE chunk)
+    kMethodRdLightBasis = 3, // rd with the light basis (the LBAS chunk; MODE where needed)
+};
+constexpr uint8_t kMaxStreamMethod = kMethodRdLightBasis;
+
+} // namespace relume::detail
