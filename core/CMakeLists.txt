@@ -15,7 +15,7 @@ list(TRANSFORM RELUME_CORE_STAGE_DIRS PREPEND ${CMAKE_CURRENT_SOURCE_DIR}/src/)
 set(RELUME_CORE_STAGE_DIRS ${RELUME_CORE_STAGE_DIRS} PARENT_SCOPE) # for tests/
 target_include_directories(relume_core PRIVATE ${RELUME_CORE_STAGE_DIRS})
 target_link_libraries(relume_core PUBLIC Eigen3::Eigen Threads::Threads PRIVATE PkgConfig::OIIO)
-# The bundle's CRC-32 (core/src/crc32.cpp) is zlib's; web_export reads JSON with nlohmann-json.
+# The bundle's CRC-32 (core/src/bundle/crc32.cpp) is zlib's; web_export reads JSON with nlohmann-json.
 target_link_libraries(relume_core PRIVATE ZLIB::ZLIB nlohmann_json::nlohmann_json)
 target_compile_options(relume_core PRIVATE ${RELUME_WARNINGS})
 target_compile_definitions(relume_core PUBLIC RELUME_VERSION="${PROJECT_VERSION}"

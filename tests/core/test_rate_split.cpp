@@ -1,4 +1,5 @@
-// The rate split between the mean, the eigenimages and the coefficients (core/src/rate_split.h).
+// The rate split between the mean, the eigenimages and the coefficients
+// (core/src/encode/rate_split.h).
 #include "encode/rate_split.h"
 
 #include <gtest/gtest.h>
