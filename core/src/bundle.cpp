@@ -230,21 +230,25 @@ Result<Model> decodeChunks(const std::vector<uint8_t>& bytes, int threads) {
                        threads);
         // Method 2: rd with block modes, whose MODE chunk an older reader (method 1 only) would
         // not know it needs: it refuses the method instead of decoding the wrong images. Method
-        // 3: rd with the light basis (LBAS), MODE where a block needs it.
+        // 3: rd with the light basis (LBAS), MODE where a block needs it. Methods 4-6: methods
+        // 1-3 with the eigenimages coded as plane sets (one stream per channel).
         const Chunk* mode = findChunk(*chunks, bundle::kTagMode);
         const Chunk* basis = findChunk(*chunks, bundle::kTagLightBasis);
-        if (settings.method < 3 && (settings.method == 2) != (mode != nullptr))
-            return formatError(mode ? "MODE chunk in a bundle of method 1"
-                                    : "bundle of method 2 lacks its MODE chunk");
-        if ((settings.method == 3) != (basis != nullptr))
-            return formatError(basis ? "LBAS chunk in a bundle of method " +
-                                           std::to_string(settings.method)
-                                     : "bundle of method 3 lacks its LBAS chunk");
+        const int method = int(settings.method), base = method > 3 ? method - 3 : method;
+        if (base < 3 && (base == 2) != (mode != nullptr))
+            return formatError(mode ? "MODE chunk in a bundle of method " + std::to_string(method)
+                                    : "bundle of method " + std::to_string(method) +
+                                          " lacks its MODE chunk");
+        if ((base == 3) != (basis != nullptr))
+            return formatError(basis ? "LBAS chunk in a bundle of method " + std::to_string(method)
+                                     : "bundle of method " + std::to_string(method) +
+                                           " lacks its LBAS chunk");
         auto payload = [](const Chunk* c) {
             return c ? std::span<const uint8_t>(c->payload) : std::span<const uint8_t>();
         };
         RELUME_TRY(detail::decodeRdStreams(m, settings.quality, mean->payload, eigen->payload,
-                                           coeff->payload, payload(mode), payload(basis), threads));
+                                           coeff->payload, payload(mode), payload(basis),
+                                           method > 3 ? 2 : 1, threads));
         m.buildRgb(threads);
         return m;
     }

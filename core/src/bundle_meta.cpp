@@ -141,7 +141,7 @@ Status readMeta(std::span<const uint8_t> payload, Model& h, BundleSettings& s) {
         return bad("k = " + std::to_string(k) + " out of range");
     if (color > 1 || transfer > 1 || format > 2 || s.rankMode > 1)
         return bad("unknown colour mode, transfer or sample format");
-    if (s.method > 3 || domain > 2)
+    if (s.method > 6 || domain > 2)
         return bad("unknown coding method or coded domain");
     if (s.method >= 1 && (!std::isfinite(s.quality) || s.quality < -100 || s.quality > 400))
         return bad("quality out of range");

@@ -548,7 +548,7 @@ Result<EncodeResult> EncoderSession::encode(const EncodeSettings& requested,
         bs.rateEigen = bs.rateCoeff = bs.rateMean = 0;
         bs.solver = uint8_t(settings.pca.solver);
         bs.rankMode = uint8_t(settings.rank);
-        bs.method = 1;
+        bs.method = 4;
         bs.quality = settings.quality;
         std::vector<uint8_t> meta = detail::writeMeta(h, bs);
         Model readBack;
@@ -565,8 +565,8 @@ Result<EncodeResult> EncoderSession::encode(const EncodeSettings& requested,
         const int pcaK = h.k;
         if (rd->k != h.k || !rd->modes.empty() || !rd->lightBasis.empty()) {
             h.k = rd->k;
-            // 2: with the MODE chunk; 3: with the LBAS chunk (and MODE where any block needs it).
-            bs.method = !rd->lightBasis.empty() ? 3 : rd->modes.empty() ? 1 : 2;
+            // 4; 5 with the MODE chunk; 6 with the LBAS chunk (encoder_rd.h).
+            bs.method = uint8_t(detail::rdMethod(*rd));
             meta = detail::writeMeta(h, bs);
         }
         stats.codingPasses = rd->passes;

@@ -216,6 +216,47 @@ auto planesIn(const float* planes, size_t planeSize) {
     return [=](int i, std::vector<float>&) { return planes + size_t(i) * planeSize; };
 }
 
+// Plane coder 2: the planes i = c * 3 + ch (c < count) in one stream per channel ch; payloads
+// [ch], bits per plane i.
+template <class PlaneOf, class StepsOf>
+Result<PlanePass> codePlaneSets(const BlockLayout& L, PlaneOf planeOf, int count, int dcGroup,
+                                StepsOf stepsOf, const RdQuantiser& q, int threads,
+                                const std::function<bool()>& cancelledFn) {
+    PlanePass out;
+    out.payloads.resize(3);
+    out.bits.resize(size_t(count) * 3);
+    std::vector<Status> status(3);
+    parallelFor(3, threads, [&](int ch, int) {
+        if (cancelledFn())
+            return;
+        std::vector<std::vector<float>> scratch(static_cast<size_t>(count)),
+            steps(static_cast<size_t>(count));
+        std::vector<const float*> planes(size_t(count), nullptr);
+        for (int c = 0; c < count; ++c) {
+            steps[size_t(c)] = stepsOf(c * 3 + ch);
+            bool any = false;
+            for (float x : steps[size_t(c)])
+                any = any || x > 0;
+            if (any)
+                planes[size_t(c)] = planeOf(c * 3 + ch, scratch[size_t(c)]);
+        }
+        ByteWriter wr;
+        std::vector<std::vector<double>> bits;
+        status[size_t(ch)] = encodeRdPlaneSet(planes, L.paddedWidth, L.paddedHeight, steps, dcGroup,
+                                              q, wr, nullptr, &bits);
+        if (!status[size_t(ch)])
+            return;
+        for (int c = 0; c < count; ++c)
+            out.bits[size_t(c) * 3 + ch] = std::move(bits[size_t(c)]);
+        out.payloads[size_t(ch)] = wr.take();
+    });
+    if (cancelledFn())
+        return cancelled();
+    for (const Status& st : status)
+        RELUME_TRY(st);
+    return out;
+}
+
 } // namespace
 
 double rdBaseStep(double quality) {
@@ -523,10 +564,10 @@ Result<RdStreams> encodeRdStreams(const Model& h, const Decomposition& dec, cons
         }
         return scratch.data();
     };
-    auto e2 = codePlanes(
-        L, eigenPlane, ncOut * 3, L.block / 8,
-        [&](int i) { return eigenSteps(L, sigmaOut, i / 3, i % 3, out.ranks, base); }, q, false,
-        false, s.threads, isCancelled);
+    auto e2 = codePlaneSets(
+        L, eigenPlane, ncOut, L.block / 8,
+        [&](int i) { return eigenSteps(L, sigmaOut, i / 3, i % 3, out.ranks, base); }, q, s.threads,
+        isCancelled);
     if (!e2)
         return e2.status();
     if (!report(0.9))
@@ -582,7 +623,7 @@ Result<RdStreams> encodeRdStreams(const Model& h, const Decomposition& dec, cons
 Status decodeRdStreams(Model& m, double quality, std::span<const uint8_t> mean,
                        std::span<const uint8_t> eigen, std::span<const uint8_t> coeff,
                        std::span<const uint8_t> modeChunk, std::span<const uint8_t> lightBasis,
-                       int threads) {
+                       int eigenCoder, int threads) {
     const BlockLayout& L = m.layout;
     const int nc = m.components(), blocks = L.count();
     const size_t ps = m.planeSize();
@@ -591,7 +632,8 @@ Status decodeRdStreams(Model& m, double quality, std::span<const uint8_t> mean,
     const double base = rdBaseStep(quality);
     std::vector<std::span<const uint8_t>> meanParts, eigenParts, coeffParts;
     RELUME_TRY(readParts(mean, 3, meanParts, "MEAN"));
-    RELUME_TRY(readParts(eigen, size_t(nc) * 3, eigenParts, "EIGN"));
+    const bool planeSets = eigenCoder == 2;
+    RELUME_TRY(readParts(eigen, planeSets ? 3 : size_t(nc) * 3, eigenParts, "EIGN"));
     RELUME_TRY(readParts(coeff, size_t(nc), coeffParts, "COEF"));
     const std::vector<uint8_t> ranks =
         m.rank.empty() ? std::vector<uint8_t>(size_t(blocks), uint8_t(m.k)) : m.rank;
@@ -662,18 +704,59 @@ Status decodeRdStreams(Model& m, double quality, std::span<const uint8_t> mean,
             for (int i = 0; i < m.count; ++i)
                 m.coeff[(size_t(i) * nc + i) * blocks + b] = 1.0f;
     const std::vector<double> sigma = coefficientNorms(m, m.coeff);
+    auto decodeMeanPlane = [&](int plane) {
+        const std::vector<float> steps = meanSteps(L, m.count, plane, base, modes);
+        const std::string name = "MEAN plane " + std::to_string(plane) + ": ";
+        bool any = false;
+        for (float s : steps)
+            any = any || s > 0;
+        if (!any) {
+            if (!meanParts[size_t(plane)].empty())
+                fail(Status::error(ErrorCode::FormatError,
+                                   name + "data for a component no block keeps"));
+            return;
+        }
+        ByteReader r(meanParts[size_t(plane)]);
+        Status s = decodeRdPlane(r, L.paddedWidth, L.paddedHeight, steps, 0,
+                                 m.meanYcc.data() + size_t(plane) * ps, size_t(L.paddedWidth));
+        if (s && r.remaining() != 0)
+            s = Status::error(ErrorCode::FormatError, "trailing bytes after a coded plane");
+        if (!s)
+            fail(Status::error(s.code(), name + s.message()));
+    };
+    if (planeSets) {
+        parallelFor(6, threads, [&](int i, int) {
+            if (i < 3) {
+                decodeMeanPlane(i);
+                return;
+            }
+            const int ch = i - 3;
+            std::vector<std::vector<float>> steps(static_cast<size_t>(nc));
+            std::vector<float*> out(static_cast<size_t>(nc));
+            for (int c = 0; c < nc; ++c) {
+                steps[size_t(c)] = eigenSteps(L, sigma, c, ch, ranks, base);
+                out[size_t(c)] = m.eigenYcc.data() + (size_t(c) * 3 + ch) * ps;
+            }
+            ByteReader r(eigenParts[size_t(ch)]);
+            Status s = decodeRdPlaneSet(r, L.paddedWidth, L.paddedHeight, steps, L.block / 8, out,
+                                        size_t(L.paddedWidth));
+            if (s && r.remaining() != 0)
+                s = Status::error(ErrorCode::FormatError, "trailing bytes after a coded plane set");
+            if (!s)
+                fail(Status::error(s.code(),
+                                   "EIGN channel " + std::to_string(ch) + ": " + s.message()));
+        });
+        return first;
+    }
     parallelFor(3 + nc * 3, threads, [&](int i, int) {
-        const bool isMean = i < 3;
-        const int plane = isMean ? i : i - 3;
-        const std::vector<float> steps =
-            isMean ? meanSteps(L, m.count, plane, base, modes)
-                   : eigenSteps(L, sigma, plane / 3, plane % 3, ranks, base);
-        const std::span<const uint8_t> part =
-            isMean ? meanParts[size_t(plane)] : eigenParts[size_t(plane)];
-        float* out =
-            isMean ? m.meanYcc.data() + size_t(plane) * ps : m.eigenYcc.data() + size_t(plane) * ps;
-        const std::string name =
-            std::string(isMean ? "MEAN" : "EIGN") + " plane " + std::to_string(plane) + ": ";
+        if (i < 3) {
+            decodeMeanPlane(i);
+            return;
+        }
+        const int plane = i - 3;
+        const std::vector<float> steps = eigenSteps(L, sigma, plane / 3, plane % 3, ranks, base);
+        const std::span<const uint8_t> part = eigenParts[size_t(plane)];
+        const std::string name = "EIGN plane " + std::to_string(plane) + ": ";
         bool any = false;
         for (float s : steps)
             any = any || s > 0;
@@ -684,8 +767,8 @@ Status decodeRdStreams(Model& m, double quality, std::span<const uint8_t> mean,
             return;
         }
         ByteReader r(part);
-        Status s = decodeRdPlane(r, L.paddedWidth, L.paddedHeight, steps, isMean ? 0 : L.block / 8,
-                                 out, size_t(L.paddedWidth));
+        Status s = decodeRdPlane(r, L.paddedWidth, L.paddedHeight, steps, L.block / 8,
+                                 m.eigenYcc.data() + size_t(plane) * ps, size_t(L.paddedWidth));
         if (s && r.remaining() != 0)
             s = Status::error(ErrorCode::FormatError, "trailing bytes after a coded plane");
         if (!s)

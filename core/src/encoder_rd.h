@@ -52,10 +52,17 @@ Result<RdStreams> encodeRdStreams(const Model& h, const Decomposition& dec, cons
                                   const std::function<bool(double)>& progress);
 
 // Decodes the three chunks into m (whose header, ranks and quality are read already); modes:
-// the MODE chunk's payload, lightBasis the LBAS chunk's (each empty when the bundle has none).
+// the MODE chunk's payload, lightBasis the LBAS chunk's (each empty when the bundle has none);
+// eigenCoder 1: one EIGN part per plane (methods 1-3), 2: one plane set per channel (method 4).
 Status decodeRdStreams(Model& m, double quality, std::span<const uint8_t> mean,
                        std::span<const uint8_t> eigen, std::span<const uint8_t> coeff,
                        std::span<const uint8_t> modes, std::span<const uint8_t> lightBasis,
-                       int threads);
+                       int eigenCoder, int threads);
+
+// The META method of rd streams the encoder writes: 4 (no MODE, no LBAS), 5 (MODE) or 6 (LBAS,
+// MODE where a block keeps its samples): methods 1-3 with the eigenimages as plane sets.
+inline int rdMethod(const RdStreams& s) {
+    return (!s.lightBasis.empty() ? 3 : s.modes.empty() ? 1 : 2) + 3;
+}
 
 } // namespace relume::detail

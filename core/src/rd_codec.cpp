@@ -147,12 +147,27 @@ constexpr int kBands = 7;
 constexpr int kLastContexts = 3;
 constexpr int kLastSymbols = 65; // 0: nothing coded, else 1 + the zigzag position of the last
 
-// The context models of a plane stream.
+// The context models of a plane stream. Plane coder 1 (one plane per stream) has one class of
+// everything; plane coder 2 (a channel's planes in one stream) also tells the models apart by
+// the component (6 classes) and by what the previous component coded in the same 8x8 block (3
+// classes for magnitudes, 5 for the last position).
 struct PlaneModels {
+    int components, references, lastReferences;
     std::vector<AdaptiveModel> last;
-    MagnitudeCoder mag{kBands * 9};
-    MagnitudeCoder lastMag{kBands}; // the last coefficient (magnitude - 1)
-    PlaneModels() : last(kLastContexts, AdaptiveModel(kLastSymbols, kIncrement)) {}
+    MagnitudeCoder mag;
+    MagnitudeCoder lastMag; // the last coefficient (magnitude - 1)
+    explicit PlaneModels(bool joint)
+        : components(joint ? 6 : 1), references(joint ? 3 : 1), lastReferences(joint ? 5 : 1),
+          last(size_t(kLastContexts * components * lastReferences),
+               AdaptiveModel(kLastSymbols, kIncrement)),
+          mag(kBands * 9 * references * components), lastMag(kBands * components) {}
+    int magIndex(int context, int reference, int component) const {
+        return (context * references + reference) * components + component;
+    }
+    int lastIndex(int neighbours, int reference, int component) const {
+        return (component * lastReferences + reference) * kLastContexts + neighbours;
+    }
+    int lastMagIndex(int z, int component) const { return component * kBands + band(z); }
 };
 
 // Band, the two magnitudes coded before in the block, and the neighbours' at this position.
@@ -160,6 +175,37 @@ int magContext(int z, const int* idx, int neighbours) {
     const int a = z >= 1 ? std::abs(idx[z - 1]) : 0, b = z >= 2 ? std::abs(idx[z - 2]) : 0;
     return (band(z) * 3 + std::min(2, a + b)) * 3 + neighbours;
 }
+
+int componentClass(int c) {
+    return c == 0 ? 0 : c == 1 ? 1 : c <= 3 ? 2 : c <= 7 ? 3 : c <= 15 ? 4 : 5;
+}
+
+// What a coded plane leaves for the next component's contexts: per 8x8 block its last position
+// (-1: not coded) and its magnitudes capped at 3, in zigzag order.
+struct PlaneTrace {
+    std::vector<int8_t> last;
+    std::vector<uint8_t> mags;
+    void reset(size_t blocks) {
+        last.assign(blocks, -1);
+        mags.assign(blocks * 64, 0);
+    }
+    // 0..2: the magnitudes at z - 1, z and z + 1 of block b.
+    int magClass(size_t b, int z) const {
+        const uint8_t* m = mags.data() + b * 64;
+        const int s = m[z] + (z >= 1 ? m[z - 1] : 0) + (z < 63 ? m[z + 1] : 0);
+        return s == 0 ? 0 : s <= 2 ? 1 : 2;
+    }
+    int lastClass(size_t b) const {
+        const int l = last[b];
+        return l <= 0 ? 0 : l <= 3 ? 1 : l <= 10 ? 2 : l <= 27 ? 3 : 4;
+    }
+    void set(size_t b, const int* idx, int lastPos) {
+        last[b] = int8_t(lastPos);
+        uint8_t* m = mags.data() + b * 64;
+        for (int z = 0; z < 64; ++z)
+            m[z] = uint8_t(z < lastPos ? std::min(std::abs(idx[z]), 3) : 0);
+    }
+};
 
 Status checkPlane(int w, int h, const std::vector<float>& steps) {
     if (w <= 0 || h <= 0 || w % 8 || h % 8 || w > (1 << 16) || h > (1 << 16))
@@ -225,19 +271,40 @@ private:
     bool same(int a, int b) const { return group_ <= 0 || a / group_ == b / group_; }
 };
 
-} // namespace
+// The model indices of one 8x8 block: its last symbol's, and per zigzag position the
+// magnitude's from the indices before it, the neighbours and the reference (the previous
+// component's trace, or none).
+struct BlockContexts {
+    const PlaneModels& models;
+    const DcPredictor& dcp;
+    const PlaneTrace* ref; // null, or unused by these models
+    int bx, by, component;
+    size_t b;
+    int last;
+    BlockContexts(const PlaneModels& m, const DcPredictor& d, int x, int y, size_t block, int comp,
+                  const PlaneTrace* reference)
+        : models(m), dcp(d), ref(m.references > 1 ? reference : nullptr), bx(x), by(y),
+          component(comp), b(block),
+          last(m.lastIndex(d.lastContext(x, y), ref ? ref->lastClass(block) : 0, comp)) {}
+    int magnitude(int z, const int* idx) const {
+        return models.magIndex(magContext(z, idx, dcp.neighbourClass(bx, by, z)),
+                               ref ? ref->magClass(b, z) : 0, component);
+    }
+};
 
-Status encodeRdPlane(const float* plane, int w, int h, const std::vector<float>& steps, int dcGroup,
-                     const RdQuantiser& q, ByteWriter& out, std::vector<float>* recon,
-                     std::vector<double>* bitsPerBlock) {
-    RELUME_TRY(checkPlane(w, h, steps));
+// Codes one plane into `enc` with `models` (component: its class; ref: the previous
+// component's trace, or null; trace: filled for the next component, when given).
+Status encodePlaneInto(RangeEncoder& enc, PlaneModels& models, const float* plane, int w, int h,
+                       const std::vector<float>& steps, int dcGroup, const RdQuantiser& q,
+                       int component, const PlaneTrace* ref, PlaneTrace* trace,
+                       std::vector<float>* recon, std::vector<double>* bitsPerBlock) {
     const int bw = w / 8, bh = h / 8;
     if (recon)
         recon->assign(size_t(w) * h, 0.0f);
     if (bitsPerBlock)
         bitsPerBlock->assign(steps.size(), 0.0);
-    RangeEncoder enc;
-    PlaneModels models;
+    if (trace)
+        trace->reset(steps.size());
     DcPredictor dcp(bw, bh, dcGroup);
     for (int by = 0; by < bh; ++by)
         for (int bx = 0; bx < bw; ++bx) {
@@ -250,6 +317,7 @@ Status encodeRdPlane(const float* plane, int w, int h, const std::vector<float>&
                 std::copy_n(plane + size_t(by * 8 + y) * w + size_t(bx) * 8, 8, in + y * 8);
             forwardDct8x8(in, f);
             const float pred = dcp.predict(bx, by);
+            const BlockContexts ctx(models, dcp, bx, by, b, component, ref);
             int idx[64];
             double a[64];
             for (int z = 0; z < 64; ++z) {
@@ -277,16 +345,15 @@ Status encodeRdPlane(const float* plane, int w, int h, const std::vector<float>&
                 last = prev + 1;
             }
             double bits = 0;
-            AdaptiveModel& lm = models.last[size_t(dcp.lastContext(bx, by))];
+            AdaptiveModel& lm = models.last[size_t(ctx.last)];
             bits += cost(lm, last);
             lm.encode(enc, last);
             for (int z = 0; z < last; ++z) {
                 const uint32_t m = uint32_t(std::abs(idx[z]));
                 if (z == last - 1)
-                    bits += models.lastMag.encode(enc, band(z), m - 1);
+                    bits += models.lastMag.encode(enc, models.lastMagIndex(z, component), m - 1);
                 else
-                    bits += models.mag.encode(enc,
-                                              magContext(z, idx, dcp.neighbourClass(bx, by, z)), m);
+                    bits += models.mag.encode(enc, ctx.magnitude(z, idx), m);
                 if (m) {
                     encodeBypass(enc, idx[z] < 0);
                     bits += 1;
@@ -299,6 +366,8 @@ Status encodeRdPlane(const float* plane, int w, int h, const std::vector<float>&
             g[0] += pred;
             dcp.set(bx, by, g[0], last > 0);
             dcp.setMagnitudes(bx, by, idx, last);
+            if (trace)
+                trace->set(b, idx, last);
             if (bitsPerBlock)
                 (*bitsPerBlock)[b] = bits;
             if (recon) {
@@ -309,21 +378,16 @@ Status encodeRdPlane(const float* plane, int w, int h, const std::vector<float>&
                                 recon->data() + size_t(by * 8 + y) * w + size_t(bx) * 8);
             }
         }
-    out.blob(enc.finish());
     return Status::ok();
 }
 
-Status decodeRdPlane(ByteReader& in, int w, int h, const std::vector<float>& steps, int dcGroup,
-                     float* out, size_t stride) {
-    RELUME_TRY(checkPlane(w, h, steps));
-    const std::span<const uint8_t> stream = in.blob();
-    if (in.failed())
-        return Status::error(ErrorCode::FormatError,
-                             "rd plane: coded stream length exceeds the remaining data");
+Status decodePlaneFrom(RangeDecoder& dec, PlaneModels& models, int w, int h,
+                       const std::vector<float>& steps, int dcGroup, int component,
+                       const PlaneTrace* ref, PlaneTrace* trace, float* out, size_t stride) {
     const int bw = w / 8, bh = h / 8;
-    RangeDecoder dec(stream.data(), stream.size());
-    PlaneModels models;
     DcPredictor dcp(bw, bh, dcGroup);
+    if (trace)
+        trace->reset(steps.size());
     auto corrupt = [] {
         return Status::error(ErrorCode::FormatError, "rd plane: stream is corrupt or truncated");
     };
@@ -338,18 +402,19 @@ Status decodeRdPlane(ByteReader& in, int w, int h, const std::vector<float>& ste
                 continue;
             }
             const float pred = dcp.predict(bx, by);
-            const int last = models.last[size_t(dcp.lastContext(bx, by))].decode(dec);
+            const BlockContexts ctx(models, dcp, bx, by, b, component, ref);
+            const int last = models.last[size_t(ctx.last)].decode(dec);
             if (last < 0)
                 return corrupt();
             int idx[64] = {};
             for (int z = 0; z < last; ++z) {
                 uint32_t m = 0;
                 if (z == last - 1) {
-                    if (!models.lastMag.decode(dec, band(z), m) || m >= uint32_t(kMaxIndex))
+                    if (!models.lastMag.decode(dec, models.lastMagIndex(z, component), m) ||
+                        m >= uint32_t(kMaxIndex))
                         return corrupt();
                     ++m;
-                } else if (!models.mag.decode(
-                               dec, magContext(z, idx, dcp.neighbourClass(bx, by, z)), m) ||
+                } else if (!models.mag.decode(dec, ctx.magnitude(z, idx), m) ||
                            m > uint32_t(kMaxIndex)) {
                     return corrupt();
                 }
@@ -370,6 +435,8 @@ Status decodeRdPlane(ByteReader& in, int w, int h, const std::vector<float>& ste
             g[0] += pred;
             dcp.set(bx, by, g[0], last > 0);
             dcp.setMagnitudes(bx, by, idx, last);
+            if (trace)
+                trace->set(b, idx, last);
             float px[64];
             inverseDct8x8(g, px);
             for (int y = 0; y < 8; ++y)
@@ -377,6 +444,102 @@ Status decodeRdPlane(ByteReader& in, int w, int h, const std::vector<float>& ste
         }
     if (dec.failed())
         return corrupt();
+    return Status::ok();
+}
+
+bool anyCoded(const std::vector<float>& steps) {
+    for (float s : steps)
+        if (s > 0)
+            return true;
+    return false;
+}
+
+} // namespace
+
+Status encodeRdPlane(const float* plane, int w, int h, const std::vector<float>& steps, int dcGroup,
+                     const RdQuantiser& q, ByteWriter& out, std::vector<float>* recon,
+                     std::vector<double>* bitsPerBlock) {
+    RELUME_TRY(checkPlane(w, h, steps));
+    RangeEncoder enc;
+    PlaneModels models(false);
+    RELUME_TRY(encodePlaneInto(enc, models, plane, w, h, steps, dcGroup, q, 0, nullptr, nullptr,
+                               recon, bitsPerBlock));
+    out.blob(enc.finish());
+    return Status::ok();
+}
+
+Status decodeRdPlane(ByteReader& in, int w, int h, const std::vector<float>& steps, int dcGroup,
+                     float* out, size_t stride) {
+    RELUME_TRY(checkPlane(w, h, steps));
+    const std::span<const uint8_t> stream = in.blob();
+    if (in.failed())
+        return Status::error(ErrorCode::FormatError,
+                             "rd plane: coded stream length exceeds the remaining data");
+    RangeDecoder dec(stream.data(), stream.size());
+    PlaneModels models(false);
+    return decodePlaneFrom(dec, models, w, h, steps, dcGroup, 0, nullptr, nullptr, out, stride);
+}
+
+Status encodeRdPlaneSet(const std::vector<const float*>& planes, int w, int h,
+                        const std::vector<std::vector<float>>& steps, int dcGroup,
+                        const RdQuantiser& q, ByteWriter& out,
+                        std::vector<std::vector<float>>* recon,
+                        std::vector<std::vector<double>>* bitsPerBlock) {
+    if (planes.size() != steps.size())
+        return Status::error(ErrorCode::InvalidArgument, "rd plane set: one step list per plane");
+    if (recon)
+        recon->assign(planes.size(), {});
+    if (bitsPerBlock)
+        bitsPerBlock->assign(planes.size(), {});
+    RangeEncoder enc;
+    PlaneModels models(true);
+    PlaneTrace traces[2];
+    const PlaneTrace* ref = nullptr;
+    for (size_t i = 0; i < planes.size(); ++i) {
+        RELUME_TRY(checkPlane(w, h, steps[i]));
+        if (!anyCoded(steps[i])) {
+            ref = nullptr;
+            if (bitsPerBlock)
+                (*bitsPerBlock)[i].assign(steps[i].size(), 0.0);
+            continue;
+        }
+        PlaneTrace& trace = traces[i % 2];
+        RELUME_TRY(encodePlaneInto(
+            enc, models, planes[i], w, h, steps[i], dcGroup, q, componentClass(int(i)), ref, &trace,
+            recon ? &(*recon)[i] : nullptr, bitsPerBlock ? &(*bitsPerBlock)[i] : nullptr));
+        ref = &trace;
+    }
+    out.blob(enc.finish());
+    return Status::ok();
+}
+
+Status decodeRdPlaneSet(ByteReader& in, int w, int h, const std::vector<std::vector<float>>& steps,
+                        int dcGroup, const std::vector<float*>& out, size_t stride) {
+    if (out.size() != steps.size())
+        return Status::error(ErrorCode::InvalidArgument, "rd plane set: one step list per plane");
+    const std::span<const uint8_t> stream = in.blob();
+    if (in.failed())
+        return Status::error(ErrorCode::FormatError,
+                             "rd plane set: coded stream length exceeds the remaining data");
+    RangeDecoder dec(stream.data(), stream.size());
+    PlaneModels models(true);
+    PlaneTrace traces[2];
+    const PlaneTrace* ref = nullptr;
+    for (size_t i = 0; i < steps.size(); ++i) {
+        RELUME_TRY(checkPlane(w, h, steps[i]));
+        if (!anyCoded(steps[i])) {
+            ref = nullptr;
+            for (int y = 0; y < h; ++y)
+                std::fill_n(out[i] + size_t(y) * stride, w, 0.0f);
+            continue;
+        }
+        PlaneTrace& trace = traces[i % 2];
+        const Status s = decodePlaneFrom(dec, models, w, h, steps[i], dcGroup,
+                                         componentClass(int(i)), ref, &trace, out[i], stride);
+        if (!s)
+            return Status::error(s.code(), "plane " + std::to_string(i) + ": " + s.message());
+        ref = &trace;
+    }
     return Status::ok();
 }
 

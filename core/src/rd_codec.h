@@ -39,6 +39,19 @@ Status encodeRdPlane(const float* plane, int w, int h, const std::vector<float>&
 Status decodeRdPlane(ByteReader& in, int w, int h, const std::vector<float>& steps, int dcGroup,
                      float* out, size_t stride);
 
+// Plane coder 2 (META method 4's eigenimages): the planes of one channel, component i = plane i,
+// in one stream, each as encodeRdPlane codes it but with the models shared and told apart by
+// the component and by what component i - 1 coded in the same 8x8 block. A plane whose steps
+// are all <= 0 is not coded (planes[i] may then be null) and decodes as zeros; the next plane
+// then has no reference.
+Status encodeRdPlaneSet(const std::vector<const float*>& planes, int w, int h,
+                        const std::vector<std::vector<float>>& steps, int dcGroup,
+                        const RdQuantiser& q, ByteWriter& out,
+                        std::vector<std::vector<float>>* recon,
+                        std::vector<std::vector<double>>* bitsPerBlock);
+Status decodeRdPlaneSet(ByteReader& in, int w, int h, const std::vector<std::vector<float>>& steps,
+                        int dcGroup, const std::vector<float*>& out, size_t stride);
+
 // The order in which the light samples' coefficients are coded and how each is predicted.
 // Farthest-point order over the directions (the sample nearest the zenith first, then always the
 // sample farthest from all coded ones), so that most samples lie between coded ones; each is

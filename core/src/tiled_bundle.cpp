@@ -456,7 +456,7 @@ Result<TiledEncodeStats> encodeBands(const StackHeader& hd, const EncodeSettings
                         kept.push_back(std::move(c));
                     }
                 }
-                if (!haveMeta || t.k > 255 || (t.method < 1 || t.method > 3))
+                if (!haveMeta || t.k > 255 || (t.method < 1 || t.method > 6))
                     return Status::error(ErrorCode::Internal, "a tile's stream has no rd META");
                 const std::vector<uint8_t> stream = writeChunks(kept);
                 t.offset = out.position();
@@ -886,7 +886,7 @@ Result<std::unique_ptr<TiledBundleReader>> TiledBundleReader::open(const std::st
         (void)b.u16();
         if (t.offset > size || t.size > size - t.offset)
             return formatError(path, "tile index: a tile lies beyond the end of the file");
-        if (t.method < 1 || t.method > 3)
+        if (t.method < 1 || t.method > 6)
             return formatError(path, "tile index: unknown tile method");
     }
     if (b.failed() || b.remaining() != 0)

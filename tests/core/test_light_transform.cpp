@@ -163,7 +163,7 @@ TEST(LightTransform, FewLightsGetTheBasisWhereItIsSmallerAndDecode) {
     ASSERT_NE(chunkOf(*chunks, bundle::kTagLightBasis), nullptr) << "smooth shading: a basis";
     auto info = readBundleInfo(with->bundle);
     ASSERT_TRUE(info.isOk());
-    EXPECT_EQ(info->settings.method, 3);
+    EXPECT_EQ(info->settings.method, 6); // LBAS, eigenimages as plane sets
     auto offChunks = readChunks(without->bundle.data(), without->bundle.size());
     ASSERT_TRUE(offChunks.isOk());
     EXPECT_EQ(chunkOf(*offChunks, bundle::kTagLightBasis), nullptr);
@@ -184,7 +184,7 @@ TEST(LightTransform, FewLightsGetTheBasisWhereItIsSmallerAndDecode) {
     ASSERT_TRUE(model.isOk()) << model.status().message();
     EXPECT_EQ(model->coeff, with->model.coeff);
     EXPECT_EQ(model->eigenYcc, with->model.eigenYcc);
-    // Without its basis a method-3 bundle is refused; a basis in a method-1 bundle too.
+    // Without its basis a method-6 bundle is refused; a basis in a method-4 bundle too.
     std::vector<Chunk> lacking;
     for (const Chunk& c : *chunks)
         if (c.tag != bundle::kTagLightBasis)

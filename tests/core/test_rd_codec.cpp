@@ -108,6 +108,77 @@ TEST(RdPlane, CorruptOrTruncatedStreamsAreRejected) {
     EXPECT_FALSE(encodeRdPlane(nan.data(), w, h, steps, 0, RdQuantiser{}, w2, nullptr, nullptr));
 }
 
+// Plane coder 2 (methods 4-6): a channel's planes in one stream. Each plane decodes as the
+// encoder reconstructed it, exactly as plane coder 1 would quantise it; a plane with no step is
+// skipped; many weak components (as the later eigenimages are) cost fewer bytes together than
+// apart, where each stream learns its models from scratch.
+TEST(RdPlaneSet, DecodesWhatTheEncoderReconstructedAndSharesItsModels) {
+    const int w = 64, h = 48, nb = (w / 8) * (h / 8);
+    std::vector<std::vector<float>> planes;
+    for (int c = 0; c < 20; ++c) {
+        std::vector<float> p = texturePlane(w, h, 10 + uint32_t(c));
+        for (float& v : p)
+            v *= 1.0f / float(c + 1); // weaker components, as eigenimages are
+        planes.push_back(std::move(p));
+    }
+    std::vector<std::vector<float>> steps(planes.size(), std::vector<float>(size_t(nb), 0.02f));
+    steps[2].assign(size_t(nb), 0.0f); // component 2 not coded anywhere
+    steps[4][7] = 0;                   // one block of component 4 not coded
+    std::vector<const float*> in;
+    for (size_t i = 0; i < planes.size(); ++i)
+        in.push_back(i == 2 ? nullptr : planes[i].data());
+    ByteWriter set;
+    std::vector<std::vector<float>> recon;
+    std::vector<std::vector<double>> bits;
+    ASSERT_TRUE(encodeRdPlaneSet(in, w, h, steps, 2, RdQuantiser{}, set, &recon, &bits));
+    std::vector<std::vector<float>> out(planes.size(), std::vector<float>(size_t(w) * h, -1.0f));
+    std::vector<float*> outs;
+    for (auto& o : out)
+        outs.push_back(o.data());
+    ByteReader r(set.buffer());
+    ASSERT_TRUE(decodeRdPlaneSet(r, w, h, steps, 2, outs, size_t(w)));
+    EXPECT_EQ(r.remaining(), 0u);
+    size_t apart = 0;
+    for (size_t i = 0; i < planes.size(); ++i) {
+        if (i == 2) {
+            EXPECT_EQ(out[i], std::vector<float>(size_t(w) * h, 0.0f));
+            for (double b : bits[i])
+                EXPECT_EQ(b, 0.0);
+            continue;
+        }
+        EXPECT_EQ(out[i], recon[i]) << "plane " << i;
+        // The same indices as plane coder 1 gives: the same reconstruction.
+        ByteWriter one;
+        std::vector<float> recon1;
+        ASSERT_TRUE(encodeRdPlane(planes[i].data(), w, h, steps[i], 2, RdQuantiser{}, one, &recon1,
+                                  nullptr));
+        EXPECT_EQ(recon1, recon[i]) << "plane " << i;
+        apart += one.size();
+        EXPECT_LT(mse(planes[i], recon[i]), 0.02 * 0.02 / 12.0 * 1.6 + (i == 4 ? 0.01 : 0.0));
+    }
+    EXPECT_LT(set.size(), apart) << "one stream with shared models against one per plane";
+    // Truncated or corrupt: refused with a message, never a crash or a non-finite value.
+    const std::vector<uint8_t> good = set.take();
+    int rejected = 0;
+    for (size_t cut = 0; cut + 1 < good.size(); cut += 5) {
+        std::vector<uint8_t> bad(good.begin(), good.begin() + long(cut));
+        ByteReader br(bad);
+        const Status st = decodeRdPlaneSet(br, w, h, steps, 2, outs, size_t(w));
+        if (!st) {
+            ++rejected;
+            EXPECT_EQ(st.code(), ErrorCode::FormatError);
+        }
+        for (const auto& o : out)
+            for (float v : o)
+                ASSERT_TRUE(std::isfinite(v));
+    }
+    EXPECT_GT(rejected, 0);
+    std::vector<std::vector<float>> fewer(steps.begin(), steps.end() - 1);
+    ByteReader br(good);
+    EXPECT_FALSE(decodeRdPlaneSet(br, w, h, fewer, 2, outs, size_t(w)))
+        << "one step list per output plane";
+}
+
 TEST(RdCoefficients, ClosedLoopPredictionKeepsEveryErrorWithinTheCell) {
     // A smooth function over a scattered dome, 3 blocks.
     const auto d = test::syntheticU8(8, 8, 40, [](int, int, int, int) { return 0; }).directions;
@@ -146,7 +217,7 @@ TEST(RdBundle, DefaultsCodeStoredValuesAndRecordTheDomainAndQuality) {
     EXPECT_EQ(r->model.domain, CodedDomain::Stored);
     auto info = readBundleInfo(r->bundle);
     ASSERT_TRUE(info.isOk());
-    EXPECT_EQ(info->settings.method, 1);
+    EXPECT_EQ(info->settings.method, 4); // rd, eigenimages as plane sets
     EXPECT_DOUBLE_EQ(info->settings.quality, EncodeSettings{}.quality);
     EXPECT_EQ(info->header.domain, CodedDomain::Stored);
     // What a reader decodes is what the encoder reconstructed.
@@ -310,7 +381,7 @@ TEST(RdSampleBlocks, BlocksNoBasisSharesKeepTheirSamplesAtFewerBytes) {
     EXPECT_EQ(with->model.k, m);
     auto info = readBundleInfo(with->bundle);
     ASSERT_TRUE(info.isOk());
-    EXPECT_EQ(info->settings.method, 2) << "an older reader must refuse it, not misread it";
+    EXPECT_EQ(info->settings.method, 5) << "an older reader must refuse it, not misread it";
     auto offChunks = readChunks(without->bundle.data(), without->bundle.size());
     ASSERT_TRUE(offChunks.isOk());
     EXPECT_EQ(chunkOf(*offChunks, bundle::kTagMode), nullptr);
@@ -366,7 +437,7 @@ TEST(RdSampleBlocks, BadModeChunksAreRejectedWithTheReason) {
     EXPECT_NE(unknown.status().message().find("MODE chunk: unknown block mode 7"),
               std::string::npos)
         << unknown.status().message();
-    // Without its MODE chunk a method-2 bundle is refused (it would decode the wrong images).
+    // Without its MODE chunk a method-5 bundle is refused (it would decode the wrong images).
     {
         std::vector<Chunk> c;
         for (const Chunk& x : *chunks)

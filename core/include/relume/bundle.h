@@ -27,7 +27,8 @@ struct BundleSettings {
     uint8_t solver = 2;
     uint8_t rankMode = 1; // 0 fixed, 1 adaptive
     // META revision 2 (revision 1 reads as method 0, domain Linear):
-    uint8_t method = 0; // 0: Lloyd-Max streams (profile paper); 1: rd streams (profile rd)
+    // 0: Lloyd-Max streams (profile paper); 1-6: rd streams (profile rd; BUNDLE_FORMAT.md, META)
+    uint8_t method = 0;
     double quality = 0; // method 1: the quality the steps derive from
 };
 
