@@ -240,21 +240,24 @@ Status decodeRdChunks(const StreamChunks& in, const BundleSettings& settings, Mo
     allocateModel(m, threads);
     // Method 2: rd with block modes, whose MODE chunk an older reader (method 1 only) would
     // not know it needs: it refuses the method instead of decoding the wrong images. Method
-    // 3: rd with the light basis (LBAS), MODE where a block needs it.
+    // 3: rd with the light basis (LBAS), MODE where a block needs it. Methods 4-6: methods 1-3
+    // with the eigenimages coded as plane sets (one stream per channel).
     const Chunk* mode = in.mode;
     const Chunk* basis = in.basis;
-    if (settings.method < 3 && (settings.method == 2) != (mode != nullptr))
-        return formatError(mode ? "MODE chunk in a bundle of method 1"
-                                : "bundle of method 2 lacks its MODE chunk");
-    if ((settings.method == 3) != (basis != nullptr))
-        return formatError(basis ? "LBAS chunk in a bundle of method " +
-                                       std::to_string(settings.method)
-                                 : "bundle of method 3 lacks its LBAS chunk");
+    const int method = int(settings.method), chunks = detail::rdChunkMethod(method);
+    const std::string name = std::to_string(method);
+    if (chunks < 3 && (chunks == 2) != (mode != nullptr))
+        return formatError(mode ? "MODE chunk in a bundle of method " + name
+                                : "bundle of method " + name + " lacks its MODE chunk");
+    if ((chunks == 3) != (basis != nullptr))
+        return formatError(basis ? "LBAS chunk in a bundle of method " + name
+                                 : "bundle of method " + name + " lacks its LBAS chunk");
     auto payload = [](const Chunk* c) {
         return c ? std::span<const uint8_t>(c->payload) : std::span<const uint8_t>();
     };
     RELUME_TRY(detail::decodeRdStreams(m, settings.quality, in.mean.payload, in.eigen.payload,
-                                       in.coeff.payload, payload(mode), payload(basis), threads));
+                                       in.coeff.payload, payload(mode), payload(basis),
+                                       detail::rdPlaneSets(method) ? 2 : 1, threads));
     m.buildRgb(threads);
     return Status::ok();
 }
@@ -406,6 +409,9 @@ constexpr StreamMethodEntry kStreamMethods[] = {
     {detail::kMethodRd, true, decodeRdChunks},
     {detail::kMethodRdModes, true, decodeRdChunks},
     {detail::kMethodRdLightBasis, true, decodeRdChunks},
+    {detail::kMethodRdSets, true, decodeRdChunks},
+    {detail::kMethodRdSetsModes, true, decodeRdChunks},
+    {detail::kMethodRdSetsLightBasis, true, decodeRdChunks},
 };
 
 const StreamMethodEntry* findStreamMethod(uint8_t method) {

@@ -13,7 +13,20 @@ enum StreamMethod : uint8_t {
     kMethodRd = 1,           // profile rd: dead-zone quantisers with context models
     kMethodRdModes = 2,      // rd with block modes (the MODE chunk)
     kMethodRdLightBasis = 3, // rd with the light basis (the LBAS chunk; MODE where needed)
+    // Methods 1-3 with the eigenimages as plane sets (one EIGN stream per channel, models shared
+    // by its planes): what the encoder writes.
+    kMethodRdSets = 4,
+    kMethodRdSetsModes = 5,
+    kMethodRdSetsLightBasis = 6,
 };
-constexpr uint8_t kMaxStreamMethod = kMethodRdLightBasis;
+constexpr uint8_t kMaxStreamMethod = kMethodRdSetsLightBasis;
+
+// The rd method's chunks (1: none, 2: MODE, 3: LBAS) and whether its eigenimages are plane sets.
+constexpr int rdChunkMethod(int method) {
+    return method > kMethodRdLightBasis ? method - 3 : method;
+}
+constexpr bool rdPlaneSets(int method) {
+    return method > kMethodRdLightBasis;
+}
 
 } // namespace relume::detail
