@@ -11,6 +11,7 @@ target_sources(relume-cli PRIVATE cli/cmd_export.cpp cli/cmd_eval_holdout.cpp) #
 target_sources(relume-cli PRIVATE cli/cmd_lights.cpp) # relume-cli lights (highlight RTI)
 target_sources(relume-cli PRIVATE cli/cmd_relight.cpp) # relume-cli relight (and its RTI views)
 target_sources(relume-cli PRIVATE cli/cmd_tiled.cpp cli/bench_large.cpp) # tiled bundles: encode --tile/--memory, --region, info
+target_sources(relume-cli PRIVATE cli/bench_studio_open.cpp) # relume --bench-open: load to first relit frame
 target_compile_options(relume-cli PRIVATE ${RELUME_WARNINGS})
 install(TARGETS relume-cli RUNTIME DESTINATION bin)
 

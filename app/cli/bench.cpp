@@ -2,6 +2,7 @@
 // built-in sample scene unless INPUT is given), written as DIR/report.md, DIR/*.csv,
 // DIR/bench.json and DIR/*.png. The sweeps themselves live in relume_bench (app/bench).
 #include "bench.h"
+#include "bench_studio_open.h"
 
 #include "args.h"
 #include "bench_large.h"
@@ -1447,6 +1448,33 @@ Status runGoals(Context& c, const std::string& inputLp) {
          load, 0.1, "s",
          std::string(is512 ? "" : "(not 512^2) ") + "loadBundle: read, decode, RGB planes; " +
              std::to_string(shared->count) + " samples; best of " + std::to_string(c.plan.runs));
+    // Bundle load to first relit frame: in-process (read, decode, engine, one light), then in
+    // the studio (relume --bench-open: File > Open to the frame on screen).
+    const double firstFrame = bestSeconds(
+        [&] {
+            auto m = loadBundle(bundle, c.threads);
+            if (!m)
+                return;
+            RelightEngine e(std::make_shared<const Model>(std::move(*m)));
+            ImageF f;
+            e.relight(light1, f, c.threads);
+        },
+        c.plan.runs);
+    goal("first relit frame of a " + std::to_string(shared->layout.width) +
+             "^2 k=" + std::to_string(shared->k) + " bundle <= 50 ms",
+         firstFrame, 0.05, "s",
+         "loadBundle, RelightEngine, one light relit (in process); best of " +
+             std::to_string(c.plan.runs));
+    const StudioOpen studioOpen = runStudioOpenBench(bundle, c.plan.runs);
+    if (studioOpen.ok)
+        goal("studio: bundle load to first relit frame <= 50 ms", studioOpen.bestMs * 1e-3, 0.05,
+             "s",
+             "relume --bench-open: openPath in a 1366x768 window to the frame on screen (" +
+                 studioOpen.renderer + (studioOpen.underXvfb ? ", under Xvfb" : "") +
+                 "); first open " + num(studioOpen.firstMs, 1) + " ms, best of " +
+                 std::to_string(c.plan.runs));
+    else
+        std::printf("  studio first relit frame: n/a (%s)\n", studioOpen.why.c_str());
     goal("encode peak memory <= 1.5x the 8-bit input", enc.peakBytes, 1.5 * inputBytes, "B",
          "peak RSS (wait4 ru_maxrss) of the encode child, including the executable and "
          "libraries; 8-bit input " +

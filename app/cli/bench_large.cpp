@@ -1,4 +1,5 @@
 #include "bench_large.h"
+#include "bench_studio_open.h"
 
 #include "relume/image_io.h"
 #include "relume/light_file.h"
@@ -151,6 +152,15 @@ Result<LargeCaseResult> runLargeCase(const LargeCaseOptions& o) {
                std::to_string(ovW) + "x" + std::to_string(ovH) + " overview (" +
                fmt("%.1f ms", overviewSeconds * 1000) + "), relight 1 light; best of " +
                std::to_string(o.runs)});
+    // The same in the studio: File > Open to the overview relit on screen.
+    const StudioOpen open = runStudioOpenBench(bundle, o.runs);
+    t.add({"studio: open to first relit frame", open.ok ? fmt("%.1f ms", open.bestMs) : "n/a",
+           "<= 100 ms", open.ok ? (open.bestMs <= 100 ? "yes" : "NO") : "",
+           open.ok ? "relume --bench-open: openPath in a 1366x768 window to the " + open.shown +
+                         " overview relit on screen (" + open.renderer +
+                         (open.underXvfb ? ", under Xvfb" : "") + "); first open " +
+                         fmt("%.1f ms", open.firstMs) + ", best of " + std::to_string(o.runs)
+                   : open.why});
     t.add({"1920x1080 viewport at full resolution", fmt("%.1f ms", viewport * 1000), "", "",
            "read and decode its " + std::to_string(viewportTiles) + " tiles (" +
                mib(viewportBytes) + " of the " + mib(fileBytes) +

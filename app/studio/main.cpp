@@ -121,7 +121,13 @@ int main(int argc, char** argv) {
         QStringLiteral("bench-frames"),
         QStringLiteral("Frames per light count for --bench-preview (default 30)."),
         QStringLiteral("N"));
+    const QCommandLineOption benchOpen(
+        QStringLiteral("bench-open"),
+        QStringLiteral("Print the time from opening BUNDLE to its first relit frame in the "
+                       "studio window (best of --bench-frames runs, default 5), then exit."),
+        QStringLiteral("BUNDLE"));
     cli.addOption(benchPreview);
+    cli.addOption(benchOpen);
     cli.addOption(benchLights);
     cli.addOption(benchFrames);
     cli.process(app);
@@ -133,6 +139,11 @@ int main(int argc, char** argv) {
         std::fprintf(stderr, "relume: the studio opens one file at a time; opening %s\n",
                      qPrintable(openPath));
 
+    if (cli.isSet(benchOpen)) {
+        relume::ui::AppSettings::useScratchScope();
+        const int runs = cli.isSet(benchFrames) ? std::max(1, cli.value(benchFrames).toInt()) : 5;
+        return relume::studio::runOpenBenchmark(cli.value(benchOpen), runs);
+    }
     if (cli.isSet(benchPreview)) {
         QList<int> counts;
         for (const QString& n : cli.value(benchLights).split(QLatin1Char(','), Qt::SkipEmptyParts))

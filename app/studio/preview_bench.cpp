@@ -1,8 +1,11 @@
 #include "preview_bench.h"
 
+#include "main_window.h"
 #include "panels/preview/gl_preview.h"
+#include "panels/preview/preview_panel.h"
 #include "render/gl_probe.h"
 #include "session/snapshot_builder.h"
+#include "session/studio_session.h"
 
 #include "relume/bench_sweeps.h"
 #include "relume/file_util.h"
@@ -10,8 +13,11 @@
 
 #include <QCoreApplication>
 #include <QElapsedTimer>
+#include <QEventLoop>
 #include <QFileInfo>
+#include <QTimer>
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <functional>
@@ -115,6 +121,60 @@ int runPreviewBenchmark(const QString& bundle, const QList<int>& lightCounts, in
                     m.components(), n, frames, s, 1.0 / s);
         std::fflush(stdout);
     }
+    return 0;
+}
+
+int runOpenBenchmark(const QString& bundle, int runs) {
+    ui::MainWindow window;
+    window.setQuiet(true);
+    window.resize(1366, 768);
+    window.show();
+    waitFor([&] { return window.isVisible(); }, 10000);
+    QCoreApplication::processEvents(QEventLoop::AllEvents, 200);
+    double first = 0, best = 1e300, decode = 0;
+    for (int run = 0; run < std::max(1, runs); ++run) {
+        QEventLoop loop;
+        QTimer timeout;
+        timeout.setSingleShot(true);
+        // Checked on every frame the preview puts on screen and on every failure.
+        auto check = [&] {
+            if (window.ready() || !window.lastError().isEmpty())
+                loop.quit();
+        };
+        auto c1 = QObject::connect(window.previewPanel(), &ui::PreviewPanel::frameReady, &loop,
+                                   check, Qt::QueuedConnection);
+        auto c2 = QObject::connect(window.session(), &ui::StudioSession::failed, &loop,
+                                   [&] { loop.quit(); });
+        QObject::connect(&timeout, &QTimer::timeout, &loop, [&] { loop.quit(); });
+        timeout.start(60000);
+        QElapsedTimer t;
+        t.start();
+        window.openPath(bundle);
+        loop.exec();
+        const double s = double(t.nsecsElapsed()) * 1e-9;
+        QObject::disconnect(c1);
+        QObject::disconnect(c2);
+        if (!window.ready()) {
+            std::fprintf(stderr, "relume: --bench-open %s: %s\n", qPrintable(bundle),
+                         window.lastError().isEmpty() ? "no frame within 60 s"
+                                                      : qPrintable(window.lastError()));
+            return 1;
+        }
+        if (run == 0)
+            first = s;
+        best = std::min(best, s);
+        decode = window.session()->current()->encodeSeconds;
+    }
+    const auto snap = window.session()->current();
+    const auto& m = *snap->model;
+    const ui::DataInfo& info = window.session()->info();
+    std::printf("open bundle=\"%s\" renderer=\"%s\" image=%dx%d shown=%dx%d tiled=%d "
+                "first_ms=%.1f best_ms=%.1f decode_ms=%.1f runs=%d\n",
+                qPrintable(QFileInfo(bundle).fileName()),
+                qPrintable(window.previewPanel()->surface()->rendererName()), info.width,
+                info.height, m.layout.width, m.layout.height, snap->tiled ? 1 : 0, first * 1e3,
+                best * 1e3, decode * 1e3, std::max(1, runs));
+    std::fflush(stdout);
     return 0;
 }
 

@@ -12,4 +12,11 @@ namespace relume::studio {
 // Returns 0, or 1 (unreadable bundle) / 3 (no OpenGL: one line "preview unavailable: ...").
 int runPreviewBenchmark(const QString& bundle, const QList<int>& lightCounts, int frames);
 
+// `relume --bench-open BUNDLE`: bundle load to first relit frame in the studio. A 1366x768
+// window opens the bundle `runs` times (as File > Open does) and times each open from the call
+// to the first frame on screen (the preview up to date: a tiled bundle's overview); prints
+//   open bundle=... renderer="..." image=WxH shown=WxH first_ms=F best_ms=B decode_ms=D runs=N
+// Returns 0, or 1 when the bundle does not open.
+int runOpenBenchmark(const QString& bundle, int runs);
+
 } // namespace relume::studio

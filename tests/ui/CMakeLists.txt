@@ -33,6 +33,7 @@ target_compile_definitions(test_ui_input_warnings PRIVATE
 relume_ui_suite(test_ui_preview)
 relume_ui_suite(test_ui_layout)
 relume_ui_suite(test_ui_inputs)
+relume_ui_suite(test_ui_tiled)
 
 add_test(NAME ui_worker COMMAND test_ui_worker)
 add_test(NAME ui_models COMMAND test_ui_models)
@@ -73,6 +74,8 @@ if(RELUME_XVFB_RUN)
   set(RELUME_GL_WRAP ${RELUME_XVFB_RUN} -a -s "-screen 0 1920x1200x24")
   add_test(NAME ui_gl COMMAND ${RELUME_GL_WRAP} $<TARGET_FILE:test_ui_gl>)
   add_test(NAME ui_views_gl COMMAND ${RELUME_GL_WRAP} $<TARGET_FILE:test_ui_views_gl>)
+  # A tiled bundle: overview at once, tiles on zoom (GL and CPU previews); screenshots tiled_*.png.
+  add_test(NAME ui_tiled COMMAND ${RELUME_GL_WRAP} $<TARGET_FILE:test_ui_tiled>)
   # The window at 1366x768, 1440x900 and 1920x1080; screenshots layout_*.png in the build folder.
   add_test(NAME ui_layout COMMAND ${RELUME_GL_WRAP} $<TARGET_FILE:test_ui_layout>)
   add_test(NAME ui_app_screenshot_gl
@@ -86,8 +89,14 @@ else()
   # Without Xvfb the suite starts on offscreen and skips itself with a message.
   add_test(NAME ui_gl COMMAND test_ui_gl)
   add_test(NAME ui_views_gl COMMAND test_ui_views_gl)
+  add_test(NAME ui_tiled COMMAND test_ui_tiled)
   add_test(NAME ui_layout COMMAND test_ui_layout)
   list(APPEND RELUME_GL_ENV "QT_QPA_PLATFORM=offscreen")
 endif()
-set_tests_properties(ui_gl ui_views_gl ui_layout PROPERTIES ENVIRONMENT "${RELUME_GL_ENV}" TIMEOUT 300)
-set_tests_properties(ui_layout PROPERTIES WORKING_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR})
+set_tests_properties(ui_gl ui_views_gl ui_layout ui_tiled PROPERTIES ENVIRONMENT "${RELUME_GL_ENV}" TIMEOUT 300)
+set_tests_properties(ui_layout ui_tiled PROPERTIES WORKING_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR})
+# The same on the offscreen platform: no OpenGL, the CPU preview only.
+add_test(NAME ui_tiled_cpu COMMAND test_ui_tiled)
+set_tests_properties(ui_tiled_cpu PROPERTIES ENVIRONMENT "${RELUME_UI_TEST_ENV}" TIMEOUT 300
+    WORKING_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR}/cpu)
+file(MAKE_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR}/cpu)

@@ -17,6 +17,8 @@
 
 namespace relume::ui {
 
+class TileStreamer;
+
 // What was opened.
 struct DataInfo {
     QString source;          // the path as opened, or "sample"
@@ -83,6 +85,9 @@ struct EncodeSnapshot {
     double relightSeconds = 0;        // one CPU frame with one light, all threads
     std::vector<PlaneSummary> planes; // mean Y, Cr, Cb, then every component's planes
     RateControlInfo rateControl;      // a target mode's search; settings are the ones it chose
+    // A tiled bundle (session/tiled_snapshot.h): `model` is its overview, this streams the
+    // full-resolution tiles the preview shows (null for anything else).
+    std::shared_ptr<TileStreamer> tiled;
 
     const relume::EncodeStats& stats() const { return result->stats; }
     bool evaluated() const { return result && result->stats.evaluated; }

@@ -3,6 +3,7 @@
 #include "session/eigen_reference.h"
 #include "session/snapshot_builder.h"
 #include "session/sweep_planner.h"
+#include "session/tiled_snapshot.h"
 
 #include "relume/bundle_format.h"
 #include "relume/dataset.h"
@@ -180,6 +181,19 @@ void StudioSession::openPath(const QString& path) {
                     emit failed(tr("Opening"), msg);
             });
         };
+        if (isTiledBundlePath(path)) { // the overview only: tiles follow the view
+            ctx.progress("read bundle", 0.0);
+            DataInfo info;
+            auto snap = buildTiledSnapshot(path, 0, info);
+            ctx.progress("read bundle", 1.0);
+            if (!snap) {
+                fail(snap.status());
+                return;
+            }
+            state->setData(nullptr);
+            w_deliver(gen, [this, info, s = snap.value()] { finishOpen(info, s); });
+            return;
+        }
         if (looksLikeBundle(path)) {
             ctx.progress("read bundle", 0.0);
             auto bytes = relume::readFile(path.toStdString());

@@ -1,6 +1,7 @@
 #include "panels/preview/cpu_preview.h"
 
 #include "session/studio_session.h"
+#include "session/tiled_snapshot.h"
 
 #include "relume/metrics.h"
 
@@ -12,6 +13,7 @@ namespace relume::ui {
 
 CpuPreview::CpuPreview(StudioSession* session, QWidget* parent)
     : QWidget(parent), session_(session) {
+    alive_->object = this;
     setAttribute(Qt::WA_OpaquePaintEvent);
     connect(session_, &StudioSession::relit, this,
             [this](quint64 id, const QImage& image, double seconds) {
@@ -30,16 +32,23 @@ CpuPreview::CpuPreview(StudioSession* session, QWidget* parent)
             });
 }
 
+CpuPreview::~CpuPreview() {
+    std::lock_guard lock(alive_->mutex);
+    alive_->object = nullptr;
+}
+
 void CpuPreview::setState(const PreviewState& s) {
     state_ = s;
     if (!s.snapshot) {
         frame_ = QImage();
         shownId_ = requestedId_;
+        updateTilePlan();
         update();
         return;
     }
     RelightRequest r;
     r.id = ++requestedId_;
+    updateTilePlan(); // the visible tiles relit for this state too
     r.snapshot = s.snapshot;
     r.lights = s.lights;
     r.compose.exposureEv = s.exposureEv;
@@ -58,12 +67,13 @@ void CpuPreview::setState(const PreviewState& s) {
 
 void CpuPreview::setView(const PreviewView& view) {
     state_.view = view;
+    updateTilePlan();
     update();
 }
 
 QSize CpuPreview::imageSize() const {
     if (state_.snapshot && state_.snapshot->model)
-        return {state_.snapshot->model->layout.width, state_.snapshot->model->layout.height};
+        return previewImageSize(*state_.snapshot);
     return frame_.size();
 }
 
@@ -88,6 +98,7 @@ void CpuPreview::paintEvent(QPaintEvent*) {
         p.drawImage(rects[1], frame_,
                     QRectF(image.width() + kSideBySideGap, 0,
                            frame_.width() - image.width() - kSideBySideGap, frame_.height()));
+    paintTiles(p);
 }
 
 } // namespace relume::ui

@@ -3,10 +3,15 @@
 #pragma once
 
 #include "panels/preview/preview_surface.h"
+#include "session/tile_streamer.h"
 
 #include <QWidget>
 
+class QPainter;
+
 #include <functional>
+#include <memory>
+#include <unordered_map>
 
 namespace relume::ui {
 
@@ -16,6 +21,7 @@ class CpuPreview : public QWidget, public PreviewSurface {
     Q_OBJECT
 public:
     explicit CpuPreview(StudioSession* session, QWidget* parent = nullptr);
+    ~CpuPreview() override;
 
     QWidget* widget() override { return this; }
     void setState(const PreviewState& state) override;
@@ -25,6 +31,7 @@ public:
     void setView(const PreviewView& view) override;
     double differenceGain() const override { return differenceGain_; }
     QSize imageSize() const override;
+    TileStatus tileStatus() const override;
     const QImage& frame() const { return frame_; }
 
     QSize sizeHint() const override { return {640, 480}; }
@@ -35,8 +42,26 @@ signals:
 
 protected:
     void paintEvent(QPaintEvent*) override;
+    void resizeEvent(QResizeEvent*) override;
 
 private:
+    // cpu_preview_tiles.cpp: a tiled bundle's visible tiles, decoded by the snapshot's streamer
+    // and relit one by one on the relighting worker (only those the view shows), drawn over the
+    // overview.
+    struct LitTile {
+        QImage image;
+        quint64 id = 0; // the state (requestedId_) it was relit for
+    };
+    void updateTilePlan();
+    void relightTile(const TilePtr& tile);
+    void paintTiles(QPainter& p);
+    std::shared_ptr<TileStreamer> streamer_;
+    std::shared_ptr<Liveness> alive_ = std::make_shared<Liveness>();
+    TilePlan tilePlan_;
+    std::vector<int> requestedTiles_;
+    std::unordered_map<int, TilePtr> readyTiles_;
+    std::unordered_map<int, LitTile> litTiles_;
+
     StudioSession* session_;
     PreviewState state_;
     QImage frame_;

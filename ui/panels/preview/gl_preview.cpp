@@ -1,5 +1,7 @@
 #include "panels/preview/gl_preview.h"
 
+#include "session/tiled_snapshot.h"
+
 #include <QElapsedTimer>
 #include <QFile>
 #include <QOpenGLBuffer>
@@ -28,11 +30,18 @@ QString readResource(const QString& path) {
 } // namespace
 
 GlPreview::GlPreview(QWidget* parent) : QOpenGLWidget(parent) {
+    alive_->object = this;
     setMinimumSize(200, 150);
     connect(this, &QOpenGLWidget::frameSwapped, this, &GlPreview::frameReady);
 }
 
 GlPreview::~GlPreview() {
+    {
+        std::lock_guard lock(alive_->mutex);
+        alive_->object = nullptr;
+    }
+    if (streamer_)
+        streamer_->cancel();
     // ~QOpenGLWidget destroys the context after this object is no longer a GlPreview: the
     // cleanup connection must not fire then (undefined behaviour; UBSan reports it).
     QObject::disconnect(contextCleanup_);
@@ -65,17 +74,18 @@ void GlPreview::setState(const PreviewState& s) {
         normalsDirty_ = true;
     state_ = s;
     ++stateSerial_;
+    updateTilePlan();
     update();
 }
 
 void GlPreview::setView(const PreviewView& view) {
     state_.view = view;
+    updateTilePlan();
     update();
 }
 
 QSize GlPreview::imageSize() const {
-    const auto model = state_.snapshot ? state_.snapshot->model : nullptr;
-    return model ? QSize(model->layout.width, model->layout.height) : QSize();
+    return state_.snapshot ? previewImageSize(*state_.snapshot) : QSize();
 }
 
 bool GlPreview::upToDate() const {
@@ -151,6 +161,7 @@ void GlPreview::initializeGL() {
 void GlPreview::cleanupGl() {
     if (!glReady_)
         return;
+    releaseTiles();
     const GLuint tex[6] = {texEigen_,    texCoeff_,      texMean_,
                            texOriginal_, texLightCoeff_, texNormals_};
     glDeleteTextures(6, tex);
@@ -206,8 +217,11 @@ void GlPreview::uploadCoefficients() {
     coeffDirty_ = false;
     if (!state_.snapshot || !state_.snapshot->engine)
         return;
-    const auto& m = *uploadedModel_;
-    const auto comb = state_.snapshot->engine->combine(state_.lights);
+    uploadCoefficientsFor(*state_.snapshot->engine, *uploadedModel_);
+}
+
+void GlPreview::uploadCoefficientsFor(const relume::RelightEngine& engine, const relume::Model& m) {
+    const auto comb = engine.combine(state_.lights);
     const int comps = m.components(), blocks = m.layout.count();
     if (m.domain != relume::CodedDomain::Linear) {
         uploadLightCoefficients(m, comb);
@@ -439,8 +453,8 @@ void GlPreview::paintGL() {
     if (normalsDirty_)
         uploadNormals();
     const auto& m = *uploadedModel_;
-    timer.start(); // the draw, without the uploads
-    const QSize image(m.layout.width, m.layout.height);
+    timer.start();                   // the draw, without the uploads
+    const QSize image = imageSize(); // a tiled bundle's overview is drawn over the whole image
     const qreal dpr = devicePixelRatioF();
     const QSize vp(int(width() * dpr), int(height() * dpr));
     const bool needOriginal = comparesOriginal(state_.mode) && haveOriginal_;
@@ -483,6 +497,7 @@ void GlPreview::paintGL() {
             glDisable(GL_SCISSOR_TEST);
         }
     }
+    drawTiles(vp, dpr); // a tiled bundle's visible tiles at full resolution, over the overview
     vao_->release();
     program_->release();
     glFinish(); // so that the time is the GPU's too

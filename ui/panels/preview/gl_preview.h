@@ -10,11 +10,13 @@
 #pragma once
 
 #include "panels/preview/preview_surface.h"
+#include "session/tile_streamer.h"
 
 #include <QOpenGLExtraFunctions>
 #include <QOpenGLWidget>
 
 #include <memory>
+#include <unordered_map>
 
 class QOpenGLShaderProgram;
 class QOpenGLVertexArrayObject;
@@ -40,6 +42,7 @@ public:
     void setView(const PreviewView& view) override;
     double differenceGain() const override { return differenceGain_; }
     QSize imageSize() const override;
+    TileStatus tileStatus() const override;
 
     // Renders the current state's relit image (in Specular mode with the highlight added),
     // unclamped linear RGB, before the display adjustments, at the model's size into a float
@@ -65,11 +68,13 @@ signals:
 protected:
     void initializeGL() override;
     void paintGL() override;
+    void resizeGL(int w, int h) override;
 
 private:
     void cleanupGl();
     bool uploadModel();
     void uploadCoefficients();
+    void uploadCoefficientsFor(const relume::RelightEngine& engine, const relume::Model& m);
     void uploadLightCoefficients(const relume::Model& m, const relume::LightCombination& comb);
     void uploadOriginal();
     void uploadNormals();
@@ -80,6 +85,33 @@ private:
     // Difference: draws |relit - original| at gain 1 at the model's size offscreen, reads it
     // back and returns the automatic gain (autoDifferenceGain) of its histogram.
     float measureDifferenceGain(const relume::Model& m);
+
+    // gl_preview_tiles.cpp: a tiled bundle's full-resolution tiles, streamed into textures of
+    // their own and relit by the same shader over the overview, the visible ones only.
+    struct GlTile {
+        GLuint eigen = 0, coeff = 0, mean = 0, lightCoeff = 0;
+        uint64_t bytes = 0;
+        quint64 used = 0, coeffSerial = 0;
+        float meanWeight[3] = {0, 0, 0};
+        int lightGroups = 0;
+        float lightMean[kMaxLights] = {};
+        float lightRgb[3][kMaxLights] = {};
+    };
+    static constexpr uint64_t kTileTextureBytes = uint64_t(768) << 20; // GPU cap of the tiles
+    void updateTilePlan();
+    void drawTiles(QSize viewport, double dpr);
+    bool uploadTile(const DecodedTile& tile, GlTile& g);
+    void releaseTiles(); // the context current
+    std::shared_ptr<TileStreamer> streamer_;
+    std::shared_ptr<Liveness> alive_ = std::make_shared<Liveness>();
+    TilePlan tilePlan_;
+    std::vector<int> requestedTiles_;
+    std::unordered_map<int, TilePtr> readyTiles_;
+    std::unordered_map<int, GlTile> glTiles_;
+    uint64_t glTileBytes_ = 0;
+    quint64 tileClock_ = 0;
+    int tilesShown_ = 0;
+    bool tilesStale_ = false; // textures of another bundle to release
 
     PreviewState state_;
     std::shared_ptr<const relume::Model> uploadedModel_;

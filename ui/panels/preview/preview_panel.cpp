@@ -591,6 +591,9 @@ void PreviewPanel::updateInfo() {
     }
     if (surface_ && surface_->lastFrameSeconds() > 0)
         parts << tr("frame %1").arg(formatSeconds(surface_->lastFrameSeconds()));
+    if (const TileStatus ts = surface_ ? surface_->tileStatus() : TileStatus{}; ts.tiled)
+        parts << (ts.wanted ? tr("tiles %1/%2 at full resolution").arg(ts.shown).arg(ts.wanted)
+                            : tr("tiled bundle: the overview"));
     if (comparesOriginal(mode()) && !session_->info().hasImages && snap_)
         parts << tr("no original images in a bundle");
     if (needsNormals(mode()) && snap_) {

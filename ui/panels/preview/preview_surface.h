@@ -1,6 +1,7 @@
 // What the preview panel needs from a renderer: the OpenGL one or the CPU fallback.
 #pragma once
 
+#include "panels/preview/tile_plan.h"
 #include "render/preview_compose.h"
 #include "session/session_types.h"
 
@@ -60,6 +61,8 @@ public:
     virtual double differenceGain() const = 0;
     // The image (model) size and whether the captured original is drawn, for the geometry.
     virtual QSize imageSize() const = 0;
+    // A tiled bundle: the full-resolution tiles the view wants and those drawn.
+    virtual TileStatus tileStatus() const { return {}; }
 };
 
 // Where the image(s) go in a widget of `size`: one rect (relit, split or difference) or two

@@ -1,0 +1,19 @@
+// The studio's bundle load to first relit frame (`relume --bench-open BUNDLE`, run as a child
+// process, under Xvfb when there is no display), for the bench's goals and large sections.
+#pragma once
+
+#include <string>
+
+namespace relume::cli {
+
+struct StudioOpen {
+    bool ok = false;
+    double firstMs = 0, bestMs = 0, decodeMs = 0; // first open, best open, the session's decode
+    std::string renderer, shown; // the preview's renderer; the model drawn first ("WxH")
+    bool tiled = false, underXvfb = false;
+    std::string why; // when not ok
+};
+
+StudioOpen runStudioOpenBench(const std::string& bundle, int runs);
+
+} // namespace relume::cli

@@ -1,0 +1,220 @@
+// A tiled bundle in the studio (issue 12): opened from its file it shows the relit overview at
+// once, and no tile is read while the overview is sharp enough; zoomed in, exactly the tiles
+// covering the visible part are decoded (through the snapshot's TileStreamer) and the pixels on
+// screen are those of the full-resolution tiles relit, not the overview's. Both renderers: the
+// OpenGL preview (run under xvfb-run; skipped without a GL context) and the CPU fallback.
+#include "main_window.h"
+#include "panels/preview/cpu_preview.h"
+#include "panels/preview/gl_preview.h"
+#include "panels/preview/preview_panel.h"
+#include "render/gl_probe.h"
+#include "render/preview_compose.h"
+#include "session/studio_session.h"
+#include "session/tile_streamer.h"
+#include "session/tiled_snapshot.h"
+#include "support/test_support.h"
+
+#include "relume/sample_scene.h"
+#include "relume/tiled_bundle.h"
+
+#include <QApplication>
+#include <QTemporaryDir>
+#include <QtTest>
+
+#include <algorithm>
+#include <cmath>
+#include <functional>
+#include <set>
+#include <span>
+
+using namespace relume::ui;
+
+namespace {
+constexpr int kImage = 512, kTile = 64, kOverview = 128; // 8 x 8 tiles, overview factor 4
+constexpr int kWidget = 120; // at fit one overview pixel is under one screen pixel
+
+relume::Light testLight() {
+    relume::Light l;
+    l.dir = Eigen::Vector3d(0.3, 0.2, 0.93).normalized();
+    return l;
+}
+} // namespace
+
+class TiledTest : public QObject {
+    Q_OBJECT
+    QTemporaryDir dir_;
+    QString bundle_;
+
+    // The surface on its own, exactly kWidget square, showing the bundle at fit.
+    void runZoom(PreviewSurface* surface, const std::function<QImage()>& grab) {
+        DataInfo info;
+        auto snap = buildTiledSnapshot(bundle_, 0, info);
+        QVERIFY2(snap, snap ? "" : snap.status().message().c_str());
+        const auto streamer = (*snap)->tiled;
+        QVERIFY(streamer);
+        QCOMPARE(info.width, kImage);
+        QCOMPARE((*snap)->model->layout.width, kOverview);
+        QWidget* w = surface->widget();
+        w->setFixedSize(kWidget, kWidget);
+        PreviewState s;
+        s.snapshot = *snap;
+        s.lights = {testLight()};
+        surface->setState(s);
+        w->show();
+        QVERIFY(QTest::qWaitForWindowExposed(w));
+        QTRY_VERIFY_WITH_TIMEOUT(surface->upToDate(), 20000);
+        QCOMPARE(surface->imageSize(), QSize(kImage, kImage));
+        // Fit: the overview, lit, and nothing read beyond it.
+        const QImage fit = grab();
+        QVERIFY(qGray(fit.pixel(kWidget / 2, kWidget / 2)) > 20);
+        QCOMPARE(surface->tileStatus().wanted, 0);
+        QTest::qWait(100);
+        QVERIFY(streamer->decodedTiles().empty());
+
+        // 1:1 about a point left of and below the centre.
+        PreviewView view;
+        view.zoom = 1.0;
+        view.centre = QPointF(0.3, 0.6);
+        surface->setView(view);
+        QTRY_VERIFY_WITH_TIMEOUT(surface->tileStatus().wanted > 0 &&
+                                     surface->tileStatus().complete() && surface->upToDate(),
+                                 20000);
+        QTest::qWait(50); // the frame with the last tile on screen
+        // The visible image rectangle, worked out here: the point (0.3, 0.6) at the centre.
+        const int x0 = int(std::lround(kWidget / 2.0 - 0.3 * kImage));
+        const int y0 = int(std::lround(kWidget / 2.0 - 0.6 * kImage));
+        auto reader = relume::TiledBundleReader::open(bundle_.toStdString());
+        QVERIFY(reader);
+        std::set<int> expected;
+        for (const auto& [tx, ty] : (*reader)->tilesIn(-x0, -y0, kWidget, kWidget))
+            expected.insert(ty * (*reader)->index().tilesX + tx);
+        const std::vector<int> decoded = streamer->decodedTiles();
+        const std::set<int> got(decoded.begin(), decoded.end());
+        QCOMPARE(decoded.size(), got.size()); // each once
+        QCOMPARE(got, expected);
+        QVERIFY(int(expected.size()) < streamer->tileCount());
+
+        // Pixels: those of the full-resolution tiles relit, not of the overview stretched.
+        const QImage shown = grab();
+        const relume::Light light = testLight();
+        auto viewer = relume::TiledViewer::open(bundle_.toStdString());
+        QVERIFY(viewer);
+        auto full = (*viewer)->relightRegion(std::span<const relume::Light>(&light, 1), -x0, -y0,
+                                             kWidget, kWidget);
+        QVERIFY(full);
+        const QImage ref = linearToImage(*full, relume::Transfer::SRGB, 0.0);
+        relume::RelightEngine ovEngine((*viewer)->overview());
+        const QImage ov = linearToImage(ovEngine.relight(std::span<const relume::Light>(&light, 1)),
+                                        relume::Transfer::SRGB, 0.0);
+        const int f = kImage / kOverview;
+        double toFull = 0, toOverview = 0, lit = 0;
+        int n = 0;
+        for (int y = 4; y < kWidget - 4; ++y)
+            for (int x = 4; x < kWidget - 4; ++x) {
+                const int ix = x - x0, iy = y - y0;
+                // Away from tile seams (the shader does not deblock across them).
+                if (ix % kTile < 3 || ix % kTile > kTile - 4 || iy % kTile < 3 ||
+                    iy % kTile > kTile - 4)
+                    continue;
+                const int a = qGray(shown.pixel(x, y));
+                toFull += std::abs(a - qGray(ref.pixel(x, y)));
+                toOverview += std::abs(a - qGray(ov.pixel(ix / f, iy / f)));
+                lit += a;
+                ++n;
+            }
+        QVERIFY(n > 1000);
+        toFull /= n;
+        toOverview /= n;
+        qInfo("%s: mean |shown - full-resolution| %.2f levels, |shown - overview| %.2f levels, "
+              "mean level %.1f, %d tiles decoded of %d",
+              qPrintable(surface->rendererName()), toFull, toOverview, lit / n, int(got.size()),
+              streamer->tileCount());
+        QVERIFY(lit / n > 20);
+        QVERIFY(toFull < 1.5);
+        QVERIFY(toOverview > 2.0 * toFull + 1.0);
+
+        // A light change relights the visible tiles only: still no other tile read.
+        s.lights[0].dir = Eigen::Vector3d(-0.4, 0.1, 0.9).normalized();
+        s.view = view;
+        surface->setState(s);
+        QTRY_VERIFY_WITH_TIMEOUT(surface->tileStatus().complete() && surface->upToDate(), 20000);
+        QCOMPARE(streamer->decodedTiles().size(), decoded.size());
+        QImage after = grab();
+        for (int y = 0; y < after.height(); ++y)
+            for (int x = 0; x < after.width(); ++x)
+                if (after.pixel(x, y) != shown.pixel(x, y))
+                    return; // the tiles show the new light
+        QFAIL("the zoomed view did not change with the light");
+    }
+
+private slots:
+    void initTestCase() {
+        test::setTestApplicationNames();
+        QVERIFY(dir_.isValid());
+        relume::SampleSceneOptions o;
+        o.width = o.height = kImage;
+        o.thetaCount = 3;
+        o.phiCount = 6;
+        const relume::DataSet data = relume::makeSampleDataSet(o);
+        relume::TiledOptions t;
+        t.tileSize = kTile;
+        t.overviewMax = kOverview;
+        bundle_ = dir_.filePath(QStringLiteral("tiled.relume"));
+        auto r = relume::encodeTiled(data, test::quickSettings(4), t, bundle_.toStdString());
+        QVERIFY2(r, r ? "" : r.status().message().c_str());
+        QCOMPARE(r->overviewFactor, kImage / kOverview);
+        QVERIFY(isTiledBundlePath(bundle_));
+    }
+
+    // File > Open, drag and drop and the command line all go through openPath.
+    void opensInTheStudio() {
+        MainWindow w;
+        w.setQuiet(true);
+        w.resize(1100, 750);
+        w.show();
+        QVERIFY(QTest::qWaitForWindowExposed(&w));
+        w.openPath(bundle_);
+        QTRY_VERIFY_WITH_TIMEOUT(w.ready() || !w.lastError().isEmpty(), 30000);
+        QVERIFY2(w.lastError().isEmpty(), qPrintable(w.lastError()));
+        const auto snap = w.session()->current();
+        QVERIFY(snap && snap->tiled);
+        QCOMPARE(w.session()->info().width, kImage);
+        QCOMPARE(w.previewPanel()->surface()->imageSize(), QSize(kImage, kImage));
+        QWidget* view = w.previewPanel()->surface()->widget();
+        const QImage shot = view->grab().toImage();
+        QVERIFY(!shot.isNull());
+        const QPoint c(shot.width() / 2, shot.height() / 2);
+        QVERIFY2(qGray(shot.pixel(c)) > 20, "the overview is not lit at the preview's centre");
+        shot.save(
+            QStringLiteral("tiled_open_%1.png")
+                .arg(w.previewPanel()->usingGl() ? QStringLiteral("gl") : QStringLiteral("cpu")));
+        // Zoomed in, the studio's own preview streams tiles too; the window as the user sees it.
+        w.previewPanel()->setView(PreviewView{2.0, QPointF(0.4, 0.55)});
+        QTRY_VERIFY_WITH_TIMEOUT(w.previewPanel()->surface()->tileStatus().wanted > 0 &&
+                                     w.previewPanel()->surface()->tileStatus().complete(),
+                                 30000);
+        QTest::qWait(100);
+        w.grab().save(
+            QStringLiteral("tiled_zoom_%1.png")
+                .arg(w.previewPanel()->usingGl() ? QStringLiteral("gl") : QStringLiteral("cpu")));
+        // Only part of the image is in view at 2x: fewer tiles than the bundle holds.
+        QVERIFY(w.previewPanel()->surface()->tileStatus().wanted < snap->tiled->tileCount());
+    }
+
+    void zoomGl() {
+        if (!probeOpenGL().ok)
+            QSKIP("no OpenGL context here (run under xvfb-run)");
+        GlPreview gl;
+        runZoom(&gl, [&] { return gl.grabFramebuffer(); });
+        QVERIFY(!gl.failed());
+    }
+
+    void zoomCpu() {
+        StudioSession session;
+        CpuPreview cpu(&session);
+        runZoom(&cpu, [&] { return cpu.grab().toImage(); });
+    }
+};
+
+QTEST_MAIN(TiledTest)
+#include "test_ui_tiled.moc"

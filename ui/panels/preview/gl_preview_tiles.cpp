@@ -1,0 +1,210 @@
+// The OpenGL preview of a tiled bundle: the overview is the snapshot's model, drawn over the
+// whole image by paintGL; here the tiles the view wants are asked of the snapshot's streamer
+// (decoded on its worker thread), each delivered tile gets textures of its own (eigenimages,
+// mean, and its coefficients for the current lights), and the visible ones are drawn with the
+// relighting shader into their place over the overview. Only the visible tiles are relit: a
+// light change combines and uploads the coefficients of those alone. Tile textures are kept
+// under kTileTextureBytes, the least recently drawn evicted first.
+#include "panels/preview/gl_preview.h"
+
+#include <algorithm>
+#include <iterator>
+
+namespace relume::ui {
+
+TileStatus GlPreview::tileStatus() const {
+    TileStatus s;
+    s.tiled = streamer_ != nullptr;
+    s.wanted = int(tilePlan_.tiles.size());
+    s.shown = tilesShown_;
+    return s;
+}
+
+void GlPreview::resizeGL(int, int) {
+    updateTilePlan();
+}
+
+void GlPreview::updateTilePlan() {
+    const auto streamer = state_.snapshot ? state_.snapshot->tiled : nullptr;
+    if (streamer != streamer_) {
+        if (streamer_)
+            streamer_->cancel();
+        streamer_ = streamer;
+        readyTiles_.clear();
+        requestedTiles_.clear();
+        tilesStale_ = !glTiles_.empty();
+        tilesShown_ = 0;
+    }
+    tilePlan_ = {};
+    if (!streamer_)
+        return;
+    // Relit and Raking (the panel puts the raking light in the state); the views that need the
+    // normal map show the overview's.
+    const bool tiledMode = state_.mode == PreviewMode::Relit || state_.mode == PreviewMode::Raking;
+    tilePlan_ = planTiles(streamer_->index(), size(), devicePixelRatioF(), state_.view);
+    if (!tiledMode)
+        tilePlan_.tiles.clear();
+    // Hold only the tiles the view shows (the streamer's cache keeps the others under its cap).
+    for (auto it = readyTiles_.begin(); it != readyTiles_.end();)
+        it = std::find(tilePlan_.tiles.begin(), tilePlan_.tiles.end(), it->first) ==
+                     tilePlan_.tiles.end()
+                 ? readyTiles_.erase(it)
+                 : std::next(it);
+    if (tilePlan_.tiles == requestedTiles_)
+        return;
+    requestedTiles_ = tilePlan_.tiles;
+    std::vector<int> missing;
+    for (int t : tilePlan_.tiles)
+        if (!readyTiles_.count(t))
+            missing.push_back(t);
+    std::weak_ptr<TileStreamer> source = streamer_;
+    std::shared_ptr<Liveness> alive = alive_;
+    streamer_->request(std::move(missing), [alive, source](const TilePtr& tile) {
+        deliverTo(alive, [alive, source, tile] {
+            auto* self = static_cast<GlPreview*>(alive->object);
+            if (!self || self->streamer_ != source.lock())
+                return;
+            if (std::find(self->tilePlan_.tiles.begin(), self->tilePlan_.tiles.end(),
+                          tile->index) == self->tilePlan_.tiles.end())
+                return;
+            self->readyTiles_[tile->index] = tile;
+            self->update();
+        });
+    });
+}
+
+void GlPreview::releaseTiles() {
+    for (auto& [index, g] : glTiles_) {
+        const GLuint tex[4] = {g.eigen, g.coeff, g.mean, g.lightCoeff};
+        glDeleteTextures(4, tex);
+    }
+    glTiles_.clear();
+    glTileBytes_ = 0;
+    tilesStale_ = false;
+}
+
+bool GlPreview::uploadTile(const DecodedTile& tile, GlTile& g) {
+    const relume::Model& m = *tile.model;
+    const int pw = m.layout.paddedWidth, ph = m.layout.paddedHeight, comps = m.components();
+    if (m.eigenRgb.size() < size_t(comps) * pw * ph * 3 || m.meanRgb.size() < size_t(pw) * ph * 3)
+        return false;
+    GLuint tex[4];
+    glGenTextures(4, tex);
+    g.eigen = tex[0];
+    g.coeff = tex[1];
+    g.mean = tex[2];
+    g.lightCoeff = tex[3];
+    for (GLuint t : {g.eigen, g.coeff, g.lightCoeff}) {
+        glBindTexture(GL_TEXTURE_2D_ARRAY, t);
+        glTexParameteri(GL_TEXTURE_2D_ARRAY, GL_TEXTURE_MIN_FILTER, GL_NEAREST);
+        glTexParameteri(GL_TEXTURE_2D_ARRAY, GL_TEXTURE_MAG_FILTER, GL_NEAREST);
+    }
+    const float none[4] = {0, 0, 0, 0};
+    glBindTexture(GL_TEXTURE_2D_ARRAY, g.lightCoeff);
+    glTexImage3D(GL_TEXTURE_2D_ARRAY, 0, GL_RGBA32F, 1, 1, 1, 0, GL_RGBA, GL_FLOAT, none);
+    glBindTexture(GL_TEXTURE_2D, g.mean);
+    glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_MIN_FILTER, GL_NEAREST);
+    glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_MAG_FILTER, GL_NEAREST);
+    glPixelStorei(GL_UNPACK_ALIGNMENT, 4);
+    glBindTexture(GL_TEXTURE_2D_ARRAY, g.eigen);
+    glTexImage3D(GL_TEXTURE_2D_ARRAY, 0, GL_RGB32F, pw, ph, std::max(1, comps), 0, GL_RGB, GL_FLOAT,
+                 comps > 0 ? m.eigenRgb.data() : nullptr);
+    glBindTexture(GL_TEXTURE_2D, g.mean);
+    glTexImage2D(GL_TEXTURE_2D, 0, GL_RGB32F, pw, ph, 0, GL_RGB, GL_FLOAT, m.meanRgb.data());
+    g.bytes = uint64_t(std::max(1, comps) + 1) * pw * ph * 3 * sizeof(float);
+    g.coeffSerial = 0;
+    if (glGetError() != GL_NO_ERROR) {
+        glDeleteTextures(4, tex);
+        g = GlTile{};
+        return false;
+    }
+    return true;
+}
+
+void GlPreview::drawTiles(QSize vp, double dpr) {
+    tilesShown_ = 0;
+    if (tilesStale_)
+        releaseTiles();
+    if (!streamer_ || tilePlan_.tiles.empty() || !error_.isEmpty())
+        return;
+    // The overview's textures and light uniforms, put back after the tiles.
+    const GLuint ovEigen = texEigen_, ovCoeff = texCoeff_, ovMean = texMean_,
+                 ovLight = texLightCoeff_;
+    GlTile saved;
+    std::copy_n(meanWeight_, 3, saved.meanWeight);
+    saved.lightGroups = lightGroups_;
+    std::copy_n(lightMean_, kMaxLights, saved.lightMean);
+    for (int c = 0; c < 3; ++c)
+        std::copy_n(lightRgb_[c], kMaxLights, saved.lightRgb[c]);
+    auto loadUniforms = [this](const GlTile& g) {
+        std::copy_n(g.meanWeight, 3, meanWeight_);
+        lightGroups_ = g.lightGroups;
+        std::copy_n(g.lightMean, kMaxLights, lightMean_);
+        for (int c = 0; c < 3; ++c)
+            std::copy_n(g.lightRgb[c], kMaxLights, lightRgb_[c]);
+    };
+    const relume::TiledIndex& index = streamer_->index();
+    for (int t : tilePlan_.tiles) {
+        auto ready = readyTiles_.find(t);
+        if (ready == readyTiles_.end())
+            continue;
+        const DecodedTile& tile = *ready->second;
+        auto it = glTiles_.find(t);
+        if (it == glTiles_.end()) {
+            // Room for it: the least recently drawn tiles that the view does not show go.
+            GlTile g;
+            const relume::Model& m = *tile.model;
+            const uint64_t need = uint64_t(std::max(1, m.components()) + 1) * m.layout.paddedWidth *
+                                  m.layout.paddedHeight * 3 * sizeof(float);
+            while (glTileBytes_ + need > kTileTextureBytes) {
+                auto lru = glTiles_.end();
+                for (auto j = glTiles_.begin(); j != glTiles_.end(); ++j)
+                    if (std::find(tilePlan_.tiles.begin(), tilePlan_.tiles.end(), j->first) ==
+                            tilePlan_.tiles.end() &&
+                        (lru == glTiles_.end() || j->second.used < lru->second.used))
+                        lru = j;
+                if (lru == glTiles_.end())
+                    break;
+                const GLuint tex[4] = {lru->second.eigen, lru->second.coeff, lru->second.mean,
+                                       lru->second.lightCoeff};
+                glDeleteTextures(4, tex);
+                glTileBytes_ -= lru->second.bytes;
+                glTiles_.erase(lru);
+            }
+            if (!uploadTile(tile, g))
+                continue;
+            glTileBytes_ += g.bytes;
+            it = glTiles_.emplace(t, g).first;
+        }
+        GlTile& g = it->second;
+        g.used = ++tileClock_;
+        texEigen_ = g.eigen;
+        texMean_ = g.mean;
+        texCoeff_ = g.coeff;
+        texLightCoeff_ = g.lightCoeff;
+        if (g.coeffSerial != stateSerial_) {
+            // This tile's coefficients for the current lights (combine: its blocks only).
+            uploadCoefficientsFor(*tile.engine, *tile.model);
+            std::copy_n(meanWeight_, 3, g.meanWeight);
+            g.lightGroups = lightGroups_;
+            std::copy_n(lightMean_, kMaxLights, g.lightMean);
+            for (int c = 0; c < 3; ++c)
+                std::copy_n(lightRgb_[c], kMaxLights, g.lightRgb[c]);
+            g.coeffSerial = stateSerial_;
+        } else {
+            loadUniforms(g);
+        }
+        bindRelight(*tile.model);
+        setDisplayUniforms(*tile.model, false);
+        const QRectF r = tileRect(index, tilePlan_, t);
+        drawQuad(QRectF(r.topLeft() * dpr, r.size() * dpr), vp, 0);
+        ++tilesShown_;
+    }
+    texEigen_ = ovEigen;
+    texCoeff_ = ovCoeff;
+    texMean_ = ovMean;
+    texLightCoeff_ = ovLight;
+    loadUniforms(saved);
+}
+
+} // namespace relume::ui

@@ -1,0 +1,62 @@
+// Which full-resolution tiles of a tiled bundle the preview shows: those the visible part of the
+// image touches, once the view magnifies the overview (one overview pixel spans more than one
+// device pixel); none while the overview is sharp enough. Shared by the OpenGL and CPU previews.
+#pragma once
+
+#include "relume/tiled_bundle.h"
+
+#include <QRectF>
+#include <QSize>
+
+#include <vector>
+
+namespace relume::ui {
+
+struct PreviewView;
+
+struct TilePlan {
+    std::vector<int> tiles; // row-major tile indices, the centre of the view first
+    QRectF imageRect;       // the whole image on the widget (logical pixels)
+    double scale = 0;       // logical pixels per image pixel
+    QRect visible;          // the visible part of the image (image pixels)
+};
+
+TilePlan planTiles(const relume::TiledIndex& index, QSize widget, double devicePixelRatio,
+                   const PreviewView& view);
+// Where tile `tile` goes on the widget (logical pixels) under the plan.
+QRectF tileRect(const relume::TiledIndex& index, const TilePlan& plan, int tile);
+
+// What a preview shows of a tiled bundle (tests and the info line): tiles the view wants and
+// how many of those are drawn at full resolution for the current lights.
+struct TileStatus {
+    bool tiled = false;
+    int wanted = 0;
+    int shown = 0;
+    bool complete() const { return shown >= wanted; }
+};
+
+} // namespace relume::ui
+
+#include <QMetaObject>
+#include <QObject>
+
+#include <memory>
+#include <mutex>
+
+namespace relume::ui {
+
+// Lets worker threads deliver to a widget only while it lives: the widget sets `object` when
+// made and clears it (under the mutex) first thing in its destructor.
+struct Liveness {
+    std::mutex mutex;
+    QObject* object = nullptr;
+};
+
+// Runs `fn` on the object's thread, unless the object is gone (or goes before it runs).
+template <class F> void deliverTo(const std::shared_ptr<Liveness>& alive, F&& fn) {
+    std::lock_guard lock(alive->mutex);
+    if (alive->object)
+        QMetaObject::invokeMethod(alive->object, std::forward<F>(fn), Qt::QueuedConnection);
+}
+
+} // namespace relume::ui

@@ -1,0 +1,90 @@
+// A tiled bundle (format version 2) open in the studio: its overview, shown first, and the
+// full-resolution tiles the preview asks for as the view pans and zooms, decoded on a worker
+// thread of its own through relume::TiledViewer (an LRU cache of decoded tiles under a byte cap).
+// Each request names the tiles the view needs now, in the order to decode them, and replaces the
+// previous one: a tile of an older view that is not decoded yet is skipped. Qt-free; the
+// previews hand the results to their own thread.
+#pragma once
+
+#include "relume/relight.h"
+#include "relume/status.h"
+#include "relume/tiled_bundle.h"
+
+#include <condition_variable>
+#include <cstdint>
+#include <functional>
+#include <memory>
+#include <mutex>
+#include <string>
+#include <thread>
+#include <unordered_map>
+#include <vector>
+
+namespace relume::ui {
+
+// One decoded tile and its relighting engine (immutable; shared with the previews).
+struct DecodedTile {
+    int index = 0;                           // row-major in the tile grid
+    int x = 0, y = 0, width = 0, height = 0; // in image pixels
+    std::shared_ptr<const relume::Model> model;
+    std::shared_ptr<const relume::RelightEngine> engine;
+};
+using TilePtr = std::shared_ptr<const DecodedTile>;
+
+class TileStreamer {
+public:
+    // The default cap of the decoded tiles kept (bytes of their planes and coefficients).
+    static constexpr uint64_t kDefaultCacheBytes = uint64_t(512) << 20;
+
+    // Opens the bundle and decodes its overview (on the caller's thread).
+    static relume::Result<std::shared_ptr<TileStreamer>>
+    open(const std::string& path, uint64_t cacheBytes = kDefaultCacheBytes, int threads = 0);
+    ~TileStreamer(); // stops the worker (a tile being decoded is finished first)
+
+    const relume::TiledIndex& index() const { return index_; }
+    const std::string& path() const { return path_; }
+    std::shared_ptr<const relume::Model> overview() const { return overview_; }
+    int tileCount() const { return int(index_.tiles.size()); }
+
+    // Called on the worker thread, once per tile of the request that is ready (from the cache
+    // or decoded), in the request's order.
+    using ReadyFn = std::function<void(const TilePtr&)>;
+    // Replaces what is wanted: the tiles (row-major indices), and where to deliver them.
+    void request(std::vector<int> tiles, ReadyFn ready);
+    // Stops delivering (a preview that goes away or shows another bundle).
+    void cancel() { request({}, {}); }
+
+    // Every tile decoded so far, in order (a tile decoded again after its eviction counts
+    // again): what the views cost. Thread-safe.
+    std::vector<int> decodedTiles() const;
+    uint64_t cachedBytes() const;
+    uint64_t bytesRead() const;
+    // The last decode error (empty: none).
+    std::string lastError() const;
+
+private:
+    TileStreamer() = default;
+    void w_loop();
+    TilePtr w_get(int tile);
+
+    std::string path_;
+    relume::TiledIndex index_; // a copy: read by any thread
+    std::shared_ptr<const relume::Model> overview_;
+
+    mutable std::mutex mutex_; // guards everything below but the viewer (worker only)
+    std::condition_variable wake_;
+    std::vector<int> wanted_;
+    ReadyFn ready_;
+    uint64_t generation_ = 0;
+    bool stopping_ = false;
+    std::vector<int> decoded_;
+    std::string error_;
+    uint64_t cachedBytes_ = 0, bytesRead_ = 0;
+    // Engines of the tiles a preview still holds (the models live in the viewer's cache).
+    std::unordered_map<int, std::weak_ptr<const DecodedTile>> live_;
+
+    std::unique_ptr<relume::TiledViewer> viewer_; // the worker's only
+    std::thread thread_;
+};
+
+} // namespace relume::ui
