@@ -1,6 +1,7 @@
 #include "session/snapshot_builder.h"
 
 #include "relume/bundle.h"
+#include "relume/parallel.h"
 
 #include <QElapsedTimer>
 #include <QFileInfo>
@@ -34,23 +35,47 @@ std::vector<PlaneSummary> summarisePlanes(const relume::Model& model,
         for (double& v : tileSingular)
             v = std::sqrt(v);
     }
+    // The planes are listed first, then summed in parallel (each in the order it always was:
+    // the same figures): this runs before a bundle's first frame.
+    std::vector<std::pair<const float*, size_t>> sources; // plane data, index into `out`
     auto summarise = [&](const float* p, PlaneSummary s) {
+        sources.emplace_back(p, out.size());
+        out.push_back(s);
+    };
+    auto sum = [&](const float* p, PlaneSummary& s) {
         double e = 0;
         float mx = 0;
         const bool weigh = !s.mean && !tileSingular.empty() && L.block > 0;
-        for (size_t i = 0; i < plane; ++i) {
-            double w = 1.0;
-            if (weigh) {
-                const int x = int(i % size_t(L.paddedWidth)), y = int(i / size_t(L.paddedWidth));
-                const int b = (y / L.block) * L.blocksX + x / L.block;
-                w = b < blocks ? tileSingular[size_t(s.comp) * blocks + b] : 0.0;
+        const size_t pw = size_t(L.paddedWidth);
+        const int rows = pw ? int(plane / pw) : 0;
+        if (!weigh || pw == 0) {
+            for (size_t i = 0; i < plane; ++i) {
+                e += double(p[i]) * p[i];
+                mx = std::max(mx, std::abs(p[i]));
             }
-            e += w * double(p[i]) * p[i];
-            mx = std::max(mx, std::abs(p[i]));
+        } else {
+            const double* singular = tileSingular.data() + size_t(s.comp) * blocks;
+            for (int y = 0; y < rows; ++y) {
+                const float* row = p + size_t(y) * pw;
+                const int rowBlock = (y / L.block) * L.blocksX;
+                for (size_t x0 = 0; x0 < pw; x0 += size_t(L.block)) {
+                    const int b = rowBlock + int(x0 / size_t(L.block));
+                    const double w = b < blocks ? singular[b] : 0.0;
+                    const size_t x1 = std::min(pw, x0 + size_t(L.block));
+                    for (size_t x = x0; x < x1; ++x) {
+                        e += w * double(row[x]) * row[x];
+                        mx = std::max(mx, std::abs(row[x]));
+                    }
+                }
+            }
         }
         s.energy = e;
         s.maxAbs = mx;
-        out.push_back(s);
+    };
+    auto finishSums = [&] {
+        relume::parallelFor(int(sources.size()), 0, [&](int j, int) {
+            sum(sources[size_t(j)].first, out[sources[size_t(j)].second]);
+        });
     };
     // Y : Cr : Cb = 2 : 1 : 1 around the overall rate (paper); rd has no rates (0: unknown).
     const double split[3] = {1.5, 0.75, 0.75};
@@ -64,8 +89,10 @@ std::vector<PlaneSummary> summarisePlanes(const relume::Model& model,
             summarise(model.meanYcc.data() + size_t(c) * plane, s);
         }
     const int comps = model.components();
-    if (model.eigenYcc.size() < size_t(comps) * 3 * plane)
+    if (model.eigenYcc.size() < size_t(comps) * 3 * plane) {
+        finishSums();
         return out;
+    }
     const bool mixed = model.color == relume::ColorMode::Mixed;
     for (int comp = 0; comp < comps; ++comp) {
         // Separated: components 0..k-1 are Y, then Cr, then Cb; each has one non-zero plane.
@@ -89,6 +116,7 @@ std::vector<PlaneSummary> summarisePlanes(const relume::Model& model,
             summarise(model.eigenYcc.data() + idx * plane, s);
         }
     }
+    finishSums();
     return out;
 }
 
