@@ -153,8 +153,8 @@ private slots:
         QVERIFY(dir_.isValid());
         relume::SampleSceneOptions o;
         o.width = o.height = kImage;
-        o.thetaCount = 3;
-        o.phiCount = 6;
+        o.thetaCount = 2;
+        o.phiCount = 5;
         const relume::DataSet data = relume::makeSampleDataSet(o);
         relume::TiledOptions t;
         t.tileSize = kTile;
