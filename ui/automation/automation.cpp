@@ -231,6 +231,10 @@ bool AutomationRunner::conditionsMet() const {
     auto* session = window_->session();
     if (options_.waitSweeps && !session->sweepsComplete())
         return false;
+    // A tiled bundle: the screenshot shows the tiles the view wants, not the overview alone.
+    if (const PreviewSurface* surface = window_->previewPanel()->surface();
+        surface && !surface->tileStatus().complete())
+        return false;
     if (!options_.compare.isEmpty() && options_.compare != QLatin1String("after") &&
         session->info().hasImages && window_->eigenPanel()->comparePsnr() <= 0)
         return false;

@@ -1,5 +1,6 @@
 #include "session/tile_streamer.h"
 
+#include <algorithm>
 #include <utility>
 
 namespace relume::ui {
@@ -15,6 +16,11 @@ relume::Result<std::shared_ptr<TileStreamer>> TileStreamer::open(const std::stri
     s->index_ = s->viewer_->index();
     s->overview_ = s->viewer_->overview();
     s->bytesRead_ = s->viewer_->reader().bytesRead();
+    const relume::TiledIndex& x = s->index_;
+    const double perPixel = double(relume::modelBytes(*s->overview_)) /
+                            std::max(1.0, double(x.overviewWidth) * x.overviewHeight);
+    const double tileBytes = perPixel * double(x.tileSize) * x.tileSize * 1.25; // + the engine
+    s->tileBudget_ = int(std::clamp(double(cacheBytes) / std::max(1.0, tileBytes), 4.0, 4096.0));
     s->thread_ = std::thread([p = s.get()] { p->w_loop(); });
     return s;
 }

@@ -45,6 +45,9 @@ public:
     const std::string& path() const { return path_; }
     std::shared_ptr<const relume::Model> overview() const { return overview_; }
     int tileCount() const { return int(index_.tiles.size()); }
+    // How many decoded tiles the cache holds at most (estimated from the overview: the same
+    // components per pixel), at least 4: a view that needs more shows the overview.
+    int tileBudget() const { return tileBudget_; }
 
     // Called on the worker thread, once per tile of the request that is ready (from the cache
     // or decoded), in the request's order.
@@ -70,6 +73,7 @@ private:
     std::string path_;
     relume::TiledIndex index_; // a copy: read by any thread
     std::shared_ptr<const relume::Model> overview_;
+    int tileBudget_ = 4;
 
     mutable std::mutex mutex_; // guards everything below but the viewer (worker only)
     std::condition_variable wake_;

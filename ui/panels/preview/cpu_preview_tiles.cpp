@@ -46,7 +46,8 @@ void CpuPreview::updateTilePlan() {
     if (!streamer_)
         return;
     const bool tiledMode = state_.mode == PreviewMode::Relit || state_.mode == PreviewMode::Raking;
-    tilePlan_ = planTiles(streamer_->index(), size(), devicePixelRatioF(), state_.view);
+    tilePlan_ = planTiles(streamer_->index(), size(), devicePixelRatioF(), state_.view,
+                          streamer_->tileBudget());
     if (!tiledMode)
         tilePlan_.tiles.clear();
     auto shown = [this](int t) {

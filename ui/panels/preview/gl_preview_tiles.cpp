@@ -41,7 +41,8 @@ void GlPreview::updateTilePlan() {
     // Relit and Raking (the panel puts the raking light in the state); the views that need the
     // normal map show the overview's.
     const bool tiledMode = state_.mode == PreviewMode::Relit || state_.mode == PreviewMode::Raking;
-    tilePlan_ = planTiles(streamer_->index(), size(), devicePixelRatioF(), state_.view);
+    tilePlan_ = planTiles(streamer_->index(), size(), devicePixelRatioF(), state_.view,
+                          streamer_->tileBudget());
     if (!tiledMode)
         tilePlan_.tiles.clear();
     // Hold only the tiles the view shows (the streamer's cache keeps the others under its cap).
@@ -144,13 +145,23 @@ void GlPreview::drawTiles(QSize vp, double dpr) {
             std::copy_n(g.lightRgb[c], kMaxLights, lightRgb_[c]);
     };
     const relume::TiledIndex& index = streamer_->index();
+    // A few uploads per frame: a burst of tiles does not hold the GUI thread up; the rest go
+    // into the next frames (the overview shows there meanwhile).
+    constexpr int kUploadsPerFrame = 4;
+    int uploads = 0;
+    bool more = false;
     for (int t : tilePlan_.tiles) {
         auto ready = readyTiles_.find(t);
         if (ready == readyTiles_.end())
             continue;
         const DecodedTile& tile = *ready->second;
         auto it = glTiles_.find(t);
+        if (it == glTiles_.end() && uploads >= kUploadsPerFrame) {
+            more = true;
+            continue;
+        }
         if (it == glTiles_.end()) {
+            ++uploads;
             // Room for it: the least recently drawn tiles that the view does not show go.
             GlTile g;
             const relume::Model& m = *tile.model;
@@ -205,6 +216,8 @@ void GlPreview::drawTiles(QSize vp, double dpr) {
     texMean_ = ovMean;
     texLightCoeff_ = ovLight;
     loadUniforms(saved);
+    if (more)
+        update();
 }
 
 } // namespace relume::ui

@@ -8,7 +8,7 @@
 namespace relume::ui {
 
 TilePlan planTiles(const relume::TiledIndex& index, QSize widget, double dpr,
-                   const PreviewView& view) {
+                   const PreviewView& view, int maxTiles) {
     TilePlan plan;
     const QSize image(index.width, index.height);
     const auto rects = previewRects(widget, image, PreviewMode::Relit, false, view);
@@ -33,6 +33,8 @@ TilePlan planTiles(const relume::TiledIndex& index, QSize widget, double dpr,
         return plan;
     const int T = index.tileSize;
     const int tx0 = x0 / T, ty0 = y0 / T, tx1 = (x1 - 1) / T, ty1 = (y1 - 1) / T;
+    if (double(tx1 - tx0 + 1) * (ty1 - ty0 + 1) > maxTiles)
+        return plan;
     for (int ty = ty0; ty <= ty1; ++ty)
         for (int tx = tx0; tx <= tx1; ++tx)
             plan.tiles.push_back(ty * index.tilesX + tx);

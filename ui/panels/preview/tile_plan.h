@@ -1,6 +1,8 @@
 // Which full-resolution tiles of a tiled bundle the preview shows: those the visible part of the
 // image touches, once the view magnifies the overview (one overview pixel spans more than one
-// device pixel); none while the overview is sharp enough. Shared by the OpenGL and CPU previews.
+// device pixel); none while the overview is sharp enough, nor while the view shows more tiles
+// than `maxTiles` (the bundle has no level between the overview and the tiles: a view of much
+// of a large image shows the overview rather than decode it all). Shared by both previews.
 #pragma once
 
 #include "relume/tiled_bundle.h"
@@ -22,7 +24,7 @@ struct TilePlan {
 };
 
 TilePlan planTiles(const relume::TiledIndex& index, QSize widget, double devicePixelRatio,
-                   const PreviewView& view);
+                   const PreviewView& view, int maxTiles = 1 << 30);
 // Where tile `tile` goes on the widget (logical pixels) under the plan.
 QRectF tileRect(const relume::TiledIndex& index, const TilePlan& plan, int tile);
 
