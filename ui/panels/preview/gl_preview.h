@@ -111,7 +111,8 @@ private:
     uint64_t glTileBytes_ = 0;
     quint64 tileClock_ = 0;
     int tilesShown_ = 0;
-    bool tilesStale_ = false; // textures of another bundle to release
+    bool tilesStale_ = false;    // textures of another bundle to release
+    bool overviewFirst_ = false; // a new bundle's first frame: the overview alone, at once
 
     PreviewState state_;
     std::shared_ptr<const relume::Model> uploadedModel_;

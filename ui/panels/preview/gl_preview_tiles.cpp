@@ -7,6 +7,8 @@
 // under kTileTextureBytes, the least recently drawn evicted first.
 #include "panels/preview/gl_preview.h"
 
+#include <QTimer>
+
 #include <algorithm>
 #include <iterator>
 
@@ -34,6 +36,7 @@ void GlPreview::updateTilePlan() {
         requestedTiles_.clear();
         tilesStale_ = !glTiles_.empty();
         tilesShown_ = 0;
+        overviewFirst_ = streamer_ != nullptr;
     }
     tilePlan_ = {};
     if (!streamer_)
@@ -128,6 +131,13 @@ void GlPreview::drawTiles(QSize vp, double dpr) {
         releaseTiles();
     if (!streamer_ || tilePlan_.tiles.empty() || !error_.isEmpty())
         return;
+    if (overviewFirst_) {
+        // The first frame of a bundle is its overview: tiles (decoding meanwhile) from the next.
+        overviewFirst_ = false;
+        if (!readyTiles_.empty()) // else the first tile's arrival asks for the next frame
+            QTimer::singleShot(0, this, [this] { update(); });
+        return;
+    }
     // The overview's textures and light uniforms, put back after the tiles.
     const GLuint ovEigen = texEigen_, ovCoeff = texCoeff_, ovMean = texMean_,
                  ovLight = texLightCoeff_;
