@@ -107,11 +107,11 @@ std::vector<PlaneSummary> summarisePlanes(const relume::Model& model,
             if (stats && idx < stats->eigenPlaneRates.size())
                 s.rate = stats->eigenPlaneRates[idx];
             if (stats && mixed && !stats->tiles.empty()) {
-                double sum = 0;
+                double singularSum = 0;
                 for (const auto& t : stats->tiles)
                     if (size_t(comp) < t.singular.size())
-                        sum += t.singular[size_t(comp)];
-                s.meanSingular = sum / double(stats->tiles.size());
+                        singularSum += t.singular[size_t(comp)];
+                s.meanSingular = singularSum / double(stats->tiles.size());
             }
             summarise(model.eigenYcc.data() + idx * plane, s);
         }
