@@ -690,23 +690,7 @@ struct GlRun {
     bool underXvfb = false;
 };
 
-// The studio beside this executable: installed (bin/relume) or in the build tree.
-std::string studioExecutable() {
-    std::error_code ec;
-    const fs::path self = fs::read_symlink("/proc/self/exe", ec);
-    if (ec)
-        return {};
-    for (const fs::path& p :
-         {self.parent_path() / "relume", self.parent_path() / "studio" / "relume"})
-        if (fs::is_regular_file(p, ec) && ::access(p.c_str(), X_OK) == 0)
-            return p.string();
-    return {};
-}
-
-bool onPath(const std::string& tool) {
-    return std::system(("command -v " + tool + " >/dev/null 2>&1").c_str()) == 0;
-}
-
+// The studio's preview frame times (`relume --bench-preview`), under Xvfb without a display.
 GlRun runStudioPreviewBench(const std::vector<int>& sizes, const std::vector<int>& lights,
                             int frames) {
     GlRun r;
@@ -714,22 +698,13 @@ GlRun runStudioPreviewBench(const std::vector<int>& sizes, const std::vector<int
         r.why = "RELUME_BENCH_NO_GL is set";
         return r;
     }
-    const std::string studio = studioExecutable();
-    if (studio.empty()) {
-        r.why = "the studio (relume) is not installed beside relume-cli";
+    const StudioLaunch launch = studioLaunch("640x480x24", false);
+    if (!launch.why.empty()) {
+        r.why = launch.why;
         return r;
     }
-    const char* display = std::getenv("DISPLAY");
-    const char* wayland = std::getenv("WAYLAND_DISPLAY");
-    std::string prefix;
-    if ((!display || !*display) && (!wayland || !*wayland)) {
-        if (!onPath("xvfb-run")) {
-            r.why = "no display and no xvfb-run";
-            return r;
-        }
-        prefix = "xvfb-run -a -s '-screen 0 640x480x24' ";
-        r.underXvfb = true;
-    }
+    r.underXvfb = launch.underXvfb;
+    const std::string &studio = launch.studio, &prefix = launch.prefix;
     std::string counts;
     for (int n : lights)
         counts += (counts.empty() ? "" : ",") + std::to_string(n);

@@ -36,28 +36,41 @@ std::string field(const std::string& line, const std::string& key) {
 }
 } // namespace
 
+StudioLaunch studioLaunch(const std::string& screen, bool offscreenFallback) {
+    StudioLaunch l;
+    l.studio = studioBeside();
+    if (l.studio.empty()) {
+        l.why = "the studio (relume) is not installed beside relume-cli";
+        return l;
+    }
+    const char* display = std::getenv("DISPLAY");
+    const char* wayland = std::getenv("WAYLAND_DISPLAY");
+    if ((display && *display) || (wayland && *wayland))
+        return l;
+    if (std::system("command -v xvfb-run >/dev/null 2>&1") == 0) {
+        l.prefix = "xvfb-run -a -s '-screen 0 " + screen + "' ";
+        l.underXvfb = true;
+    } else if (offscreenFallback) {
+        l.prefix = "QT_QPA_PLATFORM=offscreen "; // the CPU preview
+    } else {
+        l.why = "no display and no xvfb-run";
+    }
+    return l;
+}
+
 StudioOpen runStudioOpenBench(const std::string& bundle, int runs) {
     StudioOpen r;
     if (const char* no = std::getenv("RELUME_BENCH_NO_GL"); no && *no && std::string(no) != "0") {
         r.why = "RELUME_BENCH_NO_GL is set";
         return r;
     }
-    const std::string studio = studioBeside();
-    if (studio.empty()) {
-        r.why = "the studio (relume) is not installed beside relume-cli";
+    const StudioLaunch launch = studioLaunch("1920x1200x24", true);
+    if (!launch.why.empty()) {
+        r.why = launch.why;
         return r;
     }
-    const char* display = std::getenv("DISPLAY");
-    const char* wayland = std::getenv("WAYLAND_DISPLAY");
-    std::string prefix;
-    if ((!display || !*display) && (!wayland || !*wayland)) {
-        if (std::system("command -v xvfb-run >/dev/null 2>&1") != 0) {
-            prefix = "QT_QPA_PLATFORM=offscreen "; // the CPU preview
-        } else {
-            prefix = "xvfb-run -a -s '-screen 0 1920x1200x24' ";
-            r.underXvfb = true;
-        }
-    }
+    r.underXvfb = launch.underXvfb;
+    const std::string &studio = launch.studio, &prefix = launch.prefix;
     const std::string cmd = "RELUME_SCRATCH_SETTINGS=1 timeout 300 " + prefix + "'" + studio +
                             "' --bench-open '" + bundle + "' --bench-frames " +
                             std::to_string(runs) + " 2>/dev/null";

@@ -16,4 +16,14 @@ struct StudioOpen {
 
 StudioOpen runStudioOpenBench(const std::string& bundle, int runs);
 
+// How the bench starts the studio as a child: its executable beside relume-cli, and the command
+// prefix that gives it a display when there is none (xvfb-run with `screen`, e.g. "640x480x24";
+// without xvfb-run, offscreen (the CPU preview) when offscreenFallback). why: set when it
+// cannot run.
+struct StudioLaunch {
+    std::string studio, prefix, why;
+    bool underXvfb = false;
+};
+StudioLaunch studioLaunch(const std::string& screen, bool offscreenFallback);
+
 } // namespace relume::cli

@@ -12,6 +12,7 @@
 
 #include "relume/color.h"
 #include "relume/metrics.h"
+#include "relume/relight.h"
 
 #include <QApplication>
 #include <QtTest>
@@ -156,7 +157,11 @@ private slots:
             QTRY_VERIFY_WITH_TIMEOUT(gl->upToDate(), 10000);
             QVERIFY2(!gl->failed(), "the GL preview reported a failure");
             const relume::ImageF g = gl->renderLinear();
+            // The GL shader combines float eigenimages: the reference is the CPU engine's float
+            // path (its default 16-bit eigenimages differ by up to 1/65534 of a block's largest).
+            const bool compact = relume::setRelightCompact(false);
             const relume::ImageF c = snap->engine->relight(lights, 1);
+            relume::setRelightCompact(compact);
             QCOMPARE(g.data.size(), c.data.size());
             // Against the coefficient-space sum (what the linear path would draw).
             const relume::ImageF summed =

@@ -11,6 +11,7 @@
 #include "relume/file_util.h"
 #include "relume/parallel.h"
 #include "relume/plane_codec.h"
+#include "util/fresh_memory.h"
 #include "util/memory_budget.h"
 
 #include <algorithm>
@@ -18,10 +19,6 @@
 #include <cstring>
 #include <mutex>
 #include <new>
-
-#ifdef __linux__
-#include <sys/mman.h>
-#endif
 
 namespace relume {
 
@@ -48,11 +45,8 @@ struct ZeroedArray {
     size_t size;
 };
 
-// Sizes every array to its count of zeros, in parallel. A decoded model is a few hundred MB
-// written once, and first touching fresh memory costs a page fault per 4 KiB page (on some
-// virtual machines tens of microseconds each, more than all the decoding): large arrays ask
-// the kernel for transparent huge pages (a hint; where it is not honoured nothing changes)
-// and are populated before they are filled.
+// Sizes every array to its count of zeros, in parallel, in prepared fresh memory
+// (util/fresh_memory.h): a decoded model is a few hundred MB written once.
 void allocateZeroed(std::vector<ZeroedArray> arrays, int threads) {
     std::sort(arrays.begin(), arrays.end(),
               [](const ZeroedArray& a, const ZeroedArray& b) { return a.size > b.size; });
@@ -60,28 +54,8 @@ void allocateZeroed(std::vector<ZeroedArray> arrays, int threads) {
     const int n = int(arrays.size());
     parallelFor(std::min(n, 2), threads, [&](int job, int) {
         const int first = job == 0 ? 0 : 1, last = job == 0 ? 1 : n;
-        for (int i = first; i < last; ++i) {
-            std::vector<float>& v = *arrays[size_t(i)].array;
-            const size_t count = arrays[size_t(i)].size;
-            v.clear();
-            v.shrink_to_fit();
-            v.reserve(count);
-#ifdef __linux__
-            constexpr uintptr_t kHuge = uintptr_t(1) << 21, kPage = 4096;
-            const uintptr_t begin = uintptr_t(v.data()), end = begin + count * sizeof(float);
-            if (count * sizeof(float) >= 2 * kHuge) {
-                const uintptr_t a = (begin + kHuge - 1) & ~(kHuge - 1), b = end & ~(kHuge - 1);
-                if (b > a)
-                    (void)madvise(reinterpret_cast<void*>(a), b - a, MADV_HUGEPAGE);
-#ifdef MADV_POPULATE_WRITE
-                const uintptr_t p = (begin + kPage - 1) & ~(kPage - 1), q = end & ~(kPage - 1);
-                if (q > p)
-                    (void)madvise(reinterpret_cast<void*>(p), q - p, MADV_POPULATE_WRITE);
-#endif
-            }
-#endif
-            v.resize(count);
-        }
+        for (int i = first; i < last; ++i)
+            detail::assignZeroed(*arrays[size_t(i)].array, arrays[size_t(i)].size);
     });
 }
 

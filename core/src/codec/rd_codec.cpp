@@ -292,6 +292,22 @@ struct BlockContexts {
     }
 };
 
+// The decoder's block from its indices (both sides): the DC and magnitudes its neighbours and
+// the next component see, and (px, optional) its 8x8 values.
+void reconstructBlock(const int* idx, int last, double step, float pred, DcPredictor& dcp, int bx,
+                      int by, PlaneTrace* trace, size_t b, float* px) {
+    float g[64] = {};
+    for (int z = 0; z < last; ++z)
+        g[kZigzag[size_t(z)]] = float(dequantise(idx[z], z > 0 ? kPlaneShrink : 0.0) * step);
+    g[0] += pred;
+    dcp.set(bx, by, g[0], last > 0);
+    dcp.setMagnitudes(bx, by, idx, last);
+    if (trace)
+        trace->set(b, idx, last);
+    if (px)
+        inverseDct8x8(g, px);
+}
+
 // Codes one plane into `enc` with `models` (component: its class; ref: the previous
 // component's trace, or null; trace: filled for the next component, when given).
 Status encodePlaneInto(RangeEncoder& enc, PlaneModels& models, const float* plane, int w, int h,
@@ -359,20 +375,11 @@ Status encodePlaneInto(RangeEncoder& enc, PlaneModels& models, const float* plan
                     bits += 1;
                 }
             }
-            float g[64] = {};
-            for (int z = 0; z < last; ++z)
-                g[kZigzag[size_t(z)]] =
-                    float(dequantise(idx[z], z > 0 ? kPlaneShrink : 0.0) * step);
-            g[0] += pred;
-            dcp.set(bx, by, g[0], last > 0);
-            dcp.setMagnitudes(bx, by, idx, last);
-            if (trace)
-                trace->set(b, idx, last);
+            float px[64];
+            reconstructBlock(idx, last, step, pred, dcp, bx, by, trace, b, recon ? px : nullptr);
             if (bitsPerBlock)
                 (*bitsPerBlock)[b] = bits;
             if (recon) {
-                float px[64];
-                inverseDct8x8(g, px);
                 for (int y = 0; y < 8; ++y)
                     std::copy_n(px + y * 8, 8,
                                 recon->data() + size_t(by * 8 + y) * w + size_t(bx) * 8);
@@ -428,17 +435,8 @@ Status decodePlaneFrom(RangeDecoder& dec, PlaneModels& models, int w, int h,
                 }
                 idx[z] = v;
             }
-            float g[64] = {};
-            for (int z = 0; z < last; ++z)
-                g[kZigzag[size_t(z)]] =
-                    float(dequantise(idx[z], z > 0 ? kPlaneShrink : 0.0) * step);
-            g[0] += pred;
-            dcp.set(bx, by, g[0], last > 0);
-            dcp.setMagnitudes(bx, by, idx, last);
-            if (trace)
-                trace->set(b, idx, last);
             float px[64];
-            inverseDct8x8(g, px);
+            reconstructBlock(idx, last, step, pred, dcp, bx, by, trace, b, px);
             for (int y = 0; y < 8; ++y)
                 std::copy_n(px + y * 8, 8, dst + size_t(y) * stride);
         }
