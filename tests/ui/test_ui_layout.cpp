@@ -8,6 +8,7 @@
 #include "panels/lights/lights_panel.h"
 #include "panels/preview/preview_panel.h"
 #include "panels/settings/settings_panel.h"
+#include "panels/tiles/tile_panel.h"
 #include "session/studio_session.h"
 #include "support/test_support.h"
 #include "widgets/light_dome.h"
@@ -201,6 +202,22 @@ class LayoutTest : public QObject {
                  qPrintable(QStringLiteral("eigen table %1 px wide in %2")
                                 .arg(header->length())
                                 .arg(table->viewport()->width())));
+
+        // The Tiles panel fits its dock's width, the rank map's legend included (it scrolled
+        // sideways at 1366x768, the legend cut at the dock's edge).
+        w.showView(QStringLiteral("tiles"));
+        auto* tilePanel = w.findChild<TilePanel*>();
+        QVERIFY(tilePanel);
+        tilePanel->setOverlay(TilePanel::Overlay::Rank);
+        auto* tilesDock = w.findChild<QDockWidget*>(QStringLiteral("dock_tiles"));
+        QVERIFY(tilesDock);
+        auto* tilesScroll = qobject_cast<QScrollArea*>(tilesDock->widget());
+        QVERIFY(tilesScroll);
+        QTest::qWait(100);
+        QVERIFY2(!tilesScroll->horizontalScrollBar()->isVisible(),
+                 qPrintable(QStringLiteral("Tiles panel %1 px wide in a %2 px dock")
+                                .arg(tilesScroll->widget()->width())
+                                .arg(tilesScroll->viewport()->width())));
     }
 
 private slots:

@@ -51,6 +51,9 @@ TilePanel::TilePanel(TileModel* tiles, QWidget* parent) : QWidget(parent), tiles
     legend_ = new QLabel(this);
     legend_->setFixedHeight(16);
     legend_->setScaledContents(true);
+    // Scaled to the panel's width: its pixmap's 480 px must not set the dock's minimum width.
+    legend_->setSizePolicy(QSizePolicy::Ignored, QSizePolicy::Fixed);
+    legend_->setMinimumWidth(64);
     legend_->setPixmap(QPixmap::fromImage(::relume::ui::legendImage(false, 256, 1)));
     legendText_ = new QLabel(this);
     legendText_->setWordWrap(true);
