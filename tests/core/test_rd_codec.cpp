@@ -1,12 +1,12 @@
 // Profile rd: the value coders (dead-zone quantisers with context models), the light path, and
 // whole bundles: the coded domain, the quality knob, the decoder's mirror and bad input.
-#include "encode/encoder_rd.h"
 #include "codec/rd_codec.h"
+#include "encode/encoder_rd.h"
 
+#include "codec/dct.h"
 #include "relume/bundle.h"
 #include "relume/bundle_format.h"
 #include "relume/color.h"
-#include "codec/dct.h"
 #include "relume/encoder.h"
 #include "relume/rate_control.h"
 #include "relume/relight.h"
@@ -173,6 +173,11 @@ TEST(RdPlaneSet, DecodesWhatTheEncoderReconstructedAndSharesItsModels) {
                 ASSERT_TRUE(std::isfinite(v));
     }
     EXPECT_GT(rejected, 0);
+    std::vector<const float*> missing = in;
+    missing[3] = nullptr; // component 3 has steps
+    ByteWriter none;
+    EXPECT_FALSE(encodeRdPlaneSet(missing, w, h, steps, 2, RdQuantiser{}, none, nullptr, nullptr))
+        << "a plane with steps needs its values";
     std::vector<std::vector<float>> fewer(steps.begin(), steps.end() - 1);
     ByteReader br(good);
     EXPECT_FALSE(decodeRdPlaneSet(br, w, h, fewer, 2, outs, size_t(w)))

@@ -501,6 +501,10 @@ Status encodeRdPlaneSet(const std::vector<const float*>& planes, int w, int h,
                 (*bitsPerBlock)[i].assign(steps[i].size(), 0.0);
             continue;
         }
+        if (!planes[i])
+            return Status::error(ErrorCode::InvalidArgument, "rd plane set: plane " +
+                                                                 std::to_string(i) +
+                                                                 " has steps but no values");
         PlaneTrace& trace = traces[i % 2];
         RELUME_TRY(encodePlaneInto(
             enc, models, planes[i], w, h, steps[i], dcGroup, q, componentClass(int(i)), ref, &trace,
