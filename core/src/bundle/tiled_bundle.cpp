@@ -2,7 +2,6 @@
 // (header, index, then only the tiles asked for) and the viewer's LRU of decoded tiles.
 #include "relume/tiled_bundle.h"
 
-#include "util/memory_budget.h"
 #include "relume/bundle_format.h"
 #include "relume/byte_io.h"
 #include "relume/color.h"
@@ -10,6 +9,7 @@
 #include "relume/image_io.h"
 #include "relume/light_file.h"
 #include "relume/parallel.h"
+#include "util/memory_budget.h"
 
 #include <algorithm>
 #include <atomic>

@@ -10,9 +10,9 @@
 #include "codec/signed_index_coder.h"
 
 #include "codec/bit_allocation.h"
-#include "relume/parallel.h"
 #include "codec/quantizers.h"
 #include "codec/range_coder.h"
+#include "relume/parallel.h"
 
 #include <algorithm>
 #include <atomic>

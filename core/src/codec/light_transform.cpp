@@ -2,8 +2,8 @@
 
 #include "codec/signed_index_coder.h"
 
-#include "relume/byte_io.h"
 #include "codec/range_coder.h"
+#include "relume/byte_io.h"
 
 #include <Eigen/Eigenvalues>
 #include <algorithm>

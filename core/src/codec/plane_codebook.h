@@ -6,8 +6,8 @@
 
 #include "codec/exp_golomb_model.h"
 
-#include "relume/byte_io.h"
 #include "codec/range_coder.h"
+#include "relume/byte_io.h"
 #include "relume/status.h"
 
 #include <cstdint>

@@ -4,10 +4,10 @@
 #include "codec/light_transform.h"
 #include "codec/masked_layout.h"
 #include "pca/rank_allocation.h"
-#include "util/fresh_memory.h"
 #include "relume/bundle_format.h"
 #include "relume/color.h"
 #include "relume/parallel.h"
+#include "util/fresh_memory.h"
 
 #include <Eigen/Eigenvalues>
 #include <atomic>
