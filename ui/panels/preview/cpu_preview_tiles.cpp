@@ -50,14 +50,8 @@ void CpuPreview::updateTilePlan() {
                           streamer_->tileBudget());
     if (!tiledMode)
         tilePlan_.tiles.clear();
-    auto shown = [this](int t) {
-        return std::find(tilePlan_.tiles.begin(), tilePlan_.tiles.end(), t) !=
-               tilePlan_.tiles.end();
-    };
-    for (auto it = readyTiles_.begin(); it != readyTiles_.end();)
-        it = shown(it->first) ? std::next(it) : readyTiles_.erase(it);
-    for (auto it = litTiles_.begin(); it != litTiles_.end();)
-        it = shown(it->first) ? std::next(it) : litTiles_.erase(it);
+    keepShown(tilePlan_, readyTiles_);
+    keepShown(tilePlan_, litTiles_);
     // The tiles held already: relit for this state when they are not yet.
     for (const auto& [index, tile] : readyTiles_) {
         auto lit = litTiles_.find(index);
@@ -67,18 +61,12 @@ void CpuPreview::updateTilePlan() {
     if (tilePlan_.tiles == requestedTiles_)
         return;
     requestedTiles_ = tilePlan_.tiles;
-    std::vector<int> missing;
-    for (int t : tilePlan_.tiles)
-        if (!readyTiles_.count(t))
-            missing.push_back(t);
     std::weak_ptr<TileStreamer> source = streamer_;
     std::shared_ptr<Liveness> alive = alive_;
-    streamer_->request(std::move(missing), [alive, source](const TilePtr& tile) {
+    streamer_->request(missingTiles(tilePlan_, readyTiles_), [alive, source](const TilePtr& tile) {
         deliverTo(alive, [alive, source, tile] {
             auto* self = static_cast<CpuPreview*>(alive->object);
-            if (!self || self->streamer_ != source.lock() ||
-                std::find(self->tilePlan_.tiles.begin(), self->tilePlan_.tiles.end(),
-                          tile->index) == self->tilePlan_.tiles.end())
+            if (!self || self->streamer_ != source.lock() || !self->tilePlan_.shows(tile->index))
                 return;
             self->readyTiles_[tile->index] = tile;
             self->relightTile(tile);

@@ -49,27 +49,16 @@ void GlPreview::updateTilePlan() {
     if (!tiledMode)
         tilePlan_.tiles.clear();
     // Hold only the tiles the view shows (the streamer's cache keeps the others under its cap).
-    for (auto it = readyTiles_.begin(); it != readyTiles_.end();)
-        it = std::find(tilePlan_.tiles.begin(), tilePlan_.tiles.end(), it->first) ==
-                     tilePlan_.tiles.end()
-                 ? readyTiles_.erase(it)
-                 : std::next(it);
+    keepShown(tilePlan_, readyTiles_);
     if (tilePlan_.tiles == requestedTiles_)
         return;
     requestedTiles_ = tilePlan_.tiles;
-    std::vector<int> missing;
-    for (int t : tilePlan_.tiles)
-        if (!readyTiles_.count(t))
-            missing.push_back(t);
     std::weak_ptr<TileStreamer> source = streamer_;
     std::shared_ptr<Liveness> alive = alive_;
-    streamer_->request(std::move(missing), [alive, source](const TilePtr& tile) {
+    streamer_->request(missingTiles(tilePlan_, readyTiles_), [alive, source](const TilePtr& tile) {
         deliverTo(alive, [alive, source, tile] {
             auto* self = static_cast<GlPreview*>(alive->object);
-            if (!self || self->streamer_ != source.lock())
-                return;
-            if (std::find(self->tilePlan_.tiles.begin(), self->tilePlan_.tiles.end(),
-                          tile->index) == self->tilePlan_.tiles.end())
+            if (!self || self->streamer_ != source.lock() || !self->tilePlan_.shows(tile->index))
                 return;
             self->readyTiles_[tile->index] = tile;
             self->update();
@@ -180,8 +169,7 @@ void GlPreview::drawTiles(QSize vp, double dpr) {
             while (glTileBytes_ + need > kTileTextureBytes) {
                 auto lru = glTiles_.end();
                 for (auto j = glTiles_.begin(); j != glTiles_.end(); ++j)
-                    if (std::find(tilePlan_.tiles.begin(), tilePlan_.tiles.end(), j->first) ==
-                            tilePlan_.tiles.end() &&
+                    if (!tilePlan_.shows(j->first) &&
                         (lru == glTiles_.end() || j->second.used < lru->second.used))
                         lru = j;
                 if (lru == glTiles_.end())

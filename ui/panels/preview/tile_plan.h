@@ -10,6 +10,8 @@
 #include <QRectF>
 #include <QSize>
 
+#include <algorithm>
+#include <iterator>
 #include <vector>
 
 namespace relume::ui {
@@ -21,7 +23,25 @@ struct TilePlan {
     QRectF imageRect;       // the whole image on the widget (logical pixels)
     double scale = 0;       // logical pixels per image pixel
     QRect visible;          // the visible part of the image (image pixels)
+    bool shows(int tile) const {
+        return std::find(tiles.begin(), tiles.end(), tile) != tiles.end();
+    }
 };
+
+// Drops from `held` (a map by tile index) the tiles the plan does not show.
+template <class Map> void keepShown(const TilePlan& plan, Map& held) {
+    for (auto it = held.begin(); it != held.end();)
+        it = plan.shows(it->first) ? std::next(it) : held.erase(it);
+}
+
+// The plan's tiles not in `held`, in the plan's order (the centre of the view first).
+template <class Map> std::vector<int> missingTiles(const TilePlan& plan, const Map& held) {
+    std::vector<int> missing;
+    for (int t : plan.tiles)
+        if (!held.count(t))
+            missing.push_back(t);
+    return missing;
+}
 
 TilePlan planTiles(const relume::TiledIndex& index, QSize widget, double devicePixelRatio,
                    const PreviewView& view, int maxTiles = 1 << 30);
