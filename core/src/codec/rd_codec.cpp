@@ -445,14 +445,14 @@ Status decodePlaneFrom(RangeDecoder& dec, PlaneModels& models, int w, int h,
     return Status::ok();
 }
 
+} // namespace
+
 bool anyCoded(const std::vector<float>& steps) {
     for (float s : steps)
         if (s > 0)
             return true;
     return false;
 }
-
-} // namespace
 
 Status encodeRdPlane(const float* plane, int w, int h, const std::vector<float>& steps, int dcGroup,
                      const RdQuantiser& q, ByteWriter& out, std::vector<float>* recon,

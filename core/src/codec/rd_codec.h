@@ -35,6 +35,8 @@ struct RdQuantiser {
 Status encodeRdPlane(const float* plane, int w, int h, const std::vector<float>& steps, int dcGroup,
                      const RdQuantiser& q, ByteWriter& out, std::vector<float>* recon,
                      std::vector<double>* bitsPerBlock);
+// Whether a plane with these steps codes anything (some step > 0).
+bool anyCoded(const std::vector<float>& steps);
 // Decodes into out (rows `stride` floats apart); blocks not coded are written as zeros.
 Status decodeRdPlane(ByteReader& in, int w, int h, const std::vector<float>& steps, int dcGroup,
                      float* out, size_t stride);

@@ -182,10 +182,7 @@ Result<PlanePass> codePlanes(const BlockLayout& L, PlaneOf planeOf, int count, i
         if (cancelledFn())
             return;
         const std::vector<float> steps = stepsOf(i);
-        bool any = false;
-        for (float s : steps)
-            any = any || s > 0;
-        if (!any) { // no block keeps this plane: an empty part
+        if (!anyCoded(steps)) { // no block keeps this plane: an empty part
             out.bits[size_t(i)].assign(steps.size(), 0.0);
             if (measure)
                 out.se[size_t(i)].assign(steps.size(), 0.0);
@@ -244,10 +241,7 @@ Result<PlanePass> codePlaneSets(const BlockLayout& L, PlaneOf planeOf, int count
         std::vector<const float*> planes(size_t(count), nullptr);
         for (int c = 0; c < count; ++c) {
             steps[size_t(c)] = stepsOf(c * 3 + ch);
-            bool any = false;
-            for (float x : steps[size_t(c)])
-                any = any || x > 0;
-            if (any)
+            if (anyCoded(steps[size_t(c)]))
                 planes[size_t(c)] = planeOf(c * 3 + ch, scratch[size_t(c)]);
         }
         ByteWriter wr;
@@ -724,10 +718,7 @@ Status decodeRdStreams(Model& m, double quality, std::span<const uint8_t> mean,
     auto decodeMeanPlane = [&](int plane) {
         const std::vector<float> steps = meanSteps(L, m.count, plane, base, modes);
         const std::string name = "MEAN plane " + std::to_string(plane) + ": ";
-        bool any = false;
-        for (float s : steps)
-            any = any || s > 0;
-        if (!any) {
+        if (!anyCoded(steps)) {
             if (!meanParts[size_t(plane)].empty())
                 fail(Status::error(ErrorCode::FormatError,
                                    name + "data for a component no block keeps"));
@@ -774,10 +765,7 @@ Status decodeRdStreams(Model& m, double quality, std::span<const uint8_t> mean,
         const std::vector<float> steps = eigenSteps(L, sigma, plane / 3, plane % 3, ranks, base);
         const std::span<const uint8_t> part = eigenParts[size_t(plane)];
         const std::string name = "EIGN plane " + std::to_string(plane) + ": ";
-        bool any = false;
-        for (float s : steps)
-            any = any || s > 0;
-        if (!any) {
+        if (!anyCoded(steps)) {
             if (!part.empty())
                 fail(Status::error(ErrorCode::FormatError,
                                    name + "data for a component no block keeps"));
