@@ -137,3 +137,52 @@ TEST(RelightCompact, ANonFinitePlaneKeepsTheFloats) {
                     (std::isnan(exact.data[i]) && std::isnan(compact.data[i])))
             << "value " << i;
 }
+
+TEST(RelightCompact, EdgeBlocksAndSeparatedColourReadTheirOwnTerms) {
+    // The 16-bit terms are packed block row by block row, each block's kept components side by
+    // side: a 70 x 54 image (partial blocks on the right and at the bottom) with a rank per
+    // block and per colour group (separated colour: three groups of components) must still
+    // give each block its own components' values.
+    SampleSceneOptions o;
+    o.width = 70;
+    o.height = 54;
+    o.thetaCount = 6;
+    o.phiCount = 8;
+    const DataSet data = makeSampleDataSet(o);
+    EncodeSettings s;
+    s.evaluate = false;
+    s.profile = Profile::Paper; // the rd profile codes mixed channels only
+    s.color = ColorMode::Separated;
+    s.rank = RankMode::Adaptive;
+    auto r = encodeDataSet(data, s);
+    ASSERT_TRUE(r.isOk()) << r.status().message();
+    const Model& encoded = r->model;
+    ASSERT_EQ(encoded.components(), 3 * encoded.k);
+    bool ranksDiffer = false;
+    for (int b = 1; b < encoded.layout.count(); ++b)
+        ranksDiffer = ranksDiffer || encoded.rankOf(0, b) != encoded.rankOf(0, 0) ||
+                      encoded.rankOf(1, b) != encoded.rankOf(0, b);
+    EXPECT_TRUE(ranksDiffer) << "the ranks should vary over blocks and groups";
+    for (CodedDomain domain : {CodedDomain::Stored, CodedDomain::Linear})
+        for (bool deblock : {true, false}) {
+            Model m = encoded;
+            m.domain = domain;
+            m.deblock = deblock;
+            const RelightEngine engine(std::make_shared<const Model>(std::move(m)));
+            for (int n : {1, 8}) {
+                const std::vector<Light> lights = lightsOf(n);
+                ImageF exact, compact;
+                {
+                    CompactScope off(false);
+                    engine.relight(lights, exact, 2);
+                }
+                engine.relight(lights, compact, 2);
+                const Difference d = compare(compact, exact);
+                const std::string what = std::string(codedDomainName(domain)) +
+                                         (deblock ? " deblocked" : "") + ", " + std::to_string(n) +
+                                         " lights";
+                EXPECT_LE(d.levels, 1) << what;
+                EXPECT_LT(d.linear, 2e-3) << what;
+            }
+        }
+}

@@ -82,7 +82,8 @@ private:
 // linear transfer: the value itself (negative to 0).
 float codedToLinear(CodedDomain domain, Transfer transfer, float v);
 // Whether the per-light path may use its AVX2 + FMA kernel on a CPU that has both (the
-// default); false: the portable kernel (same tables, float rounding aside). Returns the
+// default); false: the portable kernel (the same tables, float rounding aside, except the sRGB
+// curve, which the AVX2 kernel evaluates as a polynomial within 7.7e-7 of it). Returns the
 // previous setting. For tests and measurements; process-wide.
 bool setRelightSimd(bool allowed);
 // Whether frames stream the eigenimages as 16-bit integers with one scale per component and

@@ -95,12 +95,18 @@ struct ActiveCoefficients {
 // block (over its RGB values), value = q * scale, |error| <= scale / 2 = (the block's largest
 // magnitude) / 65534. A frame reads half the bytes of the model's floats (the planes' traffic is
 // what a frame costs); the scale goes into the terms' weights, so the kernels only widen the
-// integers. The layout is the model's (eigenRgb[((comp * ph + y) * pw + x) * 3 + c]).
+// integers. Laid out in the order a frame reads them: block row by block row, and in a block row
+// pixel row by pixel row, each block's kept components (those within its rank, in component
+// order) one after the other, B * 3 values each (RGB interleaved). A block row is then one
+// forward stream, and a component beyond a block's rank takes no memory (a model with k up to 64
+// and 8 kept on average: an eighth of the planes).
 struct CompactEigen {
     bool valid = false;
     int blocks = 0;
     std::vector<int16_t> values;
-    std::vector<float> scale; // [comp * blocks + block]
+    std::vector<int64_t> at; // [comp * blocks + block]: its first row's values, -1 beyond the rank
+    std::vector<size_t> rowStride; // [block row]: from one pixel row of its terms to the next
+    std::vector<float> scale;      // [comp * blocks + block]
 
     explicit CompactEigen(const Model& m) {
         const BlockLayout& L = m.layout;
@@ -109,16 +115,35 @@ struct CompactEigen {
         const size_t ps = m.planeSize();
         if (nc <= 0 || blocks <= 0 || m.eigenRgb.size() < size_t(nc) * ps * 3)
             return;
-        values.resize(size_t(nc) * ps * 3);
-        scale.assign(size_t(nc) * blocks, 0.0f);
         const int B = L.block, pw = L.paddedWidth;
-        std::atomic<bool> finite{true};
-        parallelFor(nc * L.blocksY, 0, [&](int job, int) {
-            const int j = job / L.blocksY, by = job % L.blocksY;
-            const float* src = m.eigenRgb.data() + size_t(j) * ps * 3;
-            int16_t* dst = values.data() + size_t(j) * ps * 3;
+        const size_t n = size_t(B) * 3; // one pixel row of a block
+        at.assign(size_t(nc) * blocks, -1);
+        rowStride.assign(size_t(L.blocksY), 0);
+        size_t total = 0;
+        for (int by = 0; by < L.blocksY; ++by) {
+            size_t kept = 0; // in this block row
             for (int bx = 0; bx < L.blocksX; ++bx) {
-                const size_t x0 = size_t(bx) * B * 3, n = size_t(B) * 3;
+                const int b = by * L.blocksX + bx;
+                for (int j = 0; j < nc; ++j) {
+                    const int group = m.k > 0 ? j / m.k : 0, order = m.k > 0 ? j % m.k : 0;
+                    if (order < m.rankOf(group, b))
+                        at[size_t(j) * blocks + b] = int64_t(total + kept++ * n);
+                }
+            }
+            rowStride[size_t(by)] = kept * n;
+            total += kept * n * B;
+        }
+        values.resize(total);
+        scale.assign(size_t(nc) * blocks, 0.0f);
+        std::atomic<bool> finite{true};
+        parallelFor(blocks, 0, [&](int b, int) {
+            const int by = b / L.blocksX, bx = b % L.blocksX;
+            const size_t x0 = size_t(bx) * B * 3;
+            for (int j = 0; j < nc; ++j) {
+                const int64_t first = at[size_t(j) * blocks + b];
+                if (first < 0)
+                    continue;
+                const float* src = m.eigenRgb.data() + size_t(j) * ps * 3;
                 float largest = 0;
                 bool bad = false;
                 for (int y = by * B; y < (by + 1) * B; ++y) {
@@ -132,10 +157,10 @@ struct CompactEigen {
                     finite = false;
                 const float sc = largest > 0 ? largest / 32767.0f : 0.0f;
                 const float inv = largest > 0 ? 32767.0f / largest : 0.0f;
-                scale[size_t(j) * blocks + size_t(by) * L.blocksX + bx] = sc;
-                for (int y = by * B; y < (by + 1) * B; ++y) {
+                scale[size_t(j) * blocks + b] = sc;
+                int16_t* out = values.data() + first;
+                for (int y = by * B; y < (by + 1) * B; ++y, out += rowStride[size_t(by)]) {
                     const float* row = src + size_t(y) * pw * 3 + x0;
-                    int16_t* out = dst + size_t(y) * pw * 3 + x0;
                     for (size_t i = 0; i < n; ++i)
                         out[i] = int16_t(std::clamp(std::lrint(row[i] * inv), -32767L, 32767L));
                 }
@@ -145,9 +170,16 @@ struct CompactEigen {
         if (!valid) {
             values.clear();
             scale.clear();
+            at.clear();
         }
     }
-    const int16_t* plane(int j, size_t ps) const { return values.data() + size_t(j) * ps * 3; }
+    // Component j's values in block b, its first pixel row (row r at r * rowStride of the
+    // block row); null beyond its rank.
+    const int16_t* tile(int j, int b) const {
+        const int64_t first = at[size_t(j) * blocks + b];
+        return first < 0 ? nullptr : values.data() + first;
+    }
+    size_t strideOf(int blockRow) const { return rowStride[size_t(blockRow)]; }
     float scaleOf(int j, int b) const { return scale[size_t(j) * blocks + b]; }
 };
 
@@ -164,11 +196,12 @@ struct CurveTable {
     int size = 0;
     float hi = 0, scale = 0;
     bool exactAbove = false;
+    bool srgb = false;          // the SIMD kernel evaluates it as a polynomial (kSrgbPoly)
     std::vector<float> entries; // [2 i]: value, [2 i + 1]: step
 
     CurveTable(CodedDomain d, Transfer t, int n, float top, bool exact)
         : domain(d), transfer(t), size(n), hi(top), scale(float(n - 1) / top), exactAbove(exact),
-          entries(size_t(2) * n, 0.0f) {
+          srgb(d == CodedDomain::Stored && t == Transfer::SRGB), entries(size_t(2) * n, 0.0f) {
         for (int i = 0; i < n; ++i)
             entries[size_t(2) * i] = domainToLinear(d, t, float(double(i) * top / double(n - 1)));
         for (int i = 0; i + 1 < n; ++i)
@@ -221,9 +254,10 @@ constexpr int kPattern = 24; // lcm(3, 8): a light's RGB weights repeated
 struct Segment {
     const float* mean;          // at the segment
     const float* const* planes; // the block's terms (component RGB planes, from their start)
-    const int16_t* const* qplanes = nullptr; // or their 16-bit planes (CompactEigen)
+    const int16_t* const* qplanes = nullptr; // or their 16-bit tiles (CompactEigen)
     int terms;
     size_t at;            // offset of the segment in every plane
+    size_t qat = 0;       // and in every 16-bit term (CompactEigen::strideOf per pixel row)
     const float* weights; // weights[e * stride + g]: term e, light g of the group
     int stride;
     const float* meanWeight; // [g]
@@ -244,7 +278,7 @@ template <int G, bool Coded, bool Q> void segmentScalar(const Segment& s, int fr
             acc[g] = s.meanWeight[g] * mean;
         for (int e = 0; e < s.terms; ++e) {
             const float ev =
-                Q ? float(s.qplanes[e][s.at + size_t(i)]) : s.planes[e][s.at + size_t(i)];
+                Q ? float(s.qplanes[e][s.qat + size_t(i)]) : s.planes[e][s.at + size_t(i)];
             const float* w = s.weights + size_t(e) * size_t(s.stride);
             for (int g = 0; g < G; ++g)
                 acc[g] += w[g] * ev;
@@ -282,13 +316,33 @@ bool cpuHasAvx2() {
 
 #define RELUME_AVX2 __attribute__((target("avx2,fma")))
 
-// Coded values to linear, eight at a time (as CurveTable::operator(), float rounding aside).
+// ((x + 0.055) / 1.055)^2.4 on (0.04045, 1], the sRGB curve above its linear foot, as a degree-8
+// polynomial in x (least squares on Chebyshev nodes): within 7.7e-7 of the curve in float Horner
+// evaluation (2.4e-4 of the value at the foot; a hundredth of an 8-bit level at most).
+constexpr float kSrgbPoly[9] = {0.000855218968f, 0.0352814198f, 0.485476524f,
+                                0.86286509f,     -0.869963408f, 0.959058046f,
+                                -0.748934329f,   0.344726026f,  -0.0693649277f};
+
+// Coded values to linear, eight at a time (as CurveTable::operator(), float rounding aside; the
+// sRGB curve by kSrgbPoly instead of the table).
 RELUME_AVX2 inline __attribute__((always_inline)) __m256 curveAvx2(const CurveTable* t,
                                                                    __m256 acc) {
     // max(v, 0) with v first: a NaN gives the second operand, 0.
     const __m256 v = _mm256_max_ps(acc, _mm256_setzero_ps());
     if (!t)
         return v;
+    if (t->srgb) { // a polynomial: no lookups (eight loads and their shuffles cost more)
+        const __m256 one = _mm256_set1_ps(1.0f);
+        const __m256 x = _mm256_min_ps(v, one);
+        __m256 p = _mm256_set1_ps(kSrgbPoly[8]);
+#pragma GCC unroll 8
+        for (int i = 7; i >= 0; --i)
+            p = _mm256_fmadd_ps(p, x, _mm256_set1_ps(kSrgbPoly[i]));
+        const __m256 low = _mm256_mul_ps(x, _mm256_set1_ps(1.0f / 12.92f));
+        const __m256 r =
+            _mm256_blendv_ps(low, p, _mm256_cmp_ps(x, _mm256_set1_ps(0.04045f), _CMP_GT_OQ));
+        return _mm256_blendv_ps(r, one, _mm256_cmp_ps(v, one, _CMP_GE_OQ));
+    }
     const __m256 hi = _mm256_set1_ps(t->hi);
     const __m256 x = _mm256_mul_ps(_mm256_min_ps(v, hi), _mm256_set1_ps(t->scale));
     const __m256i idx = _mm256_min_epi32(_mm256_cvttps_epi32(x), _mm256_set1_epi32(t->size - 2));
@@ -339,7 +393,7 @@ RELUME_AVX2 inline __attribute__((always_inline)) int chunksAvx2(const Segment& 
             const float* w = s.weights + size_t(e) * size_t(s.stride);
             __m256 ev[C];
             if constexpr (Q) {
-                const int16_t* plane = s.qplanes[e] + s.at + size_t(i);
+                const int16_t* plane = s.qplanes[e] + s.qat + size_t(i);
 #pragma GCC unroll 2
                 for (int c = 0; c < C; ++c)
                     ev[c] = _mm256_cvtepi32_ps(_mm256_cvtepi16_epi32(
@@ -471,32 +525,32 @@ void rowTerms(const Model& m, const CompactEigen* ce, const LightCombination& co
               RowTerms& t) {
     const BlockLayout& L = m.layout;
     const int nc = m.components(), blocks = L.count(), lights = comb.lights;
-    const size_t ps = m.planeSize();
+    const int k = m.k > 0 ? m.k : nc, groups = m.k > 0 ? nc / m.k : 1;
+    const size_t ps = m.planeSize(), lightStride = size_t(nc) * blocks;
     t.planes.clear();
     t.qplanes.clear();
     t.weights.clear();
     t.first.assign(size_t(L.blocksX) + 1, 0);
-    t.planes.reserve(size_t(L.blocksX) * nc);
-    t.weights.reserve(size_t(L.blocksX) * nc * lights);
     for (int bx = 0; bx < L.blocksX; ++bx) {
         const int b = by * L.blocksX + bx;
-        for (int j = 0; j < nc; ++j) {
-            const int group = m.k > 0 ? j / m.k : 0, order = m.k > 0 ? j % m.k : 0;
-            if (order >= m.rankOf(group, b))
-                continue;
-            // A component no light weighs costs nothing (a sample block under a light between
-            // samples: only the neighbouring samples' components).
-            bool any = false;
-            for (int l = 0; l < lights && !any; ++l)
-                any = comb.lightCoeff[(size_t(l) * nc + j) * blocks + b] != 0.0f;
-            if (!any)
-                continue;
-            t.planes.push_back(&m.eigenRgb[size_t(j) * ps * 3]);
-            const float scale = ce ? ce->scaleOf(j, b) : 1.0f;
-            if (ce)
-                t.qplanes.push_back(ce->plane(j, ps));
-            for (int l = 0; l < lights; ++l)
-                t.weights.push_back(comb.lightCoeff[(size_t(l) * nc + j) * blocks + b] * scale);
+        for (int g = 0; g < groups; ++g) {
+            const int rank = std::min(m.rankOf(g, b), k);
+            for (int j = g * k; j < g * k + rank; ++j) {
+                // A component no light weighs costs nothing (a sample block under a light
+                // between samples: only the neighbouring samples' components).
+                const float* c = comb.lightCoeff.data() + size_t(j) * blocks + b;
+                bool any = false;
+                for (int l = 0; l < lights && !any; ++l)
+                    any = c[size_t(l) * lightStride] != 0.0f;
+                if (!any)
+                    continue;
+                t.planes.push_back(&m.eigenRgb[size_t(j) * ps * 3]);
+                const float scale = ce ? ce->scaleOf(j, b) : 1.0f;
+                if (ce)
+                    t.qplanes.push_back(ce->tile(j, b));
+                for (int l = 0; l < lights; ++l)
+                    t.weights.push_back(c[size_t(l) * lightStride] * scale);
+            }
         }
         t.first[size_t(bx) + 1] = int(t.planes.size());
     }
@@ -532,6 +586,10 @@ void renderPerLightDeblocked(const Model& m, const CompactEigen* ce, const Light
     } buffers{scratch, {}};
     for (int i = std::min(resolveThreads(threads), L.blocksY); i > 0; --i)
         buffers.list.push_back(scratch.take((2 * kRead + 1) * rowFloats));
+    // Each block row's terms, once (a task also rebuilds the rows below its bottom edge).
+    std::vector<RowTerms> rows(size_t(L.blocksY));
+    parallelFor(L.blocksY, threads,
+                [&](int by, int) { rowTerms(m, ce, comb, by, rows[size_t(by)]); });
     parallelFor(L.blocksY, threads, [&](int by, int slot) {
         const int y0 = by * B, y1 = std::min(H, y0 + B);
         const bool below = y1 < H;
@@ -541,10 +599,8 @@ void renderPerLightDeblocked(const Model& m, const CompactEigen* ce, const Light
         const int computeEnd = below ? y1 + qSide : H;
         if (outStart >= outEnd)
             return;
-        RowTerms cur, next;
-        rowTerms(m, ce, comb, by, cur);
-        if (below)
-            rowTerms(m, ce, comb, by + 1, next);
+        const RowTerms& cur = rows[size_t(by)];
+        const RowTerms& next = rows[size_t(below ? by + 1 : by)];
         float* buf = buffers.list[size_t(slot)].data();
         const int bandFirst = y1 - kRead;
         auto rowBuffer = [&](int y) {
@@ -579,6 +635,9 @@ void renderPerLightDeblocked(const Model& m, const CompactEigen* ce, const Light
                     const int x0 = bx * B;
                     Segment s;
                     s.at = rowIn + size_t(x0) * 3;
+                    s.qat = ce ? (y < y1 ? size_t(y - y0) * ce->strideOf(by)
+                                         : size_t(y - y1) * ce->strideOf(by + 1))
+                               : 0;
                     s.mean = m.meanRgb.data() + s.at;
                     s.planes = t.planes.data() + t.first[size_t(bx)];
                     s.qplanes = ce ? t.qplanes.data() + t.first[size_t(bx)] : nullptr;
@@ -647,6 +706,7 @@ void renderPerLight(const Model& m, const CompactEigen* ce, const LightCombinati
                 const int x0 = bx * B;
                 Segment s;
                 s.at = rowIn + size_t(x0) * 3;
+                s.qat = ce ? size_t(y - y0) * ce->strideOf(by) : 0;
                 s.mean = m.meanRgb.data() + s.at;
                 s.planes = planes.data() + first[size_t(bx)];
                 s.qplanes = ce ? terms.qplanes.data() + first[size_t(bx)] : nullptr;
@@ -870,7 +930,7 @@ void RelightEngine::render(const LightCombination& comb, ImageF& out, int thread
                     continue;
                 Term t;
                 t.eigen = &m.eigenRgb[size_t(j) * ps * 3];
-                t.qeigen = ce ? ce->plane(j, ps) : nullptr;
+                t.qeigen = ce ? ce->tile(j, b) : nullptr;
                 const float scale = ce ? ce->scaleOf(j, b) : 1.0f;
                 bool any = false;
                 for (int i = 0; i < kPeriod; ++i) {
@@ -906,7 +966,7 @@ void RelightEngine::render(const LightCombination& comb, ImageF& out, int thread
                 for (int e = first[size_t(bx)]; e < first[size_t(bx) + 1]; ++e) {
                     const Term& term = terms[size_t(e)];
                     if (term.qeigen) {
-                        const int16_t* eig = term.qeigen + at;
+                        const int16_t* eig = term.qeigen + size_t(y - y0) * ce->strideOf(by);
                         for (int i = 0; i < whole; i += kPeriod)
                             for (int t = 0; t < kPeriod; ++t)
                                 dst[i + t] += term.weight[t] * float(eig[i + t]);
