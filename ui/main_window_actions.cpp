@@ -15,6 +15,7 @@
 #include "panels/tiles/tile_panel.h"
 #include "render/gl_probe.h"
 #include "session/studio_session.h"
+#include "session/tile_streamer.h"
 #include "util/app_settings.h"
 #include "util/format.h"
 #include "util/help.h"
@@ -32,7 +33,9 @@
 #include <QMenuBar>
 #include <QMessageBox>
 #include <QMimeData>
+#include <QPointer>
 #include <QStatusBar>
+#include <QThreadPool>
 #include <QToolButton>
 #include <QWhatsThis>
 
@@ -64,7 +67,10 @@ void MainWindow::createActions() {
                    &MainWindow::exportReportDialog);
     file->addAction(tr("Export for &Web Viewers…"), this, [this] {
         const auto snap = session_->current();
-        if (!openWebExportDialog(this, snap ? snap->model : nullptr, stemOf(session_->info())))
+        const QString tiled =
+            snap && snap->tiled ? QString::fromStdString(snap->tiled->path()) : QString();
+        if (!openWebExportDialog(this, snap ? snap->model : nullptr, stemOf(session_->info()),
+                                 tiled))
             showError(tr("Export"), tr("Nothing has been encoded yet."));
     });
     file->addSeparator();
@@ -211,6 +217,23 @@ void MainWindow::saveBundleDialog() {
                                      tr("Relume bundles (*.relume)"));
     if (path.isEmpty())
         return;
+    if (snap->tiled) { // a tiled bundle open from its file: a copy of it (on a pool thread)
+        const uint64_t bytes = snap->tiled->index().fileBytes;
+        statusBar()->showMessage(tr("Saving the tiled bundle to %1…").arg(path));
+        QPointer<MainWindow> self(this);
+        QThreadPool::globalInstance()->start([self, snap, path, bytes] {
+            const QString err = saveBundle(*snap, path);
+            QMetaObject::invokeMethod(
+                qApp,
+                [self, err, path, bytes] {
+                    if (self)
+                        self->reportWrite(tr("Tiled bundle (%1)").arg(formatBytes(bytes)),
+                                          err.isEmpty() ? QStringList() : QStringList{err}, path);
+                },
+                Qt::QueuedConnection);
+        });
+        return;
+    }
     const QString err = saveBundle(*snap, path);
     reportWrite(tr("Bundle (%1)").arg(formatBytes(snap->stats().bundleBytes)),
                 err.isEmpty() ? QStringList() : QStringList{err}, path);

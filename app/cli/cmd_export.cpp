@@ -5,6 +5,7 @@
 #include "json.h"
 
 #include "relume/bundle.h"
+#include "relume/tiled_bundle.h"
 #include "relume/web_export.h"
 
 #include <chrono>
@@ -68,39 +69,55 @@ int cmdExport(const std::vector<std::string>& argv) {
             "--quality");
 
     const auto t0 = std::chrono::steady_clock::now();
+    const bool json = a.has("--json");
+    auto printPtm = [&](const PtmReport& r, int lights) {
+        const double secs =
+            std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+        if (json) {
+            Json w = {
+                {"output", out},    {"format", "ptm"},           {"ptm_format", "PTM_FORMAT_LRGB"},
+                {"width", r.width}, {"height", r.height},        {"lights", lights},
+                {"bytes", r.bytes}, {"model_psnr", r.modelPsnr}, {"export_psnr", r.exportPsnr},
+                {"seconds", secs}};
+            std::fputs(jsonText(w).c_str(), stdout);
+        } else {
+            std::printf("%s: PTM 1.2 LRGB, %dx%d, %d lights, %llu bytes\n", out.c_str(), r.width,
+                        r.height, lights, (unsigned long long)r.bytes);
+            std::printf("PSNR against the bundle's relighting at the captured lights: fitted "
+                        "model %.2f dB, file as written %.2f dB (%.1f s)\n",
+                        r.modelPsnr, r.exportPsnr, secs);
+        }
+        return 0;
+    };
+    if (isTiledBundleFile(a.positional()[0])) {
+        // Streamed tile by tile (relume/web_export.h); the OpenLIME models are fitted to the
+        // whole image's relighting at once, which a tiled (large) bundle is made to avoid.
+        if (format != "ptm")
+            return exportFailure(Status::error(
+                ErrorCode::Unsupported,
+                a.positional()[0] +
+                    ": a tiled bundle exports as --format ptm (written tile by tile); "
+                    "--format openlime reads untiled bundles only"));
+        auto info = TiledBundleReader::open(a.positional()[0]);
+        if (!info)
+            return exportFailure(info.status());
+        const int lights = (*info)->info() ? (*info)->info()->header.count : 0;
+        auto r = exportPtmTiled(a.positional()[0], out, !a.has("--no-deblock"), o.threads);
+        if (!r)
+            return exportFailure(r.status());
+        return printPtm(*r, lights);
+    }
     auto m = loadBundle(a.positional()[0], o.threads);
     if (!m)
         return exportFailure(m.status());
     m->deblock = !a.has("--no-deblock");
     const WebReference ref = webReference(*m, o.threads);
-    const bool json = a.has("--json");
 
     if (format == "ptm") {
         auto r = exportPtm(ref, out);
         if (!r)
             return exportFailure(r.status());
-        const double secs =
-            std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-        if (json) {
-            Json w = {{"output", out},
-                      {"format", "ptm"},
-                      {"ptm_format", "PTM_FORMAT_LRGB"},
-                      {"width", r->width},
-                      {"height", r->height},
-                      {"lights", ref.count},
-                      {"bytes", r->bytes},
-                      {"model_psnr", r->modelPsnr},
-                      {"export_psnr", r->exportPsnr},
-                      {"seconds", secs}};
-            std::fputs(jsonText(w).c_str(), stdout);
-        } else {
-            std::printf("%s: PTM 1.2 LRGB, %dx%d, %d lights, %llu bytes\n", out.c_str(), r->width,
-                        r->height, ref.count, (unsigned long long)r->bytes);
-            std::printf("PSNR against the bundle's relighting at the captured lights: fitted "
-                        "model %.2f dB, file as written %.2f dB (%.1f s)\n",
-                        r->modelPsnr, r->exportPsnr, secs);
-        }
-        return 0;
+        return printPtm(*r, ref.count);
     }
 
     auto r = exportOpenLime(ref, out, o);

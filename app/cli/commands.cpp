@@ -198,8 +198,9 @@ usage:
       components; --model hsh: hemispherical harmonics, colorspace rgb, 27 planes. JPEG
       quality Q (default 0: the lowest of 95, 98, 100 within 1 dB of the fit). --tiles
       deepzoom adds plane_J.dzi + plane_J_files/ pyramids (--tile-size, default 254). ptm:
-      PTM 1.2 PTM_FORMAT_LRGB for RTIViewer. Prints the PSNR of the fitted model and of the
-      files as written (re-read and evaluated by the format's arithmetic).
+      PTM 1.2 PTM_FORMAT_LRGB for RTIViewer; a tiled bundle exports as ptm only, written tile
+      by tile (the image's relighting is never held whole). Prints the PSNR of the fitted
+      model and of the files as written (evaluated by the format's arithmetic).
   relume-cli --version | --help
 
 Options: given as --k 5 or --k=5, each once (--light repeats); -o is --output; a flag takes

@@ -75,5 +75,19 @@ echo "eval: tiled (32 px tiles) $pt dB, untiled $pp dB"
 awk -v t="$pt" -v p="$pp" 'BEGIN { exit !(t + 0 > 25 && t + 1.5 > p + 0) }' && ok \
   || bad "eval of the tiled bundle: $pt dB against $pp dB untiled"
 
+# export: a PTM written tile by tile, that RTIViewer's layout holds (9 bytes a pixel after the
+# header); OpenLIME refused by name, writing nothing.
+expect 0 "PTM 1.2 LRGB, 384x384, 12 lights" -- "$CLI" export "$B" --format ptm -o "$W/t.ptm"
+python3 - "$W/t.ptm" <<'PY' && ok || bad "export of a tiled bundle wrote no 384x384 PTM"
+import sys
+b = open(sys.argv[1], "rb").read()
+lines = b.split(b"\n", 6)
+assert lines[0] == b"PTM_1.2" and lines[1] == b"PTM_FORMAT_LRGB", lines[:2]
+assert (int(lines[2]), int(lines[3])) == (384, 384), lines[2:4]
+assert len(lines[6]) == 384 * 384 * 9, len(lines[6])
+PY
+expect 1 "u.relume: a tiled bundle exports as --format ptm" -- "$CLI" export "$B" -o "$W/ol"
+[ ! -e "$W/ol" ] && ok || bad "a refused export wrote $W/ol"
+
 echo "cli_tiled: $pass passed, $fail failed"
 [ "$fail" -eq 0 ]

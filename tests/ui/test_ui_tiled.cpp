@@ -3,6 +3,8 @@
 // covering the visible part are decoded (through the snapshot's TileStreamer) and the pixels on
 // screen are those of the full-resolution tiles relit, not the overview's. Both renderers: the
 // OpenGL preview (run under xvfb-run; skipped without a GL context) and the CPU fallback.
+#include "export/exporter.h"
+#include "export/web_export_dialog.h"
 #include "main_window.h"
 #include "panels/preview/cpu_preview.h"
 #include "panels/preview/gl_preview.h"
@@ -18,6 +20,10 @@
 #include "relume/tiled_bundle.h"
 
 #include <QApplication>
+#include <QDir>
+#include <QFile>
+#include <QLabel>
+#include <QSignalSpy>
 #include <QTemporaryDir>
 #include <QtTest>
 
@@ -213,6 +219,59 @@ private slots:
         StudioSession session;
         CpuPreview cpu(&session);
         runZoom(&cpu, [&] { return cpu.grab().toImage(); });
+    }
+
+    // File > Save Bundle of a tiled bundle: a copy of its file (not the overview re-coded).
+    void saveCopiesTheTiledFile() {
+        DataInfo info;
+        auto snap = buildTiledSnapshot(bundle_, 0, info);
+        QVERIFY2(snap, snap ? "" : snap.status().message().c_str());
+        QTemporaryDir out;
+        const QString path = out.filePath(QStringLiteral("saved.relume"));
+        QCOMPARE(saveBundle(**snap, path), QString());
+        QFile a(bundle_), b(path);
+        QVERIFY(a.open(QIODevice::ReadOnly) && b.open(QIODevice::ReadOnly));
+        QVERIFY(a.readAll() == b.readAll());
+        QCOMPARE(QDir(out.path()).entryList(QDir::Files | QDir::Hidden),
+                 QStringList{QStringLiteral("saved.relume")}); // no temporary file left
+        QVERIFY(
+            !saveBundle(**snap, out.filePath(QStringLiteral("no/such/folder/x.relume"))).isEmpty());
+    }
+
+    // Export for Web Viewers of a tiled bundle: a PTM of the whole image at full resolution,
+    // written tile by tile from the file (not the overview); OpenLIME refused with the reason.
+    void webExportIsAFullResolutionPtm() {
+        DataInfo info;
+        auto snap = buildTiledSnapshot(bundle_, 0, info);
+        QVERIFY2(snap, snap ? "" : snap.status().message().c_str());
+        QTemporaryDir out;
+        WebExportDialog d((*snap)->model, QStringLiteral("tiled"), out.path(), nullptr, bundle_);
+        QCOMPARE(d.format(), WebExportDialog::Format::Ptm);
+        QVERIFY(d.findChild<QLabel*>(QStringLiteral("TiledNote")));
+        d.setFormat(WebExportDialog::Format::OpenLime);
+        QVERIFY(d.validate().contains(QStringLiteral("tiled bundle exports as PTM")));
+        d.setFormat(WebExportDialog::Format::Ptm);
+        QCOMPARE(d.validate(), QString());
+        QSignalSpy finished(&d, &WebExportDialog::finished);
+        d.start();
+        QVERIFY(finished.wait(120000));
+        QVERIFY2(d.succeeded(), qPrintable(d.errorText()));
+        QCOMPARE(d.ptmReport()->width, kImage);
+        QCOMPARE(d.ptmReport()->height, kImage);
+        QFile f(d.output());
+        QVERIFY(f.open(QIODevice::ReadOnly));
+        QVERIFY(f.readLine().startsWith("PTM_1.2"));
+        QCOMPARE(qint64(d.ptmReport()->bytes), f.size());
+        QVERIFY(f.size() > qint64(kImage) * kImage * 9);
+        QVERIFY(d.ptmReport()->exportPsnr > 15.0);
+        QCOMPARE(QDir(out.path()).entryList(QDir::Files | QDir::Hidden),
+                 QStringList{QStringLiteral("tiled.ptm")}); // no scratch file left
+        if (const QByteArray shots = qgetenv("RELUME_SHOT_DIR"); !shots.isEmpty()) {
+            d.show();
+            QTest::qWait(100);
+            d.grab().save(QDir(QString::fromLocal8Bit(shots))
+                              .filePath(QStringLiteral("tiled_web_export.png")));
+        }
     }
 };
 

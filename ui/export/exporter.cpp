@@ -2,6 +2,7 @@
 
 #include "models/history_model.h"
 #include "models/sweep_model.h"
+#include "session/tile_streamer.h"
 
 #include "relume/color.h"
 #include "relume/file_util.h"
@@ -33,6 +34,10 @@ QString saveImageAtomic(const QImage& image, const QString& path) {
 }
 
 QString saveBundle(const EncodeSnapshot& snap, const QString& path) {
+    if (snap.tiled) { // a tiled bundle open from its file: a copy of that file
+        const auto st = relume::copyFileAtomic(snap.tiled->path(), path.toStdString());
+        return st ? QString() : QString::fromStdString(st.message());
+    }
     if (!snap.result || snap.result->bundle.empty())
         return QObject::tr("%1: there is no encoded bundle to write").arg(path);
     const auto st = relume::writeFileAtomic(path.toStdString(), snap.result->bundle);

@@ -18,6 +18,8 @@ class SweepModel;
 
 // Error message, or empty on success.
 QString saveImageAtomic(const QImage& image, const QString& path);
+// The snapshot's bundle at path (a tiled bundle open from its file: a copy of that file; safe on
+// any thread).
 QString saveBundle(const EncodeSnapshot& snap, const QString& path);
 
 // The report's JSON (also used by tests).

@@ -36,6 +36,7 @@ struct WebExportDialog::Run {
     QPointer<WebExportDialog> dialog;
     // Inputs.
     std::shared_ptr<const relume::Model> model;
+    std::string tiled; // a tiled bundle's file: exported from it, tile by tile
     bool deblock = true;
     Format format = Format::OpenLime;
     std::string output;
@@ -71,6 +72,43 @@ void runExport(WebExportDialog::Run& run, const std::function<void(int, QString)
     QElapsedTimer t;
     t.start();
     auto done = [&] { run.seconds = double(t.nsecsElapsed()) * 1e-9; };
+    std::error_code ec;
+    if (!run.tiled.empty()) { // a tiled bundle: a PTM, tile by tile, from the file
+        const fs::path target = fs::absolute(fs::path(run.output), ec).lexically_normal();
+        const fs::path scratch = target.parent_path() / (scratchName().toStdString() + ".ptm");
+        int shown = 0;
+        auto r = relume::exportPtmTiled(
+            run.tiled, scratch.string(), run.deblock, run.options.threads,
+            [&](std::string_view what, double) {
+                const int step = what == "write" ? 2 : 1;
+                if (step != shown) {
+                    shown = step;
+                    stage(step,
+                          step == 1
+                              ? QCoreApplication::translate(
+                                    "WebExportDialog", "fitting the PTM tile by tile (the ranges)")
+                              : QCoreApplication::translate(
+                                    "WebExportDialog", "fitting the tiles again and writing them"));
+                }
+                return !run.cancel.load();
+            });
+        if (!r) {
+            fs::remove(scratch, ec);
+            if (r.status().code() == relume::ErrorCode::Cancelled)
+                run.cancelled = true;
+            else
+                run.error = QString::fromStdString(r.status().message());
+            return done();
+        }
+        fs::rename(scratch, target, ec);
+        if (ec) {
+            fs::remove(scratch, ec);
+            run.error = QString::fromStdString(target.string() + ": cannot write: " + ec.message());
+            return done();
+        }
+        run.ptmReport = *r;
+        return done();
+    }
     stage(1, QCoreApplication::translate("WebExportDialog",
                                          "relighting the bundle at its %1 captured lights")
                  .arg(run.model->directions.size()));
@@ -86,7 +124,6 @@ void runExport(WebExportDialog::Run& run, const std::function<void(int, QString)
         run.cancelled = true;
         return done();
     }
-    std::error_code ec;
     const fs::path target = fs::absolute(fs::path(run.output), ec).lexically_normal();
     if (run.format == WebExportDialog::Format::Ptm) {
         stage(2, QCoreApplication::translate("WebExportDialog",
@@ -161,12 +198,13 @@ void runExport(WebExportDialog::Run& run, const std::function<void(int, QString)
 } // namespace
 
 WebExportDialog::WebExportDialog(std::shared_ptr<const relume::Model> model, const QString& stem,
-                                 const QString& folder, QWidget* parent)
-    : QDialog(parent), model_(std::move(model)), folder_(folder), stem_(stem) {
+                                 const QString& folder, QWidget* parent, const QString& tiledPath)
+    : QDialog(parent), model_(std::move(model)), folder_(folder), stem_(stem),
+      tiledPath_(tiledPath) {
     setWindowTitle(tr("Export for Web Viewers"));
     setObjectName(QStringLiteral("WebExportDialog"));
     buildUi();
-    setFormat(Format::OpenLime);
+    setFormat(tiledPath_.isEmpty() ? Format::OpenLime : Format::Ptm);
 }
 
 WebExportDialog::~WebExportDialog() {
@@ -184,6 +222,16 @@ void WebExportDialog::buildUi() {
         this);
     intro->setWordWrap(true);
     top->addWidget(intro);
+    if (!tiledPath_.isEmpty()) {
+        auto* tiled = new QLabel(
+            tr("This is a tiled bundle: it exports as a PTM, written tile by tile from the file at "
+               "full resolution (the whole image's relighting is never held). The OpenLIME models "
+               "are fitted to the whole image at once and need an untiled bundle."),
+            this);
+        tiled->setObjectName(QStringLiteral("TiledNote"));
+        tiled->setWordWrap(true);
+        top->addWidget(tiled);
+    }
 
     auto* form = new QFormLayout;
     format_ = new QComboBox(this);
@@ -301,7 +349,7 @@ void WebExportDialog::updateEnabled() {
     refine_->setEnabled(bilinear);
     resolution_->setEnabled(bilinear);
     tileSize_->setEnabled(deepZoom_->isChecked());
-    format_->setEnabled(!running_);
+    format_->setEnabled(!running_ && tiledPath_.isEmpty()); // a tiled bundle: PTM only
     output_->setEnabled(!running_);
     deblock_->setEnabled(!running_);
     export_->setEnabled(!running_ && model_);
@@ -363,6 +411,9 @@ QString WebExportDialog::validate(relume::WebExportOptions* options) const {
     o.tileSize = tileSize_->value();
     if (!model_)
         return tr("Nothing has been encoded yet.");
+    if (!tiledPath_.isEmpty() && format() != Format::Ptm)
+        return tr("A tiled bundle exports as PTM, tile by tile: the OpenLIME models are fitted "
+                  "to the whole image at once.");
     if (output().isEmpty())
         return tr("Give the output %1.").arg(format() == Format::Ptm ? tr("file") : tr("folder"));
     if (format() == Format::OpenLime && o.model == relume::WebModel::Bilinear &&
@@ -406,6 +457,7 @@ void WebExportDialog::start() {
     auto run = std::make_shared<Run>();
     run->dialog = this;
     run->model = model_;
+    run->tiled = tiledPath_.toStdString();
     run->deblock = deblock_->isChecked();
     run->format = format();
     run->output = output().toStdString();
@@ -516,10 +568,11 @@ void WebExportDialog::reject() {
 }
 
 bool openWebExportDialog(QWidget* parent, std::shared_ptr<const relume::Model> model,
-                         const QString& stem) {
+                         const QString& stem, const QString& tiledPath) {
     if (!model)
         return false;
-    auto* d = new WebExportDialog(std::move(model), stem, AppSettings::lastFolder(), parent);
+    auto* d =
+        new WebExportDialog(std::move(model), stem, AppSettings::lastFolder(), parent, tiledPath);
     d->setAttribute(Qt::WA_DeleteOnClose);
     d->open();
     return true;

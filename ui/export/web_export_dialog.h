@@ -36,9 +36,12 @@ class WebExportDialog : public QDialog {
 public:
     enum class Format { OpenLime = 0, Ptm = 1 };
 
-    // `stem` names the default output (stem_openlime/, stem.ptm) in `folder`.
+    // `stem` names the default output (stem_openlime/, stem.ptm) in `folder`. `tiledPath`: the
+    // model is the overview of that tiled bundle, which exports as PTM only, tile by tile from
+    // the file (relume::exportPtmTiled, with its progress; Stop takes effect within a tile).
     WebExportDialog(std::shared_ptr<const relume::Model> model, const QString& stem,
-                    const QString& folder, QWidget* parent = nullptr);
+                    const QString& folder, QWidget* parent = nullptr,
+                    const QString& tiledPath = QString());
     ~WebExportDialog() override;
 
     // The controls (for the tests as for the user).
@@ -106,6 +109,7 @@ private:
     QCheckBox* deepZoom_ = nullptr;
     QSpinBox* tileSize_ = nullptr;
     QCheckBox* deblock_ = nullptr;
+    QString tiledPath_;
     QLabel* stage_ = nullptr;
     QProgressBar* progress_ = nullptr;
     QLabel* result_ = nullptr;
@@ -117,6 +121,6 @@ private:
 // The studio's hook: the dialog on the current bundle's model (non-modal, deleted when closed),
 // or false (nothing shown) when there is no model.
 bool openWebExportDialog(QWidget* parent, std::shared_ptr<const relume::Model> model,
-                         const QString& stem);
+                         const QString& stem, const QString& tiledPath = QString());
 
 } // namespace relume::ui

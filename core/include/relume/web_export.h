@@ -25,6 +25,7 @@
 #pragma once
 
 #include "relume/model.h"
+#include "relume/progress.h"
 #include "relume/status.h"
 
 #include <Eigen/Core>
@@ -100,5 +101,16 @@ struct PtmReport {
 Result<PtmReport> exportPtm(const Model& model, const std::string& path, int threads = 0);
 Result<PtmReport> exportPtm(const WebReference& reference, const std::string& path);
 Result<double> evaluatePtm(const std::string& path, const WebReference& reference);
+// The same PTM from a tiled bundle (format version 2), tile by tile, so that the image's
+// relighting is never held whole: a first pass over the tiles fits every pixel and takes each
+// coefficient's range (from every pixel, or an even sample of 2^21 of them on larger images), a
+// second fits each tile again and writes its rows where they belong in the file (a temporary
+// file, renamed when complete). Memory: one tile's relighting at the captured lights, and the
+// range samples. Each tile is relit on its own (deblock: the filter within the tile, not across
+// its seams). exportPsnr is measured as the tiles are written, with a reader's arithmetic (the
+// header's printed scales). progress: stage "fit" then "write", fraction over both passes.
+Result<PtmReport> exportPtmTiled(const std::string& bundlePath, const std::string& path,
+                                 bool deblock = true, int threads = 0,
+                                 const ProgressFn& progress = {});
 
 } // namespace relume

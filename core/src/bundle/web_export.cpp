@@ -3,6 +3,8 @@
 // legacy PTM 1.2 LRGB file. See relume/web_export.h for the layouts.
 #include "relume/web_export.h"
 
+#include "bundle/web_common.h"
+
 #include "relume/color.h"
 #include "relume/file_util.h"
 #include "relume/image_io.h"
@@ -27,31 +29,16 @@ namespace relume {
 
 namespace {
 
+using detail::checkReference;
+using detail::num;
+using detail::planeRange;
+using detail::to8;
+using detail::viewerLight;
+
 constexpr int kBlockPixels = 4096;
 
 Status fail(ErrorCode code, const std::string& message) {
     return Status::error(code, message);
-}
-
-uint8_t to8(double v) {
-    if (!(v > 0))
-        return 0;
-    if (v >= 1)
-        return 255;
-    return uint8_t(std::lround(v * 255.0));
-}
-
-// The light as the viewers take it: (x, y) of the unit direction, z recomputed (OpenLIME's
-// setLight maps the square to the disc and sets z = sqrt(1 - x^2 - y^2)).
-Eigen::Vector3d viewerLight(const Eigen::Vector3d& d) {
-    const double n = d.norm();
-    double x = n > 0 ? d.x() / n : 0, y = n > 0 ? d.y() / n : 0;
-    const double r = std::sqrt(x * x + y * y);
-    if (r > 1) {
-        x /= r;
-        y /= r;
-    }
-    return {x, y, std::sqrt(std::max(0.0, 1 - x * x - y * y))};
 }
 
 // OpenLIME BLN.lightWeights / Relight Rti::lightWeightsBilinear: the octahedral map of the
@@ -98,34 +85,6 @@ std::array<double, 9> hshWeights(const Eigen::Vector3d& l) {
             std::sqrt(5 / (2 * PI)) * (1 - 6 * cosT + 6 * cosT2),
             std::sqrt(30 / PI) * ((-1 + 2 * cosT) * sq * std::sin(phi)),
             std::sqrt(30 / PI) * ((-cosT + cosT2) * std::sin(2 * phi))};
-}
-
-// PTM polynomial terms in the file's order: Lu^2, Lv^2, Lu Lv, Lu, Lv, 1.
-std::array<double, 6> ptmTerms(const Eigen::Vector3d& l) {
-    const double u = l.x(), v = l.y();
-    return {u * u, v * v, u * v, u, v, 1.0};
-}
-
-std::string num(double v) {
-    char buf[32];
-    std::snprintf(buf, sizeof buf, "%.9g", std::isfinite(v) ? v : 0.0);
-    return buf;
-}
-
-// Quantisation range of one plane: the [0.0002, 0.9998] quantiles (a few outliers clip rather
-// than coarsen the step for every pixel), widened to at least 1e-6.
-std::pair<float, float> planeRange(std::vector<float> v) {
-    if (v.empty())
-        return {0.f, 1.f};
-    const size_t n = v.size();
-    const size_t lo = size_t(0.0002 * double(n)), hi = std::min(n - 1, size_t(0.9998 * double(n)));
-    std::nth_element(v.begin(), v.begin() + lo, v.end());
-    const float a = v[lo];
-    std::nth_element(v.begin(), v.begin() + hi, v.end());
-    float b = v[hi];
-    if (!(b > a + 1e-6f))
-        b = a + 1e-6f;
-    return {a, b};
 }
 
 struct Planes {
@@ -664,14 +623,6 @@ std::string infoJson(const Fit& fit, const WebReference& ref, int quality) {
     return s.str();
 }
 
-Status checkReference(const WebReference& ref) {
-    if (ref.width <= 0 || ref.height <= 0 || ref.count <= 0 ||
-        ref.rgb.size() != ref.pixels() * size_t(ref.count) * 3 ||
-        ref.directions.size() != size_t(ref.count))
-        return fail(ErrorCode::InvalidArgument, "empty or inconsistent relit images");
-    return Status::ok();
-}
-
 } // namespace
 
 WebReference webReference(const Model& model, int threads) {
@@ -883,170 +834,6 @@ Result<double> evaluateOpenLime(const std::string& dir, const WebReference& ref)
     } catch (const std::exception& e) {
         return fail(ErrorCode::BadInput, infoPath + ": " + e.what());
     }
-}
-
-// ---- PTM 1.2, PTM_FORMAT_LRGB ----
-
-Result<PtmReport> exportPtm(const Model& model, const std::string& path, int threads) {
-    return exportPtm(webReference(model, threads), path);
-}
-
-Result<PtmReport> exportPtm(const WebReference& ref, const std::string& path) {
-    RELUME_TRY(checkReference(ref));
-    const int m = ref.count, W = ref.width, H = ref.height;
-    const size_t P = ref.pixels();
-    Eigen::MatrixXd T(m, 6);
-    for (int l = 0; l < m; ++l) {
-        const auto t = ptmTerms(viewerLight(ref.directions[size_t(l)]));
-        for (int k = 0; k < 6; ++k)
-            T(l, k) = t[size_t(k)];
-    }
-    const Eigen::MatrixXd Pinv =
-        (T.transpose() * T + 1e-9 * Eigen::MatrixXd::Identity(6, 6)).ldlt().solve(T.transpose());
-    std::vector<float> coef(6 * P);
-    std::vector<uint8_t> rgb(3 * P);
-    double sseModel = 0;
-    Eigen::VectorXd Lum(m);
-    for (size_t i = 0; i < P; ++i) {
-        // The pixel's colour: its mean over the lights, brightest channel at 255.
-        double mean[3] = {0, 0, 0};
-        for (int l = 0; l < m; ++l)
-            for (int c = 0; c < 3; ++c)
-                mean[c] += ref.rgb[(size_t(l) * P + i) * 3 + size_t(c)];
-        const double mx = std::max({mean[0], mean[1], mean[2]});
-        double rho[3], rr = 0;
-        for (int c = 0; c < 3; ++c) {
-            rgb[i * 3 + size_t(c)] = mx > 0 ? uint8_t(std::lround(255.0 * mean[c] / mx)) : 255;
-            rho[c] = rgb[i * 3 + size_t(c)];
-            rr += rho[c] * rho[c];
-        }
-        // Luminance (0..255 units) that best scales that colour to each light's pixel.
-        for (int l = 0; l < m; ++l) {
-            double s = 0;
-            for (int c = 0; c < 3; ++c)
-                s += rho[c] * ref.rgb[(size_t(l) * P + i) * 3 + size_t(c)];
-            Lum(l) = 255.0 * s / rr;
-        }
-        const Eigen::VectorXd a = Pinv * Lum;
-        const Eigen::VectorXd L = T * a;
-        for (int l = 0; l < m; ++l)
-            for (int c = 0; c < 3; ++c) {
-                const double d = double(to8(L(l) / 255.0 * rho[c] / 255.0)) -
-                                 ref.rgb[(size_t(l) * P + i) * 3 + size_t(c)];
-                sseModel += d * d;
-            }
-        for (int k = 0; k < 6; ++k)
-            coef[size_t(k) * P + i] = float(a(k));
-    }
-    // Per coefficient: an integer bias in 0..255 and a scale covering the range.
-    float scale[6];
-    int bias[6];
-    for (int k = 0; k < 6; ++k) {
-        auto [lo, hi] = planeRange(
-            std::vector<float>(coef.begin() + long(k * P), coef.begin() + long((k + 1) * P)));
-        lo = std::min(lo, 0.f);
-        hi = std::max(hi, 0.f);
-        int b = int(std::lround(255.0 * -lo / (double(hi) - lo)));
-        b = std::clamp(b, 0, 255);
-        double s = 1e-6;
-        if (hi > 0)
-            s = std::max(s, hi / (b < 255 ? 255.0 - b : 1e-6));
-        if (lo < 0)
-            s = std::max(s, -lo / (b > 0 ? double(b) : 1e-6));
-        scale[k] = float(s);
-        bias[k] = b;
-    }
-    std::ostringstream head;
-    head << "PTM_1.2\nPTM_FORMAT_LRGB\n" << W << "\n" << H << "\n";
-    for (int k = 0; k < 6; ++k)
-        head << (k ? " " : "") << num(scale[k]);
-    head << "\n";
-    for (int k = 0; k < 6; ++k)
-        head << (k ? " " : "") << bias[k];
-    head << "\n";
-    const std::string h = head.str();
-    const size_t off = h.size();
-    std::vector<uint8_t> bytes(off + P * 9, 0);
-    std::copy(h.begin(), h.end(), bytes.begin());
-    // Rows bottom to top: all pixels' six coefficients, then all pixels' RGB.
-    for (int y = 0; y < H; ++y)
-        for (int x = 0; x < W; ++x) {
-            const size_t src = size_t(H - 1 - y) * W + x, dst = size_t(y) * W + x;
-            for (int k = 0; k < 6; ++k) {
-                const long q = std::lround(coef[size_t(k) * P + src] / scale[k] + bias[k]);
-                bytes[off + dst * 6 + size_t(k)] = uint8_t(std::clamp(q, 0L, 255L));
-            }
-            for (int c = 0; c < 3; ++c)
-                bytes[off + P * 6 + dst * 3 + size_t(c)] = rgb[src * 3 + size_t(c)];
-        }
-    RELUME_TRY(writeFileAtomic(path, bytes));
-    PtmReport rep;
-    rep.width = W;
-    rep.height = H;
-    rep.modelPsnr = psnrFromMse(sseModel / (double(P) * m * 3));
-    rep.bytes = bytes.size();
-    auto psnr = evaluatePtm(path, ref);
-    if (!psnr)
-        return psnr.status();
-    rep.exportPsnr = *psnr;
-    return rep;
-}
-
-Result<double> evaluatePtm(const std::string& path, const WebReference& ref) {
-    RELUME_TRY(checkReference(ref));
-    auto file = readFile(path);
-    if (!file)
-        return file.status();
-    const std::vector<uint8_t>& b = *file;
-    size_t pos = 0;
-    auto line = [&](std::string& out) {
-        out.clear();
-        while (pos < b.size() && b[pos] != '\n')
-            out.push_back(char(b[pos++]));
-        if (pos >= b.size())
-            return false;
-        ++pos;
-        while (!out.empty() && (out.back() == ' ' || out.back() == '\r'))
-            out.pop_back();
-        return true;
-    };
-    std::string l1, l2, lw, lh, ls, lb;
-    if (!line(l1) || !line(l2) || !line(lw) || !line(lh) || !line(ls) || !line(lb))
-        return fail(ErrorCode::BadInput, path + ": truncated PTM header");
-    if (l1 != "PTM_1.2" || l2 != "PTM_FORMAT_LRGB")
-        return fail(ErrorCode::BadInput, path + ": not a PTM 1.2 LRGB file");
-    const int W = std::atoi(lw.c_str()), H = std::atoi(lh.c_str());
-    std::istringstream ss(ls), sb(lb);
-    double scale[6];
-    double bias[6];
-    for (int k = 0; k < 6; ++k)
-        if (!(ss >> scale[k]) || !(sb >> bias[k]))
-            return fail(ErrorCode::BadInput,
-                        path + ": scale or bias line has fewer than 6 numbers");
-    if (W != ref.width || H != ref.height)
-        return fail(ErrorCode::BadInput, path + ": size is not the bundle's");
-    const size_t P = ref.pixels();
-    if (b.size() - pos != P * 9)
-        return fail(ErrorCode::BadInput, path + ": pixel data is not 9 bytes per pixel");
-    const uint8_t* coef = b.data() + pos;
-    const uint8_t* rgb = coef + P * 6;
-    double sse = 0;
-    for (int l = 0; l < ref.count; ++l) {
-        const auto t = ptmTerms(viewerLight(ref.directions[size_t(l)]));
-        for (int y = 0; y < H; ++y)
-            for (int x = 0; x < W; ++x) {
-                const size_t fi = size_t(H - 1 - y) * W + x, ri = size_t(y) * W + x;
-                double L = 0;
-                for (int k = 0; k < 6; ++k)
-                    L += t[size_t(k)] * (coef[fi * 6 + size_t(k)] - bias[k]) * scale[k];
-                for (int c = 0; c < 3; ++c) {
-                    const double d = double(to8(L / 255.0 * rgb[fi * 3 + size_t(c)] / 255.0)) -
-                                     ref.rgb[(size_t(l) * P + ri) * 3 + size_t(c)];
-                    sse += d * d;
-                }
-            }
-    }
-    return psnrFromMse(sse / (double(P) * ref.count * 3));
 }
 
 } // namespace relume

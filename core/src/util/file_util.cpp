@@ -78,6 +78,56 @@ Status writeFileAtomic(const std::string& path, std::span<const uint8_t> bytes) 
     return Status::ok();
 }
 
+Status copyFileAtomic(const std::string& from, const std::string& to) {
+    if (from.empty() || to.empty())
+        return Status::error(ErrorCode::InvalidArgument, "cannot copy: empty file path");
+    std::error_code ec;
+    if (std::filesystem::exists(to, ec) && std::filesystem::equivalent(from, to, ec))
+        return Status::ok(); // saving a file over itself
+    int in = ::open(from.c_str(), O_RDONLY | O_CLOEXEC);
+    if (in < 0)
+        return Status::error(errno == ENOENT ? ErrorCode::BadInput : ErrorCode::IoError,
+                             "cannot read " + from + ": " + errnoText());
+    const std::string temp = temporaryPathFor(to);
+    int out = ::open(temp.c_str(), O_WRONLY | O_CREAT | O_EXCL | O_CLOEXEC, 0644);
+    if (out < 0) {
+        std::string message =
+            "cannot write " + to + ": cannot create a temporary file (" + errnoText() + ")";
+        ::close(in);
+        return Status::error(ErrorCode::IoError, message);
+    }
+    auto fail = [&](const std::string& message) {
+        ::close(in);
+        if (out >= 0)
+            ::close(out);
+        ::unlink(temp.c_str());
+        return Status::error(ErrorCode::IoError, message);
+    };
+    std::vector<uint8_t> buffer(size_t(1) << 20);
+    for (;;) {
+        const ssize_t n = ::read(in, buffer.data(), buffer.size());
+        if (n < 0) {
+            if (errno == EINTR)
+                continue;
+            return fail("cannot read " + from + ": " + errnoText());
+        }
+        if (n == 0)
+            break;
+        if (!writeAll(out, buffer.data(), size_t(n)))
+            return fail("cannot write " + to + ": write failed (" + errnoText() + ")");
+    }
+    if (::fsync(out) != 0 && errno != EINVAL && errno != EROFS)
+        return fail("cannot write " + to + ": flush failed (" + errnoText() + ")");
+    const int closed = ::close(out);
+    out = -1;
+    if (closed != 0)
+        return fail("cannot write " + to + ": close failed (" + errnoText() + ")");
+    if (::rename(temp.c_str(), to.c_str()) != 0)
+        return fail("cannot write " + to + ": rename failed (" + errnoText() + ")");
+    ::close(in);
+    return Status::ok();
+}
+
 Status writeTextFileAtomic(const std::string& path, const std::string& text) {
     return writeFileAtomic(
         path, std::span<const uint8_t>(reinterpret_cast<const uint8_t*>(text.data()), text.size()));

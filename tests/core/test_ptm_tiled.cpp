@@ -1,0 +1,142 @@
+// A PTM written from a tiled bundle tile by tile (exportPtmTiled): the file a reader evaluates
+// against the tiles' own relighting at the PSNR the export reported, rows where they belong, the
+// same fit as the untiled export of the same relighting, and bad bundles refused by name with
+// nothing left behind.
+#include "relume/file_util.h"
+#include "relume/tiled_bundle.h"
+#include "relume/web_export.h"
+
+#include "test_util.h"
+
+#include <gtest/gtest.h>
+
+#include <filesystem>
+#include <fstream>
+
+namespace fs = std::filesystem;
+using namespace relume;
+
+namespace {
+
+std::string tempDir(const std::string& name) {
+    const fs::path p =
+        fs::temp_directory_path() / ("relume_ptm_tiled_" + name + "_" + std::to_string(::getpid()));
+    fs::remove_all(p);
+    fs::create_directories(p);
+    return p.string();
+}
+
+// 80 x 72 under 4 x 6 lights, tiles of 32 (3 x 3, the last column 16 px, the last row 8).
+std::string encodeSmallTiled(const std::string& dir) {
+    DataSet data = test::smallSample(80, 4, 6);
+    ImageStack cut;
+    cut.allocate(80, 72, data.stack.count, data.stack.format, data.stack.transfer);
+    for (int i = 0; i < data.stack.count; ++i)
+        std::copy_n(data.stack.u8Image(i), size_t(80) * 72 * 3, cut.u8Image(i));
+    data.stack = std::move(cut);
+    EncodeSettings s;
+    s.threads = 2;
+    TiledOptions o;
+    o.tileSize = 32;
+    const std::string path = dir + "/t.relume";
+    EXPECT_TRUE(encodeTiled(data, s, o, path));
+    return path;
+}
+
+// The tiles' relighting at the captured lights, each tile relit on its own, as one reference.
+WebReference tilesReference(const std::string& path) {
+    auto reader = TiledBundleReader::open(path);
+    EXPECT_TRUE(reader);
+    const TiledIndex& ix = (*reader)->index();
+    WebReference whole;
+    whole.width = ix.width;
+    whole.height = ix.height;
+    for (const TileEntry& t : ix.tiles) {
+        auto m = (*reader)->tile(t.x / ix.tileSize, t.y / ix.tileSize);
+        EXPECT_TRUE(m);
+        const WebReference part = webReference(*m);
+        if (whole.count == 0) {
+            whole.count = part.count;
+            whole.directions = part.directions;
+            whole.rgb.assign(whole.pixels() * size_t(whole.count) * 3, 0);
+        }
+        for (int l = 0; l < part.count; ++l)
+            for (int y = 0; y < part.height; ++y)
+                std::copy_n(
+                    &part.rgb[((size_t(l) * part.height + y) * part.width) * 3],
+                    size_t(part.width) * 3,
+                    &whole.rgb[((size_t(l) * whole.height + t.y + y) * whole.width + t.x) * 3]);
+    }
+    return whole;
+}
+
+} // namespace
+
+TEST(PtmTiled, TheFileIsTheTilesFitAndReadsBackAtTheReportedPsnr) {
+    const std::string dir = tempDir("roundtrip");
+    const std::string bundle = encodeSmallTiled(dir);
+    std::vector<std::string> stages;
+    auto r = exportPtmTiled(bundle, dir + "/t.ptm", true, 2, [&](std::string_view stage, double) {
+        if (stages.empty() || stages.back() != stage)
+            stages.emplace_back(stage);
+        return true;
+    });
+    ASSERT_TRUE(r) << r.status().message();
+    EXPECT_EQ(r->width, 80);
+    EXPECT_EQ(r->height, 72);
+    EXPECT_EQ(stages, (std::vector<std::string>{"fit", "write"}));
+    EXPECT_EQ(fs::file_size(dir + "/t.ptm"), r->bytes);
+    EXPECT_GT(r->bytes, uint64_t(80) * 72 * 9);
+
+    // A reader's evaluation of the file against the tiles' relighting: the export's own figure,
+    // and no row out of place (a flipped or shifted row would cost many dB).
+    const WebReference ref = tilesReference(bundle);
+    auto read = evaluatePtm(dir + "/t.ptm", ref);
+    ASSERT_TRUE(read) << read.status().message();
+    EXPECT_NEAR(*read, r->exportPsnr, 0.01);
+    EXPECT_GT(*read, 20.0);
+    EXPECT_LE(r->exportPsnr, r->modelPsnr + 0.05);
+
+    // The untiled export of the same relighting: the same per-pixel fit and the same ranges
+    // (every pixel sampled at this size), so the same file.
+    auto plain = exportPtm(ref, dir + "/plain.ptm");
+    ASSERT_TRUE(plain) << plain.status().message();
+    EXPECT_NEAR(plain->modelPsnr, r->modelPsnr, 1e-9);
+    auto a = readFile(dir + "/t.ptm"), b = readFile(dir + "/plain.ptm");
+    ASSERT_TRUE(a && b);
+    EXPECT_TRUE(*a == *b) << "the tiled export differs from the untiled one of the same images";
+    fs::remove_all(dir);
+}
+
+TEST(PtmTiled, BadBundlesAreRefusedByNameAndLeaveNoFile) {
+    const std::string dir = tempDir("bad");
+    const std::string bundle = encodeSmallTiled(dir);
+    auto bytes = readFile(bundle);
+    ASSERT_TRUE(bytes);
+    // A flipped byte inside a tile: that tile's error, naming the file; nothing written.
+    auto reader = TiledBundleReader::open(bundle);
+    ASSERT_TRUE(reader);
+    const TileEntry t = (*reader)->index().tile(2, 2);
+    std::vector<uint8_t> bad = *bytes;
+    bad[t.offset + t.size / 2] ^= 0x01;
+    ASSERT_TRUE(writeFileAtomic(dir + "/tile.relume", bad));
+    auto r = exportPtmTiled(dir + "/tile.relume", dir + "/out.ptm", true, 2);
+    ASSERT_FALSE(r);
+    EXPECT_NE(r.status().message().find("tile.relume"), std::string::npos) << r.status().message();
+    // Cut short: refused on open.
+    std::vector<uint8_t> cut(bytes->begin(), bytes->begin() + ptrdiff_t(bytes->size() / 2));
+    ASSERT_TRUE(writeFileAtomic(dir + "/cut.relume", cut));
+    r = exportPtmTiled(dir + "/cut.relume", dir + "/out.ptm", true, 2);
+    ASSERT_FALSE(r);
+    EXPECT_NE(r.status().message().find("cut.relume"), std::string::npos) << r.status().message();
+    // Cancelled half way through writing: no output, no temporary file.
+    r = exportPtmTiled(bundle, dir + "/out.ptm", true, 2,
+                       [](std::string_view stage, double) { return stage != "write"; });
+    ASSERT_FALSE(r);
+    EXPECT_EQ(r.status().code(), ErrorCode::Cancelled);
+    size_t left = 0;
+    for (const auto& e : fs::directory_iterator(dir))
+        left += e.path().filename().string().find("out.ptm") != std::string::npos;
+    EXPECT_EQ(left, 0u) << "an output or temporary file was left";
+    fs::remove_all(dir);
+}
