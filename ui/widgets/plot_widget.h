@@ -1,7 +1,10 @@
-// A small 2-D plot: line/marker/bar series, labelled axes with readable ticks (linear or log),
-// vertical markers (the current setting), a legend, and a tooltip with the hovered point's
-// settings. Renders to an image for export.
+// A small 2-D plot widget: line/marker/bar series, labelled axes with readable ticks (linear or
+// log), vertical markers (the current setting), a legend, and a tooltip with the hovered point's
+// settings. Drawn by the shared plot renderer (plot/plot_render.h, also the bench's figures);
+// renders to an image for export.
 #pragma once
+
+#include "plot/plot_render.h"
 
 #include <QColor>
 #include <QString>
@@ -11,27 +14,11 @@
 
 namespace relume::ui {
 
-struct PlotPoint {
-    double x = 0, y = 0;
-    QString tip; // shown on hover
-};
-
-struct PlotSeries {
-    QString name;
-    QColor color;
-    std::vector<PlotPoint> points;
-    bool lines = true;
-    bool markers = true;
-    bool bars = false;
-    bool dashed = false;
-};
-
-struct PlotMarker {
-    double x = 0;
-    QString label;
-    QColor color{90, 90, 90};
-    bool labelAtBottom = false; // where the legend (top right) would cover it
-};
+using PlotPoint = plot::Point;
+using PlotSeries = plot::Series;
+using PlotMarker = plot::Guide; // {value, label, colour, labelAtBottom, vertical}
+using plot::niceTicks;
+using plot::tickLabel;
 
 class PlotWidget : public QWidget {
     Q_OBJECT
@@ -47,8 +34,8 @@ public:
     void setSeries(std::vector<PlotSeries> series);
     void setMarkers(std::vector<PlotMarker> markers);
     void setEmptyText(const QString& text);
-    const std::vector<PlotSeries>& series() const { return series_; }
-    const QString& title() const { return title_; }
+    const std::vector<PlotSeries>& series() const { return plot_.series; }
+    const QString& title() const { return plot_.title; }
 
     // The tip of the point nearest to a widget position (within a few pixels), or empty.
     QString tipAt(QPoint pos) const;
@@ -65,18 +52,10 @@ protected:
     void leaveEvent(QEvent*) override;
 
 private:
-    struct Frame; // the axes' ranges and the plot rectangle of one paint
-    Frame frame(QRectF area, const QFontMetrics& fm) const;
-    void paintTo(QPainter& p, QRectF area) const;
-    QString title_, xLabel_, yLabel_, emptyText_;
-    bool logX_ = false, logY_ = false, integerX_ = false;
-    std::vector<PlotSeries> series_;
-    std::vector<PlotMarker> markers_;
-    int hoverSeries_ = -1, hoverPoint_ = -1;
+    plot::Frame frame() const;
+    plot::Style style() const;
+    plot::Plot plot_;
+    plot::Hit hover_;
 };
-
-// Tick positions for [lo, hi]: "nice" steps (1, 2, 5 x 10^n), or decades on a log axis.
-std::vector<double> niceTicks(double lo, double hi, int maxTicks, bool log, double minStep = 0);
-QString tickLabel(double v, double step);
 
 } // namespace relume::ui
