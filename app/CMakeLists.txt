@@ -3,6 +3,11 @@ add_subdirectory(bench)
 
 add_executable(relume-cli cli/main.cpp cli/commands.cpp cli/args.cpp cli/report.cpp cli/bench.cpp)
 target_link_libraries(relume-cli PRIVATE relume_bench relume_core)
+# The bench's PNG figures need Qt6::Gui (the studio's plot renderer); without Qt they are skipped.
+if(TARGET relume_bench_plot)
+  target_link_libraries(relume-cli PRIVATE relume_bench_plot)
+  target_compile_definitions(relume-cli PRIVATE RELUME_BENCH_PLOTS)
+endif()
 # Arguments parsed with CLI11, --json written with nlohmann-json (both header-only, Debian
 # libcli11-dev and nlohmann-json3-dev).
 find_package(CLI11 2.1 REQUIRED CONFIG)

@@ -265,11 +265,21 @@ struct Context {
         report += t.markdown() + "\n(`" + t.name + ".csv`)\n\n";
     }
     Status plot(const std::string& file, const PlotSpec& spec) {
+#ifdef RELUME_BENCH_PLOTS
         RELUME_TRY(writePlotPng((fs::path(outDir) / file).string(), spec));
         plots.push_back(file);
         report += "![" + spec.title + "](" + file + ")\n\n";
+#else
+        if (!plotsSkipped)
+            std::fprintf(stderr, "bench: no PNG figures (%s and the rest): relume-cli was built "
+                                 "without Qt (RELUME_BUILD_UI=OFF)\n",
+                         file.c_str());
+        plotsSkipped = true;
+        (void)spec;
+#endif
         return Status::ok();
     }
+    bool plotsSkipped = false;
     double inputBytes() const {
         return double(data.count()) * data.stack.width * data.stack.height * 3;
     }
@@ -432,7 +442,7 @@ Status runRateDistortion(Context& c) {
             for (size_t ai = 0; ai < c.plan.rdRa.size(); ++ai) {
                 const double ra = c.plan.rdRa[ai];
                 PlotSeries se;
-                se.color = plotColor(group); // colour: k and rank mode; marker: R_A
+                se.paletteIndex = group; // colour: k and rank mode; marker: R_A
                 se.marker = int(ai);
                 se.name = std::string(rankModeName(mode)) + " k " + std::to_string(k) + ", R_A " +
                           num(ra, 0) + " (R_B " + num(c.plan.rdRb.front(), 0) + ".." +

@@ -18,7 +18,9 @@ out=$("$CLI" bench "$W/missing.lp" -o "$W/x" 2>&1); [ $? -eq 1 ] && grep -q "mis
 D=$W/quick
 load0=$(cut -d' ' -f1 /proc/loadavg 2>/dev/null || echo 0)
 TIMEFORMAT='%R %U %S'
-{ time "$CLI" bench --quick -o "$D" >"$W/stdout.txt" 2>"$W/stderr.txt"; } 2>"$W/time.txt"
+# Without a display: the figures are drawn on Qt's offscreen platform, chosen by relume-cli.
+{ time env -u DISPLAY -u WAYLAND_DISPLAY -u QT_QPA_PLATFORM "$CLI" bench --quick -o "$D" \
+    >"$W/stdout.txt" 2>"$W/stderr.txt"; } 2>"$W/time.txt"
 rc=$?
 read -r wall user sys <"$W/time.txt"
 load1=$(cut -d' ' -f1 /proc/loadavg 2>/dev/null || echo 0)
@@ -49,7 +51,7 @@ M=$W/multi
 out=$("$CLI" bench sample sample --quick --size 24 --only codec -o "$M" 2>&1)
 rc=$?
 [ "$rc" -eq 0 ] && ok || bad "several-inputs bench exited $rc: $(tail -3 <<<"$out")"
-[ -s "$M/sample/report.md" ] && [ -s "$M/sample_2/codec_rd.png" ] && ok || bad "per-input folders missing"
+[ -s "$M/sample/report.md" ] && [ -s "$M/sample_2/report.md" ] && ok || bad "per-input folders missing"
 [ "$(wc -l <"$M/codec_summary.csv" 2>/dev/null || echo 0)" -eq 3 ] && ok || bad "codec_summary.csv should hold 2 rows"
 grep -q "^# Relume benchmark: several data sets" "$M/report.md" && grep -q '"datasets"' "$M/bench.json" &&
   ok || bad "summary report or bench.json missing"
@@ -73,11 +75,17 @@ for f in report.md bench.json psnr_vs_k.csv psnr_vs_rb.csv psnr_vs_ra.csv rate_d
   codec_compare.csv; do
   [ -s "$D/$f" ] && ok || bad "missing $f"
 done
+# A relume-cli built without Qt writes no figures and says so once.
+if grep -q "^bench: no PNG figures" "$W/stderr.txt"; then
+  [ "$(grep -c "^bench: no PNG figures" "$W/stderr.txt")" -eq 1 ] && ! ls "$D"/*.png >/dev/null 2>&1 &&
+    ok || bad "figures skipped, but not once and cleanly"
+else
 for f in psnr_vs_k.png psnr_vs_rb.png psnr_vs_ra.png rd_relume.png rd_curves.png \
   error_vs_time.png relight_error_vs_time.png codec_rd.png; do
   if [ "$(head -c 8 "$D/$f" 2>/dev/null | od -An -tx1 | tr -d ' \n')" = "89504e470d0a1a0a" ] &&
     [ "$(wc -c <"$D/$f")" -gt 2000 ]; then ok; else bad "$f is not a PNG plot"; fi
 done
+fi
 for h in "^# Relume benchmark" "^## 1\. PSNR against k" "^## 2\. Error against R_B" \
   "^## 3\. Rate-distortion" "^## 4\. Error against run time" "^## 5\. Peers at matched PSNR" \
   "^## 6\. Relighting frame rate" "^## 7\. Relume against x265" "^## Performance goals" \
@@ -157,7 +165,7 @@ M=$W/multi
 out=$("$CLI" bench sample sample --quick --size 24 --only codec -o "$M" 2>&1)
 rc=$?
 [ "$rc" -eq 0 ] && ok || bad "several-inputs bench exited $rc: $(tail -3 <<<"$out")"
-[ -s "$M/sample/report.md" ] && [ -s "$M/sample_2/codec_rd.png" ] && ok || bad "per-input folders missing"
+[ -s "$M/sample/report.md" ] && [ -s "$M/sample_2/report.md" ] && ok || bad "per-input folders missing"
 [ "$(wc -l <"$M/codec_summary.csv" 2>/dev/null || echo 0)" -eq 3 ] && ok || bad "codec_summary.csv should hold 2 rows"
 grep -q "^# Relume benchmark: several data sets" "$M/report.md" && grep -q '"datasets"' "$M/bench.json" &&
   ok || bad "summary report or bench.json missing"

@@ -1,8 +1,8 @@
-// The benchmark's pieces: the plotter, the matching of peers at equal PSNR, the per-pixel basis
-// peers, and the stage sweeps (which must equal what the encoder writes).
+// The benchmark's pieces: the matching of peers at equal PSNR, the per-pixel basis peers, and the
+// stage sweeps (which must equal what the encoder writes). Its figures are drawn by the studio's
+// plot renderer, tested in tests/ui/test_plot_render.cpp.
 #include "relume/bench_codec.h"
 #include "relume/bench_peers.h"
-#include "relume/bench_plot.h"
 #include "relume/bench_sweeps.h"
 #include "relume/bench_table.h"
 #include "relume/encoder.h"
@@ -23,94 +23,6 @@
 
 namespace relume {
 namespace {
-
-// --- plotter ----------------------------------------------------------------------------------
-
-TEST(BenchPlot, NiceTicksCoverTheRangeWithRoundSteps) {
-    const auto t = niceTicks(0.13, 9.7, 6);
-    ASSERT_GE(t.size(), 3u);
-    const double step = t[1] - t[0];
-    EXPECT_NEAR(step, 2.0, 1e-12);
-    EXPECT_GE(t.front(), 0.13);
-    EXPECT_LE(t.back(), 9.7);
-    for (size_t i = 1; i < t.size(); ++i)
-        EXPECT_NEAR(t[i] - t[i - 1], step, 1e-9);
-    EXPECT_EQ(niceTicks(3, 3).size(), 1u);
-    EXPECT_TRUE(niceTicks(NAN, 1).empty());
-    const auto neg = niceTicks(-0.5, 0.5, 4);
-    EXPECT_NE(std::find(neg.begin(), neg.end(), 0.0), neg.end()); // exactly 0, not 1e-17
-}
-
-TEST(BenchPlot, LogTicksAreDecadesAndTickLabelsMatchTheStep) {
-    const auto t = logTicks(3, 4000);
-    EXPECT_NE(std::find(t.begin(), t.end(), 10.0), t.end());
-    EXPECT_NE(std::find(t.begin(), t.end(), 1000.0), t.end());
-    for (double v : t) {
-        EXPECT_GE(v, 3);
-        EXPECT_LE(v, 4000);
-    }
-    EXPECT_TRUE(logTicks(-1, 10).empty());
-    EXPECT_EQ(formatTick(2.5, 0.5), "2.5");
-    EXPECT_EQ(formatTick(30, 10), "30");
-    EXPECT_EQ(formatTick(0.02, 0.01), "0.02");
-}
-
-int countColor(const RawImage& img, uint32_t c) {
-    int n = 0;
-    for (size_t p = 0; p + 2 < img.u8.size(); p += 3)
-        n += img.u8[p] == uint8_t(c >> 16) && img.u8[p + 1] == uint8_t(c >> 8) &&
-             img.u8[p + 2] == uint8_t(c);
-    return n;
-}
-
-TEST(BenchPlot, RendersSeriesInTheirColoursInsideTheFrame) {
-    PlotSpec s;
-    s.title = "t";
-    s.xLabel = "x";
-    s.yLabel = "y";
-    s.width = 400;
-    s.height = 300;
-    PlotSeries a;
-    a.name = "a";
-    a.x = {1, 2, 3};
-    a.y = {10, 20, 15};
-    a.color = 0x123456;
-    PlotSeries b;
-    b.name = "b";
-    b.x = {1, 2, NAN};
-    b.y = {5, 5, 5};
-    b.color = 0xab0000;
-    s.series = {a, b};
-    const RawImage img = renderPlot(s);
-    ASSERT_EQ(img.info.width, 400);
-    ASSERT_EQ(img.info.height, 300);
-    ASSERT_EQ(img.u8.size(), size_t(400 * 300 * 3));
-    EXPECT_GT(countColor(img, 0x123456), 50);
-    EXPECT_GT(countColor(img, 0xab0000), 20);
-    EXPECT_GT(countColor(img, 0x000000), 200); // frame, ticks and text
-    EXPECT_GT(countColor(img, 0xffffff), 400 * 300 / 2);
-
-    // An empty plot (or only non-finite data, or log axes with non-positive data) still renders.
-    PlotSpec e;
-    e.logX = e.logY = true;
-    PlotSeries z;
-    z.x = {0, -1};
-    z.y = {NAN, 2};
-    e.series = {z};
-    const RawImage empty = renderPlot(e);
-    EXPECT_EQ(empty.u8.size(), size_t(e.width) * e.height * 3);
-}
-
-TEST(BenchPlot, TextUsesTheBuiltInFont) {
-    RawImage img;
-    img.info = {60, 20, 3, SampleFormat::UInt8};
-    img.u8.assign(60 * 20 * 3, 255);
-    drawText(img, 0, 0, "A1", 0x000000);
-    const int dark = countColor(img, 0);
-    EXPECT_GT(dark, 10);
-    EXPECT_LT(dark, 2 * 6 * 13);
-    EXPECT_EQ(textWidth("abc"), 18);
-}
 
 // --- matching at equal PSNR -----------------------------------------------------------------
 

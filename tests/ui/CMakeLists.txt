@@ -53,6 +53,15 @@ add_test(NAME ui_input_warnings COMMAND test_ui_input_warnings)
 set_tests_properties(ui_sphere_import ui_web_export ui_input_warnings PROPERTIES
     ENVIRONMENT "${RELUME_UI_TEST_ENV}" TIMEOUT 300)
 
+# The shared plot renderer (relume_plot, Qt6::Gui only) and the bench's figures drawn by it.
+if(TARGET relume_bench_plot)
+  add_executable(test_plot_render test_plot_render.cpp)
+  target_link_libraries(test_plot_render PRIVATE relume_bench_plot Qt6::Test)
+  target_compile_options(test_plot_render PRIVATE ${RELUME_WARNINGS})
+  add_test(NAME plot_render COMMAND test_plot_render)
+  set_tests_properties(plot_render PROPERTIES ENVIRONMENT "${RELUME_UI_TEST_ENV}" TIMEOUT 120)
+endif()
+
 # relume --open sample --screenshot ... --quit, on the CPU preview.
 add_test(NAME ui_app_screenshot_cpu
          COMMAND relume --open sample --screenshot ${CMAKE_CURRENT_BINARY_DIR}/shot_cpu.png

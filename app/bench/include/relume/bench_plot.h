@@ -1,9 +1,8 @@
-// A small raster plotter for the benchmark figures (Qt-free): axes with ticks and labels in a
-// built-in 6x13 bitmap font, lines and markers per series, a legend, linear or log axes.
-// Written as an 8-bit RGB image, to PNG through image_io.
+// The benchmark's figures, described without Qt: series, guides, log axes. They are drawn by
+// the studio's plot renderer (ui/plot/plot_render.h) in relume_bench_plot (app/bench/plot),
+// which is built only with Qt (RELUME_BUILD_UI=ON); relume-cli then defines RELUME_BENCH_PLOTS.
 #pragma once
 
-#include "relume/image_io.h"
 #include "relume/status.h"
 
 #include <cstdint>
@@ -15,15 +14,13 @@ namespace relume {
 struct PlotSeries {
     std::string name;
     std::vector<double> x, y; // same length; non-finite points are skipped
-    uint32_t color = 0;       // 0xRRGGBB; 0 picks the palette entry of the series index
+    uint32_t color = 0;       // 0xRRGGBB; 0 picks the palette entry paletteIndex
+    int paletteIndex = -1;    // -1: the series index (callers colouring series by a group set it)
     bool line = true;
     bool markers = true;
     int marker = -1; // shape 0..4 (disc, square, triangle, diamond, cross); -1: by series index
     std::vector<std::string> labels; // optional, one per point: drawn beside its marker
 };
-
-// The palette entry i (cycled), for callers that colour series by a group.
-uint32_t plotColor(int i);
 
 // A horizontal or vertical reference line (e.g. the PSNR the peers are matched at).
 struct PlotGuide {
@@ -40,23 +37,10 @@ struct PlotSpec {
     int width = 900, height = 560;
 };
 
-// Round tick values covering [lo, hi] (steps of 1, 2 or 5 times a power of ten), about
-// `target` of them. lo == hi gives one tick; non-finite input gives none.
-std::vector<double> niceTicks(double lo, double hi, int target = 6);
-// Ticks of a log axis: decades, with 2 and 5 between them when the range spans few decades.
-std::vector<double> logTicks(double lo, double hi);
-// A tick label: no more digits than the step between ticks needs.
-std::string formatTick(double value, double step);
-
-// Renders the plot (always succeeds: an empty plot shows axes and "no data").
-RawImage renderPlot(const PlotSpec& spec);
+// Renders the plot (an empty plot shows axes and "no data") and writes it as a PNG, through a
+// temporary file renamed over path. The first call starts a QGuiApplication when there is none,
+// on the offscreen platform unless QT_QPA_PLATFORM says otherwise (no display needed).
+// Defined in relume_bench_plot (Qt); absent from builds without Qt.
 Status writePlotPng(const std::string& path, const PlotSpec& spec);
-
-// Pixel width of a text line in the built-in font (6 px per character).
-int textWidth(const std::string& text);
-// Draws text into an RGB8 image at (x, y) = top-left; vertical: rotated 90 degrees
-// counter-clockwise (reads bottom to top), (x, y) then the bottom-left corner.
-void drawText(RawImage& img, int x, int y, const std::string& text, uint32_t color,
-              bool vertical = false);
 
 } // namespace relume
