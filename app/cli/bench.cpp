@@ -200,7 +200,7 @@ std::string settingsText(const EncodeSettings& s) {
                       rankModeName(s.rank));
     else
         std::snprintf(buf, sizeof buf, "profile paper, k %d %s, R_B %g, R_A %g, mean %g", s.k,
-                      rankModeName(s.rank), s.rateEigen, s.rateCoeff, s.rateMean);
+                      rankModeName(s.rank), s.rates.eigen, s.rates.coeff, s.rates.mean);
     return buf;
 }
 
@@ -394,7 +394,7 @@ Status runRateDistortion(Context& c) {
         PeerPoint p;
         p.peer = "Relume";
         p.setting = std::string(rankModeName(r.rank)) + " k " + std::to_string(r.k) + " R_B " +
-                    num(r.rateEigen, 1) + " R_A " + num(r.rateCoeff, 1);
+                    num(r.rates.eigen, 1) + " R_A " + num(r.rates.coeff, 1);
         p.bytes = r.bytes;
         p.ratio = r.ratio;
         p.psnr = r.psnr;
@@ -409,9 +409,10 @@ Status runRateDistortion(Context& c) {
     };
     for (size_t i = 0; i < rows.size(); ++i) {
         const RdRow& r = rows[i];
-        t.add({std::to_string(r.k), rankModeName(r.rank), num(r.rateEigen, 2), num(r.rateCoeff, 2),
-               num(r.rateMean, 2), num(r.meanRank, 2), integer(r.bytes), num(r.ratio, 1),
-               num(r.psnr, 2), secondsText(r.seconds), onFront(c.relumeGrid[i]) ? "yes" : ""});
+        t.add({std::to_string(r.k), rankModeName(r.rank), num(r.rates.eigen, 2),
+               num(r.rates.coeff, 2), num(r.rates.mean, 2), num(r.meanRank, 2), integer(r.bytes),
+               num(r.ratio, 1), num(r.psnr, 2), secondsText(r.seconds),
+               onFront(c.relumeGrid[i]) ? "yes" : ""});
     }
     c.table(t, "Each row is the encoder's own bundle for the setting (one `EncoderSession` per "
                "k: the PCA runs once, the rates vary); PSNR of the decoded bundle over the stack. "
@@ -438,7 +439,7 @@ Status runRateDistortion(Context& c) {
                           num(ra, 0) + " (R_B " + num(c.plan.rdRb.front(), 0) + ".." +
                           num(c.plan.rdRb.back(), 0) + ")";
                 for (const RdRow& r : rows)
-                    if (r.rank == mode && r.k == k && r.rateCoeff == ra) {
+                    if (r.rank == mode && r.k == k && r.rates.coeff == ra) {
                         se.x.push_back(r.psnr);
                         se.y.push_back(r.ratio);
                     }
@@ -1094,8 +1095,8 @@ Status runCodec(Context& c) {
         for (const RelumePoint& p : rows)
             pts.add({p.point.peer, p.point.setting, num(p.point.quality, 2), integer(p.point.bytes),
                      num(p.point.ratio, 2), num(p.point.psnr, 2), secondsText(p.point.seconds),
-                     num(p.meanRank, 2), rate(p, p.rateEigen), rate(p, p.rateCoeff),
-                     rate(p, p.rateMean)});
+                     num(p.meanRank, 2), rate(p, p.rates.eigen), rate(p, p.rates.coeff),
+                     rate(p, p.rates.mean)});
     };
     addRelume(def);
     addRelume(*paper);
@@ -1495,9 +1496,9 @@ std::string benchJson(const Context& c) {
     j["relume"] = {{"profile", profileName(c.defaults.profile)},
                    {"quality", c.defaults.quality},
                    {"k", c.defaults.k},
-                   {"rate_eigen", c.defaults.rateEigen},
-                   {"rate_coeff", c.defaults.rateCoeff},
-                   {"rate_mean", c.defaults.rateMean},
+                   {"rate_eigen", c.defaults.rates.eigen},
+                   {"rate_coeff", c.defaults.rates.coeff},
+                   {"rate_mean", c.defaults.rates.mean},
                    {"bundle_bytes", c.relume.stats.bundleBytes},
                    {"ratio", c.relume.stats.ratio},
                    {"psnr", c.relume.stats.metrics.psnr},

@@ -261,10 +261,10 @@ int cmdEncode(const std::vector<std::string>& argv) {
             return usage("encode", "--domain must be stored, linear or log");
         s.domain = d;
     }
-    if (!a.ok() || !a.getInt("--k", s.k, 0, 255) || !a.getDouble("--rb", s.rateEigen, 0, 16) ||
-        !a.getDouble("--ra", s.rateCoeff, 0, 16) || !a.getDouble("--rmean", s.rateMean, 0, 16) ||
-        !a.getInt("--block", s.block, 8, 32) || !a.getInt("--threads", s.threads, 0, 256) ||
-        !a.getDouble("--quality", s.quality, 0, 100))
+    if (!a.ok() || !a.getInt("--k", s.k, 0, 255) || !a.getDouble("--rb", s.rates.eigen, 0, 16) ||
+        !a.getDouble("--ra", s.rates.coeff, 0, 16) ||
+        !a.getDouble("--rmean", s.rates.mean, 0, 16) || !a.getInt("--block", s.block, 8, 32) ||
+        !a.getInt("--threads", s.threads, 0, 256) || !a.getDouble("--quality", s.quality, 0, 100))
         return usage("encode", a.error());
     if (a.positional().size() != 1)
         return usage("encode", "expected one INPUT (.lp file or folder)");
@@ -349,8 +349,8 @@ int cmdEncode(const std::vector<std::string>& argv) {
             std::snprintf(
                 buf, sizeof buf,
                 "rate control %s: %zu trial encodes, chose R_B %.2f, R_A %.2f, mean %.2f%s%s\n",
-                what, rc->trials.size(), rc->settings.rateEigen, rc->settings.rateCoeff,
-                rc->settings.rateMean, rc->reached ? "" : "; not reached: ", rc->note.c_str());
+                what, rc->trials.size(), rc->settings.rates.eigen, rc->settings.rates.coeff,
+                rc->settings.rates.mean, rc->reached ? "" : "; not reached: ", rc->note.c_str());
         rateNote = buf;
         s = rc->settings;
         result = std::move(rc->result);
@@ -517,9 +517,7 @@ int cmdEval(const std::vector<std::string>& argv) {
         s.rank = RankMode(info->settings.rankMode);
         s.block = info->header.layout.block;
         s.color = info->header.color;
-        s.rateEigen = info->settings.rateEigen;
-        s.rateCoeff = info->settings.rateCoeff;
-        s.rateMean = info->settings.rateMean;
+        s.rates = info->settings.rates;
         s.pca.solver = PcaSolver(info->settings.solver);
     }
     Report r{&*data, &*model, &st, info ? &*info : nullptr, bundlePath, s};

@@ -58,12 +58,13 @@ std::string reportText(const Report& r) {
         o += format(
             "settings     profile paper, k %d (%s rank), R_B %.2f, R_A %.2f, mean %.2f bits, "
             "block %d, %s, %s domain, %s\n",
-            r.settings.k, rankModeName(r.settings.rank), r.settings.rateEigen, r.settings.rateCoeff,
-            r.settings.rateMean, r.settings.block, colorModeName(r.settings.color),
-            codedDomainName(m.domain), pcaSolverName(r.settings.pca.solver));
+            r.settings.k, rankModeName(r.settings.rank), r.settings.rates.eigen,
+            r.settings.rates.coeff, r.settings.rates.mean, r.settings.block,
+            colorModeName(r.settings.color), codedDomainName(m.domain),
+            pcaSolverName(r.settings.pca.solver));
     if (s.codingPasses > 0 && r.settings.profile == Profile::Paper)
-        o += format("rates coded  R_B %.2f, R_A %.2f, mean %.2f bits (%s split)\n", s.rateEigen,
-                    s.rateCoeff, s.rateMean, rateSplitName(s.split));
+        o += format("rates coded  R_B %.2f, R_A %.2f, mean %.2f bits (%s split)\n", s.rates.eigen,
+                    s.rates.coeff, s.rates.mean, rateSplitName(s.split));
     if (s.eigenBytes)
         o += format("rank         %.2f components per block on average\n", s.meanRank);
     o += format("bundle       %s: %llu bytes\n", r.bundlePath.c_str(),
@@ -116,17 +117,17 @@ std::string reportJson(const Report& r) {
                      {"domain", codedDomainName(m.domain)},
                      {"k", r.settings.k},
                      {"rank", rankModeName(r.settings.rank)},
-                     {"rb", r.settings.rateEigen},
-                     {"ra", r.settings.rateCoeff},
-                     {"rmean", r.settings.rateMean},
+                     {"rb", r.settings.rates.eigen},
+                     {"ra", r.settings.rates.coeff},
+                     {"rmean", r.settings.rates.mean},
                      {"block", r.settings.block},
                      {"color", colorModeName(r.settings.color)},
                      {"solver", pcaSolverName(r.settings.pca.solver)}};
     if (s.codingPasses > 0)
         j["coded_rates"] = {{"split", rateSplitName(s.split)},
-                            {"rb", s.rateEigen},
-                            {"ra", s.rateCoeff},
-                            {"rmean", s.rateMean}};
+                            {"rb", s.rates.eigen},
+                            {"ra", s.rates.coeff},
+                            {"rmean", s.rates.mean}};
     Json& bundle = j["bundle"];
     bundle["path"] = r.bundlePath;
     bundle["bytes"] = s.bundleBytes;
@@ -198,7 +199,7 @@ std::string infoText(const BundleInfo& info, const std::string& path) {
         o += format("codec        paper, k %d, block %d (%d x %d blocks), %s colour, R_B %.2f, "
                     "R_A %.2f, mean %.2f, %s domain, solver %s\n",
                     h.k, h.layout.block, h.layout.blocksX, h.layout.blocksY, colorModeName(h.color),
-                    info.settings.rateEigen, info.settings.rateCoeff, info.settings.rateMean,
+                    info.settings.rates.eigen, info.settings.rates.coeff, info.settings.rates.mean,
                     codedDomainName(h.domain), pcaSolverName(PcaSolver(info.settings.solver)));
     o += "chunks      ";
     for (const auto& [name, bytes] : info.chunkBytes)
@@ -231,9 +232,9 @@ std::string infoJson(const BundleInfo& info, const std::string& path) {
     j["domain"] = codedDomainName(h.domain);
     if (info.settings.method >= 1)
         j["quality"] = info.settings.quality;
-    j["rb"] = info.settings.rateEigen;
-    j["ra"] = info.settings.rateCoeff;
-    j["rmean"] = info.settings.rateMean;
+    j["rb"] = info.settings.rates.eigen;
+    j["ra"] = info.settings.rates.coeff;
+    j["rmean"] = info.settings.rates.mean;
     j["solver"] = pcaSolverName(PcaSolver(info.settings.solver));
     Json& chunks = j["chunks"] = Json::object();
     for (const auto& [name, bytes] : info.chunkBytes)

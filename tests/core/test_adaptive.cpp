@@ -66,7 +66,7 @@ TEST(AdaptiveRank, RepeatedImagesCollapseToTheMean) {
     DataSet d = test::syntheticU8(
         32, 32, 16, [](int, int x, int y, int c) { return (x * 9 + y * 5 + c * 50) % 256; });
     EncodeSettings s;
-    s.rateMean = 6;
+    s.rates.mean = 6;
     EncodeResult r = encodeOk(d, s);
     for (uint8_t k : r.model.rank)
         EXPECT_EQ(k, 0);
@@ -166,14 +166,14 @@ TEST(RateSplit, BalancedByDefaultWithAdaptiveRankManualWithFixed) {
     EXPECT_EQ(a->stats.split, RateSplit::Balanced);
     EXPECT_EQ(a->stats.codingPasses, 4); // two probes, the rank pass, the final pass
     // Bits moved between the streams; the bundle records the rates it was coded with.
-    EXPECT_GT(std::abs(a->stats.rateCoeff - s.rateCoeff) +
-                  std::abs(a->stats.rateEigen - s.rateEigen),
+    EXPECT_GT(std::abs(a->stats.rates.coeff - s.rates.coeff) +
+                  std::abs(a->stats.rates.eigen - s.rates.eigen),
               0.2);
     auto info = readBundleInfo(a->bundle);
     ASSERT_TRUE(info.isOk());
-    EXPECT_DOUBLE_EQ(info->settings.rateEigen, a->stats.rateEigen);
-    EXPECT_DOUBLE_EQ(info->settings.rateCoeff, a->stats.rateCoeff);
-    EXPECT_DOUBLE_EQ(info->settings.rateMean, a->stats.rateMean);
+    EXPECT_DOUBLE_EQ(info->settings.rates.eigen, a->stats.rates.eigen);
+    EXPECT_DOUBLE_EQ(info->settings.rates.coeff, a->stats.rates.coeff);
+    EXPECT_DOUBLE_EQ(info->settings.rates.mean, a->stats.rates.mean);
 
     EncodeSettings f = test::paperDefaults();
     f.rank = RankMode::Fixed; // the method as published: exactly the rates given
@@ -181,9 +181,9 @@ TEST(RateSplit, BalancedByDefaultWithAdaptiveRankManualWithFixed) {
     ASSERT_TRUE(r.isOk());
     EXPECT_EQ(r->stats.split, RateSplit::Manual);
     EXPECT_EQ(r->stats.codingPasses, 1);
-    EXPECT_EQ(r->stats.rateEigen, f.rateEigen);
-    EXPECT_EQ(r->stats.rateCoeff, f.rateCoeff);
-    EXPECT_EQ(r->stats.rateMean, f.rateMean);
+    EXPECT_EQ(r->stats.rates.eigen, f.rates.eigen);
+    EXPECT_EQ(r->stats.rates.coeff, f.rates.coeff);
+    EXPECT_EQ(r->stats.rates.mean, f.rates.mean);
 
     // Either split with either rank when asked; the same settings give the same bytes.
     f.split = RateSplit::Balanced;
@@ -192,7 +192,7 @@ TEST(RateSplit, BalancedByDefaultWithAdaptiveRankManualWithFixed) {
     ASSERT_TRUE(fb.isOk() && am.isOk() && am2.isOk());
     EXPECT_EQ(fb->stats.split, RateSplit::Balanced);
     EXPECT_EQ(am->stats.split, RateSplit::Manual);
-    EXPECT_EQ(am->stats.rateEigen, s.rateEigen);
+    EXPECT_EQ(am->stats.rates.eigen, s.rates.eigen);
     EXPECT_EQ(am->bundle, am2->bundle);
 }
 
@@ -230,11 +230,11 @@ EncodeStats atPsnrBy(EncoderSession& session, EncodeSettings s, double psnr, dou
 
 // The paper profile: one shift q of the three rates.
 EncodeStats atPsnr(EncoderSession& session, const EncodeSettings& s, double psnr) {
-    const double r0[3] = {s.rateEigen, s.rateCoeff, s.rateMean};
+    const double r0[3] = {s.rates.eigen, s.rates.coeff, s.rates.mean};
     return atPsnrBy(session, s, psnr, -0.5, 0.5, -12.0, 12.0, [&](EncodeSettings& t, double q) {
-        t.rateEigen = r0[0] + q;
-        t.rateCoeff = r0[1] + q;
-        t.rateMean = r0[2] + q;
+        t.rates.eigen = r0[0] + q;
+        t.rates.coeff = r0[1] + q;
+        t.rates.mean = r0[2] + q;
     });
 }
 
@@ -302,8 +302,8 @@ TEST(RateControl, RatesSpanningMoreThanTheRangeStillSearch) {
     EncoderSession session(d);
     EncodeSettings s = test::paperDefaults();
     s.rank = RankMode::Fixed;
-    s.rateEigen = 0;
-    s.rateCoeff = 12;
+    s.rates.eigen = 0;
+    s.rates.coeff = 12;
     auto first = session.encode(s);
     ASSERT_TRUE(first.isOk());
     const double target = first->stats.metrics.psnr + 2.0;

@@ -231,9 +231,9 @@ TEST(BenchSweeps, StagesCodedAloneEqualTheEncoders) {
     ASSERT_TRUE(enc) << enc.status().message();
     auto exact = unquantizedModel(d, s);
     ASSERT_TRUE(exact) << exact.status().message();
-    auto mean = codeMeanStage(*exact, s.rateMean);
-    auto eigen = codeEigenStage(*exact, s.rateEigen);
-    auto coeff = codeCoefficientStage(*exact, s.rateCoeff);
+    auto mean = codeMeanStage(*exact, s.rates.mean);
+    auto eigen = codeEigenStage(*exact, s.rates.eigen);
+    auto coeff = codeCoefficientStage(*exact, s.rates.coeff);
     ASSERT_TRUE(mean && eigen && coeff);
     EXPECT_NEAR(eigen->mse, enc->stats.eigenPlaneMse, 1e-12);
     EXPECT_NEAR(mean->mse, enc->stats.meanPlaneMse, 1e-12);
@@ -260,12 +260,12 @@ TEST(BenchSweeps, RateDistortionRowsAreTheEncodersBundles) {
         ASSERT_TRUE(rows) << rows.status().message();
         ASSERT_EQ(rows->size(), 4u);
         const RdRow& r = (*rows)[3]; // k 3, R_B 3, R_A 5
-        EXPECT_EQ(r.rateEigen, 3);
-        EXPECT_EQ(r.rateCoeff, 5);
+        EXPECT_EQ(r.rates.eigen, 3);
+        EXPECT_EQ(r.rates.coeff, 5);
         EncodeSettings s = base;
         s.k = 3;
-        s.rateEigen = 3;
-        s.rateCoeff = 5;
+        s.rates.eigen = 3;
+        s.rates.coeff = 5;
         auto enc = encodeDataSet(d, s);
         ASSERT_TRUE(enc);
         EXPECT_EQ(r.bytes, enc->stats.bundleBytes) << rankModeName(mode);
@@ -608,9 +608,9 @@ TEST(BenchCodec, RelumeSweepsReuseThePcaAndTradeBytesForPsnr) {
     EXPECT_EQ(settings[1].rank, RankMode::Fixed);
     EXPECT_EQ(settings[1].k, 9); // the method's k, whatever the base's
     EXPECT_EQ(paperProfileSettings(base, {1}, 4)[0].k, 4);
-    EXPECT_DOUBLE_EQ(settings[1].rateEigen, 3);
-    EXPECT_DOUBLE_EQ(settings[1].rateCoeff, 4);
-    EXPECT_DOUBLE_EQ(settings[2].rateMean, 6);
+    EXPECT_DOUBLE_EQ(settings[1].rates.eigen, 3);
+    EXPECT_DOUBLE_EQ(settings[1].rates.coeff, 4);
+    EXPECT_DOUBLE_EQ(settings[2].rates.mean, 6);
     auto rows = sweepRelume(d, settings, "paper");
     ASSERT_TRUE(rows) << rows.status().message();
     ASSERT_EQ(rows->size(), 3u);
@@ -634,7 +634,7 @@ TEST(BenchCodec, RelumeSweepsReuseThePcaAndTradeBytesForPsnr) {
     EXPECT_EQ(rd[0].profile, Profile::Rd);
     EXPECT_DOUBLE_EQ(rd[1].quality, 40);
     const auto sc = scaledRateSettings(base, {2});
-    EXPECT_DOUBLE_EQ(sc[0].rateCoeff, 2 * base.rateCoeff);
+    EXPECT_DOUBLE_EQ(sc[0].rates.coeff, 2 * base.rates.coeff);
     EXPECT_EQ(sc[0].rank, base.rank);
 }
 

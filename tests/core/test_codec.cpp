@@ -55,13 +55,13 @@ TEST(Codec, MoreBitsAndComponentsGiveMorePsnr) {
     DataSet d = test::smallSample(48, 5, 6);
     EncodeSettings lo = test::paperDefaults();
     lo.k = 2;
-    lo.rateEigen = 1.0;
-    lo.rateCoeff = 2.0;
+    lo.rates.eigen = 1.0;
+    lo.rates.coeff = 2.0;
     EncodeSettings hi = test::paperDefaults();
     hi.k = 30;
-    hi.rateEigen = 5.0;
-    hi.rateCoeff = 7.0;
-    hi.rateMean = 6.0;
+    hi.rates.eigen = 5.0;
+    hi.rates.coeff = 7.0;
+    hi.rates.mean = 6.0;
     const double a = encodeOk(d, lo).stats.metrics.psnr;
     const double b = encodeOk(d, test::paperDefaults()).stats.metrics.psnr;
     const double c = encodeOk(d, hi).stats.metrics.psnr;
@@ -70,9 +70,9 @@ TEST(Codec, MoreBitsAndComponentsGiveMorePsnr) {
     EXPECT_GT(c, 40.0);
     // Every component kept at high rates: near-lossless.
     EncodeSettings all = hi;
-    all.rateEigen = 10;
-    all.rateCoeff = 12;
-    all.rateMean = 10;
+    all.rates.eigen = 10;
+    all.rates.coeff = 12;
+    all.rates.mean = 10;
     EXPECT_GT(encodeOk(d, all).stats.metrics.psnr, 48.0);
 }
 
@@ -98,9 +98,9 @@ TEST(Codec, OddSizesAndBlockSizes) {
         EncodeSettings s;
         s.block = block;
         s.k = 9;
-        s.rateEigen = 6;
-        s.rateCoeff = 8;
-        s.rateMean = 6;
+        s.rates.eigen = 6;
+        s.rates.coeff = 8;
+        s.rates.mean = 6;
         EncodeResult r = encodeOk(d, s);
         EXPECT_EQ(r.model.layout.width, 37);
         EXPECT_EQ(r.model.layout.paddedWidth % block, 0);
@@ -117,7 +117,7 @@ TEST(Codec, ConstantSingleAndRankDeficientStacks) {
     DataSet same = test::syntheticU8(
         32, 32, 6, [](int, int x, int y, int c) { return (x * 7 + y * 2 + c * 30) % 256; });
     EncodeSettings s;
-    s.rateMean = 8;
+    s.rates.mean = 8;
     EncodeResult r = encodeOk(same, s);
     expectFinite(r.model);
     EXPECT_GT(r.stats.metrics.psnr, 40.0);
@@ -153,7 +153,7 @@ TEST(Codec, RejectsBadSettingsAndCancels) {
     ASSERT_FALSE(r.isOk());
     EXPECT_EQ(r.status().code(), ErrorCode::InvalidArgument);
     s = EncodeSettings{};
-    s.rateEigen = -1;
+    s.rates.eigen = -1;
     EXPECT_FALSE(encodeDataSet(d, s).isOk());
     r = encodeDataSet(d, EncodeSettings{}, [](std::string_view, double f) { return f < 0.2; });
     ASSERT_FALSE(r.isOk());

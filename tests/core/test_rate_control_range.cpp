@@ -14,9 +14,9 @@ TEST(RateControlRange, RatesOutsideTheSearchRangeAreStated) {
     EncodeSettings s = test::paperDefaults();
     s.rank = RankMode::Fixed;
     s.k = 4;
-    s.rateEigen = 0;   // under 0.25
-    s.rateCoeff = 12;  // at the top: fine
-    s.rateMean = 14.5; // over 12
+    s.rates.eigen = 0;   // under 0.25
+    s.rates.coeff = 12;  // at the top: fine
+    s.rates.mean = 14.5; // over 12
     auto r = encodeToTarget(session, s, {RateTarget::Kind::Size, 6000});
     ASSERT_TRUE(r.isOk()) << r.status().message();
     ASSERT_EQ(r->warnings.size(), 2u);
@@ -25,8 +25,8 @@ TEST(RateControlRange, RatesOutsideTheSearchRangeAreStated) {
     EXPECT_NE(r->warnings[1].find("the mean rate 14.50 bits"), std::string::npos) << r->warnings[1];
     EXPECT_NE(r->warnings[1].find("starting from 12.00"), std::string::npos) << r->warnings[1];
     // Every trial's rates lie in the range, whatever was given.
-    EXPECT_GE(r->settings.rateEigen, kMinShiftedRate);
-    EXPECT_LE(r->settings.rateMean, kMaxShiftedRate);
+    EXPECT_GE(r->settings.rates.eigen, kMinShiftedRate);
+    EXPECT_LE(r->settings.rates.mean, kMaxShiftedRate);
 }
 
 TEST(RateControlRange, RatesInsideTheRangeGiveNoWarning) {

@@ -40,8 +40,8 @@ struct Fixture {
         EncodeSettings s;
         s.evaluate = false;
         s.k = 16;
-        s.rateEigen = 4;
-        s.rateCoeff = 6;
+        s.rates.eigen = 4;
+        s.rates.coeff = 6;
         auto r = encodeDataSet(data, s);
         EXPECT_TRUE(r.isOk()) << r.status().message();
         model = std::make_shared<const Model>(std::move(r->model));

@@ -42,9 +42,9 @@ EncodeSettings settingsWith(int k, double rateEigen, double rateCoeff, double ra
     EncodeSettings s;
     s.profile = Profile::Paper;
     s.k = k;
-    s.rateEigen = rateEigen;
-    s.rateCoeff = rateCoeff;
-    s.rateMean = rateMean;
+    s.rates.eigen = rateEigen;
+    s.rates.coeff = rateCoeff;
+    s.rates.mean = rateMean;
     s.block = block;
     return s;
 }

@@ -76,18 +76,18 @@ TEST(StreamStages, StageCodersWriteTheEncodersChunks) {
     const ProgressFn none;
     detail::SerialProgress rep(none);
     auto mean = detail::codePlanes(m.layout, m.meanYcc, 3, detail::wholePlanes(m.layout, 3),
-                                   detail::planeRates(s.rateMean, 3), false, 1, rep, "", 0, 0);
+                                   detail::planeRates(s.rates.mean, 3), false, 1, rep, "", 0, 0);
     ASSERT_TRUE(mean) << mean.status().message();
     EXPECT_EQ(detail::writeParts(mean->payloads), chunk(bundle::kTagMean));
     for (int c = 0; c < 3; ++c)
-        EXPECT_DOUBLE_EQ(mean->stats[size_t(c)].rate, channelRate(s.rateMean, c));
+        EXPECT_DOUBLE_EQ(mean->stats[size_t(c)].rate, channelRate(s.rates.mean, c));
     const int planes = m.components() * 3;
     auto eigen =
         detail::codePlanes(m.layout, m.eigenYcc, planes, detail::wholePlanes(m.layout, planes),
-                           detail::planeRates(s.rateEigen, planes), false, 2, rep, "", 0, 0);
+                           detail::planeRates(s.rates.eigen, planes), false, 2, rep, "", 0, 0);
     ASSERT_TRUE(eigen) << eigen.status().message();
     EXPECT_EQ(detail::writeParts(eigen->payloads), chunk(bundle::kTagEigen));
-    auto coeff = detail::codeCoefficients(m, enc->model.rank, m.coeff, s.rateCoeff, 2, false);
+    auto coeff = detail::codeCoefficients(m, enc->model.rank, m.coeff, s.rates.coeff, 2, false);
     ASSERT_TRUE(coeff) << coeff.status().message();
     EXPECT_EQ(coeff->payload, chunk(bundle::kTagCoeff));
 }

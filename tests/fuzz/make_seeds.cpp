@@ -102,8 +102,8 @@ int main(int argc, char** argv) {
          [](auto& s) {
              s.k = 3;
              s.block = 32;
-             s.rateEigen = 2;
-             s.rateCoeff = 3;
+             s.rates.eigen = 2;
+             s.rates.coeff = 3;
              s.rank = RankMode::Fixed;
          }},
         {"mean-only-k0", [] { return sample(16, 16, 2, 3); }, [](auto& s) { s.k = 0; }},

@@ -102,9 +102,9 @@ private slots:
                  qPrintable(stats.value(QStringLiteral("Worst tile"))));
         QCOMPARE(stats.value(QStringLiteral("Rates asked")),
                  QStringLiteral("R_B %1, R_A %2, mean %3")
-                     .arg(s.rateEigen, 0, 'f', 2)
-                     .arg(s.rateCoeff, 0, 'f', 2)
-                     .arg(s.rateMean, 0, 'f', 2));
+                     .arg(s.rates.eigen, 0, 'f', 2)
+                     .arg(s.rates.coeff, 0, 'f', 2)
+                     .arg(s.rates.mean, 0, 'f', 2));
         QVERIFY(!stats.value(QStringLiteral("Rates coded")).isEmpty());
         QVERIFY(
             stats.value(QStringLiteral("Ratio to files")).contains(QStringLiteral("not smaller")));

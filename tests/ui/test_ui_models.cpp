@@ -211,14 +211,14 @@ private slots:
         for (double rb : {4.0, 1.0, 2.0}) {
             SweepPoint p;
             p.settings = base;
-            p.settings.rateEigen = rb;
+            p.settings.rates.eigen = rb;
             p.psnr = 20 + rb;
             m.addPoint(p);
         }
         SweepPoint other; // differs in R_A too: not on the R_B curve through `base`
         other.settings = base;
-        other.settings.rateEigen = 5.0;
-        other.settings.rateCoeff = 7.0;
+        other.settings.rates.eigen = 5.0;
+        other.settings.rates.coeff = 7.0;
         m.addPoint(other);
         QCOMPARE(m.rowCount(), 4);
         auto along = m.along(SweepAxis::RateEigen, base);
@@ -229,7 +229,7 @@ private slots:
         // The same settings again replace the point.
         SweepPoint again;
         again.settings = base;
-        again.settings.rateEigen = 1.0;
+        again.settings.rates.eigen = 1.0;
         again.psnr = 30;
         m.addPoint(again);
         QCOMPARE(m.rowCount(), 4);
@@ -259,7 +259,7 @@ private slots:
         SweepPoint same;
         same.settings = base;
         same.settings.quality = 30.0;
-        same.settings.rateEigen = 7.0;
+        same.settings.rates.eigen = 7.0;
         same.psnr = 27;
         m.addPoint(same);
         QCOMPARE(m.rowCount(), 3);

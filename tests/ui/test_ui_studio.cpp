@@ -177,14 +177,15 @@ private slots:
         const auto snap = w->session()->current();
         const auto& rc = snap->rateControl;
         qInfo("target %.2f dB: got %.3f dB in %d trials (R_B %.2f, R_A %.2f, mean %.2f)", target,
-              snap->psnr(), rc.trials, snap->settings.rateEigen, snap->settings.rateCoeff,
-              snap->settings.rateMean);
+              snap->psnr(), rc.trials, snap->settings.rates.eigen, snap->settings.rates.coeff,
+              snap->settings.rates.mean);
         QVERIFY(rc.reached);
         QVERIFY2(std::abs(snap->psnr() - target) <= 0.3,
                  qPrintable(QString::number(snap->psnr() - target)));
         QVERIFY(rc.trials >= 1 && rc.trials <= 11);
         QCOMPARE(rc.target, target);
-        QVERIFY(snap->settings.rateEigen < manual->settings.rateEigen); // lower quality: fewer bits
+        QVERIFY(snap->settings.rates.eigen <
+                manual->settings.rates.eigen); // lower quality: fewer bits
         QCOMPARE(snap->settings.k, 4);
         // The figures: the reached PSNR, the trial count, the chosen rates on the sliders.
         QCOMPARE(panel->psnrLabel()->text(), formatDb(snap->psnr()));
@@ -193,11 +194,11 @@ private slots:
         QVERIFY2(
             text.contains(formatDb(target)) && text.contains(formatDb(snap->psnr())) &&
                 text.contains(QString::number(rc.trials)) && text.contains("trial") &&
-                text.contains(QStringLiteral("R_B %1").arg(snap->settings.rateEigen, 0, 'f', 2)),
+                text.contains(QStringLiteral("R_B %1").arg(snap->settings.rates.eigen, 0, 'f', 2)),
             qPrintable(text));
-        QCOMPARE(panel->rateEigenSlider()->value(), snap->settings.rateEigen);
-        QCOMPARE(panel->rateCoeffSlider()->value(), snap->settings.rateCoeff);
-        QCOMPARE(panel->rateMeanSlider()->value(), snap->settings.rateMean);
+        QCOMPARE(panel->rateEigenSlider()->value(), snap->settings.rates.eigen);
+        QCOMPARE(panel->rateCoeffSlider()->value(), snap->settings.rates.coeff);
+        QCOMPARE(panel->rateMeanSlider()->value(), snap->settings.rates.mean);
         bool sawRateControl = false;
         for (const auto& args : progress)
             sawRateControl |= args.at(0).toString() == QStringLiteral("rate control");
@@ -227,7 +228,7 @@ private slots:
                  qPrintable(QStringLiteral("%1 of %2").arg(got).arg(bytes)));
         QVERIFY(sized->evaluated()); // the chosen encode is measured
         QVERIFY(panel->rateControlLabel()->text().contains(formatBytes(uint64_t(got))));
-        QCOMPARE(panel->rateEigenSlider()->value(), sized->settings.rateEigen);
+        QCOMPARE(panel->rateEigenSlider()->value(), sized->settings.rates.eigen);
         // The unit converts without re-encoding.
         panel->sizeUnitBox()->setCurrentIndex(1);
         QVERIFY2(std::abs(panel->targetSizeBox()->value() * 1e6 - bytes) <= 500,
@@ -387,7 +388,7 @@ private slots:
         QComboBox* split = w->settingsPanel()->splitBox();
         QCOMPARE(split->currentData().toInt(), int(relume::RateSplit::Manual));
         QCOMPARE(snap->stats().split, relume::RateSplit::Manual);
-        QCOMPARE(snap->stats().rateCoeff, snap->settings.rateCoeff);
+        QCOMPARE(snap->stats().rates.coeff, snap->settings.rates.coeff);
         // Balanced on request: the encoder moves bits between the streams.
         split->setCurrentIndex(split->findData(int(relume::RateSplit::Balanced)));
         QTRY_VERIFY_WITH_TIMEOUT(w->ready() && w->session()->current()->stats().split ==
@@ -395,8 +396,8 @@ private slots:
                                  30000);
         const auto balanced = w->session()->current();
         QCOMPARE(balanced->settings.rank, relume::RankMode::Fixed);
-        QVERIFY(balanced->stats().rateCoeff != balanced->settings.rateCoeff ||
-                balanced->stats().rateEigen != balanced->settings.rateEigen);
+        QVERIFY(balanced->stats().rates.coeff != balanced->settings.rates.coeff ||
+                balanced->stats().rates.eigen != balanced->settings.rates.eigen);
         // Back to adaptive: balanced, its usual split.
         rank->setCurrentIndex(rank->findData(int(relume::RankMode::Adaptive)));
         QCOMPARE(split->currentData().toInt(), int(relume::RateSplit::Balanced));
@@ -483,7 +484,7 @@ private slots:
                                   ? QStringLiteral("(balanced split)")
                                   : QStringLiteral("(manual split)");
         QVERIFY2(
-            coded.startsWith(QStringLiteral("R_B %1").arg(snap->stats().rateEigen, 0, 'f', 2)) &&
+            coded.startsWith(QStringLiteral("R_B %1").arg(snap->stats().rates.eigen, 0, 'f', 2)) &&
                 coded.endsWith(split),
             qPrintable(coded));
     }

@@ -325,8 +325,8 @@ private slots:
 
     void settingsPersistAcrossWindows() {
         relume::EncodeSettings s = test::paperSettings(5);
-        s.rateEigen = 2.5;
-        s.rateCoeff = 6.0;
+        s.rates.eigen = 2.5;
+        s.rates.coeff = 6.0;
         s.block = 8;
         {
             MainWindow w;
@@ -339,8 +339,8 @@ private slots:
             const auto got = again.settingsPanel()->settings();
             QCOMPARE(got.profile, relume::Profile::Paper);
             QCOMPARE(got.k, 5);
-            QCOMPARE(got.rateEigen, 2.5);
-            QCOMPARE(got.rateCoeff, 6.0);
+            QCOMPARE(got.rates.eigen, 2.5);
+            QCOMPARE(got.rates.coeff, 6.0);
             QCOMPARE(got.block, 8);
             QCOMPARE(again.session()->requestedSettings().block, 8);
             QCOMPARE(again.session()->requestedSettings().profile, relume::Profile::Paper);
@@ -386,7 +386,7 @@ private slots:
         QCOMPARE(s.profile, relume::Profile::Paper);
         QCOMPARE(s.k, 9);
         QCOMPARE(s.rank, relume::RankMode::Fixed);
-        QCOMPARE(s.rateEigen, 2.5);
+        QCOMPARE(s.rates.eigen, 2.5);
         // ... unless the list says otherwise.
         s = relume::EncodeSettings{};
         QVERIFY(
@@ -504,12 +504,12 @@ private slots:
         QCOMPARE(paper->model->k, 9);
         for (int t = 0; t < paper->model->layout.count(); ++t)
             QCOMPARE(paper->model->rankOf(0, t), 9);
-        QCOMPARE(paper->stats().rateEigen, 3.0); // manual split: exactly the rates set
+        QCOMPARE(paper->stats().rates.eigen, 3.0); // manual split: exactly the rates set
         QVERIFY2(statsValue("Codec").startsWith("Profile paper"), qPrintable(statsValue("Codec")));
         QVERIFY(statsValue("Rates coded").startsWith("R_B 3.00, R_A 4.00, mean 3.00"));
         // The R_B slider is live under paper.
         panel->rateEigenSlider()->spinBox()->setValue(5.0);
-        waitFor([](const EncodeSnapshot& s) { return s.settings.rateEigen == 5.0; });
+        waitFor([](const EncodeSnapshot& s) { return s.settings.rates.eigen == 5.0; });
         QVERIFY(w->session()->current()->stats().bundleBytes > paper->stats().bundleBytes);
         QCOMPARE(methodOf(w->session()->current()), 0);
         // History: the paper rows with rates, the rd rows with their quality.
@@ -552,8 +552,8 @@ private slots:
                                          relume::Profile::Paper,
                                  30000);
         const auto opened = b->session()->current();
-        QCOMPARE(opened->settings.rateEigen, 3.0);
-        QCOMPARE(opened->settings.rateCoeff, 4.0);
+        QCOMPARE(opened->settings.rates.eigen, 3.0);
+        QCOMPARE(opened->settings.rates.coeff, 4.0);
         QCOMPARE(opened->settings.rank, relume::RankMode::Fixed);
         QCOMPARE(bp->profileBox()->currentData().toInt(), int(relume::Profile::Paper));
         QVERIFY(bp->rateEigenSlider()->isVisibleTo(bp));

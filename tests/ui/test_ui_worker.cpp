@@ -308,7 +308,7 @@ private slots:
         QFETCH(bool, rd);
         const auto data = test::tinyData();
         auto s = test::paperSettings(3);
-        s.rateEigen = 8.0; // fine quantisation: after ~ before
+        s.rates.eigen = 8.0; // fine quantisation: after ~ before
         if (rd) {
             // Rd codes stored values and unit eigenvectors; every block keeps k with a fixed
             // rank.

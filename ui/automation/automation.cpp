@@ -79,11 +79,11 @@ QString parseSettingsOption(const QString& text, relume::EncodeSettings& s) {
         } else if (key == QLatin1String("k"))
             s.k = value.toInt(&ok);
         else if (key == QLatin1String("rb"))
-            s.rateEigen = value.toDouble(&ok);
+            s.rates.eigen = value.toDouble(&ok);
         else if (key == QLatin1String("ra"))
-            s.rateCoeff = value.toDouble(&ok);
+            s.rates.coeff = value.toDouble(&ok);
         else if (key == QLatin1String("mean"))
-            s.rateMean = value.toDouble(&ok);
+            s.rates.mean = value.toDouble(&ok);
         else if (key == QLatin1String("block"))
             s.block = value.toInt(&ok);
         else if (key == QLatin1String("color") && value == QLatin1String("mixed"))

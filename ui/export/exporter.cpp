@@ -52,9 +52,9 @@ static QJsonObject settingsJson(const relume::EncodeSettings& s) {
     if (s.profile == relume::Profile::Rd) {
         o[QStringLiteral("quality")] = s.quality;
     } else {
-        o[QStringLiteral("rateEigen")] = s.rateEigen;
-        o[QStringLiteral("rateCoeff")] = s.rateCoeff;
-        o[QStringLiteral("rateMean")] = s.rateMean;
+        o[QStringLiteral("rateEigen")] = s.rates.eigen;
+        o[QStringLiteral("rateCoeff")] = s.rates.coeff;
+        o[QStringLiteral("rateMean")] = s.rates.mean;
         o[QStringLiteral("split")] =
             QString::fromLatin1(relume::rateSplitName(relume::effectiveSplit(s)));
     }
@@ -99,9 +99,9 @@ QJsonObject buildReport(const DataInfo& info, const SnapshotPtr& snap, const His
         if (!snap->fromBundle && snap->settings.profile == relume::Profile::Paper &&
             s.codingPasses > 0)
             st[QStringLiteral("ratesCoded")] = QJsonObject{
-                {QStringLiteral("rateEigen"), s.rateEigen},
-                {QStringLiteral("rateCoeff"), s.rateCoeff},
-                {QStringLiteral("rateMean"), s.rateMean},
+                {QStringLiteral("rateEigen"), s.rates.eigen},
+                {QStringLiteral("rateCoeff"), s.rates.coeff},
+                {QStringLiteral("rateMean"), s.rates.mean},
                 {QStringLiteral("split"), QString::fromLatin1(relume::rateSplitName(s.split))}};
         if (!snap->fromBundle) {
             st[QStringLiteral("pcaMse")] = s.pcaMse;

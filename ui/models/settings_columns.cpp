@@ -42,11 +42,11 @@ QVariant settingsColumnValue(const relume::EncodeSettings& s, int column, bool r
     case ColQuality:
         return rd ? number(s.quality, 1) : QVariant();
     case ColRateEigen:
-        return rd ? QVariant() : number(s.rateEigen, 2);
+        return rd ? QVariant() : number(s.rates.eigen, 2);
     case ColRateCoeff:
-        return rd ? QVariant() : number(s.rateCoeff, 2);
+        return rd ? QVariant() : number(s.rates.coeff, 2);
     case ColRateMean:
-        return rd ? QVariant() : number(s.rateMean, 2);
+        return rd ? QVariant() : number(s.rates.mean, 2);
     case ColBlock:
         return s.block;
     case ColColour:

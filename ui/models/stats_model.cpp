@@ -70,18 +70,18 @@ void StatsModel::setData(const DataInfo& info, const SnapshotPtr& snap) {
         if (!rd)
             row(tr("Rates asked"),
                 tr("R_B %1, R_A %2, mean %3")
-                    .arg(snap->settings.rateEigen, 0, 'f', 2)
-                    .arg(snap->settings.rateCoeff, 0, 'f', 2)
-                    .arg(snap->settings.rateMean, 0, 'f', 2),
+                    .arg(snap->settings.rates.eigen, 0, 'f', 2)
+                    .arg(snap->settings.rates.coeff, 0, 'f', 2)
+                    .arg(snap->settings.rates.mean, 0, 'f', 2),
                 snap->rateControl.used
                     ? tr("What rate control asked the encoder for (the sliders show them)")
                     : tr("The sliders: what the encoder was asked for"));
         if (!rd && !snap->fromBundle && s.codingPasses > 0)
             row(tr("Rates coded"),
                 tr("R_B %1, R_A %2, mean %3 (%4 split)")
-                    .arg(s.rateEigen, 0, 'f', 2)
-                    .arg(s.rateCoeff, 0, 'f', 2)
-                    .arg(s.rateMean, 0, 'f', 2)
+                    .arg(s.rates.eigen, 0, 'f', 2)
+                    .arg(s.rates.coeff, 0, 'f', 2)
+                    .arg(s.rates.mean, 0, 'f', 2)
                     .arg(s.split == relume::RateSplit::Balanced ? tr("balanced") : tr("manual")),
                 s.split == relume::RateSplit::Balanced
                     ? tr("The settings' rates are the budget; the encoder moved bits between the "

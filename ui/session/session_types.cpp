@@ -31,9 +31,9 @@ QString settingsKey(const relume::EncodeSettings& s) {
             .arg(domainCode(s));
     return QStringLiteral("paper k%1 b%2 a%3 m%4 B%5 c%6 p%7 r%8 s%9 d%10")
         .arg(s.k)
-        .arg(s.rateEigen, 0, 'f', 3)
-        .arg(s.rateCoeff, 0, 'f', 3)
-        .arg(s.rateMean, 0, 'f', 3)
+        .arg(s.rates.eigen, 0, 'f', 3)
+        .arg(s.rates.coeff, 0, 'f', 3)
+        .arg(s.rates.mean, 0, 'f', 3)
         .arg(s.block)
         .arg(int(s.color))
         .arg(int(s.pca.solver))
@@ -71,9 +71,9 @@ QString describeSettings(const relume::EncodeSettings& s) {
     return QStringLiteral("k = %1, R_B = %2, R_A = %3, mean = %4 bits, block %5, %6, %7 rank, %8 "
                           "split, profile paper%9")
         .arg(s.k)
-        .arg(s.rateEigen, 0, 'f', 2)
-        .arg(s.rateCoeff, 0, 'f', 2)
-        .arg(s.rateMean, 0, 'f', 2)
+        .arg(s.rates.eigen, 0, 'f', 2)
+        .arg(s.rates.coeff, 0, 'f', 2)
+        .arg(s.rates.mean, 0, 'f', 2)
         .arg(s.block)
         .arg(colourWord(s.color), rank,
              QString::fromLatin1(relume::rateSplitName(relume::effectiveSplit(s))), domain);
@@ -88,9 +88,9 @@ QString describeChoice(const relume::EncodeSettings& s) {
     if (s.profile == relume::Profile::Rd)
         return QObject::tr("quality %1 dB (k up to %2)").arg(s.quality, 0, 'f', 2).arg(s.k);
     return QObject::tr("R_B %1, R_A %2, mean %3")
-        .arg(s.rateEigen, 0, 'f', 2)
-        .arg(s.rateCoeff, 0, 'f', 2)
-        .arg(s.rateMean, 0, 'f', 2);
+        .arg(s.rates.eigen, 0, 'f', 2)
+        .arg(s.rates.coeff, 0, 'f', 2)
+        .arg(s.rates.mean, 0, 'f', 2);
 }
 
 HistoryEntry historyEntryOf(const EncodeSnapshot& snap) {

@@ -79,7 +79,7 @@ std::vector<PlaneSummary> summarisePlanes(const relume::Model& model,
         });
     };
     // Y : Cr : Cb = 2 : 1 : 1 around the overall rate (paper); rd has no rates (0: unknown).
-    const double meanRate = settings.profile == relume::Profile::Paper ? settings.rateMean : 0.0;
+    const double meanRate = settings.profile == relume::Profile::Paper ? settings.rates.mean : 0.0;
     if (model.meanYcc.size() >= 3 * plane)
         for (int c = 0; c < 3; ++c) {
             PlaneSummary s;
@@ -201,9 +201,7 @@ relume::Result<SnapshotPtr> buildBundleSnapshot(const QString& path, std::vector
     const relume::BundleSettings& bs = header->settings;
     snap.settings.profile = bs.method >= 1 ? relume::Profile::Rd : relume::Profile::Paper;
     snap.settings.quality = bs.method >= 1 ? bs.quality : relume::EncodeSettings{}.quality;
-    snap.settings.rateEigen = bs.rateEigen;
-    snap.settings.rateCoeff = bs.rateCoeff;
-    snap.settings.rateMean = bs.rateMean;
+    snap.settings.rates = bs.rates;
     snap.settings.rank = bs.rankMode == 0 ? relume::RankMode::Fixed : relume::RankMode::Adaptive;
     if (snap.settings.profile == relume::Profile::Paper)
         snap.settings.split = relume::RateSplit::Manual;

@@ -39,9 +39,9 @@ double axisValue(const relume::EncodeSettings& s, SweepAxis axis) {
     case SweepAxis::K:
         return s.k;
     case SweepAxis::RateEigen:
-        return s.rateEigen;
+        return s.rates.eigen;
     case SweepAxis::RateCoeff:
-        return s.rateCoeff;
+        return s.rates.coeff;
     case SweepAxis::Quality:
         return s.quality;
     }
@@ -54,10 +54,10 @@ relume::EncodeSettings withAxisValue(relume::EncodeSettings s, SweepAxis axis, d
         s.k = int(std::lround(value));
         break;
     case SweepAxis::RateEigen:
-        s.rateEigen = value;
+        s.rates.eigen = value;
         break;
     case SweepAxis::RateCoeff:
-        s.rateCoeff = value;
+        s.rates.coeff = value;
         break;
     case SweepAxis::Quality:
         s.quality = value;

@@ -58,9 +58,9 @@ relume::EncodeSettings AppSettings::encodeSettings() {
     // Settings stored before there were profiles hold the paper's k (9): rd keeps its own cap.
     if (hasProfile)
         s.k = std::clamp(q.value(QStringLiteral("k"), s.k).toInt(), 1, 256);
-    s.rateEigen = finiteOr(q.value(QStringLiteral("rateEigen"), s.rateEigen), 3.0, 0.25, 12.0);
-    s.rateCoeff = finiteOr(q.value(QStringLiteral("rateCoeff"), s.rateCoeff), 4.0, 0.25, 12.0);
-    s.rateMean = finiteOr(q.value(QStringLiteral("rateMean"), s.rateMean), 3.0, 0.25, 12.0);
+    s.rates.eigen = finiteOr(q.value(QStringLiteral("rateEigen"), s.rates.eigen), 3.0, 0.25, 12.0);
+    s.rates.coeff = finiteOr(q.value(QStringLiteral("rateCoeff"), s.rates.coeff), 4.0, 0.25, 12.0);
+    s.rates.mean = finiteOr(q.value(QStringLiteral("rateMean"), s.rates.mean), 3.0, 0.25, 12.0);
     const int block = q.value(QStringLiteral("block"), s.block).toInt();
     s.block = (block == 8 || block == 16 || block == 32) ? block : 16;
     s.color = q.value(QStringLiteral("color"), 0).toInt() == 1 ? relume::ColorMode::Separated
@@ -96,9 +96,9 @@ void AppSettings::setEncodeSettings(const relume::EncodeSettings& s) {
     else
         q.remove(QStringLiteral("domain"));
     q.setValue(QStringLiteral("k"), s.k);
-    q.setValue(QStringLiteral("rateEigen"), s.rateEigen);
-    q.setValue(QStringLiteral("rateCoeff"), s.rateCoeff);
-    q.setValue(QStringLiteral("rateMean"), s.rateMean);
+    q.setValue(QStringLiteral("rateEigen"), s.rates.eigen);
+    q.setValue(QStringLiteral("rateCoeff"), s.rates.coeff);
+    q.setValue(QStringLiteral("rateMean"), s.rates.mean);
     q.setValue(QStringLiteral("block"), s.block);
     q.setValue(QStringLiteral("color"), int(s.color));
     q.setValue(QStringLiteral("rank"), int(s.rank));

@@ -435,18 +435,16 @@ Result<std::vector<RelumePoint>> sweepRelume(const DataSet& data,
             std::snprintf(buf, sizeof buf, "quality %g; k %d %s", s.quality, s.k,
                           rankModeName(s.rank));
         else
-            std::snprintf(buf, sizeof buf, "R_B %.2f R_A %.2f mean %.2f; k %d %s", s.rateEigen,
-                          s.rateCoeff, s.rateMean, s.k, rankModeName(s.rank));
+            std::snprintf(buf, sizeof buf, "R_B %.2f R_A %.2f mean %.2f; k %d %s", s.rates.eigen,
+                          s.rates.coeff, s.rates.mean, s.k, rankModeName(s.rank));
         p.point.setting = buf;
-        p.point.quality = s.profile == Profile::Rd ? s.quality : s.rateCoeff;
+        p.point.quality = s.profile == Profile::Rd ? s.quality : s.rates.coeff;
         p.point.bytes = r->stats.bundleBytes;
         p.point.ratio = r->stats.ratio;
         p.point.psnr = err->psnr;
         p.point.seconds = seconds;
         p.meanRank = r->stats.meanRank;
-        p.rateEigen = r->stats.rateEigen;
-        p.rateCoeff = r->stats.rateCoeff;
-        p.rateMean = r->stats.rateMean;
+        p.rates = r->stats.rates;
         p.pcaReused = r->stats.pcaReused;
         out.push_back(p);
         if (!rep(curve, double(i + 1) / double(settings.size())))
@@ -476,9 +474,9 @@ std::vector<EncodeSettings> paperProfileSettings(const EncodeSettings& base,
         s.k = k;
         s.rank = RankMode::Fixed;
         s.split = RateSplit::Manual;
-        s.rateEigen = std::clamp(3.0 * f, 0.0, 16.0);
-        s.rateCoeff = std::clamp(4.0 * f, 0.0, 16.0);
-        s.rateMean = std::clamp(3.0 * f, 0.0, 16.0);
+        s.rates.eigen = std::clamp(3.0 * f, 0.0, 16.0);
+        s.rates.coeff = std::clamp(4.0 * f, 0.0, 16.0);
+        s.rates.mean = std::clamp(3.0 * f, 0.0, 16.0);
         out.push_back(s);
     }
     return out;
@@ -489,9 +487,9 @@ std::vector<EncodeSettings> scaledRateSettings(const EncodeSettings& base,
     std::vector<EncodeSettings> out;
     for (double f : scales) {
         EncodeSettings s = base;
-        s.rateEigen = std::clamp(base.rateEigen * f, 0.0, 16.0);
-        s.rateCoeff = std::clamp(base.rateCoeff * f, 0.0, 16.0);
-        s.rateMean = std::clamp(base.rateMean * f, 0.0, 16.0);
+        s.rates.eigen = std::clamp(base.rates.eigen * f, 0.0, 16.0);
+        s.rates.coeff = std::clamp(base.rates.coeff * f, 0.0, 16.0);
+        s.rates.mean = std::clamp(base.rates.mean * f, 0.0, 16.0);
         out.push_back(s);
     }
     return out;

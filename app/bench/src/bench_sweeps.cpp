@@ -348,8 +348,8 @@ Result<std::vector<RdRow>> sweepRateDistortion(const DataSet& data, const std::v
             for (double ra : ratesCoeff) {
                 EncodeSettings s = base;
                 s.k = k;
-                s.rateEigen = rb;
-                s.rateCoeff = ra;
+                s.rates.eigen = rb;
+                s.rates.coeff = ra;
                 s.evaluate = false; // stackError gives evaluateModel's figure, cheaper
                 const auto t0 = std::chrono::steady_clock::now();
                 auto r = session.encode(s);
@@ -362,9 +362,9 @@ Result<std::vector<RdRow>> sweepRateDistortion(const DataSet& data, const std::v
                 RdRow row;
                 row.k = k;
                 row.rank = s.rank;
-                row.rateEigen = rb;
-                row.rateCoeff = ra;
-                row.rateMean = s.rateMean;
+                row.rates.eigen = rb;
+                row.rates.coeff = ra;
+                row.rates.mean = s.rates.mean;
                 row.meanRank = r->stats.meanRank;
                 row.bytes = r->stats.bundleBytes;
                 row.ratio = r->stats.ratio;

@@ -3,6 +3,7 @@
 
 #include "relume/model.h"
 #include "relume/status.h"
+#include "relume/stream_rates.h"
 
 #include <cstdint>
 #include <string>
@@ -21,9 +22,7 @@ Result<std::vector<Chunk>> readChunks(const uint8_t* data, size_t size);
 
 // Settings recorded in a bundle (for info and re-encoding).
 struct BundleSettings {
-    double rateEigen = 3.0;
-    double rateCoeff = 4.0;
-    double rateMean = 3.0;
+    StreamRates rates; // profile Paper's rates (META: R_B, R_A, mean); 0 under profile Rd
     uint8_t solver = 2;
     uint8_t rankMode = 1; // 0 fixed, 1 adaptive
     // META revision 2 (revision 1 reads as method 0, domain Linear):

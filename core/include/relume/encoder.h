@@ -8,6 +8,7 @@
 #include "relume/pca.h"
 #include "relume/progress.h"
 #include "relume/status.h"
+#include "relume/stream_rates.h"
 
 #include <cstdint>
 #include <memory>
@@ -61,10 +62,10 @@ struct EncodeSettings {
     bool lightTransform = true;
     // Unset: balanced with an adaptive rank, manual with a fixed one (the method as published).
     std::optional<RateSplit> split;
-    double rateEigen = 3.0; // R_B, bits per eigenimage pixel averaged over Y, Cr, Cb (2:1:1)
-    double rateCoeff = 4.0; // R_A, bits per relighting coefficient
-    double rateMean = 3.0;  // bits per mean-image pixel averaged over Y, Cr, Cb (2:1:1)
-    int block = 16;         // 8, 16 or 32
+    // R_B (rates.eigen, --rb), R_A (rates.coeff, --ra) and the mean rate (rates.mean, --rmean):
+    // what profile Paper codes, or the budget a balanced split shares out (stream_rates.h).
+    StreamRates rates;
+    int block = 16; // 8, 16 or 32
     ColorMode color = ColorMode::Mixed;
     PcaOptions pca;
     int threads = 0;      // 0: all cores
@@ -109,8 +110,9 @@ struct EncodeStats {
     std::vector<double> eigenPlaneRates; // per coded plane: comp*3 + channel
     std::vector<TileStats> tiles;
 
-    // The rates coded (after a balanced split; the settings' rates under a manual one).
-    double rateEigen = 0, rateCoeff = 0, rateMean = 0;
+    // The rates coded (after a balanced split; the settings' rates under a manual one; 0 under
+    // profile Rd).
+    StreamRates rates{0, 0, 0};
     RateSplit split = RateSplit::Manual;
     double meanRank = 0;    // components kept per block, averaged (per PCA group)
     int codingPasses = 0;   // coding passes run (adaptive rank measures costs in a first pass)

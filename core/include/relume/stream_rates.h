@@ -5,8 +5,9 @@
 
 namespace relume {
 
-// EncodeSettings' rateMean, rateEigen and rateCoeff as one value: what the encoder's stages,
-// the rate split and the stream coders pass on whole.
+// The three rates as one value, under one name from the command line (--rmean, --rb, --ra) to
+// the stream coders: EncodeSettings::rates, EncodeStats::rates (coded), BundleSettings::rates
+// (META), passed on whole by the encoder's stages and the rate split.
 struct StreamRates {
     double mean = 3.0;  // bits per mean-image pixel, averaged over Y, Cr, Cb (channelRate)
     double eigen = 3.0; // R_B: bits per eigenimage pixel, averaged over Y, Cr, Cb (channelRate)

@@ -28,9 +28,9 @@ std::vector<uint8_t> writeMeta(const Model& h, const BundleSettings& s) {
     w.u8(uint8_t(h.sourceFormat));
     w.u8(s.solver);
     w.u8(s.rankMode);
-    w.f64(s.rateEigen);
-    w.f64(s.rateCoeff);
-    w.f64(s.rateMean);
+    w.f64(s.rates.eigen);
+    w.f64(s.rates.coeff);
+    w.f64(s.rates.mean);
     if (!revision1) {
         w.u8(s.method);
         w.u8(uint8_t(h.domain));
@@ -117,9 +117,9 @@ Status readMeta(std::span<const uint8_t> payload, Model& h, BundleSettings& s) {
     const uint8_t color = r.u8(), transfer = r.u8(), format = r.u8();
     s.solver = r.u8();
     s.rankMode = r.u8();
-    s.rateEigen = r.f64();
-    s.rateCoeff = r.f64();
-    s.rateMean = r.f64();
+    s.rates.eigen = r.f64();
+    s.rates.coeff = r.f64();
+    s.rates.mean = r.f64();
     uint8_t domain = 0;
     s.method = 0;
     s.quality = 0;
@@ -152,7 +152,8 @@ Status readMeta(std::span<const uint8_t> payload, Model& h, BundleSettings& s) {
     // Each sample needs at least 4 + 24 bytes: reject absurd counts before allocating.
     if (uint64_t(count) * 28 > r.remaining())
         return bad("sample table truncated");
-    if (!std::isfinite(s.rateEigen) || !std::isfinite(s.rateCoeff) || !std::isfinite(s.rateMean))
+    if (!std::isfinite(s.rates.eigen) || !std::isfinite(s.rates.coeff) ||
+        !std::isfinite(s.rates.mean))
         return bad("non-finite rate");
     h.layout = BlockLayout(int(width), int(height), int(block));
     h.count = int(count);

@@ -451,7 +451,7 @@ Result<std::vector<Chunk>> encodeRdStreamsStage(const DataSet& data, Model& h,
     const int blocks = h.layout.count();
     const int pw = h.layout.paddedWidth, ph = h.layout.paddedHeight;
     BundleSettings bs;
-    bs.rateEigen = bs.rateCoeff = bs.rateMean = 0;
+    bs.rates = {0, 0, 0};
     bs.solver = uint8_t(settings.pca.solver);
     bs.rankMode = uint8_t(settings.rank);
     bs.method = detail::kMethodRdSets;
@@ -633,19 +633,16 @@ Result<std::vector<Chunk>> encodePaperStreams(const Model& h, const detail::Deco
     const bool adaptive = settings.rank == RankMode::Adaptive;
     FullPasses passes{
         h, dec, settings.threads, rep, pcaEnd, passEnd, int(balanced) * 2 + int(adaptive), stats};
-    const StreamRates given{settings.rateMean, settings.rateEigen, settings.rateCoeff};
-    SplitResult split{given, 0.0};
+    SplitResult split{settings.rates, 0.0};
     if (balanced) {
-        auto s = balanceRates(given, passes);
+        auto s = balanceRates(settings.rates, passes);
         if (!s)
             return s.status();
         split = *s;
         stats.phases.push_back({"split", clock.lap()});
     }
     const StreamRates& rates = split.rates;
-    stats.rateMean = rates.mean;
-    stats.rateEigen = rates.eigen;
-    stats.rateCoeff = rates.coeff;
+    stats.rates = rates;
     stats.split = balanced ? RateSplit::Balanced : RateSplit::Manual;
     std::vector<uint8_t> ranks;
     if (adaptive) {
@@ -674,9 +671,7 @@ Result<std::vector<Chunk>> encodePaperStreams(const Model& h, const detail::Deco
     stats.phases.push_back({"coding", clock.lap()});
 
     BundleSettings bs;
-    bs.rateEigen = rates.eigen;
-    bs.rateCoeff = rates.coeff;
-    bs.rateMean = rates.mean;
+    bs.rates = rates;
     bs.solver = uint8_t(settings.pca.solver);
     bs.rankMode = uint8_t(settings.rank);
     std::vector<Chunk> chunks(5);
@@ -803,7 +798,7 @@ Status validateSettings(const EncodeSettings& s) {
         return bad("k must be between 0 and " + std::to_string(bundle::kMaxK));
     if (s.block != 8 && s.block != 16 && s.block != 32)
         return bad("block size must be 8, 16 or 32");
-    for (double r : {s.rateEigen, s.rateCoeff, s.rateMean})
+    for (double r : {s.rates.eigen, s.rates.coeff, s.rates.mean})
         if (!std::isfinite(r) || r < 0 || r > 16)
             return bad("rates must be between 0 and 16 bits");
     if (!std::isfinite(s.quality) || s.quality < 0 || s.quality > 100)

@@ -32,21 +32,21 @@ struct Search {
             return (kMinQuality - base.quality) / kDbPerBit;
         // Every shift in [qMin, qMax] moves at least one rate (each clamps to the slider range
         // on its own), so the range is never empty, whatever the rates span.
-        return kMinRate - std::max({base.rateEigen, base.rateCoeff, base.rateMean});
+        return kMinRate - std::max({base.rates.eigen, base.rates.coeff, base.rates.mean});
     }
     double qMax() const {
         if (rd())
             return (kMaxQuality - base.quality) / kDbPerBit;
-        return kMaxRate - std::min({base.rateEigen, base.rateCoeff, base.rateMean});
+        return kMaxRate - std::min({base.rates.eigen, base.rates.coeff, base.rates.mean});
     }
     EncodeSettings settingsFor(double q, bool evaluate) const {
         EncodeSettings s = base;
         if (rd()) {
             s.quality = std::clamp(base.quality + kDbPerBit * q, kMinQuality, kMaxQuality);
         } else {
-            s.rateEigen = std::clamp(base.rateEigen + q, kMinRate, kMaxRate);
-            s.rateCoeff = std::clamp(base.rateCoeff + q, kMinRate, kMaxRate);
-            s.rateMean = std::clamp(base.rateMean + q, kMinRate, kMaxRate);
+            s.rates.eigen = std::clamp(base.rates.eigen + q, kMinRate, kMaxRate);
+            s.rates.coeff = std::clamp(base.rates.coeff + q, kMinRate, kMaxRate);
+            s.rates.mean = std::clamp(base.rates.mean + q, kMinRate, kMaxRate);
         }
         s.evaluate = evaluate;
         return s;
@@ -177,7 +177,7 @@ Result<RateControlResult> searchSize(Search& s, double target) {
     double q = 0;
     // Bytes ~ proportional to the rate (under Rd, about 2 bits a value where it matters).
     const double meanRate =
-        s.rd() ? 2.0 : (s.base.rateEigen + s.base.rateCoeff + s.base.rateMean) / 3.0;
+        s.rd() ? 2.0 : (s.base.rates.eigen + s.base.rates.coeff + s.base.rates.mean) / 3.0;
     for (int i = 0; i < kMaxTrials; ++i) {
         auto t = s.run(q, false);
         if (!t)
@@ -230,8 +230,9 @@ Result<RateControlResult> encodeToTarget(EncoderSession& session, const EncodeSe
         return Status::error(ErrorCode::InvalidArgument, "the rate-control target must be > 0");
     Search s{session, base, progress, {}};
     if (base.profile == Profile::Paper) {
-        const std::pair<const char*, double> rates[] = {
-            {"R_B", base.rateEigen}, {"R_A", base.rateCoeff}, {"the mean rate", base.rateMean}};
+        const std::pair<const char*, double> rates[] = {{"R_B", base.rates.eigen},
+                                                        {"R_A", base.rates.coeff},
+                                                        {"the mean rate", base.rates.mean}};
         for (const auto& [name, rate] : rates) {
             if (rate >= kMinRate && rate <= kMaxRate)
                 continue;

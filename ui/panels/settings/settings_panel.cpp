@@ -277,9 +277,9 @@ SettingsPanel::SettingsPanel(QWidget* parent) : QWidget(parent) {
             s.rank = relume::RankMode::Adaptive;
         } else {
             s.k = 9;
-            s.rateEigen = 3.0;
-            s.rateCoeff = 4.0;
-            s.rateMean = 3.0;
+            s.rates.eigen = 3.0;
+            s.rates.coeff = 4.0;
+            s.rates.mean = 3.0;
             s.rank = relume::RankMode::Fixed;
         }
         s.split.reset();
@@ -325,9 +325,9 @@ relume::EncodeSettings SettingsPanel::settings() const {
     else
         s.domain = relume::CodedDomain(domain);
     s.k = int(std::lround(k_->value()));
-    s.rateEigen = rateEigen_->value();
-    s.rateCoeff = rateCoeff_->value();
-    s.rateMean = rateMean_->value();
+    s.rates.eigen = rateEigen_->value();
+    s.rates.coeff = rateCoeff_->value();
+    s.rates.mean = rateMean_->value();
     s.block = block_->currentData().toInt();
     // The rd profile codes mixed channels only.
     s.color = s.profile == relume::Profile::Rd ? relume::ColorMode::Mixed
@@ -369,9 +369,9 @@ void SettingsPanel::setSettings(const relume::EncodeSettings& s) {
     quality_->setRange(std::min(kQualityMin, std::floor(s.quality)),
                        std::max(kQualityMax, std::ceil(s.quality)));
     quality_->setValue(s.quality);
-    rateEigen_->setValue(s.rateEigen);
-    rateCoeff_->setValue(s.rateCoeff);
-    rateMean_->setValue(s.rateMean);
+    rateEigen_->setValue(s.rates.eigen);
+    rateCoeff_->setValue(s.rates.coeff);
+    rateMean_->setValue(s.rates.mean);
     const QSignalBlocker b0(profile_), b1(block_), b2(color_), b3(rank_), b4(split_), b5(domain_);
     profile_->setCurrentIndex(std::max(0, profile_->findData(int(s.profile))));
     const int bi = block_->findData(s.block);
@@ -492,12 +492,12 @@ void SettingsPanel::showSnapshot(const SnapshotPtr& snap) {
         st.codingPasses > 0)
         state_->setText(state_->text() +
                         tr("\nRates asked R_B %1, R_A %2, mean %3 · coded R_B %4, R_A %5, mean %6")
-                            .arg(snap->settings.rateEigen, 0, 'f', 2)
-                            .arg(snap->settings.rateCoeff, 0, 'f', 2)
-                            .arg(snap->settings.rateMean, 0, 'f', 2)
-                            .arg(st.rateEigen, 0, 'f', 2)
-                            .arg(st.rateCoeff, 0, 'f', 2)
-                            .arg(st.rateMean, 0, 'f', 2));
+                            .arg(snap->settings.rates.eigen, 0, 'f', 2)
+                            .arg(snap->settings.rates.coeff, 0, 'f', 2)
+                            .arg(snap->settings.rates.mean, 0, 'f', 2)
+                            .arg(st.rates.eigen, 0, 'f', 2)
+                            .arg(st.rates.coeff, 0, 'f', 2)
+                            .arg(st.rates.mean, 0, 'f', 2));
     const QString rc = describeRateControl(*snap);
     rateControl_->setText(rc);
     rateControl_->setStyleSheet(snap->rateControl.used && !snap->rateControl.reached

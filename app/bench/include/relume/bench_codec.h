@@ -105,7 +105,7 @@ struct RelumePoint {
     EncodeSettings settings;
     PeerPoint point;     // peer, setting, bytes, ratio, psnr, seconds (of the encode)
     double meanRank = 0; // components kept per block
-    double rateEigen = 0, rateCoeff = 0, rateMean = 0; // the rates coded
+    StreamRates rates{0, 0, 0}; // the rates coded
     bool pcaReused = false;
 };
 // Every setting encoded in one EncoderSession (the PCA is reused while block size, colour mode,

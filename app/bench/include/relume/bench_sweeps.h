@@ -94,7 +94,7 @@ Result<std::vector<StageRow>> sweepCoeffRate(const DataSet& data, const Model& e
 struct RdRow {
     int k = 0;
     RankMode rank = RankMode::Fixed;
-    double rateEigen = 0, rateCoeff = 0, rateMean = 0;
+    StreamRates rates{0, 0, 0};
     double meanRank = 0; // components kept per block (adaptive rank: below k)
     uint64_t bytes = 0;  // bundle bytes: the encoder's own bundle for the setting
     double ratio = 0;    // 8-bit input bytes / bundle bytes
