@@ -1,8 +1,8 @@
 // The bundle container: framing, checksums, and rejection of damaged files.
 #include "relume/bundle.h"
 #include "relume/bundle_format.h"
-#include "relume/byte_io.h"
 #include "relume/encoder.h"
+#include "util/byte_io.h"
 
 #include "test_util.h"
 

@@ -1,4 +1,4 @@
-#include "relume/coefficient_codec.h"
+#include "codec/coefficient_codec.h"
 
 #include <gtest/gtest.h>
 

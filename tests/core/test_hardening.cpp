@@ -4,13 +4,13 @@
 // tests/data/regress/. Each must be rejected with a message, or decode to a finite model; never a
 // crash, a hang or a huge allocation. Every case runs in a forked child with an address-space
 // limit and an alarm, and reports its peak resident memory.
+#include "codec/coefficient_codec.h"
+#include "codec/plane_codec.h"
 #include "relume/bundle.h"
 #include "relume/bundle_format.h"
-#include "relume/byte_io.h"
-#include "relume/coefficient_codec.h"
 #include "relume/encoder.h"
 #include "relume/light_file.h"
-#include "relume/plane_codec.h"
+#include "util/byte_io.h"
 
 #include "../fuzz/fuzz_util.h"
 #include "test_util.h"

@@ -1,4 +1,4 @@
-#include "relume/plane_codec.h"
+#include "codec/plane_codec.h"
 
 #include <gtest/gtest.h>
 

@@ -5,7 +5,7 @@
 // (CODED_STREAMS.md 3).
 #include "fuzz_util.h"
 
-#include "relume/coefficient_codec.h"
+#include "codec/coefficient_codec.h"
 
 using namespace relume;
 

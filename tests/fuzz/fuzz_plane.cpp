@@ -2,7 +2,7 @@
 // Input: u16 width, u16 height (little-endian), then the coded plane (CODED_STREAMS.md 2).
 #include "fuzz_util.h"
 
-#include "relume/plane_codec.h"
+#include "codec/plane_codec.h"
 
 using namespace relume;
 

@@ -2,7 +2,7 @@
 // the decoders behind the CRCs see the mutation, and small checks on what a decode produced.
 #pragma once
 
-#include "relume/byte_io.h"
+#include "util/byte_io.h"
 
 #include <cmath>
 #include <cstdint>

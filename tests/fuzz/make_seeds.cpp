@@ -6,11 +6,11 @@
 // the whole COEF payload when it is a single table).
 #include "relume/bundle.h"
 #include "relume/bundle_format.h"
-#include "relume/byte_io.h"
 #include "relume/encoder.h"
 #include "relume/file_util.h"
 #include "relume/light_grid.h"
 #include "relume/sample_scene.h"
+#include "util/byte_io.h"
 
 #include <cmath>
 #include <cstdio>

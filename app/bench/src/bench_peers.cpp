@@ -2,7 +2,7 @@
 // PTM fits, and the interpolation of a peer's ratio at a given PSNR.
 #include "relume/bench_peers.h"
 
-#include "relume/coefficient_codec.h"
+#include "codec/coefficient_codec.h"
 #include "relume/color.h"
 #include "relume/image_io.h"
 #include "relume/light_grid.h"

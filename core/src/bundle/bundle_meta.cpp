@@ -2,7 +2,7 @@
 
 #include "bundle/stream_method.h"
 #include "relume/bundle_format.h"
-#include "relume/byte_io.h"
+#include "util/byte_io.h"
 
 #include <cmath>
 

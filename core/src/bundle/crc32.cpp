@@ -1,6 +1,6 @@
 // The bundle's chunk checksum: zlib's CRC-32 (the IEEE 802.3 polynomial, reflected, as PNG and
 // gzip use), behind relume's own signature.
-#include "relume/byte_io.h"
+#include "util/byte_io.h"
 
 #include <zlib.h>
 

@@ -3,12 +3,12 @@
 #include "relume/tiled_bundle.h"
 
 #include "relume/bundle_format.h"
-#include "relume/byte_io.h"
 #include "relume/color.h"
 #include "relume/file_util.h"
 #include "relume/image_io.h"
 #include "relume/light_file.h"
 #include "relume/parallel.h"
+#include "util/byte_io.h"
 #include "util/memory_budget.h"
 
 #include <algorithm>

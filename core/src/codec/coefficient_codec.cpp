@@ -4,7 +4,7 @@
 // samples (the coefficients vary smoothly with the light direction) and codes the residual
 // under a context of the local activity; the encoder keeps, per source, the predictor that
 // codes smallest. Layout: CODED_STREAMS.md, "Coefficients".
-#include "relume/coefficient_codec.h"
+#include "codec/coefficient_codec.h"
 
 #include "bundle/format_error.h"
 #include "codec/signed_index_coder.h"

@@ -3,7 +3,7 @@
 #include "codec/signed_index_coder.h"
 
 #include "codec/range_coder.h"
-#include "relume/byte_io.h"
+#include "util/byte_io.h"
 
 #include <Eigen/Eigenvalues>
 #include <algorithm>

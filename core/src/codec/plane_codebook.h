@@ -7,8 +7,8 @@
 #include "codec/exp_golomb_model.h"
 
 #include "codec/range_coder.h"
-#include "relume/byte_io.h"
 #include "relume/status.h"
+#include "util/byte_io.h"
 
 #include <cstdint>
 #include <vector>

@@ -1,6 +1,6 @@
 // Plane coding: 8x8 DCT, one source per frequency, bit allocation, Lloyd-Max per source, one
 // adaptive model per source in one range-coded stream. Layout: CODED_STREAMS.md, "Plane".
-#include "relume/plane_codec.h"
+#include "codec/plane_codec.h"
 
 #include "codec/plane_codebook.h"
 

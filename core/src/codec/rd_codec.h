@@ -5,8 +5,8 @@
 // "Rd plane" and "Rd coefficients". Private to the codec.
 #pragma once
 
-#include "relume/byte_io.h"
 #include "relume/status.h"
+#include "util/byte_io.h"
 
 #include <Eigen/Core>
 #include <array>

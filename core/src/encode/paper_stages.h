@@ -3,10 +3,10 @@
 // bench's stage sweeps call them too, so a sweep point is the encoder's own stream.
 #pragma once
 
+#include "codec/coefficient_codec.h"
 #include "codec/masked_layout.h"
-#include "relume/coefficient_codec.h"
+#include "codec/plane_codec.h"
 #include "relume/model.h"
-#include "relume/plane_codec.h"
 #include "relume/status.h"
 #include "util/serial_progress.h"
 

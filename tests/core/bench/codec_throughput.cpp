@@ -2,11 +2,11 @@
 // 512x512 plane, and 9 coefficient sources of 1200 samples (a 30 x 40 light grid) x 1024 blocks.
 // Not part of the test suite; build and run from the repository root with
 // clang-format off
-//   g++ -std=c++20 -O2 -Icore/include core/src/{range_coder,dct,quantizers,bit_allocation,plane_codec,plane_codebook,exp_golomb_model,coefficient_codec,signed_index_coder,parallel}.cpp tests/core/bench/codec_throughput.cpp -o /tmp/codec_throughput -pthread
+//   g++ -std=c++20 -O2 -Icore/include -Icore/src core/src/{range_coder,dct,quantizers,bit_allocation,plane_codec,plane_codebook,exp_golomb_model,coefficient_codec,signed_index_coder,parallel}.cpp tests/core/bench/codec_throughput.cpp -o /tmp/codec_throughput -pthread
 //   /tmp/codec_throughput
 // clang-format on
-#include "relume/coefficient_codec.h"
-#include "relume/plane_codec.h"
+#include "codec/coefficient_codec.h"
+#include "codec/plane_codec.h"
 
 #include <algorithm>
 #include <chrono>

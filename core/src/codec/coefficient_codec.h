@@ -3,8 +3,8 @@
 // step^2 = max^2 / 2^(2R) per source, adaptive arithmetic coding.
 #pragma once
 
-#include "relume/byte_io.h"
 #include "relume/status.h"
+#include "util/byte_io.h"
 
 #include <cstddef>
 #include <span>

@@ -3,8 +3,8 @@
 // coding of the indices. Plane sides must be multiples of 8.
 #pragma once
 
-#include "relume/byte_io.h"
 #include "relume/status.h"
+#include "util/byte_io.h"
 
 #include <cstddef>
 #include <span>
