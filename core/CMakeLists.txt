@@ -7,13 +7,6 @@ file(GLOB_RECURSE RELUME_CORE_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_D
 add_library(relume_core STATIC ${RELUME_CORE_SOURCES})
 target_include_directories(relume_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include
                            PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/src)
-# Transitional: branches begun before the stage folders include internal headers by bare name
-# ("rd_codec.h"); the stage folders on the private path keep those merges building. Drop this
-# once every such branch is in.
-set(RELUME_CORE_STAGE_DIRS io pca codec encode bundle relight eval util)
-list(TRANSFORM RELUME_CORE_STAGE_DIRS PREPEND ${CMAKE_CURRENT_SOURCE_DIR}/src/)
-set(RELUME_CORE_STAGE_DIRS ${RELUME_CORE_STAGE_DIRS} PARENT_SCOPE) # for tests/
-target_include_directories(relume_core PRIVATE ${RELUME_CORE_STAGE_DIRS})
 target_link_libraries(relume_core PUBLIC Eigen3::Eigen Threads::Threads PRIVATE PkgConfig::OIIO)
 # The bundle's CRC-32 (core/src/bundle/crc32.cpp) is zlib's; web_export reads JSON with nlohmann-json.
 target_link_libraries(relume_core PRIVATE ZLIB::ZLIB nlohmann_json::nlohmann_json)

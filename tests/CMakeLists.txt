@@ -8,10 +8,8 @@ add_executable(relume_core_tests ${RELUME_CORE_TESTS})
 target_link_libraries(relume_core_tests PRIVATE relume_bench relume_core GTest::gtest
                       GTest::gtest_main)
 # Internal stages with a pure interface are tested directly (e.g. the rate split).
-# Internal headers by stage path ("codec/rd_codec.h"); the stage folders too, transitionally
-# (core/CMakeLists.txt).
-target_include_directories(relume_core_tests PRIVATE ${PROJECT_SOURCE_DIR}/core/src
-                           ${RELUME_CORE_STAGE_DIRS})
+# Internal headers by stage path ("codec/rd_codec.h").
+target_include_directories(relume_core_tests PRIVATE ${PROJECT_SOURCE_DIR}/core/src)
 target_compile_options(relume_core_tests PRIVATE ${RELUME_WARNINGS})
 target_compile_definitions(relume_core_tests PRIVATE
     RELUME_TEST_DATA_DIR="${CMAKE_CURRENT_SOURCE_DIR}/data")

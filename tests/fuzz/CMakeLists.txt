@@ -16,7 +16,7 @@ file(GLOB_RECURSE RELUME_FUZZ_CORE_SOURCES CONFIGURE_DEPENDS ${PROJECT_SOURCE_DI
 add_library(relume_core_fuzz STATIC ${RELUME_FUZZ_CORE_SOURCES})
 # core/src is public here: the fuzz targets drive internal coders ("codec/plane_codec.h").
 target_include_directories(relume_core_fuzz PUBLIC ${PROJECT_SOURCE_DIR}/core/include
-                           ${PROJECT_SOURCE_DIR}/core/src PRIVATE ${RELUME_CORE_STAGE_DIRS})
+                           ${PROJECT_SOURCE_DIR}/core/src)
 target_link_libraries(relume_core_fuzz PUBLIC Eigen3::Eigen Threads::Threads PkgConfig::OIIO ZLIB::ZLIB
                                               nlohmann_json::nlohmann_json)
 target_compile_definitions(relume_core_fuzz PUBLIC RELUME_VERSION="${PROJECT_VERSION}"
