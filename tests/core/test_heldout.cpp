@@ -126,7 +126,9 @@ TEST(KernelInterpolation, LeaveOneOutPicksASensibleWidthOnASmoothFunction) {
     EXPECT_GT(p.width, 0.15);
     EXPECT_LT(p.width, 1.6);
     const double at = leaveOneOutError(dirs, LightGrid{}, gram, p);
-    EXPECT_NEAR(at, p.looKernel, 1e-9 * at);
+    // The choice runs the Cholesky path, leaveOneOutError the eigendecomposition: the same to
+    // rounding, which at the chosen ridge (1e-7: K + lambda I conditioned ~1e9) is ~1e-8.
+    EXPECT_NEAR(at, p.looKernel, 1e-6 * at);
     for (double f : {0.4, 2.5}) {
         InterpolationParams q = p;
         q.width = p.width * f;

@@ -52,8 +52,10 @@ struct InterpolationParams {
     double looPiecewise = 0, looKernel = 0;
 };
 
-// Kernel mode is offered for 8..kMaxKernelSamples samples (the cross-validation costs ~N^3).
-constexpr int kMaxKernelSamples = 400;
+// Kernel mode is offered for 8..kMaxKernelSamples samples. The cross-validation costs ~N^3 per
+// (width, ridge) pair: one Cholesky factorisation, the inverse and its product with the Gram
+// matrix, every trend size then a rank-T update (N^2 T); about 15 pairs above 150 samples.
+constexpr int kMaxKernelSamples = 1000;
 
 struct SampleWeight {
     int sample = 0;
@@ -76,6 +78,10 @@ public:
     const std::vector<Eigen::Vector3i>& triangles() const { return triangles_; }
 
 private:
+    friend struct PiecewiseLooAccess; // direction_interpolator.cpp: LOO on a local patch
+    // Scattered, with the projection frame given (that of a larger set the samples belong to).
+    DirectionInterpolator(const std::vector<Eigen::Vector3d>& dirs, const Eigen::Matrix3d& frame);
+
     std::vector<Eigen::Vector3d> dirs_;
     LightGrid grid_;
     // scattered only
@@ -97,6 +103,7 @@ private:
 
     Eigen::Vector2d project(const Eigen::Vector3d& dir) const;
     void buildScattered();
+    void triangulate(); // buildScattered after the frame
     std::vector<SampleWeight> gridWeights(const Eigen::Vector3d& dir) const;
     std::vector<SampleWeight> scatteredWeights(const Eigen::Vector3d& dir) const;
 };
@@ -111,11 +118,14 @@ struct Model;
 // Per sample it also finds the share of the kernel that minimises that sample's LOO error and
 // scores the blend honestly (each sample's share interpolated from the others' shares).
 // Returns Kernel (blended or not) when its LOO error is lower, with the figures filled in.
+// threads <= 0: every hardware thread (the (width, ridge) pairs of a sweep run side by side;
+// the result does not depend on the count).
 InterpolationParams chooseInterpolation(const std::vector<Eigen::Vector3d>& dirs,
-                                        const LightGrid& grid, const Eigen::MatrixXd& gram);
+                                        const LightGrid& grid, const Eigen::MatrixXd& gram,
+                                        int threads = 0);
 // The same over a model's relighting coefficients (each sample's coefficient vector; the
 // eigenvectors are unit vectors, so its squared error is the image's).
-InterpolationParams chooseInterpolation(const Model& model);
+InterpolationParams chooseInterpolation(const Model& model, int threads = 0);
 // The leave-one-out mean squared error of one setting (kernel kind; width 0: trend only), and
 // of the piecewise interpolation; for tests and reports.
 double leaveOneOutError(const std::vector<Eigen::Vector3d>& dirs, const LightGrid& grid,

@@ -716,7 +716,7 @@ Status decodeCheck(std::vector<Chunk>& chunks, int threads, EncodeResult& result
         return Status::error(ErrorCode::Internal,
                              "the encoder's bundle does not decode: " + model.status().message());
     result.model = std::move(*model);
-    result.model.interpolation = chooseInterpolation(result.model);
+    result.model.interpolation = chooseInterpolation(result.model, threads);
     if (result.model.interpolation.kind != InterpolationParams::Kind::Piecewise) {
         chunks.push_back({bundle::kTagInterp, detail::writeInterp(result.model.interpolation)});
         stats.metaBytes += chunks.back().payload.size() + bundle::kChunkOverhead;

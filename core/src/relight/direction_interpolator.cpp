@@ -4,6 +4,9 @@
 
 #include "relume/light_basis.h"
 #include "relume/model.h"
+#include "relume/parallel.h"
+
+#include "relight/kernel_loo.h"
 
 #include <Eigen/Cholesky>
 #include <Eigen/Eigenvalues>
@@ -12,7 +15,9 @@
 
 #include <algorithm>
 #include <cmath>
+#include <map>
 #include <numbers>
+#include <optional>
 
 namespace relume {
 
@@ -196,27 +201,33 @@ Eigen::Vector2d DirectionInterpolator::project(const Eigen::Vector3d& dir) const
     return xy.norm() > 0.0 ? Eigen::Vector2d(xy.normalized() * 1e12) : Eigen::Vector2d(1e12, 0);
 }
 
-void DirectionInterpolator::buildScattered() {
-    const int m = int(dirs_.size());
-    if (m == 0)
-        return;
-    // Projection centre: the mean direction, unless a sample lies near its antipode.
+namespace {
+
+// The stereographic projection's frame of a set of unit directions: rows e1, e2 and the centre
+// (the mean direction, unless a sample lies near its antipode).
+// skip >= 0: the set without that sample (the same arithmetic, in the same order, as over a copy
+// of the others).
+Eigen::Matrix3d projectionFrame(const std::vector<Eigen::Vector3d>& dirs, int skip = -1) {
+    const int all = int(dirs.size());
+    const int m = skip >= 0 && skip < all ? all - 1 : all;
     auto worst = [&](const Eigen::Vector3d& c) {
         double w = 2.0;
-        for (const auto& d : dirs_)
-            w = std::min(w, 1.0 + d.dot(c));
+        for (int j = 0; j < all; ++j)
+            if (j != skip)
+                w = std::min(w, 1.0 + dirs[size_t(j)].dot(c));
         return w;
     };
     Eigen::Vector3d sum = Eigen::Vector3d::Zero();
-    for (const auto& d : dirs_)
-        sum += d;
+    for (int j = 0; j < all; ++j)
+        if (j != skip)
+            sum += dirs[size_t(j)];
     Eigen::Vector3d centre =
         sum.norm() > 1e-9 * m ? Eigen::Vector3d(sum.normalized()) : Eigen::Vector3d(0, 0, 1);
     if (worst(centre) < 0.05) {
         std::vector<Eigen::Vector3d> candidates{centre,     {1, 0, 0}, {-1, 0, 0}, {0, 1, 0},
                                                 {0, -1, 0}, {0, 0, 1}, {0, 0, -1}};
         for (int i = 0; i < std::min(m, 64); ++i)
-            candidates.push_back(dirs_[i]);
+            candidates.push_back(dirs[size_t(skip >= 0 && i >= skip ? i + 1 : i)]);
         double best = -1.0;
         for (const auto& c : candidates) {
             const double w = worst(c);
@@ -226,12 +237,39 @@ void DirectionInterpolator::buildScattered() {
             }
         }
     }
+    Eigen::Matrix3d frame;
     Eigen::Vector3d e1 = centre.unitOrthogonal();
     Eigen::Vector3d e2 = centre.cross(e1);
-    frame_.row(0) = e1.transpose();
-    frame_.row(1) = e2.transpose();
-    frame_.row(2) = centre.transpose();
+    frame.row(0) = e1.transpose();
+    frame.row(1) = e2.transpose();
+    frame.row(2) = centre.transpose();
+    return frame;
+}
 
+} // namespace
+
+DirectionInterpolator::DirectionInterpolator(const std::vector<Eigen::Vector3d>& dirs,
+                                             const Eigen::Matrix3d& frame) {
+    dirs_.reserve(dirs.size());
+    for (const auto& d : dirs) {
+        const double n = d.norm();
+        dirs_.push_back(std::isfinite(n) && n > 0.0 ? Eigen::Vector3d(d / n)
+                                                    : Eigen::Vector3d(0, 0, 1));
+    }
+    frame_ = frame;
+    if (!dirs_.empty())
+        triangulate();
+}
+
+void DirectionInterpolator::buildScattered() {
+    if (dirs_.empty())
+        return;
+    frame_ = projectionFrame(dirs_);
+    triangulate();
+}
+
+void DirectionInterpolator::triangulate() {
+    const int m = int(dirs_.size());
     projected_.resize(m);
     for (int i = 0; i < m; ++i)
         projected_[i] = project(dirs_[i]);
@@ -407,6 +445,127 @@ DirectionInterpolator::scatteredWeights(const Eigen::Vector3d& dir) const {
     return tidy(best);
 }
 
+// Leave-one-out of the scattered piecewise interpolation: sample i predicted from the Delaunay
+// triangulation of the others, in their own projection frame. Removing a sample changes the
+// triangulation only around it (the projection keeps circles, so the triangles do not depend on
+// the frame away from the hull): the triangle of the others that holds an interior vertex of the
+// whole set's triangulation has its corners among that vertex's neighbours. So a triangulation of
+// its neighbours and theirs, in the others' frame, gives the weights the others' whole
+// triangulation gives (a few dozen points instead of N - 1 per sample: O(N) instead of O(N^3) in
+// all). Hull vertices, samples with a repeat, and a patch that does not hold the sample strictly
+// take the others' whole triangulation, as before.
+struct PiecewiseLooAccess {
+    const std::vector<Eigen::Vector3d>& dirs; // unit directions
+    std::vector<Eigen::Vector3d> unit;        // normalised as the constructor does it
+    std::vector<std::vector<int>> ring;       // neighbours in the whole set's triangulation
+    std::vector<char> local;                  // an interior vertex of it, without a repeat
+
+    explicit PiecewiseLooAccess(const std::vector<Eigen::Vector3d>& d) : dirs(d) {
+        const int n = int(dirs.size());
+        unit.reserve(size_t(n));
+        for (const auto& v : dirs) {
+            const double len = v.norm();
+            unit.push_back(std::isfinite(len) && len > 0.0 ? Eigen::Vector3d(v / len)
+                                                           : Eigen::Vector3d(0, 0, 1));
+        }
+        ring.assign(size_t(n), {});
+        local.assign(size_t(n), 0);
+        const DirectionInterpolator whole(dirs, LightGrid{});
+        for (const auto& t : whole.triangles_)
+            for (int k = 0; k < 3; ++k) {
+                ring[size_t(t[k])].push_back(t[(k + 1) % 3]);
+                ring[size_t(t[k])].push_back(t[(k + 2) % 3]);
+            }
+        for (int i = 0; i < n; ++i) {
+            auto& r = ring[size_t(i)];
+            std::sort(r.begin(), r.end());
+            r.erase(std::unique(r.begin(), r.end()), r.end());
+            local[size_t(i)] = r.size() >= 3;
+        }
+        for (const auto& e : whole.hullEdges_)
+            local[size_t(e[0])] = local[size_t(e[1])] = 0;
+        for (int i = 0; i < n; ++i)
+            for (int j = i + 1; j < n; ++j)
+                if ((unit[size_t(i)] - unit[size_t(j)]).squaredNorm() < 1e-18)
+                    local[size_t(i)] = local[size_t(j)] = 0;
+    }
+
+    // Sample i's prediction from the others (their indices).
+    std::vector<SampleWeight> predict(int i) const {
+        if (local[size_t(i)]) {
+            std::vector<int> patch;
+            for (int a : ring[size_t(i)]) {
+                patch.push_back(a);
+                patch.insert(patch.end(), ring[size_t(a)].begin(), ring[size_t(a)].end());
+            }
+            std::sort(patch.begin(), patch.end());
+            patch.erase(std::unique(patch.begin(), patch.end()), patch.end());
+            std::erase(patch, i);
+            std::vector<Eigen::Vector3d> pd;
+            pd.reserve(patch.size());
+            for (int j : patch)
+                pd.push_back(dirs[size_t(j)]);
+            const DirectionInterpolator di(pd, projectionFrame(unit, i));
+            if (!di.triangles_.empty() && di.lineOrder_.empty()) {
+                // The same search as scatteredWeights: a triangle must hold the sample.
+                const Eigen::Vector2d x = di.project(unit[size_t(i)]);
+                double bestMin = -INFINITY;
+                int best = -1;
+                for (int k = 0; k < int(di.triangles_.size()); ++k) {
+                    const auto& tr = di.triangles_[size_t(k)];
+                    const auto &a = di.projected_[size_t(tr[0])], &b = di.projected_[size_t(tr[1])],
+                               &c = di.projected_[size_t(tr[2])];
+                    const double area = cross(b - a, c - a);
+                    if (!(area > 0.0))
+                        continue;
+                    const double lowest =
+                        std::min({cross(b - x, c - x) / area, cross(c - x, a - x) / area,
+                                  cross(a - x, b - x) / area});
+                    if (lowest > bestMin) {
+                        bestMin = lowest;
+                        best = k;
+                    }
+                }
+                // A fourth point on (or nearly on) that triangle's circle: the others' whole
+                // triangulation may split the cocircular points the other way (rings of a dome).
+                bool tie = best < 0;
+                if (!tie) {
+                    const auto& tr = di.triangles_[size_t(best)];
+                    const Triangle circle = makeTriangle(tr[0], tr[1], tr[2], di.projected_);
+                    for (int k = 0; k < int(patch.size()) && !tie; ++k)
+                        if (k != tr[0] && k != tr[1] && k != tr[2])
+                            tie =
+                                std::abs((di.projected_[size_t(k)] - circle.centre).squaredNorm() -
+                                         circle.radius2) <= 1e-7 * circle.radius2;
+                }
+                if (!tie && bestMin >= -1e-9) {
+                    std::vector<SampleWeight> w = di.weights(dirs[size_t(i)]);
+                    for (auto& e : w)
+                        e.sample = patch[size_t(e.sample)];
+                    return w;
+                }
+            }
+        }
+        return predictFull(i);
+    }
+
+    std::vector<SampleWeight> predictFull(int i) const {
+        const int n = int(dirs.size());
+        std::vector<Eigen::Vector3d> others;
+        std::vector<int> index;
+        for (int j = 0; j < n; ++j)
+            if (j != i) {
+                others.push_back(dirs[size_t(j)]);
+                index.push_back(j);
+            }
+        const DirectionInterpolator di(others, LightGrid{});
+        std::vector<SampleWeight> w = di.weights(dirs[size_t(i)]);
+        for (auto& e : w)
+            e.sample = index[size_t(e.sample)];
+        return w;
+    }
+};
+
 // --- kernel mode ------------------------------------------------------------------------------
 
 namespace {
@@ -536,13 +695,17 @@ struct PiecewiseLoo {
     }
 };
 
+// exact: every scattered sample from the others' whole triangulation (the reference path).
 PiecewiseLoo piecewiseLoo(const std::vector<Eigen::Vector3d>& dirs, const LightGrid& grid,
-                          const Eigen::MatrixXd& gram, int tries) {
+                          const Eigen::MatrixXd& gram, int tries, bool exact = false) {
     PiecewiseLoo out;
     const int n = int(dirs.size());
     if (n < 2)
         return out;
     tries = std::min(n, tries);
+    std::optional<PiecewiseLooAccess> scattered;
+    if (!grid.isGrid)
+        scattered.emplace(dirs);
     for (int t = 0; t < tries; ++t) {
         const int i = int((int64_t(t) * n) / tries);
         std::vector<SampleWeight> w;
@@ -583,16 +746,7 @@ PiecewiseLoo piecewiseLoo(const std::vector<Eigen::Vector3d>& dirs, const LightG
                 for (const auto& e : pr)
                     w.push_back({e.sample, e.weight / double(preds.size())});
         } else {
-            std::vector<Eigen::Vector3d> others;
-            std::vector<int> index;
-            for (int j = 0; j < n; ++j)
-                if (j != i) {
-                    others.push_back(dirs[size_t(j)]);
-                    index.push_back(j);
-                }
-            const DirectionInterpolator di(others, LightGrid{});
-            for (const auto& e : di.weights(dirs[size_t(i)]))
-                w.push_back({index[size_t(e.sample)], e.weight});
+            w = exact ? scattered->predictFull(i) : scattered->predict(i);
         }
         out.samples.push_back(i);
         out.error.push_back(predictionError(gram, i, w));
@@ -609,17 +763,21 @@ struct KernelScore {
     std::vector<double> share; // per sample, the kernel's share that minimises its LOO error
 };
 
-KernelScore scoreOperator(const Eigen::MatrixXd& R, const Eigen::MatrixXd& gram,
+// RG = R G, given.
+KernelScore scoreOperator(const Eigen::MatrixXd& R, const Eigen::MatrixXd& RG,
                           const PiecewiseLoo& pw) {
     KernelScore sc;
     const Eigen::Index n = R.rows();
     const bool blend = Eigen::Index(pw.samples.size()) == n;
-    const Eigen::MatrixXd RG = R * gram;
+    // (R G R)_ii = sum_j (RG)_ij R_ji = sum_j (RG)_ij R_ij: column by column (contiguous).
+    Eigen::VectorXd rgr = Eigen::VectorXd::Zero(n);
+    for (Eigen::Index j = 0; j < n; ++j)
+        rgr += RG.col(j).cwiseProduct(R.col(j));
     std::vector<double> ekk(static_cast<size_t>(n)), ekp(static_cast<size_t>(n));
     double sum = 0;
     for (Eigen::Index i = 0; i < n; ++i) {
         const double r = R(i, i);
-        const double num = RG.row(i).dot(R.row(i));
+        const double num = rgr[i];
         if (!(r * r > 1e-300) || !std::isfinite(num))
             return sc;
         ekk[size_t(i)] = std::max(0.0, num) / (r * r);
@@ -654,16 +812,78 @@ KernelScore scoreOperator(const Eigen::MatrixXd& R, const Eigen::MatrixXd& gram,
     return sc;
 }
 
+// The direct path (the reference): every setting from the kernel's eigendecomposition, its
+// operators formed and multiplied by the Gram matrix (~2 N^3 per setting).
 KernelScore kernelScore(const KernelEigen* ke, const Eigen::MatrixXd& H, double lambda,
                         const Eigen::MatrixXd& gram, const PiecewiseLoo& pw) {
     if (!ke) { // trend alone: R = I - H B
         const Eigen::MatrixXd B = trendOperator(H);
         Eigen::MatrixXd R = -H * B;
         R.diagonal().array() += 1.0;
-        return scoreOperator(R, gram, pw);
+        return scoreOperator(R, R * gram, pw);
     }
     const KernelOperators op = kernelOperators(*ke, H, lambda);
-    return op.ok ? scoreOperator(op.Q, gram, pw) : KernelScore{};
+    return op.ok ? scoreOperator(op.Q, op.Q * gram, pw) : KernelScore{};
+}
+
+// The fast path. Trend alone: R G = G - H (B G), O(N^2 T).
+KernelScore trendScoreFast(const Eigen::MatrixXd& H, const Eigen::MatrixXd& gram,
+                           const PiecewiseLoo& pw) {
+    const Eigen::MatrixXd B = trendOperator(H);
+    Eigen::MatrixXd R = -H * B;
+    R.diagonal().array() += 1.0;
+    const Eigen::MatrixXd BG = B * gram;
+    Eigen::MatrixXd RG = gram;
+    RG.noalias() -= H * BG;
+    return scoreOperator(R, RG, pw);
+}
+
+// One (width, ridge) pair for every trend size: A = K + lambda I by one Cholesky factorisation,
+// A^-1 and A^-1 G once (~3 N^3 flops); then per trend Q = A^-1 - M B with M = A^-1 H,
+// B = (H^T M)^-1 M^T (the operators of kernelOperators) and Q G = A^-1 G - M (B G), O(N^2 T).
+// The same figures as the direct path, to rounding.
+std::vector<KernelScore> kernelScoresFast(const std::vector<Eigen::Vector3d>& dirs, double width,
+                                          double lambda,
+                                          const std::vector<const Eigen::MatrixXd*>& Hs,
+                                          const Eigen::MatrixXd& gram, const PiecewiseLoo& pw) {
+    const Eigen::Index n = Eigen::Index(dirs.size());
+    Eigen::MatrixXd Ainv;
+    {
+        Eigen::MatrixXd A = kernelMatrix(dirs, width);
+        A.diagonal().array() += lambda;
+        Eigen::LLT<Eigen::Ref<Eigen::MatrixXd>> llt(A);
+        if (llt.info() == Eigen::Success) {
+            Ainv = llt.solve(Eigen::MatrixXd::Identity(n, n));
+        } else { // numerically indefinite (a tiny ridge): the eigendecomposition, clamped
+            const KernelEigen ke = kernelEigen(dirs, width);
+            const Eigen::VectorXd dinv = (ke.values.array() + lambda).inverse().matrix();
+            Ainv = ke.U * dinv.asDiagonal() * ke.U.transpose();
+        }
+    }
+    std::vector<KernelScore> out(Hs.size());
+    if (!Ainv.allFinite())
+        return out;
+    Eigen::MatrixXd AinvG(n, n);
+    AinvG.noalias() = Ainv * gram;
+    Eigen::MatrixXd Q, QG;
+    for (size_t t = 0; t < Hs.size(); ++t) {
+        const Eigen::MatrixXd& H = *Hs[t];
+        const Eigen::MatrixXd M = Ainv * H; // N x T
+        Eigen::MatrixXd C = H.transpose() * M;
+        C.diagonal().array() +=
+            1e-12 * std::max(C.trace() / double(std::max<Eigen::Index>(1, C.rows())), 1e-300);
+        const Eigen::MatrixXd B = C.ldlt().solve(M.transpose()); // T x N
+        if (!B.allFinite())
+            continue;
+        Q = Ainv;
+        Q.noalias() -= M * B;
+        const Eigen::MatrixXd BG = B * gram;
+        QG = AinvG;
+        QG.noalias() -= M * BG;
+        if (Q.allFinite() && QG.allFinite())
+            out[t] = scoreOperator(Q, QG, pw);
+    }
+    return out;
 }
 
 } // namespace
@@ -863,8 +1083,11 @@ double leaveOneOutError(const std::vector<Eigen::Vector3d>& dirsIn, const LightG
     return params.blend.empty() ? sc.kernel : sc.blend;
 }
 
+namespace detail {
+
 InterpolationParams chooseInterpolation(const std::vector<Eigen::Vector3d>& dirsIn,
-                                        const LightGrid& grid, const Eigen::MatrixXd& gram) {
+                                        const LightGrid& grid, const Eigen::MatrixXd& gram,
+                                        LooPath path, int threads) {
     InterpolationParams out;
     const auto dirs = unitDirections(dirsIn);
     const int n = int(dirs.size());
@@ -875,7 +1098,8 @@ InterpolationParams chooseInterpolation(const std::vector<Eigen::Vector3d>& dirs
     const bool kernelOffered = n >= 8 && n <= kMaxKernelSamples &&
                                !DirectionInterpolator(dirs, LightGrid{}).triangles().empty();
     // Every sample once when the kernel is offered (the blend needs all); else a spread subset.
-    const PiecewiseLoo pw = piecewiseLoo(dirs, g, gram, kernelOffered ? n : 160);
+    const PiecewiseLoo pw =
+        piecewiseLoo(dirs, g, gram, kernelOffered ? n : 160, path == LooPath::Direct);
     out.looPiecewise = pw.mean();
     if (!kernelOffered)
         return out;
@@ -894,15 +1118,9 @@ InterpolationParams chooseInterpolation(const std::vector<Eigen::Vector3d>& dirs
     for (int t : {1, 4, 9, 16})
         if (2 * t <= n)
             trends.push_back(t);
-    std::vector<std::pair<double, KernelEigen>> eigenCache;
-    auto eigenFor = [&](double width) -> const KernelEigen& {
-        for (const auto& e : eigenCache)
-            if (e.first == width)
-                return e.second;
-        eigenCache.emplace_back(width, kernelEigen(dirs, width));
-        return eigenCache.back().second;
-    };
     std::vector<std::pair<int, Eigen::MatrixXd>> trendCache;
+    for (int t : trends)
+        trendCache.emplace_back(t, trendMatrix(dirs, t));
     auto trendFor = [&](int terms) -> const Eigen::MatrixXd& {
         for (const auto& e : trendCache)
             if (e.first == terms)
@@ -910,20 +1128,81 @@ InterpolationParams chooseInterpolation(const std::vector<Eigen::Vector3d>& dirs
         trendCache.emplace_back(terms, trendMatrix(dirs, terms));
         return trendCache.back().second;
     };
+    std::vector<std::pair<double, KernelEigen>> eigenCache; // the direct path
+    auto eigenFor = [&](double width) -> const KernelEigen& {
+        for (const auto& e : eigenCache)
+            if (e.first == width)
+                return e.second;
+        eigenCache.emplace_back(width, kernelEigen(dirs, width));
+        return eigenCache.back().second;
+    };
+    // Every setting's score, computed once: a sweep's (width, ridge) pairs side by side (each
+    // for every trend size, which costs little more than one), then the search below reads them in
+    // its order, so the choice does not depend on the threads.
+    std::map<std::tuple<int, double, double>, KernelScore> scores;
+    const int maxThreads = std::min(resolveThreads(threads), 8); // ~5 N x N matrices each
+    auto evaluate = [&](const std::vector<std::pair<double, double>>& pairs) {
+        std::vector<std::pair<double, double>> todo;
+        for (const auto& pr : pairs)
+            if (!scores.count({trends.front(), pr.first, pr.second}) &&
+                std::find(todo.begin(), todo.end(), pr) == todo.end())
+                todo.push_back(pr);
+        if (todo.empty())
+            return;
+        std::vector<const Eigen::MatrixXd*> Hs;
+        for (int t : trends)
+            Hs.push_back(&trendFor(t));
+        std::vector<std::vector<KernelScore>> got(todo.size());
+        if (path == LooPath::Direct) {
+            for (size_t k = 0; k < todo.size(); ++k)
+                for (int t : trends)
+                    got[k].push_back(kernelScore(&eigenFor(todo[k].first), trendFor(t),
+                                                 todo[k].second, gram, pw));
+        } else {
+            parallelFor(int(todo.size()), maxThreads, [&](int k, int) {
+                got[size_t(k)] = kernelScoresFast(dirs, todo[size_t(k)].first,
+                                                  todo[size_t(k)].second, Hs, gram, pw);
+            });
+        }
+        for (size_t k = 0; k < todo.size(); ++k)
+            for (size_t t = 0; t < trends.size(); ++t)
+                scores.emplace(std::make_tuple(trends[t], todo[k].first, todo[k].second),
+                               std::move(got[k][t]));
+    };
+    auto scoreOf = [&](int terms, double width, double lambda) -> const KernelScore& {
+        const auto key = std::make_tuple(terms, width, width > 0 ? lambda : 0.0);
+        auto it = scores.find(key);
+        if (it != scores.end())
+            return it->second;
+        if (width > 0) {
+            evaluate({{width, lambda}});
+            it = scores.find(key);
+            if (it != scores.end())
+                return it->second;
+        }
+        // The trend alone, or a trend size outside the list.
+        const Eigen::MatrixXd& H = trendFor(terms);
+        KernelScore sc;
+        if (width > 0)
+            sc = path == LooPath::Direct
+                     ? kernelScore(&eigenFor(width), H, lambda, gram, pw)
+                     : std::move(kernelScoresFast(dirs, width, lambda, {&H}, gram, pw)[0]);
+        else
+            sc = path == LooPath::Direct ? kernelScore(nullptr, H, 0, gram, pw)
+                                         : trendScoreFast(H, gram, pw);
+        return scores.emplace(key, std::move(sc)).first->second;
+    };
     InterpolationParams bestP;
     bestP.kind = InterpolationParams::Kind::Kernel;
-    double bestE = INFINITY, bestKernelAlone = INFINITY;
+    double bestE = INFINITY;
     std::vector<double> bestShare;
     bool bestBlends = false;
     auto tryOne = [&](int terms, double width, double lambda) {
-        const KernelScore sc =
-            width > 0 ? kernelScore(&eigenFor(width), trendFor(terms), lambda, gram, pw)
-                      : kernelScore(nullptr, trendFor(terms), 0, gram, pw);
+        const KernelScore& sc = scoreOf(terms, width, lambda);
         const bool blends = sc.blend < sc.kernel;
         const double e = std::min(sc.kernel, sc.blend);
         if (e < bestE) {
             bestE = e;
-            bestKernelAlone = sc.kernel;
             bestBlends = blends;
             bestShare = sc.share;
             bestP.trendTerms = terms;
@@ -938,6 +1217,12 @@ InterpolationParams chooseInterpolation(const std::vector<Eigen::Vector3d>& dirs
     const std::vector<double> lambdas =
         large ? std::vector<double>{1e-6, 1e-4, 1e-3, 1e-2, 0.1, 1.0}
               : std::vector<double>{1e-7, 1e-6, 1e-5, 1e-4, 1e-3, 3e-3, 1e-2, 3e-2, 0.1, 0.3, 1.0};
+    {
+        std::vector<std::pair<double, double>> pairs;
+        for (double f : widths)
+            pairs.emplace_back(f * h, 1e-3);
+        evaluate(pairs);
+    }
     for (int t : trends) {
         tryOne(t, 0, 0);
         for (double f : widths)
@@ -945,9 +1230,21 @@ InterpolationParams chooseInterpolation(const std::vector<Eigen::Vector3d>& dirs
     }
     for (int round = 0; round < (large ? 1 : 2) && bestP.width > 0; ++round) {
         const double w0 = bestP.width;
+        {
+            std::vector<std::pair<double, double>> pairs;
+            for (double l : lambdas)
+                pairs.emplace_back(w0, l);
+            evaluate(pairs);
+        }
         for (double l : lambdas)
             tryOne(bestP.trendTerms, w0, l);
         const double l0 = bestP.lambda;
+        {
+            std::vector<std::pair<double, double>> pairs;
+            for (double f : {0.8, 0.9, 1.1, 1.25})
+                pairs.emplace_back(w0 * f, l0);
+            evaluate(pairs);
+        }
         for (double f : {0.8, 0.9, 1.1, 1.25})
             tryOne(bestP.trendTerms, w0 * f, l0);
         const double w1 = bestP.width;
@@ -964,11 +1261,29 @@ InterpolationParams chooseInterpolation(const std::vector<Eigen::Vector3d>& dirs
         for (int i = 0; i < n; ++i)
             bestP.blend[size_t(i)] = uint8_t(std::lround(255.0 * bestShare[size_t(i)]));
     }
-    (void)bestKernelAlone;
     return bestP;
 }
 
-InterpolationParams chooseInterpolation(const Model& m) {
+std::vector<std::vector<SampleWeight>>
+piecewiseLooPredictions(const std::vector<Eigen::Vector3d>& dirsIn, const LightGrid& grid,
+                        LooPath path) {
+    const auto dirs = unitDirections(dirsIn);
+    const int n = int(dirs.size());
+    const DirectionInterpolator probe(dirs, grid);
+    const PiecewiseLoo pw = piecewiseLoo(dirs, probe.isGrid() ? grid : LightGrid{},
+                                         Eigen::MatrixXd::Zero(n, n), n, path == LooPath::Direct);
+    return pw.pred;
+}
+
+} // namespace detail
+
+InterpolationParams chooseInterpolation(const std::vector<Eigen::Vector3d>& dirs,
+                                        const LightGrid& grid, const Eigen::MatrixXd& gram,
+                                        int threads) {
+    return detail::chooseInterpolation(dirs, grid, gram, detail::LooPath::Fast, threads);
+}
+
+InterpolationParams chooseInterpolation(const Model& m, int threads) {
     const int n = m.count, p = m.components() * m.layout.count();
     if (n <= 0 || p <= 0 || m.coeff.size() != size_t(n) * size_t(p) ||
         m.directions.size() != size_t(n))
@@ -990,7 +1305,7 @@ InterpolationParams chooseInterpolation(const Model& m) {
         const Eigen::MatrixXd Yd = Y.cast<double>();
         gram.selfadjointView<Eigen::Lower>().rankUpdate(Yd);
         gram = gram.selfadjointView<Eigen::Lower>();
-        return chooseInterpolation(m.directions, m.grid, gram);
+        return chooseInterpolation(m.directions, m.grid, gram, threads);
     }
     std::vector<int> comps;
     for (int b = 0; b < blocks; ++b) {
@@ -1020,7 +1335,7 @@ InterpolationParams chooseInterpolation(const Model& m) {
                 A(i, c) = m.coeff[(size_t(i) * nc + comps[size_t(c)]) * blocks + b];
         gram.noalias() += A * M * A.transpose();
     }
-    return chooseInterpolation(m.directions, m.grid, gram);
+    return chooseInterpolation(m.directions, m.grid, gram, threads);
 }
 
 } // namespace relume
