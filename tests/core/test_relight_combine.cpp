@@ -145,3 +145,45 @@ TEST(RelightCombine, LinearSumWithinTheRankAndFramesIndependentOfThreads) {
     EXPECT_EQ(engine.relight(lights, 1).data, engine.relight(lights, 2).data);
     EXPECT_EQ(perLight.relight(lights, 1).data, perLight.relight(lights, 3).data);
 }
+
+TEST(RelightCombine, LightsOfOneColourSumTheSamplesOnceForTheThreeChannels) {
+    // Kernel weights on every sample; two lights of one colour: one pass over the coefficients,
+    // scaled per channel, the same sums to rounding as the weights per channel give.
+    const auto model = rankedModel(CodedDomain::Linear, ColorMode::Mixed, 4);
+    const Model& m = *model;
+    const RelightEngine engine(model);
+    std::vector<Light> lights(2);
+    lights[0].dir = Eigen::Vector3d(0.3, 0.2, 0.9).normalized();
+    lights[1].dir = Eigen::Vector3d(-0.4, 0.1, 0.7).normalized();
+    lights[1].intensity = 0.6;
+    for (Light& l : lights)
+        l.color = Eigen::Vector3d(0.9, 0.6, 0.3);
+    const LightCombination comb = engine.combine(lights, 1);
+    const int nc = m.components(), blocks = m.layout.count();
+    ASSERT_EQ(comb.coeff.size(), size_t(3) * nc * blocks);
+    size_t checked = 0;
+    for (int c = 0; c < 3; ++c) {
+        double mean = 0;
+        for (const Light& l : lights)
+            for (const SampleWeight& sw : engine.interpolator().weights(l.dir))
+                mean += sw.weight * l.intensity * l.color[c];
+        EXPECT_NEAR(comb.meanWeight[c], mean, 1e-6);
+        for (int j = 0; j < nc; ++j)
+            for (int b = 0; b < blocks; ++b) {
+                const float got = comb.coeff[(size_t(c) * nc + j) * blocks + b];
+                if (!withinRank(m, j, b)) {
+                    ASSERT_EQ(got, 0.0f);
+                    continue;
+                }
+                double want = 0;
+                for (const Light& l : lights)
+                    for (const SampleWeight& sw : engine.interpolator().weights(l.dir))
+                        want +=
+                            sw.weight * l.intensity * l.color[c] * m.coefficient(sw.sample, j, b);
+                ASSERT_NEAR(got, want, 1e-5 * (1 + std::abs(want)));
+                ++checked;
+            }
+    }
+    EXPECT_GT(checked, size_t(0));
+    EXPECT_EQ(engine.combine(lights, 2).coeff, comb.coeff);
+}

@@ -89,6 +89,10 @@ struct ActiveCoefficients {
         for (size_t i = a; i < b; ++i)
             dst[packed() ? at[i] : i] = float(acc[i - a]);
     }
+    void place(const double* acc, size_t a, size_t b, float* dst, double scale) const {
+        for (size_t i = a; i < b; ++i)
+            dst[packed() ? at[i] : i] = float(acc[i - a] * scale);
+    }
 };
 
 // The eigenimages as the engine streams them: 16-bit integers with one scale per component and
@@ -697,6 +701,9 @@ namespace {
 struct WeightedSum {
     std::vector<std::vector<SampleWeight>> weights; // per source: sample, weight (0 skipped)
     float* out = nullptr;                           // source s: out + s * full
+    // Non-empty (one source): the sum goes to scale.size() vectors, vector c times scale[c]
+    // (linear-domain lights of one colour: the RGB channels' weights are proportional).
+    std::vector<double> scale;
 };
 
 // sum[i] += w * src[i] in double: the same multiply and add, four at a time where the CPU has
@@ -762,7 +769,11 @@ void sumSamples(const Model& m, const ActiveCoefficients& active, const Weighted
                 continue;
             addWeighted(sum.data(), active.row(m, sw.sample) + a, sw.weight, b - a, simd);
         }
-        active.place(sum.data(), a, b, ws.out + size_t(s) * full);
+        if (ws.scale.empty())
+            active.place(sum.data(), a, b, ws.out + size_t(s) * full);
+        else
+            for (size_t c = 0; c < ws.scale.size(); ++c)
+                active.place(sum.data(), a, b, ws.out + c * full, ws.scale[c]);
     });
 }
 
@@ -797,11 +808,13 @@ LightCombination RelightEngine::combine(std::span<const Light> lights, int threa
     }
     // First the weight of every sample per RGB channel, then one pass over the coefficients.
     std::vector<double> sampleWeight(size_t(m.count) * 3, 0.0);
+    std::vector<double> baseWeight(size_t(m.count), 0.0); // without the colour
     std::vector<int> used;
     for (const Light& l : lights) {
         if (!gives(l))
             continue;
         for (const SampleWeight& sw : interp_.weights(l.dir.normalized())) {
+            baseWeight[size_t(sw.sample)] += sw.weight * l.intensity;
             for (int c = 0; c < 3; ++c) {
                 double& w = sampleWeight[size_t(sw.sample) * 3 + c];
                 if (w == 0 && c == 0)
@@ -814,6 +827,30 @@ LightCombination RelightEngine::combine(std::span<const Light> lights, int threa
     out.coeff.assign(size_t(3) * full, 0.0f);
     std::sort(used.begin(), used.end());
     used.erase(std::unique(used.begin(), used.end()), used.end());
+    // Lights of one colour (a single light, or white ones): the channels' weights are that colour
+    // times one set (the kernel interpolation weighs every sample): one pass over the
+    // coefficients, scaled into the three channels (the same sums to rounding).
+    const Light* first = nullptr;
+    bool oneColour = true;
+    for (const Light& l : lights)
+        if (gives(l)) {
+            if (!first)
+                first = &l;
+            oneColour = oneColour && l.color == first->color;
+        }
+    if (first && oneColour && first->color.minCoeff() > 0) {
+        ws.weights.resize(1);
+        for (int s : used) {
+            for (int c = 0; c < 3; ++c)
+                out.meanWeight[c] += float(sampleWeight[size_t(s) * 3 + c]);
+            if (baseWeight[size_t(s)] != 0)
+                ws.weights[0].push_back({s, baseWeight[size_t(s)]});
+        }
+        ws.scale = {first->color[0], first->color[1], first->color[2]};
+        ws.out = out.coeff.data();
+        sumSamples(m, active, ws, threads);
+        return out;
+    }
     ws.weights.resize(3);
     for (int s : used)
         for (int c = 0; c < 3; ++c) {

@@ -6,8 +6,10 @@
 //   g++ -std=c++20 -O3 -DNDEBUG -DEIGEN_DONT_PARALLELIZE -Icore/include -Iapp/bench/include -isystem /usr/include/eigen3 tests/core/bench/kernel_interp_bench.cpp build/app/bench/librelume_bench.a build/core/librelume_core.a -lOpenImageIO -lOpenImageIO_Util -lz -pthread -o /tmp/kernel_interp_bench
 //   /tmp/kernel_interp_bench choose 100 400 700 1000   # chooseInterpolation, CPU and wall seconds
 //   /tmp/kernel_interp_bench frame 1000                # one light change, 512^2, k = 9
+//   /tmp/kernel_interp_bench bundle B.relume           # the encoder's choice on B, a light change
 // clang-format on
 #include "relume/bench_sweeps.h"
+#include "relume/bundle.h"
 #include "relume/direction_interpolator.h"
 #include "relume/light_grid.h"
 #include "relume/model.h"
@@ -114,31 +116,8 @@ Model scatteredModel(int size, int n) {
     return m;
 }
 
-double psnr(const ImageF& a, const ImageF& b) {
-    double se = 0, peak = 0;
-    for (size_t i = 0; i < a.data.size(); ++i) {
-        se += double(a.data[i] - b.data[i]) * double(a.data[i] - b.data[i]);
-        peak = std::max(peak, double(std::abs(b.data[i])));
-    }
-    const double mse = se / double(a.data.size());
-    return mse > 0 ? 10 * std::log10(peak * peak / mse) : INFINITY;
-}
-
-int runFrame(int argc, char** argv) {
-    const int n = argc > 2 ? std::atoi(argv[2]) : 1000;
-    const int runs = argc > 3 ? std::atoi(argv[3]) : 20;
-    Model m = scatteredModel(512, n);
-    // The kernel setting: what chooseInterpolation picks on a smooth gram over these directions.
-    const Eigen::MatrixXd gram = smoothGram(m.directions, 48, 5);
-    const double c0 = cpuSeconds();
-    InterpolationParams p = chooseInterpolation(m.directions, m.grid, gram);
-    std::printf("setting (chosen in %.2f s cpu): kind %d terms %d width %.4f ridge %.3g blend %s\n",
-                cpuSeconds() - c0, int(p.kind), p.trendTerms, p.width, p.lambda,
-                p.blend.empty() ? "no" : "yes");
-    p.kind = InterpolationParams::Kind::Kernel;
-    m.interpolation = p;
-    const RelightEngine engine(std::make_shared<const Model>(std::move(m)));
-    std::printf("kernel active: %d\n", int(engine.interpolator().isKernel()));
+// One light change (combine + render), best of `runs`, the light moved before each.
+void measure(const RelightEngine& engine, int runs, const char* what) {
     ImageF frame;
     std::vector<Light> lights(1);
     lights[0].dir = Eigen::Vector3d(0.3, 0.2, 0.9).normalized();
@@ -161,11 +140,74 @@ int runFrame(int argc, char** argv) {
         entries = engine.interpolator().weights(lights[0].dir).size();
         bestWeights = std::min(bestWeights, wallSeconds() - t0);
     }
-    std::printf("frame N=%d 512^2 k=9, best of %d: light change %.3f ms wall (combine %.3f ms, "
-                "weights alone %.3f ms, %zu entries), %.3f ms cpu (all threads)\n",
-                n, runs, 1e3 * bestWall, 1e3 * bestCombine, 1e3 * bestWeights, entries,
-                1e3 * bestCpu);
-    (void)psnr;
+    std::printf("%s: N=%d %dx%d, kernel %d, best of %d: light change %.3f ms wall (combine %.3f "
+                "ms, weights alone %.3f ms, %zu entries), %.3f ms cpu (all threads)\n",
+                what, engine.model().count, engine.model().layout.width,
+                engine.model().layout.height, int(engine.interpolator().isKernel()), runs,
+                1e3 * bestWall, 1e3 * bestCombine, 1e3 * bestWeights, entries, 1e3 * bestCpu);
+    std::fflush(stdout);
+}
+
+void printSetting(const InterpolationParams& p, double cpu) {
+    std::printf("setting (chosen in %.2f s cpu): kind %d terms %d width %.4f ridge %.3g blend %s, "
+                "loo kernel %.6g piecewise %.6g\n",
+                cpu, int(p.kind), p.trendTerms, p.width, p.lambda, p.blend.empty() ? "no" : "yes",
+                p.looKernel, p.looPiecewise);
+    std::fflush(stdout);
+}
+
+int runFrame(int argc, char** argv) {
+    const int n = argc > 2 ? std::atoi(argv[2]) : 1000;
+    const int runs = argc > 3 ? std::atoi(argv[3]) : 20;
+    Model m = scatteredModel(512, n);
+    // The kernel setting: what chooseInterpolation picks on a smooth gram over these directions.
+    const Eigen::MatrixXd gram = smoothGram(m.directions, 48, 5);
+    const double c0 = cpuSeconds();
+    InterpolationParams p = chooseInterpolation(m.directions, m.grid, gram);
+    printSetting(p, cpuSeconds() - c0);
+    p.kind = InterpolationParams::Kind::Kernel;
+    Model pm = m;
+    pm.interpolation = InterpolationParams{};
+    m.interpolation = p;
+    measure(RelightEngine(std::make_shared<const Model>(std::move(m))), runs, "kernel");
+    measure(RelightEngine(std::make_shared<const Model>(std::move(pm))), runs, "piecewise");
+    return 0;
+}
+
+// A bundle (e.g. relume-cli sample --theta 25 --phi 40, encoded): the choice as the encoder
+// makes it on its decoded model, then one light change with that choice (or forced kernel
+// parameters when it chose piecewise: width 2.3 x the median spacing is typical) and piecewise.
+int runBundle(int argc, char** argv) {
+    if (argc < 3)
+        return 2;
+    const int runs = argc > 3 ? std::atoi(argv[3]) : 20;
+    auto model = loadBundle(argv[2]);
+    if (!model) {
+        std::fprintf(stderr, "%s\n", model.status().message().c_str());
+        return 1;
+    }
+    std::printf("bundle: %d lights, grid %d, k %d, components %d, domain %d\n", model->count,
+                int(model->grid.isGrid), model->k, model->components(), int(model->domain));
+    std::printf("bundle's own INTP: kind %d terms %d width %.4f ridge %.3g\n",
+                int(model->interpolation.kind), model->interpolation.trendTerms,
+                model->interpolation.width, model->interpolation.lambda);
+    const double c0 = cpuSeconds(), w0 = wallSeconds();
+    InterpolationParams p = chooseInterpolation(*model);
+    printSetting(p, cpuSeconds() - c0);
+    std::printf("choice wall %.2f s\n", wallSeconds() - w0);
+    if (p.kind != InterpolationParams::Kind::Kernel || p.width <= 0) {
+        p = InterpolationParams{};
+        p.kind = InterpolationParams::Kind::Kernel;
+        p.trendTerms = 9;
+        p.width = 0.16;
+        p.lambda = 1e-3;
+        std::printf("forced: kernel, 9 terms, width 0.16, ridge 1e-3\n");
+    }
+    Model km = *model, pm = *model;
+    km.interpolation = p;
+    pm.interpolation = InterpolationParams{};
+    measure(RelightEngine(std::make_shared<const Model>(std::move(km))), runs, "kernel");
+    measure(RelightEngine(std::make_shared<const Model>(std::move(pm))), runs, "piecewise");
     return 0;
 }
 
@@ -176,6 +218,9 @@ int main(int argc, char** argv) {
         return runChoose(argc, argv);
     if (argc >= 2 && std::strcmp(argv[1], "frame") == 0)
         return runFrame(argc, argv);
-    std::fprintf(stderr, "usage: %s choose N... | frame [N] [runs]\n", argv[0]);
+    if (argc >= 2 && std::strcmp(argv[1], "bundle") == 0)
+        return runBundle(argc, argv);
+    std::fprintf(stderr, "usage: %s choose N... | frame [N] [runs] | bundle PATH [runs]\n",
+                 argv[0]);
     return 2;
 }
