@@ -1308,6 +1308,13 @@ InterpolationParams chooseInterpolation(const Model& m, int threads) {
         return chooseInterpolation(m.directions, m.grid, gram, threads);
     }
     std::vector<int> comps;
+    Eigen::MatrixXd batch(n, std::max(256, nc));
+    Eigen::Index used = 0;
+    auto flush = [&] {
+        if (used > 0)
+            gram.selfadjointView<Eigen::Lower>().rankUpdate(batch.leftCols(used));
+        used = 0;
+    };
     for (int b = 0; b < blocks; ++b) {
         comps.clear();
         for (int j = 0; j < nc; ++j) {
@@ -1333,8 +1340,18 @@ InterpolationParams chooseInterpolation(const Model& m, int threads) {
         for (int i = 0; i < n; ++i)
             for (int c = 0; c < r; ++c)
                 A(i, c) = m.coeff[(size_t(i) * nc + comps[size_t(c)]) * blocks + b];
-        gram.noalias() += A * M * A.transpose();
+        // A M A^T = F F^T with F = A V S^1/2 (M = V S V^T, S >= 0 to rounding): the blocks'
+        // F side by side, one symmetric rank update per batch (half the flops of A M A^T).
+        const Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> es(M);
+        const Eigen::MatrixXd F =
+            A * es.eigenvectors() * es.eigenvalues().cwiseMax(0.0).cwiseSqrt().asDiagonal();
+        if (used + r > batch.cols())
+            flush();
+        batch.middleCols(used, r) = F;
+        used += r;
     }
+    flush();
+    gram = gram.selfadjointView<Eigen::Lower>();
     return chooseInterpolation(m.directions, m.grid, gram, threads);
 }
 
