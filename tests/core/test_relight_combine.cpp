@@ -68,9 +68,17 @@ bool withinRank(const Model& m, int j, int b) {
     return j % m.k < m.rankOf(j / m.k, b);
 }
 
+// The float coefficients for a scope (these tests check the exact sums; the 16-bit copies have
+// their own bound below).
+struct FloatCoefficients {
+    bool previous = setRelightCompactCoefficients(false);
+    ~FloatCoefficients() { setRelightCompactCoefficients(previous); }
+};
+
 } // namespace
 
 TEST(RelightCombine, PerLightCoefficientsAreTheWeightedSamplesWithinTheRank) {
+    FloatCoefficients exact;
     for (ColorMode color : {ColorMode::Mixed, ColorMode::Separated}) {
         // Block 16: a sample's active coefficients in one stretch, summed on one thread; block
         // 4 (separated): several stretches over the threads.
@@ -116,6 +124,7 @@ TEST(RelightCombine, PerLightCoefficientsAreTheWeightedSamplesWithinTheRank) {
 }
 
 TEST(RelightCombine, LinearSumWithinTheRankAndFramesIndependentOfThreads) {
+    FloatCoefficients exact;
     const auto model = rankedModel(CodedDomain::Linear, ColorMode::Mixed, 4);
     const Model& m = *model;
     const RelightEngine engine(model);
@@ -147,6 +156,7 @@ TEST(RelightCombine, LinearSumWithinTheRankAndFramesIndependentOfThreads) {
 }
 
 TEST(RelightCombine, LightsOfOneColourSumTheSamplesOnceForTheThreeChannels) {
+    FloatCoefficients exact;
     // Kernel weights on every sample; two lights of one colour: one pass over the coefficients,
     // scaled per channel, the same sums to rounding as the weights per channel give.
     const auto model = rankedModel(CodedDomain::Linear, ColorMode::Mixed, 4);
@@ -186,4 +196,47 @@ TEST(RelightCombine, LightsOfOneColourSumTheSamplesOnceForTheThreeChannels) {
     }
     EXPECT_GT(checked, size_t(0));
     EXPECT_EQ(engine.combine(lights, 2).coeff, comb.coeff);
+}
+
+TEST(RelightCombine, SixteenBitCoefficientsStayWithinTheirBound) {
+    // The default under kernel weights: 16-bit copies of the coefficients. Each sum within its
+    // bound (the integers' rounding, scale / 2 per sample, plus the float sums' own), the same
+    // whatever the threads, and not the float path by accident.
+    const auto model = rankedModel(CodedDomain::Stored, ColorMode::Mixed, 4);
+    const Model& m = *model;
+    const RelightEngine engine(model);
+    ASSERT_TRUE(engine.interpolator().isKernel());
+    const auto lights = someLights();
+    const LightCombination comb = engine.combine(lights, 1);
+    const int nc = m.components(), blocks = m.layout.count();
+    ASSERT_EQ(comb.lightCoeff.size(), size_t(3) * nc * blocks);
+    double worst = 0;
+    bool differs = false;
+    for (int l = 0; l < 3; ++l) {
+        const auto weights = engine.interpolator().weights(lights[size_t(l)].dir);
+        for (int j = 0; j < nc; ++j)
+            for (int b = 0; b < blocks; ++b) {
+                const float got = comb.lightCoeff[(size_t(l) * nc + j) * blocks + b];
+                if (!withinRank(m, j, b)) {
+                    ASSERT_EQ(got, 0.0f);
+                    continue;
+                }
+                double want = 0, weight = 0, largest = 0, size = 0;
+                for (int s = 0; s < m.count; ++s)
+                    largest = std::max(largest, std::abs(double(m.coefficient(s, j, b))));
+                for (const SampleWeight& sw : weights) {
+                    want += sw.weight * m.coefficient(sw.sample, j, b);
+                    weight += std::abs(sw.weight);
+                    size += std::abs(sw.weight * m.coefficient(sw.sample, j, b));
+                }
+                const double bound = weight * largest / 65534.0 + 64 * 6e-8 * size + 1e-7;
+                const double err = std::abs(double(got) - want);
+                worst = std::max(worst, err / bound);
+                differs = differs || got != float(want);
+                ASSERT_LE(err, bound) << "light " << l << " comp " << j << " block " << b;
+            }
+    }
+    EXPECT_TRUE(differs) << "the 16-bit copies should round somewhere";
+    EXPECT_EQ(engine.combine(lights, 3).lightCoeff, comb.lightCoeff);
+    std::printf("16-bit coefficient sums: worst error %.2f of the bound\n", worst);
 }

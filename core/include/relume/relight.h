@@ -92,6 +92,16 @@ bool setRelightSimd(bool allowed);
 // model's floats. Returns the previous setting. For tests and measurements; process-wide.
 bool setRelightCompact(bool allowed);
 
+// Whether a model with kernel interpolation (every sample weighed by every light) sums its
+// samples' coefficients from 16-bit copies (the default: one scale per coefficient over its
+// samples, each within 1/65534 of its largest magnitude; sums in float, 64 samples at a time,
+// then in double: a light change streams half the bytes with a quarter of the arithmetic; a
+// light that weighs 16 samples or fewer, as at or next to a captured direction, keeps the
+// floats, so the captured images come back as decoded);
+// false: the floats, summed in double in the samples' order exactly as the other
+// interpolations are. Returns the previous setting. For tests and measurements; process-wide.
+bool setRelightCompactCoefficients(bool allowed);
+
 // Parses "X,Y,Z[,INTENSITY[,R,G,B]]".
 bool parseLight(const std::string& text, Light& out, std::string& error);
 

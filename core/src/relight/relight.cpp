@@ -10,6 +10,7 @@
 #include <cstdlib>
 #include <mutex>
 #include <sstream>
+#include <type_traits>
 
 #if (defined(__x86_64__) || defined(__i386__)) && (defined(__GNUC__) || defined(__clang__))
 #include <immintrin.h>
@@ -52,7 +53,8 @@ struct ActiveCoefficients {
     size_t full = 0;           // components x blocks: one sample's coefficients
     bool valid = false;        // the model holds every sample's coefficients
     std::vector<uint32_t> at;  // where each packed entry sits in a sample's full vector
-    std::vector<float> values; // [sample * at.size() + i]; empty: all are active (Model::coeff)
+    std::vector<float> values; // [sample * at.size() + i]; empty: all are active (Model::coeff),
+                               // or the lanes below hold them
 
     explicit ActiveCoefficients(const Model& m) {
         const int nc = m.components(), blocks = m.layout.count();
@@ -68,17 +70,68 @@ struct ActiveCoefficients {
         }
         if (at.size() * 4 > full * 3) { // most are active: the model's own array
             at.clear();
-            return;
+        } else {
+            values.resize(at.size() * size_t(m.count));
+            for (int s = 0; s < m.count; ++s) {
+                const float* src = m.coeff.data() + size_t(s) * full;
+                float* dst = values.data() + size_t(s) * at.size();
+                for (size_t i = 0; i < at.size(); ++i)
+                    dst[i] = src[at[i]];
+            }
+            packed_ = true;
         }
-        values.resize(at.size() * size_t(m.count));
-        for (int s = 0; s < m.count; ++s) {
-            const float* src = m.coeff.data() + size_t(s) * full;
-            float* dst = values.data() + size_t(s) * at.size();
-            for (size_t i = 0; i < at.size(); ++i)
-                dst[i] = src[at[i]];
+        // The kernel interpolation weighs every sample: a light's sum reads all of them, so they
+        // are laid out for that read instead (one forward stream).
+        if (m.interpolation.kind == InterpolationParams::Kind::Kernel && m.count >= kLaneSamples) {
+            const size_t n = count();
+            const size_t chunks = (n + kLane - 1) / kLane;
+            lanes.assign(chunks * size_t(m.count) * kLane, 0.0f);
+            for (int s = 0; s < m.count; ++s) {
+                const float* src = row(m, s);
+                for (size_t i = 0; i < n; ++i)
+                    lanes[((i / kLane) * size_t(m.count) + size_t(s)) * kLane + i % kLane] = src[i];
+            }
+            samples = m.count;
+            values.clear();
+            values.shrink_to_fit();
+            // And as 16-bit integers, one scale per entry over its samples (half the bytes a
+            // light change streams; setRelightCompact chooses per frame).
+            laneScale.assign(chunks * kLane, 0.0f);
+            lanes16.assign(lanes.size(), 0);
+            for (size_t c = 0; c < chunks; ++c)
+                for (size_t l = 0; l < kLane; ++l) {
+                    float largest = 0;
+                    bool finite = true;
+                    for (int s = 0; s < samples; ++s) {
+                        const float v = lanes[(c * size_t(samples) + size_t(s)) * kLane + l];
+                        finite = finite && std::isfinite(v);
+                        largest = std::max(largest, std::abs(v));
+                    }
+                    if (!finite) { // the floats keep them all (a NaN shows as it does)
+                        lanes16.clear();
+                        laneScale.clear();
+                        return;
+                    }
+                    laneScale[c * kLane + l] = largest / 32767.0f;
+                    const float inv = largest > 0 ? 32767.0f / largest : 0.0f;
+                    for (int s = 0; s < samples; ++s) {
+                        const size_t i = (c * size_t(samples) + size_t(s)) * kLane + l;
+                        lanes16[i] =
+                            int16_t(std::clamp(std::lrint(lanes[i] * inv), -32767L, 32767L));
+                    }
+                }
         }
     }
-    bool packed() const { return !values.empty(); }
+    // Kernel models: the active entries in chunks of kLane, each chunk's values sample after
+    // sample ([(chunk * samples + sample) * kLane + i % kLane]); empty otherwise.
+    static constexpr size_t kLane = 8;
+    static constexpr int kLaneSamples = 16;
+    int samples = 0;
+    std::vector<float> lanes;
+    std::vector<int16_t> lanes16; // the same as integers: value = q * laneScale[entry]
+    std::vector<float> laneScale; // [chunk * kLane + i % kLane]
+    bool packed_ = false;
+    bool packed() const { return packed_; }
     size_t count() const { return packed() ? at.size() : full; }
     const float* row(const Model& m, int sample) const {
         return packed() ? values.data() + size_t(sample) * at.size()
@@ -245,6 +298,7 @@ float applyCurve(const CurveTable* t, float v) {
 
 std::atomic<bool> gSimdAllowed{true};
 std::atomic<bool> gCompactAllowed{true};
+std::atomic<bool> gCompactCoefficientsAllowed{true};
 
 // --- per-light frames ------------------------------------------------------------------------
 // One row segment of one block (n values, RGB interleaved, starting on a pixel) for a group of
@@ -747,6 +801,10 @@ bool setRelightCompact(bool allowed) {
     return gCompactAllowed.exchange(allowed);
 }
 
+bool setRelightCompactCoefficients(bool allowed) {
+    return gCompactCoefficientsAllowed.exchange(allowed);
+}
+
 RelightEngine::RelightEngine(std::shared_ptr<const Model> model)
     : model_(std::move(model)), interp_(model_->directions, model_->grid, model_->interpolation),
       scratch_(std::make_shared<RelightScratch>()),
@@ -789,6 +847,77 @@ __attribute__((target("avx2"))) void addWeightedAvx2(double* sum, const float* s
 }
 #endif
 
+#ifdef RELUME_RELIGHT_AVX2
+#define RELUME_LANES_AVX2 __attribute__((target("avx2")))
+RELUME_LANES_AVX2 inline __m256d lanes4(const float* x) {
+    return _mm256_cvtps_pd(_mm_loadu_ps(x));
+}
+RELUME_LANES_AVX2 inline __m256d lanes4(const int16_t* x) {
+    return _mm256_cvtepi32_pd(
+        _mm_cvtepi16_epi32(_mm_loadl_epi64(reinterpret_cast<const __m128i*>(x))));
+}
+
+// The 16-bit lanes (approximate anyway): four chunks in float with FMA, each run of 64 samples
+// summed in float and the runs in double (the float sums' error stays under the integers').
+__attribute__((target("avx2,fma"))) void laneSums16Avx2(const int16_t* chunk, size_t chunkStride,
+                                                        const SampleWeight* w, size_t n,
+                                                        double* acc) {
+    constexpr size_t L = ActiveCoefficients::kLane;
+    constexpr size_t kRun = 64;
+    __m256d total[8];
+    for (auto& v : total)
+        v = _mm256_setzero_pd();
+    for (size_t k0 = 0; k0 < n; k0 += kRun) {
+        __m256 s[4];
+        for (auto& v : s)
+            v = _mm256_setzero_ps();
+        const size_t k1 = std::min(n, k0 + kRun);
+        for (size_t k = k0; k < k1; ++k) {
+            const __m256 wv = _mm256_set1_ps(float(w[k].weight));
+            const int16_t* x = chunk + size_t(w[k].sample) * L;
+#pragma GCC unroll 4
+            for (int c = 0; c < 4; ++c) {
+                const __m256 v = _mm256_cvtepi32_ps(_mm256_cvtepi16_epi32(_mm_loadu_si128(
+                    reinterpret_cast<const __m128i*>(x + size_t(c) * chunkStride))));
+                s[c] = _mm256_fmadd_ps(wv, v, s[c]);
+            }
+        }
+        for (int c = 0; c < 4; ++c) {
+            total[2 * c] =
+                _mm256_add_pd(total[2 * c], _mm256_cvtps_pd(_mm256_castps256_ps128(s[c])));
+            total[2 * c + 1] =
+                _mm256_add_pd(total[2 * c + 1], _mm256_cvtps_pd(_mm256_extractf128_ps(s[c], 1)));
+        }
+    }
+    for (int i = 0; i < 8; ++i)
+        _mm256_storeu_pd(acc + 4 * i, total[i]);
+}
+
+// laneSums' four chunks (32 entries, eight accumulators of four doubles), AVX2 without FMA.
+template <class T>
+RELUME_LANES_AVX2 void laneSumsAvx2(const T* chunk, size_t chunkStride, const SampleWeight* w,
+                                    size_t n, double* acc) {
+    constexpr size_t L = ActiveCoefficients::kLane;
+    __m256d s[8];
+    for (auto& v : s)
+        v = _mm256_setzero_pd();
+    for (size_t k = 0; k < n; ++k) {
+        if (w[k].weight == 0)
+            continue;
+        const __m256d wv = _mm256_set1_pd(w[k].weight);
+        const T* x = chunk + size_t(w[k].sample) * L;
+#pragma GCC unroll 4
+        for (int c = 0; c < 4; ++c) {
+            const T* xc = x + size_t(c) * chunkStride;
+            s[2 * c] = _mm256_add_pd(s[2 * c], _mm256_mul_pd(wv, lanes4(xc)));
+            s[2 * c + 1] = _mm256_add_pd(s[2 * c + 1], _mm256_mul_pd(wv, lanes4(xc + 4)));
+        }
+    }
+    for (int i = 0; i < 8; ++i)
+        _mm256_storeu_pd(acc + 4 * i, s[i]);
+}
+#endif
+
 void addWeighted(double* sum, const float* src, double w, size_t n, bool simd) {
 #ifdef RELUME_RELIGHT_AVX2
     if (simd) {
@@ -800,6 +929,37 @@ void addWeighted(double* sum, const float* src, double w, size_t n, bool simd) {
     addWeightedPlain(sum, src, w, n);
 }
 
+// Four chunks of ActiveCoefficients::lanes at once (32 entries), each entry's sum over the
+// source's samples in their order, in double: acc[i] = sum of weight * value, the same
+// multiplies and adds (no FMA) as the row-by-row sum, each lane on its own.
+template <class T>
+void laneSums(const T* chunk, size_t chunkStride, int chunks, const SampleWeight* w, size_t n,
+              double* acc, bool simd) {
+    constexpr size_t L = ActiveCoefficients::kLane;
+#ifdef RELUME_RELIGHT_AVX2
+    if (simd && chunks == 4) {
+        if constexpr (std::is_same_v<T, int16_t>) {
+            if (cpuHasAvx2()) { // and FMA
+                laneSums16Avx2(chunk, chunkStride, w, n, acc);
+                return;
+            }
+        }
+        laneSumsAvx2(chunk, chunkStride, w, n, acc);
+        return;
+    }
+#endif
+    (void)simd;
+    for (int c = 0; c < chunks; ++c)
+        for (size_t l = 0; l < L; ++l) {
+            double sum = 0;
+            for (size_t k = 0; k < n; ++k)
+                if (w[k].weight != 0)
+                    sum += w[k].weight *
+                           double(chunk[size_t(c) * chunkStride + size_t(w[k].sample) * L + l]);
+            acc[size_t(c) * L + l] = sum;
+        }
+}
+
 void sumSamples(const Model& m, const ActiveCoefficients& active, const WeightedSum& ws,
                 int threads) {
     constexpr size_t kStretch = 4096;
@@ -807,6 +967,57 @@ void sumSamples(const Model& m, const ActiveCoefficients& active, const Weighted
     const int sources = int(ws.weights.size());
     if (sources == 0 || count == 0 || !active.valid)
         return; // (a model without its coefficients relights as its mean)
+    if (!active.lanes.empty()) {
+        // Kernel weights: per job, 64 chunks of every source (the chunks stream once).
+        constexpr size_t L = ActiveCoefficients::kLane;
+        constexpr int kJobChunks = 64;
+        const size_t chunkStride = size_t(active.samples) * L;
+        const int chunks = int((count + L - 1) / L);
+        const int jobs = (chunks + kJobChunks - 1) / kJobChunks;
+#ifdef RELUME_RELIGHT_AVX2
+        const bool simd = gSimdAllowed.load(std::memory_order_relaxed) && cpuHasAvx2();
+#else
+        const bool simd = false;
+#endif
+        const bool compact =
+            !active.lanes16.empty() && gCompactCoefficientsAllowed.load(std::memory_order_relaxed);
+        std::vector<int> nonZero(size_t(sources), 0);
+        for (int s = 0; s < sources; ++s)
+            for (const SampleWeight& sw : ws.weights[size_t(s)])
+                nonZero[size_t(s)] += sw.weight != 0;
+        std::vector<std::vector<double>> acc(size_t(std::min(resolveThreads(threads), jobs)));
+        parallelFor(jobs, threads, [&](int job, int slot) {
+            const int c0 = job * kJobChunks, c1 = std::min(chunks, c0 + kJobChunks);
+            const size_t a = size_t(c0) * L, b = std::min(count, size_t(c1) * L);
+            std::vector<double>& sum = acc[size_t(slot)];
+            sum.assign(size_t(kJobChunks) * L, 0.0);
+            for (int s = 0; s < sources; ++s) {
+                const auto& w = ws.weights[size_t(s)];
+                // A light at (or blending toward) a captured direction weighs few samples: the
+                // floats, so that the captured images come back as decoded.
+                const bool dense = compact && nonZero[size_t(s)] > ActiveCoefficients::kLaneSamples;
+                for (int c = c0; c < c1; c += 4) {
+                    double* out = sum.data() + size_t(c - c0) * L;
+                    const int n = std::min(4, c1 - c);
+                    if (!dense) {
+                        laneSums(active.lanes.data() + size_t(c) * chunkStride, chunkStride, n,
+                                 w.data(), w.size(), out, simd);
+                        continue;
+                    }
+                    laneSums(active.lanes16.data() + size_t(c) * chunkStride, chunkStride, n,
+                             w.data(), w.size(), out, simd);
+                    for (size_t i = 0; i < size_t(n) * L; ++i)
+                        out[i] *= double(active.laneScale[size_t(c) * L + i]);
+                }
+                if (ws.scale.empty())
+                    active.place(sum.data(), a, b, ws.out + size_t(s) * full);
+                else
+                    for (size_t c = 0; c < ws.scale.size(); ++c)
+                        active.place(sum.data(), a, b, ws.out + c * full, ws.scale[c]);
+            }
+        });
+        return;
+    }
     const int stretches = int((count + kStretch - 1) / kStretch);
     size_t work = 0;
     for (const auto& w : ws.weights)
