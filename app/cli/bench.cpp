@@ -271,8 +271,9 @@ struct Context {
         report += "![" + spec.title + "](" + file + ")\n\n";
 #else
         if (!plotsSkipped)
-            std::fprintf(stderr, "bench: no PNG figures (%s and the rest): relume-cli was built "
-                                 "without Qt (RELUME_BUILD_UI=OFF)\n",
+            std::fprintf(stderr,
+                         "bench: no PNG figures (%s and the rest): relume-cli was built "
+                         "without Qt (RELUME_BUILD_UI=OFF)\n",
                          file.c_str());
         plotsSkipped = true;
         (void)spec;

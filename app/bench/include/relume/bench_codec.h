@@ -103,8 +103,8 @@ uint64_t stackHash(const DataSet& data);
 // --- Relume -----------------------------------------------------------------------------------
 struct RelumePoint {
     EncodeSettings settings;
-    PeerPoint point;     // peer, setting, bytes, ratio, psnr, seconds (of the encode)
-    double meanRank = 0; // components kept per block
+    PeerPoint point;            // peer, setting, bytes, ratio, psnr, seconds (of the encode)
+    double meanRank = 0;        // components kept per block
     StreamRates rates{0, 0, 0}; // the rates coded
     bool pcaReused = false;
 };
