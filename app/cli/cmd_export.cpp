@@ -70,19 +70,19 @@ int cmdExport(const std::vector<std::string>& argv) {
 
     const auto t0 = std::chrono::steady_clock::now();
     const bool json = a.has("--json");
-    auto printPtm = [&](const PtmReport& r, int lights) {
+    auto printPtm = [&](const PtmReport& r) {
         const double secs =
             std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
         if (json) {
             Json w = {
                 {"output", out},    {"format", "ptm"},           {"ptm_format", "PTM_FORMAT_LRGB"},
-                {"width", r.width}, {"height", r.height},        {"lights", lights},
+                {"width", r.width}, {"height", r.height},        {"lights", r.lights},
                 {"bytes", r.bytes}, {"model_psnr", r.modelPsnr}, {"export_psnr", r.exportPsnr},
                 {"seconds", secs}};
             std::fputs(jsonText(w).c_str(), stdout);
         } else {
             std::printf("%s: PTM 1.2 LRGB, %dx%d, %d lights, %llu bytes\n", out.c_str(), r.width,
-                        r.height, lights, (unsigned long long)r.bytes);
+                        r.height, r.lights, (unsigned long long)r.bytes);
             std::printf("PSNR against the bundle's relighting at the captured lights: fitted "
                         "model %.2f dB, file as written %.2f dB (%.1f s)\n",
                         r.modelPsnr, r.exportPsnr, secs);
@@ -98,14 +98,10 @@ int cmdExport(const std::vector<std::string>& argv) {
                 a.positional()[0] +
                     ": a tiled bundle exports as --format ptm (written tile by tile); "
                     "--format openlime reads untiled bundles only"));
-        auto info = TiledBundleReader::open(a.positional()[0]);
-        if (!info)
-            return exportFailure(info.status());
-        const int lights = (*info)->info() ? (*info)->info()->header.count : 0;
         auto r = exportPtmTiled(a.positional()[0], out, !a.has("--no-deblock"), o.threads);
         if (!r)
             return exportFailure(r.status());
-        return printPtm(*r, lights);
+        return printPtm(*r);
     }
     auto m = loadBundle(a.positional()[0], o.threads);
     if (!m)
@@ -117,7 +113,7 @@ int cmdExport(const std::vector<std::string>& argv) {
         auto r = exportPtm(ref, out);
         if (!r)
             return exportFailure(r.status());
-        return printPtm(*r, ref.count);
+        return printPtm(*r);
     }
 
     auto r = exportOpenLime(ref, out, o);

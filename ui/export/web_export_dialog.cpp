@@ -72,13 +72,12 @@ void runExport(WebExportDialog::Run& run, const std::function<void(int, QString)
     QElapsedTimer t;
     t.start();
     auto done = [&] { run.seconds = double(t.nsecsElapsed()) * 1e-9; };
-    std::error_code ec;
-    if (!run.tiled.empty()) { // a tiled bundle: a PTM, tile by tile, from the file
-        const fs::path target = fs::absolute(fs::path(run.output), ec).lexically_normal();
-        const fs::path scratch = target.parent_path() / (scratchName().toStdString() + ".ptm");
+    if (!run.tiled.empty()) {
+        // A tiled bundle: a PTM, tile by tile, from the file (written to a temporary file and
+        // renamed by the export itself: a stopped or failed run leaves nothing).
         int shown = 0;
         auto r = relume::exportPtmTiled(
-            run.tiled, scratch.string(), run.deblock, run.options.threads,
+            run.tiled, run.output, run.deblock, run.options.threads,
             [&](std::string_view what, double) {
                 const int step = what == "write" ? 2 : 1;
                 if (step != shown) {
@@ -92,21 +91,12 @@ void runExport(WebExportDialog::Run& run, const std::function<void(int, QString)
                 }
                 return !run.cancel.load();
             });
-        if (!r) {
-            fs::remove(scratch, ec);
-            if (r.status().code() == relume::ErrorCode::Cancelled)
-                run.cancelled = true;
-            else
-                run.error = QString::fromStdString(r.status().message());
-            return done();
-        }
-        fs::rename(scratch, target, ec);
-        if (ec) {
-            fs::remove(scratch, ec);
-            run.error = QString::fromStdString(target.string() + ": cannot write: " + ec.message());
-            return done();
-        }
-        run.ptmReport = *r;
+        if (r)
+            run.ptmReport = *r;
+        else if (r.status().code() == relume::ErrorCode::Cancelled)
+            run.cancelled = true;
+        else
+            run.error = QString::fromStdString(r.status().message());
         return done();
     }
     stage(1, QCoreApplication::translate("WebExportDialog",
@@ -124,6 +114,7 @@ void runExport(WebExportDialog::Run& run, const std::function<void(int, QString)
         run.cancelled = true;
         return done();
     }
+    std::error_code ec;
     const fs::path target = fs::absolute(fs::path(run.output), ec).lexically_normal();
     if (run.format == WebExportDialog::Format::Ptm) {
         stage(2, QCoreApplication::translate("WebExportDialog",

@@ -93,7 +93,7 @@ Result<WebExportReport> exportOpenLime(const WebReference& reference, const std:
 Result<double> evaluateOpenLime(const std::string& dir, const WebReference& reference);
 
 struct PtmReport {
-    int width = 0, height = 0;
+    int width = 0, height = 0, lights = 0;
     double modelPsnr = 0;  // the fit before quantisation
     double exportPsnr = 0; // the file read back and evaluated
     uint64_t bytes = 0;

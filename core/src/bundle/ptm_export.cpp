@@ -20,7 +20,6 @@
 #include <cstdlib>
 #include <cstring>
 #include <filesystem>
-#include <optional>
 #include <sstream>
 
 namespace relume {
@@ -181,6 +180,7 @@ Result<PtmReport> exportPtm(const WebReference& ref, const std::string& path) {
     PtmReport rep;
     rep.width = W;
     rep.height = H;
+    rep.lights = m;
     rep.modelPsnr = psnrFromMse(sseModel / (double(P) * m * 3));
     rep.bytes = bytes.size();
     auto psnr = evaluatePtm(path, ref);
@@ -264,7 +264,8 @@ struct TileFit {
     double sse = 0;
 };
 
-Result<TileFit> fitTile(TiledBundleReader& reader, int index, bool deblock, const PtmSolver* solver,
+Result<TileFit> fitTile(TiledBundleReader& reader, int index, bool deblock,
+                        const std::vector<Eigen::Vector3d>& directions, const PtmSolver& solver,
                         int threads) {
     TileFit f;
     const int tilesX = reader.index().tilesX;
@@ -275,8 +276,12 @@ Result<TileFit> fitTile(TiledBundleReader& reader, int index, bool deblock, cons
     model->deblock = deblock;
     f.ref = webReference(*model, threads);
     RELUME_TRY(checkReference(f.ref));
-    if (!solver)
-        return f; // the caller makes the solver from the first tile's lights
+    if (f.ref.directions != directions)
+        return fail(ErrorCode::BadInput, reader.path() + ": tile " + std::to_string(index) +
+                                             " has other lights than the bundle's header");
+    if (f.ref.width != f.tile->width || f.ref.height != f.tile->height)
+        return fail(ErrorCode::BadInput,
+                    reader.path() + ": tile " + std::to_string(index) + " is not its index's size");
     const size_t n = f.ref.pixels();
     f.coef.assign(6 * n, 0.0f);
     f.rgb.assign(3 * n, 0);
@@ -286,7 +291,7 @@ Result<TileFit> fitTile(TiledBundleReader& reader, int index, bool deblock, cons
         for (int x = 0; x < f.ref.width; ++x) {
             const size_t i = size_t(y) * f.ref.width + x;
             rowSse[size_t(y)] +=
-                fitPixel(f.ref, i, *solver, f.coef.data() + i, n, f.rgb.data() + i * 3, lum);
+                fitPixel(f.ref, i, solver, f.coef.data() + i, n, f.rgb.data() + i * 3, lum);
         }
     });
     for (double e : rowSse)
@@ -319,30 +324,20 @@ Result<PtmReport> exportPtmTiled(const std::string& bundlePath, const std::strin
     };
     const Status cancelled = fail(ErrorCode::Cancelled, "cancelled");
     // Pass 1: every tile fitted; the ranges from (a sample of) all pixels' coefficients.
-    std::optional<PtmSolver> solver;
-    std::vector<Eigen::Vector3d> directions;
+    auto info = reader.info();
+    if (!info)
+        return info.status();
+    const std::vector<Eigen::Vector3d> directions = info->header.directions;
+    const PtmSolver solver(directions);
     const size_t every = std::max<size_t>(1, (P + kRangeSamples - 1) / kRangeSamples);
     std::array<std::vector<float>, 6> samples;
     double sseModel = 0;
     for (int t = 0; t < tiles; ++t) {
         if (!step(t, "fit"))
             return cancelled;
-        if (!solver) { // the lights, from the first tile
-            auto first = fitTile(reader, t, deblock, nullptr, threads);
-            if (!first)
-                return first.status();
-            directions = first->ref.directions;
-            solver.emplace(directions);
-        }
-        auto f = fitTile(reader, t, deblock, &*solver, threads);
+        auto f = fitTile(reader, t, deblock, directions, solver, threads);
         if (!f)
             return f.status();
-        if (f->ref.directions != directions)
-            return fail(ErrorCode::BadInput, bundlePath + ": tile " + std::to_string(t) +
-                                                 " has other lights than the first tile");
-        if (f->ref.width != f->tile->width || f->ref.height != f->tile->height)
-            return fail(ErrorCode::BadInput,
-                        bundlePath + ": tile " + std::to_string(t) + " is not its index's size");
         sseModel += f->sse;
         const size_t n = f->ref.pixels();
         for (int y = 0; y < f->ref.height; ++y)
@@ -388,7 +383,7 @@ Result<PtmReport> exportPtmTiled(const std::string& bundlePath, const std::strin
     for (int t = 0; t < tiles; ++t) {
         if (!step(tiles + t, "write"))
             return cancelled;
-        auto f = fitTile(reader, t, deblock, &*solver, threads);
+        auto f = fitTile(reader, t, deblock, directions, solver, threads);
         if (!f)
             return f.status();
         const TileEntry& e = *f->tile;
@@ -445,6 +440,7 @@ Result<PtmReport> exportPtmTiled(const std::string& bundlePath, const std::strin
     PtmReport rep;
     rep.width = W;
     rep.height = H;
+    rep.lights = m;
     rep.modelPsnr = psnrFromMse(sseModel / (double(P) * m * 3));
     rep.exportPsnr = psnrFromMse(sseExport / (double(P) * m * 3));
     rep.bytes = total;
