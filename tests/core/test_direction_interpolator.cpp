@@ -1,5 +1,7 @@
 #include "relume/direction_interpolator.h"
 
+#include "test_util.h"
+
 #include <Eigen/Geometry>
 #include <gtest/gtest.h>
 
@@ -66,19 +68,6 @@ Eigen::Vector2d projectFromMean(const std::vector<Eigen::Vector3d>& dirs,
     c.normalize();
     const Eigen::Vector3d e1 = c.unitOrthogonal(), e2 = c.cross(e1);
     return Eigen::Vector2d(d.dot(e1), d.dot(e2)) / (1.0 + d.dot(c));
-}
-
-std::vector<Eigen::Vector3d> randomDome(int m, unsigned seed, double maxTheta) {
-    std::mt19937 rng(seed);
-    std::uniform_real_distribution<double> u(0, 1);
-    std::vector<Eigen::Vector3d> dirs;
-    while (int(dirs.size()) < m) {
-        const double z = std::cos(maxTheta) + (1 - std::cos(maxTheta)) * u(rng);
-        const double phi = 2 * kPi * u(rng);
-        const double r = std::sqrt(1 - z * z);
-        dirs.emplace_back(r * std::cos(phi), r * std::sin(phi), z);
-    }
-    return dirs;
 }
 
 double cross2(const Eigen::Vector2d& a, const Eigen::Vector2d& b) {
@@ -213,7 +202,7 @@ TEST(DirectionInterpolator, GridClampsThetaAndUnwrappedPhi) {
 }
 
 TEST(DirectionInterpolator, ScatteredSamplesGetWeightOne) {
-    auto dirs = randomDome(80, 42, deg(80));
+    auto dirs = test::randomDome(80, deg(80), 42);
     DirectionInterpolator di(dirs, detectGrid(dirs));
     EXPECT_FALSE(di.isGrid());
     for (int s = 0; s < int(dirs.size()); ++s) {
@@ -224,10 +213,10 @@ TEST(DirectionInterpolator, ScatteredSamplesGetWeightOne) {
 }
 
 TEST(DirectionInterpolator, ScatteredIsDelaunayAndLinearInTheProjection) {
-    auto dirs = randomDome(200, 7, deg(85));
+    auto dirs = test::randomDome(200, deg(85), 7);
     DirectionInterpolator di(dirs, LightGrid{});
     expectDelaunay(dirs, di);
-    auto queries = randomDome(300, 99, deg(60)); // well inside the hull
+    auto queries = test::randomDome(300, deg(60), 99); // well inside the hull
     for (const auto& q : queries) {
         auto w = di.weights(q);
         expectValid(w, 3, int(dirs.size()));
@@ -244,7 +233,7 @@ TEST(DirectionInterpolator, CocircularDomeRingsTriangulate) {
     DirectionInterpolator di(g.dirs, LightGrid{});
     EXPECT_FALSE(di.isGrid());
     expectDelaunay(g.dirs, di);
-    for (const auto& q : randomDome(200, 5, deg(70))) {
+    for (const auto& q : test::randomDome(200, deg(70), 5)) {
         auto w = di.weights(q);
         expectValid(w, 3, int(g.dirs.size()));
         Eigen::Vector2d sum = Eigen::Vector2d::Zero();
@@ -255,7 +244,7 @@ TEST(DirectionInterpolator, CocircularDomeRingsTriangulate) {
 }
 
 TEST(DirectionInterpolator, OutsideTheHullTakesTheNearestHullPoint) {
-    auto dirs = randomDome(50, 3, deg(40));
+    auto dirs = test::randomDome(50, deg(40), 3);
     DirectionInterpolator di(dirs, LightGrid{});
     for (double phi = 0; phi < 360; phi += 17) {
         const Eigen::Vector3d q = anglesToDirection(deg(75), deg(phi));
@@ -297,7 +286,7 @@ TEST(DirectionInterpolator, DegenerateSets) {
     EXPECT_TRUE(empty.weights({0, 0, 1}).empty());
 
     DirectionInterpolator one({Eigen::Vector3d(0.3, 0.1, 1)}, LightGrid{});
-    for (const auto& q : randomDome(10, 1, deg(90))) {
+    for (const auto& q : test::randomDome(10, deg(90), 1)) {
         auto w = one.weights(q);
         ASSERT_EQ(w.size(), 1u);
         EXPECT_EQ(w[0].sample, 0);
@@ -327,14 +316,14 @@ TEST(DirectionInterpolator, DegenerateSets) {
     EXPECT_NEAR(weightOf(dl.weights(Eigen::Vector3d(1, 0, 0)), 3), 1.0, 1e-12);
 
     // Repeated directions do not break the triangulation.
-    auto dirs = randomDome(30, 8, deg(70));
+    auto dirs = test::randomDome(30, deg(70), 8);
     dirs.push_back(dirs[4]);
     DirectionInterpolator dup(dirs, LightGrid{});
     expectValid(dup.weights({0, 0, 1}), 3, int(dirs.size()));
 }
 
 TEST(DirectionInterpolator, OddQueriesStayValid) {
-    auto dirs = randomDome(40, 12, deg(80));
+    auto dirs = test::randomDome(40, deg(80), 12);
     DirectionInterpolator di(dirs, LightGrid{});
     expectValid(di.weights(Eigen::Vector3d::Zero()), 3, 40);
     expectValid(di.weights(Eigen::Vector3d(NAN, 0, 1)), 3, 40);

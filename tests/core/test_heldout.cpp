@@ -22,19 +22,6 @@ namespace {
 
 constexpr double kPi = std::numbers::pi;
 
-std::vector<Eigen::Vector3d> dome(int m, double maxTheta, unsigned seed) {
-    std::mt19937 rng(seed);
-    std::uniform_real_distribution<double> u(0, 1);
-    std::vector<Eigen::Vector3d> dirs;
-    while (int(dirs.size()) < m) {
-        const double z = std::cos(maxTheta) + (1 - std::cos(maxTheta)) * u(rng);
-        const double phi = 2 * kPi * u(rng);
-        const double r = std::sqrt(1 - z * z);
-        dirs.emplace_back(r * std::cos(phi), r * std::sin(phi), z);
-    }
-    return dirs;
-}
-
 // Smooth functions of the direction: Gaussian bumps of scale `scale` plus a linear trend.
 Eigen::MatrixXd smoothValues(const std::vector<Eigen::Vector3d>& dirs, double scale) {
     const std::vector<Eigen::Vector3d> centres{{0.3, 0.2, 0.93}, {-0.5, 0.1, 0.86}, {0, -0.6, 0.8}};
@@ -100,7 +87,7 @@ double weightSum(const std::vector<SampleWeight>& w) {
 } // namespace
 
 TEST(KernelInterpolation, ClosedFormLeaveOneOutMatchesRefitting) {
-    const auto dirs = dome(40, 1.2, 7);
+    const auto dirs = test::randomDome(40, 1.2, 7);
     const Eigen::MatrixXd Y = smoothValues(dirs, 0.4);
     const Eigen::MatrixXd gram = Y * Y.transpose();
     InterpolationParams p;
@@ -114,7 +101,7 @@ TEST(KernelInterpolation, ClosedFormLeaveOneOutMatchesRefitting) {
 }
 
 TEST(KernelInterpolation, LeaveOneOutPicksASensibleWidthOnASmoothFunction) {
-    const auto dirs = dome(90, 1.2, 3);
+    const auto dirs = test::randomDome(90, 1.2, 3);
     const Eigen::MatrixXd Y = smoothValues(dirs, 0.4);
     const Eigen::MatrixXd gram = Y * Y.transpose();
     const InterpolationParams p = chooseInterpolation(dirs, LightGrid{}, gram);
@@ -141,7 +128,7 @@ TEST(KernelInterpolation, LeaveOneOutPicksASensibleWidthOnASmoothFunction) {
 }
 
 TEST(KernelInterpolation, ExactAtSamplesSumsToOneAndBoundedOutside) {
-    const auto dirs = dome(60, 1.0, 11); // theta up to 57 degrees
+    const auto dirs = test::randomDome(60, 1.0, 11); // theta up to 57 degrees
     InterpolationParams p;
     p.kind = InterpolationParams::Kind::Kernel;
     p.trendTerms = 9;
@@ -179,7 +166,7 @@ TEST(KernelInterpolation, ExactAtSamplesSumsToOneAndBoundedOutside) {
 }
 
 TEST(KernelInterpolation, TooFewSamplesStayPiecewise) {
-    const auto dirs = dome(5, 1.0, 2);
+    const auto dirs = test::randomDome(5, 1.0, 2);
     InterpolationParams p;
     p.kind = InterpolationParams::Kind::Kernel;
     p.width = 0.5;

@@ -5,6 +5,7 @@
 #include "relume/light_grid.h"
 
 #include "relight/kernel_loo.h"
+#include "test_util.h"
 
 #include <Eigen/Dense>
 #include <gtest/gtest.h>
@@ -18,19 +19,6 @@ using namespace relume;
 namespace {
 
 constexpr double kPi = std::numbers::pi;
-
-std::vector<Eigen::Vector3d> scatteredDome(int m, double maxTheta, unsigned seed) {
-    std::mt19937 rng(seed);
-    std::uniform_real_distribution<double> u(0, 1);
-    std::vector<Eigen::Vector3d> dirs;
-    while (int(dirs.size()) < m) {
-        const double z = std::cos(maxTheta) + (1 - std::cos(maxTheta)) * u(rng);
-        const double phi = 2 * kPi * u(rng);
-        const double r = std::sqrt(1 - z * z);
-        dirs.emplace_back(r * std::cos(phi), r * std::sin(phi), z);
-    }
-    return dirs;
-}
 
 // A light dome of rings (each ring's lights cocircular in the projection), rotated half a step
 // from ring to ring, with one light at the zenith.
@@ -92,7 +80,7 @@ void expectSameChoice(const std::vector<Eigen::Vector3d>& dirs, const LightGrid&
 } // namespace
 
 TEST(KernelLoo, FastChoiceMatchesDirectOnFortyDirections) {
-    const auto dirs = scatteredDome(40, 1.2, 21);
+    const auto dirs = test::randomDome(40, 1.2, 21);
     const Eigen::MatrixXd gram = smoothGram(dirs, 12, 0.01, 4);
     const InterpolationParams p =
         detail::chooseInterpolation(dirs, LightGrid{}, gram, detail::LooPath::Fast);
@@ -102,7 +90,7 @@ TEST(KernelLoo, FastChoiceMatchesDirectOnFortyDirections) {
 
 TEST(KernelLoo, FastChoiceMatchesDirectWithABlendAndOnAGrid) {
     // Noisy data: the trend alone, blended per sample with the piecewise weights.
-    const auto dirs = scatteredDome(48, 1.1, 5);
+    const auto dirs = test::randomDome(48, 1.1, 5);
     expectSameChoice(dirs, LightGrid{}, smoothGram(dirs, 6, 0.05, 9)); // the trend, blended
     // A theta x phi grid (the piecewise LOO from its grid neighbours).
     std::vector<Eigen::Vector3d> grid;
@@ -116,12 +104,12 @@ TEST(KernelLoo, FastChoiceMatchesDirectWithABlendAndOnAGrid) {
 
 TEST(KernelLoo, FastChoiceMatchesDirectAboveTheLargeSetThreshold) {
     // Over 150 samples the search uses the coarser grid of widths and ridges.
-    const auto dirs = scatteredDome(170, 1.25, 8);
+    const auto dirs = test::randomDome(170, 1.25, 8);
     expectSameChoice(dirs, LightGrid{}, smoothGram(dirs, 16, 0.01, 3));
 }
 
 TEST(KernelLoo, LocalPiecewisePredictionsMatchTheOthersWholeTriangulation) {
-    for (const auto& dirs : {scatteredDome(300, 1.3, 17), ringDome()}) {
+    for (const auto& dirs : {test::randomDome(300, 1.3, 17), ringDome()}) {
         const auto fast = detail::piecewiseLooPredictions(dirs, LightGrid{}, detail::LooPath::Fast);
         const auto direct =
             detail::piecewiseLooPredictions(dirs, LightGrid{}, detail::LooPath::Direct);
@@ -146,7 +134,7 @@ TEST(KernelLoo, LocalPiecewisePredictionsMatchTheOthersWholeTriangulation) {
 
 TEST(KernelLoo, KernelIsOfferedUpToAThousandSamples) {
     // 600 scattered samples: beyond the former limit of 400, the kernel is chosen and used.
-    const auto dirs = scatteredDome(600, 1.25, 2);
+    const auto dirs = test::randomDome(600, 1.25, 2);
     const Eigen::MatrixXd gram = smoothGram(dirs, 8, 0.005, 6);
     const InterpolationParams p = chooseInterpolation(dirs, LightGrid{}, gram);
     ASSERT_EQ(p.kind, InterpolationParams::Kind::Kernel);
@@ -158,6 +146,6 @@ TEST(KernelLoo, KernelIsOfferedUpToAThousandSamples) {
     for (const auto& e : w)
         sum += e.weight;
     EXPECT_NEAR(sum, 1.0, 1e-9);
-    std::vector<Eigen::Vector3d> tooMany = scatteredDome(kMaxKernelSamples + 1, 1.25, 3);
+    std::vector<Eigen::Vector3d> tooMany = test::randomDome(kMaxKernelSamples + 1, 1.25, 3);
     EXPECT_FALSE(DirectionInterpolator(tooMany, LightGrid{}, p).isKernel());
 }

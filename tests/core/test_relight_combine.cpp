@@ -68,6 +68,30 @@ bool withinRank(const Model& m, int j, int b) {
     return j % m.k < m.rankOf(j / m.k, b);
 }
 
+// Linear domain: each channel's coefficient sums, within the rank, are the lights' weighted
+// samples (to rounding), and 0 beyond it; `checked` counts the sums compared.
+void expectLinearSums(const RelightEngine& engine, const std::vector<Light>& lights,
+                      const LightCombination& comb, size_t& checked) {
+    const Model& m = engine.model();
+    const int nc = m.components(), blocks = m.layout.count();
+    for (int c = 0; c < 3; ++c)
+        for (int j = 0; j < nc; ++j)
+            for (int b = 0; b < blocks; ++b) {
+                const float got = comb.coeff[(size_t(c) * nc + j) * blocks + b];
+                if (!withinRank(m, j, b)) {
+                    ASSERT_EQ(got, 0.0f);
+                    continue;
+                }
+                double want = 0;
+                for (const Light& l : lights)
+                    for (const SampleWeight& sw : engine.interpolator().weights(l.dir))
+                        want +=
+                            sw.weight * l.intensity * l.color[c] * m.coefficient(sw.sample, j, b);
+                ASSERT_NEAR(got, want, 1e-5 * (1 + std::abs(want)));
+                ++checked;
+            }
+}
+
 // The float coefficients for a scope (these tests check the exact sums; the 16-bit copies have
 // their own bound below).
 struct FloatCoefficients {
@@ -132,21 +156,9 @@ TEST(RelightCombine, LinearSumWithinTheRankAndFramesIndependentOfThreads) {
     const LightCombination comb = engine.combine(lights, 1);
     const int nc = m.components(), blocks = m.layout.count();
     ASSERT_EQ(comb.coeff.size(), size_t(3) * nc * blocks);
-    for (int c = 0; c < 3; ++c)
-        for (int j = 0; j < nc; ++j)
-            for (int b = 0; b < blocks; ++b) {
-                const float got = comb.coeff[(size_t(c) * nc + j) * blocks + b];
-                if (!withinRank(m, j, b)) {
-                    ASSERT_EQ(got, 0.0f);
-                    continue;
-                }
-                double want = 0;
-                for (const Light& l : lights)
-                    for (const SampleWeight& sw : engine.interpolator().weights(l.dir))
-                        want +=
-                            sw.weight * l.intensity * l.color[c] * m.coefficient(sw.sample, j, b);
-                ASSERT_NEAR(got, want, 1e-5 * (1 + std::abs(want)));
-            }
+    size_t checked = 0;
+    expectLinearSums(engine, lights, comb, checked);
+    EXPECT_GT(checked, size_t(0));
     EXPECT_EQ(engine.combine(lights, 2).coeff, comb.coeff);
     // The frame too, for the per-light path as well.
     const auto stored = rankedModel(CodedDomain::Stored, ColorMode::Mixed, 4);
@@ -178,22 +190,8 @@ TEST(RelightCombine, LightsOfOneColourSumTheSamplesOnceForTheThreeChannels) {
             for (const SampleWeight& sw : engine.interpolator().weights(l.dir))
                 mean += sw.weight * l.intensity * l.color[c];
         EXPECT_NEAR(comb.meanWeight[c], mean, 1e-6);
-        for (int j = 0; j < nc; ++j)
-            for (int b = 0; b < blocks; ++b) {
-                const float got = comb.coeff[(size_t(c) * nc + j) * blocks + b];
-                if (!withinRank(m, j, b)) {
-                    ASSERT_EQ(got, 0.0f);
-                    continue;
-                }
-                double want = 0;
-                for (const Light& l : lights)
-                    for (const SampleWeight& sw : engine.interpolator().weights(l.dir))
-                        want +=
-                            sw.weight * l.intensity * l.color[c] * m.coefficient(sw.sample, j, b);
-                ASSERT_NEAR(got, want, 1e-5 * (1 + std::abs(want)));
-                ++checked;
-            }
     }
+    expectLinearSums(engine, lights, comb, checked);
     EXPECT_GT(checked, size_t(0));
     EXPECT_EQ(engine.combine(lights, 2).coeff, comb.coeff);
 }

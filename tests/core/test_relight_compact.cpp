@@ -32,20 +32,21 @@ struct SimdScope {
 
 // A 96 x 80 sample (edge blocks), 12 x 16 lights, encoded at the defaults (profile rd: adaptive
 // ranks, sample blocks, the deblocking filter), stored domain.
+std::shared_ptr<const Model> encodeSample(int width, int height, int thetas, int phis,
+                                          EncodeSettings s) {
+    SampleSceneOptions o;
+    o.width = width;
+    o.height = height;
+    o.thetaCount = thetas;
+    o.phiCount = phis;
+    s.evaluate = false;
+    auto r = encodeDataSet(makeSampleDataSet(o), s);
+    EXPECT_TRUE(r.isOk()) << r.status().message();
+    return r ? std::make_shared<const Model>(std::move(r->model)) : nullptr;
+}
+
 std::shared_ptr<const Model> encodedModel() {
-    static const std::shared_ptr<const Model> model = [] {
-        SampleSceneOptions o;
-        o.width = 96;
-        o.height = 80;
-        o.thetaCount = 12;
-        o.phiCount = 16;
-        const DataSet data = makeSampleDataSet(o);
-        EncodeSettings s;
-        s.evaluate = false;
-        auto r = encodeDataSet(data, s);
-        EXPECT_TRUE(r.isOk()) << r.status().message();
-        return std::make_shared<const Model>(std::move(r->model));
-    }();
+    static const std::shared_ptr<const Model> model = encodeSample(96, 80, 12, 16, {});
     return model;
 }
 
@@ -78,6 +79,18 @@ Difference compare(const ImageF& a, const ImageF& b) {
     return d;
 }
 
+// The engine's frame under n lights, 16-bit against the float eigenimages.
+Difference compactAgainstFloat(const RelightEngine& engine, int n) {
+    const std::vector<Light> lights = lightsOf(n);
+    ImageF exact, compact;
+    {
+        CompactScope off(false);
+        engine.relight(lights, exact, 2);
+    }
+    engine.relight(lights, compact, 2);
+    return compare(compact, exact);
+}
+
 } // namespace
 
 TEST(RelightCompact, FramesStayWithinOneLevelOfTheFloatPath) {
@@ -92,14 +105,7 @@ TEST(RelightCompact, FramesStayWithinOneLevelOfTheFloatPath) {
             for (int n : {1, 8})
                 for (bool simd : {true, false}) {
                     SimdScope simdScope(simd);
-                    const std::vector<Light> lights = lightsOf(n);
-                    ImageF exact, compact;
-                    {
-                        CompactScope off(false);
-                        engine.relight(lights, exact, 2);
-                    }
-                    engine.relight(lights, compact, 2);
-                    const Difference d = compare(compact, exact);
+                    const Difference d = compactAgainstFloat(engine, n);
                     const std::string what =
                         std::string(codedDomainName(domain)) + (deblock ? " deblocked" : "") +
                         ", " + std::to_string(n) + " lights, simd " + std::to_string(simd);
@@ -143,20 +149,13 @@ TEST(RelightCompact, EdgeBlocksAndSeparatedColourReadTheirOwnTerms) {
     // side: a 70 x 54 image (partial blocks on the right and at the bottom) with a rank per
     // block and per colour group (separated colour: three groups of components) must still
     // give each block its own components' values.
-    SampleSceneOptions o;
-    o.width = 70;
-    o.height = 54;
-    o.thetaCount = 6;
-    o.phiCount = 8;
-    const DataSet data = makeSampleDataSet(o);
     EncodeSettings s;
-    s.evaluate = false;
     s.profile = Profile::Paper; // the rd profile codes mixed channels only
     s.color = ColorMode::Separated;
     s.rank = RankMode::Adaptive;
-    auto r = encodeDataSet(data, s);
-    ASSERT_TRUE(r.isOk()) << r.status().message();
-    const Model& encoded = r->model;
+    const auto model = encodeSample(70, 54, 6, 8, s);
+    ASSERT_TRUE(model);
+    const Model& encoded = *model;
     ASSERT_EQ(encoded.components(), 3 * encoded.k);
     bool ranksDiffer = false;
     for (int b = 1; b < encoded.layout.count(); ++b)
@@ -170,14 +169,7 @@ TEST(RelightCompact, EdgeBlocksAndSeparatedColourReadTheirOwnTerms) {
             m.deblock = deblock;
             const RelightEngine engine(std::make_shared<const Model>(std::move(m)));
             for (int n : {1, 8}) {
-                const std::vector<Light> lights = lightsOf(n);
-                ImageF exact, compact;
-                {
-                    CompactScope off(false);
-                    engine.relight(lights, exact, 2);
-                }
-                engine.relight(lights, compact, 2);
-                const Difference d = compare(compact, exact);
+                const Difference d = compactAgainstFloat(engine, n);
                 const std::string what = std::string(codedDomainName(domain)) +
                                          (deblock ? " deblocked" : "") + ", " + std::to_string(n) +
                                          " lights";

@@ -7,13 +7,32 @@
 #include "relume/light_grid.h"
 #include "relume/sample_scene.h"
 
+#include <Eigen/Core>
 #include <cmath>
 #include <filesystem>
 #include <functional>
+#include <numbers>
+#include <random>
 #include <string>
 #include <unistd.h>
+#include <vector>
 
 namespace relume::test {
+
+// m unit directions drawn uniformly over the cap within maxTheta of the zenith (a light dome),
+// the same ones for the same seed.
+inline std::vector<Eigen::Vector3d> randomDome(int m, double maxTheta, unsigned seed) {
+    std::mt19937 rng(seed);
+    std::uniform_real_distribution<double> u(0, 1);
+    std::vector<Eigen::Vector3d> dirs;
+    while (int(dirs.size()) < m) {
+        const double z = std::cos(maxTheta) + (1 - std::cos(maxTheta)) * u(rng);
+        const double phi = 2 * std::numbers::pi * u(rng);
+        const double r = std::sqrt(1 - z * z);
+        dirs.emplace_back(r * std::cos(phi), r * std::sin(phi), z);
+    }
+    return dirs;
+}
 
 // The settings that were the defaults before the rd profile: the published method's codec
 // (profile paper) with k 9, an adaptive rank and the balanced split. Suites that test those
