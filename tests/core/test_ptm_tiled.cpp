@@ -11,20 +11,11 @@
 #include <gtest/gtest.h>
 
 #include <filesystem>
-#include <fstream>
 
 namespace fs = std::filesystem;
 using namespace relume;
 
 namespace {
-
-std::string tempDir(const std::string& name) {
-    const fs::path p =
-        fs::temp_directory_path() / ("relume_ptm_tiled_" + name + "_" + std::to_string(::getpid()));
-    fs::remove_all(p);
-    fs::create_directories(p);
-    return p.string();
-}
 
 // 80 x 72 under 4 x 6 lights, tiles of 32 (3 x 3, the last column 16 px, the last row 8).
 std::string encodeSmallTiled(const std::string& dir) {
@@ -73,7 +64,8 @@ WebReference tilesReference(const std::string& path) {
 } // namespace
 
 TEST(PtmTiled, TheFileIsTheTilesFitAndReadsBackAtTheReportedPsnr) {
-    const std::string dir = tempDir("roundtrip");
+    const test::TempDir tmp("ptm_tiled", "roundtrip");
+    const std::string dir = tmp.path.string();
     const std::string bundle = encodeSmallTiled(dir);
     std::vector<std::string> stages;
     auto r = exportPtmTiled(bundle, dir + "/t.ptm", true, 2, [&](std::string_view stage, double) {
@@ -105,11 +97,11 @@ TEST(PtmTiled, TheFileIsTheTilesFitAndReadsBackAtTheReportedPsnr) {
     auto a = readFile(dir + "/t.ptm"), b = readFile(dir + "/plain.ptm");
     ASSERT_TRUE(a && b);
     EXPECT_TRUE(*a == *b) << "the tiled export differs from the untiled one of the same images";
-    fs::remove_all(dir);
 }
 
 TEST(PtmTiled, BadBundlesAreRefusedByNameAndLeaveNoFile) {
-    const std::string dir = tempDir("bad");
+    const test::TempDir tmp("ptm_tiled", "bad");
+    const std::string dir = tmp.path.string();
     const std::string bundle = encodeSmallTiled(dir);
     auto bytes = readFile(bundle);
     ASSERT_TRUE(bytes);
@@ -138,5 +130,4 @@ TEST(PtmTiled, BadBundlesAreRefusedByNameAndLeaveNoFile) {
     for (const auto& e : fs::directory_iterator(dir))
         left += e.path().filename().string().find("out.ptm") != std::string::npos;
     EXPECT_EQ(left, 0u) << "an output or temporary file was left";
-    fs::remove_all(dir);
 }
