@@ -1435,11 +1435,12 @@ Status runGoals(Context& c, const std::string& inputLp) {
          load, 0.1, "s",
          std::string(is512 ? "" : "(not 512^2) ") + "loadBundle: read, decode, RGB planes; " +
              std::to_string(shared->count) + " samples; best of " + std::to_string(c.plan.runs));
-    // Bundle load to first relit frame: in-process (read, decode, engine, one light), then in
-    // the studio (relume --bench-open: File > Open to the frame on screen).
+    // Bundle load to first relit frame: in-process (read, decode into the packed tiles a
+    // frame reads, engine, one light), then in the studio (relume --bench-open: File > Open to
+    // the frame on screen).
     const double firstFrame = bestSeconds(
         [&] {
-            auto m = loadBundle(bundle, c.threads);
+            auto m = loadBundle(bundle, c.threads, ModelPlanes::Packed);
             if (!m)
                 return;
             RelightEngine e(std::make_shared<const Model>(std::move(*m)));
@@ -1450,7 +1451,8 @@ Status runGoals(Context& c, const std::string& inputLp) {
     goal("first relit frame of a " + std::to_string(shared->layout.width) +
              "^2 k=" + std::to_string(shared->k) + " bundle <= 50 ms",
          firstFrame, 0.05, "s",
-         "loadBundle, RelightEngine, one light relit (in process); best of " +
+         "loadBundle (ModelPlanes::Packed), RelightEngine, one light relit (in process); best "
+         "of " +
              std::to_string(c.plan.runs));
     const StudioOpen studioOpen = runStudioOpenBench(bundle, c.plan.runs);
     if (studioOpen.ok)

@@ -110,7 +110,9 @@ int cmdRelight(const std::vector<std::string>& argv) {
     const auto t0 = std::chrono::steady_clock::now();
     if (mode == Mode::Normals && a.has("--region"))
         return usage("--region does not go with --mode normals");
-    auto region = loadRegion(a.positional()[0], a.get("--region"), threads); // cmd_tiled.cpp
+    // Packed: the tiles each block keeps, what relighting reads (the normals expand them).
+    auto region = loadRegion(a.positional()[0], a.get("--region"), threads,
+                             ModelPlanes::Packed); // cmd_tiled.cpp
     if (!region)
         return region.status().code() == ErrorCode::InvalidArgument
                    ? usage(region.status().message())

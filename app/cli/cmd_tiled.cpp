@@ -197,7 +197,8 @@ int encodeTiledIfAsked(const std::string& input, const std::string& out, const E
     return 0;
 }
 
-Result<RegionModel> loadRegion(const std::string& path, const std::string& region, int threads) {
+Result<RegionModel> loadRegion(const std::string& path, const std::string& region, int threads,
+                               ModelPlanes planes) {
     RegionModel r;
     int x = 0, y = 0, w = 0, h = 0;
     const bool hasRegion = !region.empty();
@@ -243,7 +244,7 @@ Result<RegionModel> loadRegion(const std::string& path, const std::string& regio
         r.tilesTotal = int(ix.tiles.size());
         return r;
     }
-    auto model = loadBundle(path, threads);
+    auto model = loadBundle(path, threads, planes);
     if (!model)
         return model.status();
     r.model = std::move(*model);

@@ -32,7 +32,9 @@ struct RegionModel {
     int tilesRead = 0, tilesTotal = 0;
 };
 // region: "X,Y,W,H" or "" (the whole image). Errors name the file or the option.
-Result<RegionModel> loadRegion(const std::string& path, const std::string& region, int threads);
+// planes: what a plain bundle's model holds (tiles are joined into full planes).
+Result<RegionModel> loadRegion(const std::string& path, const std::string& region, int threads,
+                               ModelPlanes planes = ModelPlanes::Full);
 // "read 12345 of 67890 bytes (4 of 16 tiles)" for a tiled bundle, "" otherwise.
 std::string regionNote(const RegionModel& r);
 // Crops an image of r.model's size to the region (no-op when not cropped).

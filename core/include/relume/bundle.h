@@ -40,9 +40,19 @@ struct BundleInfo {
 
 // Header-only read (META chunk), for `info`.
 Result<BundleInfo> readBundleInfo(const std::vector<uint8_t>& bytes);
-// Full decode into a Model with RGB planes built. threads <= 0: all cores.
-Result<Model> decodeBundle(const std::vector<uint8_t>& bytes, int threads = 0);
+// What a decoded model holds of its eigenimages. Full: every component's full planes, YCrCb
+// and RGB (eigenYcc, eigenRgb), as every client may read them. Packed: only the components each
+// block keeps (Model::packedYcc), which is what relighting needs and the quickest to a first
+// frame (a model with k up to 64 and 8 kept per block holds an eighth of the values, once);
+// Model::expandPlanes() builds the full planes later. Profile paper's bundles always decode
+// Full.
+enum class ModelPlanes : uint8_t { Full, Packed };
+
+// Full decode into a Model (RGB planes built). threads <= 0: all cores.
+Result<Model> decodeBundle(const std::vector<uint8_t>& bytes, int threads = 0,
+                           ModelPlanes planes = ModelPlanes::Full);
 // Reads the file and decodes it; errors name the file.
-Result<Model> loadBundle(const std::string& path, int threads = 0);
+Result<Model> loadBundle(const std::string& path, int threads = 0,
+                         ModelPlanes planes = ModelPlanes::Full);
 
 } // namespace relume

@@ -53,6 +53,30 @@ struct Model {
     // eigenRgb[((comp * ph + y) * pw + x) * 3 + c], meanRgb[(y * pw + x) * 3 + c].
     std::vector<float> eigenRgb;
     std::vector<float> meanRgb;
+    // Block-packed eigenimages, the form a first frame needs (loadBundle with
+    // ModelPlanes::Packed): only the components each block keeps, YCrCb. Component j of block b
+    // is 3 tiles of B x B values (Y, Cr, Cb; row by row) from packedYcc[packedAt[j * blocks +
+    // b]]; packedAt is -1 beyond the block's rank. A packed model leaves eigenYcc and eigenRgb
+    // empty until expandPlanes() builds them; the relighting engine and reconstruct() read
+    // either form.
+    std::vector<float> packedYcc;
+    std::vector<int64_t> packedAt;
+    bool packed() const { return !packedAt.empty(); }
+    // Whether eigenRgb holds every component's full planes (what relighting reads of them; a
+    // decoded model has eigenYcc with them).
+    bool hasPlanes() const { return eigenRgb.size() == size_t(components()) * planeSize() * 3; }
+    // Component j's tile in block b (its Y tile; Cr and Cb follow, B * B values apart), or
+    // null beyond the block's rank. Packed models only.
+    const float* packedTile(int j, int b) const {
+        const int64_t at = packedAt[size_t(j) * layout.count() + b];
+        return at < 0 ? nullptr : packedYcc.data() + at;
+    }
+    // Lays out packedAt for the ranks (every component a block keeps) and sizes packedYcc
+    // (zeros).
+    void allocatePacked();
+    // Full planes (eigenYcc and eigenRgb) from the packed tiles; the packed tiles are kept.
+    void expandPlanes(int threads = 0);
+
     // Relighting coefficients: coeff[(sample * components() + comp) * blocks + block], so one
     // relighting pass reads the blocks of one order of one sample contiguously.
     std::vector<float> coeff;

@@ -187,12 +187,14 @@ Status checkDecodeMemory(const Model& m, int threads) {
 }
 
 // The model's arrays, zero-filled: the largest on one thread, the rest on the other.
+// A packed model (packedAt laid out already) gets no full eigenimage planes.
 void allocateModel(Model& m, int threads) {
     const size_t ps = m.planeSize();
     const int nc = m.components();
+    const size_t planes = m.packed() ? 0 : ps * 3 * size_t(nc);
     allocateZeroed({{&m.coeff, size_t(m.count) * nc * m.layout.count()},
-                    {&m.eigenYcc, ps * 3 * size_t(nc)},
-                    {&m.eigenRgb, ps * 3 * size_t(nc)},
+                    {&m.eigenYcc, planes},
+                    {&m.eigenRgb, planes},
                     {&m.meanYcc, ps * 3},
                     {&m.meanRgb, ps * 3}},
                    threads);
@@ -376,16 +378,17 @@ Status decodePaperChunks(const StreamChunks& in, const BundleSettings&, Model& m
 struct StreamMethodEntry {
     uint8_t method;
     bool mixedOnly; // codes mixed channels only
+    bool packs;     // can decode into a packed model (ModelPlanes::Packed)
     Status (*decode)(const StreamChunks&, const BundleSettings&, Model&, int threads);
 };
 constexpr StreamMethodEntry kStreamMethods[] = {
-    {detail::kMethodLloydMax, false, decodePaperChunks},
-    {detail::kMethodRd, true, decodeRdChunks},
-    {detail::kMethodRdModes, true, decodeRdChunks},
-    {detail::kMethodRdLightBasis, true, decodeRdChunks},
-    {detail::kMethodRdSets, true, decodeRdChunks},
-    {detail::kMethodRdSetsModes, true, decodeRdChunks},
-    {detail::kMethodRdSetsLightBasis, true, decodeRdChunks},
+    {detail::kMethodLloydMax, false, false, decodePaperChunks},
+    {detail::kMethodRd, true, true, decodeRdChunks},
+    {detail::kMethodRdModes, true, true, decodeRdChunks},
+    {detail::kMethodRdLightBasis, true, true, decodeRdChunks},
+    {detail::kMethodRdSets, true, true, decodeRdChunks},
+    {detail::kMethodRdSetsModes, true, true, decodeRdChunks},
+    {detail::kMethodRdSetsLightBasis, true, true, decodeRdChunks},
 };
 
 const StreamMethodEntry* findStreamMethod(uint8_t method) {
@@ -395,7 +398,7 @@ const StreamMethodEntry* findStreamMethod(uint8_t method) {
     return nullptr;
 }
 
-Result<Model> decodeChunks(const std::vector<uint8_t>& bytes, int threads) {
+Result<Model> decodeChunks(const std::vector<uint8_t>& bytes, int threads, ModelPlanes planes) {
     auto chunks = readChunks(bytes.data(), bytes.size());
     if (!chunks)
         return chunks.status();
@@ -416,15 +419,17 @@ Result<Model> decodeChunks(const std::vector<uint8_t>& bytes, int threads) {
         return formatError("META chunk: the rd method codes mixed channels only");
     const StreamChunks in{*mean, *eigen, *coeff, findChunk(*chunks, bundle::kTagMode),
                           findChunk(*chunks, bundle::kTagLightBasis)};
+    if (planes == ModelPlanes::Packed && method->packs)
+        m.allocatePacked(); // profile paper's streams decode into full planes
     RELUME_TRY(method->decode(in, settings, m, threads));
     return m;
 }
 
 } // namespace
 
-Result<Model> decodeBundle(const std::vector<uint8_t>& bytes, int threads) {
+Result<Model> decodeBundle(const std::vector<uint8_t>& bytes, int threads, ModelPlanes planes) {
     try {
-        return decodeChunks(bytes, threads);
+        return decodeChunks(bytes, threads, planes);
     } catch (const std::bad_alloc&) {
         // checkAllocation's estimate passed but the memory was not there after all.
         return Status::error(ErrorCode::Unsupported,
@@ -433,11 +438,11 @@ Result<Model> decodeBundle(const std::vector<uint8_t>& bytes, int threads) {
     }
 }
 
-Result<Model> loadBundle(const std::string& path, int threads) {
+Result<Model> loadBundle(const std::string& path, int threads, ModelPlanes planes) {
     auto bytes = readFile(path);
     if (!bytes)
         return bytes.status();
-    auto model = decodeBundle(*bytes, threads);
+    auto model = decodeBundle(*bytes, threads, planes);
     if (!model)
         return Status::error(model.status().code(), path + ": " + model.status().message());
     return model;

@@ -516,7 +516,8 @@ Status encodeRdPlaneSet(const std::vector<const float*>& planes, int w, int h,
 }
 
 Status decodeRdPlaneSet(ByteReader& in, int w, int h, const std::vector<std::vector<float>>& steps,
-                        int dcGroup, const std::vector<float*>& out, size_t stride) {
+                        int dcGroup, const std::vector<float*>& out, size_t stride,
+                        const std::function<void(size_t)>& planeDone) {
     if (out.size() != steps.size())
         return Status::error(ErrorCode::InvalidArgument, "rd plane set: one step list per plane");
     const std::span<const uint8_t> stream = in.blob();
@@ -533,6 +534,8 @@ Status decodeRdPlaneSet(ByteReader& in, int w, int h, const std::vector<std::vec
             ref = nullptr;
             for (int y = 0; y < h; ++y)
                 std::fill_n(out[i] + size_t(y) * stride, w, 0.0f);
+            if (planeDone)
+                planeDone(i);
             continue;
         }
         PlaneTrace& trace = traces[i % 2];
@@ -540,6 +543,8 @@ Status decodeRdPlaneSet(ByteReader& in, int w, int h, const std::vector<std::vec
                                          componentClass(int(i)), ref, &trace, out[i], stride);
         if (!s)
             return Status::error(s.code(), "plane " + std::to_string(i) + ": " + s.message());
+        if (planeDone)
+            planeDone(i);
         ref = &trace;
     }
     return Status::ok();

@@ -11,6 +11,7 @@
 #include <Eigen/Core>
 #include <array>
 #include <cstdint>
+#include <functional>
 #include <memory>
 #include <vector>
 
@@ -51,8 +52,11 @@ Status encodeRdPlaneSet(const std::vector<const float*>& planes, int w, int h,
                         const RdQuantiser& q, ByteWriter& out,
                         std::vector<std::vector<float>>* recon,
                         std::vector<std::vector<double>>* bitsPerBlock);
+// planeDone(i) (optional) is called once plane i is written in full, before plane i + 1 is
+// decoded: the planes may then share one buffer, which planeDone reads.
 Status decodeRdPlaneSet(ByteReader& in, int w, int h, const std::vector<std::vector<float>>& steps,
-                        int dcGroup, const std::vector<float*>& out, size_t stride);
+                        int dcGroup, const std::vector<float*>& out, size_t stride,
+                        const std::function<void(size_t)>& planeDone = {});
 
 // The order in which the light samples' coefficients are coded and how each is predicted.
 // Farthest-point order over the directions (the sample nearest the zenith first, then always the

@@ -631,6 +631,25 @@ Result<RdStreams> encodeRdStreams(const Model& h, const Decomposition& dec, cons
     return out;
 }
 
+namespace {
+
+// Channel ch of component c's decoded plane into the packed tiles of the blocks that keep c.
+void packPlane(Model& m, int c, int ch, const float* plane) {
+    const BlockLayout& L = m.layout;
+    const int B = L.block, pw = L.paddedWidth;
+    for (int b = 0; b < L.count(); ++b) {
+        const int64_t at = m.packedAt[size_t(c) * L.count() + b];
+        if (at < 0)
+            continue;
+        float* t = m.packedYcc.data() + at + size_t(ch) * B * B;
+        const float* src = plane + size_t((b / L.blocksX) * B) * pw + size_t((b % L.blocksX) * B);
+        for (int y = 0; y < B; ++y)
+            std::copy_n(src + size_t(y) * pw, B, t + size_t(y) * B);
+    }
+}
+
+} // namespace
+
 Status decodeRdStreams(Model& m, double quality, std::span<const uint8_t> mean,
                        std::span<const uint8_t> eigen, std::span<const uint8_t> coeff,
                        std::span<const uint8_t> modeChunk, std::span<const uint8_t> lightBasis,
@@ -638,6 +657,7 @@ Status decodeRdStreams(Model& m, double quality, std::span<const uint8_t> mean,
     const BlockLayout& L = m.layout;
     const int nc = m.components(), blocks = L.count();
     const size_t ps = m.planeSize();
+    const bool packed = m.packed();
     if (!std::isfinite(quality) || quality < -100 || quality > 400)
         return Status::error(ErrorCode::FormatError, "META chunk: quality out of range");
     const double base = rdBaseStep(quality);
@@ -741,13 +761,22 @@ Status decodeRdStreams(Model& m, double quality, std::span<const uint8_t> mean,
             const int ch = i - 3;
             std::vector<std::vector<float>> steps(static_cast<size_t>(nc));
             std::vector<float*> out(static_cast<size_t>(nc));
+            // A packed model: every plane into one scratch plane, packed as it is done.
+            std::vector<float> scratch;
+            if (packed)
+                scratch.resize(ps);
             for (int c = 0; c < nc; ++c) {
                 steps[size_t(c)] = eigenSteps(L, sigma, c, ch, ranks, base);
-                out[size_t(c)] = m.eigenYcc.data() + (size_t(c) * 3 + ch) * ps;
+                out[size_t(c)] =
+                    packed ? scratch.data() : m.eigenYcc.data() + (size_t(c) * 3 + ch) * ps;
             }
             ByteReader r(eigenParts[size_t(ch)]);
             Status s = decodeRdPlaneSet(r, L.paddedWidth, L.paddedHeight, steps, L.block / 8, out,
-                                        size_t(L.paddedWidth));
+                                        size_t(L.paddedWidth),
+                                        packed ? std::function<void(size_t)>([&](size_t c) {
+                                            packPlane(m, int(c), ch, scratch.data());
+                                        })
+                                               : std::function<void(size_t)>());
             if (s && r.remaining() != 0)
                 s = Status::error(ErrorCode::FormatError, "trailing bytes after a coded plane set");
             if (!s)
@@ -772,8 +801,14 @@ Status decodeRdStreams(Model& m, double quality, std::span<const uint8_t> mean,
             return;
         }
         ByteReader r(part);
+        thread_local std::vector<float> scratch; // a packed model's plane, reused
+        if (packed)
+            scratch.resize(ps);
         Status s = decodeRdPlane(r, L.paddedWidth, L.paddedHeight, steps, L.block / 8,
-                                 m.eigenYcc.data() + size_t(plane) * ps, size_t(L.paddedWidth));
+                                 packed ? scratch.data() : m.eigenYcc.data() + size_t(plane) * ps,
+                                 size_t(L.paddedWidth));
+        if (s && packed)
+            packPlane(m, plane / 3, plane % 3, scratch.data());
         if (s && r.remaining() != 0)
             s = Status::error(ErrorCode::FormatError, "trailing bytes after a coded plane");
         if (!s)

@@ -75,6 +75,11 @@ void reconstructInto(const Model& model, int sample, const DeblockParams& filter
 
 Result<StackMetrics> evaluateModel(const DataSet& data, const Model& model, int threads,
                                    const ProgressFn& progress) {
+    if (!model.hasPlanes() && model.packed()) { // the images are rebuilt from full planes
+        Model full = model;
+        full.expandPlanes(threads);
+        return evaluateModel(data, full, threads, progress);
+    }
     const ImageStack& st = data.stack;
     if (st.count != model.count || st.width != model.layout.width ||
         st.height != model.layout.height)

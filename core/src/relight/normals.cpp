@@ -190,6 +190,11 @@ Result<NormalMap> estimateNormals(const Model& model, const NormalOptions& optio
         return Status::error(ErrorCode::InvalidArgument,
                              "normals need at least 4 captured lights, the model has " +
                                  std::to_string(m));
+    if (!model.hasPlanes() && model.packed()) { // the fit reads full planes
+        Model full = model;
+        full.expandPlanes(options.threads);
+        return estimateNormals(full, options);
+    }
     const BlockLayout& lay = model.layout;
     const int nc = model.components(), blocks = lay.count();
     const size_t ps = model.planeSize();

@@ -157,6 +157,14 @@ struct ActiveCoefficients {
 // order) one after the other, B * 3 values each (RGB interleaved). A block row is then one
 // forward stream, and a component beyond a block's rank takes no memory (a model with k up to 64
 // and 8 kept on average: an eighth of the planes).
+// lrint(v) clamped to +-32767 as an int16, in a form the compiler vectorises: adding and
+// subtracting 1.5 * 2^23 rounds a float below 2^22 in magnitude to the nearest integer, ties
+// to even, as lrint does in the default rounding mode.
+inline int16_t quantise16(float v) {
+    v = std::min(32767.0f, std::max(-32767.0f, v));
+    return int16_t((v + 12582912.0f) - 12582912.0f);
+}
+
 struct CompactEigen {
     bool valid = false;
     int blocks = 0;
@@ -170,7 +178,8 @@ struct CompactEigen {
         const int nc = m.components();
         blocks = L.count();
         const size_t ps = m.planeSize();
-        if (nc <= 0 || blocks <= 0 || m.eigenRgb.size() < size_t(nc) * ps * 3)
+        const bool fromPacked = !m.hasPlanes(); // the packed YCrCb tiles, taken to RGB here
+        if (nc <= 0 || blocks <= 0 || (fromPacked && !m.packed()))
             return;
         const int B = L.block, pw = L.paddedWidth;
         const size_t n = size_t(B) * 3; // one pixel row of a block
@@ -196,15 +205,32 @@ struct CompactEigen {
         parallelFor(blocks, 0, [&](int b, int) {
             const int by = b / L.blocksX, bx = b % L.blocksX;
             const size_t x0 = size_t(bx) * B * 3;
+            std::vector<float> rgb; // a packed tile in RGB, row r at r * n
+            if (fromPacked)
+                rgb.resize(n * size_t(B));
             for (int j = 0; j < nc; ++j) {
                 const int64_t first = at[size_t(j) * blocks + b];
                 if (first < 0)
                     continue;
-                const float* src = m.eigenRgb.data() + size_t(j) * ps * 3;
+                // Row r of the block's RGB values: the full plane's, or the packed tile's taken
+                // to RGB as Model::buildRgb takes the planes (the same values).
+                const float* src = nullptr;
+                size_t rowStep = n;
+                if (fromPacked) {
+                    const float* t = m.packedTile(j, b);
+                    const size_t tb = size_t(B) * B;
+                    for (size_t p = 0; p < tb; ++p)
+                        yccToRgb(t[p], t[tb + p], t[2 * tb + p], rgb[p * 3], rgb[p * 3 + 1],
+                                 rgb[p * 3 + 2]);
+                    src = rgb.data();
+                } else {
+                    src = m.eigenRgb.data() + size_t(j) * ps * 3 + size_t(by * B) * pw * 3 + x0;
+                    rowStep = size_t(pw) * 3;
+                }
                 float largest = 0;
                 bool bad = false;
-                for (int y = by * B; y < (by + 1) * B; ++y) {
-                    const float* row = src + size_t(y) * pw * 3 + x0;
+                for (int y = 0; y < B; ++y) {
+                    const float* row = src + size_t(y) * rowStep;
                     for (size_t i = 0; i < n; ++i) {
                         bad = bad || !std::isfinite(row[i]);
                         largest = std::max(largest, std::abs(row[i]));
@@ -216,10 +242,10 @@ struct CompactEigen {
                 const float inv = largest > 0 ? 32767.0f / largest : 0.0f;
                 scale[size_t(j) * blocks + b] = sc;
                 int16_t* out = values.data() + first;
-                for (int y = by * B; y < (by + 1) * B; ++y, out += rowStride[size_t(by)]) {
-                    const float* row = src + size_t(y) * pw * 3 + x0;
+                for (int y = 0; y < B; ++y, out += rowStride[size_t(by)]) {
+                    const float* row = src + size_t(y) * rowStep;
                     for (size_t i = 0; i < n; ++i)
-                        out[i] = int16_t(std::clamp(std::lrint(row[i] * inv), -32767L, 32767L));
+                        out[i] = quantise16(row[i] * inv);
                 }
             }
         });
@@ -602,7 +628,8 @@ void rowTerms(const Model& m, const CompactEigen* ce, const LightCombination& co
                     any = c[size_t(l) * lightStride] != 0.0f;
                 if (!any)
                     continue;
-                t.planes.push_back(&m.eigenRgb[size_t(j) * ps * 3]);
+                t.planes.push_back(m.hasPlanes() ? m.eigenRgb.data() + size_t(j) * ps * 3
+                                                 : nullptr);
                 const float scale = ce ? ce->scaleOf(j, b) : 1.0f;
                 if (ce)
                     t.qplanes.push_back(ce->tile(j, b));
@@ -809,7 +836,15 @@ RelightEngine::RelightEngine(std::shared_ptr<const Model> model)
     : model_(std::move(model)), interp_(model_->directions, model_->grid, model_->interpolation),
       scratch_(std::make_shared<RelightScratch>()),
       active_(std::make_shared<const ActiveCoefficients>(*model_)),
-      compact_(std::make_shared<const CompactEigen>(*model_)) {}
+      compact_(std::make_shared<const CompactEigen>(*model_)) {
+    // A packed model whose 16-bit copy could not be made (a non-finite value) relights from
+    // full planes of its own.
+    if (!model_->hasPlanes() && !compact_->valid && model_->packed()) {
+        auto full = std::make_shared<Model>(*model_);
+        full->expandPlanes();
+        model_ = std::move(full);
+    }
+}
 
 namespace {
 
@@ -1149,9 +1184,11 @@ void RelightEngine::render(const LightCombination& comb, ImageF& out, int thread
     }
     if (out.data.empty())
         return;
-    const CompactEigen* ce = compact_->valid && gCompactAllowed.load(std::memory_order_relaxed)
-                                 ? compact_.get()
-                                 : nullptr;
+    // A model without full planes (packed) relights from its 16-bit copy whatever the switch.
+    const CompactEigen* ce =
+        compact_->valid && (gCompactAllowed.load(std::memory_order_relaxed) || !m.hasPlanes())
+            ? compact_.get()
+            : nullptr;
     if (m.domain != CodedDomain::Linear) {
         renderPerLight(m, ce, comb, out, threads, *scratch_);
         return;
@@ -1177,7 +1214,7 @@ void RelightEngine::render(const LightCombination& comb, ImageF& out, int thread
                 if (order >= m.rankOf(group, b))
                     continue;
                 Term t;
-                t.eigen = &m.eigenRgb[size_t(j) * ps * 3];
+                t.eigen = m.hasPlanes() ? m.eigenRgb.data() + size_t(j) * ps * 3 : nullptr;
                 t.qeigen = ce ? ce->tile(j, b) : nullptr;
                 const float scale = ce ? ce->scaleOf(j, b) : 1.0f;
                 bool any = false;
