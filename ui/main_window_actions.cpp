@@ -342,6 +342,8 @@ void MainWindow::showGettingStarted() {
 
 void MainWindow::about() {
     const GlProbe& gl = probeOpenGL();
+    QString noGl;
+    const bool usesGl = previewUsesGl(gl, previewChoice(), &noGl);
     QMessageBox::about(
         this, tr("About Relume Studio"),
         tr("<h3>Relume Studio %1</h3>"
@@ -351,7 +353,7 @@ void MainWindow::about() {
            "(after Ho, Wong and Leung, <i>Compression of illumination-adjustable images</i>).</p>"
            "<p>Preview: %2</p><p>Qt %3</p>")
             .arg(QStringLiteral(RELUME_VERSION),
-                 gl.ok ? gl.renderer : tr("CPU engine (%1)").arg(gl.reason),
+                 usesGl ? gl.renderer : tr("CPU engine (%1)").arg(noGl),
                  QString::fromLatin1(qVersion())));
 }
 

@@ -89,7 +89,9 @@ find_program(RELUME_XVFB_RUN xvfb-run)
 set(RELUME_GL_ENV
     "XDG_CONFIG_HOME=${CMAKE_CURRENT_BINARY_DIR}/config"
     "XDG_RUNTIME_DIR=${CMAKE_CURRENT_BINARY_DIR}/runtime"
-    "LIBGL_ALWAYS_SOFTWARE=1")
+    "LIBGL_ALWAYS_SOFTWARE=1"
+    # Mesa draws in software here: the studio would pick the CPU preview (gl_probe.h).
+    "RELUME_PREVIEW=gl")
 if(RELUME_XVFB_RUN)
   set(RELUME_GL_WRAP ${RELUME_XVFB_RUN} -a -s "-screen 0 1920x1200x24")
   add_test(NAME ui_gl COMMAND ${RELUME_GL_WRAP} $<TARGET_FILE:test_ui_gl>)
@@ -105,6 +107,14 @@ if(RELUME_XVFB_RUN)
   set_tests_properties(ui_app_screenshot_gl PROPERTIES
       ENVIRONMENT "${RELUME_GL_ENV}" TIMEOUT 180
       PASS_REGULAR_EXPRESSION "preview OpenGL")
+  # Left to choose, the studio shows the CPU engine's preview on a software renderer.
+  add_test(NAME ui_app_software_gl_picks_cpu
+           COMMAND ${RELUME_GL_WRAP} $<TARGET_FILE:relume> --open sample
+                   --screenshot ${CMAKE_CURRENT_BINARY_DIR}/shot_auto.png --quit --size 1366x768
+                   --timeout 120)
+  set_tests_properties(ui_app_software_gl_picks_cpu PROPERTIES
+      ENVIRONMENT "XDG_CONFIG_HOME=${CMAKE_CURRENT_BINARY_DIR}/config;XDG_RUNTIME_DIR=${CMAKE_CURRENT_BINARY_DIR}/runtime;LIBGL_ALWAYS_SOFTWARE=1"
+      TIMEOUT 180 PASS_REGULAR_EXPRESSION "preview CPU")
 else()
   # Without Xvfb the suite starts on offscreen and skips itself with a message.
   add_test(NAME ui_gl COMMAND test_ui_gl)

@@ -14,6 +14,7 @@
 #include "panels/settings/settings_panel.h"
 #include "panels/stats/stats_panel.h"
 #include "panels/tiles/tile_panel.h"
+#include "render/gl_probe.h"
 #include "render/preview_compose.h"
 #include "session/studio_session.h"
 #include "support/test_support.h"
@@ -124,6 +125,33 @@ private slots:
         qInfo("encode %.2f s; longest gap between 10 ms GUI timer ticks: %lld ms",
               w->session()->current()->encodeSeconds, worst);
         QVERIFY2(worst < 250, qPrintable(QStringLiteral("the GUI stalled for %1 ms").arg(worst)));
+    }
+
+    void aSoftwareRendererGetsTheCpuPreviewUnlessAskedFor() {
+        QVERIFY(isSoftwareRenderer(QStringLiteral("llvmpipe (LLVM 15.0.6, 256 bits)")));
+        QVERIFY(isSoftwareRenderer(QStringLiteral("softpipe")));
+        QVERIFY(isSoftwareRenderer(QStringLiteral("Google SwiftShader")));
+        QVERIFY(!isSoftwareRenderer(QStringLiteral("NVIDIA GeForce RTX 3080/PCIe/SSE2")));
+        QVERIFY(!isSoftwareRenderer(QStringLiteral("AMD Radeon RX 6800 (radeonsi, navi21)")));
+        GlProbe hw;
+        hw.ok = true;
+        hw.renderer = QStringLiteral("Mesa Intel(R) UHD Graphics 620, OpenGL 4.6");
+        GlProbe sw = hw;
+        sw.renderer = QStringLiteral("llvmpipe (LLVM 15.0.6, 256 bits), OpenGL 4.5");
+        sw.software = true;
+        GlProbe none;
+        none.reason = QStringLiteral("no OpenGL context could be created");
+        QString why;
+        QVERIFY(previewUsesGl(hw, PreviewChoice::Auto, &why));
+        QVERIFY(why.isEmpty());
+        QVERIFY(!previewUsesGl(sw, PreviewChoice::Auto, &why));
+        QVERIFY2(why.contains(QStringLiteral("llvmpipe")) &&
+                     why.contains(QStringLiteral("RELUME_PREVIEW=gl")),
+                 qPrintable(why));
+        QVERIFY(previewUsesGl(sw, PreviewChoice::Gl, &why));
+        QVERIFY(!previewUsesGl(hw, PreviewChoice::Cpu, &why));
+        QVERIFY(!previewUsesGl(none, PreviewChoice::Gl, &why));
+        QVERIFY(why.contains(QStringLiteral("no OpenGL context")));
     }
 
     void previewFallsBackToTheCpuEngineWithANotice() {

@@ -59,11 +59,48 @@ static GlProbe runProbe() {
             .arg(QString::fromLatin1(reinterpret_cast<const char*>(f->glGetString(GL_RENDERER))))
             .arg(got.majorVersion())
             .arg(got.minorVersion());
+    r.software = isSoftwareRenderer(
+        QString::fromLatin1(reinterpret_cast<const char*>(f->glGetString(GL_RENDERER))));
     f->glGetIntegerv(GL_MAX_TEXTURE_SIZE, &r.maxTextureSize);
     f->glGetIntegerv(0x88FF /* GL_MAX_ARRAY_TEXTURE_LAYERS */, &r.maxArrayLayers);
     ctx.doneCurrent();
     r.ok = true;
     return r;
+}
+
+bool isSoftwareRenderer(const QString& renderer) {
+    for (const char* name : {"llvmpipe", "softpipe", "swrast", "software rasterizer", "swiftshader",
+                             "microsoft basic render"})
+        if (renderer.contains(QLatin1String(name), Qt::CaseInsensitive))
+            return true;
+    return false;
+}
+
+PreviewChoice previewChoice() {
+    const QString v = qEnvironmentVariable("RELUME_PREVIEW").trimmed().toLower();
+    if (v == QLatin1String("gl") || v == QLatin1String("opengl"))
+        return PreviewChoice::Gl;
+    if (v == QLatin1String("cpu"))
+        return PreviewChoice::Cpu;
+    return PreviewChoice::Auto;
+}
+
+bool previewUsesGl(const GlProbe& probe, PreviewChoice choice, QString* why) {
+    QString reason;
+    bool gl = false;
+    if (!probe.ok)
+        reason = QStringLiteral("OpenGL is not available (%1)").arg(probe.reason);
+    else if (choice == PreviewChoice::Cpu)
+        reason = QStringLiteral("RELUME_PREVIEW=cpu");
+    else if (choice == PreviewChoice::Auto && probe.software)
+        reason = QStringLiteral("OpenGL draws in software here (%1), slower than the CPU engine "
+                                "(RELUME_PREVIEW=gl to use it anyway)")
+                     .arg(probe.renderer);
+    else
+        gl = true;
+    if (why)
+        *why = reason;
+    return gl;
 }
 
 const GlProbe& probeOpenGL() {

@@ -34,12 +34,15 @@ QImage linearToImage(const relume::ImageF& linear, relume::Transfer transfer, do
     const float gain = float(std::exp2(ev));
     const float g[3] = {gain * whiteBalance[0], gain * whiteBalance[1], gain * whiteBalance[2]};
     const int ch = linear.channels;
+    const bool srgb = transfer == relume::Transfer::SRGB;
     for (int y = 0; y < linear.height; ++y) {
         uchar* row = out.scanLine(y);
         for (int x = 0; x < linear.width; ++x)
             for (int c = 0; c < 3; ++c) {
-                const float v = ch >= 3 ? linear.at(x, y, c) : linear.at(x, y, 0);
-                row[x * 3 + c] = uchar(to8(encodeDisplay(v * g[c], transfer)));
+                const float v = (ch >= 3 ? linear.at(x, y, c) : linear.at(x, y, 0)) * g[c];
+                // sRGB: the table-driven code (no pow per value; a frame is ~1M values).
+                row[x * 3 + c] =
+                    srgb ? relume::linearToSrgb8(v) : uchar(to8(encodeDisplay(v, transfer)));
             }
     }
     return out;

@@ -47,6 +47,23 @@ std::vector<PlaneSummary> summarisePlanes(const relume::Model& model,
         double e = 0;
         float mx = 0;
         const bool weigh = !s.mean && !tileSingular.empty() && L.block > 0;
+        if (!p) { // a packed model's eigenimage: the tiles that keep it (zeros elsewhere)
+            const size_t tile = size_t(L.block) * L.block;
+            for (int b = 0; b < blocks; ++b) {
+                const float* t = model.packedTile(s.comp, b);
+                if (!t)
+                    continue;
+                const double w = weigh ? tileSingular[size_t(s.comp) * blocks + b] : 1.0;
+                t += size_t(s.channel) * tile;
+                for (size_t i = 0; i < tile; ++i) {
+                    e += w * double(t[i]) * t[i];
+                    mx = std::max(mx, std::abs(t[i]));
+                }
+            }
+            s.energy = e;
+            s.maxAbs = mx;
+            return;
+        }
         const size_t pw = size_t(L.paddedWidth);
         const int rows = pw ? int(plane / pw) : 0;
         if (!weigh || pw == 0) {
@@ -89,7 +106,8 @@ std::vector<PlaneSummary> summarisePlanes(const relume::Model& model,
             summarise(model.meanYcc.data() + size_t(c) * plane, s);
         }
     const int comps = model.components();
-    if (model.eigenYcc.size() < size_t(comps) * 3 * plane) {
+    const bool packed = model.packed() && !model.hasPlanes();
+    if (!packed && model.eigenYcc.size() < size_t(comps) * 3 * plane) {
         finishSums();
         return out;
     }
@@ -113,7 +131,7 @@ std::vector<PlaneSummary> summarisePlanes(const relume::Model& model,
                         singularSum += t.singular[size_t(comp)];
                 s.meanSingular = singularSum / double(stats->tiles.size());
             }
-            summarise(model.eigenYcc.data() + idx * plane, s);
+            summarise(packed ? nullptr : model.eigenYcc.data() + idx * plane, s);
         }
     }
     finishSums();
@@ -164,7 +182,9 @@ relume::Result<SnapshotPtr> buildBundleSnapshot(const QString& path, std::vector
     }
     QElapsedTimer t;
     t.start();
-    auto model = relume::decodeBundle(bytes, 0);
+    // Packed: the tiles each block keeps, what the first frame needs (the panels that show
+    // whole planes build them from the tiles: session/model_planes.h).
+    auto model = relume::decodeBundle(bytes, 0, relume::ModelPlanes::Packed);
     if (!model)
         return relume::Status::error(model.status().code(), name + ": " + model.status().message());
     const double seconds = double(t.nsecsElapsed()) * 1e-9;

@@ -1,6 +1,7 @@
 #include "panels/eigen/eigen_panel.h"
 
 #include "models/plane_model.h"
+#include "session/model_planes.h"
 #include "session/studio_session.h"
 #include "util/color_maps.h"
 #include "util/format.h"
@@ -171,6 +172,7 @@ EigenPanel::EigenPanel(StudioSession* session, PlaneModel* planes, QWidget* pare
 void EigenPanel::onSnapshot(const SnapshotPtr& snap) {
     const int prevRow = row_;
     snap_ = snap;
+    cacheModel_ = nullptr; // (a new model may sit where the last one was)
     if (reference_ && snap && reference_->key != pcaKey(snap->settings))
         reference_.reset();
     // Keep the selected row when it still exists.
@@ -216,8 +218,14 @@ const float* EigenPanel::planeData(int row, bool before) const {
     if (p->mean)
         return before ? nullptr : m.meanYcc.data() + size_t(p->channel) * plane;
     const size_t idx = size_t(p->comp) * 3 + p->channel;
-    if (!before)
-        return m.eigenYcc.data() + idx * plane;
+    if (!before) { // a packed model's plane is built from its tiles, kept for the next call
+        if (cacheModel_ != &m || cacheIndex_ != idx) {
+            cachePlane_ = eigenPlaneYcc(m, p->comp, p->channel, planeCache_);
+            cacheModel_ = &m;
+            cacheIndex_ = idx;
+        }
+        return cachePlane_;
+    }
     if (!reference_ || reference_->components != m.components() ||
         reference_->eigenYcc.size() < (idx + 1) * plane)
         return nullptr;

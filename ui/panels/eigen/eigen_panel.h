@@ -7,6 +7,8 @@
 
 #include <QWidget>
 
+#include <vector>
+
 class QComboBox;
 class QLabel;
 class QTableView;
@@ -47,6 +49,11 @@ private:
     void showPlane();
     void updateEnergyPlot();
     const float* planeData(int row, bool before) const;
+    // The plane planeData last gave (a packed model's, built in planeCache_).
+    mutable std::vector<float> planeCache_;
+    mutable const void* cacheModel_ = nullptr;
+    mutable size_t cacheIndex_ = size_t(-1);
+    mutable const float* cachePlane_ = nullptr;
 
     StudioSession* session_;
     PlaneModel* planes_;

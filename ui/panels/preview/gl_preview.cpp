@@ -1,5 +1,6 @@
 #include "panels/preview/gl_preview.h"
 
+#include "session/model_planes.h"
 #include "session/tiled_snapshot.h"
 
 #include <QElapsedTimer>
@@ -195,14 +196,22 @@ bool GlPreview::uploadModel() {
                  .arg(maxLayers));
         return false;
     }
-    if (m.eigenRgb.size() < size_t(comps) * pw * ph * 3 || m.meanRgb.size() < size_t(pw) * ph * 3) {
+    const bool packed = !m.hasPlanes() && m.packed(); // planes built layer by layer
+    if ((!packed && m.eigenRgb.size() < size_t(comps) * pw * ph * 3) ||
+        m.meanRgb.size() < size_t(pw) * ph * 3) {
         fail(tr("the model has no RGB planes"));
         return false;
     }
     glPixelStorei(GL_UNPACK_ALIGNMENT, 4);
     glBindTexture(GL_TEXTURE_2D_ARRAY, texEigen_);
     glTexImage3D(GL_TEXTURE_2D_ARRAY, 0, GL_RGB32F, pw, ph, std::max(1, comps), 0, GL_RGB, GL_FLOAT,
-                 comps > 0 ? m.eigenRgb.data() : nullptr);
+                 comps > 0 && !packed ? m.eigenRgb.data() : nullptr);
+    if (packed) {
+        std::vector<float> layer;
+        for (int j = 0; j < comps; ++j)
+            glTexSubImage3D(GL_TEXTURE_2D_ARRAY, 0, 0, 0, j, pw, ph, 1, GL_RGB, GL_FLOAT,
+                            eigenPlaneRgb(m, j, layer));
+    }
     glBindTexture(GL_TEXTURE_2D, texMean_);
     glTexImage2D(GL_TEXTURE_2D, 0, GL_RGB32F, pw, ph, 0, GL_RGB, GL_FLOAT, m.meanRgb.data());
     if (glGetError() != GL_NO_ERROR) {

@@ -140,8 +140,8 @@ PreviewPanel::PreviewPanel(StudioSession* session, LightsModel* lights, QWidget*
     updateModeControls();
     updateColorInfo();
 
-    const GlProbe& probe = probeOpenGL();
-    if (probe.ok) {
+    QString noGl;
+    if (previewUsesGl(probeOpenGL(), previewChoice(), &noGl)) {
         auto* gl = new GlPreview(this);
         connect(gl, &GlPreview::frameReady, this, [this] {
             updateInfo();
@@ -150,12 +150,14 @@ PreviewPanel::PreviewPanel(StudioSession* session, LightsModel* lights, QWidget*
         });
         connect(gl, &GlPreview::glFailed, this, [this](const QString& reason) {
             // Not from inside paintGL's call stack: the widget is replaced.
-            QTimer::singleShot(0, this, [this, reason] { switchToCpu(reason); });
+            QTimer::singleShot(0, this, [this, reason] {
+                switchToCpu(tr("OpenGL is not available (%1)").arg(reason));
+            });
         });
         usingGl_ = true;
         installSurface(gl);
     } else {
-        switchToCpu(probe.reason);
+        switchToCpu(noGl);
     }
 
     connect(modeBox_, &QComboBox::currentIndexChanged, this, [this] {
@@ -355,8 +357,7 @@ void PreviewPanel::installSurface(PreviewSurface* s) {
 
 void PreviewPanel::switchToCpu(const QString& reason) {
     usingGl_ = false;
-    noticeText_ =
-        tr("OpenGL is not available (%1). The preview uses the CPU relighting engine.").arg(reason);
+    noticeText_ = tr("%1. The preview uses the CPU relighting engine.").arg(reason);
     notice_->setText(noticeText_);
     notice_->show();
     auto* cpu = new CpuPreview(session_, this);
