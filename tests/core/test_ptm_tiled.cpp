@@ -1,7 +1,8 @@
 // A PTM written from a tiled bundle tile by tile (exportPtmTiled): the file a reader evaluates
-// against the tiles' own relighting at the PSNR the export reported, rows where they belong, the
-// same fit as the untiled export of the same relighting, and bad bundles refused by name with
-// nothing left behind.
+// against the whole image's relighting (the deblocking filter across the tile seams, as an
+// untiled relight) at the PSNR the export reported, rows where they belong, the same fit as the
+// untiled export of the same relighting, and bad bundles refused by name with nothing left
+// behind.
 #include "relume/file_util.h"
 #include "relume/tiled_bundle.h"
 #include "relume/web_export.h"
@@ -61,6 +62,17 @@ WebReference tilesReference(const std::string& path) {
     return whole;
 }
 
+// The whole image relit as one (the tiles joined: the deblocking filter across the seams).
+WebReference wholeReference(const std::string& path) {
+    auto reader = TiledBundleReader::open(path);
+    EXPECT_TRUE(reader);
+    const TiledIndex& ix = (*reader)->index();
+    int ox = 0, oy = 0;
+    auto whole = (*reader)->region(0, 0, ix.width, ix.height, ox, oy, 2);
+    EXPECT_TRUE(whole);
+    return webReference(*whole);
+}
+
 } // namespace
 
 TEST(PtmTiled, TheFileIsTheTilesFitAndReadsBackAtTheReportedPsnr) {
@@ -80,9 +92,9 @@ TEST(PtmTiled, TheFileIsTheTilesFitAndReadsBackAtTheReportedPsnr) {
     EXPECT_EQ(fs::file_size(dir + "/t.ptm"), r->bytes);
     EXPECT_GT(r->bytes, uint64_t(80) * 72 * 9);
 
-    // A reader's evaluation of the file against the tiles' relighting: the export's own figure,
-    // and no row out of place (a flipped or shifted row would cost many dB).
-    const WebReference ref = tilesReference(bundle);
+    // A reader's evaluation of the file against the whole image's relighting: the export's own
+    // figure, and no row out of place (a flipped or shifted row would cost many dB).
+    const WebReference ref = wholeReference(bundle);
     auto read = evaluatePtm(dir + "/t.ptm", ref);
     ASSERT_TRUE(read) << read.status().message();
     EXPECT_NEAR(*read, r->exportPsnr, 0.01);
@@ -97,6 +109,37 @@ TEST(PtmTiled, TheFileIsTheTilesFitAndReadsBackAtTheReportedPsnr) {
     auto a = readFile(dir + "/t.ptm"), b = readFile(dir + "/plain.ptm");
     ASSERT_TRUE(a && b);
     EXPECT_TRUE(*a == *b) << "the tiled export differs from the untiled one of the same images";
+
+    // The tiles relit each alone differ from the whole image at the seams (the filter there
+    // has the neighbour's pixels only in the whole image): a PTM of those is another file, so
+    // the comparison above sees the seams.
+    const WebReference alone = tilesReference(bundle);
+    ASSERT_EQ(alone.rgb.size(), ref.rgb.size());
+    size_t moved = 0, movedInside = 0;
+    for (int l = 0; l < ref.count; ++l)
+        for (int y = 0; y < ref.height; ++y)
+            for (int x = 0; x < ref.width; ++x)
+                for (int c = 0; c < 3; ++c) {
+                    const size_t i = ((size_t(l) * ref.height + y) * ref.width + x) * 3 + c;
+                    if (alone.rgb[i] == ref.rgb[i])
+                        continue;
+                    ++moved;
+                    const bool seam = x % 32 == 31 || (x % 32 == 0 && x > 0) || y % 32 == 31 ||
+                                      (y % 32 == 0 && y > 0);
+                    movedInside += !seam;
+                }
+    EXPECT_GT(moved, 50u) << "the seams' filter changed no 8-bit value: nothing to compare";
+    EXPECT_EQ(movedInside, 0u);
+    auto before = exportPtm(alone, dir + "/alone.ptm");
+    ASSERT_TRUE(before) << before.status().message();
+    auto c = readFile(dir + "/alone.ptm");
+    ASSERT_TRUE(c);
+    EXPECT_FALSE(*c == *a);
+    auto beforePsnr = evaluatePtm(dir + "/alone.ptm", ref);
+    ASSERT_TRUE(beforePsnr);
+    std::printf("PTM against the whole image's relighting: %.4f dB from tiles relit alone, "
+                "%.4f dB with the seams (%zu 8-bit values differ at seams)\n",
+                *beforePsnr, *read, moved);
 }
 
 TEST(PtmTiled, BadBundlesAreRefusedByNameAndLeaveNoFile) {

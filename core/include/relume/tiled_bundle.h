@@ -17,6 +17,7 @@
 #include "relume/relight.h"
 #include "relume/status.h"
 
+#include <array>
 #include <cstdint>
 #include <cstdio>
 #include <memory>
@@ -139,6 +140,28 @@ private:
 
 // Joins decoded tiles (row-major, cols x rows, as `region` does) into one Model.
 Result<Model> joinTiles(const std::vector<const Model*>& tiles, int cols, int rows);
+// The part (x, y, w, h) of the joined tiles, the same as joinTiles then cut there (x and y
+// multiples of the block, the rest clamped to the mosaic); only that part is copied.
+Result<Model> joinTiles(const std::vector<const Model*>& tiles, int cols, int rows, int x, int y,
+                        int w, int h);
+
+// Tiles relit one by one as the whole image is. The deblocking filter (relume/deblock.h) runs
+// across every block edge of the image, tile seams included, and reads two pixels each side of
+// an edge: a tile relit alone leaves its seams unfiltered. Relit with a margin of its
+// neighbours' pixels and cut back, its pixels are those of the whole image relit (float
+// rounding aside). The margin is one block on the left and top (a Model's blocks start at its
+// origin) and kSeamReach pixels on the right and bottom.
+inline constexpr int kSeamReach = 2;
+struct TileMargins {
+    int left = 0, top = 0, right = 0, bottom = 0; // pixels of the neighbours around the tile
+};
+// The tile around[4] with its neighbours' pixels: around holds the 3 x 3 tiles about it,
+// row-major (nullptr: none there, at the image's edge, or not at hand: that side stays the
+// tile's own edge, unfiltered). A corner tile must be given where both its sides are. The
+// margins taken are returned in `margins`; the tile's pixels start at (left, top).
+Result<Model> tileWithMargins(const std::array<const Model*, 9>& around, TileMargins& margins);
+// Which of the 3 x 3 tiles about (tx, ty) the grid has (bit i: around[i]; bit 4, the tile).
+unsigned marginTiles(const TiledIndex& index, int tx, int ty);
 
 // A crop of an image (clamped to it).
 ImageF cropImage(const ImageF& img, int x, int y, int w, int h);
@@ -157,6 +180,11 @@ public:
     Result<std::shared_ptr<const Model>> tile(int tx, int ty);
     // The region relit: linear RGB, w x h (clamped to the image), at full resolution.
     Result<ImageF> relightRegion(std::span<const Light> lights, int x, int y, int w, int h);
+    // Tile (tx, ty) with its neighbours' margins (tileWithMargins; the neighbours decoded
+    // through the cache), and one tile relit alone with them and cut back: its pixels as
+    // relightRegion of the whole image gives them, seams included.
+    Result<Model> tileWithMargins(int tx, int ty, TileMargins& margins);
+    Result<ImageF> relightTile(std::span<const Light> lights, int tx, int ty);
     uint64_t cachedBytes() const { return cachedBytes_; }
     int cachedTiles() const { return int(cache_.size()); }
     uint64_t decodes() const { return decodes_; }

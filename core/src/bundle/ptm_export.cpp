@@ -264,24 +264,45 @@ struct TileFit {
     double sse = 0;
 };
 
-Result<TileFit> fitTile(TiledBundleReader& reader, int index, bool deblock,
+// The tile's pixels of a reference of the tile and its margins.
+WebReference cropReference(const WebReference& r, int x, int y, int w, int h) {
+    WebReference out;
+    out.width = w;
+    out.height = h;
+    out.count = r.count;
+    out.directions = r.directions;
+    out.rgb.resize(out.pixels() * size_t(out.count) * 3);
+    for (int l = 0; l < r.count; ++l)
+        for (int yy = 0; yy < h; ++yy)
+            std::copy_n(&r.rgb[((size_t(l) * r.height + y + yy) * r.width + x) * 3], size_t(w) * 3,
+                        &out.rgb[((size_t(l) * h + yy) * w) * 3]);
+    return out;
+}
+
+// Relit with its neighbours' margins (TiledViewer::tileWithMargins), so the deblocking filter
+// runs across its seams as in the whole image, then cut back to the tile.
+Result<TileFit> fitTile(TiledViewer& viewer, int index, bool deblock,
                         const std::vector<Eigen::Vector3d>& directions, const PtmSolver& solver,
                         int threads) {
     TileFit f;
-    const int tilesX = reader.index().tilesX;
-    f.tile = &reader.index().tiles[size_t(index)];
-    auto model = reader.tile(index % tilesX, index / tilesX, threads);
+    const int tilesX = viewer.index().tilesX;
+    f.tile = &viewer.index().tiles[size_t(index)];
+    TileMargins mg;
+    auto model = viewer.tileWithMargins(index % tilesX, index / tilesX, mg);
     if (!model)
         return model.status();
     model->deblock = deblock;
-    f.ref = webReference(*model, threads);
-    RELUME_TRY(checkReference(f.ref));
-    if (f.ref.directions != directions)
-        return fail(ErrorCode::BadInput, reader.path() + ": tile " + std::to_string(index) +
+    const WebReference withMargins = webReference(*model, threads);
+    RELUME_TRY(checkReference(withMargins));
+    if (withMargins.directions != directions)
+        return fail(ErrorCode::BadInput, viewer.reader().path() + ": tile " +
+                                             std::to_string(index) +
                                              " has other lights than the bundle's header");
-    if (f.ref.width != f.tile->width || f.ref.height != f.tile->height)
-        return fail(ErrorCode::BadInput,
-                    reader.path() + ": tile " + std::to_string(index) + " is not its index's size");
+    if (withMargins.width != f.tile->width + mg.left + mg.right ||
+        withMargins.height != f.tile->height + mg.top + mg.bottom)
+        return fail(ErrorCode::BadInput, viewer.reader().path() + ": tile " +
+                                             std::to_string(index) + " is not its index's size");
+    f.ref = cropReference(withMargins, mg.left, mg.top, f.tile->width, f.tile->height);
     const size_t n = f.ref.pixels();
     f.coef.assign(6 * n, 0.0f);
     f.rgb.assign(3 * n, 0);
@@ -310,11 +331,29 @@ Status writeAt(std::FILE* file, uint64_t offset, const uint8_t* data, size_t n,
 
 Result<PtmReport> exportPtmTiled(const std::string& bundlePath, const std::string& path,
                                  bool deblock, int threads, const ProgressFn& progress) {
-    auto opened = TiledBundleReader::open(bundlePath);
+    // The tiles row by row, each with its neighbours: decoded through a cache that holds three
+    // rows of tiles (each decoded once a pass) up to a quarter of the default memory budget
+    // (beyond it some are decoded again: the same file, slower).
+    uint64_t cache = 0;
+    {
+        auto probe = TiledBundleReader::open(bundlePath);
+        if (!probe)
+            return probe.status();
+        const TiledIndex& x = (*probe)->index();
+        int k = 1;
+        for (const TileEntry& t : x.tiles)
+            k = std::max(k, t.k);
+        // A decoded tile: its planes in YCrCb and RGB, the coefficients (modelBytes).
+        const uint64_t perTile =
+            uint64_t(x.tileSize) * x.tileSize * 3 * sizeof(float) * 2 * uint64_t(k + 1) * 5 / 4;
+        cache = std::min(perTile * uint64_t(3 * x.tilesX + 6), defaultMemoryBudget() / 4);
+    }
+    auto opened = TiledViewer::open(bundlePath, cache, threads);
     if (!opened)
         return opened.status();
-    TiledBundleReader& reader = **opened;
-    const TiledIndex& ix = reader.index();
+    TiledViewer& viewer = **opened;
+    const TiledBundleReader& reader = viewer.reader();
+    const TiledIndex& ix = viewer.index();
     const int W = ix.width, H = ix.height, tiles = int(ix.tiles.size());
     const size_t P = size_t(W) * size_t(H);
     if (tiles <= 0 || P == 0)
@@ -335,7 +374,7 @@ Result<PtmReport> exportPtmTiled(const std::string& bundlePath, const std::strin
     for (int t = 0; t < tiles; ++t) {
         if (!step(t, "fit"))
             return cancelled;
-        auto f = fitTile(reader, t, deblock, directions, solver, threads);
+        auto f = fitTile(viewer, t, deblock, directions, solver, threads);
         if (!f)
             return f.status();
         sseModel += f->sse;
@@ -383,7 +422,7 @@ Result<PtmReport> exportPtmTiled(const std::string& bundlePath, const std::strin
     for (int t = 0; t < tiles; ++t) {
         if (!step(tiles + t, "write"))
             return cancelled;
-        auto f = fitTile(reader, t, deblock, directions, solver, threads);
+        auto f = fitTile(viewer, t, deblock, directions, solver, threads);
         if (!f)
             return f.status();
         const TileEntry& e = *f->tile;

@@ -1033,15 +1033,23 @@ Result<Model> TiledBundleReader::region(int x, int y, int w, int h, int& originX
 }
 
 Result<Model> joinTiles(const std::vector<const Model*>& tiles, int cols, int rows) {
-    if (cols < 1 || rows < 1 || tiles.size() != size_t(cols) * rows)
-        return Status::error(ErrorCode::InvalidArgument, "joinTiles: wrong tile count");
-    const Model& first = *tiles[0];
-    if (tiles.size() == 1) {
-        Model one = first;
+    if (cols >= 1 && rows >= 1 && tiles.size() == size_t(cols) * rows && tiles.size() == 1) {
+        Model one = *tiles[0];
         one.eigenYcc.clear();
         one.meanYcc.clear();
         return one;
     }
+    return joinTiles(tiles, cols, rows, 0, 0, INT_MAX, INT_MAX);
+}
+
+Result<Model> joinTiles(const std::vector<const Model*>& tiles, int cols, int rows, int x, int y,
+                        int w, int h) {
+    if (cols < 1 || rows < 1 || tiles.size() != size_t(cols) * rows)
+        return Status::error(ErrorCode::InvalidArgument, "joinTiles: wrong tile count");
+    for (const Model* t : tiles)
+        if (!t)
+            return Status::error(ErrorCode::InvalidArgument, "joinTiles: a tile is missing");
+    const Model& first = *tiles[0];
     const int B = first.layout.block;
     int k = 0, width = 0, height = 0;
     for (int c = 0; c < cols; ++c)
@@ -1054,8 +1062,12 @@ Result<Model> joinTiles(const std::vector<const Model*>& tiles, int cols, int ro
             return Status::error(ErrorCode::FormatError, "tiles of different kinds cannot join");
         k = std::max(k, t->k);
     }
+    if (x < 0 || y < 0 || x % B || y % B || x >= width || y >= height || w < 1 || h < 1)
+        return Status::error(ErrorCode::InvalidArgument, "joinTiles: a cut off the block grid");
+    w = int(std::min<int64_t>(w, width - x));
+    h = int(std::min<int64_t>(h, height - y));
     Model out;
-    out.layout = BlockLayout(width, height, B);
+    out.layout = BlockLayout(w, h, B);
     out.count = first.count;
     out.k = k;
     out.color = first.color;
@@ -1085,32 +1097,86 @@ Result<Model> joinTiles(const std::vector<const Model*>& tiles, int cols, int ro
                 TL.width != tiles[size_t(c)]->layout.width || (c + 1 < cols && TL.width % B) ||
                 (r + 1 < rows && TL.height % B))
                 return Status::error(ErrorCode::FormatError, "tiles do not line up");
-            const size_t tps = t.planeSize();
-            const int tnc = t.components();
-            for (int comp = 0; comp <= tnc; ++comp) { // tnc: the mean
-                const float* src =
-                    comp < tnc ? t.eigenRgb.data() + size_t(comp) * tps * 3 : t.meanRgb.data();
-                float* dst =
-                    comp < tnc ? out.eigenRgb.data() + size_t(comp) * ps * 3 : out.meanRgb.data();
-                for (int y = 0; y < TL.paddedHeight; ++y)
-                    std::memcpy(dst + (size_t(oy + y) * L.paddedWidth + ox) * 3,
-                                src + size_t(y) * TL.paddedWidth * 3,
-                                size_t(TL.paddedWidth) * 3 * sizeof(float));
-            }
-            const int bx0 = ox / B, by0 = oy / B, tb = TL.count();
-            for (int b = 0; b < tb; ++b) {
-                const int ob = (by0 + b / TL.blocksX) * L.blocksX + bx0 + b % TL.blocksX;
-                out.rank[size_t(ob)] = uint8_t(t.rankOf(0, b));
-                for (int i = 0; i < m; ++i)
-                    for (int comp = 0; comp < tnc; ++comp)
-                        out.coeff[(size_t(i) * nc + comp) * blocks + ob] =
-                            t.coeff[(size_t(i) * tnc + comp) * tb + b];
+            // The tile's padded pixels within the cut's padded ones (in the mosaic's pixels).
+            const int px0 = std::max(ox, x), px1 = std::min(ox + TL.paddedWidth, x + L.paddedWidth);
+            const int py0 = std::max(oy, y),
+                      py1 = std::min(oy + TL.paddedHeight, y + L.paddedHeight);
+            if (px1 > px0 && py1 > py0) {
+                const size_t tps = t.planeSize();
+                const int tnc = t.components();
+                for (int comp = 0; comp <= tnc; ++comp) { // tnc: the mean
+                    const float* src =
+                        comp < tnc ? t.eigenRgb.data() + size_t(comp) * tps * 3 : t.meanRgb.data();
+                    float* dst = comp < tnc ? out.eigenRgb.data() + size_t(comp) * ps * 3
+                                            : out.meanRgb.data();
+                    for (int yy = py0; yy < py1; ++yy)
+                        std::memcpy(dst + (size_t(yy - y) * L.paddedWidth + (px0 - x)) * 3,
+                                    src + (size_t(yy - oy) * TL.paddedWidth + (px0 - ox)) * 3,
+                                    size_t(px1 - px0) * 3 * sizeof(float));
+                }
+                for (int by = (py0 - oy) / B; by < (py1 - oy) / B; ++by)
+                    for (int bx = (px0 - ox) / B; bx < (px1 - ox) / B; ++bx) {
+                        const int b = by * TL.blocksX + bx;
+                        const int ob = ((oy - y) / B + by) * L.blocksX + (ox - x) / B + bx;
+                        out.rank[size_t(ob)] = uint8_t(t.rankOf(0, b));
+                        const int tb = TL.count();
+                        for (int i = 0; i < m; ++i)
+                            for (int comp = 0; comp < tnc; ++comp)
+                                out.coeff[(size_t(i) * nc + comp) * blocks + ob] =
+                                    t.coeff[(size_t(i) * tnc + comp) * tb + b];
+                    }
             }
             ox += TL.width;
         }
         oy += tiles[size_t(r) * cols]->layout.height;
     }
     return out;
+}
+
+unsigned marginTiles(const TiledIndex& index, int tx, int ty) {
+    unsigned mask = 0;
+    for (int dy = -1; dy <= 1; ++dy)
+        for (int dx = -1; dx <= 1; ++dx) {
+            const int x = tx + dx, y = ty + dy;
+            if (x >= 0 && y >= 0 && x < index.tilesX && y < index.tilesY)
+                mask |= 1u << ((dy + 1) * 3 + dx + 1);
+        }
+    return mask;
+}
+
+Result<Model> tileWithMargins(const std::array<const Model*, 9>& around, TileMargins& margins) {
+    margins = {};
+    const Model* centre = around[4];
+    if (!centre)
+        return Status::error(ErrorCode::InvalidArgument, "tileWithMargins: no tile");
+    const int B = centre->layout.block;
+    // The columns (left, centre, right) and rows (top, centre, bottom) taken.
+    const bool left = around[3], right = around[5], top = around[1], bottom = around[7];
+    const int c0 = left ? 0 : 1, c1 = right ? 2 : 1, r0 = top ? 0 : 1, r1 = bottom ? 2 : 1;
+    std::vector<const Model*> tiles;
+    for (int r = r0; r <= r1; ++r)
+        for (int c = c0; c <= c1; ++c) {
+            const Model* t = around[size_t(r * 3 + c)];
+            if (!t)
+                return Status::error(ErrorCode::InvalidArgument,
+                                     "tileWithMargins: a corner tile is missing");
+            tiles.push_back(t);
+        }
+    if (left)
+        margins.left = std::min(B, around[3]->layout.width);
+    if (top)
+        margins.top = std::min(B, around[1]->layout.height);
+    if (right)
+        margins.right = std::min(kSeamReach, around[5]->layout.width);
+    if (bottom)
+        margins.bottom = std::min(kSeamReach, around[7]->layout.height);
+    if (margins.left % B || margins.top % B)
+        return Status::error(ErrorCode::FormatError, "tiles do not line up");
+    const int x = left ? around[3]->layout.width - margins.left : 0;
+    const int y = top ? around[1]->layout.height - margins.top : 0;
+    return joinTiles(tiles, c1 - c0 + 1, r1 - r0 + 1, x, y,
+                     margins.left + centre->layout.width + margins.right,
+                     margins.top + centre->layout.height + margins.bottom);
 }
 
 ImageF cropImage(const ImageF& img, int x, int y, int w, int h) {
@@ -1202,6 +1268,37 @@ Result<ImageF> TiledViewer::relightRegion(std::span<const Light> lights, int x, 
     RelightEngine engine(std::make_shared<const Model>(std::move(*joined)));
     const ImageF full = engine.relight(lights, threads_);
     return cropImage(full, x - ox, y - oy, w, h);
+}
+
+Result<Model> TiledViewer::tileWithMargins(int tx, int ty, TileMargins& margins) {
+    const TiledIndex& ix = reader_->index();
+    if (tx < 0 || ty < 0 || tx >= ix.tilesX || ty >= ix.tilesY)
+        return Status::error(ErrorCode::InvalidArgument,
+                             "no tile (" + std::to_string(tx) + ", " + std::to_string(ty) + ")");
+    const unsigned mask = marginTiles(ix, tx, ty);
+    std::array<std::shared_ptr<const Model>, 9> held;
+    std::array<const Model*, 9> around{};
+    for (int i = 0; i < 9; ++i) {
+        if (!(mask & (1u << i)))
+            continue;
+        auto t = tile(tx + i % 3 - 1, ty + i / 3 - 1);
+        if (!t)
+            return t.status();
+        held[size_t(i)] = *t;
+        around[size_t(i)] = held[size_t(i)].get();
+    }
+    return relume::tileWithMargins(around, margins);
+}
+
+Result<ImageF> TiledViewer::relightTile(std::span<const Light> lights, int tx, int ty) {
+    TileMargins mg;
+    auto model = tileWithMargins(tx, ty, mg);
+    if (!model)
+        return model.status();
+    const int w = model->layout.width - mg.left - mg.right;
+    const int h = model->layout.height - mg.top - mg.bottom;
+    RelightEngine engine(std::make_shared<const Model>(std::move(*model)));
+    return cropImage(engine.relight(lights, threads_), mg.left, mg.top, w, h);
 }
 
 } // namespace relume
