@@ -239,7 +239,9 @@ Result<RegionModel> loadRegion(const std::string& path, const std::string& regio
         r.cropH = h;
         r.bytesRead = rd.bytesRead();
         r.fileBytes = ix.fileBytes;
-        r.tilesRead = int(rd.tilesIn(x, y, w, h).size());
+        r.tilesRead = int(rd.tilesIn(x - kSeamReach, y - kSeamReach, w + 2 * kSeamReach,
+                                     h + 2 * kSeamReach)
+                              .size()); // as region()
         r.tilesTotal = int(ix.tiles.size());
         return r;
     }

@@ -108,7 +108,19 @@ TEST(TileSeams, TilesRelitWithMarginsEqualTheWholeImageRelit) {
     EXPECT_GT(aloneSeamMoved, 20);
     EXPECT_LT(aloneInsideMax, 1e-5);
 
-    // Without the filter the margins change nothing: the tile alone already equals the whole.
+    // A region that ends next to a seam (x 31, y 31: the filter's p0) reads the tiles beyond
+    // it too: its pixels are the whole image's.
+    auto corner = (*viewer)->relightRegion(lights, 20, 20, 12, 12);
+    ASSERT_TRUE(corner) << corner.status().message();
+    double cornerMax = 0;
+    for (int y = 0; y < 12; ++y)
+        for (int x = 0; x < 12; ++x)
+            for (int c = 0; c < 3; ++c)
+                cornerMax =
+                    std::max(cornerMax,
+                             double(std::abs(corner->at(x, y, c) - whole->at(20 + x, 20 + y, c))));
+    EXPECT_LT(cornerMax, 1e-5);
+
     TileMargins mg;
     auto withMargins = (*viewer)->tileWithMargins(1, 1, mg);
     ASSERT_TRUE(withMargins) << withMargins.status().message();

@@ -121,9 +121,10 @@ public:
     Result<Model> tile(int tx, int ty, int threads = 0);
     // Tiles (tx, ty) that the pixel rectangle touches, row-major.
     std::vector<std::pair<int, int>> tilesIn(int x, int y, int w, int h) const;
-    // One Model of the tile-aligned rectangle that covers (x, y, w, h) (decoding only its
-    // tiles, in parallel), and that rectangle's origin: relit and rebuilt as one image, the
-    // deblocking filter runs across the tile seams as in an untiled bundle. Its eigenimages
+    // One Model of the tile-aligned rectangle that covers (x, y, w, h) and the kSeamReach
+    // pixels around it (decoding only its tiles, in parallel), and that rectangle's origin:
+    // relit and rebuilt as one image, the deblocking filter runs across the tile seams as in an
+    // untiled bundle, so the region's pixels are the whole image's. Its eigenimages
     // and mean are held as RGB only (eigenYcc, meanYcc empty).
     Result<Model> region(int x, int y, int w, int h, int& originX, int& originY, int threads = 0);
 

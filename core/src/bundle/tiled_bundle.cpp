@@ -973,13 +973,16 @@ std::vector<std::pair<int, int>> TiledBundleReader::tilesIn(int x, int y, int w,
 
 Result<Model> TiledBundleReader::region(int x, int y, int w, int h, int& originX, int& originY,
                                         int threads) {
-    const auto tiles = tilesIn(x, y, w, h);
-    if (tiles.empty())
+    if (tilesIn(x, y, w, h).empty())
         return Status::error(ErrorCode::InvalidArgument,
                              "the region " + std::to_string(x) + "," + std::to_string(y) + "," +
                                  std::to_string(w) + "," + std::to_string(h) +
                                  " lies outside the " + std::to_string(index_.width) + "x" +
                                  std::to_string(index_.height) + " image");
+    // With the tiles within the filter's reach of it: its pixels next to a seam are filtered
+    // with the next tile's pixels, as in the whole image.
+    const auto tiles =
+        tilesIn(x - kSeamReach, y - kSeamReach, w + 2 * kSeamReach, h + 2 * kSeamReach);
     const int cols = tiles.back().first - tiles.front().first + 1;
     const int rows = tiles.back().second - tiles.front().second + 1;
     originX = tiles.front().first * index_.tileSize;
@@ -1246,9 +1249,10 @@ Result<std::shared_ptr<const Model>> TiledViewer::tile(int tx, int ty) {
 
 Result<ImageF> TiledViewer::relightRegion(std::span<const Light> lights, int x, int y, int w,
                                           int h) {
-    const auto tiles = reader_->tilesIn(x, y, w, h);
-    if (tiles.empty())
+    if (reader_->tilesIn(x, y, w, h).empty())
         return Status::error(ErrorCode::InvalidArgument, "the region lies outside the image");
+    const auto tiles = reader_->tilesIn(x - kSeamReach, y - kSeamReach, w + 2 * kSeamReach,
+                                        h + 2 * kSeamReach); // as region()
     const int cols = tiles.back().first - tiles.front().first + 1;
     const int rows = tiles.back().second - tiles.front().second + 1;
     std::vector<std::shared_ptr<const Model>> held;
