@@ -1,7 +1,8 @@
 // A tiled bundle in the studio (issue 12): opened from its file it shows the relit overview at
 // once, and no tile is read while the overview is sharp enough; zoomed in, exactly the tiles
 // covering the visible part are decoded (through the snapshot's TileStreamer) and the pixels on
-// screen are those of the full-resolution tiles relit, not the overview's. Both renderers: the
+// screen are those of the full-resolution tiles relit, not the overview's, at the tile seams too
+// (filtered across them as the whole image relit is, not tile by tile). Both renderers: the
 // OpenGL preview (run under xvfb-run; skipped without a GL context) and the CPU fallback.
 #include "export/exporter.h"
 #include "export/web_export_dialog.h"
@@ -43,6 +44,26 @@ relume::Light testLight() {
     relume::Light l;
     l.dir = Eigen::Vector3d(0.3, 0.2, 0.93).normalized();
     return l;
+}
+
+// kWidget square at (x, y) of the image, each tile relit alone (its seams unfiltered).
+relume::ImageF relightTilesAlone(relume::TiledViewer& viewer, const relume::Light& light, int x,
+                                 int y) {
+    relume::ImageF out(kWidget, kWidget, 3);
+    const relume::TiledIndex& ix = viewer.index();
+    for (const auto& [tx, ty] : viewer.reader().tilesIn(x, y, kWidget, kWidget)) {
+        auto t = viewer.tile(tx, ty);
+        if (!t)
+            continue;
+        const relume::ImageF lit =
+            relume::RelightEngine(*t).relight(std::span<const relume::Light>(&light, 1));
+        const relume::TileEntry& e = ix.tile(tx, ty);
+        for (int yy = std::max(y, e.y); yy < std::min(y + kWidget, e.y + e.height); ++yy)
+            for (int xx = std::max(x, e.x); xx < std::min(x + kWidget, e.x + e.width); ++xx)
+                for (int c = 0; c < 3; ++c)
+                    out.at(xx - x, yy - y, c) = lit.at(xx - e.x, yy - e.y, c);
+    }
+    return out;
 }
 } // namespace
 
@@ -91,8 +112,10 @@ class TiledTest : public QObject {
         const int y0 = int(std::lround(kWidget / 2.0 - 0.6 * kImage));
         auto reader = relume::TiledBundleReader::open(bundle_.toStdString());
         QVERIFY(reader);
-        std::set<int> expected;
-        for (const auto& [tx, ty] : (*reader)->tilesIn(-x0, -y0, kWidget, kWidget))
+        std::set<int> expected; // and those within the filter's reach of the view
+        for (const auto& [tx, ty] :
+             (*reader)->tilesIn(-x0 - relume::kSeamReach, -y0 - relume::kSeamReach,
+                                kWidget + 2 * relume::kSeamReach, kWidget + 2 * relume::kSeamReach))
             expected.insert(ty * (*reader)->index().tilesX + tx);
         const std::vector<int> decoded = streamer->decodedTiles();
         const std::set<int> got(decoded.begin(), decoded.end());
@@ -118,7 +141,7 @@ class TiledTest : public QObject {
         for (int y = 4; y < kWidget - 4; ++y)
             for (int x = 4; x < kWidget - 4; ++x) {
                 const int ix = x - x0, iy = y - y0;
-                // Away from tile seams (the shader does not deblock across them).
+                // Away from tile seams (compared on their own below).
                 if (ix % kTile < 3 || ix % kTile > kTile - 4 || iy % kTile < 3 ||
                     iy % kTile > kTile - 4)
                     continue;
@@ -138,6 +161,52 @@ class TiledTest : public QObject {
         QVERIFY(lit / n > 20);
         QVERIFY(toFull < 1.5);
         QVERIFY(toOverview > 2.0 * toFull + 1.0);
+
+        // At the tile seams: the pixels of the whole image relit (the deblocking filter across
+        // each seam with the neighbour's pixels), not those of each tile relit alone. Compared
+        // where the two references differ by a level or more, so a preview that relit its
+        // tiles alone would fail here.
+        const QImage alone = linearToImage(relightTilesAlone(**viewer, light, -x0, -y0),
+                                           relume::Transfer::SRGB, 0.0);
+        auto level = [](QRgb a, QRgb b) {
+            return std::max({std::abs(qRed(a) - qRed(b)), std::abs(qGreen(a) - qGreen(b)),
+                             std::abs(qBlue(a) - qBlue(b))});
+        };
+        int seamPixels = 0, telling = 0, shownMax = 0, aloneMax = 0;
+        double shownTelling = 0, aloneTelling = 0;
+        for (int y = 4; y < kWidget - 4; ++y)
+            for (int x = 4; x < kWidget - 4; ++x) {
+                const int ix = x - x0, iy = y - y0;
+                if (!(ix % kTile == 0 || ix % kTile == kTile - 1 || iy % kTile == 0 ||
+                      iy % kTile == kTile - 1))
+                    continue;
+                ++seamPixels;
+                const int ds = level(shown.pixel(x, y), ref.pixel(x, y));
+                const int da = level(alone.pixel(x, y), ref.pixel(x, y));
+                shownMax = std::max(shownMax, ds);
+                aloneMax = std::max(aloneMax, da);
+                if (da >= 1) {
+                    ++telling;
+                    shownTelling += ds;
+                    aloneTelling += da;
+                }
+            }
+        qInfo("%s at the seams (%d pixels): max |shown - whole relit| %d levels, tiles alone %d; "
+              "where alone is 1+ off (%d pixels): shown %.2f, alone %.2f levels on average",
+              qPrintable(surface->rendererName()), seamPixels, shownMax, aloneMax, telling,
+              telling ? shownTelling / telling : 0.0, telling ? aloneTelling / telling : 0.0);
+        QVERIFY2(telling >= 10, "the seams' filter moves too little here to tell");
+        QVERIFY(shownTelling / telling < 0.5);
+        QVERIFY(shownMax <= 1);
+        if (const QByteArray shots = qgetenv("RELUME_SHOT_DIR"); !shots.isEmpty()) {
+            const QString tag = surface->rendererName().contains(QStringLiteral("CPU"))
+                                    ? QStringLiteral("cpu")
+                                    : QStringLiteral("gl");
+            const QDir d(QString::fromLocal8Bit(shots));
+            shown.save(d.filePath(QStringLiteral("tiled_seam_%1.png").arg(tag)));
+            ref.save(d.filePath(QStringLiteral("tiled_seam_whole.png")));
+            alone.save(d.filePath(QStringLiteral("tiled_seam_alone.png")));
+        }
 
         // A light change relights the visible tiles only: still no other tile read.
         s.lights[0].dir = Eigen::Vector3d(-0.4, 0.1, 0.9).normalized();
@@ -166,7 +235,9 @@ private slots:
         t.tileSize = kTile;
         t.overviewMax = kOverview;
         bundle_ = dir_.filePath(QStringLiteral("tiled.relume"));
-        auto r = relume::encodeTiled(data, test::quickSettings(4), t, bundle_.toStdString());
+        relume::EncodeSettings es = test::quickSettings(4);
+        es.quality = 30; // coarse: seams the deblocking filter moves by a level or more
+        auto r = relume::encodeTiled(data, es, t, bundle_.toStdString());
         QVERIFY2(r, r ? "" : r.status().message().c_str());
         QCOMPARE(r->overviewFactor, kImage / kOverview);
         QVERIFY(isTiledBundlePath(bundle_));

@@ -22,14 +22,32 @@
 
 namespace relume::ui {
 
-// One decoded tile and its relighting engine (immutable; shared with the previews).
+// One decoded tile and its relighting engine (immutable; shared with the previews). The model
+// relit is the tile with margins of its neighbours' pixels (relume::tileWithMargins), so that
+// the deblocking filter runs across its seams as in the whole image: the tile's own pixels
+// start at (margins.left, margins.top) of it. A tile is delivered first alone (no margins: its
+// seams unfiltered) when its neighbours are not decoded yet, and again with them once they are.
 struct DecodedTile {
-    int index = 0;                           // row-major in the tile grid
-    int x = 0, y = 0, width = 0, height = 0; // in image pixels
-    std::shared_ptr<const relume::Model> model;
+    int index = 0;                              // row-major in the tile grid
+    int x = 0, y = 0, width = 0, height = 0;    // in image pixels
+    std::shared_ptr<const relume::Model> model; // relit: the tile and its margins
     std::shared_ptr<const relume::RelightEngine> engine;
+    std::shared_ptr<const relume::Model> tile; // the tile alone, as decoded
+    relume::TileMargins margins;
+    unsigned around = 1u << 4; // the tiles of the 3 x 3 about it the margins took (marginTiles)
+    uint64_t serial = 0;       // unique per build (a preview's textures know what they hold)
 };
 using TilePtr = std::shared_ptr<const DecodedTile>;
+
+// The tiles of the 3 x 3 about `tile` whose pixels the view's pixels of it need (marginTiles'
+// bits): those of the grid in `wanted` (a request, a preview's plan), the tile itself included.
+unsigned seamTiles(const relume::TiledIndex& index, int tile, const std::vector<int>& wanted);
+// Whether the tile was relit with every neighbour `wanted` needs for its seams.
+inline bool seamed(const DecodedTile& t, const relume::TiledIndex& index,
+                   const std::vector<int>& wanted) {
+    const unsigned need = seamTiles(index, t.index, wanted);
+    return (t.around & need) == need;
+}
 
 class TileStreamer {
 public:
@@ -68,7 +86,8 @@ public:
 private:
     TileStreamer() = default;
     void w_loop();
-    TilePtr w_get(int tile);
+    std::shared_ptr<const relume::Model> w_base(int tile);
+    TilePtr w_build(int tile, unsigned around);
 
     std::string path_;
     relume::TiledIndex index_; // a copy: read by any thread
@@ -86,6 +105,11 @@ private:
     uint64_t cachedBytes_ = 0, bytesRead_ = 0;
     // Engines of the tiles a preview still holds (the models live in the viewer's cache).
     std::unordered_map<int, std::weak_ptr<const DecodedTile>> live_;
+    uint64_t serial_ = 0;
+    // The worker's: the request's tiles decoded so far (the margins' source), and what was
+    // delivered of each for it.
+    std::unordered_map<int, std::shared_ptr<const relume::Model>> w_got_;
+    std::unordered_map<int, unsigned> w_sent_;
 
     std::unique_ptr<relume::TiledViewer> viewer_; // the worker's only
     std::thread thread_;

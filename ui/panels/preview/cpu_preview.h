@@ -50,7 +50,9 @@ private:
     // overview.
     struct LitTile {
         QImage image;
-        quint64 id = 0; // the state (requestedId_) it was relit for
+        quint64 id = 0;      // the state (requestedId_) it was relit for
+        uint64_t serial = 0; // of the DecodedTile relit
+        unsigned around = 0; // its margins' tiles (DecodedTile::around)
     };
     void updateTilePlan();
     void relightTile(const TilePtr& tile);

@@ -2,7 +2,9 @@
 // the view wants are asked of the snapshot's streamer, and each delivered tile is relit on the
 // relighting worker (a task per tile, so a newer light replaces the tile's older request) with
 // the frame's exposure and white balance, then drawn in its place. Only the visible tiles are
-// relit; a tile relit for older lights stays on screen until its new image arrives.
+// relit; a tile relit for older lights stays on screen until its new image arrives. Each tile
+// is relit with margins of its neighbours' pixels and cut back (DecodedTile), so the deblocking
+// filter runs across the seams as in the whole image.
 #include "panels/preview/cpu_preview.h"
 
 #include "session/studio_session.h"
@@ -21,8 +23,11 @@ TileStatus CpuPreview::tileStatus() const {
     s.wanted = int(tilePlan_.tiles.size());
     for (int t : tilePlan_.tiles) {
         auto it = litTiles_.find(t);
-        if (it != litTiles_.end() && it->second.id == requestedId_)
+        if (it != litTiles_.end() && it->second.id == requestedId_) {
             ++s.shown;
+            const unsigned need = seamTiles(streamer_->index(), t, tilePlan_.tiles);
+            s.seamed += (it->second.around & need) == need;
+        }
     }
     return s;
 }
@@ -63,12 +68,17 @@ void CpuPreview::updateTilePlan() {
     requestedTiles_ = tilePlan_.tiles;
     std::weak_ptr<TileStreamer> source = streamer_;
     std::shared_ptr<Liveness> alive = alive_;
-    streamer_->request(missingTiles(tilePlan_, readyTiles_), [alive, source](const TilePtr& tile) {
+    // All the plan's tiles (those held come back at once, undecoded): a tile's margins are
+    // its neighbours in the plan, a held tile comes again with a neighbour newly in view.
+    streamer_->request(tilePlan_.tiles, [alive, source](const TilePtr& tile) {
         deliverTo(alive, [alive, source, tile] {
             auto* self = static_cast<CpuPreview*>(alive->object);
             if (!self || self->streamer_ != source.lock() || !self->tilePlan_.shows(tile->index))
                 return;
-            self->readyTiles_[tile->index] = tile;
+            TilePtr& held = self->readyTiles_[tile->index];
+            if (held == tile)
+                return; // held already, relit for this state or on its way
+            held = tile;
             self->relightTile(tile);
         });
     });
@@ -87,21 +97,27 @@ void CpuPreview::relightTile(const TilePtr& tile) {
         [alive, tile, id, lights, ev, white](TaskContext& ctx) {
             QElapsedTimer t;
             t.start();
-            const relume::ImageF lit = tile->engine->relight(lights, 0);
+            relume::ImageF lit = tile->engine->relight(lights, 0);
             if (ctx.cancelled())
                 return;
+            // The tile's own pixels (its seams filtered with the margins' pixels).
+            const relume::TileMargins& mg = tile->margins;
+            if (mg.left || mg.top || mg.right || mg.bottom)
+                lit = relume::cropImage(lit, mg.left, mg.top, tile->width, tile->height);
             // As composePreview: the screen is sRGB whatever the source's transfer.
             QImage img = linearToImage(lit, relume::Transfer::SRGB, ev, white);
             const double seconds = double(t.nsecsElapsed()) * 1e-9;
-            deliverTo(alive, [alive, index = tile->index, img, id, seconds] {
+            deliverTo(alive, [alive, tile, img, id, seconds] {
                 auto* self = static_cast<CpuPreview*>(alive->object);
-                if (!self || !self->readyTiles_.count(index))
+                if (!self || !self->readyTiles_.count(tile->index))
                     return;
-                LitTile& slot = self->litTiles_[index];
-                if (id < slot.id)
+                LitTile& slot = self->litTiles_[tile->index];
+                if (id < slot.id || (id == slot.id && tile->serial < slot.serial))
                     return; // a newer image of this tile is shown already
                 slot.image = img;
                 slot.id = id;
+                slot.serial = tile->serial;
+                slot.around = tile->around;
                 self->frameSeconds_ = seconds;
                 self->update();
                 emit self->frameReady();

@@ -421,13 +421,15 @@ void GlPreview::bindRelight(const relume::Model& m) {
     program_->setUniformValue("uDbStrength", db.strength);
 }
 
-void GlPreview::drawQuad(const QRectF& r, QSize vp, int mode) {
+void GlPreview::drawQuad(const QRectF& r, QSize vp, int mode, const QRectF& uv) {
     // Pixel rect (y down) -> normalised device coordinates (y up).
     const float x0 = float(2.0 * r.left() / vp.width() - 1.0);
     const float x1 = float(2.0 * r.right() / vp.width() - 1.0);
     const float y0 = float(1.0 - 2.0 * r.bottom() / vp.height());
     const float y1 = float(1.0 - 2.0 * r.top() / vp.height());
     program_->setUniformValue("uRect", x0, y0, x1, y1);
+    program_->setUniformValue("uUv", float(uv.left()), float(uv.top()), float(uv.right()),
+                              float(uv.bottom()));
     program_->setUniformValue("uMode", mode);
     glDrawArrays(GL_TRIANGLE_STRIP, 0, 4);
 }

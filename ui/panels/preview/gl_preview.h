@@ -81,7 +81,9 @@ private:
     void setDisplayUniforms(const relume::Model& m, bool specular);
     void fail(const QString& reason);
     void bindRelight(const relume::Model& m);
-    void drawQuad(const QRectF& rect, QSize viewport, int mode);
+    // `uv`: the part of the model the quad shows (image fractions; all of it by default).
+    void drawQuad(const QRectF& rect, QSize viewport, int mode,
+                  const QRectF& uv = QRectF(0, 0, 1, 1));
     // Difference: draws |relit - original| at gain 1 at the model's size offscreen, reads it
     // back and returns the automatic gain (autoDifferenceGain) of its histogram.
     float measureDifferenceGain(const relume::Model& m);
@@ -92,6 +94,7 @@ private:
         GLuint eigen = 0, coeff = 0, mean = 0, lightCoeff = 0;
         uint64_t bytes = 0;
         quint64 used = 0, coeffSerial = 0;
+        uint64_t tileSerial = 0; // the DecodedTile uploaded
         float meanWeight[3] = {0, 0, 0};
         int lightGroups = 0;
         float lightMean[kMaxLights] = {};
@@ -110,7 +113,7 @@ private:
     std::unordered_map<int, GlTile> glTiles_;
     uint64_t glTileBytes_ = 0;
     quint64 tileClock_ = 0;
-    int tilesShown_ = 0;
+    int tilesShown_ = 0, tilesSeamed_ = 0;
     bool tilesStale_ = false;    // textures of another bundle to release
     bool overviewFirst_ = false; // a new bundle's first frame: the overview alone, at once
 

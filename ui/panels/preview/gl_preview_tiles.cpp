@@ -2,9 +2,11 @@
 // whole image by paintGL; here the tiles the view wants are asked of the snapshot's streamer
 // (decoded on its worker thread), each delivered tile gets textures of its own (eigenimages,
 // mean, and its coefficients for the current lights), and the visible ones are drawn with the
-// relighting shader into their place over the overview. Only the visible tiles are relit: a
-// light change combines and uploads the coefficients of those alone. Tile textures are kept
-// under kTileTextureBytes, the least recently drawn evicted first.
+// relighting shader into their place over the overview. A tile's textures hold it with margins
+// of its neighbours' pixels (DecodedTile), so the shader's deblocking runs across the seams as in
+// the whole image; the quad shows the tile's own pixels of them. Only the visible tiles are relit:
+// a light change combines and uploads the coefficients of those alone. Tile textures are kept under
+// kTileTextureBytes, the least recently drawn evicted first.
 #include "panels/preview/gl_preview.h"
 
 #include <QTimer>
@@ -19,6 +21,7 @@ TileStatus GlPreview::tileStatus() const {
     s.tiled = streamer_ != nullptr;
     s.wanted = int(tilePlan_.tiles.size());
     s.shown = tilesShown_;
+    s.seamed = tilesSeamed_;
     return s;
 }
 
@@ -55,12 +58,17 @@ void GlPreview::updateTilePlan() {
     requestedTiles_ = tilePlan_.tiles;
     std::weak_ptr<TileStreamer> source = streamer_;
     std::shared_ptr<Liveness> alive = alive_;
-    streamer_->request(missingTiles(tilePlan_, readyTiles_), [alive, source](const TilePtr& tile) {
+    // All the plan's tiles (those held come back at once, undecoded): a tile's margins are
+    // its neighbours in the plan, a held tile comes again with a neighbour newly in view.
+    streamer_->request(tilePlan_.tiles, [alive, source](const TilePtr& tile) {
         deliverTo(alive, [alive, source, tile] {
             auto* self = static_cast<GlPreview*>(alive->object);
             if (!self || self->streamer_ != source.lock() || !self->tilePlan_.shows(tile->index))
                 return;
-            self->readyTiles_[tile->index] = tile;
+            TilePtr& held = self->readyTiles_[tile->index];
+            if (held == tile)
+                return;
+            held = tile;
             self->update();
         });
     });
@@ -106,6 +114,7 @@ bool GlPreview::uploadTile(const DecodedTile& tile, GlTile& g) {
     glTexImage2D(GL_TEXTURE_2D, 0, GL_RGB32F, pw, ph, 0, GL_RGB, GL_FLOAT, m.meanRgb.data());
     g.bytes = uint64_t(std::max(1, comps) + 1) * pw * ph * 3 * sizeof(float);
     g.coeffSerial = 0;
+    g.tileSerial = tile.serial;
     if (glGetError() != GL_NO_ERROR) {
         glDeleteTextures(4, tex);
         g = GlTile{};
@@ -116,6 +125,7 @@ bool GlPreview::uploadTile(const DecodedTile& tile, GlTile& g) {
 
 void GlPreview::drawTiles(QSize vp, double dpr) {
     tilesShown_ = 0;
+    tilesSeamed_ = 0;
     if (tilesStale_)
         releaseTiles();
     if (!streamer_ || tilePlan_.tiles.empty() || !error_.isEmpty())
@@ -155,6 +165,15 @@ void GlPreview::drawTiles(QSize vp, double dpr) {
             continue;
         const DecodedTile& tile = *ready->second;
         auto it = glTiles_.find(t);
+        if (it != glTiles_.end() && it->second.tileSerial != tile.serial) {
+            // Textures of the tile's older build (alone, now with its margins): replaced.
+            const GLuint tex[4] = {it->second.eigen, it->second.coeff, it->second.mean,
+                                   it->second.lightCoeff};
+            glDeleteTextures(4, tex);
+            glTileBytes_ -= it->second.bytes;
+            glTiles_.erase(it);
+            it = glTiles_.end();
+        }
         if (it == glTiles_.end() && uploads >= kUploadsPerFrame) {
             more = true;
             continue;
@@ -205,9 +224,15 @@ void GlPreview::drawTiles(QSize vp, double dpr) {
         }
         bindRelight(*tile.model);
         setDisplayUniforms(*tile.model, false);
+        // The tile's own pixels of the model (the margins around them are read by the filter
+        // at the seams only).
+        const relume::BlockLayout& L = tile.model->layout;
+        const QRectF uv(double(tile.margins.left) / L.width, double(tile.margins.top) / L.height,
+                        double(tile.width) / L.width, double(tile.height) / L.height);
         const QRectF r = tileRect(index, tilePlan_, t);
-        drawQuad(QRectF(r.topLeft() * dpr, r.size() * dpr), vp, 0);
+        drawQuad(QRectF(r.topLeft() * dpr, r.size() * dpr), vp, 0, uv);
         ++tilesShown_;
+        tilesSeamed_ += seamed(tile, index, tilePlan_.tiles);
     }
     texEigen_ = ovEigen;
     texCoeff_ = ovCoeff;

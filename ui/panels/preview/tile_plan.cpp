@@ -31,8 +31,12 @@ TilePlan planTiles(const relume::TiledIndex& index, QSize widget, double dpr,
     // The overview is enough while one of its pixels covers at most one device pixel.
     if (plan.scale * dpr * index.overviewFactor <= 1.0 + 1e-6 || plan.visible.isEmpty())
         return plan;
-    const int T = index.tileSize;
-    const int tx0 = x0 / T, ty0 = y0 / T, tx1 = (x1 - 1) / T, ty1 = (y1 - 1) / T;
+    // The tiles of the visible pixels and of those the deblocking filter reads for them across
+    // a seam (relume::kSeamReach each side).
+    const int T = index.tileSize, r = relume::kSeamReach;
+    const int tx0 = std::max(0, x0 - r) / T, ty0 = std::max(0, y0 - r) / T;
+    const int tx1 = (std::min(image.width(), x1 + r) - 1) / T;
+    const int ty1 = (std::min(image.height(), y1 + r) - 1) / T;
     if (double(tx1 - tx0 + 1) * (ty1 - ty0 + 1) > maxTiles)
         return plan;
     for (int ty = ty0; ty <= ty1; ++ty)

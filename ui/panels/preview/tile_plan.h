@@ -1,8 +1,10 @@
 // Which full-resolution tiles of a tiled bundle the preview shows: those the visible part of the
-// image touches, once the view magnifies the overview (one overview pixel spans more than one
-// device pixel); none while the overview is sharp enough, nor while the view shows more tiles
-// than `maxTiles` (the bundle has no level between the overview and the tiles: a view of much
-// of a large image shows the overview rather than decode it all). Shared by both previews.
+// image touches (or lies within relume::kSeamReach pixels of: the deblocking filter at a seam
+// reads that far into the next tile), once the view magnifies the overview (one overview pixel
+// spans more than one device pixel); none while the overview is sharp enough, nor while the view
+// shows more tiles than `maxTiles` (the bundle has no level between the overview and the tiles: a
+// view of much of a large image shows the overview rather than decode it all). Shared by both
+// previews.
 #pragma once
 
 #include "relume/tiled_bundle.h"
@@ -48,13 +50,15 @@ TilePlan planTiles(const relume::TiledIndex& index, QSize widget, double deviceP
 // Where tile `tile` goes on the widget (logical pixels) under the plan.
 QRectF tileRect(const relume::TiledIndex& index, const TilePlan& plan, int tile);
 
-// What a preview shows of a tiled bundle (tests and the info line): tiles the view wants and
-// how many of those are drawn at full resolution for the current lights.
+// What a preview shows of a tiled bundle (tests and the info line): tiles the view wants, how
+// many of those are drawn at full resolution for the current lights, and how many of those with
+// their seams filtered across (relit with the neighbours the view needs: seamed()).
 struct TileStatus {
     bool tiled = false;
     int wanted = 0;
     int shown = 0;
-    bool complete() const { return shown >= wanted; }
+    int seamed = 0;
+    bool complete() const { return shown >= wanted && seamed >= wanted; }
 };
 
 } // namespace relume::ui
