@@ -20,7 +20,9 @@ relume::Result<std::shared_ptr<TileStreamer>> TileStreamer::open(const std::stri
     const relume::TiledIndex& x = s->index_;
     const double perPixel = double(relume::modelBytes(*s->overview_)) /
                             std::max(1.0, double(x.overviewWidth) * x.overviewHeight);
-    const double tileBytes = perPixel * double(x.tileSize) * x.tileSize * 1.25; // + the engine
+    // + the engine, and the copy of the tile and its margins relit (its RGB planes only: about
+    // 0.6 of the decoded tile's bytes at 256 px, outside the viewer's cap).
+    const double tileBytes = perPixel * double(x.tileSize) * x.tileSize * 1.85;
     s->tileBudget_ = int(std::clamp(double(cacheBytes) / std::max(1.0, tileBytes), 4.0, 4096.0));
     s->thread_ = std::thread([p = s.get()] { p->w_loop(); });
     return s;

@@ -20,6 +20,7 @@
 #include <cstdlib>
 #include <cstring>
 #include <filesystem>
+#include <map>
 #include <sstream>
 
 namespace relume {
@@ -279,29 +280,67 @@ WebReference cropReference(const WebReference& r, int x, int y, int w, int h) {
     return out;
 }
 
-// Relit with its neighbours' margins (TiledViewer::tileWithMargins), so the deblocking filter
-// runs across its seams as in the whole image, then cut back to the tile.
-Result<TileFit> fitTile(TiledViewer& viewer, int index, bool deblock,
+// The decoded tiles of the rows the fits in row order need (the row above, this one and the
+// one below), their RGB planes only (joinTiles of one): each tile decoded once a pass.
+class TileRows {
+public:
+    explicit TileRows(TiledBundleReader& reader, int threads)
+        : reader_(reader), threads_(threads) {}
+    // Tile (tx, ty) with its neighbours' margins (tileWithMargins); the rows above ty - 1 go.
+    Result<Model> withMargins(int tx, int ty, TileMargins& margins) {
+        const TiledIndex& ix = reader_.index();
+        for (auto it = held_.begin(); it != held_.end();)
+            it = it->first / ix.tilesX < ty - 1 ? held_.erase(it) : std::next(it);
+        const unsigned mask = marginTiles(ix, tx, ty);
+        std::array<const Model*, 9> around{};
+        for (int i = 0; i < 9; ++i) {
+            if (!(mask & (1u << i)))
+                continue;
+            const int x = tx + i % 3 - 1, y = ty + i / 3 - 1, id = y * ix.tilesX + x;
+            auto it = held_.find(id);
+            if (it == held_.end()) {
+                auto t = reader_.tile(x, y, threads_);
+                if (!t)
+                    return t.status();
+                auto rgb = joinTiles({&*t}, 1, 1); // the YCrCb planes dropped
+                if (!rgb)
+                    return rgb.status();
+                it = held_.emplace(id, std::move(*rgb)).first;
+            }
+            around[size_t(i)] = &it->second;
+        }
+        return tileWithMargins(around, margins);
+    }
+    void clear() { held_.clear(); }
+
+private:
+    TiledBundleReader& reader_;
+    int threads_;
+    std::map<int, Model> held_;
+};
+
+// Relit with its neighbours' margins, so the deblocking filter runs across its seams as in the
+// whole image, then cut back to the tile.
+Result<TileFit> fitTile(TiledBundleReader& reader, TileRows& rows, int index, bool deblock,
                         const std::vector<Eigen::Vector3d>& directions, const PtmSolver& solver,
                         int threads) {
     TileFit f;
-    const int tilesX = viewer.index().tilesX;
-    f.tile = &viewer.index().tiles[size_t(index)];
+    const int tilesX = reader.index().tilesX;
+    f.tile = &reader.index().tiles[size_t(index)];
     TileMargins mg;
-    auto model = viewer.tileWithMargins(index % tilesX, index / tilesX, mg);
+    auto model = rows.withMargins(index % tilesX, index / tilesX, mg);
     if (!model)
         return model.status();
     model->deblock = deblock;
     const WebReference withMargins = webReference(*model, threads);
     RELUME_TRY(checkReference(withMargins));
     if (withMargins.directions != directions)
-        return fail(ErrorCode::BadInput, viewer.reader().path() + ": tile " +
-                                             std::to_string(index) +
+        return fail(ErrorCode::BadInput, reader.path() + ": tile " + std::to_string(index) +
                                              " has other lights than the bundle's header");
     if (withMargins.width != f.tile->width + mg.left + mg.right ||
         withMargins.height != f.tile->height + mg.top + mg.bottom)
-        return fail(ErrorCode::BadInput, viewer.reader().path() + ": tile " +
-                                             std::to_string(index) + " is not its index's size");
+        return fail(ErrorCode::BadInput,
+                    reader.path() + ": tile " + std::to_string(index) + " is not its index's size");
     f.ref = cropReference(withMargins, mg.left, mg.top, f.tile->width, f.tile->height);
     const size_t n = f.ref.pixels();
     f.coef.assign(6 * n, 0.0f);
@@ -331,29 +370,11 @@ Status writeAt(std::FILE* file, uint64_t offset, const uint8_t* data, size_t n,
 
 Result<PtmReport> exportPtmTiled(const std::string& bundlePath, const std::string& path,
                                  bool deblock, int threads, const ProgressFn& progress) {
-    // The tiles row by row, each with its neighbours: decoded through a cache that holds three
-    // rows of tiles (each decoded once a pass) up to a quarter of the default memory budget
-    // (beyond it some are decoded again: the same file, slower).
-    uint64_t cache = 0;
-    {
-        auto probe = TiledBundleReader::open(bundlePath);
-        if (!probe)
-            return probe.status();
-        const TiledIndex& x = (*probe)->index();
-        int k = 1;
-        for (const TileEntry& t : x.tiles)
-            k = std::max(k, t.k);
-        // A decoded tile: its planes in YCrCb and RGB, the coefficients (modelBytes).
-        const uint64_t perTile =
-            uint64_t(x.tileSize) * x.tileSize * 3 * sizeof(float) * 2 * uint64_t(k + 1) * 5 / 4;
-        cache = std::min(perTile * uint64_t(3 * x.tilesX + 6), defaultMemoryBudget() / 4);
-    }
-    auto opened = TiledViewer::open(bundlePath, cache, threads);
+    auto opened = TiledBundleReader::open(bundlePath);
     if (!opened)
         return opened.status();
-    TiledViewer& viewer = **opened;
-    const TiledBundleReader& reader = viewer.reader();
-    const TiledIndex& ix = viewer.index();
+    TiledBundleReader& reader = **opened;
+    const TiledIndex& ix = reader.index();
     const int W = ix.width, H = ix.height, tiles = int(ix.tiles.size());
     const size_t P = size_t(W) * size_t(H);
     if (tiles <= 0 || P == 0)
@@ -371,10 +392,11 @@ Result<PtmReport> exportPtmTiled(const std::string& bundlePath, const std::strin
     const size_t every = std::max<size_t>(1, (P + kRangeSamples - 1) / kRangeSamples);
     std::array<std::vector<float>, 6> samples;
     double sseModel = 0;
+    TileRows fitRows(reader, threads);
     for (int t = 0; t < tiles; ++t) {
         if (!step(t, "fit"))
             return cancelled;
-        auto f = fitTile(viewer, t, deblock, directions, solver, threads);
+        auto f = fitTile(reader, fitRows, t, deblock, directions, solver, threads);
         if (!f)
             return f.status();
         sseModel += f->sse;
@@ -389,6 +411,7 @@ Result<PtmReport> exportPtmTiled(const std::string& bundlePath, const std::strin
                     samples[size_t(k)].push_back(f->coef[size_t(k) * n + i]);
             }
     }
+    fitRows.clear();
     std::array<std::pair<float, float>, 6> ranges;
     for (int k = 0; k < 6; ++k)
         ranges[size_t(k)] = planeRange(std::move(samples[size_t(k)]));
@@ -419,10 +442,11 @@ Result<PtmReport> exportPtmTiled(const std::string& bundlePath, const std::strin
     for (int l = 0; l < m; ++l)
         terms[size_t(l)] = ptmTerms(viewerLight(directions[size_t(l)]));
     double sseExport = 0;
+    TileRows writeRows(reader, threads);
     for (int t = 0; t < tiles; ++t) {
         if (!step(tiles + t, "write"))
             return cancelled;
-        auto f = fitTile(viewer, t, deblock, directions, solver, threads);
+        auto f = fitTile(reader, writeRows, t, deblock, directions, solver, threads);
         if (!f)
             return f.status();
         const TileEntry& e = *f->tile;
