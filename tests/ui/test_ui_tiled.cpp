@@ -166,47 +166,60 @@ class TiledTest : public QObject {
         // each seam with the neighbour's pixels), not those of each tile relit alone. Compared
         // where the two references differ by a level or more, so a preview that relit its
         // tiles alone would fail here.
-        const QImage alone = linearToImage(relightTilesAlone(**viewer, light, -x0, -y0),
-                                           relume::Transfer::SRGB, 0.0);
-        auto level = [](QRgb a, QRgb b) {
-            return std::max({std::abs(qRed(a) - qRed(b)), std::abs(qGreen(a) - qGreen(b)),
-                             std::abs(qBlue(a) - qBlue(b))});
-        };
-        int seamPixels = 0, telling = 0, shownMax = 0, aloneMax = 0;
-        double shownTelling = 0, aloneTelling = 0;
-        for (int y = 4; y < kWidget - 4; ++y)
-            for (int x = 4; x < kWidget - 4; ++x) {
-                const int ix = x - x0, iy = y - y0;
-                if (!(ix % kTile == 0 || ix % kTile == kTile - 1 || iy % kTile == 0 ||
-                      iy % kTile == kTile - 1))
-                    continue;
-                ++seamPixels;
-                const int ds = level(shown.pixel(x, y), ref.pixel(x, y));
-                const int da = level(alone.pixel(x, y), ref.pixel(x, y));
-                shownMax = std::max(shownMax, ds);
-                aloneMax = std::max(aloneMax, da);
-                if (da >= 1) {
-                    ++telling;
-                    shownTelling += ds;
-                    aloneTelling += da;
+        auto checkSeams = [&](const QImage& screen, int sx0, int sy0, const relume::Light& l,
+                              const char* what) {
+            auto whole = (*viewer)->relightRegion(std::span<const relume::Light>(&l, 1), -sx0, -sy0,
+                                                  kWidget, kWidget);
+            QVERIFY(whole);
+            const QImage wholeImg = linearToImage(*whole, relume::Transfer::SRGB, 0.0);
+            const QImage alone = linearToImage(relightTilesAlone(**viewer, l, -sx0, -sy0),
+                                               relume::Transfer::SRGB, 0.0);
+            auto level = [](QRgb a, QRgb b) {
+                return std::max({std::abs(qRed(a) - qRed(b)), std::abs(qGreen(a) - qGreen(b)),
+                                 std::abs(qBlue(a) - qBlue(b))});
+            };
+            int seamPixels = 0, telling = 0, shownMax = 0, aloneMax = 0;
+            double shownTelling = 0, aloneTelling = 0;
+            for (int y = 4; y < kWidget - 4; ++y)
+                for (int x = 4; x < kWidget - 4; ++x) {
+                    const int ix = x - sx0, iy = y - sy0;
+                    if (!(ix % kTile == 0 || ix % kTile == kTile - 1 || iy % kTile == 0 ||
+                          iy % kTile == kTile - 1))
+                        continue;
+                    ++seamPixels;
+                    const int ds = level(screen.pixel(x, y), wholeImg.pixel(x, y));
+                    const int da = level(alone.pixel(x, y), wholeImg.pixel(x, y));
+                    shownMax = std::max(shownMax, ds);
+                    aloneMax = std::max(aloneMax, da);
+                    if (da >= 1) {
+                        ++telling;
+                        shownTelling += ds;
+                        aloneTelling += da;
+                    }
                 }
+            qInfo("%s, %s, at the seams (%d pixels): max |shown - whole relit| %d levels, tiles "
+                  "alone %d; where alone is 1+ off (%d pixels): shown %.2f, alone %.2f levels on "
+                  "average",
+                  qPrintable(surface->rendererName()), what, seamPixels, shownMax, aloneMax,
+                  telling, telling ? shownTelling / telling : 0.0,
+                  telling ? aloneTelling / telling : 0.0);
+            QVERIFY2(telling >= 10, "the seams' filter moves too little here to tell");
+            QVERIFY(shownTelling / telling < 0.5);
+            QVERIFY(shownMax <= 1);
+            if (const QByteArray shots = qgetenv("RELUME_SHOT_DIR"); !shots.isEmpty()) {
+                const QString tag = surface->rendererName().contains(QStringLiteral("CPU"))
+                                        ? QStringLiteral("cpu")
+                                        : QStringLiteral("gl");
+                const QDir d(QString::fromLocal8Bit(shots));
+                const QString stem = QStringLiteral("tiled_seam_%1_").arg(QLatin1String(what));
+                screen.save(d.filePath(stem + tag + QStringLiteral(".png")));
+                wholeImg.save(d.filePath(stem + QStringLiteral("whole.png")));
+                alone.save(d.filePath(stem + QStringLiteral("alone.png")));
             }
-        qInfo("%s at the seams (%d pixels): max |shown - whole relit| %d levels, tiles alone %d; "
-              "where alone is 1+ off (%d pixels): shown %.2f, alone %.2f levels on average",
-              qPrintable(surface->rendererName()), seamPixels, shownMax, aloneMax, telling,
-              telling ? shownTelling / telling : 0.0, telling ? aloneTelling / telling : 0.0);
-        QVERIFY2(telling >= 10, "the seams' filter moves too little here to tell");
-        QVERIFY(shownTelling / telling < 0.5);
-        QVERIFY(shownMax <= 1);
-        if (const QByteArray shots = qgetenv("RELUME_SHOT_DIR"); !shots.isEmpty()) {
-            const QString tag = surface->rendererName().contains(QStringLiteral("CPU"))
-                                    ? QStringLiteral("cpu")
-                                    : QStringLiteral("gl");
-            const QDir d(QString::fromLocal8Bit(shots));
-            shown.save(d.filePath(QStringLiteral("tiled_seam_%1.png").arg(tag)));
-            ref.save(d.filePath(QStringLiteral("tiled_seam_whole.png")));
-            alone.save(d.filePath(QStringLiteral("tiled_seam_alone.png")));
-        }
+        };
+        checkSeams(shown, x0, y0, light, "zoom");
+        if (QTest::currentTestFailed())
+            return;
 
         // A light change relights the visible tiles only: still no other tile read.
         s.lights[0].dir = Eigen::Vector3d(-0.4, 0.1, 0.9).normalized();
@@ -215,11 +228,21 @@ class TiledTest : public QObject {
         QTRY_VERIFY_WITH_TIMEOUT(surface->tileStatus().complete() && surface->upToDate(), 20000);
         QCOMPARE(streamer->decodedTiles().size(), decoded.size());
         QImage after = grab();
-        for (int y = 0; y < after.height(); ++y)
-            for (int x = 0; x < after.width(); ++x)
-                if (after.pixel(x, y) != shown.pixel(x, y))
-                    return; // the tiles show the new light
-        QFAIL("the zoomed view did not change with the light");
+        bool changed = false;
+        for (int y = 0; y < after.height() && !changed; ++y)
+            for (int x = 0; x < after.width() && !changed; ++x)
+                changed = after.pixel(x, y) != shown.pixel(x, y);
+        QVERIFY2(changed, "the zoomed view did not change with the light");
+
+        // A pan of a tile and a half to the right: a new column of tiles joins the held ones,
+        // which come again with the newcomers' pixels in their margins.
+        view.centre.rx() += 96.0 / kImage;
+        surface->setView(view);
+        QTRY_VERIFY_WITH_TIMEOUT(surface->tileStatus().wanted > 0 &&
+                                     surface->tileStatus().complete() && surface->upToDate(),
+                                 20000);
+        QTest::qWait(50);
+        checkSeams(grab(), x0 - 96, y0, s.lights[0], "pan");
     }
 
 private slots:
