@@ -56,6 +56,8 @@ void GlPreview::updateTilePlan() {
     if (tilePlan_.tiles == requestedTiles_)
         return;
     requestedTiles_ = tilePlan_.tiles;
+    // What the last frame drew was another plan's: nothing of this one is shown until the next.
+    tilesShown_ = tilesSeamed_ = 0;
     std::weak_ptr<TileStreamer> source = streamer_;
     std::shared_ptr<Liveness> alive = alive_;
     // All the plan's tiles (those held come back at once, undecoded): a tile's margins are
