@@ -20,6 +20,7 @@
 #include <cstdlib>
 #include <cstring>
 #include <filesystem>
+#include <map>
 #include <sstream>
 
 namespace relume {
@@ -264,24 +265,83 @@ struct TileFit {
     double sse = 0;
 };
 
-Result<TileFit> fitTile(TiledBundleReader& reader, int index, bool deblock,
+// The tile's pixels of a reference of the tile and its margins.
+WebReference cropReference(const WebReference& r, int x, int y, int w, int h) {
+    WebReference out;
+    out.width = w;
+    out.height = h;
+    out.count = r.count;
+    out.directions = r.directions;
+    out.rgb.resize(out.pixels() * size_t(out.count) * 3);
+    for (int l = 0; l < r.count; ++l)
+        for (int yy = 0; yy < h; ++yy)
+            std::copy_n(&r.rgb[((size_t(l) * r.height + y + yy) * r.width + x) * 3], size_t(w) * 3,
+                        &out.rgb[((size_t(l) * h + yy) * w) * 3]);
+    return out;
+}
+
+// The decoded tiles of the rows the fits in row order need (the row above, this one and the
+// one below), their RGB planes only (joinTiles of one): each tile decoded once a pass.
+class TileRows {
+public:
+    explicit TileRows(TiledBundleReader& reader, int threads)
+        : reader_(reader), threads_(threads) {}
+    // Tile (tx, ty) with its neighbours' margins (tileWithMargins); the rows above ty - 1 go.
+    Result<Model> withMargins(int tx, int ty, TileMargins& margins) {
+        const TiledIndex& ix = reader_.index();
+        for (auto it = held_.begin(); it != held_.end();)
+            it = it->first / ix.tilesX < ty - 1 ? held_.erase(it) : std::next(it);
+        const unsigned mask = marginTiles(ix, tx, ty);
+        std::array<const Model*, 9> around{};
+        for (int i = 0; i < 9; ++i) {
+            if (!(mask & (1u << i)))
+                continue;
+            const int x = tx + i % 3 - 1, y = ty + i / 3 - 1, id = y * ix.tilesX + x;
+            auto it = held_.find(id);
+            if (it == held_.end()) {
+                auto t = reader_.tile(x, y, threads_);
+                if (!t)
+                    return t.status();
+                auto rgb = joinTiles({&*t}, 1, 1); // the YCrCb planes dropped
+                if (!rgb)
+                    return rgb.status();
+                it = held_.emplace(id, std::move(*rgb)).first;
+            }
+            around[size_t(i)] = &it->second;
+        }
+        return tileWithMargins(around, margins);
+    }
+    void clear() { held_.clear(); }
+
+private:
+    TiledBundleReader& reader_;
+    int threads_;
+    std::map<int, Model> held_;
+};
+
+// Relit with its neighbours' margins, so the deblocking filter runs across its seams as in the
+// whole image, then cut back to the tile.
+Result<TileFit> fitTile(TiledBundleReader& reader, TileRows& rows, int index, bool deblock,
                         const std::vector<Eigen::Vector3d>& directions, const PtmSolver& solver,
                         int threads) {
     TileFit f;
     const int tilesX = reader.index().tilesX;
     f.tile = &reader.index().tiles[size_t(index)];
-    auto model = reader.tile(index % tilesX, index / tilesX, threads);
+    TileMargins mg;
+    auto model = rows.withMargins(index % tilesX, index / tilesX, mg);
     if (!model)
         return model.status();
     model->deblock = deblock;
-    f.ref = webReference(*model, threads);
-    RELUME_TRY(checkReference(f.ref));
-    if (f.ref.directions != directions)
+    const WebReference withMargins = webReference(*model, threads);
+    RELUME_TRY(checkReference(withMargins));
+    if (withMargins.directions != directions)
         return fail(ErrorCode::BadInput, reader.path() + ": tile " + std::to_string(index) +
                                              " has other lights than the bundle's header");
-    if (f.ref.width != f.tile->width || f.ref.height != f.tile->height)
+    if (withMargins.width != f.tile->width + mg.left + mg.right ||
+        withMargins.height != f.tile->height + mg.top + mg.bottom)
         return fail(ErrorCode::BadInput,
                     reader.path() + ": tile " + std::to_string(index) + " is not its index's size");
+    f.ref = cropReference(withMargins, mg.left, mg.top, f.tile->width, f.tile->height);
     const size_t n = f.ref.pixels();
     f.coef.assign(6 * n, 0.0f);
     f.rgb.assign(3 * n, 0);
@@ -332,10 +392,11 @@ Result<PtmReport> exportPtmTiled(const std::string& bundlePath, const std::strin
     const size_t every = std::max<size_t>(1, (P + kRangeSamples - 1) / kRangeSamples);
     std::array<std::vector<float>, 6> samples;
     double sseModel = 0;
+    TileRows fitRows(reader, threads);
     for (int t = 0; t < tiles; ++t) {
         if (!step(t, "fit"))
             return cancelled;
-        auto f = fitTile(reader, t, deblock, directions, solver, threads);
+        auto f = fitTile(reader, fitRows, t, deblock, directions, solver, threads);
         if (!f)
             return f.status();
         sseModel += f->sse;
@@ -350,6 +411,7 @@ Result<PtmReport> exportPtmTiled(const std::string& bundlePath, const std::strin
                     samples[size_t(k)].push_back(f->coef[size_t(k) * n + i]);
             }
     }
+    fitRows.clear();
     std::array<std::pair<float, float>, 6> ranges;
     for (int k = 0; k < 6; ++k)
         ranges[size_t(k)] = planeRange(std::move(samples[size_t(k)]));
@@ -380,10 +442,11 @@ Result<PtmReport> exportPtmTiled(const std::string& bundlePath, const std::strin
     for (int l = 0; l < m; ++l)
         terms[size_t(l)] = ptmTerms(viewerLight(directions[size_t(l)]));
     double sseExport = 0;
+    TileRows writeRows(reader, threads);
     for (int t = 0; t < tiles; ++t) {
         if (!step(tiles + t, "write"))
             return cancelled;
-        auto f = fitTile(reader, t, deblock, directions, solver, threads);
+        auto f = fitTile(reader, writeRows, t, deblock, directions, solver, threads);
         if (!f)
             return f.status();
         const TileEntry& e = *f->tile;
