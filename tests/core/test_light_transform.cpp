@@ -163,7 +163,7 @@ TEST(LightTransform, FewLightsGetTheBasisWhereItIsSmallerAndDecode) {
     ASSERT_NE(chunkOf(*chunks, bundle::kTagLightBasis), nullptr) << "smooth shading: a basis";
     auto info = readBundleInfo(with->bundle);
     ASSERT_TRUE(info.isOk());
-    EXPECT_EQ(info->settings.method, 6); // LBAS, eigenimages as plane sets
+    EXPECT_EQ(info->settings.method, 9); // LBAS, eigenimages as plane sets (plane coder 3)
     auto offChunks = readChunks(without->bundle.data(), without->bundle.size());
     ASSERT_TRUE(offChunks.isOk());
     EXPECT_EQ(chunkOf(*offChunks, bundle::kTagLightBasis), nullptr);

@@ -231,7 +231,7 @@ Status decodeRdChunks(const StreamChunks& in, const BundleSettings& settings, Mo
     };
     RELUME_TRY(detail::decodeRdStreams(m, settings.quality, in.mean.payload, in.eigen.payload,
                                        in.coeff.payload, payload(mode), payload(basis),
-                                       detail::rdPlaneSets(method) ? 2 : 1, threads));
+                                       detail::rdEigenCoder(method), threads));
     m.buildRgb(threads);
     return Status::ok();
 }
@@ -386,6 +386,9 @@ constexpr StreamMethodEntry kStreamMethods[] = {
     {detail::kMethodRdSets, true, decodeRdChunks},
     {detail::kMethodRdSetsModes, true, decodeRdChunks},
     {detail::kMethodRdSetsLightBasis, true, decodeRdChunks},
+    {detail::kMethodRdSets3, true, decodeRdChunks},
+    {detail::kMethodRdSets3Modes, true, decodeRdChunks},
+    {detail::kMethodRdSets3LightBasis, true, decodeRdChunks},
 };
 
 const StreamMethodEntry* findStreamMethod(uint8_t method) {

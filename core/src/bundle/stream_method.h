@@ -18,15 +18,26 @@ enum StreamMethod : uint8_t {
     kMethodRdSets = 4,
     kMethodRdSetsModes = 5,
     kMethodRdSetsLightBasis = 6,
+    // Methods 4-6 with plane coder 3 (finer contexts, adaptive escape lengths, the DC predicted
+    // across sample blocks): what the encoder writes.
+    kMethodRdSets3 = 7,
+    kMethodRdSets3Modes = 8,
+    kMethodRdSets3LightBasis = 9,
 };
-constexpr uint8_t kMaxStreamMethod = kMethodRdSetsLightBasis;
+constexpr uint8_t kMaxStreamMethod = kMethodRdSets3LightBasis;
 
 // The rd method's chunks (1: none, 2: MODE, 3: LBAS) and whether its eigenimages are plane sets.
 constexpr int rdChunkMethod(int method) {
-    return method > kMethodRdLightBasis ? method - 3 : method;
+    return method > kMethodRdSetsLightBasis ? method - 6
+           : method > kMethodRdLightBasis   ? method - 3
+                                            : method;
 }
 constexpr bool rdPlaneSets(int method) {
     return method > kMethodRdLightBasis;
+}
+// The eigenimages' coder: 1 (one stream per plane), 2 or 3 (plane sets; rd_codec.h).
+constexpr int rdEigenCoder(int method) {
+    return method > kMethodRdSetsLightBasis ? 3 : method > kMethodRdLightBasis ? 2 : 1;
 }
 
 } // namespace relume::detail

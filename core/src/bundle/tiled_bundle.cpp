@@ -2,6 +2,8 @@
 // (header, index, then only the tiles asked for) and the viewer's LRU of decoded tiles.
 #include "relume/tiled_bundle.h"
 
+#include "bundle/stream_method.h"
+
 #include "relume/bundle_format.h"
 #include "relume/color.h"
 #include "relume/file_util.h"
@@ -456,7 +458,7 @@ Result<TiledEncodeStats> encodeBands(const StackHeader& hd, const EncodeSettings
                         kept.push_back(std::move(c));
                     }
                 }
-                if (!haveMeta || t.k > 255 || (t.method < 1 || t.method > 6))
+                if (!haveMeta || t.k > 255 || (t.method < 1 || t.method > detail::kMaxStreamMethod))
                     return Status::error(ErrorCode::Internal, "a tile's stream has no rd META");
                 const std::vector<uint8_t> stream = writeChunks(kept);
                 t.offset = out.position();
@@ -886,7 +888,7 @@ Result<std::unique_ptr<TiledBundleReader>> TiledBundleReader::open(const std::st
         (void)b.u16();
         if (t.offset > size || t.size > size - t.offset)
             return formatError(path, "tile index: a tile lies beyond the end of the file");
-        if (t.method < 1 || t.method > 6)
+        if (t.method < 1 || t.method > detail::kMaxStreamMethod)
             return formatError(path, "tile index: unknown tile method");
     }
     if (b.failed() || b.remaining() != 0)

@@ -15,7 +15,6 @@
 #include <string>
 
 namespace relume::detail {
-
 namespace {
 
 constexpr int kDirect = 15; // magnitudes 0..14 are symbols; 15 escapes to Exp-Golomb bits
@@ -25,7 +24,7 @@ constexpr uint32_t kIncrement = 24;
 // Indices beyond this are clamped: far above anything a finite plane at a sane step gives.
 constexpr double kMaxIndex = double(1u << 28);
 
-double cost(const AdaptiveModel& m, int s) {
+double modelCost(const AdaptiveModel& m, int s) {
     return std::log2(double(m.total()) / double(m.frequency(s)));
 }
 
@@ -72,22 +71,43 @@ bool decodeEscape(RangeDecoder& d, uint32_t& v) {
     return true;
 }
 
-// Magnitudes in adaptive models, one per context.
+// Magnitudes in adaptive models, one per context. An escape's Exp-Golomb length is bypass-coded
+// in unary, or (adaptiveEscapes) a symbol of an adaptive model of its own; its bits below the
+// leading one are bypass bits either way.
 class MagnitudeCoder {
 public:
-    explicit MagnitudeCoder(int contexts)
-        : models_(size_t(contexts), AdaptiveModel(kMagSymbols, kIncrement)) {}
+    explicit MagnitudeCoder(int contexts, bool adaptiveEscapes = false)
+        : models_(size_t(contexts), AdaptiveModel(kMagSymbols, kIncrement)),
+          lengths_(adaptiveEscapes ? kMaxEscapeBits + 1 : 1, kIncrement),
+          adaptiveEscapes_(adaptiveEscapes) {}
     // Returns the bits spent (estimated from the model before the update).
     double encode(RangeEncoder& e, int ctx, uint32_t mag) {
         AdaptiveModel& m = models_[size_t(ctx)];
         if (mag < uint32_t(kDirect)) {
-            const double b = cost(m, int(mag));
+            const double b = modelCost(m, int(mag));
             m.encode(e, int(mag));
             return b;
         }
-        const double b = cost(m, kDirect);
+        const double b = modelCost(m, kDirect);
         m.encode(e, kDirect);
-        return b + encodeEscape(e, mag - kDirect);
+        if (!adaptiveEscapes_)
+            return b + encodeEscape(e, mag - kDirect);
+        const uint32_t u = mag - uint32_t(kDirect) + 1;
+        const int n = std::bit_width(u);
+        const double bl = modelCost(lengths_, n);
+        lengths_.encode(e, n);
+        for (int i = n - 2; i >= 0; --i)
+            encodeBypass(e, (u >> i) & 1);
+        return b + bl + double(n - 1);
+    }
+    // What encode would spend now (the model is not updated).
+    double cost(int ctx, uint32_t mag) const {
+        const AdaptiveModel& m = models_[size_t(ctx)];
+        if (mag < uint32_t(kDirect))
+            return modelCost(m, int(mag));
+        const int n = std::bit_width(mag - uint32_t(kDirect) + 1u);
+        return modelCost(m, kDirect) +
+               (adaptiveEscapes_ ? modelCost(lengths_, n) + double(n - 1) : 2.0 * n - 1.0);
     }
     bool decode(RangeDecoder& d, int ctx, uint32_t& mag) {
         const int s = models_[size_t(ctx)].decode(d);
@@ -98,14 +118,30 @@ public:
             return true;
         }
         uint32_t v = 0;
-        if (!decodeEscape(d, v))
+        if (!adaptiveEscapes_) {
+            if (!decodeEscape(d, v))
+                return false;
+            mag = v + kDirect;
+            return true;
+        }
+        const int n = lengths_.decode(d);
+        if (n < 1) // 0 is never coded; -1 is corrupt input
             return false;
-        mag = v + kDirect;
+        uint32_t u = 1;
+        for (int i = 0; i < n - 1; ++i) {
+            uint32_t bit = 0;
+            if (!decodeBypass(d, bit))
+                return false;
+            u = (u << 1) | bit;
+        }
+        mag = u - 1 + uint32_t(kDirect);
         return true;
     }
 
 private:
     std::vector<AdaptiveModel> models_;
+    AdaptiveModel lengths_;
+    bool adaptiveEscapes_;
 };
 
 // Reconstruction points: nonzero indices of Laplacian sources sit a little toward zero (the
@@ -150,31 +186,54 @@ constexpr int kLastSymbols = 65; // 0: nothing coded, else 1 + the zigzag positi
 // The context models of a plane stream. Plane coder 1 (one plane per stream) has one class of
 // everything; plane coder 2 (a channel's planes in one stream) also tells the models apart by
 // the component (6 classes) and by what the previous component coded in the same 8x8 block (3
-// classes for magnitudes, 5 for the last position).
+// classes for magnitudes, 5 for the last position). Plane coder 3 (fine) is plane coder 2 with
+// the magnitudes' contexts in more classes (5 for the two magnitudes before in the block, 4 for
+// the left and upper blocks' and 4 for the previous component's, from magnitudes capped at 15
+// instead of 2 and 3), escapes' lengths in adaptive models, and the DC predicted across group
+// borders between blocks that dcShared marks.
 struct PlaneModels {
-    int components, references, lastReferences;
+    bool fine;
+    const std::vector<uint8_t>* dcShared = nullptr; // plane coder 3: per 8x8 block, or null
+    int components, references, lastReferences, locals, neighbours, lastNeighbours;
     std::vector<AdaptiveModel> last;
     MagnitudeCoder mag;
     MagnitudeCoder lastMag; // the last coefficient (magnitude - 1)
-    explicit PlaneModels(bool joint)
-        : components(joint ? 6 : 1), references(joint ? 3 : 1), lastReferences(joint ? 5 : 1),
-          last(size_t(kLastContexts * components * lastReferences),
+    // Plane coder 3: signs in adaptive models by the sign the previous component coded at the
+    // same position (none or 0, +, -) and the position (0, 1-5, 6-14, 15-63).
+    std::vector<AdaptiveModel> signs;
+    static int signIndex(int refSign, int z) {
+        return (refSign + 1) * 4 + (z == 0 ? 0 : z < 6 ? 1 : z < 15 ? 2 : 3);
+    }
+    PlaneModels(bool joint, bool fineContexts)
+        : fine(fineContexts), components(joint ? 6 : 1), references(joint ? (fine ? 4 : 3) : 1),
+          lastReferences(joint ? 5 : 1), locals(fine ? 5 : 3), neighbours(fine ? 4 : 3),
+          lastNeighbours(fine ? 6 : kLastContexts),
+          last(size_t(lastNeighbours * components * lastReferences),
                AdaptiveModel(kLastSymbols, kIncrement)),
-          mag(kBands * 9 * references * components), lastMag(kBands * components) {}
+          mag(kBands * locals * neighbours * references * components, fine),
+          lastMag(kBands * components, fine), signs(fine ? 12 : 0, AdaptiveModel(2, kIncrement)) {}
+    // Band, the two magnitudes coded before in the block, and the neighbours' class at this
+    // position.
+    int magContext(int z, const int* idx, int nb) const {
+        const int a = z >= 1 ? std::abs(idx[z - 1]) : 0, b = z >= 2 ? std::abs(idx[z - 2]) : 0;
+        const int s = a + b;
+        const int l = fine ? (s <= 2 ? s : s <= 4 ? 3 : 4) : std::min(2, s);
+        return (band(z) * locals + l) * neighbours + nb;
+    }
+    // A sum of magnitudes (each capped at magnitudeCap()) as a neighbour or reference class.
+    int sumClass(int s) const {
+        if (fine)
+            return s == 0 ? 0 : s <= 2 ? 1 : s <= 6 ? 2 : 3;
+        return s == 0 ? 0 : s <= 2 ? 1 : 2;
+    }
     int magIndex(int context, int reference, int component) const {
         return (context * references + reference) * components + component;
     }
     int lastIndex(int neighbours, int reference, int component) const {
-        return (component * lastReferences + reference) * kLastContexts + neighbours;
+        return (component * lastReferences + reference) * lastNeighbours + neighbours;
     }
     int lastMagIndex(int z, int component) const { return component * kBands + band(z); }
 };
-
-// Band, the two magnitudes coded before in the block, and the neighbours' at this position.
-int magContext(int z, const int* idx, int neighbours) {
-    const int a = z >= 1 ? std::abs(idx[z - 1]) : 0, b = z >= 2 ? std::abs(idx[z - 2]) : 0;
-    return (band(z) * 3 + std::min(2, a + b)) * 3 + neighbours;
-}
 
 int componentClass(int c) {
     return c == 0 ? 0 : c == 1 ? 1 : c <= 3 ? 2 : c <= 7 ? 3 : c <= 15 ? 4 : 5;
@@ -185,15 +244,18 @@ int componentClass(int c) {
 struct PlaneTrace {
     std::vector<int8_t> last;
     std::vector<uint8_t> mags;
+    std::vector<int8_t> signs; // plane coder 3: -1, 0 or 1 per zigzag position
+    int cap = 3;
     void reset(size_t blocks) {
         last.assign(blocks, -1);
         mags.assign(blocks * 64, 0);
+        signs.assign(blocks * 64, 0);
     }
-    // 0..2: the magnitudes at z - 1, z and z + 1 of block b.
-    int magClass(size_t b, int z) const {
+    int sign(size_t b, int z) const { return signs[b * 64 + size_t(z)]; }
+    // The sum of the magnitudes at z - 1, z and z + 1 of block b.
+    int magSum(size_t b, int z) const {
         const uint8_t* m = mags.data() + b * 64;
-        const int s = m[z] + (z >= 1 ? m[z - 1] : 0) + (z < 63 ? m[z + 1] : 0);
-        return s == 0 ? 0 : s <= 2 ? 1 : 2;
+        return m[z] + (z >= 1 ? m[z - 1] : 0) + (z < 63 ? m[z + 1] : 0);
     }
     int lastClass(size_t b) const {
         const int l = last[b];
@@ -202,8 +264,11 @@ struct PlaneTrace {
     void set(size_t b, const int* idx, int lastPos) {
         last[b] = int8_t(lastPos);
         uint8_t* m = mags.data() + b * 64;
-        for (int z = 0; z < 64; ++z)
-            m[z] = uint8_t(z < lastPos ? std::min(std::abs(idx[z]), 3) : 0);
+        int8_t* sg = signs.data() + b * 64;
+        for (int z = 0; z < 64; ++z) {
+            m[z] = uint8_t(z < lastPos ? std::min(std::abs(idx[z]), cap) : 0);
+            sg[z] = int8_t(z < lastPos ? (idx[z] > 0) - (idx[z] < 0) : 0);
+        }
     }
 };
 
@@ -217,29 +282,43 @@ Status checkPlane(int w, int h, const std::vector<float>& steps) {
     return Status::ok();
 }
 
+Status checkCoding(int w, int h, const PlaneSetCoding& coding) {
+    if (coding.coder != 2 && coding.coder != 3)
+        return Status::error(ErrorCode::InvalidArgument,
+                             "rd plane set: unknown plane coder " + std::to_string(coding.coder));
+    if (!coding.dcShared.empty() && coding.dcShared.size() != size_t(w / 8) * size_t(h / 8))
+        return Status::error(ErrorCode::InvalidArgument,
+                             "rd plane set: one DC sharing flag per 8x8 block needed");
+    return Status::ok();
+}
+
 // The DC prediction of block (bx, by) from its coded left and upper neighbours in its group.
 class DcPredictor {
 public:
-    DcPredictor(int bw, int bh, int group)
-        : bw_(bw), group_(group), dc_(size_t(bw) * bh, 0.0f), coded_(size_t(bw) * bh, 0),
-          nonzero_(size_t(bw) * bh, 0), mags_(size_t(bw) * bh * 64, 0) {}
+    // shared (optional, per block): blocks whose DCs predict each other across group borders.
+    DcPredictor(int bw, int bh, int group, int cap, const std::vector<uint8_t>* shared)
+        : bw_(bw), group_(group), cap_(cap), shared_(shared), dc_(size_t(bw) * bh, 0.0f),
+          coded_(size_t(bw) * bh, 0), nonzero_(size_t(bw) * bh, 0), mags_(size_t(bw) * bh * 64, 0) {
+    }
     float predict(int bx, int by) const {
         float sum = 0;
         int n = 0;
-        if (bx > 0 && same(bx - 1, bx) && coded_[at(bx - 1, by)]) {
+        if (bx > 0 && (same(bx - 1, bx) || shares(at(bx - 1, by), at(bx, by))) &&
+            coded_[at(bx - 1, by)]) {
             sum += dc_[at(bx - 1, by)];
             ++n;
         }
-        if (by > 0 && same(by - 1, by) && coded_[at(bx, by - 1)]) {
+        if (by > 0 && (same(by - 1, by) || shares(at(bx, by - 1), at(bx, by))) &&
+            coded_[at(bx, by - 1)]) {
             sum += dc_[at(bx, by - 1)];
             ++n;
         }
         return n ? sum / float(n) : 0.0f;
     }
-    void set(int bx, int by, float dc, bool nonzero) {
+    void set(int bx, int by, float dc, int last) {
         dc_[at(bx, by)] = dc;
         coded_[at(bx, by)] = 1;
-        nonzero_[at(bx, by)] = nonzero;
+        nonzero_[at(bx, by)] = uint8_t(last);
     }
     // The magnitudes a block coded (capped at 2), per zigzag position, for its neighbours'
     // contexts.
@@ -247,28 +326,36 @@ public:
         uint8_t* m = mags_.data() + at(bx, by) * 64;
         std::fill_n(m, 64, uint8_t(0));
         for (int z = 0; z < last; ++z)
-            m[z] = uint8_t(std::min(std::abs(idx[z]), 2));
+            m[z] = uint8_t(std::min(std::abs(idx[z]), cap_));
     }
-    // 0, 1 or 2: how large the coefficient at zigzag position z was in the left and upper blocks.
-    int neighbourClass(int bx, int by, int z) const {
+    // How large the coefficient at zigzag position z was in the left and upper blocks (the sum
+    // of their capped magnitudes).
+    int neighbourSum(int bx, int by, int z) const {
         int n = 0;
         if (bx > 0)
             n += mags_[at(bx - 1, by) * 64 + size_t(z)];
         if (by > 0)
             n += mags_[at(bx, by - 1) * 64 + size_t(z)];
-        return n == 0 ? 0 : n <= 2 ? 1 : 2;
+        return n;
     }
     // Neighbours with coefficients: the context of the block's "last" symbol.
-    int lastContext(int bx, int by) const {
+    int lastContext(int bx, int by, bool fine) const {
+        if (fine) { // plane coder 3: the sum of their last positions, in 6 classes
+            const int s =
+                (bx > 0 ? nonzero_[at(bx - 1, by)] : 0) + (by > 0 ? nonzero_[at(bx, by - 1)] : 0);
+            return s == 0 ? 0 : s <= 4 ? 1 : s <= 12 ? 2 : s <= 30 ? 3 : s <= 60 ? 4 : 5;
+        }
         return (bx > 0 && nonzero_[at(bx - 1, by)]) + (by > 0 && nonzero_[at(bx, by - 1)]);
     }
 
 private:
-    int bw_, group_;
+    int bw_, group_, cap_;
+    const std::vector<uint8_t>* shared_;
     std::vector<float> dc_;
     std::vector<uint8_t> coded_, nonzero_, mags_;
     size_t at(int x, int y) const { return size_t(y) * size_t(bw_) + size_t(x); }
     bool same(int a, int b) const { return group_ <= 0 || a / group_ == b / group_; }
+    bool shares(size_t a, size_t b) const { return shared_ && (*shared_)[a] && (*shared_)[b]; }
 };
 
 // The model indices of one 8x8 block: its last symbol's, and per zigzag position the
@@ -285,10 +372,15 @@ struct BlockContexts {
                   const PlaneTrace* reference)
         : models(m), dcp(d), ref(m.references > 1 ? reference : nullptr), bx(x), by(y),
           component(comp), b(block),
-          last(m.lastIndex(d.lastContext(x, y), ref ? ref->lastClass(block) : 0, comp)) {}
+          last(m.lastIndex(d.lastContext(x, y, m.fine), ref ? ref->lastClass(block) : 0, comp)) {}
+    // Plane coder 3: the model of the sign at z.
+    AdaptiveModel& sign(PlaneModels& m, int z) const {
+        return m.signs[size_t(PlaneModels::signIndex(ref ? ref->sign(b, z) : 0, z))];
+    }
     int magnitude(int z, const int* idx) const {
-        return models.magIndex(magContext(z, idx, dcp.neighbourClass(bx, by, z)),
-                               ref ? ref->magClass(b, z) : 0, component);
+        return models.magIndex(
+            models.magContext(z, idx, models.sumClass(dcp.neighbourSum(bx, by, z))),
+            ref ? models.sumClass(ref->magSum(b, z)) : 0, component);
     }
 };
 
@@ -300,12 +392,81 @@ void reconstructBlock(const int* idx, int last, double step, float pred, DcPredi
     for (int z = 0; z < last; ++z)
         g[kZigzag[size_t(z)]] = float(dequantise(idx[z], z > 0 ? kPlaneShrink : 0.0) * step);
     g[0] += pred;
-    dcp.set(bx, by, g[0], last > 0);
+    dcp.set(bx, by, g[0], last);
     dcp.setMagnitudes(bx, by, idx, last);
     if (trace)
         trace->set(b, idx, last);
     if (px)
         inverseDct8x8(g, px);
+}
+
+// Rate-distortion optimised quantisation of one 8x8 block (zigzag order; a: |value| / step,
+// neg: its sign). Every index is chosen among round(a), round(a) - 1 and 0 (from 2) by the
+// squared error in steps^2 plus lambda times its bits in the models as they stand (the contexts
+// from the indices chosen before it), then the last position (0: nothing coded, the whole block
+// zero) by the same cost over every position that ends in a nonzero index. Returns the last
+// position; idx holds the indices, zero from there on.
+int rdoQuantise(const double* a, const bool* neg, const PlaneModels& models,
+                const BlockContexts& ctx, int component, double lambda, int* idx) {
+    std::fill_n(idx, 64, 0);
+    int last0 = 0;
+    uint32_t q0[64];
+    for (int z = 0; z < 64; ++z) {
+        q0[z] = quantiseMagnitude(a[z], 0.0);
+        if (q0[z])
+            last0 = z + 1;
+    }
+    if (last0 == 0)
+        return 0;
+    double dSel[64], rSel[64], rEnd[64], zeroAfter[65];
+    for (int z = 0; z < last0; ++z) {
+        const int cx = ctx.magnitude(z, idx);
+        const uint32_t hi = q0[z];
+        uint32_t best = 0;
+        double bestJ = 1e300, bestD = 0, bestR = 0;
+        uint32_t cand[3] = {hi, hi - 1, 0};
+        const int n = hi == 0 ? 1 : hi == 2 ? 3 : 2;
+        for (int t = 0; t < n; ++t) {
+            const uint32_t c = cand[t];
+            const double e = a[z] - double(c);
+            const double r = models.mag.cost(cx, c) + (c ? 1.0 : 0.0);
+            const double j = e * e + lambda * r;
+            if (j < bestJ) {
+                bestJ = j;
+                best = c;
+                bestD = e * e;
+                bestR = r;
+            }
+        }
+        idx[z] = neg[z] ? -int(best) : int(best);
+        dSel[z] = bestD;
+        rSel[z] = bestR;
+        rEnd[z] =
+            best ? models.lastMag.cost(models.lastMagIndex(z, component), best - 1) + 1.0 : 0.0;
+    }
+    zeroAfter[last0] = 0;
+    for (int z = last0 - 1; z >= 0; --z)
+        zeroAfter[z] = zeroAfter[z + 1] + a[z] * a[z];
+    const AdaptiveModel& lm = models.last[size_t(ctx.last)];
+    int bestL = 0;
+    double bestJ = zeroAfter[0] + lambda * modelCost(lm, 0);
+    double pd = 0, pr = 0; // error and bits of positions < L - 1 as chosen
+    for (int L = 1; L <= last0; ++L) {
+        const int z = L - 1;
+        if (idx[z] != 0) {
+            const double j =
+                pd + dSel[z] + zeroAfter[L] + lambda * (pr + rEnd[z] + modelCost(lm, L));
+            if (j < bestJ) {
+                bestJ = j;
+                bestL = L;
+            }
+        }
+        pd += dSel[z];
+        pr += rSel[z];
+    }
+    for (int z = bestL; z < 64; ++z)
+        idx[z] = 0;
+    return bestL;
 }
 
 // Codes one plane into `enc` with `models` (component: its class; ref: the previous
@@ -319,9 +480,11 @@ Status encodePlaneInto(RangeEncoder& enc, PlaneModels& models, const float* plan
         recon->assign(size_t(w) * h, 0.0f);
     if (bitsPerBlock)
         bitsPerBlock->assign(steps.size(), 0.0);
-    if (trace)
+    if (trace) {
         trace->reset(steps.size());
-    DcPredictor dcp(bw, bh, dcGroup);
+        trace->cap = models.fine ? 15 : 3;
+    }
+    DcPredictor dcp(bw, bh, dcGroup, models.fine ? 15 : 2, models.dcShared);
     for (int by = 0; by < bh; ++by)
         for (int bx = 0; bx < bw; ++bx) {
             const size_t b = size_t(by) * bw + bx;
@@ -336,33 +499,42 @@ Status encodePlaneInto(RangeEncoder& enc, PlaneModels& models, const float* plan
             const BlockContexts ctx(models, dcp, bx, by, b, component, ref);
             int idx[64];
             double a[64];
+            bool neg[64];
             for (int z = 0; z < 64; ++z) {
                 const double v = z == 0 ? double(f[0]) - pred : double(f[kZigzag[size_t(z)]]);
                 a[z] = std::abs(v) / step;
+                neg[z] = v < 0;
                 if (!std::isfinite(a[z]))
                     return Status::error(ErrorCode::InvalidArgument,
                                          "rd plane: a value is NaN or infinite");
-                const int m = int(quantiseMagnitude(a[z], z == 0 ? q.dcOffset : q.acOffset));
-                idx[z] = v < 0 ? -m : m;
             }
-            int last = 64;
-            while (last > 0 && idx[last - 1] == 0)
-                --last;
-            // Trailing +-1s that cost more (lambda * bits) than the error they remove.
-            while (last > 1 && std::abs(idx[last - 1]) == 1) {
-                int prev = last - 2;
-                while (prev >= 0 && idx[prev] == 0)
-                    --prev;
-                const double gain = 2.0 * a[last - 1] - 1.0; // error added by zeroing it
-                const double bits = 3.0 + 0.5 * double(last - 2 - prev);
-                if (gain >= q.lambda * bits)
-                    break;
-                idx[last - 1] = 0;
-                last = prev + 1;
+            int last = 0;
+            if (q.rdoq) {
+                last = rdoQuantise(a, neg, models, ctx, component, q.rdoLambda, idx);
+            } else {
+                for (int z = 0; z < 64; ++z) {
+                    const int m = int(quantiseMagnitude(a[z], z == 0 ? q.dcOffset : q.acOffset));
+                    idx[z] = neg[z] ? -m : m;
+                }
+                last = 64;
+                while (last > 0 && idx[last - 1] == 0)
+                    --last;
+                // Trailing +-1s that cost more (lambda * bits) than the error they remove.
+                while (last > 1 && std::abs(idx[last - 1]) == 1) {
+                    int prev = last - 2;
+                    while (prev >= 0 && idx[prev] == 0)
+                        --prev;
+                    const double gain = 2.0 * a[last - 1] - 1.0; // error added by zeroing it
+                    const double bits = 3.0 + 0.5 * double(last - 2 - prev);
+                    if (gain >= q.lambda * bits)
+                        break;
+                    idx[last - 1] = 0;
+                    last = prev + 1;
+                }
             }
             double bits = 0;
             AdaptiveModel& lm = models.last[size_t(ctx.last)];
-            bits += cost(lm, last);
+            bits += modelCost(lm, last);
             lm.encode(enc, last);
             for (int z = 0; z < last; ++z) {
                 const uint32_t m = uint32_t(std::abs(idx[z]));
@@ -370,7 +542,11 @@ Status encodePlaneInto(RangeEncoder& enc, PlaneModels& models, const float* plan
                     bits += models.lastMag.encode(enc, models.lastMagIndex(z, component), m - 1);
                 else
                     bits += models.mag.encode(enc, ctx.magnitude(z, idx), m);
-                if (m) {
+                if (m && models.fine) {
+                    AdaptiveModel& sm = ctx.sign(models, z);
+                    bits += modelCost(sm, idx[z] < 0);
+                    sm.encode(enc, idx[z] < 0);
+                } else if (m) {
                     encodeBypass(enc, idx[z] < 0);
                     bits += 1;
                 }
@@ -392,9 +568,11 @@ Status decodePlaneFrom(RangeDecoder& dec, PlaneModels& models, int w, int h,
                        const std::vector<float>& steps, int dcGroup, int component,
                        const PlaneTrace* ref, PlaneTrace* trace, float* out, size_t stride) {
     const int bw = w / 8, bh = h / 8;
-    DcPredictor dcp(bw, bh, dcGroup);
-    if (trace)
+    DcPredictor dcp(bw, bh, dcGroup, models.fine ? 15 : 2, models.dcShared);
+    if (trace) {
         trace->reset(steps.size());
+        trace->cap = models.fine ? 15 : 3;
+    }
     auto corrupt = [] {
         return Status::error(ErrorCode::FormatError, "rd plane: stream is corrupt or truncated");
     };
@@ -426,7 +604,13 @@ Status decodePlaneFrom(RangeDecoder& dec, PlaneModels& models, int w, int h,
                     return corrupt();
                 }
                 int v = int(m);
-                if (m) {
+                if (m && models.fine) {
+                    const int sign = ctx.sign(models, z).decode(dec);
+                    if (sign < 0)
+                        return corrupt();
+                    if (sign)
+                        v = -v;
+                } else if (m) {
                     uint32_t sign = 0;
                     if (!decodeBypass(dec, sign))
                         return corrupt();
@@ -459,7 +643,7 @@ Status encodeRdPlane(const float* plane, int w, int h, const std::vector<float>&
                      std::vector<double>* bitsPerBlock) {
     RELUME_TRY(checkPlane(w, h, steps));
     RangeEncoder enc;
-    PlaneModels models(false);
+    PlaneModels models(false, false);
     RELUME_TRY(encodePlaneInto(enc, models, plane, w, h, steps, dcGroup, q, 0, nullptr, nullptr,
                                recon, bitsPerBlock));
     out.blob(enc.finish());
@@ -474,7 +658,7 @@ Status decodeRdPlane(ByteReader& in, int w, int h, const std::vector<float>& ste
         return Status::error(ErrorCode::FormatError,
                              "rd plane: coded stream length exceeds the remaining data");
     RangeDecoder dec(stream.data(), stream.size());
-    PlaneModels models(false);
+    PlaneModels models(false, false);
     return decodePlaneFrom(dec, models, w, h, steps, dcGroup, 0, nullptr, nullptr, out, stride);
 }
 
@@ -482,15 +666,19 @@ Status encodeRdPlaneSet(const std::vector<const float*>& planes, int w, int h,
                         const std::vector<std::vector<float>>& steps, int dcGroup,
                         const RdQuantiser& q, ByteWriter& out,
                         std::vector<std::vector<float>>* recon,
-                        std::vector<std::vector<double>>* bitsPerBlock) {
+                        std::vector<std::vector<double>>* bitsPerBlock,
+                        const PlaneSetCoding& coding) {
     if (planes.size() != steps.size())
         return Status::error(ErrorCode::InvalidArgument, "rd plane set: one step list per plane");
+    RELUME_TRY(checkCoding(w, h, coding));
     if (recon)
         recon->assign(planes.size(), {});
     if (bitsPerBlock)
         bitsPerBlock->assign(planes.size(), {});
     RangeEncoder enc;
-    PlaneModels models(true);
+    PlaneModels models(true, coding.coder == 3);
+    if (coding.coder == 3 && !coding.dcShared.empty())
+        models.dcShared = &coding.dcShared;
     PlaneTrace traces[2];
     const PlaneTrace* ref = nullptr;
     for (size_t i = 0; i < planes.size(); ++i) {
@@ -516,15 +704,19 @@ Status encodeRdPlaneSet(const std::vector<const float*>& planes, int w, int h,
 }
 
 Status decodeRdPlaneSet(ByteReader& in, int w, int h, const std::vector<std::vector<float>>& steps,
-                        int dcGroup, const std::vector<float*>& out, size_t stride) {
+                        int dcGroup, const std::vector<float*>& out, size_t stride,
+                        const PlaneSetCoding& coding) {
     if (out.size() != steps.size())
         return Status::error(ErrorCode::InvalidArgument, "rd plane set: one step list per plane");
+    RELUME_TRY(checkCoding(w, h, coding));
     const std::span<const uint8_t> stream = in.blob();
     if (in.failed())
         return Status::error(ErrorCode::FormatError,
                              "rd plane set: coded stream length exceeds the remaining data");
     RangeDecoder dec(stream.data(), stream.size());
-    PlaneModels models(true);
+    PlaneModels models(true, coding.coder == 3);
+    if (coding.coder == 3 && !coding.dcShared.empty())
+        models.dcShared = &coding.dcShared;
     PlaneTrace traces[2];
     const PlaneTrace* ref = nullptr;
     for (size_t i = 0; i < steps.size(); ++i) {
@@ -705,8 +897,25 @@ Status encodeTransformed(const float* table, int samples, int blocks, const Eige
         uint32_t prev = 0;
         double bits = 0;
         for (int u = 0; u < m; ++u) {
-            const uint32_t mag = quantiseMagnitude(std::abs(y[u]) / step, q.acOffset);
-            bits += coder.encode(enc, tContext(contextClass, u, prev, above[size_t(u)]), mag);
+            const int cx = tContext(contextClass, u, prev, above[size_t(u)]);
+            const double a = std::abs(y[u]) / step;
+            uint32_t mag = quantiseMagnitude(a, q.rdoq ? 0.0 : q.acOffset);
+            if (q.rdoq && mag > 0) { // round(a) or one less (0 from 2), by error + lambda bits
+                double bestJ = 1e300;
+                uint32_t best = mag;
+                const uint32_t cand[3] = {mag, mag - 1, 0};
+                for (int t = 0; t < (mag == 2 ? 3 : 2); ++t) {
+                    const double e = a - double(cand[t]);
+                    const double jc =
+                        e * e + q.rdoLambda * (coder.cost(cx, cand[t]) + (cand[t] ? 1.0 : 0.0));
+                    if (jc < bestJ) {
+                        bestJ = jc;
+                        best = cand[t];
+                    }
+                }
+                mag = best;
+            }
+            bits += coder.encode(enc, cx, mag);
             if (mag) {
                 encodeBypass(enc, y[u] < 0);
                 bits += 1;

@@ -23,6 +23,13 @@ struct RdQuantiser {
     double acOffset = 0.10; // plane AC and coefficient residuals
     double dcOffset = 0.10; // plane DC residuals
     double lambda = 0.18;   // step^2 per bit, for the trailing-coefficient trim
+    // Rate-distortion optimised quantisation of the planes: every index (round(|x| / step), one
+    // less, or 0) and the last position of each 8x8 block (0: the block zero) chosen by the
+    // error in step^2 + rdoLambda * the bits in the adaptive models as they stand; the plane
+    // offsets and the trim are then not used. Encoder only: any plane coder's stream format.
+    bool rdoq = false;
+    // The slope of the ranks and block modes (encoder_rd.cpp, kRankLambda): one slope for all.
+    double rdoLambda = 0.1155; // step^2 per bit
 };
 
 // A plane of w x h values (multiples of 8), coded as 8x8 orthonormal DCT blocks in raster order.
@@ -46,13 +53,25 @@ Status decodeRdPlane(ByteReader& in, int w, int h, const std::vector<float>& ste
 // the component and by what component i - 1 coded in the same 8x8 block. A plane whose steps
 // are all <= 0 is not coded (planes[i] may then be null) and decodes as zeros; the next plane
 // then has no reference.
+//
+// Plane coder 3 (METHOD 7-9's eigenimages, coding.coder 3): plane coder 2 with finer magnitude
+// contexts, the escapes' lengths in adaptive models, and the DC of an 8x8 block predicted across
+// dcGroup borders from neighbours that coding.dcShared also marks (the sample blocks, whose
+// planes are the images themselves and continue from tile to tile). A different stream: the
+// coder must be the one the stream was written with.
+struct PlaneSetCoding {
+    int coder = 2;                 // 2 or 3
+    std::vector<uint8_t> dcShared; // coder 3: one flag per 8x8 block (raster order), or empty
+};
 Status encodeRdPlaneSet(const std::vector<const float*>& planes, int w, int h,
                         const std::vector<std::vector<float>>& steps, int dcGroup,
                         const RdQuantiser& q, ByteWriter& out,
                         std::vector<std::vector<float>>* recon,
-                        std::vector<std::vector<double>>* bitsPerBlock);
+                        std::vector<std::vector<double>>* bitsPerBlock,
+                        const PlaneSetCoding& coding = {});
 Status decodeRdPlaneSet(ByteReader& in, int w, int h, const std::vector<std::vector<float>>& steps,
-                        int dcGroup, const std::vector<float*>& out, size_t stride);
+                        int dcGroup, const std::vector<float*>& out, size_t stride,
+                        const PlaneSetCoding& coding = {});
 
 // The order in which the light samples' coefficients are coded and how each is predicted.
 // Farthest-point order over the directions (the sample nearest the zenith first, then always the

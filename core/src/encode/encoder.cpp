@@ -454,7 +454,7 @@ Result<std::vector<Chunk>> encodeRdStreamsStage(const DataSet& data, Model& h,
     bs.rates = {0, 0, 0};
     bs.solver = uint8_t(settings.pca.solver);
     bs.rankMode = uint8_t(settings.rank);
-    bs.method = detail::kMethodRdSets;
+    bs.method = detail::kMethodRdSets3;
     bs.quality = settings.quality;
     std::vector<uint8_t> meta = detail::writeMeta(h, bs);
     Model readBack;
@@ -471,7 +471,7 @@ Result<std::vector<Chunk>> encodeRdStreamsStage(const DataSet& data, Model& h,
     const int pcaK = h.k;
     if (rd->k != h.k || !rd->modes.empty() || !rd->lightBasis.empty()) {
         h.k = rd->k;
-        // 5: with the MODE chunk; 6: with the LBAS chunk (and MODE where any block needs it).
+        // 8: with the MODE chunk; 9: with the LBAS chunk (and MODE where any block needs it).
         bs.method = uint8_t(detail::rdMethod(*rd));
         meta = detail::writeMeta(h, bs);
     }

@@ -88,6 +88,19 @@ std::vector<float> sampleSteps(const BlockLayout& L, int channel, double base) {
     return std::vector<float>(dct, float(base / std::sqrt(kWeights.w[channel])));
 }
 
+// Plane coder 3's options: the sample blocks' DCs predict each other across tile borders.
+PlaneSetCoding planeCoder3(const BlockLayout& L, const std::vector<uint8_t>& modes) {
+    PlaneSetCoding coding;
+    coding.coder = 3;
+    if (modes.empty())
+        return coding;
+    const int dct = (L.paddedWidth / 8) * (L.paddedHeight / 8);
+    coding.dcShared.resize(size_t(dct));
+    for (int d = 0; d < dct; ++d)
+        coding.dcShared[size_t(d)] = modes[size_t(tileOfDctBlock(L, d))] == kBlockSamples;
+    return coding;
+}
+
 int contextClass(int c) {
     return std::min(c, 3);
 }
@@ -228,7 +241,8 @@ auto planesIn(const float* planes, size_t planeSize) {
 template <class PlaneOf, class StepsOf>
 Result<PlanePass> codePlaneSets(const BlockLayout& L, PlaneOf planeOf, int count, int dcGroup,
                                 StepsOf stepsOf, const RdQuantiser& q, int threads,
-                                const std::function<bool()>& cancelledFn) {
+                                const std::function<bool()>& cancelledFn,
+                                const PlaneSetCoding& coding) {
     PlanePass out;
     out.payloads.resize(3);
     out.bits.resize(size_t(count) * 3);
@@ -247,7 +261,7 @@ Result<PlanePass> codePlaneSets(const BlockLayout& L, PlaneOf planeOf, int count
         ByteWriter wr;
         std::vector<std::vector<double>> bits;
         status[size_t(ch)] = encodeRdPlaneSet(planes, L.paddedWidth, L.paddedHeight, steps, dcGroup,
-                                              q, wr, nullptr, &bits);
+                                              q, wr, nullptr, &bits, coding);
         if (!status[size_t(ch)])
             return;
         for (int c = 0; c < count; ++c)
@@ -275,7 +289,9 @@ Result<RdStreams> encodeRdStreams(const Model& h, const Decomposition& dec, cons
     const int nc = h.components(), blocks = L.count(), m = h.count, k = h.k;
     const size_t ps = h.planeSize();
     const double base = rdBaseStep(s.quality);
-    const RdQuantiser q;
+    RdQuantiser q;
+    q.rdoq = true; // the planes' indices by the ranks' slope
+    q.rdoLambda = kRankLambda;
     if (pathDirections.size() != size_t(m))
         return Status::error(ErrorCode::Internal, "rd encoder: one direction per sample needed");
     LightPath path = makeLightPath(pathDirections);
@@ -578,7 +594,7 @@ Result<RdStreams> encodeRdStreams(const Model& h, const Decomposition& dec, cons
     auto e2 = codePlaneSets(
         L, eigenPlane, ncOut, L.block / 8,
         [&](int i) { return eigenSteps(L, sigmaOut, i / 3, i % 3, out.ranks, base); }, q, s.threads,
-        isCancelled);
+        isCancelled, planeCoder3(L, modes));
     if (!e2)
         return e2.status();
     if (!report(0.9))
@@ -643,7 +659,7 @@ Status decodeRdStreams(Model& m, double quality, std::span<const uint8_t> mean,
     const double base = rdBaseStep(quality);
     std::vector<std::span<const uint8_t>> meanParts, eigenParts, coeffParts;
     RELUME_TRY(readParts(mean, 3, meanParts, "MEAN"));
-    const bool planeSets = eigenCoder == 2;
+    const bool planeSets = eigenCoder >= 2;
     RELUME_TRY(readParts(eigen, planeSets ? 3 : size_t(nc) * 3, eigenParts, "EIGN"));
     RELUME_TRY(readParts(coeff, size_t(nc), coeffParts, "COEF"));
     const std::vector<uint8_t> ranks =
@@ -733,6 +749,9 @@ Status decodeRdStreams(Model& m, double quality, std::span<const uint8_t> mean,
             fail(Status::error(s.code(), name + s.message()));
     };
     if (planeSets) {
+        PlaneSetCoding coding;
+        if (eigenCoder == 3)
+            coding = planeCoder3(L, modes);
         parallelFor(6, threads, [&](int i, int) {
             if (i < 3) {
                 decodeMeanPlane(i);
@@ -747,7 +766,7 @@ Status decodeRdStreams(Model& m, double quality, std::span<const uint8_t> mean,
             }
             ByteReader r(eigenParts[size_t(ch)]);
             Status s = decodeRdPlaneSet(r, L.paddedWidth, L.paddedHeight, steps, L.block / 8, out,
-                                        size_t(L.paddedWidth));
+                                        size_t(L.paddedWidth), coding);
             if (s && r.remaining() != 0)
                 s = Status::error(ErrorCode::FormatError, "trailing bytes after a coded plane set");
             if (!s)

@@ -54,18 +54,20 @@ Result<RdStreams> encodeRdStreams(const Model& h, const Decomposition& dec, cons
 
 // Decodes the three chunks into m (whose header, ranks and quality are read already); modes:
 // the MODE chunk's payload, lightBasis the LBAS chunk's (each empty when the bundle has none);
-// eigenCoder 1: one EIGN part per plane (methods 1-3), 2: one plane set per channel (methods 4-6).
+// eigenCoder 1: one EIGN part per plane (methods 1-3), 2: one plane set per channel (methods 4-6),
+// 3: plane sets with plane coder 3 (methods 7-9).
 Status decodeRdStreams(Model& m, double quality, std::span<const uint8_t> mean,
                        std::span<const uint8_t> eigen, std::span<const uint8_t> coeff,
                        std::span<const uint8_t> modes, std::span<const uint8_t> lightBasis,
                        int eigenCoder, int threads);
 
-// The META method of rd streams the encoder writes: 4 (no MODE, no LBAS), 5 (MODE) or 6 (LBAS,
-// MODE where a block keeps its samples): methods 1-3 with the eigenimages as plane sets.
+// The META method of rd streams the encoder writes: 7 (no MODE, no LBAS), 8 (MODE) or 9 (LBAS,
+// MODE where a block keeps its samples): methods 1-3 with the eigenimages as plane sets of plane
+// coder 3.
 inline int rdMethod(const RdStreams& s) {
-    return !s.lightBasis.empty() ? kMethodRdSetsLightBasis
-           : s.modes.empty()     ? kMethodRdSets
-                                 : kMethodRdSetsModes;
+    return !s.lightBasis.empty() ? kMethodRdSets3LightBasis
+           : s.modes.empty()     ? kMethodRdSets3
+                                 : kMethodRdSets3Modes;
 }
 
 } // namespace relume::detail
