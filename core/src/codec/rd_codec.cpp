@@ -24,8 +24,24 @@ constexpr uint32_t kIncrement = 24;
 // Indices beyond this are clamped: far above anything a finite plane at a sane step gives.
 constexpr double kMaxIndex = double(1u << 28);
 
-double modelCost(const AdaptiveModel& m, int s) {
-    return std::log2(double(m.total()) / double(m.frequency(s)));
+// log2(x) for x >= 1 from the position of its leading one and a table over the next 10 bits
+// (exact to 0.0015 bit; below 2^11 to the table's rounding): the encoder's cost estimates call
+// it for every candidate index, where std::log2 was a sixth of the coding time.
+struct Log2Table {
+    float t[1024];
+    Log2Table() {
+        for (int i = 0; i < 1024; ++i)
+            t[i] = float(std::log2(1.0 + double(i) / 1024.0));
+    }
+};
+const Log2Table kLog2;
+[[gnu::always_inline]] inline double fastLog2(uint32_t x) {
+    const int n = std::bit_width(x) - 1;
+    return double(n) + double(kLog2.t[((x << (31 - n)) >> 21) & 1023u]);
+}
+
+[[gnu::always_inline]] inline double modelCost(const AdaptiveModel& m, int s) {
+    return fastLog2(m.total()) - fastLog2(m.frequency(s));
 }
 
 void encodeBypass(RangeEncoder& e, uint32_t bit) {
@@ -81,7 +97,7 @@ public:
           lengths_(adaptiveEscapes ? kMaxEscapeBits + 1 : 1, kIncrement),
           adaptiveEscapes_(adaptiveEscapes) {}
     // Returns the bits spent (estimated from the model before the update).
-    double encode(RangeEncoder& e, int ctx, uint32_t mag) {
+    [[gnu::always_inline]] double encode(RangeEncoder& e, int ctx, uint32_t mag) {
         AdaptiveModel& m = models_[size_t(ctx)];
         if (mag < uint32_t(kDirect)) {
             const double b = modelCost(m, int(mag));
@@ -101,12 +117,15 @@ public:
         return b + bl + double(n - 1);
     }
     // What encode would spend now (the model is not updated).
-    double cost(int ctx, uint32_t mag) const {
+    double cost(int ctx, uint32_t mag) const { return cost(ctx, mag, logTotal(ctx)); }
+    // log2 of the model's total, for cost(ctx, mag, logTotal) over several candidates.
+    double logTotal(int ctx) const { return fastLog2(models_[size_t(ctx)].total()); }
+    double cost(int ctx, uint32_t mag, double logTotal) const {
         const AdaptiveModel& m = models_[size_t(ctx)];
         if (mag < uint32_t(kDirect))
-            return modelCost(m, int(mag));
+            return logTotal - fastLog2(m.frequency(int(mag)));
         const int n = std::bit_width(mag - uint32_t(kDirect) + 1u);
-        return modelCost(m, kDirect) +
+        return logTotal - fastLog2(m.frequency(kDirect)) +
                (adaptiveEscapes_ ? modelCost(lengths_, n) + double(n - 1) : 2.0 * n - 1.0);
     }
     bool decode(RangeDecoder& d, int ctx, uint32_t& mag) {
@@ -189,8 +208,9 @@ constexpr int kLastSymbols = 65; // 0: nothing coded, else 1 + the zigzag positi
 // classes for magnitudes, 5 for the last position). Plane coder 3 (fine) is plane coder 2 with
 // the magnitudes' contexts in more classes (5 for the two magnitudes before in the block, 4 for
 // the left and upper blocks' and 4 for the previous component's, from magnitudes capped at 15
-// instead of 2 and 3), escapes' lengths in adaptive models, and the DC predicted across group
-// borders between blocks that dcShared marks.
+// instead of 2 and 3), `last` by the sum of the left and upper blocks' last positions (6
+// classes), signs in adaptive models, escapes' lengths in adaptive models, and the DC predicted
+// across group borders between blocks that dcShared marks.
 struct PlaneModels {
     bool fine;
     const std::vector<uint8_t>* dcShared = nullptr; // plane coder 3: per 8x8 block, or null
@@ -407,7 +427,7 @@ void reconstructBlock(const int* idx, int last, double step, float pred, DcPredi
 // zero) by the same cost over every position that ends in a nonzero index. Returns the last
 // position; idx holds the indices, zero from there on.
 int rdoQuantise(const double* a, const bool* neg, const PlaneModels& models,
-                const BlockContexts& ctx, int component, double lambda, int* idx) {
+                const BlockContexts& ctx, int component, double lambda, int* idx, int* contexts) {
     std::fill_n(idx, 64, 0);
     int last0 = 0;
     uint32_t q0[64];
@@ -418,18 +438,20 @@ int rdoQuantise(const double* a, const bool* neg, const PlaneModels& models,
     }
     if (last0 == 0)
         return 0;
-    double dSel[64], rSel[64], rEnd[64], zeroAfter[65];
+    double dSel[64], rSel[64], rEnd[64], zeroAfter[65]; // rEnd: the magnitude chosen
     for (int z = 0; z < last0; ++z) {
         const int cx = ctx.magnitude(z, idx);
+        contexts[z] = cx;
+        const double lt = models.mag.logTotal(cx);
         const uint32_t hi = q0[z];
         uint32_t best = 0;
         double bestJ = 1e300, bestD = 0, bestR = 0;
-        uint32_t cand[3] = {hi, hi - 1, 0};
+        const uint32_t cand[3] = {hi, hi - 1, 0};
         const int n = hi == 0 ? 1 : hi == 2 ? 3 : 2;
         for (int t = 0; t < n; ++t) {
             const uint32_t c = cand[t];
             const double e = a[z] - double(c);
-            const double r = models.mag.cost(cx, c) + (c ? 1.0 : 0.0);
+            const double r = models.mag.cost(cx, c, lt) + (c ? 1.0 : 0.0);
             const double j = e * e + lambda * r;
             if (j < bestJ) {
                 bestJ = j;
@@ -441,21 +463,24 @@ int rdoQuantise(const double* a, const bool* neg, const PlaneModels& models,
         idx[z] = neg[z] ? -int(best) : int(best);
         dSel[z] = bestD;
         rSel[z] = bestR;
-        rEnd[z] =
-            best ? models.lastMag.cost(models.lastMagIndex(z, component), best - 1) + 1.0 : 0.0;
+        rEnd[z] = best;
     }
     zeroAfter[last0] = 0;
     for (int z = last0 - 1; z >= 0; --z)
         zeroAfter[z] = zeroAfter[z + 1] + a[z] * a[z];
     const AdaptiveModel& lm = models.last[size_t(ctx.last)];
+    const double lmTotal = fastLog2(lm.total());
     int bestL = 0;
-    double bestJ = zeroAfter[0] + lambda * modelCost(lm, 0);
+    double bestJ = zeroAfter[0] + lambda * (lmTotal - fastLog2(lm.frequency(0)));
     double pd = 0, pr = 0; // error and bits of positions < L - 1 as chosen
     for (int L = 1; L <= last0; ++L) {
         const int z = L - 1;
         if (idx[z] != 0) {
-            const double j =
-                pd + dSel[z] + zeroAfter[L] + lambda * (pr + rEnd[z] + modelCost(lm, L));
+            // Ending here: the last symbol and this magnitude - 1 in the last-magnitude model.
+            const double end =
+                models.lastMag.cost(models.lastMagIndex(z, component), uint32_t(rEnd[z]) - 1) +
+                1.0 + lmTotal - fastLog2(lm.frequency(L));
+            const double j = pd + dSel[z] + zeroAfter[L] + lambda * (pr + end);
             if (j < bestJ) {
                 bestJ = j;
                 bestL = L;
@@ -509,8 +534,11 @@ Status encodePlaneInto(RangeEncoder& enc, PlaneModels& models, const float* plan
                                          "rd plane: a value is NaN or infinite");
             }
             int last = 0;
+            int contexts[64]; // the magnitudes' models, as rdoQuantise found them
+            bool haveContexts = false;
             if (q.rdoq) {
-                last = rdoQuantise(a, neg, models, ctx, component, q.rdoLambda, idx);
+                last = rdoQuantise(a, neg, models, ctx, component, q.rdoLambda, idx, contexts);
+                haveContexts = true;
             } else {
                 for (int z = 0; z < 64; ++z) {
                     const int m = int(quantiseMagnitude(a[z], z == 0 ? q.dcOffset : q.acOffset));
@@ -541,7 +569,8 @@ Status encodePlaneInto(RangeEncoder& enc, PlaneModels& models, const float* plan
                 if (z == last - 1)
                     bits += models.lastMag.encode(enc, models.lastMagIndex(z, component), m - 1);
                 else
-                    bits += models.mag.encode(enc, ctx.magnitude(z, idx), m);
+                    bits += models.mag.encode(
+                        enc, haveContexts ? contexts[z] : ctx.magnitude(z, idx), m);
                 if (m && models.fine) {
                     AdaptiveModel& sm = ctx.sign(models, z);
                     bits += modelCost(sm, idx[z] < 0);

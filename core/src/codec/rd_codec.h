@@ -26,7 +26,8 @@ struct RdQuantiser {
     // Rate-distortion optimised quantisation of the planes: every index (round(|x| / step), one
     // less, or 0) and the last position of each 8x8 block (0: the block zero) chosen by the
     // error in step^2 + rdoLambda * the bits in the adaptive models as they stand; the plane
-    // offsets and the trim are then not used. Encoder only: any plane coder's stream format.
+    // offsets and the trim are then not used. The light-basis coefficient columns likewise per
+    // index (round or one less, 0 from 2). Encoder only: any coder's stream format.
     bool rdoq = false;
     // The slope of the ranks and block modes (encoder_rd.cpp, kRankLambda): one slope for all.
     double rdoLambda = 0.1155; // step^2 per bit
@@ -54,11 +55,13 @@ Status decodeRdPlane(ByteReader& in, int w, int h, const std::vector<float>& ste
 // are all <= 0 is not coded (planes[i] may then be null) and decodes as zeros; the next plane
 // then has no reference.
 //
-// Plane coder 3 (METHOD 7-9's eigenimages, coding.coder 3): plane coder 2 with finer magnitude
-// contexts, the escapes' lengths in adaptive models, and the DC of an 8x8 block predicted across
-// dcGroup borders from neighbours that coding.dcShared also marks (the sample blocks, whose
-// planes are the images themselves and continue from tile to tile). A different stream: the
-// coder must be the one the stream was written with.
+// Plane coder 3 (META methods 7-9's eigenimages, coding.coder 3): plane coder 2 with each sign
+// in an adaptive model chosen by the previous component's sign at the same position (in sample
+// blocks, neighbouring lights' images, whose DCT signs mostly agree), finer magnitude and
+// last-position contexts, the escapes' lengths in an adaptive model, and the DC of an 8x8 block
+// predicted across dcGroup borders from neighbours that coding.dcShared also marks (the sample
+// blocks, whose planes are the images themselves and continue from tile to tile). A different
+// stream: the coder must be the one the stream was written with (CODED_STREAMS.md).
 struct PlaneSetCoding {
     int coder = 2;                 // 2 or 3
     std::vector<uint8_t> dcShared; // coder 3: one flag per 8x8 block (raster order), or empty

@@ -292,6 +292,10 @@ Result<RdStreams> encodeRdStreams(const Model& h, const Decomposition& dec, cons
     RdQuantiser q;
     q.rdoq = true; // the planes' indices by the ranks' slope
     q.rdoLambda = kRankLambda;
+    // The passes that only estimate (ranks, block modes) quantise with the dead zone: the same
+    // decisions (coin, shell, door at quality 38: within 0.2% of the bytes) in less time.
+    RdQuantiser qEstimate = q;
+    qEstimate.rdoq = false;
     if (pathDirections.size() != size_t(m))
         return Status::error(ErrorCode::Internal, "rd encoder: one direction per sample needed");
     LightPath path = makeLightPath(pathDirections);
@@ -399,7 +403,7 @@ Result<RdStreams> encodeRdStreams(const Model& h, const Decomposition& dec, cons
         return cancelled();
     auto e1 = codePlanes(
         L, planesIn(V.data(), ps), nc * 3, L.block / 8,
-        [&](int i) { return eigenSteps(L, sigma, i / 3, i % 3, full, base); }, q, false, true,
+        [&](int i) { return eigenSteps(L, sigma, i / 3, i % 3, full, base); }, qEstimate, false, true,
         s.threads, isCancelled);
     if (!e1)
         return e1.status();
@@ -480,7 +484,7 @@ Result<RdStreams> encodeRdStreams(const Model& h, const Decomposition& dec, cons
         const std::vector<uint8_t> none;
         auto mean0 = codePlanes(
             L, planesIn(dec.meanYcc.data(), ps), 3, 0,
-            [&](int i) { return meanSteps(L, m, i, base, none); }, q, false, true, s.threads,
+            [&](int i) { return meanSteps(L, m, i, base, none); }, qEstimate, false, true, s.threads,
             isCancelled);
         if (!mean0)
             return mean0.status();
@@ -491,7 +495,7 @@ Result<RdStreams> encodeRdStreams(const Model& h, const Decomposition& dec, cons
                 samples->plane(i / 3, i % 3, scratch.data());
                 return static_cast<const float*>(scratch.data());
             },
-            m * 3, L.block / 8, [&](int i) { return sampleSteps(L, i % 3, base); }, q, false, true,
+            m * 3, L.block / 8, [&](int i) { return sampleSteps(L, i % 3, base); }, qEstimate, false, true,
             s.threads, isCancelled);
         if (!raw)
             return raw.status();
