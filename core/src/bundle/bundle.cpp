@@ -233,7 +233,7 @@ Status decodeRdChunks(const StreamChunks& in, const BundleSettings& settings, Mo
     };
     RELUME_TRY(detail::decodeRdStreams(m, settings.quality, in.mean.payload, in.eigen.payload,
                                        in.coeff.payload, payload(mode), payload(basis),
-                                       detail::rdPlaneSets(method) ? 2 : 1, threads));
+                                       detail::rdEigenCoder(method), threads));
     m.buildRgb(threads);
     return Status::ok();
 }
@@ -389,6 +389,9 @@ constexpr StreamMethodEntry kStreamMethods[] = {
     {detail::kMethodRdSets, true, true, decodeRdChunks},
     {detail::kMethodRdSetsModes, true, true, decodeRdChunks},
     {detail::kMethodRdSetsLightBasis, true, true, decodeRdChunks},
+    {detail::kMethodRdSets3, true, true, decodeRdChunks},
+    {detail::kMethodRdSets3Modes, true, true, decodeRdChunks},
+    {detail::kMethodRdSets3LightBasis, true, true, decodeRdChunks},
 };
 
 const StreamMethodEntry* findStreamMethod(uint8_t method) {

@@ -88,6 +88,19 @@ std::vector<float> sampleSteps(const BlockLayout& L, int channel, double base) {
     return std::vector<float>(dct, float(base / std::sqrt(kWeights.w[channel])));
 }
 
+// Plane coder 3's options: the sample blocks' DCs predict each other across tile borders.
+PlaneSetCoding planeCoder3(const BlockLayout& L, const std::vector<uint8_t>& modes) {
+    PlaneSetCoding coding;
+    coding.coder = 3;
+    if (modes.empty())
+        return coding;
+    const int dct = (L.paddedWidth / 8) * (L.paddedHeight / 8);
+    coding.dcShared.resize(size_t(dct));
+    for (int d = 0; d < dct; ++d)
+        coding.dcShared[size_t(d)] = modes[size_t(tileOfDctBlock(L, d))] == kBlockSamples;
+    return coding;
+}
+
 int contextClass(int c) {
     return std::min(c, 3);
 }
@@ -228,7 +241,8 @@ auto planesIn(const float* planes, size_t planeSize) {
 template <class PlaneOf, class StepsOf>
 Result<PlanePass> codePlaneSets(const BlockLayout& L, PlaneOf planeOf, int count, int dcGroup,
                                 StepsOf stepsOf, const RdQuantiser& q, int threads,
-                                const std::function<bool()>& cancelledFn) {
+                                const std::function<bool()>& cancelledFn,
+                                const PlaneSetCoding& coding) {
     PlanePass out;
     out.payloads.resize(3);
     out.bits.resize(size_t(count) * 3);
@@ -247,7 +261,7 @@ Result<PlanePass> codePlaneSets(const BlockLayout& L, PlaneOf planeOf, int count
         ByteWriter wr;
         std::vector<std::vector<double>> bits;
         status[size_t(ch)] = encodeRdPlaneSet(planes, L.paddedWidth, L.paddedHeight, steps, dcGroup,
-                                              q, wr, nullptr, &bits);
+                                              q, wr, nullptr, &bits, coding);
         if (!status[size_t(ch)])
             return;
         for (int c = 0; c < count; ++c)
@@ -275,7 +289,13 @@ Result<RdStreams> encodeRdStreams(const Model& h, const Decomposition& dec, cons
     const int nc = h.components(), blocks = L.count(), m = h.count, k = h.k;
     const size_t ps = h.planeSize();
     const double base = rdBaseStep(s.quality);
-    const RdQuantiser q;
+    RdQuantiser q;
+    q.rdoq = true; // the planes' indices by the ranks' slope
+    q.rdoLambda = kRankLambda;
+    // The passes that only estimate (ranks, block modes) quantise with the dead zone: the same
+    // decisions (coin, shell, door at quality 38: within 0.2% of the bytes) in less time.
+    RdQuantiser qEstimate = q;
+    qEstimate.rdoq = false;
     if (pathDirections.size() != size_t(m))
         return Status::error(ErrorCode::Internal, "rd encoder: one direction per sample needed");
     LightPath path = makeLightPath(pathDirections);
@@ -383,7 +403,7 @@ Result<RdStreams> encodeRdStreams(const Model& h, const Decomposition& dec, cons
         return cancelled();
     auto e1 = codePlanes(
         L, planesIn(V.data(), ps), nc * 3, L.block / 8,
-        [&](int i) { return eigenSteps(L, sigma, i / 3, i % 3, full, base); }, q, false, true,
+        [&](int i) { return eigenSteps(L, sigma, i / 3, i % 3, full, base); }, qEstimate, false, true,
         s.threads, isCancelled);
     if (!e1)
         return e1.status();
@@ -464,7 +484,7 @@ Result<RdStreams> encodeRdStreams(const Model& h, const Decomposition& dec, cons
         const std::vector<uint8_t> none;
         auto mean0 = codePlanes(
             L, planesIn(dec.meanYcc.data(), ps), 3, 0,
-            [&](int i) { return meanSteps(L, m, i, base, none); }, q, false, true, s.threads,
+            [&](int i) { return meanSteps(L, m, i, base, none); }, qEstimate, false, true, s.threads,
             isCancelled);
         if (!mean0)
             return mean0.status();
@@ -475,7 +495,7 @@ Result<RdStreams> encodeRdStreams(const Model& h, const Decomposition& dec, cons
                 samples->plane(i / 3, i % 3, scratch.data());
                 return static_cast<const float*>(scratch.data());
             },
-            m * 3, L.block / 8, [&](int i) { return sampleSteps(L, i % 3, base); }, q, false, true,
+            m * 3, L.block / 8, [&](int i) { return sampleSteps(L, i % 3, base); }, qEstimate, false, true,
             s.threads, isCancelled);
         if (!raw)
             return raw.status();
@@ -578,7 +598,7 @@ Result<RdStreams> encodeRdStreams(const Model& h, const Decomposition& dec, cons
     auto e2 = codePlaneSets(
         L, eigenPlane, ncOut, L.block / 8,
         [&](int i) { return eigenSteps(L, sigmaOut, i / 3, i % 3, out.ranks, base); }, q, s.threads,
-        isCancelled);
+        isCancelled, planeCoder3(L, modes));
     if (!e2)
         return e2.status();
     if (!report(0.9))
@@ -663,7 +683,7 @@ Status decodeRdStreams(Model& m, double quality, std::span<const uint8_t> mean,
     const double base = rdBaseStep(quality);
     std::vector<std::span<const uint8_t>> meanParts, eigenParts, coeffParts;
     RELUME_TRY(readParts(mean, 3, meanParts, "MEAN"));
-    const bool planeSets = eigenCoder == 2;
+    const bool planeSets = eigenCoder >= 2;
     RELUME_TRY(readParts(eigen, planeSets ? 3 : size_t(nc) * 3, eigenParts, "EIGN"));
     RELUME_TRY(readParts(coeff, size_t(nc), coeffParts, "COEF"));
     const std::vector<uint8_t> ranks =
@@ -753,6 +773,9 @@ Status decodeRdStreams(Model& m, double quality, std::span<const uint8_t> mean,
             fail(Status::error(s.code(), name + s.message()));
     };
     if (planeSets) {
+        PlaneSetCoding coding;
+        if (eigenCoder == 3)
+            coding = planeCoder3(L, modes);
         parallelFor(6, threads, [&](int i, int) {
             if (i < 3) {
                 decodeMeanPlane(i);
@@ -772,7 +795,7 @@ Status decodeRdStreams(Model& m, double quality, std::span<const uint8_t> mean,
             }
             ByteReader r(eigenParts[size_t(ch)]);
             Status s = decodeRdPlaneSet(r, L.paddedWidth, L.paddedHeight, steps, L.block / 8, out,
-                                        size_t(L.paddedWidth),
+                                        size_t(L.paddedWidth), coding,
                                         packed ? std::function<void(size_t)>([&](size_t c) {
                                             packPlane(m, int(c), ch, scratch.data());
                                         })
