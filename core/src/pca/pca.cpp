@@ -142,17 +142,35 @@ void orthonormalise(MatrixXd& Y, Eigen::HouseholderQR<MatrixXd>& qr) {
     Y.applyOnTheLeft(qr.householderQ());
 }
 
+// The Gaussian test matrix (n x l) of a seed: the same for every block of an encode, so each
+// thread keeps the last one (its Box-Muller draws cost ~5% of a block's solve).
+const MatrixXd& testMatrix(Index n, Index l, uint64_t seed) {
+    struct Cached {
+        Index n = -1, l = -1;
+        uint64_t seed = 0;
+        MatrixXd omega;
+    };
+    thread_local Cached cached;
+    if (cached.n != n || cached.l != l || cached.seed != seed) {
+        cached.omega.resize(n, l);
+        NormalSource normal(seed);
+        for (Index j = 0; j < l; ++j)
+            for (Index i = 0; i < n; ++i)
+                cached.omega(i, j) = normal.next();
+        cached.n = n;
+        cached.l = l;
+        cached.seed = seed;
+    }
+    return cached.omega;
+}
+
 Triplets solveRandomized(const MatrixXd& M, Index kk, const PcaOptions& options) {
     const Index m = M.rows(), n = M.cols();
     const Index over = std::max(options.oversampling, 0);
     const Index l = std::min(kk + over, std::min(m, n));
     const int passes = std::clamp(options.powerIterations, 0, kMaxPowerIterations);
 
-    MatrixXd omega(n, l);
-    NormalSource normal(options.seed);
-    for (Index j = 0; j < l; ++j)
-        for (Index i = 0; i < n; ++i)
-            omega(i, j) = normal.next();
+    const MatrixXd& omega = testMatrix(n, l, options.seed);
 
     Eigen::HouseholderQR<MatrixXd> qrLeft(m, l), qrRight(n, l);
     MatrixXd Q(m, l);
