@@ -334,15 +334,20 @@ Result<RdStreams> encodeRdStreams(const Model& h, const Decomposition& dec, cons
         parallelFor(nc, s.threads, [&](int c, int) {
             Eigen::MatrixXd& G = grams[size_t(c)];
             G = Eigen::MatrixXd::Zero(m, m);
-            Eigen::VectorXd x(m);
-            for (int b = 0; b < blocks; ++b) {
-                if (c >= rk[size_t(b)])
-                    continue;
-                for (int i = 0; i < m; ++i)
-                    x[i] = A[(size_t(i) * nc + c) * blocks + b];
-                G.selfadjointView<Eigen::Lower>().rankUpdate(x);
-                ++columnsOf[size_t(c)];
+            // The columns of the blocks keeping c, then one blocked rank update (a rank-1
+            // update per block streamed the m x m matrix once per block: m = 300, 1024 blocks,
+            // 32 components took 1.5 G multiply-adds at memory speed).
+            const std::vector<int> tiles = activeTiles(h, rk, c);
+            const Eigen::Index t = Eigen::Index(tiles.size());
+            Eigen::MatrixXd Xt(t, m); // transposed: filled along A's rows
+            for (int i = 0; i < m; ++i) {
+                const float* row = A.data() + (size_t(i) * nc + c) * blocks;
+                for (Eigen::Index j = 0; j < t; ++j)
+                    Xt(j, i) = row[tiles[size_t(j)]];
             }
+            if (t > 0)
+                G.selfadjointView<Eigen::Lower>().rankUpdate(Xt.transpose());
+            columnsOf[size_t(c)] = int(tiles.size());
         });
         Eigen::MatrixXd gram = Eigen::MatrixXd::Zero(m, m);
         int columns = 0;

@@ -145,7 +145,10 @@ Decomposition decomposeBlocks(const DataSet& data, const Model& h, const EncodeS
         if (stop)
             return;
         const int bx = b % L.blocksX, by = b / L.blocksX;
-        Eigen::MatrixXd X(m, n);
+        // Per thread, reused from block to block: a fresh 1.8 MB matrix (m = 300) faults its
+        // pages every time.
+        thread_local Eigen::MatrixXd X;
+        X.resize(m, n);
         // A few images' rows at a time, each image's block gathered contiguously, then written
         // into X's columns in runs (X(i, p) one at a time strides m doubles per value).
         thread_local std::vector<double> rows;

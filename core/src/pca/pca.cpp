@@ -25,6 +25,9 @@ constexpr double kSignTieTolerance = 1e-12;
 // Entries within this relative distance of the largest magnitude count as equally large.
 constexpr double kMagnitudeTieTolerance = 1e-9;
 constexpr int kMaxPowerIterations = 64;
+// The randomized solver's small problem goes through its Gram while every kept singular value
+// is at least this fraction of the largest.
+constexpr double kGramResolved = 1e-6;
 
 // The leading k' singular triplets a solver found, before scaling and sign fixing.
 struct Triplets {
@@ -164,6 +167,19 @@ const MatrixXd& testMatrix(Index n, Index l, uint64_t seed) {
     return cached.omega;
 }
 
+// Orthonormal basis of a float Y's columns (thin Householder Q), in place.
+void orthonormaliseFloat(Eigen::MatrixXf& Y) {
+    Eigen::HouseholderQR<Eigen::MatrixXf> qr(Y);
+    Y.setIdentity();
+    Y.applyOnTheLeft(qr.householderQ());
+}
+
+// Subspace iteration: Q = orth(M Z), Z = orth(M^T Q), starting from M omega. The power passes
+// only steer the subspace, so they run in float (half the products' cost; the subspace they
+// find is within ~1e-7 of the double one's). The last product M Z, its orthonormal basis and
+// everything after are double: Q spans M's range to double precision, so exact ranks stay
+// exact and the factors orthogonal. The small l x n problem Q^T M is solved through its l x l
+// Gram (gramFromLeft, a third of JacobiSVD's cost) while that resolves every kept value.
 Triplets solveRandomized(const MatrixXd& M, Index kk, const PcaOptions& options) {
     const Index m = M.rows(), n = M.cols();
     const Index over = std::max(options.oversampling, 0);
@@ -171,24 +187,42 @@ Triplets solveRandomized(const MatrixXd& M, Index kk, const PcaOptions& options)
     const int passes = std::clamp(options.powerIterations, 0, kMaxPowerIterations);
 
     const MatrixXd& omega = testMatrix(n, l, options.seed);
-
-    Eigen::HouseholderQR<MatrixXd> qrLeft(m, l), qrRight(n, l);
+    Eigen::HouseholderQR<MatrixXd> qrLeft(m, l);
     MatrixXd Q(m, l);
-    Q.noalias() = M * omega;
-    orthonormalise(Q, qrLeft);
-    MatrixXd Z(n, l);
-    for (int pass = 0; pass < passes; ++pass) {
-        Z.noalias() = M.transpose() * Q;
-        orthonormalise(Z, qrRight);
-        Q.noalias() = M * Z;
-        orthonormalise(Q, qrLeft);
+    if (passes > 0) {
+        thread_local Eigen::MatrixXf Mf; // reused: fresh pages fault on every block
+        Mf = M.cast<float>();
+        Eigen::MatrixXf Qf = Mf * omega.cast<float>();
+        orthonormaliseFloat(Qf);
+        Eigen::MatrixXf Zf(n, l);
+        for (int pass = 0; pass < passes; ++pass) {
+            Zf.noalias() = Mf.transpose() * Qf;
+            orthonormaliseFloat(Zf);
+            if (pass + 1 < passes) {
+                Qf.noalias() = Mf * Zf;
+                orthonormaliseFloat(Qf);
+            }
+        }
+        Q.noalias() = M * Zf.cast<double>();
+    } else {
+        Q.noalias() = M * omega;
     }
+    orthonormalise(Q, qrLeft);
     const MatrixXd small = Q.transpose() * M; // l x n
-    Eigen::JacobiSVD<MatrixXd> svd(small, Eigen::ComputeThinU | Eigen::ComputeThinV);
     Triplets t;
-    t.U.noalias() = Q * svd.matrixU().leftCols(kk);
-    t.V = svd.matrixV().leftCols(kk);
-    t.all = svd.singularValues();
+    MatrixXd P;
+    gramFromLeft(small, kk, P, t.V, t.all);
+    // The Gram resolves s_i to ~eps s_0^2 / s_i: where a kept value lies below 1e-6 s_0 (a
+    // range of 1e12 in energy: HDR blocks, a bright pixel on a faint texture, an exact rank
+    // below k), JacobiSVD on the l x n matrix itself.
+    if (!(t.all(kk - 1) >= kGramResolved * t.all(0))) {
+        Eigen::JacobiSVD<MatrixXd> svd(small, Eigen::ComputeThinU | Eigen::ComputeThinV);
+        t.U.noalias() = Q * svd.matrixU().leftCols(kk);
+        t.V = svd.matrixV().leftCols(kk);
+        t.all = svd.singularValues();
+        return t;
+    }
+    t.U.noalias() = Q * P;
     return t;
 }
 
