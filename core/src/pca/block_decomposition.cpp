@@ -141,17 +141,19 @@ Decomposition decomposeBlocks(const DataSet& data, const Model& h, const EncodeS
     const LinearSource src(data.stack, h.domain);
     std::atomic<bool> stop{false};
 
-    parallelFor(blocks, settings.threads, [&](int b, int) {
+    std::vector<Eigen::MatrixXd> work(size_t(resolveThreads(settings.threads)));
+    std::vector<std::vector<double>> gathered(work.size());
+    parallelFor(blocks, settings.threads, [&](int b, int slot) {
         if (stop)
             return;
         const int bx = b % L.blocksX, by = b / L.blocksX;
-        // Per thread, reused from block to block: a fresh 1.8 MB matrix (m = 300) faults its
+        // Per worker, reused from block to block: a fresh 1.8 MB matrix (m = 300) faults its
         // pages every time.
-        thread_local Eigen::MatrixXd X;
+        Eigen::MatrixXd& X = work[size_t(slot)];
         X.resize(m, n);
         // A few images' rows at a time, each image's block gathered contiguously, then written
         // into X's columns in runs (X(i, p) one at a time strides m doubles per value).
-        thread_local std::vector<double> rows;
+        std::vector<double>& rows = gathered[size_t(slot)];
         rows.resize(size_t(kGatherImages) * n);
         for (int i0 = 0; i0 < m; i0 += kGatherImages) {
             const int count = std::min(kGatherImages, m - i0);
