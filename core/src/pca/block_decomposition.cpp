@@ -13,9 +13,6 @@ namespace relume::detail {
 
 namespace {
 
-// Images gathered together into a block's data matrix (their rows: 32 x 768 doubles at B = 16).
-constexpr int kGatherImages = 32;
-
 // The stored samples in the coded domain (linear radiance, as stored, or log), through a table
 // for integer formats.
 class LinearSource {
@@ -142,7 +139,6 @@ Decomposition decomposeBlocks(const DataSet& data, const Model& h, const EncodeS
     std::atomic<bool> stop{false};
 
     std::vector<Eigen::MatrixXd> work(size_t(resolveThreads(settings.threads)));
-    std::vector<std::vector<double>> gathered(work.size());
     parallelFor(blocks, settings.threads, [&](int b, int slot) {
         if (stop)
             return;
@@ -151,32 +147,19 @@ Decomposition decomposeBlocks(const DataSet& data, const Model& h, const EncodeS
         // pages every time.
         Eigen::MatrixXd& X = work[size_t(slot)];
         X.resize(m, n);
-        // A few images' rows at a time, each image's block gathered contiguously, then written
-        // into X's columns in runs (X(i, p) one at a time strides m doubles per value).
-        std::vector<double>& rows = gathered[size_t(slot)];
-        rows.resize(size_t(kGatherImages) * n);
-        for (int i0 = 0; i0 < m; i0 += kGatherImages) {
-            const int count = std::min(kGatherImages, m - i0);
-            for (int ii = 0; ii < count; ++ii) {
-                double* row = rows.data() + size_t(ii) * n;
-                for (int yy = 0; yy < B; ++yy) {
-                    const int y = std::min(by * B + yy, L.height - 1);
-                    for (int xx = 0; xx < B; ++xx) {
-                        const int x = std::min(bx * B + xx, L.width - 1);
-                        float rgb[3] = {0, 0, 0}, ycc[3];
-                        src.rgb(i0 + ii, x, y, rgb);
-                        rgbToYcc(rgb[0], rgb[1], rgb[2], ycc[0], ycc[1], ycc[2]);
-                        const int p = yy * B + xx;
-                        row[p] = ycc[0];
-                        row[B2 + p] = ycc[1];
-                        row[2 * B2 + p] = ycc[2];
-                    }
+        for (int i = 0; i < m; ++i) {
+            for (int yy = 0; yy < B; ++yy) {
+                const int y = std::min(by * B + yy, L.height - 1);
+                for (int xx = 0; xx < B; ++xx) {
+                    const int x = std::min(bx * B + xx, L.width - 1);
+                    float rgb[3] = {0, 0, 0}, ycc[3];
+                    src.rgb(i, x, y, rgb);
+                    rgbToYcc(rgb[0], rgb[1], rgb[2], ycc[0], ycc[1], ycc[2]);
+                    const int p = yy * B + xx;
+                    X(i, p) = ycc[0];
+                    X(i, B2 + p) = ycc[1];
+                    X(i, 2 * B2 + p) = ycc[2];
                 }
-            }
-            for (int p = 0; p < n; ++p) {
-                double* col = X.data() + size_t(p) * m + i0;
-                for (int ii = 0; ii < count; ++ii)
-                    col[ii] = rows[size_t(ii) * n + p];
             }
         }
         const Eigen::RowVectorXd mean = X.colwise().mean();
