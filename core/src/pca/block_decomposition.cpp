@@ -138,11 +138,15 @@ Decomposition decomposeBlocks(const DataSet& data, const Model& h, const EncodeS
     const LinearSource src(data.stack, h.domain);
     std::atomic<bool> stop{false};
 
-    parallelFor(blocks, settings.threads, [&](int b, int) {
+    std::vector<Eigen::MatrixXd> work(size_t(resolveThreads(settings.threads)));
+    parallelFor(blocks, settings.threads, [&](int b, int slot) {
         if (stop)
             return;
         const int bx = b % L.blocksX, by = b / L.blocksX;
-        Eigen::MatrixXd X(m, n);
+        // Per worker, reused from block to block: a fresh 1.8 MB matrix (m = 300) faults its
+        // pages every time.
+        Eigen::MatrixXd& X = work[size_t(slot)];
+        X.resize(m, n);
         for (int i = 0; i < m; ++i) {
             for (int yy = 0; yy < B; ++yy) {
                 const int y = std::min(by * B + yy, L.height - 1);
