@@ -475,8 +475,9 @@ private slots:
         QVERIFY(!panel->colorBox()->isVisibleTo(panel)); // rd: mixed only
         const auto first = w->session()->current();
         QCOMPARE(first->settings.profile, relume::Profile::Rd);
-        // Rd streams with the eigenimages as plane sets (4; 5 with MODE, 6 with LBAS).
-        QVERIFY2(methodOf(first) >= 4 && methodOf(first) <= 6,
+        // Rd streams with the eigenimages as plane sets of plane coder 3 (7; 8 with MODE, 9 with
+        // LBAS).
+        QVERIFY2(methodOf(first) >= 7 && methodOf(first) <= 9,
                  qPrintable(QString::number(methodOf(first))));
         QCOMPARE(qualityOf(first), 38.0);
         QVERIFY2(statsValue("Codec").startsWith("Profile rd, quality 38.0 dB"),
@@ -552,7 +553,7 @@ private slots:
         QCOMPARE(panel->settings().k, std::min(32, w->session()->maxK()));
         QCOMPARE(panel->settings().color, relume::ColorMode::Mixed);
         waitFor([](const EncodeSnapshot& s) { return s.settings.profile == relume::Profile::Rd; });
-        QVERIFY(methodOf(w->session()->current()) >= 4);           // rd again
+        QVERIFY(methodOf(w->session()->current()) >= 7);           // rd again
         QCOMPARE(w->session()->current()->settings.quality, 30.0); // the quality stayed
 
         // A bundle from disk shows the method and quality it was coded with, read-only.
