@@ -2,6 +2,8 @@
 
 #include "render/preview_compose.h"
 
+#include "relume/color.h"
+
 #include <algorithm>
 #include <array>
 #include <cmath>
@@ -85,8 +87,10 @@ QImage rgbImage(const float* rgb, int stride, int w, int h, relume::Transfer tra
         const float* src = rgb + size_t(y) * stride * 3;
         for (int x = 0; x < w; ++x) {
             int c[3];
-            for (int k = 0; k < 3; ++k)
-                c[k] = int(std::lround(encodeDisplay(src[x * 3 + k], transfer) * 255.0f));
+            for (int k = 0; k < 3; ++k) // sRGB: the table-driven code, no pow per value
+                c[k] = transfer == relume::Transfer::SRGB
+                           ? int(relume::linearToSrgb8(src[x * 3 + k]))
+                           : int(std::lround(encodeDisplay(src[x * 3 + k], transfer) * 255.0f));
             row[x] = qRgb(c[0], c[1], c[2]);
         }
     }
