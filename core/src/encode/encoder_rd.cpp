@@ -408,8 +408,8 @@ Result<RdStreams> encodeRdStreams(const Model& h, const Decomposition& dec, cons
         return cancelled();
     auto e1 = codePlanes(
         L, planesIn(V.data(), ps), nc * 3, L.block / 8,
-        [&](int i) { return eigenSteps(L, sigma, i / 3, i % 3, full, base); }, qEstimate, false, true,
-        s.threads, isCancelled);
+        [&](int i) { return eigenSteps(L, sigma, i / 3, i % 3, full, base); }, qEstimate, false,
+        true, s.threads, isCancelled);
     if (!e1)
         return e1.status();
     out.passes = 1;
@@ -489,8 +489,8 @@ Result<RdStreams> encodeRdStreams(const Model& h, const Decomposition& dec, cons
         const std::vector<uint8_t> none;
         auto mean0 = codePlanes(
             L, planesIn(dec.meanYcc.data(), ps), 3, 0,
-            [&](int i) { return meanSteps(L, m, i, base, none); }, qEstimate, false, true, s.threads,
-            isCancelled);
+            [&](int i) { return meanSteps(L, m, i, base, none); }, qEstimate, false, true,
+            s.threads, isCancelled);
         if (!mean0)
             return mean0.status();
         auto raw = codePlanes(
@@ -500,8 +500,8 @@ Result<RdStreams> encodeRdStreams(const Model& h, const Decomposition& dec, cons
                 samples->plane(i / 3, i % 3, scratch.data());
                 return static_cast<const float*>(scratch.data());
             },
-            m * 3, L.block / 8, [&](int i) { return sampleSteps(L, i % 3, base); }, qEstimate, false, true,
-            s.threads, isCancelled);
+            m * 3, L.block / 8, [&](int i) { return sampleSteps(L, i % 3, base); }, qEstimate,
+            false, true, s.threads, isCancelled);
         if (!raw)
             return raw.status();
         std::vector<uint8_t> mode(size_t(blocks), kBlockPca);
