@@ -18,23 +18,6 @@ using namespace relume;
 
 namespace {
 
-// 80 x 72 under 4 x 6 lights, tiles of 32 (3 x 3, the last column 16 px, the last row 8).
-std::string encodeSmallTiled(const std::string& dir) {
-    DataSet data = test::smallSample(80, 4, 6);
-    ImageStack cut;
-    cut.allocate(80, 72, data.stack.count, data.stack.format, data.stack.transfer);
-    for (int i = 0; i < data.stack.count; ++i)
-        std::copy_n(data.stack.u8Image(i), size_t(80) * 72 * 3, cut.u8Image(i));
-    data.stack = std::move(cut);
-    EncodeSettings s;
-    s.threads = 2;
-    TiledOptions o;
-    o.tileSize = 32;
-    const std::string path = dir + "/t.relume";
-    EXPECT_TRUE(encodeTiled(data, s, o, path));
-    return path;
-}
-
 // The tiles' relighting at the captured lights, each tile relit on its own, as one reference.
 WebReference tilesReference(const std::string& path) {
     auto reader = TiledBundleReader::open(path);
@@ -78,7 +61,8 @@ WebReference wholeReference(const std::string& path) {
 TEST(PtmTiled, TheFileIsTheTilesFitAndReadsBackAtTheReportedPsnr) {
     const test::TempDir tmp("ptm_tiled", "roundtrip");
     const std::string dir = tmp.path.string();
-    const std::string bundle = encodeSmallTiled(dir);
+    const std::string bundle = test::encodeSmallTiled(dir, EncodeSettings{}.quality);
+    ASSERT_FALSE(bundle.empty());
     std::vector<std::string> stages;
     auto r = exportPtmTiled(bundle, dir + "/t.ptm", true, 2, [&](std::string_view stage, double) {
         if (stages.empty() || stages.back() != stage)
@@ -145,7 +129,8 @@ TEST(PtmTiled, TheFileIsTheTilesFitAndReadsBackAtTheReportedPsnr) {
 TEST(PtmTiled, BadBundlesAreRefusedByNameAndLeaveNoFile) {
     const test::TempDir tmp("ptm_tiled", "bad");
     const std::string dir = tmp.path.string();
-    const std::string bundle = encodeSmallTiled(dir);
+    const std::string bundle = test::encodeSmallTiled(dir, EncodeSettings{}.quality);
+    ASSERT_FALSE(bundle.empty());
     auto bytes = readFile(bundle);
     ASSERT_TRUE(bytes);
     // A flipped byte inside a tile: that tile's error, naming the file; nothing written.

@@ -16,24 +16,6 @@ using namespace relume;
 
 namespace {
 
-// 80 x 72 under 4 x 6 lights, tiles of 32: 3 x 3 tiles, the last column 16 px, the last row 8.
-std::string encodeSmallTiled(const std::string& dir) {
-    DataSet data = test::smallSample(80, 4, 6);
-    ImageStack cut;
-    cut.allocate(80, 72, data.stack.count, data.stack.format, data.stack.transfer);
-    for (int i = 0; i < data.stack.count; ++i)
-        std::copy_n(data.stack.u8Image(i), size_t(80) * 72 * 3, cut.u8Image(i));
-    data.stack = std::move(cut);
-    EncodeSettings s;
-    s.threads = 2;
-    s.quality = 30; // coarse: seams the filter has work on
-    TiledOptions o;
-    o.tileSize = 32;
-    const std::string path = dir + "/t.relume";
-    EXPECT_TRUE(encodeTiled(data, s, o, path));
-    return path;
-}
-
 std::vector<Light> twoLights() {
     Light a, b;
     a.dir = Eigen::Vector3d(0.3, 0.2, 0.93).normalized();
@@ -51,7 +33,9 @@ bool atSeam(int x, int y, int T) {
 
 TEST(TileSeams, TilesRelitWithMarginsEqualTheWholeImageRelit) {
     const test::TempDir tmp("tile_seams", "relight");
-    const std::string bundle = encodeSmallTiled(tmp.path.string());
+    const std::string bundle =
+        test::encodeSmallTiled(tmp.path.string(), 30); // coarse: seams the filter works on
+    ASSERT_FALSE(bundle.empty());
     auto viewer = TiledViewer::open(bundle, uint64_t(64) << 20, 2);
     ASSERT_TRUE(viewer) << viewer.status().message();
     const TiledIndex& ix = (*viewer)->index();
@@ -140,7 +124,9 @@ TEST(TileSeams, TilesRelitWithMarginsEqualTheWholeImageRelit) {
 
 TEST(TileSeams, JoinedCutsAreTheJoinCutAndCornersAreNeeded) {
     const test::TempDir tmp("tile_seams", "join");
-    const std::string bundle = encodeSmallTiled(tmp.path.string());
+    const std::string bundle =
+        test::encodeSmallTiled(tmp.path.string(), 30); // coarse: seams the filter works on
+    ASSERT_FALSE(bundle.empty());
     auto reader = TiledBundleReader::open(bundle);
     ASSERT_TRUE(reader);
     std::vector<Model> tiles;

@@ -6,8 +6,10 @@
 #include "relume/encoder.h"
 #include "relume/light_grid.h"
 #include "relume/sample_scene.h"
+#include "relume/tiled_bundle.h"
 
 #include <Eigen/Core>
+#include <algorithm>
 #include <cmath>
 #include <filesystem>
 #include <functional>
@@ -51,6 +53,24 @@ inline DataSet smallSample(int size = 64, int theta = 6, int phi = 8) {
     o.thetaCount = theta;
     o.phiCount = phi;
     return makeSampleDataSet(o);
+}
+
+// An 80 x 72 sample under 4 x 6 lights encoded tiled (tiles of 32: 3 x 3, the last column 16 px,
+// the last row 8) at `quality` into dir/t.relume; returns the path ("" if the encode failed).
+inline std::string encodeSmallTiled(const std::string& dir, double quality) {
+    DataSet data = smallSample(80, 4, 6);
+    ImageStack cut;
+    cut.allocate(80, 72, data.stack.count, data.stack.format, data.stack.transfer);
+    for (int i = 0; i < data.stack.count; ++i)
+        std::copy_n(data.stack.u8Image(i), size_t(80) * 72 * 3, cut.u8Image(i));
+    data.stack = std::move(cut);
+    EncodeSettings s;
+    s.threads = 2;
+    s.quality = quality;
+    TiledOptions o;
+    o.tileSize = 32;
+    const std::string path = dir + "/t.relume";
+    return encodeTiled(data, s, o, path) ? path : std::string();
 }
 
 // m images of w x h, 8-bit, pixel value from fn(image, x, y, channel) in [0, 255].

@@ -54,6 +54,23 @@ bool decodeBypass(RangeDecoder& d, uint32_t& bit) {
     return !d.failed();
 }
 
+// The n - 1 bits of u (n = bit_width(u)) below its leading one, as bypass bits, high first.
+void encodeBelowLeadingOne(RangeEncoder& e, uint32_t u, int n) {
+    for (int i = n - 2; i >= 0; --i)
+        encodeBypass(e, (u >> i) & 1);
+}
+// u from those bits, given n.
+bool decodeBelowLeadingOne(RangeDecoder& d, int n, uint32_t& u) {
+    u = 1;
+    for (int i = 0; i < n - 1; ++i) {
+        uint32_t bit = 0;
+        if (!decodeBypass(d, bit))
+            return false;
+        u = (u << 1) | bit;
+    }
+    return true;
+}
+
 // Order-0 Exp-Golomb of v: the length of v + 1 in unary, then its bits below the leading one.
 double encodeEscape(RangeEncoder& e, uint32_t v) {
     const uint32_t u = v + 1;
@@ -61,8 +78,7 @@ double encodeEscape(RangeEncoder& e, uint32_t v) {
     for (int i = 1; i < n; ++i)
         encodeBypass(e, 1);
     encodeBypass(e, 0);
-    for (int i = n - 2; i >= 0; --i)
-        encodeBypass(e, (u >> i) & 1);
+    encodeBelowLeadingOne(e, u, n);
     return 2.0 * n - 1;
 }
 
@@ -77,12 +93,8 @@ bool decodeEscape(RangeDecoder& d, uint32_t& v) {
             return false;
     }
     uint32_t u = 1;
-    for (int i = 0; i < n - 1; ++i) {
-        uint32_t bit = 0;
-        if (!decodeBypass(d, bit))
-            return false;
-        u = (u << 1) | bit;
-    }
+    if (!decodeBelowLeadingOne(d, n, u))
+        return false;
     v = u - 1;
     return true;
 }
@@ -112,8 +124,7 @@ public:
         const int n = std::bit_width(u);
         const double bl = modelCost(lengths_, n);
         lengths_.encode(e, n);
-        for (int i = n - 2; i >= 0; --i)
-            encodeBypass(e, (u >> i) & 1);
+        encodeBelowLeadingOne(e, u, n);
         return b + bl + double(n - 1);
     }
     // What encode would spend now (the model is not updated).
@@ -147,12 +158,8 @@ public:
         if (n < 1) // 0 is never coded; -1 is corrupt input
             return false;
         uint32_t u = 1;
-        for (int i = 0; i < n - 1; ++i) {
-            uint32_t bit = 0;
-            if (!decodeBypass(d, bit))
-                return false;
-            u = (u << 1) | bit;
-        }
+        if (!decodeBelowLeadingOne(d, n, u))
+            return false;
         mag = u - 1 + uint32_t(kDirect);
         return true;
     }
