@@ -6,8 +6,10 @@
 
 #include <algorithm>
 #include <atomic>
+#include <bit>
 #include <cmath>
 #include <cstdlib>
+#include <memory>
 #include <mutex>
 #include <sstream>
 #include <type_traits>
@@ -165,10 +167,20 @@ inline int16_t quantise16(float v) {
     return int16_t((v + 12582912.0f) - 12582912.0f);
 }
 
+// A packed YCrCb tile (its Y, Cr and Cb planes of n values one after the other) to R, G and B
+// planes, as yccToRgb takes each value (restrict: the compiler vectorises it).
+inline void tileToRgb(const float* __restrict t, size_t n, float* __restrict r, float* __restrict g,
+                      float* __restrict b) {
+    for (size_t p = 0; p < n; ++p)
+        yccToRgb(t[p], t[n + p], t[2 * n + p], r[p], g[p], b[p]);
+}
+
 struct CompactEigen {
     bool valid = false;
     int blocks = 0;
-    std::vector<int16_t> values;
+    // Every value is written below (each kept tile's rows cover its block row's stride), so the
+    // array is not zero-filled first.
+    std::unique_ptr<int16_t[]> values;
     std::vector<int64_t> at; // [comp * blocks + block]: its first row's values, -1 beyond the rank
     std::vector<size_t> rowStride; // [block row]: from one pixel row of its terms to the next
     std::vector<float> scale;      // [comp * blocks + block]
@@ -199,59 +211,70 @@ struct CompactEigen {
             rowStride[size_t(by)] = kept * n;
             total += kept * n * B;
         }
-        values.resize(total);
+        values.reset(new int16_t[total]);
         scale.assign(size_t(nc) * blocks, 0.0f);
         std::atomic<bool> finite{true};
         parallelFor(blocks, 0, [&](int b, int) {
             const int by = b / L.blocksX, bx = b % L.blocksX;
             const size_t x0 = size_t(bx) * B * 3;
-            std::vector<float> rgb; // a packed tile in RGB, row r at r * n
+            const size_t tb = size_t(B) * B;
+            std::vector<float> rgb; // a packed tile in RGB: the R, G and B planes (tb each)
             if (fromPacked)
-                rgb.resize(n * size_t(B));
+                rgb.resize(3 * tb);
+            // The largest magnitude: the largest of the values' bits without the sign (for
+            // non-negative floats the bits order as the values do, infinity above every finite
+            // value and NaN above infinity), an integer maximum the compiler vectorises.
+            auto magnitudeBits = [](float v) { return std::bit_cast<uint32_t>(v) & 0x7fffffffu; };
             for (int j = 0; j < nc; ++j) {
                 const int64_t first = at[size_t(j) * blocks + b];
                 if (first < 0)
                     continue;
-                // Row r of the block's RGB values: the full plane's, or the packed tile's taken
-                // to RGB as Model::buildRgb takes the planes (the same values).
+                // The block's RGB values: the full plane's, or the packed tile's taken to RGB
+                // as Model::buildRgb takes the planes (the same values), plane by plane so that
+                // the conversion vectorises.
+                uint32_t largestBits = 0;
                 const float* src = nullptr;
-                size_t rowStep = n;
                 if (fromPacked) {
                     const float* t = m.packedTile(j, b);
-                    const size_t tb = size_t(B) * B;
-                    for (size_t p = 0; p < tb; ++p)
-                        yccToRgb(t[p], t[tb + p], t[2 * tb + p], rgb[p * 3], rgb[p * 3 + 1],
-                                 rgb[p * 3 + 2]);
-                    src = rgb.data();
+                    float* R = rgb.data();
+                    float* G = R + tb;
+                    float* Bl = G + tb;
+                    tileToRgb(t, tb, R, G, Bl);
+                    for (size_t i = 0; i < 3 * tb; ++i)
+                        largestBits = std::max(largestBits, magnitudeBits(R[i]));
                 } else {
                     src = m.eigenRgb.data() + size_t(j) * ps * 3 + size_t(by * B) * pw * 3 + x0;
-                    rowStep = size_t(pw) * 3;
-                }
-                float largest = 0;
-                bool bad = false;
-                for (int y = 0; y < B; ++y) {
-                    const float* row = src + size_t(y) * rowStep;
-                    for (size_t i = 0; i < n; ++i) {
-                        bad = bad || !std::isfinite(row[i]);
-                        largest = std::max(largest, std::abs(row[i]));
+                    for (int y = 0; y < B; ++y) {
+                        const float* row = src + size_t(y) * pw * 3;
+                        for (size_t i = 0; i < n; ++i)
+                            largestBits = std::max(largestBits, magnitudeBits(row[i]));
                     }
                 }
-                if (bad)
+                if (largestBits >= 0x7f800000u) // an infinity or a NaN
                     finite = false;
+                const float largest =
+                    largestBits >= 0x7f800000u ? 0.0f : std::bit_cast<float>(largestBits);
                 const float sc = largest > 0 ? largest / 32767.0f : 0.0f;
                 const float inv = largest > 0 ? 32767.0f / largest : 0.0f;
                 scale[size_t(j) * blocks + b] = sc;
-                int16_t* out = values.data() + first;
+                int16_t* out = values.get() + first;
                 for (int y = 0; y < B; ++y, out += rowStride[size_t(by)]) {
-                    const float* row = src + size_t(y) * rowStep;
-                    for (size_t i = 0; i < n; ++i)
-                        out[i] = quantise16(row[i] * inv);
+                    if (fromPacked) {
+                        const float* R = rgb.data() + size_t(y) * B;
+                        for (int x = 0; x < B; ++x)
+                            for (int c = 0; c < 3; ++c)
+                                out[x * 3 + c] = quantise16(R[size_t(c) * tb + x] * inv);
+                    } else {
+                        const float* row = src + size_t(y) * pw * 3;
+                        for (size_t i = 0; i < n; ++i)
+                            out[i] = quantise16(row[i] * inv);
+                    }
                 }
             }
         });
         valid = finite; // a non-finite plane keeps the floats (their NaN shows as it does)
         if (!valid) {
-            values.clear();
+            values.reset();
             scale.clear();
             at.clear();
         }
@@ -260,7 +283,7 @@ struct CompactEigen {
     // block row); null beyond its rank.
     const int16_t* tile(int j, int b) const {
         const int64_t first = at[size_t(j) * blocks + b];
-        return first < 0 ? nullptr : values.data() + first;
+        return first < 0 ? nullptr : values.get() + first;
     }
     size_t strideOf(int blockRow) const { return rowStride[size_t(blockRow)]; }
     float scaleOf(int j, int b) const { return scale[size_t(j) * blocks + b]; }
