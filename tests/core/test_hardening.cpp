@@ -501,10 +501,10 @@ TEST(Hardening, WrongVersionIsRejectedByName) {
     }
     // The META chunk's own revision.
     auto bad = withPayload(mixedBundle(), bundle::kTagMeta,
-                           [](std::vector<uint8_t>& p) { put<uint32_t>(p, 0, 3); });
+                           [](std::vector<uint8_t>& p) { put<uint32_t>(p, 0, 4); });
     auto r = decodeBundle(bad);
     ASSERT_FALSE(r.isOk());
-    EXPECT_NE(r.status().message().find("revision 3"), std::string::npos) << r.status().message();
+    EXPECT_NE(r.status().message().find("revision 4"), std::string::npos) << r.status().message();
 }
 
 // Sizes that would allocate gigabytes if believed: each rejected before it allocates.

@@ -73,7 +73,9 @@ QImage greyPlaneImage(const float* plane, int stride, int w, int h, bool srgb) {
         auto* row = reinterpret_cast<QRgb*>(img.scanLine(y));
         const float* src = plane + size_t(y) * stride;
         for (int x = 0; x < w; ++x) {
-            const int v = int(std::lround(encodeDisplay(src[x], transfer) * 255.0f));
+            // sRGB: the table-driven code (no pow per value, as rgbImage)
+            const int v = srgb ? int(relume::linearToSrgb8(src[x]))
+                               : int(std::lround(encodeDisplay(src[x], transfer) * 255.0f));
             row[x] = qRgb(v, v, v);
         }
     }

@@ -4,20 +4,67 @@
 #include "relume/bundle_format.h"
 #include "util/byte_io.h"
 
+#include <zlib.h>
+
 #include <cmath>
+#include <cstring>
 
 namespace relume::detail {
 
 namespace {
 // Revision 1: the Lloyd-Max streams in linear radiance. Revision 2 adds the method, the coded
-// domain and the quality after the rates. Revision 1 is still written when it says everything.
-constexpr uint32_t kMetaRevision = 2;
+// domain and the quality after the rates. Revision 3 (the rd methods) keeps revision 2's fields
+// and deflates the sample table: the names front-coded, the directions' doubles byte plane by
+// byte plane (a 1200-light grid's table: 52 KB as revision 2, about a third of it deflated).
+// Revision 1 is still written when it says everything, revision 2 by profile paper.
+constexpr uint32_t kMetaRevision = 3;
+constexpr size_t kMaxName = 1024;
+
+void putVarint(std::vector<uint8_t>& out, uint32_t v) {
+    while (v >= 0x80) {
+        out.push_back(uint8_t(v | 0x80));
+        v >>= 7;
+    }
+    out.push_back(uint8_t(v));
+}
+
+// The sample table before deflation: per sample the length of the prefix it shares with the
+// previous name and the rest of its name (varints, then the bytes), then the 3 * count
+// direction components (x, y, z per sample) as 8 byte planes, the lowest byte of every value
+// first.
+std::vector<uint8_t> sampleTable(const Model& h) {
+    std::vector<uint8_t> raw;
+    const std::string* previous = nullptr;
+    for (int i = 0; i < h.count; ++i) {
+        const std::string& name = h.names[size_t(i)];
+        size_t shared = 0;
+        if (previous)
+            while (shared < name.size() && shared < previous->size() &&
+                   name[shared] == (*previous)[shared])
+                ++shared;
+        putVarint(raw, uint32_t(shared));
+        putVarint(raw, uint32_t(name.size() - shared));
+        raw.insert(raw.end(), name.begin() + std::ptrdiff_t(shared), name.end());
+        previous = &name;
+    }
+    const size_t values = size_t(h.count) * 3, at = raw.size();
+    raw.resize(at + values * 8);
+    for (size_t v = 0; v < values; ++v) {
+        uint64_t bits = 0;
+        const double d = h.directions[v / 3][Eigen::Index(v % 3)];
+        std::memcpy(&bits, &d, 8);
+        for (size_t byte = 0; byte < 8; ++byte)
+            raw[at + byte * values + v] = uint8_t(bits >> (8 * byte));
+    }
+    return raw;
+}
 } // namespace
 
 std::vector<uint8_t> writeMeta(const Model& h, const BundleSettings& s) {
     ByteWriter w;
     const bool revision1 = s.method == 0 && h.domain == CodedDomain::Linear;
-    w.u32(revision1 ? 1 : kMetaRevision);
+    const uint32_t revision = revision1 ? 1 : s.method == 0 ? 2 : kMetaRevision;
+    w.u32(revision);
     w.u32(uint32_t(h.layout.width));
     w.u32(uint32_t(h.layout.height));
     w.u32(uint32_t(h.layout.block));
@@ -35,6 +82,17 @@ std::vector<uint8_t> writeMeta(const Model& h, const BundleSettings& s) {
         w.u8(s.method);
         w.u8(uint8_t(h.domain));
         w.f64(s.quality);
+    }
+    if (revision == 3) {
+        const std::vector<uint8_t> raw = sampleTable(h);
+        uLongf packedSize = compressBound(uLong(raw.size()));
+        std::vector<uint8_t> packed(packedSize);
+        if (compress2(packed.data(), &packedSize, raw.data(), uLong(raw.size()), 9) != Z_OK)
+            packedSize = 0; // cannot happen with compressBound's room; caught by the reader
+        packed.resize(packedSize);
+        w.u32(uint32_t(raw.size()));
+        w.blob(packed);
+        return w.take();
     }
     for (int i = 0; i < h.count; ++i) {
         w.str(h.names[size_t(i)]);
@@ -105,13 +163,66 @@ Status readInterp(std::span<const uint8_t> payload, InterpolationParams& out) {
     return Status::ok();
 }
 
+namespace {
+
+bool getVarint(std::span<const uint8_t> in, size_t& at, uint32_t& v) {
+    v = 0;
+    for (int shift = 0; shift < 35; shift += 7) {
+        if (at >= in.size())
+            return false;
+        const uint8_t b = in[at++];
+        v |= uint32_t(b & 0x7f) << shift;
+        if (!(b & 0x80))
+            return shift < 28 || b < 16;
+    }
+    return false;
+}
+
+// Revision 3's inflated sample table (sampleTable above) into names and unit directions.
+template <class Bad>
+Status readSampleTable(std::span<const uint8_t> table, uint32_t count, Model& h, const Bad& bad) {
+    size_t at = 0;
+    for (uint32_t i = 0; i < count; ++i) {
+        uint32_t shared = 0, rest = 0;
+        if (!getVarint(table, at, shared) || !getVarint(table, at, rest))
+            return bad("sample table: name " + std::to_string(i) + " truncated");
+        const size_t before = i > 0 ? h.names[i - 1].size() : 0;
+        if (shared > before || uint64_t(shared) + rest > kMaxName || rest > table.size() - at)
+            return bad("sample table: name " + std::to_string(i) + " out of range");
+        h.names[i] = (i > 0 ? h.names[i - 1].substr(0, shared) : std::string()) +
+                     std::string(reinterpret_cast<const char*>(table.data() + at), rest);
+        at += rest;
+    }
+    const size_t values = size_t(count) * 3;
+    if (table.size() - at != values * 8)
+        return bad("sample table: " + std::to_string(table.size() - at) +
+                   " bytes of directions for " + std::to_string(count) + " samples");
+    for (uint32_t i = 0; i < count; ++i) {
+        double xyz[3];
+        for (size_t c = 0; c < 3; ++c) {
+            const size_t v = size_t(i) * 3 + c;
+            uint64_t bits = 0;
+            for (size_t byte = 0; byte < 8; ++byte)
+                bits |= uint64_t(table[at + byte * values + v]) << (8 * byte);
+            std::memcpy(&xyz[c], &bits, 8);
+        }
+        const double n = std::sqrt(xyz[0] * xyz[0] + xyz[1] * xyz[1] + xyz[2] * xyz[2]);
+        if (!std::isfinite(n) || n < 1e-12)
+            return bad("sample " + std::to_string(i) + " has an invalid direction");
+        h.directions[i] = Eigen::Vector3d(xyz[0], xyz[1], xyz[2]) / n;
+    }
+    return Status::ok();
+}
+
+} // namespace
+
 Status readMeta(std::span<const uint8_t> payload, Model& h, BundleSettings& s) {
     ByteReader r(payload);
     auto bad = [](const std::string& what) {
         return Status::error(ErrorCode::FormatError, "META chunk: " + what);
     };
     const uint32_t revision = r.u32();
-    if (!r.failed() && revision != 1 && revision != kMetaRevision)
+    if (!r.failed() && (revision < 1 || revision > kMetaRevision))
         return bad("unknown revision " + std::to_string(revision));
     const uint32_t width = r.u32(), height = r.u32(), block = r.u32(), count = r.u32(), k = r.u32();
     const uint8_t color = r.u8(), transfer = r.u8(), format = r.u8();
@@ -149,9 +260,28 @@ Status readMeta(std::span<const uint8_t> payload, Model& h, BundleSettings& s) {
         return bad("unknown coded domain");
     if (s.method >= 1 && (!std::isfinite(s.quality) || s.quality < -100 || s.quality > 400))
         return bad("quality out of range");
-    // Each sample needs at least 4 + 24 bytes: reject absurd counts before allocating.
-    if (uint64_t(count) * 28 > r.remaining())
+    // Each sample needs at least 4 + 24 bytes (revision 3: 2 + 24 before deflation, and the
+    // deflated table at least count / 1032 bytes): reject absurd counts before allocating.
+    if (revision < 3 && uint64_t(count) * 28 > r.remaining())
         return bad("sample table truncated");
+    std::vector<uint8_t> table;
+    if (revision == 3) {
+        const uint32_t rawSize = r.u32();
+        const std::span<const uint8_t> packed = r.blob();
+        if (r.failed())
+            return bad("sample table truncated");
+        const uint64_t least = uint64_t(count) * 26, most = uint64_t(count) * (10 + kMaxName + 24);
+        if (rawSize < least || rawSize > most || uint64_t(packed.size()) * 1032 < rawSize)
+            return bad("sample table of " + std::to_string(rawSize) + " bytes for " +
+                       std::to_string(count) + " samples");
+        table.resize(rawSize);
+        uLongf got = rawSize;
+        uLong used = uLong(packed.size());
+        if (uncompress2(table.data(), &got, packed.data(), &used) != Z_OK || got != rawSize ||
+            used != packed.size())
+            return bad("sample table does not inflate to its " + std::to_string(rawSize) +
+                       " bytes");
+    }
     if (!std::isfinite(s.rates.eigen) || !std::isfinite(s.rates.coeff) ||
         !std::isfinite(s.rates.mean))
         return bad("non-finite rate");
@@ -167,8 +297,15 @@ Status readMeta(std::span<const uint8_t> payload, Model& h, BundleSettings& s) {
         return bad("coefficient table too large");
     h.names.resize(count);
     h.directions.resize(count);
+    if (revision == 3) {
+        if (r.remaining() != 0)
+            return bad("unexpected trailing bytes");
+        RELUME_TRY(readSampleTable(table, count, h, bad));
+        h.grid = detectGrid(h.directions);
+        return Status::ok();
+    }
     for (uint32_t i = 0; i < count; ++i) {
-        h.names[i] = r.str(1024);
+        h.names[i] = r.str(kMaxName);
         const double x = r.f64(), y = r.f64(), z = r.f64();
         if (r.failed())
             return bad("sample table truncated");

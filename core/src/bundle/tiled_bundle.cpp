@@ -65,8 +65,8 @@ Result<std::vector<uint8_t>> tileMeta(const std::vector<uint8_t>& meta, const Ti
         return Status::error(ErrorCode::FormatError, "tile index: META too short");
     uint32_t revision = 0;
     std::memcpy(&revision, meta.data(), 4);
-    if (revision != 2)
-        return Status::error(ErrorCode::FormatError, "tile index: META revision is not 2");
+    if (revision != 2 && revision != 3) // the same fixed fields, then the sample table
+        return Status::error(ErrorCode::FormatError, "tile index: META revision is not 2 or 3");
     std::vector<uint8_t> out = meta;
     putU32(out, kMetaWidth, uint32_t(t.width));
     putU32(out, kMetaHeight, uint32_t(t.height));
