@@ -40,6 +40,7 @@
 
 #include <cstdio>
 #include <functional>
+#include <utility>
 
 namespace relume::ui {
 
@@ -328,6 +329,7 @@ void MainWindow::connectSession() {
 }
 
 void MainWindow::onOpened(const DataInfo& info) {
+    panelsPending_.reset(); // a snapshot of what was open before
     statsModel_->clear();
     sweepModel_->clear();
     historyModel_->clear();
@@ -365,6 +367,37 @@ void MainWindow::onOpened(const DataInfo& info) {
 }
 
 void MainWindow::onEncoded(const SnapshotPtr& snap) {
+    if (snap && snap->fromBundle && !preview_->upToDate()) {
+        // An opened bundle: its first relit frame is being made; the panels follow it.
+        panelsPending_ = snap;
+        // After the frame's paint: a zero timer runs once the posted paint events are done.
+        if (!panelsAfterFrame_)
+            panelsAfterFrame_ = connect(preview_, &PreviewPanel::frameReady, this, [this] {
+                QTimer::singleShot(0, this, &MainWindow::showPendingInPanels);
+            });
+        QTimer::singleShot(kPanelsFallbackMs, this, [this, serial = ++panelsSerial_] {
+            if (serial == panelsSerial_) // not a later snapshot's wait
+                showPendingInPanels();
+        });
+        return;
+    }
+    panelsPending_.reset();
+    showInPanels(snap);
+}
+
+void MainWindow::showPendingInPanels() {
+    if (panelsAfterFrame_) {
+        disconnect(panelsAfterFrame_);
+        panelsAfterFrame_ = {};
+    }
+    if (!panelsPending_)
+        return;
+    const SnapshotPtr snap = std::exchange(panelsPending_, nullptr);
+    if (snap == session_->current()) // not replaced or closed meanwhile
+        showInPanels(snap);
+}
+
+void MainWindow::showInPanels(const SnapshotPtr& snap) {
     statsModel_->setData(session_->info(), snap);
     tileModel_->setSnapshot(snap);
     planeModel_->setSnapshot(snap);
@@ -382,6 +415,7 @@ void MainWindow::onEncoded(const SnapshotPtr& snap) {
     }
     followPreviewView(); // the views got new images: back to the preview's view
     updateSummary();
+    emit panelsShown();
 }
 
 void MainWindow::followPreviewView() {
@@ -431,7 +465,7 @@ void MainWindow::showError(const QString& what, const QString& message) {
 
 bool MainWindow::ready() const {
     return session_->isOpen() && !session_->loading() && !session_->encodePending() &&
-           session_->current() != nullptr && preview_->upToDate();
+           session_->current() != nullptr && preview_->upToDate() && !panelsPending_;
 }
 
 void MainWindow::openPath(const QString& path) {

@@ -70,6 +70,9 @@ public:
 
 signals:
     void errorOccurred(const QString& message);
+    // Every panel shows the current snapshot (after the preview's first frame of an opened
+    // bundle).
+    void panelsShown();
 
 protected:
     void closeEvent(QCloseEvent*) override;
@@ -84,12 +87,19 @@ private:
     // controls, or at the top of the right column when the window is too short for both.
     void defaultLayout();
     static constexpr int kLightsDockHeight = 420; // a dome of at least 200 px
+    static constexpr int kPanelsFallbackMs = 250; // the panels of an opened bundle at the latest
     // Grows the compression dock (from the lights below it) when the profile's controls need
     // more height than it has and the window can give it.
     void fitSettingsDock();
     void connectSession();
     void onOpened(const DataInfo& info);
     void onEncoded(const SnapshotPtr& snap);
+    // The panels other than the preview (statistics, tiles, planes, settings) for a snapshot.
+    void showInPanels(const SnapshotPtr& snap);
+    // An opened bundle's snapshot waits here until the preview has put its first frame on
+    // screen (or a short fallback time has passed): the panels' updates (tens of ms on the GUI
+    // thread) come after the frame instead of before it.
+    void showPendingInPanels();
     void onSettingsChanged(const relume::EncodeSettings& s);
     void showError(const QString& what, const QString& message);
     void updateSummary();
@@ -113,6 +123,9 @@ private:
     void reportWrite(const QString& what, const QStringList& errors, const QString& where);
 
     StudioSession* session_;
+    SnapshotPtr panelsPending_;
+    QMetaObject::Connection panelsAfterFrame_;
+    int panelsSerial_ = 0; // which wait the fallback timer belongs to
     StatsModel* statsModel_;
     TileModel* tileModel_;
     PlaneModel* planeModel_;

@@ -1461,7 +1461,8 @@ Status runGoals(Context& c, const std::string& inputLp) {
              "relume --bench-open: openPath in a 1366x768 window to the frame on screen (" +
                  studioOpen.renderer + (studioOpen.underXvfb ? ", under Xvfb" : "") +
                  "); first open " + num(studioOpen.firstMs, 1) + " ms, best of " +
-                 std::to_string(c.plan.runs));
+                 std::to_string(c.plan.runs) + "; the other panels updated by " +
+                 num(studioOpen.settledMs, 1) + " ms");
     else
         std::printf("  studio first relit frame: n/a (%s)\n", studioOpen.why.c_str());
     goal("encode peak memory <= 1.5x the 8-bit input", enc.peakBytes, 1.5 * inputBytes, "B",

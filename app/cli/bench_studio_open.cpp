@@ -88,6 +88,7 @@ StudioOpen runStudioOpenBench(const std::string& bundle, int runs) {
         r.firstMs = std::atof(field(l, "first_ms").c_str());
         r.bestMs = std::atof(field(l, "best_ms").c_str());
         r.decodeMs = std::atof(field(l, "decode_ms").c_str());
+        r.settledMs = std::atof(field(l, "settled_ms").c_str());
         r.renderer = field(l, "renderer");
         r.shown = field(l, "shown");
         r.tiled = field(l, "tiled") == "1";

@@ -9,6 +9,7 @@ namespace relume::cli {
 struct StudioOpen {
     bool ok = false;
     double firstMs = 0, bestMs = 0, decodeMs = 0; // first open, best open, the session's decode
+    double settledMs = 0;        // best open to every panel updated too (the frame comes first)
     std::string renderer, shown; // the preview's renderer; the model drawn first ("WxH")
     bool tiled = false, underXvfb = false;
     std::string why; // when not ok

@@ -131,11 +131,21 @@ int runOpenBenchmark(const QString& bundle, int runs) {
     window.show();
     waitFor([&] { return window.isVisible(); }, 10000);
     QCoreApplication::processEvents(QEventLoop::AllEvents, 200);
-    double first = 0, best = 1e300, decode = 0;
+    // frame: openPath to the preview's first frame of the bundle on screen; settled: to every
+    // panel updated as well (MainWindow::ready()).
+    double first = 0, best = 1e300, decode = 0, settled = 1e300;
     for (int run = 0; run < std::max(1, runs); ++run) {
         QEventLoop loop;
         QTimer timeout;
         timeout.setSingleShot(true);
+        QElapsedTimer t;
+        double frameAt = -1;
+        auto c0 =
+            QObject::connect(window.previewPanel(), &ui::PreviewPanel::frameReady, &loop, [&] {
+                if (frameAt < 0 && !window.session()->loading() && window.session()->current() &&
+                    window.previewPanel()->upToDate())
+                    frameAt = double(t.nsecsElapsed()) * 1e-9;
+            });
         // Checked on every frame the preview puts on screen and on every failure.
         auto check = [&] {
             if (window.ready() || !window.lastError().isEmpty())
@@ -145,15 +155,19 @@ int runOpenBenchmark(const QString& bundle, int runs) {
                                    check, Qt::QueuedConnection);
         auto c2 = QObject::connect(window.session(), &ui::StudioSession::failed, &loop,
                                    [&] { loop.quit(); });
+        auto c3 = QObject::connect(&window, &ui::MainWindow::panelsShown, &loop, check,
+                                   Qt::QueuedConnection);
         QObject::connect(&timeout, &QTimer::timeout, &loop, [&] { loop.quit(); });
         timeout.start(60000);
-        QElapsedTimer t;
         t.start();
         window.openPath(bundle);
         loop.exec();
-        const double s = double(t.nsecsElapsed()) * 1e-9;
+        const double all = double(t.nsecsElapsed()) * 1e-9;
+        const double s = frameAt >= 0 ? frameAt : all;
+        QObject::disconnect(c0);
         QObject::disconnect(c1);
         QObject::disconnect(c2);
+        QObject::disconnect(c3);
         if (!window.ready()) {
             std::fprintf(stderr, "relume: --bench-open %s: %s\n", qPrintable(bundle),
                          window.lastError().isEmpty() ? "no frame within 60 s"
@@ -163,17 +177,18 @@ int runOpenBenchmark(const QString& bundle, int runs) {
         if (run == 0)
             first = s;
         best = std::min(best, s);
+        settled = std::min(settled, all);
         decode = window.session()->current()->encodeSeconds;
     }
     const auto snap = window.session()->current();
     const auto& m = *snap->model;
     const ui::DataInfo& info = window.session()->info();
     std::printf("open bundle=\"%s\" renderer=\"%s\" image=%dx%d shown=%dx%d tiled=%d "
-                "first_ms=%.1f best_ms=%.1f decode_ms=%.1f runs=%d\n",
+                "first_ms=%.1f best_ms=%.1f decode_ms=%.1f settled_ms=%.1f runs=%d\n",
                 qPrintable(QFileInfo(bundle).fileName()),
                 qPrintable(window.previewPanel()->surface()->rendererName()), info.width,
                 info.height, m.layout.width, m.layout.height, snap->tiled ? 1 : 0, first * 1e3,
-                best * 1e3, decode * 1e3, std::max(1, runs));
+                best * 1e3, decode * 1e3, settled * 1e3, std::max(1, runs));
     std::fflush(stdout);
     return 0;
 }

@@ -8,6 +8,7 @@
 #include "models/stats_model.h"
 #include "models/tile_model.h"
 #include "panels/plots/plots_panel.h"
+#include "panels/preview/preview_panel.h"
 #include "panels/settings/settings_panel.h"
 #include "panels/tiles/tile_panel.h"
 #include "session/studio_session.h"
@@ -554,6 +555,40 @@ private slots:
         QVERIFY(visibleBoxes(*q).isEmpty());
         QVERIFY(!q->session()->isOpen()); // nothing was open before
         checkGoodPathOpens(*q);
+    }
+
+    // An opened bundle: the preview's first frame comes before the other panels are filled
+    // (their models' updates take tens of ms on the GUI thread), and they are filled after it.
+    void anOpenedBundleShowsItsFrameBeforeThePanels() {
+        auto w = window(true);
+        w->openPath(good_);
+        QTRY_VERIFY_WITH_TIMEOUT(w->ready(), 30000);
+        const QString path = scratch_.filePath(QStringLiteral("first-frame.relume"));
+        QVERIFY(saveBundle(*w->session()->current(), path).isEmpty());
+        auto q = window(true);
+        std::vector<QString> events;
+        connect(q->previewPanel(), &PreviewPanel::frameReady, q.get(), [&] {
+            const auto cur = q->session()->current();
+            if (cur && cur->fromBundle && !q->session()->loading() && q->previewPanel()->upToDate())
+                events.push_back(QStringLiteral("frame"));
+        });
+        connect(q.get(), &MainWindow::panelsShown, q.get(), [&] {
+            events.push_back(QStringLiteral("panels"));
+            // The tile model holds the bundle's snapshot from here on.
+            QVERIFY(q->tileModel()->snapshot() == q->session()->current());
+        });
+        q->openPath(path);
+        QTRY_VERIFY_WITH_TIMEOUT(
+            q->ready() && q->session()->current() && q->session()->current()->fromBundle, 30000);
+        const auto first = std::find(events.begin(), events.end(), QStringLiteral("frame"));
+        const auto panels = std::find(events.begin(), events.end(), QStringLiteral("panels"));
+        QVERIFY2(first != events.end(), "no frame of the bundle");
+        QVERIFY2(panels != events.end(), "the panels were never filled");
+        QVERIFY2(first < panels, "the panels were filled before the first frame");
+        const auto snap = q->session()->current();
+        QVERIFY(q->tileModel()->snapshot() == snap);
+        QVERIFY(q->tileModel()->tileCount() > 0);
+        QCOMPARE(q->settingsPanel()->sizeLabel()->text(), formatBytes(snap->stats().bundleBytes));
     }
 
     void aTruncatedBundleGivesADialogAndTheSessionKeepsWorking() {
