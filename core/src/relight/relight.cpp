@@ -3,6 +3,7 @@
 #include "relume/color.h"
 #include "relume/deblock.h"
 #include "relume/parallel.h"
+#include "util/fresh_memory.h"
 
 #include <algorithm>
 #include <atomic>
@@ -212,6 +213,7 @@ struct CompactEigen {
             total += kept * n * B;
         }
         values.reset(new int16_t[total]);
+        detail::prepareFresh(values.get(), total * sizeof(int16_t));
         scale.assign(size_t(nc) * blocks, 0.0f);
         std::atomic<bool> finite{true};
         parallelFor(blocks, 0, [&](int b, int) {
