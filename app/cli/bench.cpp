@@ -1438,30 +1438,38 @@ Status runGoals(Context& c, const std::string& inputLp) {
     // Bundle load to first relit frame: in-process (read, decode into the packed tiles a
     // frame reads, engine, one light), then in the studio (relume --bench-open: File > Open to
     // the frame on screen).
-    const double firstFrame = bestSeconds(
-        [&] {
-            auto m = loadBundle(bundle, c.threads, ModelPlanes::Packed);
-            if (!m)
-                return;
-            RelightEngine e(std::make_shared<const Model>(std::move(*m)));
-            ImageF f;
-            e.relight(light1, f, c.threads);
-        },
-        c.plan.runs);
+    // At least 10 runs: a 50 ms figure from 3 runs on a shared machine is mostly noise. The
+    // goal takes the best run (as every timing here); the note gives the median beside it.
+    const int frameRuns = std::max(c.plan.runs, 10);
+    std::vector<double> frameTimes;
+    for (int r = 0; r < frameRuns; ++r) {
+        const auto t0 = Clock::now();
+        auto m = loadBundle(bundle, c.threads, ModelPlanes::Packed);
+        if (!m)
+            return m.status();
+        RelightEngine e(std::make_shared<const Model>(std::move(*m)));
+        ImageF f;
+        e.relight(light1, f, c.threads);
+        frameTimes.push_back(since(t0));
+    }
+    std::sort(frameTimes.begin(), frameTimes.end());
+    const double firstFrame = frameTimes.front();
+    const double firstFrameMedian = frameTimes[frameTimes.size() / 2];
     goal("first relit frame of a " + std::to_string(shared->layout.width) +
              "^2 k=" + std::to_string(shared->k) + " bundle <= 50 ms",
          firstFrame, 0.05, "s",
          "loadBundle (ModelPlanes::Packed), RelightEngine, one light relit (in process); best "
          "of " +
-             std::to_string(c.plan.runs));
-    const StudioOpen studioOpen = runStudioOpenBench(bundle, c.plan.runs);
+             std::to_string(frameRuns) + " (median " + secondsText(firstFrameMedian) + " s)");
+    const int studioRuns = std::max(c.plan.runs, 7); // as above: a few runs are mostly noise
+    const StudioOpen studioOpen = runStudioOpenBench(bundle, studioRuns);
     if (studioOpen.ok)
         goal("studio: bundle load to first relit frame <= 50 ms", studioOpen.bestMs * 1e-3, 0.05,
              "s",
              "relume --bench-open: openPath in a 1366x768 window to the frame on screen (" +
                  studioOpen.renderer + (studioOpen.underXvfb ? ", under Xvfb" : "") +
                  "); first open " + num(studioOpen.firstMs, 1) + " ms, best of " +
-                 std::to_string(c.plan.runs) + "; the other panels updated by " +
+                 std::to_string(studioRuns) + "; the other panels updated by " +
                  num(studioOpen.settledMs, 1) + " ms");
     else
         std::printf("  studio first relit frame: n/a (%s)\n", studioOpen.why.c_str());
