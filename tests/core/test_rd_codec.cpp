@@ -222,7 +222,9 @@ TEST(RdBundle, DefaultsCodeStoredValuesAndRecordTheDomainAndQuality) {
     EXPECT_EQ(r->model.domain, CodedDomain::Stored);
     auto info = readBundleInfo(r->bundle);
     ASSERT_TRUE(info.isOk());
-    EXPECT_EQ(info->settings.method, 7); // rd, eigenimages as plane sets (plane coder 3)
+    // rd, eigenimages as plane sets (plane coder 3); 10: with the coefficients' coder 2
+    EXPECT_TRUE(info->settings.method == 7 || info->settings.method == 10)
+        << int(info->settings.method);
     EXPECT_DOUBLE_EQ(info->settings.quality, EncodeSettings{}.quality);
     EXPECT_EQ(info->header.domain, CodedDomain::Stored);
     // What a reader decodes is what the encoder reconstructed.
@@ -386,7 +388,8 @@ TEST(RdSampleBlocks, BlocksNoBasisSharesKeepTheirSamplesAtFewerBytes) {
     EXPECT_EQ(with->model.k, m);
     auto info = readBundleInfo(with->bundle);
     ASSERT_TRUE(info.isOk());
-    EXPECT_EQ(info->settings.method, 8) << "an older reader must refuse it, not misread it";
+    EXPECT_TRUE(info->settings.method == 8 || info->settings.method == 11) // 11: coder 2
+        << "an older reader must refuse it, not misread it: " << int(info->settings.method);
     auto offChunks = readChunks(without->bundle.data(), without->bundle.size());
     ASSERT_TRUE(offChunks.isOk());
     EXPECT_EQ(chunkOf(*offChunks, bundle::kTagMode), nullptr);

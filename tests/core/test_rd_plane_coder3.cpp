@@ -235,7 +235,8 @@ TEST(RdPlaneCoder3, Method5BundleOfTheBuildBeforeDecodesAsItDid) {
     EXPECT_NEAR(metrics->psnr, 28.31011906395122, 1e-6);
 }
 
-// The encoder's default writes plane coder 3 (7, or 8 with sample blocks) and a reader decodes
+// The encoder's default writes plane coder 3 (7, or 8 with sample blocks; 10-11 with the
+// coefficients' coder 2) and a reader decodes
 // what it reconstructed.
 TEST(RdPlaneCoder3, DefaultEncodeWritesItAndDecodesAsReconstructed) {
     const DataSet d = test::syntheticU8(32, 32, 12, goldenPixel);
@@ -243,7 +244,8 @@ TEST(RdPlaneCoder3, DefaultEncodeWritesItAndDecodesAsReconstructed) {
     ASSERT_TRUE(r.isOk()) << r.status().message();
     auto info = readBundleInfo(r->bundle);
     ASSERT_TRUE(info.isOk());
-    EXPECT_EQ(info->settings.method, 8) << "noisy tiles keep their samples (MODE)";
+    EXPECT_TRUE(info->settings.method == 8 || info->settings.method == 11) // 11: coder 2
+        << "noisy tiles keep their samples (MODE): " << int(info->settings.method);
     auto model = decodeBundle(r->bundle, 1);
     ASSERT_TRUE(model.isOk()) << model.status().message();
     EXPECT_EQ(model->eigenYcc, r->model.eigenYcc);

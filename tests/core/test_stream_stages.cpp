@@ -117,7 +117,7 @@ TEST(StreamStages, UnknownStreamMethodIsRefusedByName) {
     auto bad = decodeBundle(writeChunks(*chunks));
     ASSERT_FALSE(bad);
     EXPECT_EQ(bad.status().code(), ErrorCode::FormatError);
-    EXPECT_NE(bad.status().message().find("unknown coding method 10 (this build reads 0 to 9)"),
+    EXPECT_NE(bad.status().message().find("unknown coding method 12 (this build reads 0 to 11)"),
               std::string::npos)
         << bad.status().message();
     meta->payload[at] = known;

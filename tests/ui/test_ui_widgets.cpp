@@ -476,8 +476,8 @@ private slots:
         const auto first = w->session()->current();
         QCOMPARE(first->settings.profile, relume::Profile::Rd);
         // Rd streams with the eigenimages as plane sets of plane coder 3 (7; 8 with MODE, 9 with
-        // LBAS).
-        QVERIFY2(methodOf(first) >= 7 && methodOf(first) <= 9,
+        // LBAS; 10-11: 7-8 with the coefficients' coder 2).
+        QVERIFY2(methodOf(first) >= 7 && methodOf(first) <= 11,
                  qPrintable(QString::number(methodOf(first))));
         QCOMPARE(qualityOf(first), 38.0);
         QVERIFY2(statsValue("Codec").startsWith("Profile rd, quality 38.0 dB"),

@@ -217,7 +217,8 @@ Status decodeRdChunks(const StreamChunks& in, const BundleSettings& settings, Mo
     // Method 2: rd with block modes, whose MODE chunk an older reader (method 1 only) would
     // not know it needs: it refuses the method instead of decoding the wrong images. Method
     // 3: rd with the light basis (LBAS), MODE where a block needs it. Methods 4-6: methods 1-3
-    // with the eigenimages coded as plane sets (one stream per channel).
+    // with the eigenimages coded as plane sets (one stream per channel). Methods 10-11: methods
+    // 7-8 with the coefficients' coder 2.
     const Chunk* mode = in.mode;
     const Chunk* basis = in.basis;
     const int method = int(settings.method), chunks = detail::rdChunkMethod(method);
@@ -231,9 +232,9 @@ Status decodeRdChunks(const StreamChunks& in, const BundleSettings& settings, Mo
     auto payload = [](const Chunk* c) {
         return c ? std::span<const uint8_t>(c->payload) : std::span<const uint8_t>();
     };
-    RELUME_TRY(detail::decodeRdStreams(m, settings.quality, in.mean.payload, in.eigen.payload,
-                                       in.coeff.payload, payload(mode), payload(basis),
-                                       detail::rdEigenCoder(method), threads));
+    RELUME_TRY(detail::decodeRdStreams(
+        m, settings.quality, in.mean.payload, in.eigen.payload, in.coeff.payload, payload(mode),
+        payload(basis), detail::rdEigenCoder(method), threads, detail::rdCoefficientCoder(method)));
     m.buildRgb(threads);
     return Status::ok();
 }
@@ -392,6 +393,8 @@ constexpr StreamMethodEntry kStreamMethods[] = {
     {detail::kMethodRdSets3, true, true, decodeRdChunks},
     {detail::kMethodRdSets3Modes, true, true, decodeRdChunks},
     {detail::kMethodRdSets3LightBasis, true, true, decodeRdChunks},
+    {detail::kMethodRdSets3Coef2, true, true, decodeRdChunks},
+    {detail::kMethodRdSets3Coef2Modes, true, true, decodeRdChunks},
 };
 
 const StreamMethodEntry* findStreamMethod(uint8_t method) {

@@ -23,14 +23,20 @@ enum StreamMethod : uint8_t {
     kMethodRdSets3 = 7,
     kMethodRdSets3Modes = 8,
     kMethodRdSets3LightBasis = 9,
+    // Methods 7-8 with the coefficients' coder 2 (rd_codec.h, LightPath): what the encoder
+    // writes where that coder costs less. (With the LBAS chunk the columns are transform-coded,
+    // which coder 2 does not change: method 9.)
+    kMethodRdSets3Coef2 = 10,
+    kMethodRdSets3Coef2Modes = 11,
 };
-constexpr uint8_t kMaxStreamMethod = kMethodRdSets3LightBasis;
+constexpr uint8_t kMaxStreamMethod = kMethodRdSets3Coef2Modes;
 
 // The rd method's chunks (1: none, 2: MODE, 3: LBAS) and whether its eigenimages are plane sets.
 constexpr int rdChunkMethod(int method) {
-    return method > kMethodRdSetsLightBasis ? method - 6
-           : method > kMethodRdLightBasis   ? method - 3
-                                            : method;
+    return method > kMethodRdSets3LightBasis  ? method - 9
+           : method > kMethodRdSetsLightBasis ? method - 6
+           : method > kMethodRdLightBasis     ? method - 3
+                                              : method;
 }
 constexpr bool rdPlaneSets(int method) {
     return method > kMethodRdLightBasis;
@@ -38,6 +44,10 @@ constexpr bool rdPlaneSets(int method) {
 // The eigenimages' coder: 1 (one stream per plane), 2 or 3 (plane sets; rd_codec.h).
 constexpr int rdEigenCoder(int method) {
     return method > kMethodRdSetsLightBasis ? 3 : method > kMethodRdLightBasis ? 2 : 1;
+}
+// The coefficients' coder: 2 for methods 10-11, else 1 (rd_codec.h, LightPath::coder).
+constexpr int rdCoefficientCoder(int method) {
+    return method > kMethodRdSets3LightBasis ? 2 : 1;
 }
 
 } // namespace relume::detail

@@ -7,6 +7,9 @@
 #include "codec/dct.h"
 #include "codec/range_coder.h"
 
+#include <Eigen/Geometry>
+#include <Eigen/LU>
+
 #include <algorithm>
 #include <array>
 #include <bit>
@@ -778,14 +781,84 @@ Status decodeRdPlaneSet(ByteReader& in, int w, int h, const std::vector<std::vec
     return Status::ok();
 }
 
-LightPath makeLightPath(const std::vector<Eigen::Vector3d>& directions) {
+namespace {
+
+// Coder 2's weights for the sample at direction d0 from its coded neighbours nb[0..n) (nearest
+// first, at distances dist = 1 - cos): the weighted least-squares fit of a + b u + c v, (u, v)
+// the neighbours' coordinates in the tangent plane at d0, evaluated at d0; each neighbour
+// weighted 1 / (dist + 1e-4)^3. False where the fit is ill-posed (fewer than 3 neighbours,
+// nearly collinear ones: the determinant of the normalised normal matrix <= kMinFitDet) or its
+// gain sum |w| exceeds kMaxFitGain (an extrapolation that would amplify the neighbours'
+// quantisation error).
+constexpr int kFitUsed = LightPath::kFitNeighbours;
+constexpr double kMaxFitGain = 3.0;
+constexpr double kMinFitDet = 1e-3;
+
+bool fitWeights(const Eigen::Vector3d& d0, const std::vector<Eigen::Vector3d>& directions,
+                const int* nb, const double* dist, int n, double* w) {
+    n = std::min(n, kFitUsed);
+    if (n < 3)
+        return false;
+    // A tangent basis at d0: e1 normal to d0 and to the axis least aligned with it.
+    Eigen::Vector3d axis = Eigen::Vector3d::UnitX();
+    if (std::abs(d0.y()) < std::abs(d0.x()) && std::abs(d0.y()) <= std::abs(d0.z()))
+        axis = Eigen::Vector3d::UnitY();
+    else if (std::abs(d0.z()) < std::abs(d0.x()) && std::abs(d0.z()) < std::abs(d0.y()))
+        axis = Eigen::Vector3d::UnitZ();
+    const Eigen::Vector3d e1 = d0.cross(axis).normalized(), e2 = d0.cross(e1);
+    double u[LightPath::kFitNeighbours], v[LightPath::kFitNeighbours],
+        om[LightPath::kFitNeighbours];
+    double sw = 0, r2 = 0;
+    for (int s = 0; s < n; ++s) {
+        const Eigen::Vector3d& d = directions[size_t(nb[s])];
+        u[s] = d.dot(e1);
+        v[s] = d.dot(e2);
+        const double e = dist[s] + 1e-4;
+        om[s] = 1.0 / (e * e * e);
+        sw += om[s];
+        r2 += om[s] * (u[s] * u[s] + v[s] * v[s]);
+    }
+    if (!(r2 > 0))
+        return false;
+    const double scale = 1.0 / std::sqrt(r2 / sw);
+    Eigen::Matrix3d M = Eigen::Matrix3d::Zero();
+    for (int s = 0; s < n; ++s) {
+        om[s] /= sw;
+        u[s] *= scale;
+        v[s] *= scale;
+        const Eigen::Vector3d x(1.0, u[s], v[s]);
+        M += om[s] * x * x.transpose();
+    }
+    if (!(M.determinant() > kMinFitDet))
+        return false;
+    const Eigen::Vector3d g = M.inverse().col(0);
+    double gain = 0;
+    for (int s = 0; s < n; ++s) {
+        w[s] = om[s] * (g[0] + g[1] * u[s] + g[2] * v[s]);
+        gain += std::abs(w[s]);
+    }
+    return gain <= kMaxFitGain;
+}
+
+} // namespace
+
+LightPath makeLightPath(const std::vector<Eigen::Vector3d>& directions, int coder) {
     const int n = int(directions.size());
     constexpr int K = LightPath::kNeighbours;
+    constexpr int KF = LightPath::kFitNeighbours;
+    const bool fit = coder == 2;
     LightPath p;
+    p.coder = coder;
     std::array<int, K> none;
     none.fill(-1);
+    std::array<int, KF> noneF;
+    noneF.fill(-1);
     p.from.assign(size_t(n), none);
     p.weight.assign(size_t(n), std::array<double, K>{});
+    if (fit) {
+        p.fitFrom.assign(size_t(n), noneF);
+        p.fitWeight.assign(size_t(n), std::array<double, KF>{});
+    }
     if (n == 0)
         return p;
     // Past a few thousand samples the quadratic search is not worth it: file order, each sample
@@ -796,6 +869,10 @@ LightPath makeLightPath(const std::vector<Eigen::Vector3d>& directions) {
             if (i > 0) {
                 p.from[size_t(i)][0] = i - 1;
                 p.weight[size_t(i)][0] = 1.0;
+                if (fit) {
+                    p.fitFrom[size_t(i)][0] = i - 1;
+                    p.fitWeight[size_t(i)][0] = 1.0;
+                }
             }
         }
         return p;
@@ -809,16 +886,18 @@ LightPath makeLightPath(const std::vector<Eigen::Vector3d>& directions) {
             cur = i;
     std::vector<double> nearest(size_t(n), 1e300); // distance to the nearest coded sample
     std::vector<uint8_t> done(size_t(n), 0);
+    const int keep = fit ? KF : K;
     for (int t = 0; t < n; ++t) {
-        // The K nearest coded samples, nearest first (ties to the lower index).
-        std::array<int, K> best = none;
-        std::array<double, K> bd;
+        // The `keep` nearest coded samples, nearest first (ties to the one coded first); the
+        // first K of them are coder 1's.
+        std::array<int, KF> best = noneF;
+        std::array<double, KF> bd;
         bd.fill(1e300);
         for (int j : p.order) {
             const double d = dist(j, cur);
-            for (int s = 0; s < K; ++s)
+            for (int s = 0; s < keep; ++s)
                 if (d < bd[size_t(s)]) {
-                    for (int u = K - 1; u > s; --u) {
+                    for (int u = keep - 1; u > s; --u) {
                         bd[size_t(u)] = bd[size_t(u - 1)];
                         best[size_t(u)] = best[size_t(u - 1)];
                     }
@@ -836,8 +915,25 @@ LightPath makeLightPath(const std::vector<Eigen::Vector3d>& directions) {
             }
         for (int s = 0; s < K; ++s)
             w[size_t(s)] = sum > 0 ? w[size_t(s)] / sum : 0.0;
-        p.from[size_t(cur)] = best;
+        for (int s = 0; s < K; ++s)
+            p.from[size_t(cur)][size_t(s)] = best[size_t(s)];
         p.weight[size_t(cur)] = w;
+        if (fit) {
+            int count = 0;
+            while (count < KF && best[size_t(count)] >= 0)
+                ++count;
+            std::array<double, KF> fw{};
+            if (fitWeights(directions[size_t(cur)], directions, best.data(), bd.data(), count,
+                           fw.data())) {
+                p.fitFrom[size_t(cur)] = best;
+                p.fitWeight[size_t(cur)] = fw;
+            } else {
+                for (int s = 0; s < K; ++s) {
+                    p.fitFrom[size_t(cur)][size_t(s)] = best[size_t(s)];
+                    p.fitWeight[size_t(cur)][size_t(s)] = w[size_t(s)];
+                }
+            }
+        }
         p.order.push_back(cur);
         done[size_t(cur)] = 1;
         int next = -1;
@@ -1010,6 +1106,213 @@ Status decodeTransformed(ByteReader& in, int samples, int blocks, const Eigen::M
     return Status::ok();
 }
 
+// Coefficient coder 2: sample i's prediction in block j from coder 2's neighbours.
+double predictFit(const LightPath& path, int i, const float* table, int blocks, int j) {
+    double p = 0;
+    const auto& from = path.fitFrom[size_t(i)];
+    const auto& w = path.fitWeight[size_t(i)];
+    for (int s = 0; s < LightPath::kFitNeighbours; ++s) {
+        const int f = from[size_t(s)];
+        if (f < 0)
+            break;
+        p += w[size_t(s)] * table[size_t(f) * blocks + j];
+    }
+    return p;
+}
+
+// Coder 2's magnitude contexts (each component's stream has its own models), in one of two sets
+// the stream's first bit names: fine (1), the level class min(bit_width(t), 11) / 2 (6 classes)
+// times the sum of the residual magnitudes (each capped at 15) of the (up to) 6 nearest samples
+// coded before in 8 classes (0, 1, 2, 3, 4-5, 6-8, 9-13, 14+); coarse (0), for short streams
+// whose models would not learn so many contexts, that sum alone in 4 classes (0, 1-2, 3-6,
+// 7+). The encoder writes the set that costs fewer bits (the reconstruction is the same).
+constexpr int kFitLevels = 12;
+constexpr int kFitContexts = 6 * 8;
+int fitLevel(int t) {
+    return std::min(int(std::bit_width(unsigned(t))), kFitLevels - 1);
+}
+int fitContext(bool fine, int t, int nbSum) {
+    if (!fine)
+        return nbSum == 0 ? 0 : nbSum <= 2 ? 1 : nbSum <= 6 ? 2 : 3;
+    const int nb = nbSum <= 3 ? nbSum : nbSum <= 5 ? 4 : nbSum <= 8 ? 5 : nbSum <= 13 ? 6 : 7;
+    return fitLevel(t) / 2 * 8 + nb;
+}
+int fitNeighbourSum(const LightPath& path, int i, const std::vector<uint8_t>& resid, int blocks,
+                    int j) {
+    int sum = 0;
+    const auto& from = path.fitFrom[size_t(i)];
+    for (int s = 0; s < kFitUsed; ++s) {
+        const int f = from[size_t(s)];
+        if (f < 0)
+            break;
+        sum += std::min<int>(resid[size_t(f) * blocks + j], 15);
+    }
+    return sum;
+}
+
+// The predictions of level l are scaled by scale_l / kScaleOne (scale_l in 0..kScaleOne): a
+// level whose samples the neighbours predict poorly (the mid levels of the weak components,
+// nearly noise over the lights) is predicted less. In the stream after the context set's bit,
+// for each level 1 .. fitLevel(samples - 1) the order reaches (level 0, the first sample, has no
+// prediction): a bit 1 for scale kScaleOne, else a bit 0 and 4 bits of the scale, high first.
+constexpr int kScaleOne = 16;
+double encodeScales(RangeEncoder& enc, const std::array<int, kFitLevels>& scale, int samples) {
+    double bits = 0;
+    for (int l = 1; l <= fitLevel(samples - 1); ++l) {
+        const int v = scale[size_t(l)];
+        encodeBypass(enc, v == kScaleOne);
+        bits += 1;
+        if (v == kScaleOne)
+            continue;
+        for (int b = 3; b >= 0; --b)
+            encodeBypass(enc, uint32_t(v >> b) & 1u);
+        bits += 4;
+    }
+    return bits;
+}
+bool decodeScales(RangeDecoder& dec, std::array<int, kFitLevels>& scale, int samples) {
+    scale.fill(kScaleOne);
+    for (int l = 1; l <= fitLevel(samples - 1); ++l) {
+        uint32_t one = 0;
+        if (!decodeBypass(dec, one))
+            return false;
+        if (one)
+            continue;
+        uint32_t v = 0;
+        for (int b = 0; b < 4; ++b) {
+            uint32_t bit = 0;
+            if (!decodeBypass(dec, bit))
+                return false;
+            v = (v << 1) | bit;
+        }
+        scale[size_t(l)] = int(v);
+    }
+    return true;
+}
+
+Status checkFitPath(int samples, const LightPath& path) {
+    if (path.fitFrom.size() != size_t(samples) || path.fitWeight.size() != size_t(samples))
+        return Status::error(ErrorCode::InvalidArgument, "rd coefficients: bad coder 2 path");
+    return Status::ok();
+}
+
+Status encodeFit(const float* table, int samples, int blocks, const LightPath& path, double step,
+                 const RdQuantiser& q, ByteWriter& out, std::vector<float>* recon,
+                 std::vector<double>* bitsPerBlock) {
+    RELUME_TRY(checkFitPath(samples, path));
+    // The predictions' scale per level: the least-squares gain of the open-loop predictions
+    // (from the values themselves), at most 1 (a larger gain, right for the values, amplifies
+    // the quantisation error of the reconstructions the decoder predicts from).
+    std::array<int, kFitLevels> scale;
+    scale.fill(kScaleOne);
+    {
+        std::array<double, kFitLevels> num{}, den{};
+        for (int t = 1; t < samples; ++t) {
+            const int i = path.order[size_t(t)], l = fitLevel(t);
+            for (int j = 0; j < blocks; ++j) {
+                const double p = predictFit(path, i, table, blocks, j);
+                num[size_t(l)] += double(table[size_t(i) * blocks + j]) * p;
+                den[size_t(l)] += p * p;
+            }
+        }
+        for (int l = 1; l < kFitLevels; ++l) {
+            const double g = num[size_t(l)] / den[size_t(l)];
+            if (den[size_t(l)] > 0 && std::isfinite(g))
+                scale[size_t(l)] = int(std::clamp(std::lround(g * kScaleOne), 0L, long(kScaleOne)));
+        }
+    }
+    // The closed loop once: the signed indices and each one's neighbour sum, in coding order.
+    const size_t n = size_t(samples) * blocks;
+    std::vector<float> rec(n, 0.0f);
+    std::vector<uint8_t> resid(n, 0);
+    std::vector<int32_t> index(n);
+    std::vector<uint8_t> nbSum(n);
+    for (int j = 0; j < blocks; ++j)
+        for (int t = 0; t < samples; ++t) {
+            const int i = path.order[size_t(t)];
+            const double p = scale[size_t(fitLevel(t))] * (1.0 / kScaleOne) *
+                             predictFit(path, i, rec.data(), blocks, j);
+            const double r = double(table[size_t(i) * blocks + j]) - p;
+            if (!std::isfinite(r))
+                return Status::error(ErrorCode::InvalidArgument,
+                                     "rd coefficients: a value is NaN or infinite");
+            const uint32_t m = quantiseMagnitude(std::abs(r) / step, q.acOffset);
+            const size_t at = size_t(j) * samples + size_t(t);
+            nbSum[at] = uint8_t(fitNeighbourSum(path, i, resid, blocks, j));
+            index[at] = r < 0 ? -int32_t(m) : int32_t(m);
+            rec[size_t(i) * blocks + j] = float(p + dequantise(index[at], kCoeffShrink) * step);
+            resid[size_t(i) * blocks + j] = uint8_t(std::min<uint32_t>(m, 255));
+        }
+    // Both context sets; the smaller stream is written.
+    std::vector<uint8_t> best;
+    std::vector<double> bestBits;
+    for (const bool fine : {true, false}) {
+        RangeEncoder enc;
+        MagnitudeCoder coder(kFitContexts, true);
+        encodeBypass(enc, fine);
+        std::vector<double> bits(size_t(blocks), 0.0);
+        bits[0] = 1 + encodeScales(enc, scale, samples);
+        for (int j = 0; j < blocks; ++j)
+            for (int t = 0; t < samples; ++t) {
+                const size_t at = size_t(j) * samples + size_t(t);
+                const uint32_t m = uint32_t(std::abs(index[at]));
+                bits[size_t(j)] += coder.encode(enc, fitContext(fine, t, nbSum[at]), m);
+                if (m) {
+                    encodeBypass(enc, index[at] < 0);
+                    bits[size_t(j)] += 1;
+                }
+            }
+        std::vector<uint8_t> stream = enc.finish();
+        if (best.empty() || stream.size() < best.size()) {
+            best = std::move(stream);
+            bestBits = std::move(bits);
+        }
+    }
+    out.blob(best);
+    if (bitsPerBlock)
+        *bitsPerBlock = std::move(bestBits);
+    if (recon)
+        *recon = std::move(rec);
+    return Status::ok();
+}
+
+Status decodeFit(ByteReader& in, int samples, int blocks, const LightPath& path, double step,
+                 float* table) {
+    RELUME_TRY(checkFitPath(samples, path));
+    const std::span<const uint8_t> stream = in.blob();
+    if (in.failed())
+        return Status::error(ErrorCode::FormatError,
+                             "rd coefficients: coded stream length exceeds the remaining data");
+    RangeDecoder dec(stream.data(), stream.size());
+    MagnitudeCoder coder(kFitContexts, true);
+    std::vector<uint8_t> resid(size_t(samples) * blocks, 0);
+    std::array<int, kFitLevels> scale;
+    uint32_t fine = 0;
+    if (!decodeBypass(dec, fine) || !decodeScales(dec, scale, samples))
+        return Status::error(ErrorCode::FormatError,
+                             "rd coefficients: stream is corrupt or truncated");
+    for (int j = 0; j < blocks; ++j) {
+        for (int t = 0; t < samples; ++t) {
+            const int i = path.order[size_t(t)];
+            const double p = scale[size_t(fitLevel(t))] * (1.0 / kScaleOne) *
+                             predictFit(path, i, table, blocks, j);
+            uint32_t m = 0, sign = 0;
+            const int cx = fitContext(fine != 0, t, fitNeighbourSum(path, i, resid, blocks, j));
+            if (!coder.decode(dec, cx, m) || m > uint32_t(kMaxIndex) ||
+                (m && !decodeBypass(dec, sign)))
+                return Status::error(ErrorCode::FormatError,
+                                     "rd coefficients: stream is corrupt or truncated");
+            table[size_t(i) * blocks + j] =
+                float(p + dequantise(sign ? -int(m) : int(m), kCoeffShrink) * step);
+            resid[size_t(i) * blocks + j] = uint8_t(std::min<uint32_t>(m, 255));
+        }
+    }
+    if (dec.failed())
+        return Status::error(ErrorCode::FormatError,
+                             "rd coefficients: stream is corrupt or truncated");
+    return Status::ok();
+}
+
 } // namespace
 
 Status encodeRdCoefficients(const float* table, int samples, int blocks, const LightPath& path,
@@ -1019,6 +1322,8 @@ Status encodeRdCoefficients(const float* table, int samples, int blocks, const L
     if (path.transform)
         return encodeTransformed(table, samples, blocks, *path.transform, step, contextClass, q,
                                  out, recon, bitsPerBlock);
+    if (path.coder == 2)
+        return encodeFit(table, samples, blocks, path, step, q, out, recon, bitsPerBlock);
     std::vector<float> rec(size_t(samples) * blocks, 0.0f);
     if (bitsPerBlock)
         bitsPerBlock->assign(size_t(blocks), 0.0);
@@ -1061,6 +1366,8 @@ Status decodeRdCoefficients(ByteReader& in, int samples, int blocks, const Light
     RELUME_TRY(checkTable(samples, blocks, path, step));
     if (path.transform)
         return decodeTransformed(in, samples, blocks, *path.transform, step, contextClass, table);
+    if (path.coder == 2)
+        return decodeFit(in, samples, blocks, path, step, table);
     const std::span<const uint8_t> stream = in.blob();
     if (in.failed())
         return Status::error(ErrorCode::FormatError,

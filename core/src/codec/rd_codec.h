@@ -85,18 +85,31 @@ Status decodeRdPlaneSet(ByteReader& in, int w, int h, const std::vector<std::vec
 // sample farthest from all coded ones), so that most samples lie between coded ones; each is
 // predicted by the inverse-distance weighted mean of the (up to) 3 nearest samples coded
 // before it. The first sample has no prediction.
+//
+// Coefficient coder 2 (META methods 10-11): the same order; each sample predicted by the
+// weighted least-squares plane through the (up to) 6 nearest samples coded before it, in the
+// tangent plane of its direction (exact for shading linear in the tangent-plane coordinates),
+// by coder 1's inverse-distance mean where that fit is ill-posed or extrapolates far; the
+// predictions of each level of the order scaled by a gain the stream gives; the residuals'
+// models chosen by that level and by the neighbours' residuals. CODED_STREAMS.md, section 5.
 struct LightPath {
     static constexpr int kNeighbours = 3;
+    static constexpr int kFitNeighbours = 6; // coder 2
+    int coder = 1;                           // 1 or 2 (the COEF streams' coefficient coder)
     std::vector<int> order;
     // Indexed by sample: the samples it is predicted from (-1: none) and their weights.
     std::vector<std::array<int, kNeighbours>> from;
     std::vector<std::array<double, kNeighbours>> weight;
+    // Coder 2, indexed by sample: the samples it is predicted from (nearest first, -1: none)
+    // and their weights.
+    std::vector<std::array<int, kFitNeighbours>> fitFrom;
+    std::vector<std::array<double, kFitNeighbours>> fitWeight;
     // Method 3: an orthonormal basis over the samples (m x m, column u = mode u, strongest
     // first; light_transform.h). When set, each block's column is coded in it instead of being
     // predicted along the path.
     std::shared_ptr<const Eigen::MatrixXd> transform;
 };
-LightPath makeLightPath(const std::vector<Eigen::Vector3d>& directions);
+LightPath makeLightPath(const std::vector<Eigen::Vector3d>& directions, int coder = 1);
 
 // One component's coefficients: table[sample * blocks + j] for the `blocks` blocks that keep
 // it. Each value is predicted from its path predictor's reconstruction (closed loop) and the

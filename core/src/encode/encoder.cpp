@@ -469,9 +469,11 @@ Result<std::vector<Chunk>> encodeRdStreamsStage(const DataSet& data, Model& h,
         return rd.status();
     // Sample blocks keep m components: the model written has k = max(k, m).
     const int pcaK = h.k;
-    if (rd->k != h.k || !rd->modes.empty() || !rd->lightBasis.empty()) {
+    if (rd->k != h.k || !rd->modes.empty() || !rd->lightBasis.empty() ||
+        rd->coefficientCoder != 1) {
         h.k = rd->k;
-        // 8: with the MODE chunk; 9: with the LBAS chunk (and MODE where any block needs it).
+        // 8: with the MODE chunk; 9: with the LBAS chunk (and MODE where any block needs it);
+        // 10-11: 7-8 with the coefficients' coder 2.
         bs.method = uint8_t(detail::rdMethod(*rd));
         meta = detail::writeMeta(h, bs);
     }

@@ -565,6 +565,28 @@ Result<RdStreams> encodeRdStreams(const Model& h, const Decomposition& dec, cons
     auto c2 = codeCoefficients(h, A, codedRanks, predictedPath, base, q, s.threads);
     if (!c2)
         return c2.status();
+    {
+        // The coefficients' coder 2 (methods 10-11) where it costs less than coder 1 at the
+        // slope: bits + error / lambda. (The ranks and modes above were chosen with coder 1's
+        // costs: with coder 2's, pass 1 let more of the coin's blocks keep their PCA, and the
+        // bundle came out 0.1-0.5% larger at the same PSNR.)
+        auto fitted = codeCoefficients(h, A, codedRanks, makeLightPath(pathDirections, 2), base, q,
+                                       s.threads);
+        if (!fitted)
+            return fitted.status();
+        auto cost = [&](const CoeffPass& pass) {
+            double se = 0;
+            for (size_t at = 0; at < A.size(); ++at) {
+                const double d = double(pass.recon[at]) - A[at];
+                se += d * d;
+            }
+            return totalBits(pass) + se / (base * base * q.rdoLambda);
+        };
+        if (cost(*fitted) < cost(*c2)) {
+            c2 = std::move(fitted);
+            out.coefficientCoder = 2;
+        }
+    }
     if (offerTransform) {
         std::vector<uint8_t> payload;
         LightPath tpath;
@@ -574,6 +596,7 @@ Result<RdStreams> encodeRdStreams(const Model& h, const Decomposition& dec, cons
         if (totalBits(*t2) + 8.0 * double(payload.size()) < totalBits(*c2)) {
             c2 = std::move(t2);
             out.lightBasis = std::move(payload);
+            out.coefficientCoder = 1; // transform-coded columns: method 9
         }
     }
     // The eigenimage steps from the coefficients as the decoder will have them.
@@ -678,7 +701,7 @@ void packPlane(Model& m, int c, int ch, const float* plane) {
 Status decodeRdStreams(Model& m, double quality, std::span<const uint8_t> mean,
                        std::span<const uint8_t> eigen, std::span<const uint8_t> coeff,
                        std::span<const uint8_t> modeChunk, std::span<const uint8_t> lightBasis,
-                       int eigenCoder, int threads) {
+                       int eigenCoder, int threads, int coefficientCoder) {
     const BlockLayout& L = m.layout;
     const int nc = m.components(), blocks = L.count();
     const size_t ps = m.planeSize();
@@ -715,7 +738,9 @@ Status decodeRdStreams(Model& m, double quality, std::span<const uint8_t> mean,
             }
         }
     }
-    LightPath path = makeLightPath(m.directions);
+    if (coefficientCoder != 1 && coefficientCoder != 2)
+        return Status::error(ErrorCode::Internal, "rd decoder: unknown coefficient coder");
+    LightPath path = makeLightPath(m.directions, coefficientCoder);
     if (!lightBasis.empty()) {
         Eigen::MatrixXd basis;
         RELUME_TRY(readLightBasis(lightBasis, m.count, basis));

@@ -36,6 +36,7 @@ struct RdStreams {
     std::vector<uint8_t> modes;              // per block; empty: every block kBlockPca
     std::vector<uint8_t> mean, eigen, coeff; // chunk payloads (writeParts)
     std::vector<uint8_t> lightBasis;         // LBAS payload; empty: coefficients predicted
+    int coefficientCoder = 1;                // of predicted coefficients (LightPath::coder)
     double meanPlaneMse = 0, eigenPlaneMse = 0, coeffMse = 0;
     std::vector<double> tileBytes;
     int passes = 0;
@@ -55,19 +56,22 @@ Result<RdStreams> encodeRdStreams(const Model& h, const Decomposition& dec, cons
 // Decodes the three chunks into m (whose header, ranks and quality are read already); modes:
 // the MODE chunk's payload, lightBasis the LBAS chunk's (each empty when the bundle has none);
 // eigenCoder 1: one EIGN part per plane (methods 1-3), 2: one plane set per channel (methods 4-6),
-// 3: plane sets with plane coder 3 (methods 7-9).
+// 3: plane sets with plane coder 3 (methods 7-11); coefficientCoder the COEF streams' coder
+// (LightPath::coder: 2 for methods 10-11).
 Status decodeRdStreams(Model& m, double quality, std::span<const uint8_t> mean,
                        std::span<const uint8_t> eigen, std::span<const uint8_t> coeff,
                        std::span<const uint8_t> modes, std::span<const uint8_t> lightBasis,
-                       int eigenCoder, int threads);
+                       int eigenCoder, int threads, int coefficientCoder = 1);
 
 // The META method of rd streams the encoder writes: 7 (no MODE, no LBAS), 8 (MODE) or 9 (LBAS,
 // MODE where a block keeps its samples): methods 1-3 with the eigenimages as plane sets of plane
-// coder 3.
+// coder 3; 10 or 11 for 7 or 8 with the coefficients' coder 2.
 inline int rdMethod(const RdStreams& s) {
-    return !s.lightBasis.empty() ? kMethodRdSets3LightBasis
-           : s.modes.empty()     ? kMethodRdSets3
-                                 : kMethodRdSets3Modes;
+    if (!s.lightBasis.empty())
+        return kMethodRdSets3LightBasis;
+    if (s.coefficientCoder == 2)
+        return s.modes.empty() ? kMethodRdSets3Coef2 : kMethodRdSets3Coef2Modes;
+    return s.modes.empty() ? kMethodRdSets3 : kMethodRdSets3Modes;
 }
 
 } // namespace relume::detail
