@@ -1,6 +1,7 @@
 // The rd coefficients' coder 2 (META methods 10-11): the least-squares plane prediction over the
 // light path, the per-level prediction scale and the level contexts (rd_codec.h, LightPath).
 #include "bundle/stream_method.h"
+#include "codec/range_coder.h"
 #include "codec/rd_codec.h"
 
 #include "relume/bundle.h"
@@ -16,25 +17,28 @@
 #include <filesystem>
 #include <fstream>
 #include <iterator>
+#include <tuple>
 
 using namespace relume;
 using namespace relume::detail;
 
 namespace {
 
-// Smooth shading over a dome of 200 lights with a little noise, 4 blocks.
+// Smooth shading over a dome of n lights with a little noise (`noise` times more), `blocks`
+// blocks.
 struct Table {
-    std::vector<Eigen::Vector3d> dirs = test::randomDome(200, 1.2, 7);
-    int n = 200, blocks = 4;
+    int n, blocks;
+    std::vector<Eigen::Vector3d> dirs;
     std::vector<float> values;
-    Table() {
+    explicit Table(int lights = 200, int columns = 4, double noise = 1.0)
+        : n(lights), blocks(columns), dirs(test::randomDome(lights, 1.2, 7)) {
         values.resize(size_t(n) * blocks);
         for (int i = 0; i < n; ++i)
             for (int j = 0; j < blocks; ++j) {
                 const Eigen::Vector3d& d = dirs[size_t(i)];
                 values[size_t(i) * blocks + j] =
                     float(10.0 * d.z() + 3.0 * j * d.x() - 2.0 * d.y() * d.y() +
-                          0.01 * std::sin(97.0 * i + j));
+                          0.01 * noise * std::sin(97.0 * i + j));
             }
     }
 };
@@ -45,6 +49,13 @@ std::vector<uint8_t> encode(const Table& t, const LightPath& path, double step,
     EXPECT_TRUE(encodeRdCoefficients(t.values.data(), t.n, t.blocks, path, step, 0, RdQuantiser{},
                                      w, &recon, nullptr));
     return w.take();
+}
+
+// The context set a coder 2 stream (u32 length, then the range-coded bytes) names in its
+// first bit: 1 fine, 0 coarse.
+int contextSet(const std::vector<uint8_t>& blob) {
+    RangeDecoder d(blob.data() + 4, blob.size() - 4);
+    return int(d.decodeFreq(2));
 }
 
 } // namespace
@@ -76,6 +87,24 @@ TEST(RdCoefficientCoder2, RoundTripStaysWithinTheCellAndCostsLessThanCoder1OnSmo
         if (step < 0.1) {
             EXPECT_LT(double(s2.size()), 0.9 * double(s1.size())) << "the plane predicts better";
         }
+    }
+}
+
+// A long stream of smooth shading (400 lights x 60 blocks) takes the fine contexts and sign
+// models, a short one of noise (24 x 2, whose levels tell nothing) the coarse ones; both decode
+// as reconstructed.
+TEST(RdCoefficientCoder2, LongStreamsTakeTheFineContextsShortOnesTheCoarse) {
+    for (const auto& [lights, columns, noise, fine] :
+         {std::tuple{400, 60, 1.0, 1}, std::tuple{24, 2, 300.0, 0}}) {
+        const Table t(lights, columns, noise);
+        const double step = 0.01;
+        const LightPath p2 = makeLightPath(t.dirs, 2);
+        std::vector<float> recon, decoded(t.values.size());
+        const std::vector<uint8_t> s2 = encode(t, p2, step, recon);
+        EXPECT_EQ(contextSet(s2), fine) << lights << " x " << columns << ", " << s2.size() << " B";
+        ByteReader r(s2);
+        ASSERT_TRUE(decodeRdCoefficients(r, t.n, t.blocks, p2, step, 0, decoded.data()));
+        EXPECT_EQ(decoded, recon) << lights << " x " << columns;
     }
 }
 

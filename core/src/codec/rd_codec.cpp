@@ -1125,7 +1125,8 @@ double predictFit(const LightPath& path, int i, const float* table, int blocks, 
 // times the sum of the residual magnitudes (each capped at 15) of the (up to) 6 nearest samples
 // coded before in 8 classes (0, 1, 2, 3, 4-5, 6-8, 9-13, 14+); coarse (0), for short streams
 // whose models would not learn so many contexts, that sum alone in 4 classes (0, 1-2, 3-6,
-// 7+). The encoder writes the set that costs fewer bits (the reconstruction is the same).
+// 7+). The encoder writes the set that costs fewer bits (the reconstruction is the same). Signs:
+// the fine set's in adaptive models (fitSignBase), the coarse set's bypass bits.
 constexpr int kFitLevels = 12;
 constexpr int kFitContexts = 6 * 8;
 int fitLevel(int t) {
@@ -1190,6 +1191,25 @@ bool decodeScales(RangeDecoder& dec, std::array<int, kFitLevels>& scale, int sam
     return true;
 }
 
+// The fine set's sign contexts: the sign of the sum of the signed residual indices (each clamped
+// to -3..3) of the 3 nearest neighbours (-, 0, +), times whether the magnitude is 1 or more.
+int fitSignBase(const LightPath& path, int i, const std::vector<int8_t>& signedResid, int blocks,
+                int j) {
+    int sum = 0;
+    const auto& from = path.fitFrom[size_t(i)];
+    for (int s = 0; s < LightPath::kNeighbours; ++s) {
+        const int f = from[size_t(s)];
+        if (f < 0)
+            break;
+        sum += signedResid[size_t(f) * blocks + j];
+    }
+    return sum > 0 ? 4 : sum < 0 ? 0 : 2;
+}
+constexpr int kFitSignContexts = 6;
+int8_t clampedIndex(int index) {
+    return int8_t(std::clamp(index, -3, 3));
+}
+
 Status checkFitPath(int samples, const LightPath& path) {
     if (path.fitFrom.size() != size_t(samples) || path.fitWeight.size() != size_t(samples))
         return Status::error(ErrorCode::InvalidArgument, "rd coefficients: bad coder 2 path");
@@ -1227,6 +1247,8 @@ Status encodeFit(const float* table, int samples, int blocks, const LightPath& p
     std::vector<uint8_t> resid(n, 0);
     std::vector<int32_t> index(n);
     std::vector<uint8_t> nbSum(n);
+    std::vector<int8_t> signedResid(n, 0);
+    std::vector<uint8_t> signBase(n);
     for (int j = 0; j < blocks; ++j)
         for (int t = 0; t < samples; ++t) {
             const int i = path.order[size_t(t)];
@@ -1239,16 +1261,19 @@ Status encodeFit(const float* table, int samples, int blocks, const LightPath& p
             const uint32_t m = quantiseMagnitude(std::abs(r) / step, q.acOffset);
             const size_t at = size_t(j) * samples + size_t(t);
             nbSum[at] = uint8_t(fitNeighbourSum(path, i, resid, blocks, j));
+            signBase[at] = uint8_t(fitSignBase(path, i, signedResid, blocks, j));
             index[at] = r < 0 ? -int32_t(m) : int32_t(m);
             rec[size_t(i) * blocks + j] = float(p + dequantise(index[at], kCoeffShrink) * step);
             resid[size_t(i) * blocks + j] = uint8_t(std::min<uint32_t>(m, 255));
+            signedResid[size_t(i) * blocks + j] = clampedIndex(index[at]);
         }
     // Both context sets; the smaller stream is written.
     std::vector<uint8_t> best;
     std::vector<double> bestBits;
-    for (const bool fine : {true, false}) {
+    for (const bool fine : {false, true}) { // coarse on a tie
         RangeEncoder enc;
         MagnitudeCoder coder(kFitContexts, true);
+        std::vector<AdaptiveModel> signs(kFitSignContexts, AdaptiveModel(2, kIncrement));
         encodeBypass(enc, fine);
         std::vector<double> bits(size_t(blocks), 0.0);
         bits[0] = 1 + encodeScales(enc, scale, samples);
@@ -1258,8 +1283,14 @@ Status encodeFit(const float* table, int samples, int blocks, const LightPath& p
                 const uint32_t m = uint32_t(std::abs(index[at]));
                 bits[size_t(j)] += coder.encode(enc, fitContext(fine, t, nbSum[at]), m);
                 if (m) {
-                    encodeBypass(enc, index[at] < 0);
-                    bits[size_t(j)] += 1;
+                    if (fine) {
+                        AdaptiveModel& sm = signs[size_t(signBase[at] + (m > 1))];
+                        bits[size_t(j)] += modelCost(sm, index[at] < 0);
+                        sm.encode(enc, index[at] < 0);
+                    } else {
+                        encodeBypass(enc, index[at] < 0);
+                        bits[size_t(j)] += 1;
+                    }
                 }
             }
         std::vector<uint8_t> stream = enc.finish();
@@ -1287,6 +1318,8 @@ Status decodeFit(ByteReader& in, int samples, int blocks, const LightPath& path,
     MagnitudeCoder coder(kFitContexts, true);
     std::vector<uint8_t> resid(size_t(samples) * blocks, 0);
     std::array<int, kFitLevels> scale;
+    std::vector<int8_t> signedResid(size_t(samples) * blocks, 0);
+    std::vector<AdaptiveModel> signs(kFitSignContexts, AdaptiveModel(2, kIncrement));
     uint32_t fine = 0;
     if (!decodeBypass(dec, fine) || !decodeScales(dec, scale, samples))
         return Status::error(ErrorCode::FormatError,
@@ -1298,13 +1331,23 @@ Status decodeFit(ByteReader& in, int samples, int blocks, const LightPath& path,
                              predictFit(path, i, table, blocks, j);
             uint32_t m = 0, sign = 0;
             const int cx = fitContext(fine != 0, t, fitNeighbourSum(path, i, resid, blocks, j));
-            if (!coder.decode(dec, cx, m) || m > uint32_t(kMaxIndex) ||
-                (m && !decodeBypass(dec, sign)))
+            bool ok = coder.decode(dec, cx, m) && m <= uint32_t(kMaxIndex);
+            if (ok && m && fine) {
+                const int v =
+                    signs[size_t(fitSignBase(path, i, signedResid, blocks, j) + (m > 1))].decode(
+                        dec);
+                ok = v >= 0;
+                sign = uint32_t(std::max(v, 0));
+            } else if (ok && m) {
+                ok = decodeBypass(dec, sign);
+            }
+            if (!ok)
                 return Status::error(ErrorCode::FormatError,
                                      "rd coefficients: stream is corrupt or truncated");
-            table[size_t(i) * blocks + j] =
-                float(p + dequantise(sign ? -int(m) : int(m), kCoeffShrink) * step);
+            const int index = sign ? -int(m) : int(m);
+            table[size_t(i) * blocks + j] = float(p + dequantise(index, kCoeffShrink) * step);
             resid[size_t(i) * blocks + j] = uint8_t(std::min<uint32_t>(m, 255));
+            signedResid[size_t(i) * blocks + j] = clampedIndex(index);
         }
     }
     if (dec.failed())

@@ -91,7 +91,8 @@ Status decodeRdPlaneSet(ByteReader& in, int w, int h, const std::vector<std::vec
 // tangent plane of its direction (exact for shading linear in the tangent-plane coordinates),
 // by coder 1's inverse-distance mean where that fit is ill-posed or extrapolates far; the
 // predictions of each level of the order scaled by a gain the stream gives; the residuals'
-// models chosen by that level and by the neighbours' residuals. CODED_STREAMS.md, section 5.
+// models (and signs') chosen by that level and by the neighbours' residuals. CODED_STREAMS.md,
+// section 5.
 struct LightPath {
     static constexpr int kNeighbours = 3;
     static constexpr int kFitNeighbours = 6; // coder 2
