@@ -112,3 +112,51 @@ TEST(Dct, SparseInverseIsBitIdenticalToTheDenseForm) {
     for (float v : out)
         ASSERT_EQ(std::signbit(v), false);
 }
+
+namespace {
+// The plain matrix form of the forward DCT (one output at a time, n then y ascending), which
+// the vectorised form must match bit for bit: the rd encoder's bundles depend on every bit.
+void denseForward(const float in[64], float out[64]) {
+    double c[64];
+    for (int k = 0; k < 8; ++k)
+        for (int n = 0; n < 8; ++n)
+            c[k * 8 + n] = (k == 0 ? std::sqrt(1.0 / 8.0) : std::sqrt(2.0 / 8.0)) *
+                           std::cos((2 * n + 1) * k * std::numbers::pi / 16.0);
+    double tmp[64];
+    for (int y = 0; y < 8; ++y)
+        for (int k = 0; k < 8; ++k) {
+            double s = 0;
+            for (int n = 0; n < 8; ++n)
+                s += c[k * 8 + n] * in[y * 8 + n];
+            tmp[y * 8 + k] = s;
+        }
+    for (int v = 0; v < 8; ++v)
+        for (int k = 0; k < 8; ++k) {
+            double s = 0;
+            for (int y = 0; y < 8; ++y)
+                s += c[v * 8 + y] * tmp[y * 8 + k];
+            out[v * 8 + k] = float(s);
+        }
+}
+} // namespace
+
+TEST(Dct, ForwardIsBitIdenticalToTheDenseForm) {
+    std::mt19937 rng(7);
+    std::uniform_real_distribution<float> u(-300, 300);
+    std::uniform_int_distribution<int> pick(0, 63);
+    for (int trial = 0; trial < 2000; ++trial) {
+        float in[64] = {};
+        if (trial % 3 == 0) { // sparse, with -0.0
+            for (int i = 0; i < 6; ++i)
+                in[pick(rng)] = u(rng);
+            in[pick(rng)] = -0.0f;
+        } else {
+            for (float& v : in)
+                v = trial % 3 == 1 ? u(rng) : std::round(u(rng)); // also integer-valued pixels
+        }
+        float a[64], b[64];
+        forwardDct8x8(in, a);
+        denseForward(in, b);
+        ASSERT_EQ(std::memcmp(a, b, sizeof a), 0) << "trial " << trial;
+    }
+}

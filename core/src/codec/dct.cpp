@@ -12,13 +12,17 @@ namespace relume {
 namespace {
 
 struct CosineTable {
-    std::array<double, 64> c{}; // c[k * 8 + n]
+    std::array<double, 64> c{};  // c[k * 8 + n]
+    std::array<double, 64> ct{}; // transposed: ct[n * 8 + k] = c[k * 8 + n]
     CosineTable() {
         for (int k = 0; k < 8; ++k) {
             const double scale = k == 0 ? std::sqrt(1.0 / 8.0) : std::sqrt(2.0 / 8.0);
             for (int n = 0; n < 8; ++n)
                 c[size_t(k * 8 + n)] = scale * std::cos((2 * n + 1) * k * std::numbers::pi / 16.0);
         }
+        for (int k = 0; k < 8; ++k)
+            for (int n = 0; n < 8; ++n)
+                ct[size_t(n * 8 + k)] = c[size_t(k * 8 + n)];
     }
 };
 
@@ -30,22 +34,34 @@ const CosineTable& table() {
 } // namespace
 
 void forwardDct8x8(const float in[64], float out[64]) {
-    const auto& c = table().c;
+    // The plain matrix form's products summed in its order (n, then y, ascending, from +0.0):
+    // tmp[y][k] = sum_n c[k][n] in[y][n], out[v][k] = sum_y c[v][y] tmp[y][k]. Each output's
+    // sum is the same; the loops run over the 8 outputs k at once (contiguous, so they
+    // vectorise) instead of one output at a time.
+    const auto& t = table();
     double tmp[64]; // rows transformed: tmp[y * 8 + k]
-    for (int y = 0; y < 8; ++y)
-        for (int k = 0; k < 8; ++k) {
-            double s = 0;
-            for (int n = 0; n < 8; ++n)
-                s += c[size_t(k * 8 + n)] * in[y * 8 + n];
-            tmp[y * 8 + k] = s;
+    for (int y = 0; y < 8; ++y) {
+        double s[8] = {};
+        for (int n = 0; n < 8; ++n) {
+            const double x = in[y * 8 + n];
+            const double* cn = &t.ct[size_t(n * 8)];
+            for (int k = 0; k < 8; ++k)
+                s[k] += cn[k] * x;
         }
-    for (int v = 0; v < 8; ++v)
-        for (int k = 0; k < 8; ++k) {
-            double s = 0;
-            for (int y = 0; y < 8; ++y)
-                s += c[size_t(v * 8 + y)] * tmp[y * 8 + k];
-            out[v * 8 + k] = float(s);
+        for (int k = 0; k < 8; ++k)
+            tmp[y * 8 + k] = s[k];
+    }
+    for (int v = 0; v < 8; ++v) {
+        double s[8] = {};
+        for (int y = 0; y < 8; ++y) {
+            const double cv = t.c[size_t(v * 8 + y)];
+            const double* row = tmp + y * 8;
+            for (int k = 0; k < 8; ++k)
+                s[k] += cv * row[k];
         }
+        for (int k = 0; k < 8; ++k)
+            out[v * 8 + k] = float(s[k]);
+    }
 }
 
 void inverseDct8x8(const float in[64], float out[64]) {

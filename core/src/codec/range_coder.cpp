@@ -30,16 +30,6 @@ void RangeEncoder::shiftLow() {
     low_ = (low_ & 0x00FFFFFFu) << 8;
 }
 
-void RangeEncoder::encode(uint32_t cumFreq, uint32_t freq, uint32_t totFreq) {
-    const uint32_t r = range_ / totFreq;
-    low_ += uint64_t(r) * cumFreq;
-    range_ = r * freq;
-    while (range_ < kTop) {
-        range_ <<= 8;
-        shiftLow();
-    }
-}
-
 std::vector<uint8_t> RangeEncoder::finish() {
     // Any value in [low, low + range) identifies the stream; take the one with the most
     // trailing zero bits so that the flushed tail is mostly zero bytes.
@@ -146,11 +136,6 @@ void AdaptiveModel::halve() {
             f = (f + 1) / 2; // stays >= 1
         rebuild();
     } while (total_ + increment_ > RangeEncoder::kMaxTotal);
-}
-
-void AdaptiveModel::encode(RangeEncoder& enc, int symbol) {
-    enc.encode(cumulative(symbol), freq_[size_t(symbol)], total_);
-    update(symbol);
 }
 
 } // namespace relume

@@ -13,7 +13,15 @@ class RangeEncoder {
 public:
     // Encodes the interval [cumFreq, cumFreq + freq) of totFreq. Requires freq > 0,
     // cumFreq + freq <= totFreq <= kMaxTotal.
-    void encode(uint32_t cumFreq, uint32_t freq, uint32_t totFreq);
+    void encode(uint32_t cumFreq, uint32_t freq, uint32_t totFreq) {
+        const uint32_t r = range_ / totFreq;
+        low_ += uint64_t(r) * cumFreq;
+        range_ = r * freq;
+        while (range_ < (1u << 24)) {
+            range_ <<= 8;
+            shiftLow();
+        }
+    }
     // Flushes and returns the bytes; the encoder is reset.
     std::vector<uint8_t> finish();
 
@@ -92,13 +100,24 @@ private:
     void badInterval();
 };
 
+// An encoder that writes nothing: coding into it only adapts the models, as coding into a
+// RangeEncoder would (the encoder's trial passes, which keep the bit estimates, not the stream).
+struct NoStream {
+    void encode(uint32_t, uint32_t, uint32_t) {}
+};
+
 // Adaptive frequency model over symbols 0..n-1 (n up to 2^15): counts start equal and grow
 // with each coded symbol; halved when the total would exceed the coder's limit. A Fenwick tree
 // keeps encode and decode O(log n).
 class AdaptiveModel {
 public:
     explicit AdaptiveModel(int symbols, uint32_t increment = 24);
-    void encode(RangeEncoder& enc, int symbol);
+    void encode(RangeEncoder& enc, int symbol) {
+        enc.encode(cumulative(symbol), freq_[size_t(symbol)], total_);
+        update(symbol);
+    }
+    // The model's update alone (what encode does to it).
+    void encode(NoStream&, int symbol) { update(symbol); }
     // Returns the symbol, or -1 (and the decoder's failed flag) on corrupt input.
     int decode(RangeDecoder& dec) {
         const uint32_t target = dec.decodeFreq(total_);

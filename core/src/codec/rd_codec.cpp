@@ -44,7 +44,8 @@ const Log2Table kLog2;
     return fastLog2(m.total()) - fastLog2(m.frequency(s));
 }
 
-void encodeBypass(RangeEncoder& e, uint32_t bit) {
+// E: RangeEncoder, or NoStream for the trial passes (the models adapt, nothing is written).
+template <class E> void encodeBypass(E& e, uint32_t bit) {
     e.encode(bit, 1, 2);
 }
 
@@ -55,7 +56,7 @@ bool decodeBypass(RangeDecoder& d, uint32_t& bit) {
 }
 
 // The n - 1 bits of u (n = bit_width(u)) below its leading one, as bypass bits, high first.
-void encodeBelowLeadingOne(RangeEncoder& e, uint32_t u, int n) {
+template <class E> void encodeBelowLeadingOne(E& e, uint32_t u, int n) {
     for (int i = n - 2; i >= 0; --i)
         encodeBypass(e, (u >> i) & 1);
 }
@@ -72,7 +73,7 @@ bool decodeBelowLeadingOne(RangeDecoder& d, int n, uint32_t& u) {
 }
 
 // Order-0 Exp-Golomb of v: the length of v + 1 in unary, then its bits below the leading one.
-double encodeEscape(RangeEncoder& e, uint32_t v) {
+template <class E> double encodeEscape(E& e, uint32_t v) {
     const uint32_t u = v + 1;
     const int n = std::bit_width(u);
     for (int i = 1; i < n; ++i)
@@ -109,7 +110,7 @@ public:
           lengths_(adaptiveEscapes ? kMaxEscapeBits + 1 : 1, kIncrement),
           adaptiveEscapes_(adaptiveEscapes) {}
     // Returns the bits spent (estimated from the model before the update).
-    [[gnu::always_inline]] double encode(RangeEncoder& e, int ctx, uint32_t mag) {
+    template <class E> [[gnu::always_inline]] double encode(E& e, int ctx, uint32_t mag) {
         AdaptiveModel& m = models_[size_t(ctx)];
         if (mag < uint32_t(kDirect)) {
             const double b = modelCost(m, int(mag));
@@ -182,10 +183,11 @@ double dequantise(int index, double shrink) {
     return index > 0 ? index - shrink : index + shrink;
 }
 
-// Dead-zone rounding of |x| / step.
-uint32_t quantiseMagnitude(double a, double offset) {
-    const double m = std::floor(std::min(a, kMaxIndex) + 0.5 - offset);
-    return m > 0 ? uint32_t(m) : 0u;
+// Dead-zone rounding of |x| / step: floor(v) where v >= 1, else 0 (also for NaN). For such v
+// (at most 2^28 + 0.5) floor is the truncation, one conversion without a rounding call.
+inline uint32_t quantiseMagnitude(double a, double offset) {
+    const double v = std::min(a, kMaxIndex) + 0.5 - offset;
+    return v >= 1.0 ? uint32_t(int32_t(v)) : 0u;
 }
 
 // The JPEG zigzag scan: zigzag position -> row-major index.
@@ -202,8 +204,18 @@ std::array<int, 64> makeZigzag() {
 }
 const std::array<int, 64> kZigzag = makeZigzag();
 
-int band(int z) {
+constexpr int bandOf(int z) {
     return z == 0 ? 0 : z < 3 ? 1 : z < 6 ? 2 : z < 10 ? 3 : z < 15 ? 4 : z < 28 ? 5 : 6;
+}
+// bandOf as a table (the coders look it up for every coefficient).
+constexpr std::array<uint8_t, 64> kBandTable = [] {
+    std::array<uint8_t, 64> t{};
+    for (int z = 0; z < 64; ++z)
+        t[size_t(z)] = uint8_t(bandOf(z));
+    return t;
+}();
+inline int band(int z) {
+    return kBandTable[size_t(z)];
 }
 constexpr int kBands = 7;
 constexpr int kLastContexts = 3;
@@ -238,21 +250,30 @@ struct PlaneModels {
           last(size_t(lastNeighbours * components * lastReferences),
                AdaptiveModel(kLastSymbols, kIncrement)),
           mag(kBands * locals * neighbours * references * components, fine),
-          lastMag(kBands * components, fine), signs(fine ? 12 : 0, AdaptiveModel(2, kIncrement)) {}
+          lastMag(kBands * components, fine), signs(fine ? 12 : 0, AdaptiveModel(2, kIncrement)) {
+        // The classes below as tables: data-dependent branches mispredict.
+        for (int v = 0; v < 8; ++v)
+            localClass_[size_t(v)] = uint8_t(fine ? (v <= 2 ? v : v <= 4 ? 3 : 4) : std::min(2, v));
+        for (int v = 0; v < 64; ++v)
+            sumClass_[size_t(v)] = uint8_t(fine ? (v == 0   ? 0
+                                                   : v <= 2 ? 1
+                                                   : v <= 6 ? 2
+                                                            : 3)
+                                                : (v == 0   ? 0
+                                                   : v <= 2 ? 1
+                                                            : 2));
+    }
     // Band, the two magnitudes coded before in the block, and the neighbours' class at this
     // position.
     int magContext(int z, const int* idx, int nb) const {
         const int a = z >= 1 ? std::abs(idx[z - 1]) : 0, b = z >= 2 ? std::abs(idx[z - 2]) : 0;
-        const int s = a + b;
-        const int l = fine ? (s <= 2 ? s : s <= 4 ? 3 : 4) : std::min(2, s);
+        // Coder 3: s <= 2: s, s <= 4: 3, else 4; coders 1 and 2: min(2, s).
+        const int l = localClass_[size_t(std::min(a + b, 7))];
         return (band(z) * locals + l) * neighbours + nb;
     }
-    // A sum of magnitudes (each capped at magnitudeCap()) as a neighbour or reference class.
-    int sumClass(int s) const {
-        if (fine)
-            return s == 0 ? 0 : s <= 2 ? 1 : s <= 6 ? 2 : 3;
-        return s == 0 ? 0 : s <= 2 ? 1 : 2;
-    }
+    // A sum of magnitudes (each capped at magnitudeCap()) as a neighbour or reference class:
+    // coder 3: 0, 1-2, 3-6, 7+; coders 1 and 2: 0, 1-2, 3+.
+    int sumClass(int s) const { return sumClass_[size_t(std::min(s, 63))]; }
     int magIndex(int context, int reference, int component) const {
         return (context * references + reference) * components + component;
     }
@@ -260,6 +281,10 @@ struct PlaneModels {
         return (component * lastReferences + reference) * lastNeighbours + neighbours;
     }
     int lastMagIndex(int z, int component) const { return component * kBands + band(z); }
+
+private:
+    std::array<uint8_t, 8> localClass_{};
+    std::array<uint8_t, 64> sumClass_{};
 };
 
 int componentClass(int c) {
@@ -292,10 +317,12 @@ struct PlaneTrace {
         last[b] = int8_t(lastPos);
         uint8_t* m = mags.data() + b * 64;
         int8_t* sg = signs.data() + b * 64;
-        for (int z = 0; z < 64; ++z) {
-            m[z] = uint8_t(z < lastPos ? std::min(std::abs(idx[z]), cap) : 0);
-            sg[z] = int8_t(z < lastPos ? (idx[z] > 0) - (idx[z] < 0) : 0);
+        for (int z = 0; z < lastPos; ++z) {
+            m[z] = uint8_t(std::min(std::abs(idx[z]), cap));
+            sg[z] = int8_t((idx[z] > 0) - (idx[z] < 0));
         }
+        std::fill(m + lastPos, m + 64, uint8_t(0));
+        std::fill(sg + lastPos, sg + 64, int8_t(0));
     }
 };
 
@@ -503,7 +530,8 @@ int rdoQuantise(const double* a, const bool* neg, const PlaneModels& models,
 
 // Codes one plane into `enc` with `models` (component: its class; ref: the previous
 // component's trace, or null; trace: filled for the next component, when given).
-Status encodePlaneInto(RangeEncoder& enc, PlaneModels& models, const float* plane, int w, int h,
+template <class E>
+Status encodePlaneInto(E& enc, PlaneModels& models, const float* plane, int w, int h,
                        const std::vector<float>& steps, int dcGroup, const RdQuantiser& q,
                        int component, const PlaneTrace* ref, PlaneTrace* trace,
                        std::vector<float>* recon, std::vector<double>* bitsPerBlock) {
@@ -532,14 +560,19 @@ Status encodePlaneInto(RangeEncoder& enc, PlaneModels& models, const float* plan
             int idx[64];
             double a[64];
             bool neg[64];
-            for (int z = 0; z < 64; ++z) {
-                const double v = z == 0 ? double(f[0]) - pred : double(f[kZigzag[size_t(z)]]);
-                a[z] = std::abs(v) / step;
-                neg[z] = v < 0;
-                if (!std::isfinite(a[z]))
-                    return Status::error(ErrorCode::InvalidArgument,
-                                         "rd plane: a value is NaN or infinite");
+            double v[64];
+            v[0] = double(f[0]) - pred;
+            for (int z = 1; z < 64; ++z)
+                v[z] = double(f[kZigzag[size_t(z)]]);
+            bool finite = true;
+            for (int z = 0; z < 64; ++z) { // one pass without an exit, so that it vectorises
+                a[z] = std::abs(v[z]) / step;
+                neg[z] = v[z] < 0;
+                finite &= std::isfinite(a[z]);
             }
+            if (!finite)
+                return Status::error(ErrorCode::InvalidArgument,
+                                     "rd plane: a value is NaN or infinite");
             int last = 0;
             int contexts[64]; // the magnitudes' models, as rdoQuantise found them
             bool haveContexts = false;
@@ -684,6 +717,16 @@ Status encodeRdPlane(const float* plane, int w, int h, const std::vector<float>&
                                recon, bitsPerBlock));
     out.blob(enc.finish());
     return Status::ok();
+}
+
+Status estimateRdPlane(const float* plane, int w, int h, const std::vector<float>& steps,
+                       int dcGroup, const RdQuantiser& q, std::vector<float>* recon,
+                       std::vector<double>* bitsPerBlock) {
+    RELUME_TRY(checkPlane(w, h, steps));
+    NoStream enc;
+    PlaneModels models(false, false);
+    return encodePlaneInto(enc, models, plane, w, h, steps, dcGroup, q, 0, nullptr, nullptr, recon,
+                           bitsPerBlock);
 }
 
 Status decodeRdPlane(ByteReader& in, int w, int h, const std::vector<float>& steps, int dcGroup,

@@ -44,6 +44,11 @@ struct RdQuantiser {
 Status encodeRdPlane(const float* plane, int w, int h, const std::vector<float>& steps, int dcGroup,
                      const RdQuantiser& q, ByteWriter& out, std::vector<float>* recon,
                      std::vector<double>* bitsPerBlock);
+// What encodeRdPlane gives in recon and bitsPerBlock, bit for bit, without the stream (the
+// encoder's trial passes: no range coding).
+Status estimateRdPlane(const float* plane, int w, int h, const std::vector<float>& steps,
+                       int dcGroup, const RdQuantiser& q, std::vector<float>* recon,
+                       std::vector<double>* bitsPerBlock);
 // Whether a plane with these steps codes anything (some step > 0).
 bool anyCoded(const std::vector<float>& steps);
 // Decodes into out (rows `stride` floats apart); blocks not coded are written as zeros.

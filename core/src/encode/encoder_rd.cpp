@@ -173,11 +173,12 @@ struct PlanePass {
 };
 
 // Codes `count` planes: planeOf(i, scratch) gives plane i (in scratch or elsewhere), stepsOf(i)
-// its steps. measure: the squared error of every 8x8 block, against the plane given.
+// its steps. measure: the squared error of every 8x8 block, against the plane given. stream:
+// the payloads written (else only the estimates: no range coding).
 template <class PlaneOf, class StepsOf>
 Result<PlanePass> codePlanes(const BlockLayout& L, PlaneOf planeOf, int count, int dcGroup,
                              StepsOf stepsOf, const RdQuantiser& q, bool keepRecon, bool measure,
-                             int threads, const std::function<bool()>& cancelledFn) {
+                             bool stream, int threads, const std::function<bool()>& cancelledFn) {
     const int w = L.paddedWidth, bw = w / 8;
     PlanePass out;
     out.payloads.resize(size_t(count));
@@ -207,9 +208,11 @@ Result<PlanePass> codePlanes(const BlockLayout& L, PlaneOf planeOf, int count, i
         std::vector<float>& rec = keepRecon ? kept : own.rec;
         const float* plane = planeOf(i, scratch);
         ByteWriter wr;
-        status[size_t(i)] =
-            encodeRdPlane(plane, w, L.paddedHeight, steps, dcGroup, q, wr,
-                          keepRecon || measure ? &rec : nullptr, &out.bits[size_t(i)]);
+        std::vector<float>* recOut = keepRecon || measure ? &rec : nullptr;
+        status[size_t(i)] = stream ? encodeRdPlane(plane, w, L.paddedHeight, steps, dcGroup, q, wr,
+                                                   recOut, &out.bits[size_t(i)])
+                                   : estimateRdPlane(plane, w, L.paddedHeight, steps, dcGroup, q,
+                                                     recOut, &out.bits[size_t(i)]);
         if (measure && status[size_t(i)]) {
             std::vector<double>& se = out.se[size_t(i)];
             se.assign(steps.size(), 0.0);
@@ -409,7 +412,7 @@ Result<RdStreams> encodeRdStreams(const Model& h, const Decomposition& dec, cons
     auto e1 = codePlanes(
         L, planesIn(V.data(), ps), nc * 3, L.block / 8,
         [&](int i) { return eigenSteps(L, sigma, i / 3, i % 3, full, base); }, qEstimate, false,
-        true, s.threads, isCancelled);
+        true, false, s.threads, isCancelled);
     if (!e1)
         return e1.status();
     out.passes = 1;
@@ -489,7 +492,7 @@ Result<RdStreams> encodeRdStreams(const Model& h, const Decomposition& dec, cons
         const std::vector<uint8_t> none;
         auto mean0 = codePlanes(
             L, planesIn(dec.meanYcc.data(), ps), 3, 0,
-            [&](int i) { return meanSteps(L, m, i, base, none); }, qEstimate, false, true,
+            [&](int i) { return meanSteps(L, m, i, base, none); }, qEstimate, false, true, false,
             s.threads, isCancelled);
         if (!mean0)
             return mean0.status();
@@ -501,7 +504,7 @@ Result<RdStreams> encodeRdStreams(const Model& h, const Decomposition& dec, cons
                 return static_cast<const float*>(scratch.data());
             },
             m * 3, L.block / 8, [&](int i) { return sampleSteps(L, i % 3, base); }, qEstimate,
-            false, true, s.threads, isCancelled);
+            false, true, false, s.threads, isCancelled);
         if (!raw)
             return raw.status();
         std::vector<uint8_t> mode(size_t(blocks), kBlockPca);
@@ -610,7 +613,7 @@ Result<RdStreams> encodeRdStreams(const Model& h, const Decomposition& dec, cons
         return cancelled();
     auto mp = codePlanes(
         L, planesIn(dec.meanYcc.data(), ps), 3, 0,
-        [&](int i) { return meanSteps(L, m, i, base, modes); }, q, true, false, s.threads,
+        [&](int i) { return meanSteps(L, m, i, base, modes); }, q, true, false, true, s.threads,
         isCancelled);
     if (!mp)
         return mp.status();
