@@ -102,10 +102,12 @@ TEST(Dct, SparseInverseIsBitIdenticalToTheDenseForm) {
                 in[pick(rng)] = u(rng);
             in[pick(rng)] = -0.0f;
         }
-        float a[64], b[64];
+        float a[64], b[64], c[64];
         inverseDct8x8(in, a);
         denseInverse(in, b);
+        detail::inverseDct8x8Portable(in, c);
         ASSERT_EQ(std::memcmp(a, b, sizeof a), 0) << "trial " << trial;
+        ASSERT_EQ(std::memcmp(c, b, sizeof c), 0) << "trial " << trial << " (portable form)";
     }
     float zero[64] = {}, out[64];
     inverseDct8x8(zero, out);
@@ -154,9 +156,11 @@ TEST(Dct, ForwardIsBitIdenticalToTheDenseForm) {
             for (float& v : in)
                 v = trial % 3 == 1 ? u(rng) : std::round(u(rng)); // also integer-valued pixels
         }
-        float a[64], b[64];
+        float a[64], b[64], c[64];
         forwardDct8x8(in, a);
         denseForward(in, b);
+        detail::forwardDct8x8Portable(in, c);
         ASSERT_EQ(std::memcmp(a, b, sizeof a), 0) << "trial " << trial;
+        ASSERT_EQ(std::memcmp(c, b, sizeof c), 0) << "trial " << trial << " (portable form)";
     }
 }

@@ -31,9 +31,7 @@ const CosineTable& table() {
     return t;
 }
 
-} // namespace
-
-void forwardDct8x8(const float in[64], float out[64]) {
+[[gnu::always_inline]] inline void forwardBody(const float* in, float* out) {
     // The plain matrix form's products summed in its order (n, then y, ascending, from +0.0):
     // tmp[y][k] = sum_n c[k][n] in[y][n], out[v][k] = sum_y c[v][y] tmp[y][k]. Each output's
     // sum is the same; the loops run over the 8 outputs k at once (contiguous, so they
@@ -64,7 +62,7 @@ void forwardDct8x8(const float in[64], float out[64]) {
     }
 }
 
-void inverseDct8x8(const float in[64], float out[64]) {
+[[gnu::always_inline]] inline void inverseBody(const float* in, float* out) {
     // The same products, summed in the same order (v, then k, ascending, from +0.0) as the
     // plain matrix form: tmp[y][k] = sum_v c[v][y] in[v][k], out[y][x] = sum_k c[k][x] tmp[y][k].
     // Zero coefficients are skipped, which changes no bit: s + (+-0) == s for every s that can
@@ -99,5 +97,48 @@ void inverseDct8x8(const float in[64], float out[64]) {
             out[y * 8 + x] = float(s[x]);
     }
 }
+
+// With AVX2 (x86-64 from 2013 on) the same loops run 4 doubles wide: the same IEEE products
+// and sums in the same order, so the same bits (no FMA: a fused multiply-add rounds once).
+#if defined(__x86_64__) && defined(__GNUC__)
+#define RELUME_DCT_AVX2 1
+__attribute__((target("avx2"))) void forwardAvx2(const float* in, float* out) {
+    forwardBody(in, out);
+}
+__attribute__((target("avx2"))) void inverseAvx2(const float* in, float* out) {
+    inverseBody(in, out);
+}
+bool haveAvx2() {
+    static const bool yes = __builtin_cpu_supports("avx2");
+    return yes;
+}
+#endif
+
+} // namespace
+
+void forwardDct8x8(const float in[64], float out[64]) {
+#ifdef RELUME_DCT_AVX2
+    if (haveAvx2())
+        return forwardAvx2(in, out);
+#endif
+    forwardBody(in, out);
+}
+
+void inverseDct8x8(const float in[64], float out[64]) {
+#ifdef RELUME_DCT_AVX2
+    if (haveAvx2())
+        return inverseAvx2(in, out);
+#endif
+    inverseBody(in, out);
+}
+
+namespace detail {
+void forwardDct8x8Portable(const float in[64], float out[64]) {
+    forwardBody(in, out);
+}
+void inverseDct8x8Portable(const float in[64], float out[64]) {
+    inverseBody(in, out);
+}
+} // namespace detail
 
 } // namespace relume

@@ -6,6 +6,7 @@
 
 #include "codec/dct.h"
 #include "codec/range_coder.h"
+#include "codec/rd_block.h"
 
 #include <algorithm>
 #include <array>
@@ -21,8 +22,7 @@ constexpr int kDirect = 15; // magnitudes 0..14 are symbols; 15 escapes to Exp-G
 constexpr int kMagSymbols = kDirect + 1;
 constexpr int kMaxEscapeBits = 30;
 constexpr uint32_t kIncrement = 24;
-// Indices beyond this are clamped: far above anything a finite plane at a sane step gives.
-constexpr double kMaxIndex = double(1u << 28);
+constexpr double kMaxIndex = kRdMaxIndex;
 
 // log2(x) for x >= 1 from the position of its leading one and a table over the next 10 bits
 // (exact to 0.0015 bit; below 2^11 to the table's rounding): the encoder's cost estimates call
@@ -183,11 +183,9 @@ double dequantise(int index, double shrink) {
     return index > 0 ? index - shrink : index + shrink;
 }
 
-// Dead-zone rounding of |x| / step: floor(v) where v >= 1, else 0 (also for NaN). For such v
-// (at most 2^28 + 0.5) floor is the truncation, one conversion without a rounding call.
+// Dead-zone rounding of |x| / step (codec/rd_block.h).
 inline uint32_t quantiseMagnitude(double a, double offset) {
-    const double v = std::min(a, kMaxIndex) + 0.5 - offset;
-    return v >= 1.0 ? uint32_t(int32_t(v)) : 0u;
+    return rdQuantiseMagnitude(a, offset);
 }
 
 // The JPEG zigzag scan: zigzag position -> row-major index.
@@ -464,9 +462,11 @@ int rdoQuantise(const double* a, const bool* neg, const PlaneModels& models,
                 const BlockContexts& ctx, int component, double lambda, int* idx, int* contexts) {
     std::fill_n(idx, 64, 0);
     int last0 = 0;
+    int rounded[64]; // round(a): a >= 0 (no sign), no dead zone
+    rdDeadZoneIndices(a, a, 0.0, 0.0, rounded);
     uint32_t q0[64];
     for (int z = 0; z < 64; ++z) {
-        q0[z] = quantiseMagnitude(a[z], 0.0);
+        q0[z] = uint32_t(rounded[z]);
         if (q0[z])
             last0 = z + 1;
     }
@@ -564,13 +564,7 @@ Status encodePlaneInto(E& enc, PlaneModels& models, const float* plane, int w, i
             v[0] = double(f[0]) - pred;
             for (int z = 1; z < 64; ++z)
                 v[z] = double(f[kZigzag[size_t(z)]]);
-            bool finite = true;
-            for (int z = 0; z < 64; ++z) { // one pass without an exit, so that it vectorises
-                a[z] = std::abs(v[z]) / step;
-                neg[z] = v[z] < 0;
-                finite &= std::isfinite(a[z]);
-            }
-            if (!finite)
+            if (!rdScaleBlock(v, step, a, neg))
                 return Status::error(ErrorCode::InvalidArgument,
                                      "rd plane: a value is NaN or infinite");
             int last = 0;
@@ -580,10 +574,7 @@ Status encodePlaneInto(E& enc, PlaneModels& models, const float* plane, int w, i
                 last = rdoQuantise(a, neg, models, ctx, component, q.rdoLambda, idx, contexts);
                 haveContexts = true;
             } else {
-                for (int z = 0; z < 64; ++z) {
-                    const int m = int(quantiseMagnitude(a[z], z == 0 ? q.dcOffset : q.acOffset));
-                    idx[z] = neg[z] ? -m : m;
-                }
+                rdDeadZoneIndices(v, a, q.dcOffset, q.acOffset, idx);
                 last = 64;
                 while (last > 0 && idx[last - 1] == 0)
                     --last;
