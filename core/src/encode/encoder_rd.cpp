@@ -590,18 +590,22 @@ Result<RdStreams> encodeRdStreams(const Model& h, const Decomposition& dec, cons
         const int c = i / 3, ch = i % 3;
         if (!anySamples)
             return V.data() + size_t(i) * ps;
-        scratch.assign(ps, 0.0f);
-        if (c < nc)
-            std::copy_n(V.data() + size_t(i) * ps, ps, scratch.data());
+        // V's own plane where it has one (V is not read after this pass: its sample blocks are
+        // overwritten in place, no copy of the plane), else a zero plane.
+        float* plane = V.data() + size_t(i) * ps;
+        if (c >= nc) {
+            scratch.assign(ps, 0.0f);
+            plane = scratch.data();
+        }
         if (c < m) {
             thread_local std::vector<float> sample; // reused: a fresh one faults its pages
             sample.resize(ps);
             samples->plane(c, ch, sample.data());
             for (int b = 0; b < blocks; ++b)
                 if (modes[size_t(b)] == kBlockSamples)
-                    forTile(L, b, [&](size_t at) { scratch[at] = sample[at]; });
+                    forTile(L, b, [&](size_t at) { plane[at] = sample[at]; });
         }
-        return scratch.data();
+        return static_cast<const float*>(plane);
     };
     auto e2 = codePlaneSets(
         L, eigenPlane, ncOut, L.block / 8,

@@ -188,11 +188,17 @@ Decomposition decomposeBlocks(const DataSet& data, const Model& h, const EncodeS
                     j < r.singular.size() ? float(r.singular(j)) : 0.0f;
                 for (int i = 0; i < m; ++i)
                     d.coeff[(size_t(i) * nc + comp) * blocks + b] = float(r.A(i, j));
-                for (int col = 0; col < cols; ++col) {
-                    const int v = col0 + col; // index in the mixed vector
-                    const int ch = v / B2, p = v % B2;
-                    d.eigenYcc[(size_t(comp) * 3 + ch) * ps + pixelIndex(p)] = float(r.B(j, col));
-                }
+                // Column col = (ch - the group's first channel) * B2 + yy * B + xx, into the
+                // tile's rows (no divisions per value).
+                const int chBegin = col0 / B2, chEnd = chBegin + cols / B2;
+                for (int ch = chBegin; ch < chEnd; ++ch)
+                    for (int yy = 0; yy < B; ++yy) {
+                        float* dst = d.eigenYcc.data() + (size_t(comp) * 3 + ch) * ps +
+                                     size_t(by * B + yy) * pw + size_t(bx * B);
+                        const int rowCol = (ch - chBegin) * B2 + yy * B;
+                        for (int xx = 0; xx < B; ++xx)
+                            dst[xx] = float(r.B(j, rowCol + xx));
+                    }
             }
         }
         if (!mixed)
