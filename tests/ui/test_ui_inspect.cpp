@@ -20,6 +20,8 @@
 #include "widgets/coefficient_map.h"
 #include "widgets/image_view.h"
 
+#include "relume/color.h"
+
 #include <QAction>
 #include <QComboBox>
 #include <QDockWidget>
@@ -28,6 +30,7 @@
 #include <QToolButton>
 #include <QtTest>
 
+#include <algorithm>
 #include <cmath>
 #include <numbers>
 
@@ -275,6 +278,29 @@ private slots:
         QVERIFY(lights->data(lights->index(row, 0), Qt::ToolTipRole).isNull());
         lights->setDirection(0, captured[1]);
         QVERIFY(lights->data(theta, Qt::DecorationRole).isNull());
+    }
+
+    // The mean's luminance in the eigenimage view: values coded in the stored (display) domain
+    // are shown as they are, not put through the sRGB curve a second time.
+    void theMeanInTheStoredDomainIsShownAsStored() {
+        auto w = openWindow(3);
+        QTRY_VERIFY_WITH_TIMEOUT(w->ready(), 60000);
+        const relume::Model& m = *w->session()->current()->model;
+        QCOMPARE(int(m.domain), int(relume::CodedDomain::Stored));
+        const QImage img = w->eigenPanel()->planeImage(0); // the mean's Y plane
+        QCOMPARE(img.size(), QSize(m.layout.width, m.layout.height));
+        int checked = 0, curveWouldDiffer = 0;
+        for (int y = 0; y < m.layout.height; y += 3)
+            for (int x = 0; x < m.layout.width; x += 3) {
+                const float v = m.meanYcc[size_t(y) * m.layout.paddedWidth + x];
+                const int want = int(std::lround(std::clamp(v, 0.0f, 1.0f) * 255.0f));
+                QCOMPARE(qGray(img.pixel(x, y)), want);
+                ++checked;
+                if (int(relume::linearToSrgb8(v)) != want)
+                    ++curveWouldDiffer;
+            }
+        QVERIFY(checked > 100);
+        QVERIFY2(curveWouldDiffer > checked / 4, "the scene's mean is too dark or bright to tell");
     }
 
     // ---- 5. The eigenimage and tile views follow the preview -----------------------------
