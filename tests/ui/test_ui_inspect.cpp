@@ -280,8 +280,8 @@ private slots:
         QVERIFY(lights->data(theta, Qt::DecorationRole).isNull());
     }
 
-    // The mean's luminance in the eigenimage view: values coded in the stored (display) domain
-    // are shown as they are, not put through the sRGB curve a second time.
+    // The mean in the eigenimage and tile views: values coded in the stored (display) domain are
+    // shown as they are, not put through the sRGB curve a second time.
     void theMeanInTheStoredDomainIsShownAsStored() {
         auto w = openWindow(3);
         QTRY_VERIFY_WITH_TIMEOUT(w->ready(), 60000);
@@ -301,6 +301,17 @@ private slots:
             }
         QVERIFY(checked > 100);
         QVERIFY2(curveWouldDiffer > checked / 4, "the scene's mean is too dark or bright to tell");
+        // The tile panel's image of the mean, in colour, the same way.
+        const QImage tiles = w->tilePanel()->imageView()->image();
+        QCOMPARE(tiles.size(), img.size());
+        for (int y = 1; y < m.layout.height; y += 7)
+            for (int x = 1; x < m.layout.width; x += 7) {
+                const float* rgb = m.meanRgb.data() + (size_t(y) * m.layout.paddedWidth + x) * 3;
+                const QRgb px = tiles.pixel(x, y);
+                const int got[3] = {qRed(px), qGreen(px), qBlue(px)};
+                for (int c = 0; c < 3; ++c)
+                    QCOMPARE(got[c], int(std::lround(std::clamp(rgb[c], 0.0f, 1.0f) * 255.0f)));
+            }
     }
 
     // ---- 5. The eigenimage and tile views follow the preview -----------------------------

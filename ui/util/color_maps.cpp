@@ -99,6 +99,19 @@ QImage rgbImage(const float* rgb, int stride, int w, int h, relume::Transfer tra
     return img;
 }
 
+const float* meanForDisplay(const relume::Model& m, const float* v, size_t n,
+                            std::vector<float>& scratch, bool& curve) {
+    if (m.domain == relume::CodedDomain::Log) {
+        scratch.resize(n);
+        for (size_t i = 0; i < n; ++i)
+            scratch[i] = relume::domainToLinear(m.domain, m.transfer, v[i]);
+        curve = true;
+        return scratch.data();
+    }
+    curve = m.domain == relume::CodedDomain::Linear && m.transfer == relume::Transfer::SRGB;
+    return v;
+}
+
 QImage legendImage(bool signedMap, int width, int height) {
     QImage img(std::max(1, width), std::max(1, height), QImage::Format_RGB32);
     for (int x = 0; x < img.width(); ++x) {

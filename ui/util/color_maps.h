@@ -2,6 +2,9 @@
 #pragma once
 
 #include "relume/image.h"
+#include "relume/model.h"
+
+#include <vector>
 
 #include <QColor>
 #include <QImage>
@@ -19,6 +22,13 @@ QImage signedPlaneImage(const float* plane, int stride, int w, int h, float scal
 QImage greyPlaneImage(const float* plane, int stride, int w, int h, bool srgb);
 // Interleaved linear RGB (row stride `stride` pixels), cropped to w x h, to display values.
 QImage rgbImage(const float* rgb, int stride, int w, int h, relume::Transfer transfer);
+
+// A model's mean values (coded domain, n of them) as an image shows them: stored values are
+// display values already (curve false), linear radiance of an sRGB source still needs the sRGB
+// curve (curve true), log values are taken to linear radiance into `scratch` (curve true).
+// Returns the values to draw (v, or scratch's).
+const float* meanForDisplay(const relume::Model& m, const float* v, size_t n,
+                            std::vector<float>& scratch, bool& curve);
 
 // A legend bar for a colour map, with its end labels.
 QImage legendImage(bool signedMap, int width, int height);

@@ -9,8 +9,6 @@
 #include "widgets/image_view.h"
 #include "widgets/plot_widget.h"
 
-#include "relume/color.h"
-
 #include <QComboBox>
 #include <QHBoxLayout>
 #include <QHeaderView>
@@ -242,19 +240,11 @@ QImage EigenPanel::planeImage(int row) const {
         return {};
     const auto& m = *snap_->model;
     const auto& L = m.layout;
-    if (p->mean && p->channel == 0) {
-        // The mean's luminance as the source files would show it: values in the stored domain
-        // are already display-encoded (sRGB-encoded for an sRGB source), linear radiance gets the
-        // sRGB curve of an sRGB source, and log values are taken to linear first.
-        if (m.domain == relume::CodedDomain::Log) {
-            std::vector<float> linear(size_t(L.paddedWidth) * L.height);
-            for (size_t i = 0; i < linear.size(); ++i)
-                linear[i] = relume::domainToLinear(m.domain, m.transfer, d[i]);
-            return greyPlaneImage(linear.data(), L.paddedWidth, L.width, L.height, true);
-        }
-        const bool curve =
-            m.domain == relume::CodedDomain::Linear && m.transfer == relume::Transfer::SRGB;
-        return greyPlaneImage(d, L.paddedWidth, L.width, L.height, curve);
+    if (p->mean && p->channel == 0) { // the mean's luminance as the source files would show it
+        std::vector<float> scratch;
+        bool curve = false;
+        const float* shown = meanForDisplay(m, d, size_t(L.paddedWidth) * L.height, scratch, curve);
+        return greyPlaneImage(shown, L.paddedWidth, L.width, L.height, curve);
     }
     return signedPlaneImage(d, L.paddedWidth, L.width, L.height, p->maxAbs);
 }

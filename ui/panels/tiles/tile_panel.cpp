@@ -281,8 +281,12 @@ QImage TilePanel::baseImage() const {
     const auto& m = *snap_->model;
     if (m.meanRgb.size() < m.planeSize() * 3)
         return {};
-    return rgbImage(m.meanRgb.data(), m.layout.paddedWidth, m.layout.width, m.layout.height,
-                    m.transfer);
+    // As the source files would show it (stored values are display values already).
+    std::vector<float> scratch;
+    bool curve = false;
+    const float* shown = meanForDisplay(m, m.meanRgb.data(), m.planeSize() * 3, scratch, curve);
+    return rgbImage(shown, m.layout.paddedWidth, m.layout.width, m.layout.height,
+                    curve ? relume::Transfer::SRGB : relume::Transfer::Linear);
 }
 
 std::vector<double> TilePanel::overlayValues(Overlay o) const {
