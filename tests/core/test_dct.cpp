@@ -61,13 +61,18 @@ TEST(Dct, BasisLayoutIsRowMajorVerticalThenHorizontal) {
 }
 
 namespace {
-// The plain matrix form the sparse inverse must match bit for bit (same products, same order).
-void denseInverse(const float in[64], float out[64]) {
-    double c[64];
+// C[k][n] = c_k cos((2n+1) k pi / 16), c_0 = sqrt(1/8), c_k = sqrt(2/8): the dense forms' matrix.
+void cosineMatrix(double c[64]) {
     for (int k = 0; k < 8; ++k)
         for (int n = 0; n < 8; ++n)
             c[k * 8 + n] = (k == 0 ? std::sqrt(1.0 / 8.0) : std::sqrt(2.0 / 8.0)) *
                            std::cos((2 * n + 1) * k * std::numbers::pi / 16.0);
+}
+
+// The plain matrix form the sparse inverse must match bit for bit (same products, same order).
+void denseInverse(const float in[64], float out[64]) {
+    double c[64];
+    cosineMatrix(c);
     double tmp[64];
     for (int y = 0; y < 8; ++y)
         for (int k = 0; k < 8; ++k) {
@@ -120,10 +125,7 @@ namespace {
 // the vectorised form must match bit for bit: the rd encoder's bundles depend on every bit.
 void denseForward(const float in[64], float out[64]) {
     double c[64];
-    for (int k = 0; k < 8; ++k)
-        for (int n = 0; n < 8; ++n)
-            c[k * 8 + n] = (k == 0 ? std::sqrt(1.0 / 8.0) : std::sqrt(2.0 / 8.0)) *
-                           std::cos((2 * n + 1) * k * std::numbers::pi / 16.0);
+    cosineMatrix(c);
     double tmp[64];
     for (int y = 0; y < 8; ++y)
         for (int k = 0; k < 8; ++k) {

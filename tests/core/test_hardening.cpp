@@ -263,16 +263,7 @@ template <class T> void put(std::vector<uint8_t>& b, size_t at, T v) {
     std::memcpy(b.data() + at, &v, sizeof v);
 }
 
-// Rebuilds a bundle with one chunk's payload replaced (checksums correct).
-std::vector<uint8_t> withPayload(const std::vector<uint8_t>& good, uint32_t tag,
-                                 const std::function<void(std::vector<uint8_t>&)>& edit) {
-    auto chunks = readChunks(good.data(), good.size());
-    EXPECT_TRUE(chunks.isOk());
-    for (Chunk& c : *chunks)
-        if (c.tag == tag)
-            edit(c.payload);
-    return writeChunks(*chunks);
-}
+using test::withPayload;
 
 std::vector<uint8_t> payloadOf(const std::vector<uint8_t>& good, uint32_t tag) {
     auto chunks = readChunks(good.data(), good.size());

@@ -14,9 +14,6 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
-#include <filesystem>
-#include <fstream>
-#include <iterator>
 #include <tuple>
 
 using namespace relume;
@@ -159,16 +156,10 @@ TEST(RdCoefficientCoder2, TheEncoderWritesMethod10And11AndAReaderDecodesThem) {
     EXPECT_NEAR(metrics->psnr, r->stats.metrics.psnr, 1e-9);
     EXPECT_GT(metrics->psnr, 30.0);
 
-    auto chunks = readChunks(r->bundle.data(), r->bundle.size());
-    ASSERT_TRUE(chunks.isOk());
-    auto rewrite = [&](const std::function<void(std::vector<uint8_t>&)>& edit) {
-        std::vector<Chunk> c = *chunks;
-        for (Chunk& x : c)
-            if (x.tag == bundle::kTagCoeff)
-                edit(x.payload);
-        return writeChunks(c);
-    };
-    auto cut = decodeBundle(rewrite([](std::vector<uint8_t>& p) { p.resize(p.size() - 5); }), 1);
+    auto cut =
+        decodeBundle(test::withPayload(r->bundle, bundle::kTagCoeff,
+                                       [](std::vector<uint8_t>& p) { p.resize(p.size() - 5); }),
+                     1);
     ASSERT_FALSE(cut.isOk());
     EXPECT_NE(cut.status().message().find("COEF"), std::string::npos) << cut.status().message();
 }
@@ -176,12 +167,8 @@ TEST(RdCoefficientCoder2, TheEncoderWritesMethod10And11AndAReaderDecodesThem) {
 // A bundle of the build before coder 2 (method 7: coder 1 along the light path) decodes as it
 // did: the PSNR that build printed for it, to 1e-6 dB (tests/data/bundles/README.md).
 TEST(RdCoefficientCoder2, Method7BundleOfTheBuildBeforeDecodesAsItDid) {
-    const std::filesystem::path file =
-        std::filesystem::path(RELUME_TEST_DATA_DIR) / "bundles" / "rd-method7-16x16.relume";
-    std::ifstream in(file, std::ios::binary);
-    ASSERT_TRUE(in) << file;
-    const std::vector<uint8_t> bytes((std::istreambuf_iterator<char>(in)),
-                                     std::istreambuf_iterator<char>());
+    const std::vector<uint8_t> bytes = test::storedBundle("rd-method7-16x16.relume");
+    ASSERT_FALSE(bytes.empty()) << "tests/data/bundles/rd-method7-16x16.relume";
     auto info = readBundleInfo(bytes);
     ASSERT_TRUE(info.isOk()) << info.status().message();
     EXPECT_EQ(info->settings.method, kMethodRdSets3);

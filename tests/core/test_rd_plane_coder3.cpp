@@ -12,9 +12,6 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
-#include <filesystem>
-#include <fstream>
-#include <iterator>
 #include <random>
 
 using namespace relume;
@@ -218,12 +215,8 @@ int goldenPixel(int i, int x, int y, int c) {
 // A bundle the encoder wrote before plane coder 3 (method 5: plane coder 2, sample blocks)
 // decodes as it did: the PSNR the old build printed for it, to 1e-6 dB.
 TEST(RdPlaneCoder3, Method5BundleOfTheBuildBeforeDecodesAsItDid) {
-    const std::filesystem::path file =
-        std::filesystem::path(RELUME_TEST_DATA_DIR) / "bundles" / "rd-method5-32x32.relume";
-    std::ifstream in(file, std::ios::binary);
-    ASSERT_TRUE(in) << file;
-    const std::vector<uint8_t> bytes((std::istreambuf_iterator<char>(in)),
-                                     std::istreambuf_iterator<char>());
+    const std::vector<uint8_t> bytes = test::storedBundle("rd-method5-32x32.relume");
+    ASSERT_FALSE(bytes.empty()) << "tests/data/bundles/rd-method5-32x32.relume";
     auto info = readBundleInfo(bytes);
     ASSERT_TRUE(info.isOk()) << info.status().message();
     EXPECT_EQ(info->settings.method, 5);

@@ -4,6 +4,7 @@
 #include "relume/bundle.h"
 #include "relume/dataset.h"
 #include "relume/encoder.h"
+#include "relume/file_util.h"
 #include "relume/light_grid.h"
 #include "relume/sample_scene.h"
 #include "relume/tiled_bundle.h"
@@ -111,6 +112,29 @@ struct TempDir {
     TempDir& operator=(const TempDir&) = delete;
     std::string file(const std::string& name) const { return (path / name).string(); }
 };
+
+// Rebuilds a bundle with the payload of each chunk tagged `tag` edited (checksums correct);
+// empty when the bundle's chunks do not read.
+inline std::vector<uint8_t> withPayload(const std::vector<uint8_t>& bundle, uint32_t tag,
+                                        const std::function<void(std::vector<uint8_t>&)>& edit) {
+    auto chunks = readChunks(bundle.data(), bundle.size());
+    if (!chunks)
+        return {};
+    for (Chunk& c : *chunks)
+        if (c.tag == tag)
+            edit(c.payload);
+    return writeChunks(*chunks);
+}
+
+#ifdef RELUME_TEST_DATA_DIR
+// A bundle kept in tests/data/bundles (written by an older build: see the README there), or
+// empty when it does not read.
+inline std::vector<uint8_t> storedBundle(const std::string& name) {
+    auto bytes =
+        readFile((std::filesystem::path(RELUME_TEST_DATA_DIR) / "bundles" / name).string());
+    return bytes ? std::move(*bytes) : std::vector<uint8_t>{};
+}
+#endif
 
 // The first chunk with this tag, or nullptr.
 inline const Chunk* chunkOf(const std::vector<Chunk>& chunks, uint32_t tag) {
