@@ -20,18 +20,8 @@ const float* eigenPlaneYcc(const relume::Model& m, int comp, int ch, std::vector
         return m.eigenYcc.size() >= (size_t(comp) * 3 + ch + 1) * ps
                    ? m.eigenYcc.data() + (size_t(comp) * 3 + ch) * ps
                    : nullptr;
-    const relume::BlockLayout& L = m.layout;
-    const int B = L.block, pw = L.paddedWidth;
     out.assign(ps, 0.0f);
-    for (int b = 0; b < L.count(); ++b) {
-        const float* t = m.packedTile(comp, b);
-        if (!t)
-            continue;
-        t += size_t(ch) * B * B;
-        float* dst = out.data() + size_t((b / L.blocksX) * B) * pw + size_t((b % L.blocksX) * B);
-        for (int y = 0; y < B; ++y)
-            std::copy_n(t + size_t(y) * B, B, dst + size_t(y) * pw);
-    }
+    m.packedPlaneInto(comp, ch, out.data());
     return out.data();
 }
 

@@ -74,6 +74,10 @@ struct Model {
     // Lays out packedAt for the ranks (every component a block keeps) and sizes packedYcc
     // (zeros).
     void allocatePacked();
+    // Channel ch (0 Y, 1 Cr, 2 Cb) of component j from the packed tiles into `plane`, a full
+    // plane (planeSize() values, row stride layout.paddedWidth) that holds zeros: the tiles the
+    // blocks keep are written, the rest is left as it is. Packed models only.
+    void packedPlaneInto(int j, int ch, float* plane) const;
     // Full planes (eigenYcc and eigenRgb) from the packed tiles; the packed tiles are kept.
     void expandPlanes(int threads = 0);
 

@@ -61,25 +61,29 @@ void Model::allocatePacked() {
     detail::assignZeroed(packedYcc, size_t(total));
 }
 
+void Model::packedPlaneInto(int j, int ch, float* plane) const {
+    const int B = layout.block, pw = layout.paddedWidth;
+    for (int b = 0; b < layout.count(); ++b) {
+        const float* t = packedTile(j, b);
+        if (!t)
+            continue;
+        t += size_t(ch) * B * B;
+        float* dst =
+            plane + size_t((b / layout.blocksX) * B) * pw + size_t((b % layout.blocksX) * B);
+        for (int y = 0; y < B; ++y)
+            std::copy_n(t + size_t(y) * B, B, dst + size_t(y) * pw);
+    }
+}
+
 void Model::expandPlanes(int threads) {
     if (!packed() || hasPlanes())
         return;
-    const int nc = components(), blocks = layout.count(), B = layout.block;
-    const int pw = layout.paddedWidth;
+    const int nc = components();
     const size_t ps = planeSize();
     detail::assignZeroed(eigenYcc, size_t(nc) * ps * 3);
     parallelFor(nc, threads, [&](int j, int) {
-        for (int b = 0; b < blocks; ++b) {
-            const float* t = packedTile(j, b);
-            if (!t)
-                continue;
-            const int x0 = (b % layout.blocksX) * B, y0 = (b / layout.blocksX) * B;
-            for (int ch = 0; ch < 3; ++ch)
-                for (int y = 0; y < B; ++y)
-                    std::copy_n(t + (size_t(ch) * B + y) * B, B,
-                                eigenYcc.data() + (size_t(j) * 3 + ch) * ps + size_t(y0 + y) * pw +
-                                    x0);
-        }
+        for (int ch = 0; ch < 3; ++ch)
+            packedPlaneInto(j, ch, eigenYcc.data() + (size_t(j) * 3 + ch) * ps);
     });
     buildRgb(threads);
 }
