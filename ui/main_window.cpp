@@ -351,19 +351,23 @@ void MainWindow::onOpened(const DataInfo& info) {
         plots_->setCurrentSettings(session_->requestedSettings());
     }
     fitSettingsDock();
-    if (!info.source.isEmpty() && info.source != QLatin1String("sample")) {
-        AppSettings::addRecentFile(info.source);
-        updateRecentMenu();
-        start_->setRecentFiles(AppSettings::recentFiles());
-    }
-    statusBar()->showMessage(tr("Opened %1: %2 × %3, %4 images (%5)")
-                                 .arg(info.title)
-                                 .arg(info.width)
-                                 .arg(info.height)
-                                 .arg(info.count)
-                                 .arg(formatSeconds(info.loadSeconds)),
-                             8000);
     updateSummary();
+    // The recent files (written to the settings file) and the message after this event: an
+    // opened bundle's first frame is being relit meanwhile, and waited 2-3 ms for them.
+    QTimer::singleShot(0, this, [this, info] {
+        if (!info.source.isEmpty() && info.source != QLatin1String("sample")) {
+            AppSettings::addRecentFile(info.source);
+            updateRecentMenu();
+            start_->setRecentFiles(AppSettings::recentFiles());
+        }
+        statusBar()->showMessage(tr("Opened %1: %2 × %3, %4 images (%5)")
+                                     .arg(info.title)
+                                     .arg(info.width)
+                                     .arg(info.height)
+                                     .arg(info.count)
+                                     .arg(formatSeconds(info.loadSeconds)),
+                                 8000);
+    });
 }
 
 void MainWindow::onEncoded(const SnapshotPtr& snap) {

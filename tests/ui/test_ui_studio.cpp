@@ -5,6 +5,7 @@
 // the file while the session keeps working, and the sweeps reusing the PCA.
 #include "export/exporter.h"
 #include "main_window.h"
+#include "models/plane_model.h"
 #include "models/stats_model.h"
 #include "models/tile_model.h"
 #include "panels/plots/plots_panel.h"
@@ -569,8 +570,13 @@ private slots:
         std::vector<QString> events;
         connect(q->previewPanel(), &PreviewPanel::frameReady, q.get(), [&] {
             const auto cur = q->session()->current();
-            if (cur && cur->fromBundle && !q->session()->loading() && q->previewPanel()->upToDate())
+            if (cur && cur->fromBundle && !q->session()->loading() &&
+                q->previewPanel()->upToDate()) {
                 events.push_back(QStringLiteral("frame"));
+                // The timing frame and the plane summaries wait for the panels.
+                if (cur->lazyDetails && cur->lazyDetails->ready())
+                    events.push_back(QStringLiteral("details before the frame"));
+            }
         });
         connect(q.get(), &MainWindow::panelsShown, q.get(), [&] {
             events.push_back(QStringLiteral("panels"));
@@ -589,6 +595,15 @@ private slots:
         QVERIFY(q->tileModel()->snapshot() == snap);
         QVERIFY(q->tileModel()->tileCount() > 0);
         QCOMPARE(q->settingsPanel()->sizeLabel()->text(), formatBytes(snap->stats().bundleBytes));
+        QVERIFY2(std::find(events.begin(), events.end(),
+                           QStringLiteral("details before the frame")) == events.end(),
+                 "the plane summaries were made before the first frame");
+        // Then made for the panels: every plane listed, the frame timed.
+        QVERIFY(snap->lazyDetails && snap->lazyDetails->ready());
+        QVERIFY(!snap->planes().empty());
+        QCOMPARE(q->planeModel()->rowCount(), int(snap->planes().size()));
+        QVERIFY(snap->planes().front().mean && snap->planes().front().energy > 0);
+        QVERIFY(snap->relightSeconds() > 0);
     }
 
     void aTruncatedBundleGivesADialogAndTheSessionKeepsWorking() {

@@ -95,7 +95,7 @@ QJsonObject buildReport(const DataInfo& info, const SnapshotPtr& snap, const His
                        {QStringLiteral("eigenBytes"), double(s.eigenBytes)},
                        {QStringLiteral("coeffBytes"), double(s.coeffBytes)},
                        {QStringLiteral("encodeSeconds"), snap->encodeSeconds},
-                       {QStringLiteral("relightSeconds"), snap->relightSeconds}};
+                       {QStringLiteral("relightSeconds"), snap->relightSeconds()}};
         if (info.fileBytes > 0 && s.bundleBytes > 0)
             st[QStringLiteral("ratioToFiles")] = double(info.fileBytes) / double(s.bundleBytes);
         if (snap->model)

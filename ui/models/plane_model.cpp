@@ -11,23 +11,23 @@ void PlaneModel::setSnapshot(const SnapshotPtr& snapshot) {
     snap_ = snapshot;
     channelEnergy_[0] = channelEnergy_[1] = channelEnergy_[2] = 0;
     if (snap_)
-        for (const auto& p : snap_->planes)
+        for (const auto& p : snap_->planes())
             if (!p.mean)
                 channelEnergy_[p.channel] += p.energy;
     endResetModel();
 }
 
 const PlaneSummary* PlaneModel::plane(int row) const {
-    if (!snap_ || row < 0 || size_t(row) >= snap_->planes.size())
+    if (!snap_ || row < 0 || size_t(row) >= snap_->planes().size())
         return nullptr;
-    return &snap_->planes[size_t(row)];
+    return &snap_->planes()[size_t(row)];
 }
 
 int PlaneModel::rowOf(int comp, int channel) const {
     if (!snap_)
         return -1;
-    for (size_t i = 0; i < snap_->planes.size(); ++i) {
-        const auto& p = snap_->planes[i];
+    for (size_t i = 0; i < snap_->planes().size(); ++i) {
+        const auto& p = snap_->planes()[i];
         if (p.channel == channel && (comp < 0 ? p.mean : (!p.mean && p.comp == comp)))
             return int(i);
     }
@@ -35,7 +35,7 @@ int PlaneModel::rowOf(int comp, int channel) const {
 }
 
 int PlaneModel::rowCount(const QModelIndex& parent) const {
-    return parent.isValid() || !snap_ ? 0 : int(snap_->planes.size());
+    return parent.isValid() || !snap_ ? 0 : int(snap_->planes().size());
 }
 
 int PlaneModel::columnCount(const QModelIndex& parent) const {

@@ -153,7 +153,7 @@ void StatsModel::setData(const DataInfo& info, const SnapshotPtr& snap) {
                     ? tr("%1 (reused from an earlier encode)").arg(formatSeconds(ph.seconds))
                     : formatSeconds(ph.seconds));
         }
-        row(tr("Relight (CPU, 1 frame)"), formatSeconds(snap->relightSeconds));
+        row(tr("Relight (CPU, 1 frame)"), formatSeconds(snap->relightSeconds()));
     }
     endResetModel();
 }

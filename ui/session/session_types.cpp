@@ -100,7 +100,7 @@ HistoryEntry historyEntryOf(const EncodeSnapshot& snap) {
     e.bytes = snap.stats().bundleBytes;
     e.ratio = snap.stats().ratio;
     e.encodeSeconds = snap.encodeSeconds;
-    e.relightSeconds = snap.relightSeconds;
+    e.relightSeconds = snap.relightSeconds();
     return e;
 }
 

@@ -11,8 +11,11 @@
 #include <QStringList>
 
 #include <Eigen/Core>
+#include <atomic>
 #include <cstdint>
+#include <functional>
 #include <memory>
+#include <mutex>
 #include <vector>
 
 namespace relume::ui {
@@ -73,6 +76,36 @@ struct PlaneSummary {
     float maxAbs = 0;        // for the colour map
 };
 
+// What a snapshot's panels show beyond its model: one timed CPU frame and the plane summaries.
+struct SnapshotDetails {
+    double relightSeconds = 0;        // one CPU frame with one light, all threads (0: not timed)
+    std::vector<PlaneSummary> planes; // mean Y, Cr, Cb, then every component's planes
+};
+
+// Details made once, on first use, from any thread (the others wait for them). An encode's are
+// made on the worker with its snapshot; an opened bundle's when its panels first ask, after its
+// first frame is on screen (the timing frame and the summaries took 6-15 ms before it).
+class LazyDetails {
+public:
+    explicit LazyDetails(std::function<SnapshotDetails()> make) : make_(std::move(make)) {}
+    const SnapshotDetails& get() const {
+        std::call_once(once_, [this] {
+            value_ = make_();
+            make_ = nullptr; // what it held (the engine, the model) is no longer needed here
+            ready_ = true;
+        });
+        return value_;
+    }
+    // Whether they have been made (without making them).
+    bool ready() const { return ready_; }
+
+private:
+    mutable std::once_flag once_;
+    mutable std::function<SnapshotDetails()> make_;
+    mutable SnapshotDetails value_;
+    mutable std::atomic<bool> ready_{false};
+};
+
 // The result of one encode (or of opening a bundle).
 struct EncodeSnapshot {
     int serial = 0;
@@ -81,13 +114,20 @@ struct EncodeSnapshot {
     std::shared_ptr<const relume::EncodeResult> result;
     std::shared_ptr<const relume::Model> model;          // aliases result->model
     std::shared_ptr<const relume::RelightEngine> engine; // over model
-    double encodeSeconds = 0;         // wall time of the encode (decode time for a bundle)
-    double relightSeconds = 0;        // one CPU frame with one light, all threads
-    std::vector<PlaneSummary> planes; // mean Y, Cr, Cb, then every component's planes
-    RateControlInfo rateControl;      // a target mode's search; settings are the ones it chose
+    double encodeSeconds = 0; // wall time of the encode (decode time for a bundle)
+    std::shared_ptr<const LazyDetails> lazyDetails; // set by the builders (null: none)
+    RateControlInfo rateControl; // a target mode's search; settings are the ones it chose
     // A tiled bundle (session/tiled_snapshot.h): `model` is its overview, this streams the
     // full-resolution tiles the preview shows (null for anything else).
     std::shared_ptr<TileStreamer> tiled;
+
+    // The details (made now if they were not yet: see LazyDetails).
+    const SnapshotDetails& details() const {
+        static const SnapshotDetails none;
+        return lazyDetails ? lazyDetails->get() : none;
+    }
+    double relightSeconds() const { return details().relightSeconds; }
+    const std::vector<PlaneSummary>& planes() const { return details().planes; }
 
     const relume::EncodeStats& stats() const { return result->stats; }
     bool evaluated() const { return result && result->stats.evaluated; }

@@ -152,11 +152,20 @@ static double timeOneFrame(const relume::RelightEngine& engine) {
 static SnapshotPtr finish(std::shared_ptr<relume::EncodeResult> result, EncodeSnapshot snap) {
     snap.result = result;
     snap.model = std::shared_ptr<const relume::Model>(result, &result->model);
-    auto engine = std::make_shared<relume::RelightEngine>(snap.model);
-    snap.relightSeconds = timeOneFrame(*engine);
-    snap.engine = std::move(engine);
-    snap.planes =
-        summarisePlanes(result->model, snap.fromBundle ? nullptr : &result->stats, snap.settings);
+    auto engine = std::make_shared<const relume::RelightEngine>(snap.model);
+    snap.engine = engine;
+    const bool fromBundle = snap.fromBundle;
+    snap.lazyDetails =
+        std::make_shared<const LazyDetails>([result, engine, settings = snap.settings, fromBundle] {
+            SnapshotDetails d;
+            d.relightSeconds = timeOneFrame(*engine);
+            d.planes =
+                summarisePlanes(result->model, fromBundle ? nullptr : &result->stats, settings);
+            return d;
+        });
+    // An encode's now, on this worker: only an opened bundle's wait for its first frame.
+    if (!fromBundle)
+        snap.lazyDetails->get();
     return std::make_shared<const EncodeSnapshot>(std::move(snap));
 }
 

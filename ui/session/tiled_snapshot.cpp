@@ -51,7 +51,12 @@ relume::Result<SnapshotPtr> buildTiledSnapshot(const QString& path, int serial, 
     snap.settings.color = ov.color;
     snap.settings.profile = relume::Profile::Rd; // tiles are profile rd
     snap.settings.domain = ov.domain;
-    snap.planes = summarisePlanes(ov, nullptr, snap.settings);
+    snap.lazyDetails =
+        std::make_shared<const LazyDetails>([model = snap.model, settings = snap.settings] {
+            SnapshotDetails d; // no timing frame: the preview relights tiles, not the overview
+            d.planes = summarisePlanes(*model, nullptr, settings);
+            return d;
+        });
 
     info = DataInfo{};
     info.source = path;

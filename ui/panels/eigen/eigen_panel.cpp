@@ -346,7 +346,7 @@ void EigenPanel::updateEnergyPlot() {
             PlotSeries s;
             s.name = channelName(c);
             s.color = colors[c];
-            for (const auto& p : snap_->planes)
+            for (const auto& p : snap_->planes())
                 if (!p.mean && p.channel == c && p.energy > 0) {
                     const int order = p.order;
                     s.points.push_back({double(order + 1), p.energy,

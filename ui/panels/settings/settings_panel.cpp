@@ -487,7 +487,7 @@ void SettingsPanel::showSnapshot(const SnapshotPtr& snap) {
         snap->fromBundle
             ? tr("Bundle decoded in %1").arg(formatSeconds(snap->encodeSeconds))
             : tr("Encoded in %1 · relight %2")
-                  .arg(formatSeconds(snap->encodeSeconds), formatSeconds(snap->relightSeconds)));
+                  .arg(formatSeconds(snap->encodeSeconds), formatSeconds(snap->relightSeconds())));
     if (snap->settings.profile == relume::Profile::Paper && !snap->fromBundle &&
         st.codingPasses > 0)
         state_->setText(state_->text() +
