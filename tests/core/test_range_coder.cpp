@@ -241,3 +241,48 @@ TEST(RangeCoder, BitFlipsNeverCrash) {
     }
     EXPECT_GT(detected, 0);
 }
+
+// The model's two forms (counts searched in order up to kLinearSymbols symbols, a Fenwick tree
+// above) code exactly what plain counts give: the same bytes as a reference model, on skewed
+// and uniform streams long enough to halve the counts many times, and they decode back.
+TEST(RangeCoder, BothModelFormsCodeThePlainCountsIntervals) {
+    std::mt19937 rng(7);
+    constexpr uint32_t kIncrement = 24;
+    for (int alphabet :
+         {2, 16, AdaptiveModel::kLinearSymbols, AdaptiveModel::kLinearSymbols + 1, 300}) {
+        for (bool skewed : {true, false}) {
+            std::geometric_distribution<int> geo(0.45);
+            std::uniform_int_distribution<int> uni(0, alphabet - 1);
+            std::vector<int> symbols(40000);
+            for (int& s : symbols)
+                s = skewed ? std::min(geo(rng), alphabet - 1) : uni(rng);
+            // Reference: counts from 1, + increment per symbol, halved (rounding up) while the
+            // total would pass the coder's limit.
+            std::vector<uint32_t> freq(size_t(alphabet), 1);
+            uint32_t total = uint32_t(alphabet);
+            RangeEncoder ref;
+            for (int s : symbols) {
+                uint32_t cum = 0;
+                for (int i = 0; i < s; ++i)
+                    cum += freq[size_t(i)];
+                ref.encode(cum, freq[size_t(s)], total);
+                while (total + kIncrement > RangeEncoder::kMaxTotal) {
+                    total = 0;
+                    for (uint32_t& f : freq) {
+                        f = (f + 1) / 2;
+                        total += f;
+                    }
+                }
+                freq[size_t(s)] += kIncrement;
+                total += kIncrement;
+            }
+            RangeEncoder enc;
+            AdaptiveModel model(alphabet, kIncrement);
+            for (int s : symbols)
+                model.encode(enc, s);
+            const std::vector<uint8_t> bytes = enc.finish();
+            EXPECT_EQ(bytes, ref.finish()) << "alphabet " << alphabet << (skewed ? " skewed" : "");
+            expectRoundTrip(symbols, alphabet);
+        }
+    }
+}

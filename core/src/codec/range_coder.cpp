@@ -103,14 +103,21 @@ AdaptiveModel::AdaptiveModel(int symbols, uint32_t increment)
       freq_(size_t(n_), 1) {
     // The tree spans a power of two (padding symbols have count 0 and are never found), so the
     // descent in find() needs no bounds test.
+    linear_ = n_ <= kLinearSymbols;
     while (topBit_ < n_)
         topBit_ *= 2;
-    tree_.assign(size_t(topBit_) + 1, 0);
+    if (!linear_)
+        tree_.assign(size_t(topBit_) + 1, 0);
     rebuild();
 }
 
 void AdaptiveModel::rebuild() {
     total_ = 0;
+    if (linear_) {
+        for (uint32_t f : freq_)
+            total_ += f;
+        return;
+    }
     std::fill(tree_.begin(), tree_.end(), 0);
     for (int i = 0; i < n_; ++i) {
         tree_[size_t(i) + 1] = freq_[size_t(i)];
@@ -121,13 +128,6 @@ void AdaptiveModel::rebuild() {
         if (parent <= topBit_)
             tree_[size_t(parent)] += tree_[size_t(i)];
     }
-}
-
-uint32_t AdaptiveModel::cumulative(int symbol) const {
-    uint32_t sum = 0;
-    for (int i = symbol; i > 0; i -= i & -i)
-        sum += tree_[size_t(i)];
-    return sum;
 }
 
 void AdaptiveModel::halve() {

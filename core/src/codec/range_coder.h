@@ -107,8 +107,10 @@ struct NoStream {
 };
 
 // Adaptive frequency model over symbols 0..n-1 (n up to 2^15): counts start equal and grow
-// with each coded symbol; halved when the total would exceed the coder's limit. A Fenwick tree
-// keeps encode and decode O(log n).
+// with each coded symbol; halved when the total would exceed the coder's limit. Up to
+// kLinearSymbols symbols the counts are searched in order (most of the mass sits on the first
+// few: the magnitudes, signs and lengths); above, a Fenwick tree keeps encode and decode
+// O(log n). Both find the same intervals: the coded bytes do not depend on the form.
 class AdaptiveModel {
 public:
     explicit AdaptiveModel(int symbols, uint32_t increment = 24);
@@ -130,6 +132,7 @@ public:
         return symbol;
     }
     int symbols() const { return n_; }
+    static constexpr int kLinearSymbols = 32;
     // Current count of a symbol and the total: the next coding of `symbol` costs
     // log2(total() / frequency(symbol)) bits.
     uint32_t frequency(int symbol) const { return freq_[size_t(symbol)]; }
@@ -142,9 +145,34 @@ private:
     std::vector<uint32_t> freq_;
     std::vector<uint32_t> tree_; // Fenwick tree over freq_
     int topBit_ = 1;
-    uint32_t cumulative(int symbol) const; // sum of freq_[0..symbol)
-    // Largest pos with cumulative(pos) <= target; the symbol is pos (0-based).
+    bool linear_ = false; // n <= kLinearSymbols: no tree
+    // Sum of freq_[0..symbol).
+    uint32_t cumulative(int symbol) const {
+        uint32_t sum = 0;
+        if (linear_) {
+            const uint32_t* f = freq_.data();
+            for (int i = 0; i < symbol; ++i)
+                sum += f[i];
+            return sum;
+        }
+        const uint32_t* tree = tree_.data();
+        for (int i = symbol; i > 0; i -= i & -i)
+            sum += tree[i];
+        return sum;
+    }
+    // Largest pos with cumulative(pos) <= target; the symbol is pos (0-based). Every count is
+    // at least 1, so for target < total it is the symbol whose interval holds target.
     int find(uint32_t target, uint32_t& cumOut) const {
+        if (linear_) {
+            const uint32_t* f = freq_.data();
+            const int last = n_ - 1;
+            uint32_t cum = 0;
+            int s = 0;
+            while (s < last && cum + f[s] <= target)
+                cum += f[s++];
+            cumOut = cum;
+            return s;
+        }
         const uint32_t* tree = tree_.data();
         int pos = 0;
         uint32_t cum = 0;
@@ -161,6 +189,8 @@ private:
     void add(int symbol, uint32_t delta) {
         freq_[size_t(symbol)] += delta;
         total_ += delta;
+        if (linear_)
+            return;
         uint32_t* tree = tree_.data();
         for (int i = symbol + 1; i <= topBit_; i += i & -i)
             tree[i] += delta;
