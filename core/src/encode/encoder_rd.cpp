@@ -58,13 +58,19 @@ int tileOfDctBlock(const BlockLayout& L, int d) {
 // The steps of eigenimage plane (c, channel): D / (s^ sqrt(w)) where block b keeps c.
 std::vector<float> eigenSteps(const BlockLayout& L, const std::vector<double>& sigma, int c,
                               int channel, const std::vector<uint8_t>& ranks, double base) {
-    const int blocks = L.count(), dct = (L.paddedWidth / 8) * (L.paddedHeight / 8);
-    std::vector<float> steps(size_t(dct), 0.0f);
-    for (int d = 0; d < dct; ++d) {
-        const int b = tileOfDctBlock(L, d);
+    const int blocks = L.count(), dctW = L.paddedWidth / 8, per = L.block / 8;
+    std::vector<float> steps(size_t(dctW) * (L.paddedHeight / 8), 0.0f);
+    const double w = std::sqrt(kWeights.w[channel]);
+    // Tile by tile: one step for its per x per DCT blocks (the decoder makes these per plane).
+    for (int b = 0; b < blocks; ++b) {
         const double s = sigma[size_t(c) * blocks + b];
-        if (c < ranks[size_t(b)] && s > 0)
-            steps[size_t(d)] = float(base / (s * std::sqrt(kWeights.w[channel])));
+        if (!(c < ranks[size_t(b)] && s > 0))
+            continue;
+        const float step = float(base / (s * w));
+        const int bx = b % L.blocksX, by = b / L.blocksX;
+        for (int dy = 0; dy < per; ++dy)
+            std::fill_n(steps.begin() + ptrdiff_t(size_t(by * per + dy) * dctW + size_t(bx * per)),
+                        per, step);
     }
     return steps;
 }
