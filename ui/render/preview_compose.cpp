@@ -1,6 +1,7 @@
 #include "render/preview_compose.h"
 
 #include "relume/color.h"
+#include "relume/parallel.h"
 
 #include <algorithm>
 #include <cmath>
@@ -35,16 +36,24 @@ QImage linearToImage(const relume::ImageF& linear, relume::Transfer transfer, do
     const float g[3] = {gain * whiteBalance[0], gain * whiteBalance[1], gain * whiteBalance[2]};
     const int ch = linear.channels;
     const bool srgb = transfer == relume::Transfer::SRGB;
-    for (int y = 0; y < linear.height; ++y) {
-        uchar* row = out.scanLine(y);
-        for (int x = 0; x < linear.width; ++x)
-            for (int c = 0; c < 3; ++c) {
-                const float v = (ch >= 3 ? linear.at(x, y, c) : linear.at(x, y, 0)) * g[c];
-                // sRGB: the table-driven code (no pow per value; a frame is ~1M values).
-                row[x * 3 + c] =
-                    srgb ? relume::linearToSrgb8(v) : uchar(to8(encodeDisplay(v, transfer)));
-            }
-    }
+    // Bands of rows over the threads (each row is written by one: the same bytes).
+    const int bands = std::min(linear.height, 32);
+    uchar* const bits = out.bits(); // detached here, once, not by every thread's scanLine
+    const qsizetype bytesPerLine = out.bytesPerLine();
+    relume::parallelFor(bands, 0, [&](int band, int) {
+        const int y0 = int(int64_t(linear.height) * band / bands);
+        const int y1 = int(int64_t(linear.height) * (band + 1) / bands);
+        for (int y = y0; y < y1; ++y) {
+            uchar* row = bits + qsizetype(y) * bytesPerLine;
+            for (int x = 0; x < linear.width; ++x)
+                for (int c = 0; c < 3; ++c) {
+                    const float v = (ch >= 3 ? linear.at(x, y, c) : linear.at(x, y, 0)) * g[c];
+                    // sRGB: the table-driven code (no pow per value; a frame is ~1M values).
+                    row[x * 3 + c] =
+                        srgb ? relume::linearToSrgb8(v) : uchar(to8(encodeDisplay(v, transfer)));
+                }
+        }
+    });
     return out;
 }
 
