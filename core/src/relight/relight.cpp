@@ -47,6 +47,30 @@ struct RelightScratch {
     }
 };
 
+// A large array whose every value is written before it is read: not value-initialised (a
+// vector zero-fills it first, on top of the kernel's zeroing of fresh pages), in fresh memory
+// prepared for one populate (util/fresh_memory.h).
+template <class T> class WrittenArray {
+public:
+    void allocate(size_t n) {
+        data_.reset(n ? new T[n] : nullptr);
+        size_ = n;
+        detail::prepareFresh(data_.get(), n * sizeof(T));
+    }
+    void clear() {
+        data_.reset();
+        size_ = 0;
+    }
+    T* data() { return data_.get(); }
+    const T* data() const { return data_.get(); }
+    size_t size() const { return size_; }
+    bool empty() const { return size_ == 0; }
+
+private:
+    std::unique_ptr<T[]> data_;
+    size_t size_ = 0;
+};
+
 // The coefficients a light sum can need: those of the components within each block's rank (the
 // others are zero, relume/model.h). With adaptive rank most of a sample's components x blocks
 // coefficients lie beyond it (a real capture at the defaults: 4.4 of 32 components per block on
@@ -71,9 +95,18 @@ struct ActiveCoefficients {
                 if (order < m.rankOf(group, b))
                     at.push_back(uint32_t(size_t(j) * blocks + b));
         }
-        if (at.size() * 4 > full * 3) { // most are active: the model's own array
+        const bool pack = at.size() * 4 <= full * 3; // else most are active: the model's array
+        if (!pack)
             at.clear();
-        } else {
+        packed_ = pack;
+        // The kernel interpolation weighs every sample: a light's sum reads all of them, so they
+        // are laid out for that read instead (one forward stream), straight from the model's
+        // coefficients (no packed copy first).
+        if (m.interpolation.kind == InterpolationParams::Kind::Kernel && m.count >= kLaneSamples) {
+            buildLanes(m);
+            return;
+        }
+        if (pack) {
             values.resize(at.size() * size_t(m.count));
             for (int s = 0; s < m.count; ++s) {
                 const float* src = m.coeff.data() + size_t(s) * full;
@@ -81,48 +114,62 @@ struct ActiveCoefficients {
                 for (size_t i = 0; i < at.size(); ++i)
                     dst[i] = src[at[i]];
             }
-            packed_ = true;
         }
-        // The kernel interpolation weighs every sample: a light's sum reads all of them, so they
-        // are laid out for that read instead (one forward stream).
-        if (m.interpolation.kind == InterpolationParams::Kind::Kernel && m.count >= kLaneSamples) {
-            const size_t n = count();
-            const size_t chunks = (n + kLane - 1) / kLane;
-            lanes.assign(chunks * size_t(m.count) * kLane, 0.0f);
-            for (int s = 0; s < m.count; ++s) {
-                const float* src = row(m, s);
-                for (size_t i = 0; i < n; ++i)
-                    lanes[((i / kLane) * size_t(m.count) + size_t(s)) * kLane + i % kLane] = src[i];
-            }
-            samples = m.count;
-            values.clear();
-            values.shrink_to_fit();
-            // And as 16-bit integers, one scale per entry over its samples (half the bytes a
-            // light change streams; setRelightCompact chooses per frame).
-            laneScale.assign(chunks * kLane, 0.0f);
-            lanes16.assign(lanes.size(), 0);
-            for (size_t c = 0; c < chunks; ++c)
+    }
+    // The lanes and their 16-bit form, chunk by chunk over the threads (a chunk is the kLane
+    // entries of every sample: each is gathered, scaled and rounded by one thread, the same
+    // values in any order).
+    void buildLanes(const Model& m) {
+        const size_t n = count();
+        const size_t chunks = (n + kLane - 1) / kLane;
+        samples = m.count;
+        const size_t S = size_t(samples);
+        lanes.allocate(chunks * S * kLane);
+        // And as 16-bit integers, one scale per entry over its samples (half the bytes a light
+        // change streams; setRelightCompact chooses per frame).
+        laneScale.resize(chunks * kLane);
+        lanes16.allocate(lanes.size());
+        std::atomic<bool> finiteAll{true};
+        const int jobs = int(std::min<size_t>(chunks, 256));
+        parallelFor(jobs, 0, [&](int job, int) {
+            const size_t c0 = chunks * size_t(job) / size_t(jobs);
+            const size_t c1 = chunks * size_t(job + 1) / size_t(jobs);
+            for (size_t c = c0; c < c1; ++c) {
+                float* chunk = lanes.data() + c * S * kLane;
+                const size_t i0 = c * kLane, live = std::min(kLane, n - i0);
+                for (size_t s = 0; s < S; ++s) {
+                    const float* src = m.coeff.data() + s * full;
+                    float* dst = chunk + s * kLane;
+                    for (size_t l = 0; l < live; ++l)
+                        dst[l] = src[packed() ? at[i0 + l] : i0 + l];
+                    for (size_t l = live; l < kLane; ++l)
+                        dst[l] = 0.0f;
+                }
                 for (size_t l = 0; l < kLane; ++l) {
                     float largest = 0;
                     bool finite = true;
-                    for (int s = 0; s < samples; ++s) {
-                        const float v = lanes[(c * size_t(samples) + size_t(s)) * kLane + l];
+                    for (size_t s = 0; s < S; ++s) {
+                        const float v = chunk[s * kLane + l];
                         finite = finite && std::isfinite(v);
                         largest = std::max(largest, std::abs(v));
                     }
-                    if (!finite) { // the floats keep them all (a NaN shows as it does)
-                        lanes16.clear();
-                        laneScale.clear();
-                        return;
+                    if (!finite) {
+                        finiteAll = false;
+                        continue;
                     }
                     laneScale[c * kLane + l] = largest / 32767.0f;
                     const float inv = largest > 0 ? 32767.0f / largest : 0.0f;
-                    for (int s = 0; s < samples; ++s) {
-                        const size_t i = (c * size_t(samples) + size_t(s)) * kLane + l;
-                        lanes16[i] =
-                            int16_t(std::clamp(std::lrint(lanes[i] * inv), -32767L, 32767L));
+                    int16_t* q = lanes16.data() + c * S * kLane;
+                    for (size_t s = 0; s < S; ++s) {
+                        const size_t i = s * kLane + l;
+                        q[i] = int16_t(std::clamp(std::lrint(chunk[i] * inv), -32767L, 32767L));
                     }
                 }
+            }
+        });
+        if (!finiteAll) { // the floats keep them all (a NaN shows as it does)
+            lanes16.clear();
+            laneScale.clear();
         }
     }
     // Kernel models: the active entries in chunks of kLane, each chunk's values sample after
@@ -130,9 +177,9 @@ struct ActiveCoefficients {
     static constexpr size_t kLane = 8;
     static constexpr int kLaneSamples = 16;
     int samples = 0;
-    std::vector<float> lanes;
-    std::vector<int16_t> lanes16; // the same as integers: value = q * laneScale[entry]
-    std::vector<float> laneScale; // [chunk * kLane + i % kLane]
+    WrittenArray<float> lanes;     // every value written by buildLanes
+    WrittenArray<int16_t> lanes16; // the same as integers: value = q * laneScale[entry]
+    std::vector<float> laneScale;  // [chunk * kLane + i % kLane]
     bool packed_ = false;
     bool packed() const { return packed_; }
     size_t count() const { return packed() ? at.size() : full; }
