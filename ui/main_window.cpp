@@ -352,9 +352,10 @@ void MainWindow::onOpened(const DataInfo& info) {
     }
     fitSettingsDock();
     updateSummary();
-    // The recent files (written to the settings file) and the message after this event: an
-    // opened bundle's first frame is being relit meanwhile, and waited 2-3 ms for them.
-    QTimer::singleShot(0, this, [this, info] {
+    // The recent files (written to the settings file) and the message: about 4 ms of the GUI
+    // thread. An opened bundle's come with its panels, after its first frame (the frame waited
+    // for them); a data set's after this event.
+    auto note = [this, info] {
         if (!info.source.isEmpty() && info.source != QLatin1String("sample")) {
             AppSettings::addRecentFile(info.source);
             updateRecentMenu();
@@ -367,7 +368,11 @@ void MainWindow::onOpened(const DataInfo& info) {
                                      .arg(info.count)
                                      .arg(formatSeconds(info.loadSeconds)),
                                  8000);
-    });
+    };
+    if (info.fromBundle)
+        openedNote_ = note;
+    else
+        QTimer::singleShot(0, this, note);
 }
 
 void MainWindow::onEncoded(const SnapshotPtr& snap) {
@@ -402,6 +407,8 @@ void MainWindow::showPendingInPanels() {
 }
 
 void MainWindow::showInPanels(const SnapshotPtr& snap) {
+    if (openedNote_)
+        std::exchange(openedNote_, nullptr)();
     statsModel_->setData(session_->info(), snap);
     tileModel_->setSnapshot(snap);
     planeModel_->setSnapshot(snap);

@@ -8,6 +8,8 @@
 #include <QHash>
 #include <QMainWindow>
 
+#include <functional>
+
 class QAction;
 class QDockWidget;
 class QLabel;
@@ -124,6 +126,7 @@ private:
 
     StudioSession* session_;
     SnapshotPtr panelsPending_;
+    std::function<void()> openedNote_; // an opened bundle's recent files and message (onOpened)
     QMetaObject::Connection panelsAfterFrame_;
     int panelsSerial_ = 0; // which wait the fallback timer belongs to
     StatsModel* statsModel_;

@@ -32,6 +32,7 @@
 #include <QMessageBox>
 #include <QMouseEvent>
 #include <QSignalSpy>
+#include <QStatusBar>
 #include <QTemporaryDir>
 #include <QtTest>
 
@@ -572,10 +573,16 @@ private slots:
             const auto cur = q->session()->current();
             if (cur && cur->fromBundle && !q->session()->loading() &&
                 q->previewPanel()->upToDate()) {
+                const bool first = std::find(events.begin(), events.end(),
+                                             QStringLiteral("frame")) == events.end();
                 events.push_back(QStringLiteral("frame"));
                 // The timing frame and the plane summaries wait for the panels.
-                if (cur->lazyDetails && cur->lazyDetails->ready())
+                if (first && cur->lazyDetails && cur->lazyDetails->ready())
                     events.push_back(QStringLiteral("details before the frame"));
+                // So do the recent files and the "Opened" message.
+                if (first && q->statusBar()->currentMessage().startsWith(
+                                 QStringLiteral("Opened first-frame")))
+                    events.push_back(QStringLiteral("message before the frame"));
             }
         });
         connect(q.get(), &MainWindow::panelsShown, q.get(), [&] {
@@ -598,6 +605,11 @@ private slots:
         QVERIFY2(std::find(events.begin(), events.end(),
                            QStringLiteral("details before the frame")) == events.end(),
                  "the plane summaries were made before the first frame");
+        QVERIFY2(std::find(events.begin(), events.end(),
+                           QStringLiteral("message before the frame")) == events.end(),
+                 "the status message came before the first frame");
+        QVERIFY2(q->statusBar()->currentMessage().startsWith(QStringLiteral("Opened first-frame")),
+                 qPrintable(q->statusBar()->currentMessage()));
         // Then made for the panels: every plane listed, the frame timed.
         QVERIFY(snap->lazyDetails && snap->lazyDetails->ready());
         QVERIFY(!snap->planes().empty());

@@ -198,7 +198,11 @@ PreviewPanel::PreviewPanel(StudioSession* session, LightsModel* lights, QWidget*
         coverage_ = LightCoverage(session_->info().directions);
         updateColorInfo();
         updateNearest();
-        refresh();
+        // A bundle's snapshot follows in the same event (StudioSession::finishOpen) and the
+        // view shows what it showed until its first frame: an empty paint in between only held
+        // that frame up (2 ms and more under Xvfb).
+        if (!session_->info().fromBundle)
+            refresh();
     });
     connect(session_, &StudioSession::originalReady, this, [this](int sample, const QImage& img) {
         if (originals_.size() > 8)
