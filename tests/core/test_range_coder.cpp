@@ -286,3 +286,36 @@ TEST(RangeCoder, BothModelFormsCodeThePlainCountsIntervals) {
         }
     }
 }
+
+// decodeHalf is decodeFreq(2) then consume(bit, 1), state for state: on a coded stream of
+// bypass bits, and on garbage (where both must fail alike, not just both fail).
+TEST(RangeCoder, DecodeHalfIsTheTwoSymbolDecodeExactly) {
+    std::mt19937 rng(11);
+    std::vector<std::vector<uint8_t>> inputs;
+    {
+        RangeEncoder enc;
+        for (int i = 0; i < 20000; ++i)
+            enc.encode(rng() & 1, 1, 2);
+        inputs.push_back(enc.finish());
+    }
+    for (int g = 0; g < 20; ++g) {
+        std::vector<uint8_t> garbage(size_t(64 + g * 37));
+        for (uint8_t& b : garbage)
+            b = uint8_t(rng());
+        if (g % 4 == 0)
+            std::fill(garbage.begin(), garbage.begin() + 8, uint8_t(0xff));
+        inputs.push_back(garbage);
+    }
+    for (const auto& in : inputs) {
+        RangeDecoder a(in.data(), in.size()), b(in.data(), in.size());
+        for (int i = 0; i < 30000; ++i) {
+            const uint32_t bitA = a.decodeHalf();
+            const uint32_t bitB = b.decodeFreq(2);
+            b.consume(bitB, 1);
+            ASSERT_EQ(bitA, bitB) << "bit " << i << " of " << in.size() << " bytes";
+            ASSERT_EQ(a.failed(), b.failed()) << "bit " << i << " of " << in.size() << " bytes";
+        }
+        // The decoders' states went the same way: the next multi-symbol decode agrees too.
+        EXPECT_EQ(a.decodeFreq(1000), b.decodeFreq(1000));
+    }
+}

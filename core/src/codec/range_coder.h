@@ -69,6 +69,17 @@ public:
             range_ <<= 8;
         }
     }
+    // decodeFreq(2) and consume(bit, 1) of the bit it finds, exactly (the same state after,
+    // corrupt input included), without their division: a bypass bit's range is half the range.
+    uint32_t decodeHalf() {
+        const uint32_t r = range_ >> 1; // divideByTotal(range_, 2), exactly
+        lastRangeDiv_ = r;
+        uint32_t bit = code_ >= r ? 1u : 0u;
+        if (bit && code_ - r >= r) [[unlikely]]
+            failed_ = true; // decodeFreq's value 2: it gives 1, which consume then rejects
+        consume(bit, 1);
+        return bit;
+    }
     bool failed() const { return failed_; }
 
 private:

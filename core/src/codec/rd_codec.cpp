@@ -53,8 +53,7 @@ template <class E> void encodeBypass(E& e, uint32_t bit) {
 }
 
 bool decodeBypass(RangeDecoder& d, uint32_t& bit) {
-    bit = d.decodeFreq(2);
-    d.consume(bit, 1);
+    bit = d.decodeHalf();
     return !d.failed();
 }
 
