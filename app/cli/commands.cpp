@@ -294,6 +294,7 @@ int cmdEncode(const std::vector<std::string>& argv) {
     if (a.has("--solver") && !parsePcaSolver(a.get("--solver"), s.pca.solver))
         return usage("encode", "--solver must be randomized, gram or exact");
     s.evaluate = !a.has("--no-eval");
+    s.packedModel = !s.evaluate; // the report reads no planes: the tiles a viewer loads
     std::optional<RateTarget> target;
     if (a.has("--target-psnr") && a.has("--target-size"))
         return usage("encode", "give --target-psnr or --target-size, not both");

@@ -139,6 +139,33 @@ TEST(PackedModel, SampleBlocksAndFixedRanksToo) {
     expectSameFrames(f.full, f.packed);
 }
 
+// EncodeSettings::packedModel: the encoder's own decode keeps the packed tiles. The bundle is
+// byte for byte the same, its INTP chunk included (the interpolation is chosen from the tiles
+// as from the planes), and the model relights as the full one does; with sample blocks too.
+TEST(PackedModel, AnEncoderWithAPackedModelWritesTheSameBundle) {
+    for (const bool noisy : {false, true}) {
+        const DataSet data = noisy ? noiseStack(48, 10) : test::smallSample(80, 8, 10);
+        EncodeSettings s;
+        s.evaluate = false;
+        auto full = encodeDataSet(data, s);
+        s.packedModel = true;
+        auto packed = encodeDataSet(data, s);
+        ASSERT_TRUE(full.isOk()) << full.status().message();
+        ASSERT_TRUE(packed.isOk()) << packed.status().message();
+        EXPECT_EQ(packed->bundle, full->bundle) << (noisy ? "noise" : "sample");
+        auto chunks = readChunks(packed->bundle.data(), packed->bundle.size());
+        ASSERT_TRUE(chunks.isOk());
+        if (!noisy) { // a grid of 80 lights: a kernel interpolation was chosen and written
+            EXPECT_NE(test::chunkOf(*chunks, bundle::kTagInterp), nullptr);
+        }
+        EXPECT_TRUE(packed->model.packed());
+        EXPECT_FALSE(packed->model.hasPlanes());
+        EXPECT_TRUE(full->model.hasPlanes());
+        EXPECT_EQ(packed->model.interpolation.kind, full->model.interpolation.kind);
+        expectSameFrames(full->model, packed->model);
+    }
+}
+
 TEST(PackedModel, TheFloatSwitchAndANonFiniteTileStillRelight) {
     EncodeSettings s;
     s.evaluate = false;

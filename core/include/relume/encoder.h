@@ -70,6 +70,10 @@ struct EncodeSettings {
     PcaOptions pca;
     int threads = 0;      // 0: all cores
     bool evaluate = true; // compute PSNR figures against the input (one decode pass)
+    // Rd: EncodeResult::model holds the packed tiles each block keeps (ModelPlanes::Packed, as
+    // a viewer loads it), not full planes: enough to relight and to write the bundle, in less
+    // memory and time. For a caller that needs no planes (relume-cli encode --no-eval).
+    bool packedModel = false;
 };
 
 Status validateSettings(const EncodeSettings& s);

@@ -706,9 +706,10 @@ void assembleBundle(const std::vector<Chunk>& chunks, const Model& h, EncodeResu
 // Stage 5: decode what was written (the model a reader gets, and the check that it mirrors),
 // then choose the interpolation between the lights on it (leave-one-out over the captured
 // lights, direction_interpolator.h), written as the optional INTP chunk.
-Status decodeCheck(std::vector<Chunk>& chunks, int threads, EncodeResult& result) {
+Status decodeCheck(std::vector<Chunk>& chunks, int threads, ModelPlanes planes,
+                   EncodeResult& result) {
     EncodeStats& stats = result.stats;
-    auto model = decodeBundle(result.bundle, threads);
+    auto model = decodeBundle(result.bundle, threads, planes);
     if (!model)
         return Status::error(ErrorCode::Internal,
                              "the encoder's bundle does not decode: " + model.status().message());
@@ -867,7 +868,9 @@ Result<EncodeResult> EncoderSession::encode(const EncodeSettings& requested,
     stats.phases.push_back({"bundle", clock.lap()});
 
     // 5. Decode what was written.
-    RELUME_TRY(decodeCheck(chunks, settings.threads, result));
+    const bool packed = settings.packedModel && settings.profile == Profile::Rd;
+    RELUME_TRY(decodeCheck(chunks, settings.threads,
+                           packed ? ModelPlanes::Packed : ModelPlanes::Full, result));
     stats.phases.push_back({"decode", clock.lap()});
     if (!rep.report("decode", 0.95))
         return cancelledStatus();

@@ -1299,7 +1299,10 @@ InterpolationParams chooseInterpolation(const Model& m, int threads) {
     const int nc = m.components(), blocks = m.layout.count(), B = m.layout.block;
     const size_t ps = m.planeSize();
     Eigen::MatrixXd gram = Eigen::MatrixXd::Zero(n, n);
-    if (m.eigenYcc.size() != ps * 3 * size_t(nc)) {
+    // The eigenimage patches from the full planes, or from a packed model's tiles (the same
+    // values, laid out as E's rows: Y, Cr, Cb tiles, row by row).
+    const bool planes = m.eigenYcc.size() == ps * 3 * size_t(nc);
+    if (!planes && !m.packed()) {
         using RowMajor = Eigen::Matrix<float, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>;
         const Eigen::Map<const RowMajor> Y(m.coeff.data(), n, p);
         const Eigen::MatrixXd Yd = Y.cast<double>();
@@ -1327,7 +1330,13 @@ InterpolationParams chooseInterpolation(const Model& m, int threads) {
             continue;
         const int bx = b % m.layout.blocksX, by = b / m.layout.blocksX;
         Eigen::MatrixXd E(r, 3 * B * B);
-        for (int c = 0; c < r; ++c)
+        for (int c = 0; c < r; ++c) {
+            if (!planes) {
+                const float* t = m.packedTile(comps[size_t(c)], b);
+                for (int i = 0; i < 3 * B * B; ++i)
+                    E(c, i) = t ? t[i] : 0.0f;
+                continue;
+            }
             for (int ch = 0; ch < 3; ++ch)
                 for (int y = 0; y < B; ++y)
                     for (int x = 0; x < B; ++x)
@@ -1335,6 +1344,7 @@ InterpolationParams chooseInterpolation(const Model& m, int threads) {
                             m.eigenYcc[(size_t(comps[size_t(c)]) * 3 + ch) * ps +
                                        size_t(by * B + y) * m.layout.paddedWidth +
                                        size_t(bx * B + x)];
+        }
         const Eigen::MatrixXd M = E * E.transpose();
         Eigen::MatrixXd A(n, r);
         for (int i = 0; i < n; ++i)
