@@ -98,12 +98,12 @@ void RangeDecoder::badInterval() {
 
 // ---------------------------------------------------------------------------------------------
 
-AdaptiveModel::AdaptiveModel(int symbols, uint32_t increment)
+AdaptiveModel::AdaptiveModel(int symbols, uint32_t increment, Search search)
     : n_(std::clamp(symbols, 1, 1 << 15)), increment_(std::clamp<uint32_t>(increment, 1, 1u << 14)),
       freq_(size_t(n_), 1) {
     // The tree spans a power of two (padding symbols have count 0 and are never found), so the
     // descent in find() needs no bounds test.
-    linear_ = n_ <= kLinearSymbols;
+    linear_ = search == Search::Linear || n_ <= kLinearSymbols;
     while (topBit_ < n_)
         topBit_ *= 2;
     if (!linear_)

@@ -119,12 +119,14 @@ struct NoStream {
 
 // Adaptive frequency model over symbols 0..n-1 (n up to 2^15): counts start equal and grow
 // with each coded symbol; halved when the total would exceed the coder's limit. Up to
-// kLinearSymbols symbols the counts are searched in order (most of the mass sits on the first
-// few: the magnitudes, signs and lengths); above, a Fenwick tree keeps encode and decode
-// O(log n). Both find the same intervals: the coded bytes do not depend on the form.
+// kLinearSymbols symbols, or with Search::Linear (an alphabet whose likely symbols come first,
+// so a lookup costs the symbol's rank), the counts are searched in order; otherwise a Fenwick
+// tree keeps encode and decode O(log n). Both find the same intervals: the coded bytes do not
+// depend on the form.
 class AdaptiveModel {
 public:
-    explicit AdaptiveModel(int symbols, uint32_t increment = 24);
+    enum class Search : uint8_t { Auto, Linear };
+    explicit AdaptiveModel(int symbols, uint32_t increment = 24, Search search = Search::Auto);
     void encode(RangeEncoder& enc, int symbol) {
         enc.encode(cumulative(symbol), freq_[size_t(symbol)], total_);
         update(symbol);

@@ -28,13 +28,13 @@ SignedIndexCoder::SignedIndexCoder(int maxAbs, int contexts)
     const int octaves = maxAbs_ > kDirect ? octaveOf(maxAbs_) - kFirstOctave + 1 : 0;
     tokens_.reserve(size_t(std::max(contexts, 1)));
     for (int c = 0; c < std::max(contexts, 1); ++c)
-        tokens_.emplace_back(escapeBase_ + 2 * octaves);
+        tokens_.emplace_back(escapeBase_ + 2 * octaves, 24, AdaptiveModel::Search::Linear);
     for (int o = 0; o < octaves; ++o)
         mantissa_.emplace_back(4);
 }
 
 void SignedIndexCoder::encode(RangeEncoder& enc, int value, int context) {
-    LinearModel& tokens = tokens_[size_t(context)];
+    AdaptiveModel& tokens = tokens_[size_t(context)];
     const int magnitude = std::abs(value);
     if (magnitude <= direct_) {
         tokens.encode(enc, tokenOf(value));

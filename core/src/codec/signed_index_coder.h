@@ -4,8 +4,6 @@
 // model and the rest raw. Private to the coefficient codec.
 #pragma once
 
-#include "codec/linear_model.h"
-
 #include "codec/range_coder.h"
 
 #include <vector>
@@ -25,10 +23,10 @@ public:
 
 private:
     int maxAbs_;
-    int direct_;                        // magnitudes coded as one token: min(maxAbs, kDirect)
-    int escapeBase_;                    // first escape token: 2 * direct_ + 1
-    std::vector<LinearModel> tokens_;   // one per context
-    std::vector<LinearModel> mantissa_; // one per escape octave: the top two bits
+    int direct_;                          // magnitudes coded as one token: min(maxAbs, kDirect)
+    int escapeBase_;                      // first escape token: 2 * direct_ + 1
+    std::vector<AdaptiveModel> tokens_;   // one per context (likely tokens first: Search::Linear)
+    std::vector<AdaptiveModel> mantissa_; // one per escape octave: the top two bits
 };
 
 } // namespace relume
