@@ -228,7 +228,7 @@ struct CompactEigen {
     int blocks = 0;
     // Every value is written below (each kept tile's rows cover its block row's stride), so the
     // array is not zero-filled first.
-    std::unique_ptr<int16_t[]> values;
+    WrittenArray<int16_t> values;
     std::vector<int64_t> at; // [comp * blocks + block]: its first row's values, -1 beyond the rank
     std::vector<size_t> rowStride; // [block row]: from one pixel row of its terms to the next
     std::vector<float> scale;      // [comp * blocks + block]
@@ -259,8 +259,7 @@ struct CompactEigen {
             rowStride[size_t(by)] = kept * n;
             total += kept * n * B;
         }
-        values.reset(new int16_t[total]);
-        detail::prepareFresh(values.get(), total * sizeof(int16_t));
+        values.allocate(total);
         scale.assign(size_t(nc) * blocks, 0.0f);
         std::atomic<bool> finite{true};
         parallelFor(blocks, 0, [&](int b, int) {
@@ -306,7 +305,7 @@ struct CompactEigen {
                 const float sc = largest > 0 ? largest / 32767.0f : 0.0f;
                 const float inv = largest > 0 ? 32767.0f / largest : 0.0f;
                 scale[size_t(j) * blocks + b] = sc;
-                int16_t* out = values.get() + first;
+                int16_t* out = values.data() + first;
                 for (int y = 0; y < B; ++y, out += rowStride[size_t(by)]) {
                     if (fromPacked) {
                         const float* R = rgb.data() + size_t(y) * B;
@@ -323,7 +322,7 @@ struct CompactEigen {
         });
         valid = finite; // a non-finite plane keeps the floats (their NaN shows as it does)
         if (!valid) {
-            values.reset();
+            values.clear();
             scale.clear();
             at.clear();
         }
@@ -332,7 +331,7 @@ struct CompactEigen {
     // block row); null beyond its rank.
     const int16_t* tile(int j, int b) const {
         const int64_t first = at[size_t(j) * blocks + b];
-        return first < 0 ? nullptr : values.get() + first;
+        return first < 0 ? nullptr : values.data() + first;
     }
     size_t strideOf(int blockRow) const { return rowStride[size_t(blockRow)]; }
     float scaleOf(int j, int b) const { return scale[size_t(j) * blocks + b]; }
