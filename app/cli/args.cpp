@@ -109,6 +109,27 @@ bool Args::getInt(const std::string& opt, int& out, int lo, int hi) {
     return false;
 }
 
+bool Args::getIntChoice(const std::string& opt, int& out, const std::vector<int>& choices,
+                        const std::string& word, int wordValue) {
+    if (!has(opt))
+        return true;
+    const std::string s = get(opt);
+    if (s == word) {
+        out = wordValue;
+        return true;
+    }
+    std::string list;
+    for (int c : choices) {
+        if (s == std::to_string(c)) {
+            out = c;
+            return true;
+        }
+        list += std::to_string(c) + ", ";
+    }
+    error_ = opt + " must be " + list + "or " + word + " (got '" + s + "')";
+    return false;
+}
+
 bool Args::getDouble(const std::string& opt, double& out, double lo, double hi) {
     if (!has(opt))
         return true;

@@ -32,6 +32,9 @@ public:
     // Numbers: false (and error set) when present but not a number in [lo, hi].
     bool getInt(const std::string& opt, int& out, int lo, int hi);
     bool getDouble(const std::string& opt, double& out, double lo, double hi);
+    // An integer from a fixed set, or a word that stands for one (--block 8|16|32|auto).
+    bool getIntChoice(const std::string& opt, int& out, const std::vector<int>& choices,
+                      const std::string& word, int wordValue);
 
 private:
     std::vector<std::string> positional_;

@@ -161,11 +161,9 @@ int cmdEvalHoldout(const std::vector<std::string>& argv) {
         s.domain = d;
     }
     if (!a.ok() || !a.getInt("--holdout", hs.every, 2, 1000000) || !a.getInt("--k", s.k, 0, 255) ||
-        !a.getInt("--block", s.block, 8, 32) || !a.getInt("--threads", s.threads, 0, 256) ||
-        !a.getDouble("--quality", s.quality, 0, 100))
+        !a.getIntChoice("--block", s.block, {8, 16, 32}, "auto", 0) ||
+        !a.getInt("--threads", s.threads, 0, 256) || !a.getDouble("--quality", s.quality, 0, 100))
         return holdoutUsage(a.error());
-    if (s.block != 8 && s.block != 16 && s.block != 32)
-        return holdoutUsage("--block must be 8, 16 or 32");
     if (a.positional().size() != 1)
         return holdoutUsage("with --holdout, expected one INPUT (no BUNDLE: it encodes the kept "
                             "lights itself)");

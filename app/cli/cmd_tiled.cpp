@@ -89,9 +89,10 @@ int encodeTiledIfAsked(const std::string& input, const std::string& out, const E
         }
         if (tile == 0)
             return -1;
-        if (tile % s.block != 0 || tile < 16)
+        const int block = fixedBlock(s); // auto codes 16 in tiles
+        if (tile % block != 0 || tile < 16)
             return usage("encode", "--tile must be a multiple of the block (" +
-                                       std::to_string(s.block) + ") and at least 16");
+                                       std::to_string(block) + ") and at least 16");
     }
     uint64_t budget = defaultMemoryBudget();
     if (!memoryOption.empty() && !parseByteSize(memoryOption, budget))

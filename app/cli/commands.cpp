@@ -111,7 +111,7 @@ usage:
       table is a black cloth the lights do not reach (a flat background); default lit.
       --sphere: a black glossy reference sphere on the table (for relume-cli lights).
   relume-cli encode INPUT -o OUT.relume [--profile rd|paper] [--quality Q] [--k K]
-      [--domain stored|linear|log] [--rb R] [--ra R] [--rmean R] [--block B]
+      [--domain stored|linear|log] [--rb R] [--ra R] [--rmean R] [--block 8|16|32|auto]
       [--rank adaptive|fixed] [--split balanced|manual] [--color mixed|separated]
       [--solver randomized|gram|exact] [--transfer auto|srgb|linear]
       [--target-psnr DB | --target-size BYTES[K|M]]
@@ -140,6 +140,8 @@ usage:
       a budget and moves bits between the mean, the eigenimages and the coefficients until each
       buys the same error per bit; --split manual (the default with --rank fixed) codes
       exactly the rates given.
+      --block auto (the default): under rd, 16 or 32, whichever codes a sample of the image
+      (about one 64x64 region in 8) at the lower error + lambda bits; 16 under paper and tiles.
       --target-psnr finds the smallest bundle within
       0.3 dB of the target; --target-size the best PSNR within 3%% under the size; under rd
       they search the quality (and raise k when the target needs more components), under paper
@@ -165,7 +167,7 @@ usage:
   relume-cli info BUNDLE [--json]
   relume-cli eval INPUT BUNDLE [--json] [--transfer ...] [--threads N] [--no-deblock]
       Error of the bundle against the original stack.
-  relume-cli eval INPUT --holdout N [--profile rd|paper] [--quality Q] [--k K] [--block B]
+  relume-cli eval INPUT --holdout N [--profile rd|paper] [--quality Q] [--k K] [--block 8|16|32|auto]
       [--domain ...] [--transfer ...] [--threads N] [--json]
       Held-out evaluation: every N-th light (the first, the N+1-th, ...) is left out, the rest
       encoded in memory, the bundle relit at the held-out directions and compared with those
@@ -264,7 +266,8 @@ int cmdEncode(const std::vector<std::string>& argv) {
     }
     if (!a.ok() || !a.getInt("--k", s.k, 0, 255) || !a.getDouble("--rb", s.rates.eigen, 0, 16) ||
         !a.getDouble("--ra", s.rates.coeff, 0, 16) ||
-        !a.getDouble("--rmean", s.rates.mean, 0, 16) || !a.getInt("--block", s.block, 8, 32) ||
+        !a.getDouble("--rmean", s.rates.mean, 0, 16) ||
+        !a.getIntChoice("--block", s.block, {8, 16, 32}, "auto", 0) ||
         !a.getInt("--threads", s.threads, 0, 256) || !a.getDouble("--quality", s.quality, 0, 100))
         return usage("encode", a.error());
     if (a.positional().size() != 1)
@@ -272,8 +275,6 @@ int cmdEncode(const std::vector<std::string>& argv) {
     const std::string out = a.get("-o", a.get("--output"));
     if (out.empty())
         return usage("encode", "missing -o OUT.relume");
-    if (s.block != 8 && s.block != 16 && s.block != 32)
-        return usage("encode", "--block must be 8, 16 or 32");
     if (a.has("--color")) {
         const std::string c = a.get("--color");
         if (c == "mixed")

@@ -49,22 +49,27 @@ std::string reportText(const Report& r) {
                 m.layout.width, m.layout.height, formatName(m.sourceFormat),
                 (unsigned long long)s.inputBytes);
     if (r.settings.profile == Profile::Rd)
-        o += format("settings     profile rd, quality %.1f, k up to %d (%s rank), block %d, %s, "
+        o += format("settings     profile rd, quality %.1f, k up to %d (%s rank), block %d%s, %s, "
                     "%s domain, %s\n",
-                    r.settings.quality, m.k, rankModeName(r.settings.rank), r.settings.block,
-                    colorModeName(r.settings.color), codedDomainName(m.domain),
-                    pcaSolverName(r.settings.pca.solver));
+                    r.settings.quality, m.k, rankModeName(r.settings.rank), m.layout.block,
+                    s.block.trial ? " (auto)" : "", colorModeName(r.settings.color),
+                    codedDomainName(m.domain), pcaSolverName(r.settings.pca.solver));
     else
         o += format(
             "settings     profile paper, k %d (%s rank), R_B %.2f, R_A %.2f, mean %.2f bits, "
             "block %d, %s, %s domain, %s\n",
             r.settings.k, rankModeName(r.settings.rank), r.settings.rates.eigen,
-            r.settings.rates.coeff, r.settings.rates.mean, r.settings.block,
+            r.settings.rates.coeff, r.settings.rates.mean, m.layout.block,
             colorModeName(r.settings.color), codedDomainName(m.domain),
             pcaSolverName(r.settings.pca.solver));
     if (s.codingPasses > 0 && r.settings.profile == Profile::Paper)
         o += format("rates coded  R_B %.2f, R_A %.2f, mean %.2f bits (%s split)\n", s.rates.eigen,
                     s.rates.coeff, s.rates.mean, rateSplitName(s.split));
+    if (s.block.trial)
+        o +=
+            format("block size   %d chosen by a trial on %d regions of 64x64: D + lambda R %.4g at "
+                   "16, %.4g at 32\n",
+                   s.block.block, s.block.regions, s.block.cost16, s.block.cost32);
     if (s.eigenBytes)
         o += format("rank         %.2f components per block on average\n", s.meanRank);
     o += format("bundle       %s: %llu bytes\n", r.bundlePath.c_str(),
@@ -120,9 +125,15 @@ std::string reportJson(const Report& r) {
                      {"rb", r.settings.rates.eigen},
                      {"ra", r.settings.rates.coeff},
                      {"rmean", r.settings.rates.mean},
-                     {"block", r.settings.block},
+                     {"block", m.layout.block},
+                     {"block_auto", s.block.trial},
                      {"color", colorModeName(r.settings.color)},
                      {"solver", pcaSolverName(r.settings.pca.solver)}};
+    if (s.block.trial)
+        j["block_trial"] = {{"regions", s.block.regions},
+                            {"cost16", s.block.cost16},
+                            {"cost32", s.block.cost32},
+                            {"seconds", s.block.seconds}};
     if (s.codingPasses > 0)
         j["coded_rates"] = {{"split", rateSplitName(s.split)},
                             {"rb", s.rates.eigen},

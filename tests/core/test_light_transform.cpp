@@ -154,6 +154,7 @@ TEST(LightTransform, FewLightsGetTheBasisWhereItIsSmallerAndDecode) {
     });
     EncodeSettings on, off;
     off.lightTransform = false;
+    on.block = off.block = 16; // the same blocks both ways: only the coefficients' coding differs
     auto with = encodeDataSet(d, on);
     auto without = encodeDataSet(d, off);
     ASSERT_TRUE(with.isOk()) << with.status().message();

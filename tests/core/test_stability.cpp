@@ -203,8 +203,9 @@ private:
 // ||M||^2 - sum s_i^2 can resolve (~1e-16): a stiff block whose discarded part is a tiny
 // fraction of its energy must still be reported to 1e-6.
 PcaTotals checkPcaEnergies(const DataSet& d, const EncodeSettings& s, const EncodeStats& stats) {
-    const BlockLayout L(d.stack.width, d.stack.height, s.block);
-    const int B2 = s.block * s.block;
+    const int block = stats.block.block; // the block coded (auto's choice)
+    const BlockLayout L(d.stack.width, d.stack.height, block);
+    const int B2 = block * block;
     const bool mixed = s.color == ColorMode::Mixed;
     PcaTotals totals;
     EXPECT_EQ(stats.tiles.size(), size_t(L.count()));

@@ -6,6 +6,7 @@
 #include "models/stats_model.h"
 #include "models/sweep_model.h"
 #include "models/tile_model.h"
+#include "panels/settings/settings_panel.h"
 #include "session/snapshot_builder.h"
 #include "support/test_support.h"
 #include "util/format.h"
@@ -14,6 +15,7 @@
 #include "relume/metrics.h"
 
 #include <QAbstractItemModelTester>
+#include <QComboBox>
 #include <QtTest>
 
 #include <cmath>
@@ -322,9 +324,34 @@ private slots:
         for (int col : {int(ColRateEigen), int(ColRateCoeff), int(ColRateMean)})
             QVERIFY(m.data(m.index(3, col)).toString().isEmpty());
         QVERIFY(m.data(m.index(3, 0), Qt::ToolTipRole).toString().contains("quality = 41.5 dB"));
+        // Asked for auto, a row names the block coded beside it; sorting reads the setting (0).
+        QCOMPARE(rd.settings.block, 0);
+        QCOMPARE(rd.block, rd_->model->layout.block);
+        QCOMPARE(m.data(m.index(3, ColBlock)).toString(),
+                 QStringLiteral("%1 (auto)").arg(rd.block));
+        QCOMPARE(m.data(m.index(3, ColBlock), Qt::UserRole).toInt(), 0);
+        QVERIFY(m.data(m.index(3, 0), Qt::ToolTipRole)
+                    .toString()
+                    .contains(QStringLiteral("block %1 (auto)").arg(rd.block)));
+        HistoryEntry given = rd;
+        given.settings.block = 8;
+        given.block = 8;
+        m.add(given);
+        QCOMPARE(m.data(m.index(4, ColBlock)).toString(), QStringLiteral("8"));
         m.clear();
         QCOMPARE(m.rowCount(), 0);
         QCOMPARE(m.latestRow(), -1);
+
+        // The settings panel offers auto first, and it is the default.
+        SettingsPanel panel;
+        panel.setSettings(relume::EncodeSettings{});
+        QCOMPARE(panel.blockBox()->currentData().toInt(), 0);
+        QCOMPARE(panel.blockBox()->currentText(), QStringLiteral("Auto"));
+        QCOMPARE(panel.settings().block, 0);
+        relume::EncodeSettings b32;
+        b32.block = 32;
+        panel.setSettings(b32);
+        QCOMPARE(panel.settings().block, 32);
     }
 };
 

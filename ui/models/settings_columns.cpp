@@ -48,7 +48,7 @@ QVariant settingsColumnValue(const relume::EncodeSettings& s, int column, bool r
     case ColRateMean:
         return rd ? QVariant() : number(s.rates.mean, 2);
     case ColBlock:
-        return s.block;
+        return raw || s.block != 0 ? QVariant(s.block) : QVariant(QObject::tr("auto"));
     case ColColour:
         return raw ? QVariant(int(s.color))
                    : QVariant(s.color == relume::ColorMode::Mixed ? QObject::tr("mixed")

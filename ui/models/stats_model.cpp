@@ -47,7 +47,8 @@ void StatsModel::setData(const DataInfo& info, const SnapshotPtr& snap) {
     if (snap && snap->result) {
         const auto& s = snap->stats();
         section(snap->fromBundle ? tr("Bundle") : tr("Encode"));
-        row(tr("Settings"), describeSettings(snap->settings));
+        row(tr("Settings"),
+            describeSettings(snap->settings, snap->model ? snap->model->layout.block : 0));
         if (snap->rateControl.used)
             row(tr("Rate control"), describeRateControl(*snap),
                 snap->settings.profile == relume::Profile::Rd

@@ -55,7 +55,10 @@ QString pcaKey(const relume::EncodeSettings& s) {
         .arg(domainCode(s));
 }
 
-QString describeSettings(const relume::EncodeSettings& s) {
+QString describeSettings(const relume::EncodeSettings& s, int codedBlock) {
+    const QString block = s.block != 0     ? QString::number(s.block)
+                          : codedBlock > 0 ? QStringLiteral("%1 (auto)").arg(codedBlock)
+                                           : QStringLiteral("auto");
     const QString rank =
         s.rank == relume::RankMode::Adaptive ? QStringLiteral("adaptive") : QStringLiteral("fixed");
     const QString domain =
@@ -66,7 +69,7 @@ QString describeSettings(const relume::EncodeSettings& s) {
         return QStringLiteral("k = %1 (cap), quality = %2 dB, block %3, %4, %5 rank, profile rd%6")
             .arg(s.k)
             .arg(s.quality, 0, 'f', 1)
-            .arg(s.block)
+            .arg(block)
             .arg(colourWord(s.color), rank, domain);
     return QStringLiteral("k = %1, R_B = %2, R_A = %3, mean = %4 bits, block %5, %6, %7 rank, %8 "
                           "split, profile paper%9")
@@ -74,7 +77,7 @@ QString describeSettings(const relume::EncodeSettings& s) {
         .arg(s.rates.eigen, 0, 'f', 2)
         .arg(s.rates.coeff, 0, 'f', 2)
         .arg(s.rates.mean, 0, 'f', 2)
-        .arg(s.block)
+        .arg(s.block != 0 ? s.block : 16)
         .arg(colourWord(s.color), rank,
              QString::fromLatin1(relume::rateSplitName(relume::effectiveSplit(s))), domain);
 }
@@ -96,6 +99,7 @@ QString describeChoice(const relume::EncodeSettings& s) {
 HistoryEntry historyEntryOf(const EncodeSnapshot& snap) {
     HistoryEntry e;
     e.settings = snap.settings;
+    e.block = snap.model ? snap.model->layout.block : snap.settings.block;
     e.psnr = snap.psnr();
     e.bytes = snap.stats().bundleBytes;
     e.ratio = snap.stats().ratio;

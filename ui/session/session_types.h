@@ -153,7 +153,8 @@ struct SweepPoint {
 
 // One encode the user asked for (the error-against-time plot and the history).
 struct HistoryEntry {
-    relume::EncodeSettings settings;
+    relume::EncodeSettings settings; // as asked for
+    int block = 0;                   // the block coded (settings.block, or what auto chose)
     double psnr = 0;
     uint64_t bytes = 0;
     double ratio = 0;
@@ -176,7 +177,8 @@ QString settingsKey(const relume::EncodeSettings& s);
 // The PCA part only: what the unquantised eigenimages depend on (the coded domain too).
 QString pcaKey(const relume::EncodeSettings& s);
 // Readable one-line description ("k = 9, ..."; the profile's knobs only).
-QString describeSettings(const relume::EncodeSettings& s);
+// codedBlock: the block the encode coded, named beside "auto" (0: not known).
+QString describeSettings(const relume::EncodeSettings& s, int codedBlock = 0);
 // "Rd (default)" / "Paper (as published)".
 QString profileLabel(relume::Profile p);
 // What rate control chose: "quality 40.5 dB (k 32)" under rd, "R_B 2.50, R_A 3.50, mean 2.50"

@@ -62,7 +62,7 @@ relume::EncodeSettings AppSettings::encodeSettings() {
     s.rates.coeff = finiteOr(q.value(QStringLiteral("rateCoeff"), s.rates.coeff), 4.0, 0.25, 12.0);
     s.rates.mean = finiteOr(q.value(QStringLiteral("rateMean"), s.rates.mean), 3.0, 0.25, 12.0);
     const int block = q.value(QStringLiteral("block"), s.block).toInt();
-    s.block = (block == 8 || block == 16 || block == 32) ? block : 16;
+    s.block = (block == 0 || block == 8 || block == 16 || block == 32) ? block : 0;
     s.color = q.value(QStringLiteral("color"), 0).toInt() == 1 ? relume::ColorMode::Separated
                                                                : relume::ColorMode::Mixed;
     s.rank = q.value(QStringLiteral("rank"), int(s.rank)).toInt() == int(relume::RankMode::Fixed)

@@ -118,7 +118,7 @@ Result<Model> unquantizedModel(const DataSet& data, const EncodeSettings& settin
         data.directions.size() != size_t(st.count))
         return Status::error(ErrorCode::BadInput, "the data set holds no images or no lights");
     Model h;
-    h.layout = BlockLayout(st.width, st.height, settings.block);
+    h.layout = BlockLayout(st.width, st.height, fixedBlock(settings));
     h.count = st.count;
     h.k = settings.k;
     h.color = settings.color;

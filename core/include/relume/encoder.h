@@ -65,7 +65,10 @@ struct EncodeSettings {
     // R_B (rates.eigen, --rb), R_A (rates.coeff, --ra) and the mean rate (rates.mean, --rmean):
     // what profile Paper codes, or the budget a balanced split shares out (stream_rates.h).
     StreamRates rates;
-    int block = 16; // 8, 16 or 32
+    // 8, 16 or 32; 0 (auto): under Rd, 16 or 32, whichever codes a sample of the image at the
+    // lower cost D + lambda R at this quality (chooseBlockSize); 16 under Paper and in tiled
+    // bundles (whose bands are coded before the whole image is seen).
+    int block = 0;
     ColorMode color = ColorMode::Mixed;
     PcaOptions pca;
     int threads = 0;      // 0: all cores
@@ -101,6 +104,30 @@ struct TileStats {
     int rank = 0;                // components kept (summed over channels when separated)
 };
 
+// What EncodeSettings::block = 0 chose, and from what.
+struct BlockChoice {
+    int block = 16;
+    bool trial = false;            // chosen by the trial (else given, or the fixed default)
+    int regions = 0;               // 64 x 64 regions of the image the trial coded
+    double cost16 = 0, cost32 = 0; // the trial's D + lambda R (squared error in [0, 1] units)
+    double seconds = 0;
+};
+
+// The block size an encode with these settings codes: settings.block when given; under Rd with
+// block 0, a trial: the regions blockTrialRegions picks, as one mosaic, coded at 16 and at 32
+// with the settings (quality, k, rank mode) and measured on the 8-bit view; the lower D + lambda R
+// wins (lambda the rd slope of the quality). 16 where the image has no 64 x 64 region.
+Result<BlockChoice> chooseBlockSize(const DataSet& data, const EncodeSettings& settings,
+                                    const ProgressFn& progress = {});
+// The block where no trial runs (tiled bundles, profile paper, a stage run alone): the settings'
+// block, 16 for auto.
+inline int fixedBlock(const EncodeSettings& s) {
+    return s.block != 0 ? s.block : 16;
+}
+// The trial's 64 x 64 regions (x, y in region units) of a width x height image: about one in 8,
+// at least 4 (or all) and at most 64, on evenly spaced rows at golden-ratio columns.
+std::vector<std::pair<int, int>> blockTrialRegions(int width, int height);
+
 struct EncodeStats {
     uint64_t inputBytes = 0; // m * W * H * 3 at 8 bits
     uint64_t bundleBytes = 0;
@@ -126,6 +153,7 @@ struct EncodeStats {
     StackMetrics metrics; // when evaluated
     std::vector<PhaseTime> phases;
     double totalSeconds = 0;
+    BlockChoice block; // the block size coded, and how it was chosen
 };
 
 struct EncodeResult {

@@ -313,10 +313,13 @@ Status checkOptions(const EncodeSettings& s, const TiledOptions& o) {
         return Status::error(ErrorCode::InvalidArgument,
                              "a tiled bundle is coded with profile rd (profile paper's balanced "
                              "rate split is a decision over the whole image)");
-    if (o.tileSize < 16 || o.tileSize > 4096 || o.tileSize % s.block != 0)
+    // Auto codes 16: the bands are coded before the whole image is seen, and the choice must not
+    // depend on the memory budget.
+    const int block = fixedBlock(s);
+    if (o.tileSize < 16 || o.tileSize > 4096 || o.tileSize % block != 0)
         return Status::error(ErrorCode::InvalidArgument,
                              "the tile size must be a multiple of the block (" +
-                                 std::to_string(s.block) + ") from 16 to 4096, got " +
+                                 std::to_string(block) + ") from 16 to 4096, got " +
                                  std::to_string(o.tileSize));
     if (o.overviewMax < 16)
         return Status::error(ErrorCode::InvalidArgument, "the overview must be at least 16 px");
@@ -348,6 +351,7 @@ Result<TiledEncodeStats> encodeBands(const StackHeader& hd, const EncodeSettings
     RELUME_TRY(validateSettings(requested));
     const auto t0 = Clock::now();
     EncodeSettings s = requested;
+    s.block = fixedBlock(s);
     s.evaluate = false;
     const int m = hd.count, W = hd.width, H = hd.height, T = o.tileSize;
     TiledEncodeStats stats;

@@ -729,8 +729,10 @@ Status decodeCheck(std::vector<Chunk>& chunks, int threads, ModelPlanes planes,
 
 EncodeSettings resolveSettings(const EncodeSettings& s, int samples) {
     EncodeSettings r = s;
-    if (s.profile != Profile::Rd)
+    if (s.profile != Profile::Rd) {
+        r.block = fixedBlock(s); // the method's block
         return r;
+    }
     // k is a cap (ranks are chosen per block): no more than the samples can carry.
     r.k = std::max(0, std::min(s.k, samples - 1));
     // With few lights the Gram matrix (m x m) is small: exact and cheaper than the sketch.
@@ -799,8 +801,8 @@ Status validateSettings(const EncodeSettings& s) {
     auto bad = [](const std::string& m) { return Status::error(ErrorCode::InvalidArgument, m); };
     if (s.k < 0 || s.k > bundle::kMaxK)
         return bad("k must be between 0 and " + std::to_string(bundle::kMaxK));
-    if (s.block != 8 && s.block != 16 && s.block != 32)
-        return bad("block size must be 8, 16 or 32");
+    if (s.block != 0 && s.block != 8 && s.block != 16 && s.block != 32)
+        return bad("block size must be 8, 16 or 32 (or 0: auto)");
     for (double r : {s.rates.eigen, s.rates.coeff, s.rates.mean})
         if (!std::isfinite(r) || r < 0 || r > 16)
             return bad("rates must be between 0 and 16 bits");
@@ -828,13 +830,28 @@ Result<EncodeResult> EncoderSession::encode(const EncodeSettings& requested,
                                             const ProgressFn& progress) {
     RELUME_TRY(validateSettings(requested));
     const DataSet& data = impl_->data;
-    const EncodeSettings settings = resolveSettings(requested, data.stack.count);
+    EncodeSettings settings = resolveSettings(requested, data.stack.count);
     RELUME_TRY(checkInput(data));
 
-    Reporter rep(progress);
     Clock clock, total;
     EncodeResult result;
     EncodeStats& stats = result.stats;
+    // 0. The block size (a trial on a sample of the image when auto: the first tenth).
+    constexpr double kTrialShare = 0.1;
+    const bool trial = settings.block == 0;
+    auto choice = chooseBlockSize(data, settings, [&](std::string_view stage, double f) {
+        return !progress || progress(stage, kTrialShare * f);
+    });
+    if (!choice)
+        return choice.status();
+    stats.block = *choice;
+    settings.block = choice->block;
+    if (trial)
+        stats.phases.push_back({"block size", clock.lap()});
+    const ProgressFn shifted = [&](std::string_view stage, double f) {
+        return !progress || progress(stage, kTrialShare + (1 - kTrialShare) * f);
+    };
+    Reporter rep(trial ? shifted : progress);
     Model h = modelHeader(data, settings);
 
     // 1. PCA per block (kept for the next call when its key is unchanged).

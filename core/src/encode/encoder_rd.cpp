@@ -290,6 +290,11 @@ double rdBaseStep(double quality) {
     return std::sqrt(12.0) * std::pow(10.0, -quality / 20.0);
 }
 
+double rdLambda(double quality) {
+    const double base = rdBaseStep(quality);
+    return kRankLambda * base * base;
+}
+
 Result<RdStreams> encodeRdStreams(const Model& h, const Decomposition& dec, const EncodeSettings& s,
                                   const std::vector<Eigen::Vector3d>& pathDirections,
                                   const SamplePlanes* samples,
@@ -470,7 +475,7 @@ Result<RdStreams> encodeRdStreams(const Model& h, const Decomposition& dec, cons
     double eigenErr = 0;
     for (double e : eigenErrOf)
         eigenErr += e;
-    const double lambda = kRankLambda * base * base;
+    const double lambda = rdLambda(s.quality);
     std::vector<uint8_t> ranks = s.rank == RankMode::Fixed ? full : chooseRanks(p, lambda);
     for (int b = 0; b < blocks; ++b)
         ranks[size_t(b)] = std::min(ranks[size_t(b)], full[size_t(b)]);

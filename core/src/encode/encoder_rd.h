@@ -44,6 +44,9 @@ struct RdStreams {
 
 // The base step of a quality.
 double rdBaseStep(double quality);
+// The slope every rd decision is made at: squared error (per value, in [0, 1] units of the coded
+// domain, summed) per bit.
+double rdLambda(double quality);
 
 // Codes the decomposition (A = U sqrt(S), B = sqrt(S) V^T as decomposeBlocks gives them).
 // samples (optional): the data set's planes, for the choice of sample blocks (adaptive ranks,

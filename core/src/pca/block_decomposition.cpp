@@ -215,7 +215,7 @@ Decomposition decomposeBlocks(const DataSet& data, const Model& h, const EncodeS
 
 Model pcaHeader(const EncodeSettings& settings, const ImageStack& st) {
     Model h;
-    h.layout = BlockLayout(st.width, st.height, settings.block);
+    h.layout = BlockLayout(st.width, st.height, fixedBlock(settings));
     h.count = st.count;
     h.k = settings.k;
     h.color = settings.color;

@@ -169,9 +169,12 @@ SettingsPanel::SettingsPanel(QWidget* parent) : QWidget(parent) {
     form_->setVerticalSpacing(4);
     auto* form = form_;
     block_ = new QComboBox(controls);
+    block_->addItem(tr("Auto"), 0);
     for (int b : {8, 16, 32})
         block_->addItem(tr("%1 × %1").arg(b), b);
-    block_->setToolTip(tr("Block (tile) size: one PCA per block"));
+    block_->setToolTip(tr("Block (tile) size: one PCA per block. Auto: under profile rd, 16 or "
+                          "32, whichever codes a sample of the image in fewer bits for its error "
+                          "(the report names the one chosen); 16 under paper"));
     color_ = new QComboBox(controls);
     color_->setObjectName(QStringLiteral("colorBox"));
     color_->addItem(tr("Mixed colour"), int(relume::ColorMode::Mixed));
@@ -268,7 +271,7 @@ SettingsPanel::SettingsPanel(QWidget* parent) : QWidget(parent) {
         // The profile's suggested setting: rd's defaults, or the method as published.
         relume::EncodeSettings s = settings();
         const relume::EncodeSettings defaults;
-        s.block = 16;
+        s.block = s.profile == relume::Profile::Rd ? defaults.block : 16;
         s.color = relume::ColorMode::Mixed;
         if (s.profile == relume::Profile::Rd) {
             s.quality = defaults.quality;
@@ -375,7 +378,7 @@ void SettingsPanel::setSettings(const relume::EncodeSettings& s) {
     const QSignalBlocker b0(profile_), b1(block_), b2(color_), b3(rank_), b4(split_), b5(domain_);
     profile_->setCurrentIndex(std::max(0, profile_->findData(int(s.profile))));
     const int bi = block_->findData(s.block);
-    block_->setCurrentIndex(bi >= 0 ? bi : 1);
+    block_->setCurrentIndex(bi >= 0 ? bi : block_->findData(16));
     const relume::ColorMode color =
         s.profile == relume::Profile::Rd ? relume::ColorMode::Mixed : s.color;
     color_->setCurrentIndex(std::max(0, color_->findData(int(color))));

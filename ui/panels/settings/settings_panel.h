@@ -47,6 +47,7 @@ public:
     LabeledSlider* kSlider() const { return k_; }
     LabeledSlider* qualitySlider() const { return quality_; }
     QComboBox* profileBox() const { return profile_; }
+    QComboBox* blockBox() const { return block_; }
     QComboBox* domainBox() const { return domain_; }
     QComboBox* colorBox() const { return color_; }
     QPushButton* resetButton() const { return reset_; }

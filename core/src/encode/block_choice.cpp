@@ -1,0 +1,127 @@
+// The block size of EncodeSettings::block = 0 (auto) under profile Rd: 16 and 32 are both coded
+// on a sample of the image, at the settings' quality, and the one with the lower cost
+// D + lambda R (lambda: the slope every rd decision is made at) is coded. The sample is a mosaic
+// of 64x64 regions spread over the image (both block grids align with them), about an eighth of
+// its area and at most 64 regions, so the trial costs a fraction of the encode.
+#include "relume/encoder.h"
+
+#include "encode/encoder_rd.h"
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <cstring>
+#include <set>
+
+namespace relume {
+
+namespace {
+
+constexpr int kRegion = 64;     // the mosaic's cell: a multiple of both block sizes tried
+constexpr int kMaxRegions = 64; // 64 cells: 512 x 512 pixels at most
+constexpr int kSampleShare = 8; // about one region in 8
+
+size_t valueBytes(SampleFormat f) {
+    return f == SampleFormat::UInt8 ? 1 : f == SampleFormat::UInt16 ? 2 : 4;
+}
+
+const uint8_t* imageBytes(const ImageStack& s, int i) {
+    const size_t n = size_t(s.width) * s.height * 3 * size_t(i);
+    return s.format == SampleFormat::UInt8    ? s.u8.data() + n
+           : s.format == SampleFormat::UInt16 ? reinterpret_cast<const uint8_t*>(s.u16.data() + n)
+                                              : reinterpret_cast<const uint8_t*>(s.f32.data() + n);
+}
+
+uint8_t* imageBytes(ImageStack& s, int i) {
+    return const_cast<uint8_t*>(imageBytes(static_cast<const ImageStack&>(s), i));
+}
+
+} // namespace
+
+std::vector<std::pair<int, int>> blockTrialRegions(int width, int height) {
+    const int rx = width / kRegion, ry = height / kRegion, all = rx * ry;
+    std::vector<std::pair<int, int>> out;
+    if (all == 0)
+        return out;
+    const int want =
+        std::clamp((all + kSampleShare - 1) / kSampleShare, std::min(all, 4), kMaxRegions);
+    // Rows evenly spaced, columns along the golden ratio: spread without a regular pattern
+    // that could line up with the scene's.
+    std::set<std::pair<int, int>> picked;
+    for (int i = 0; i < want; ++i) {
+        const int y = std::min(ry - 1, int((i + 0.5) * ry / want));
+        const double f = std::fmod(0.5 + i * 0.6180339887498949, 1.0);
+        const int x = std::min(rx - 1, int(f * rx));
+        picked.insert({y, x});
+    }
+    for (const auto& [y, x] : picked)
+        out.push_back({x, y});
+    return out;
+}
+
+Result<BlockChoice> chooseBlockSize(const DataSet& data, const EncodeSettings& settings,
+                                    const ProgressFn& progress) {
+    BlockChoice choice;
+    choice.block = fixedBlock(settings);
+    if (settings.block != 0 || settings.profile != Profile::Rd)
+        return choice;
+    const auto t0 = std::chrono::steady_clock::now();
+    const ImageStack& st = data.stack;
+    const std::vector<std::pair<int, int>> regions = blockTrialRegions(st.width, st.height);
+    if (regions.empty() || st.count < 2)
+        return choice; // under 64 pixels a side: no room for a 32-pixel block to pay
+    // The mosaic: as square as the count allows (cols x rows exactly).
+    const int n = int(regions.size());
+    int cols = int(std::sqrt(double(n)));
+    while (n % cols != 0)
+        --cols;
+    const int rows = n / cols;
+    DataSet sample;
+    sample.source = data.source;
+    sample.names = data.names;
+    sample.directions = data.directions;
+    sample.grid = data.grid;
+    sample.stack.allocate(cols * kRegion, rows * kRegion, st.count, st.format, st.transfer);
+    const size_t vb = valueBytes(st.format), rowBytes = size_t(kRegion) * 3 * vb;
+    for (int i = 0; i < st.count; ++i) {
+        const uint8_t* src = imageBytes(st, i);
+        uint8_t* dst = imageBytes(sample.stack, i);
+        for (int r = 0; r < n; ++r) {
+            const int cx = r % cols, cy = r / cols; // row-major over rows x cols cells
+            for (int y = 0; y < kRegion; ++y)
+                std::memcpy(
+                    dst + (size_t(cy * kRegion + y) * sample.stack.width + size_t(cx) * kRegion) *
+                              3 * vb,
+                    src + (size_t(regions[size_t(r)].second * kRegion + y) * st.width +
+                           size_t(regions[size_t(r)].first) * kRegion) *
+                              3 * vb,
+                    rowBytes);
+        }
+    }
+    const double lambda = detail::rdLambda(settings.quality);
+    const double values = double(sample.stack.width) * sample.stack.height * 3 * st.count;
+    double cost[2] = {0, 0};
+    for (int t = 0; t < 2; ++t) {
+        EncodeSettings s = settings;
+        s.block = t == 0 ? 16 : 32;
+        s.evaluate = true;
+        s.packedModel = false;
+        auto r = encodeDataSet(sample, s, [&](std::string_view, double f) {
+            return !progress || progress("block size", (t + f) / 2);
+        });
+        if (!r)
+            return r.status();
+        // D in the coded units of the 8-bit view ([0, 1] per value), R in bits.
+        cost[t] = values * r->stats.metrics.mse / (255.0 * 255.0) +
+                  lambda * 8.0 * double(r->stats.bundleBytes);
+    }
+    choice.trial = true;
+    choice.regions = n;
+    choice.cost16 = cost[0];
+    choice.cost32 = cost[1];
+    choice.block = cost[1] < cost[0] ? 32 : 16;
+    choice.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    return choice;
+}
+
+} // namespace relume
