@@ -141,7 +141,7 @@ usage:
       buys the same error per bit; --split manual (the default with --rank fixed) codes
       exactly the rates given.
       --block auto (the default): under rd, 16 or 32, whichever codes a sample of the image
-      (about one 64x64 region in 8) at the lower error + lambda bits; 16 under paper and tiles.
+      (about one 64x64 region in 16) at the lower error + lambda bits; 16 under paper and tiles.
       --target-psnr finds the smallest bundle within
       0.3 dB of the target; --target-size the best PSNR within 3%% under the size; under rd
       they search the quality (and raise k when the target needs more components), under paper

@@ -41,22 +41,23 @@ DataSet smoothShading(int size, int m) {
 } // namespace
 
 TEST(BlockChoice, TheTrialRegionsAreSpreadOverTheImage) {
-    const auto r = blockTrialRegions(487, 439); // 7 x 6 regions of 64: 42, one in 8 -> 6
-    ASSERT_EQ(r.size(), 6u);
+    const auto r = blockTrialRegions(1024, 1000); // 16 x 15 regions of 64: 240, one in 16 -> 15
+    ASSERT_EQ(r.size(), 15u);
     std::set<std::pair<int, int>> seen(r.begin(), r.end());
     EXPECT_EQ(seen.size(), r.size());
     std::set<int> rows, cols;
     for (const auto& [x, y] : r) {
         EXPECT_GE(x, 0);
-        EXPECT_LT(x, 7);
+        EXPECT_LT(x, 16);
         EXPECT_GE(y, 0);
-        EXPECT_LT(y, 6);
+        EXPECT_LT(y, 15);
         rows.insert(y);
         cols.insert(x);
     }
-    EXPECT_EQ(rows.size(), 6u);                           // one region on every row
-    EXPECT_GE(cols.size(), 4u);                           // not one column
-    EXPECT_EQ(blockTrialRegions(128, 128).size(), 4u);    // all 4 (at least 4)
+    EXPECT_EQ(rows.size(), 15u); // one region on every row
+    EXPECT_GE(cols.size(), 8u);  // not one column
+    EXPECT_EQ(blockTrialRegions(487, 439).size(), 4u);    // 42 regions: at least 4
+    EXPECT_EQ(blockTrialRegions(128, 128).size(), 4u);    // all 4
     EXPECT_EQ(blockTrialRegions(4096, 4096).size(), 64u); // at most 64
     EXPECT_TRUE(blockTrialRegions(63, 500).empty());      // no 64 x 64 region
 }

@@ -124,7 +124,7 @@ Result<BlockChoice> chooseBlockSize(const DataSet& data, const EncodeSettings& s
 inline int fixedBlock(const EncodeSettings& s) {
     return s.block != 0 ? s.block : 16;
 }
-// The trial's 64 x 64 regions (x, y in region units) of a width x height image: about one in 8,
+// The trial's 64 x 64 regions (x, y in region units) of a width x height image: about one in 16,
 // at least 4 (or all) and at most 64, on evenly spaced rows at golden-ratio columns.
 std::vector<std::pair<int, int>> blockTrialRegions(int width, int height);
 

@@ -997,26 +997,30 @@ int coeffContext(int contextClass, int t, uint32_t prev) {
     return c * kCoeffContexts + (t == 0 ? 0 : 1 + int(std::min<uint32_t>(prev, 2)));
 }
 
-// Sample i's prediction in block j from the reconstructed samples it is predicted from.
-double predict(const LightPath& path, int i, const float* table, int blocks, int j) {
+// The coders walk one block's column of samples at a time and keep it in a column of their own
+// (sample f at col[f]): every neighbour a prediction or a context reads lies in it, in a few
+// cache lines, where the table's row-major layout (sample i of block j at i * blocks + j) would
+// put each in a line of its own.
+
+// Sample i's prediction from the reconstructed samples of its block it is predicted from.
+double predict(const LightPath& path, int i, const float* col) {
     double p = 0;
     for (int s = 0; s < LightPath::kNeighbours; ++s) {
         const int f = path.from[size_t(i)][size_t(s)];
         if (f >= 0)
-            p += path.weight[size_t(i)][size_t(s)] * table[size_t(f) * blocks + j];
+            p += path.weight[size_t(i)][size_t(s)] * col[f];
     }
     return p;
 }
 
 // The context of a residual: the largest residual magnitude among the samples it is predicted
 // from (in the same block).
-uint32_t residualContext(const LightPath& path, int i, const std::vector<uint8_t>& resid,
-                         int blocks, int j) {
+uint32_t residualContext(const LightPath& path, int i, const uint8_t* resid) {
     uint32_t m = 0;
     for (int s = 0; s < LightPath::kNeighbours; ++s) {
         const int f = path.from[size_t(i)][size_t(s)];
         if (f >= 0)
-            m = std::max<uint32_t>(m, resid[size_t(f) * blocks + j]);
+            m = std::max<uint32_t>(m, resid[f]);
     }
     return m;
 }
@@ -1140,7 +1144,8 @@ Status decodeTransformed(ByteReader& in, int samples, int blocks, const Eigen::M
 }
 
 // Coefficient coder 2: sample i's prediction in block j from coder 2's neighbours.
-double predictFit(const LightPath& path, int i, const float* table, int blocks, int j) {
+// col: the block's samples, sample f at col[f * stride].
+double predictFit(const LightPath& path, int i, const float* col, size_t stride = 1) {
     double p = 0;
     const auto& from = path.fitFrom[size_t(i)];
     const auto& w = path.fitWeight[size_t(i)];
@@ -1148,7 +1153,7 @@ double predictFit(const LightPath& path, int i, const float* table, int blocks, 
         const int f = from[size_t(s)];
         if (f < 0)
             break;
-        p += w[size_t(s)] * table[size_t(f) * blocks + j];
+        p += w[size_t(s)] * col[size_t(f) * stride];
     }
     return p;
 }
@@ -1171,15 +1176,14 @@ int fitContext(bool fine, int t, int nbSum) {
     const int nb = nbSum <= 3 ? nbSum : nbSum <= 5 ? 4 : nbSum <= 8 ? 5 : nbSum <= 13 ? 6 : 7;
     return fitLevel(t) / 2 * 8 + nb;
 }
-int fitNeighbourSum(const LightPath& path, int i, const std::vector<uint8_t>& resid, int blocks,
-                    int j) {
+int fitNeighbourSum(const LightPath& path, int i, const uint8_t* resid) {
     int sum = 0;
     const auto& from = path.fitFrom[size_t(i)];
     for (int s = 0; s < kFitUsed; ++s) {
         const int f = from[size_t(s)];
         if (f < 0)
             break;
-        sum += std::min<int>(resid[size_t(f) * blocks + j], 15);
+        sum += std::min<int>(resid[f], 15);
     }
     return sum;
 }
@@ -1226,15 +1230,14 @@ bool decodeScales(RangeDecoder& dec, std::array<int, kFitLevels>& scale, int sam
 
 // The fine set's sign contexts: the sign of the sum of the signed residual indices (each clamped
 // to -3..3) of the 3 nearest neighbours (-, 0, +), times whether the magnitude is 1 or more.
-int fitSignBase(const LightPath& path, int i, const std::vector<int8_t>& signedResid, int blocks,
-                int j) {
+int fitSignBase(const LightPath& path, int i, const int8_t* signedResid) {
     int sum = 0;
     const auto& from = path.fitFrom[size_t(i)];
     for (int s = 0; s < LightPath::kNeighbours; ++s) {
         const int f = from[size_t(s)];
         if (f < 0)
             break;
-        sum += signedResid[size_t(f) * blocks + j];
+        sum += signedResid[f];
     }
     return sum > 0 ? 4 : sum < 0 ? 0 : 2;
 }
@@ -1263,7 +1266,7 @@ Status encodeFit(const float* table, int samples, int blocks, const LightPath& p
         for (int t = 1; t < samples; ++t) {
             const int i = path.order[size_t(t)], l = fitLevel(t);
             for (int j = 0; j < blocks; ++j) {
-                const double p = predictFit(path, i, table, blocks, j);
+                const double p = predictFit(path, i, table + j, size_t(blocks));
                 num[size_t(l)] += double(table[size_t(i) * blocks + j]) * p;
                 den[size_t(l)] += p * p;
             }
@@ -1277,29 +1280,35 @@ Status encodeFit(const float* table, int samples, int blocks, const LightPath& p
     // The closed loop once: the signed indices and each one's neighbour sum, in coding order.
     const size_t n = size_t(samples) * blocks;
     std::vector<float> rec(n, 0.0f);
-    std::vector<uint8_t> resid(n, 0);
     std::vector<int32_t> index(n);
     std::vector<uint8_t> nbSum(n);
-    std::vector<int8_t> signedResid(n, 0);
     std::vector<uint8_t> signBase(n);
-    for (int j = 0; j < blocks; ++j)
+    std::vector<float> recCol(size_t(samples), 0.0f);
+    std::vector<uint8_t> resid(size_t(samples), 0);
+    std::vector<int8_t> signedResid(size_t(samples), 0);
+    for (int j = 0; j < blocks; ++j) {
+        std::fill(recCol.begin(), recCol.end(), 0.0f);
+        std::fill(resid.begin(), resid.end(), uint8_t(0));
+        std::fill(signedResid.begin(), signedResid.end(), int8_t(0));
         for (int t = 0; t < samples; ++t) {
             const int i = path.order[size_t(t)];
-            const double p = scale[size_t(fitLevel(t))] * (1.0 / kScaleOne) *
-                             predictFit(path, i, rec.data(), blocks, j);
+            const double p =
+                scale[size_t(fitLevel(t))] * (1.0 / kScaleOne) * predictFit(path, i, recCol.data());
             const double r = double(table[size_t(i) * blocks + j]) - p;
             if (!std::isfinite(r))
                 return Status::error(ErrorCode::InvalidArgument,
                                      "rd coefficients: a value is NaN or infinite");
             const uint32_t m = quantiseMagnitude(std::abs(r) / step, q.acOffset);
             const size_t at = size_t(j) * samples + size_t(t);
-            nbSum[at] = uint8_t(fitNeighbourSum(path, i, resid, blocks, j));
-            signBase[at] = uint8_t(fitSignBase(path, i, signedResid, blocks, j));
+            nbSum[at] = uint8_t(fitNeighbourSum(path, i, resid.data()));
+            signBase[at] = uint8_t(fitSignBase(path, i, signedResid.data()));
             index[at] = r < 0 ? -int32_t(m) : int32_t(m);
-            rec[size_t(i) * blocks + j] = float(p + dequantise(index[at], kCoeffShrink) * step);
-            resid[size_t(i) * blocks + j] = uint8_t(std::min<uint32_t>(m, 255));
-            signedResid[size_t(i) * blocks + j] = clampedIndex(index[at]);
+            recCol[size_t(i)] = float(p + dequantise(index[at], kCoeffShrink) * step);
+            rec[size_t(i) * blocks + j] = recCol[size_t(i)];
+            resid[size_t(i)] = uint8_t(std::min<uint32_t>(m, 255));
+            signedResid[size_t(i)] = clampedIndex(index[at]);
         }
+    }
     // Both context sets; the smaller stream is written.
     std::vector<uint8_t> best;
     std::vector<double> bestBits;
@@ -1349,26 +1358,29 @@ Status decodeFit(ByteReader& in, int samples, int blocks, const LightPath& path,
                              "rd coefficients: coded stream length exceeds the remaining data");
     RangeDecoder dec(stream.data(), stream.size());
     MagnitudeCoder coder(kFitContexts, true);
-    std::vector<uint8_t> resid(size_t(samples) * blocks, 0);
+    std::vector<float> col(size_t(samples), 0.0f);
+    std::vector<uint8_t> resid(size_t(samples), 0);
     std::array<int, kFitLevels> scale;
-    std::vector<int8_t> signedResid(size_t(samples) * blocks, 0);
+    std::vector<int8_t> signedResid(size_t(samples), 0);
     std::vector<AdaptiveModel> signs(kFitSignContexts, AdaptiveModel(2, kIncrement));
     uint32_t fine = 0;
     if (!decodeBypass(dec, fine) || !decodeScales(dec, scale, samples))
         return Status::error(ErrorCode::FormatError,
                              "rd coefficients: stream is corrupt or truncated");
     for (int j = 0; j < blocks; ++j) {
+        std::fill(col.begin(), col.end(), 0.0f);
+        std::fill(resid.begin(), resid.end(), uint8_t(0));
+        std::fill(signedResid.begin(), signedResid.end(), int8_t(0));
         for (int t = 0; t < samples; ++t) {
             const int i = path.order[size_t(t)];
-            const double p = scale[size_t(fitLevel(t))] * (1.0 / kScaleOne) *
-                             predictFit(path, i, table, blocks, j);
+            const double p =
+                scale[size_t(fitLevel(t))] * (1.0 / kScaleOne) * predictFit(path, i, col.data());
             uint32_t m = 0, sign = 0;
-            const int cx = fitContext(fine != 0, t, fitNeighbourSum(path, i, resid, blocks, j));
+            const int cx = fitContext(fine != 0, t, fitNeighbourSum(path, i, resid.data()));
             bool ok = coder.decode(dec, cx, m) && m <= uint32_t(kMaxIndex);
             if (ok && m && fine) {
                 const int v =
-                    signs[size_t(fitSignBase(path, i, signedResid, blocks, j) + (m > 1))].decode(
-                        dec);
+                    signs[size_t(fitSignBase(path, i, signedResid.data()) + (m > 1))].decode(dec);
                 ok = v >= 0;
                 sign = uint32_t(std::max(v, 0));
             } else if (ok && m) {
@@ -1378,10 +1390,12 @@ Status decodeFit(ByteReader& in, int samples, int blocks, const LightPath& path,
                 return Status::error(ErrorCode::FormatError,
                                      "rd coefficients: stream is corrupt or truncated");
             const int index = sign ? -int(m) : int(m);
-            table[size_t(i) * blocks + j] = float(p + dequantise(index, kCoeffShrink) * step);
-            resid[size_t(i) * blocks + j] = uint8_t(std::min<uint32_t>(m, 255));
-            signedResid[size_t(i) * blocks + j] = clampedIndex(index);
+            col[size_t(i)] = float(p + dequantise(index, kCoeffShrink) * step);
+            resid[size_t(i)] = uint8_t(std::min<uint32_t>(m, 255));
+            signedResid[size_t(i)] = clampedIndex(index);
         }
+        for (int i = 0; i < samples; ++i)
+            table[size_t(i) * blocks + j] = col[size_t(i)];
     }
     if (dec.failed())
         return Status::error(ErrorCode::FormatError,
@@ -1405,28 +1419,32 @@ Status encodeRdCoefficients(const float* table, int samples, int blocks, const L
         bitsPerBlock->assign(size_t(blocks), 0.0);
     RangeEncoder enc;
     MagnitudeCoder coder(kCoeffClasses * kCoeffContexts);
-    std::vector<uint8_t> resid(size_t(samples) * blocks, 0);
+    std::vector<float> recCol(size_t(samples), 0.0f);
+    std::vector<uint8_t> resid(size_t(samples), 0);
     for (int j = 0; j < blocks; ++j) {
+        std::fill(recCol.begin(), recCol.end(), 0.0f);
+        std::fill(resid.begin(), resid.end(), uint8_t(0));
         uint32_t prev = 0;
         double bits = 0;
         for (int t = 0; t < samples; ++t) {
             const int i = path.order[size_t(t)];
-            const double p = predict(path, i, rec.data(), blocks, j);
+            const double p = predict(path, i, recCol.data());
             const double r = double(table[size_t(i) * blocks + j]) - p;
             if (!std::isfinite(r))
                 return Status::error(ErrorCode::InvalidArgument,
                                      "rd coefficients: a value is NaN or infinite");
             const uint32_t m = quantiseMagnitude(std::abs(r) / step, q.acOffset);
-            prev = residualContext(path, i, resid, blocks, j);
+            prev = residualContext(path, i, resid.data());
             bits += coder.encode(enc, coeffContext(contextClass, t, prev), m);
             if (m) {
                 encodeBypass(enc, r < 0);
                 bits += 1;
             }
-            rec[size_t(i) * blocks + j] =
+            recCol[size_t(i)] =
                 float(p + dequantise(r < 0 ? -int(m) : int(m), kCoeffShrink) * step);
+            rec[size_t(i) * blocks + j] = recCol[size_t(i)];
             prev = m;
-            resid[size_t(i) * blocks + j] = uint8_t(std::min<uint32_t>(m, 255));
+            resid[size_t(i)] = uint8_t(std::min<uint32_t>(m, 255));
         }
         if (bitsPerBlock)
             (*bitsPerBlock)[size_t(j)] = bits;
@@ -1450,23 +1468,27 @@ Status decodeRdCoefficients(ByteReader& in, int samples, int blocks, const Light
                              "rd coefficients: coded stream length exceeds the remaining data");
     RangeDecoder dec(stream.data(), stream.size());
     MagnitudeCoder coder(kCoeffClasses * kCoeffContexts);
-    std::vector<uint8_t> resid(size_t(samples) * blocks, 0);
+    std::vector<float> col(size_t(samples), 0.0f);
+    std::vector<uint8_t> resid(size_t(samples), 0);
     for (int j = 0; j < blocks; ++j) {
+        std::fill(col.begin(), col.end(), 0.0f);
+        std::fill(resid.begin(), resid.end(), uint8_t(0));
         uint32_t prev = 0;
         for (int t = 0; t < samples; ++t) {
             const int i = path.order[size_t(t)];
-            const double p = predict(path, i, table, blocks, j);
+            const double p = predict(path, i, col.data());
             uint32_t m = 0, sign = 0;
-            prev = residualContext(path, i, resid, blocks, j);
+            prev = residualContext(path, i, resid.data());
             if (!coder.decode(dec, coeffContext(contextClass, t, prev), m) ||
                 m > uint32_t(kMaxIndex) || (m && !decodeBypass(dec, sign)))
                 return Status::error(ErrorCode::FormatError,
                                      "rd coefficients: stream is corrupt or truncated");
-            table[size_t(i) * blocks + j] =
-                float(p + dequantise(sign ? -int(m) : int(m), kCoeffShrink) * step);
+            col[size_t(i)] = float(p + dequantise(sign ? -int(m) : int(m), kCoeffShrink) * step);
             prev = m;
-            resid[size_t(i) * blocks + j] = uint8_t(std::min<uint32_t>(m, 255));
+            resid[size_t(i)] = uint8_t(std::min<uint32_t>(m, 255));
         }
+        for (int i = 0; i < samples; ++i)
+            table[size_t(i) * blocks + j] = col[size_t(i)];
     }
     if (dec.failed())
         return Status::error(ErrorCode::FormatError,

@@ -1,7 +1,7 @@
 // The block size of EncodeSettings::block = 0 (auto) under profile Rd: 16 and 32 are both coded
 // on a sample of the image, at the settings' quality, and the one with the lower cost
 // D + lambda R (lambda: the slope every rd decision is made at) is coded. The sample is a mosaic
-// of 64x64 regions spread over the image (both block grids align with them), about an eighth of
+// of 64x64 regions spread over the image (both block grids align with them), about a sixteenth of
 // its area and at most 64 regions, so the trial costs a fraction of the encode.
 #include "relume/encoder.h"
 
@@ -19,7 +19,7 @@ namespace {
 
 constexpr int kRegion = 64;     // the mosaic's cell: a multiple of both block sizes tried
 constexpr int kMaxRegions = 64; // 64 cells: 512 x 512 pixels at most
-constexpr int kSampleShare = 8; // about one region in 8
+constexpr int kSampleShare = 16; // about one region in 16
 
 size_t valueBytes(SampleFormat f) {
     return f == SampleFormat::UInt8 ? 1 : f == SampleFormat::UInt16 ? 2 : 4;
