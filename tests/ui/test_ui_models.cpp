@@ -348,6 +348,15 @@ private slots:
         QCOMPARE(panel.blockBox()->currentData().toInt(), 0);
         QCOMPARE(panel.blockBox()->currentText(), QStringLiteral("Auto"));
         QCOMPARE(panel.settings().block, 0);
+        // Shown an encode whose trial chose a block, auto names it.
+        EncodeSnapshot chosen = *rd_;
+        auto result = std::make_shared<relume::EncodeResult>(*rd_->result);
+        result->stats.block.trial = true;
+        result->stats.block.block = 32;
+        chosen.result = result;
+        panel.showSnapshot(std::make_shared<const EncodeSnapshot>(chosen));
+        QCOMPARE(panel.blockBox()->currentText(), QStringLiteral("Auto (32 × 32)"));
+        QCOMPARE(panel.settings().block, 0);
         relume::EncodeSettings b32;
         b32.block = 32;
         panel.setSettings(b32);

@@ -291,14 +291,15 @@ void AutomationRunner::poll() {
         return;
     poll_.stop();
     const auto snap = window_->session()->current();
-    std::printf("relume: %s: %s, bundle %s, ratio %s, PSNR %s, preview %s\n",
-                qPrintable(window_->session()->info().title),
-                qPrintable(describeSettings(snap->settings)),
-                qPrintable(formatBytes(snap->stats().bundleBytes)),
-                qPrintable(formatRatio(snap->stats().ratio)),
-                qPrintable(snap->evaluated() ? formatDb(snap->psnr()) : QStringLiteral("n/a")),
-                qPrintable(window_->previewPanel()->usingGl() ? QStringLiteral("OpenGL")
-                                                              : QStringLiteral("CPU")));
+    std::printf(
+        "relume: %s: %s, bundle %s, ratio %s, PSNR %s, preview %s\n",
+        qPrintable(window_->session()->info().title),
+        qPrintable(describeSettings(snap->settings, snap->model ? snap->model->layout.block : 0)),
+        qPrintable(formatBytes(snap->stats().bundleBytes)),
+        qPrintable(formatRatio(snap->stats().ratio)),
+        qPrintable(snap->evaluated() ? formatDb(snap->psnr()) : QStringLiteral("n/a")),
+        qPrintable(window_->previewPanel()->usingGl() ? QStringLiteral("OpenGL")
+                                                      : QStringLiteral("CPU")));
     if (!options_.screenshot.isEmpty())
         capture(options_.screenshot);
     std::fflush(stdout);

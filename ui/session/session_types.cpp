@@ -154,7 +154,9 @@ QString describeRateControlWhy(const EncodeSnapshot& snap) {
         why.replace(QStringLiteral("--k"), QStringLiteral("the k cap")); // worded for the CLI
         why = why.left(1).toUpper() + why.mid(1) + QStringLiteral(". ");
     }
-    return why + QObject::tr("Chose %1").arg(describeSettings(snap.settings));
+    return why +
+           QObject::tr("Chose %1")
+               .arg(describeSettings(snap.settings, snap.model ? snap.model->layout.block : 0));
 }
 
 } // namespace relume::ui

@@ -468,6 +468,9 @@ void SettingsPanel::showSnapshot(const SnapshotPtr& snap) {
     const auto& st = snap->stats();
     size_->setText(formatBytes(st.bundleBytes));
     ratio_->setText(formatRatio(st.ratio));
+    // Auto names the block it chose for the encode shown.
+    block_->setItemText(block_->findData(0),
+                        st.block.trial ? tr("Auto (%1 × %1)").arg(st.block.block) : tr("Auto"));
     if (fileBytes_ > 0 && st.bundleBytes > 0) {
         const double r = double(fileBytes_) / double(st.bundleBytes);
         const bool larger = st.bundleBytes >= fileBytes_;
