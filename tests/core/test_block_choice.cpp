@@ -3,6 +3,7 @@
 // sample scene's hard shadows); a given block, profile paper and small images skip the trial;
 // the encode codes exactly the bundle of the block chosen.
 #include "relume/encoder.h"
+#include "relume/rate_control.h"
 
 #include "test_util.h"
 
@@ -54,8 +55,8 @@ TEST(BlockChoice, TheTrialRegionsAreSpreadOverTheImage) {
         rows.insert(y);
         cols.insert(x);
     }
-    EXPECT_EQ(rows.size(), 15u); // one region on every row
-    EXPECT_GE(cols.size(), 8u);  // not one column
+    EXPECT_EQ(rows.size(), 15u);                          // one region on every row
+    EXPECT_GE(cols.size(), 8u);                           // not one column
     EXPECT_EQ(blockTrialRegions(487, 439).size(), 4u);    // 42 regions: at least 4
     EXPECT_EQ(blockTrialRegions(128, 128).size(), 4u);    // all 4
     EXPECT_EQ(blockTrialRegions(4096, 4096).size(), 64u); // at most 64
@@ -138,4 +139,21 @@ TEST(BlockChoice, ACancelDuringTheTrialCancelsTheEncode) {
     ASSERT_FALSE(r.isOk());
     EXPECT_EQ(r.status().code(), ErrorCode::Cancelled);
     EXPECT_TRUE(sawTrial);
+}
+
+TEST(BlockChoice, RateControlChoosesTheBlockOnceAndReportsIt) {
+    const DataSet d = smoothShading(128, 24);
+    EncoderSession session(d);
+    EncodeSettings s;
+    s.threads = 2;
+    RateTarget target;
+    target.kind = RateTarget::Kind::Psnr;
+    target.value = 40.0;
+    auto r = encodeToTarget(session, s, target);
+    ASSERT_TRUE(r.isOk()) << r.status().message();
+    EXPECT_GE(r->trials.size(), 1u);
+    EXPECT_EQ(r->result.model.layout.block, 32);
+    EXPECT_TRUE(r->result.stats.block.trial);
+    EXPECT_EQ(r->result.stats.block.block, 32);
+    EXPECT_NEAR(r->result.stats.metrics.psnr, 40.0, 0.3);
 }

@@ -24,6 +24,9 @@ struct Search {
     EncodeSettings base;
     ProgressFn progress;
     RateControlResult out;
+    // Auto's block, chosen once at the starting quality (the search walks one curve, not one
+    // that switches blocks between trials); reported by every trial's result.
+    BlockChoice block;
 
     bool rd() const { return base.profile == Profile::Rd; }
     // Under Rd one bit is 6.02 dB of quality; under Paper q shifts the three rates together.
@@ -71,6 +74,8 @@ struct Search {
         auto r = session.encode(settingsFor(q, evaluate), p);
         if (!r)
             return r.status();
+        if (block.trial)
+            r->stats.block = block;
         RateTrial t{q, r->stats.evaluated ? r->stats.metrics.psnr : 0.0, r->stats.bundleBytes};
         out.trials.push_back(t);
         if (keep)
@@ -228,7 +233,16 @@ Result<RateControlResult> encodeToTarget(EncoderSession& session, const EncodeSe
     RELUME_TRY(validateSettings(base));
     if (!std::isfinite(target.value) || target.value <= 0)
         return Status::error(ErrorCode::InvalidArgument, "the rate-control target must be > 0");
-    Search s{session, base, progress, {}};
+    Search s{session, base, progress, {}, {}};
+    if (base.profile == Profile::Rd && base.block == 0) {
+        auto choice = chooseBlockSize(session.data(), base, [&](std::string_view stage, double) {
+            return !progress || progress(stage, 0.0);
+        });
+        if (!choice)
+            return choice.status();
+        s.block = *choice;
+        s.base.block = choice->block;
+    }
     if (base.profile == Profile::Paper) {
         const std::pair<const char*, double> rates[] = {{"R_B", base.rates.eigen},
                                                         {"R_A", base.rates.coeff},
