@@ -2,12 +2,22 @@
 #include "commands.h"
 
 #include <cstdio>
+#ifdef __GLIBC__
+#include <malloc.h>
+#endif
 #include <cstring>
 #include <string>
 #include <vector>
 
 int main(int argc, char** argv) {
     using namespace relume::cli;
+#ifdef __GLIBC__
+    // The encoder's per-block work arrays (up to a few MB each, thousands of them) come from the
+    // heap and stay there between blocks: glibc would map and unmap each one (the first touch of
+    // every fresh page is costly on virtual machines), until its threshold adapts.
+    mallopt(M_MMAP_THRESHOLD, 32 << 20);
+    mallopt(M_TRIM_THRESHOLD, 64 << 20);
+#endif
     if (argc < 2) {
         printUsage(stderr);
         return 2;

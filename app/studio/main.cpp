@@ -10,11 +10,21 @@
 #include <QApplication>
 #include <QCommandLineParser>
 #include <QScreen>
+
+#ifdef __GLIBC__
+#include <malloc.h>
+#endif
 #include <QTimer>
 
 #include <cstdio>
 
 int main(int argc, char** argv) {
+#ifdef __GLIBC__
+    // As relume-cli: the encoder's per-block work arrays stay in the heap between blocks rather
+    // than being mapped and unmapped (and their pages faulted in) one by one.
+    mallopt(M_MMAP_THRESHOLD, 32 << 20);
+    mallopt(M_TRIM_THRESHOLD, 64 << 20);
+#endif
 #if defined(Q_OS_LINUX)
     // No display at all (a terminal, CI): run on the offscreen platform (CPU preview) rather
     // than abort, so that --help, --screenshot and --quit still work.
