@@ -68,8 +68,9 @@ std::string reportText(const Report& r) {
     if (s.block.trial)
         o +=
             format("block size   %d chosen by a trial on %d regions of 64x64: D + lambda R %.4g at "
-                   "16, %.4g at 32\n",
-                   s.block.block, s.block.regions, s.block.cost16, s.block.cost32);
+                   "16, %.4g at 32%s\n",
+                   s.block.block, s.block.regions, s.block.cost16, s.block.cost32,
+                   s.block.cost8 > 0 ? format(", %.4g at 8", s.block.cost8).c_str() : "");
     if (s.eigenBytes)
         o += format("rank         %.2f components per block on average\n", s.meanRank);
     o += format("bundle       %s: %llu bytes\n", r.bundlePath.c_str(),
@@ -131,6 +132,7 @@ std::string reportJson(const Report& r) {
                      {"solver", pcaSolverName(r.settings.pca.solver)}};
     if (s.block.trial)
         j["block_trial"] = {{"regions", s.block.regions},
+                            {"cost8", s.block.cost8},
                             {"cost16", s.block.cost16},
                             {"cost32", s.block.cost32},
                             {"seconds", s.block.seconds}};

@@ -1,7 +1,7 @@
 // The block size of EncodeSettings::block 0 (auto): a trial on a sample of the image picks 32
-// where it codes at a lower D + lambda R (smooth shading) and keeps 16 where it does not (the
-// sample scene's hard shadows); a given block, profile paper and small images skip the trial;
-// the encode codes exactly the bundle of the block chosen.
+// where it codes at a lower D + lambda R (smooth shading), and 8 where 16 beats 32 and 8 beats
+// 16 (the sample scene's hard shadows); a given block, profile paper and small images skip the
+// trial; the encode codes exactly the bundle of the block chosen.
 #include "relume/encoder.h"
 #include "relume/rate_control.h"
 
@@ -73,6 +73,7 @@ TEST(BlockChoice, SmoothShadingCodes32AndTheEncodeIsThatOfBlock32) {
     EXPECT_TRUE(c->trial);
     EXPECT_EQ(c->regions, 4);
     EXPECT_LT(c->cost32, c->cost16);
+    EXPECT_EQ(c->cost8, 0.0); // 32 beat 16: 8 is not tried
     EXPECT_EQ(c->block, 32);
 
     auto autoEnc = encodeDataSet(d, s);
@@ -88,7 +89,9 @@ TEST(BlockChoice, SmoothShadingCodes32AndTheEncodeIsThatOfBlock32) {
     EXPECT_EQ(autoEnc->stats.phases.front().name, "block size");
 }
 
-TEST(BlockChoice, TheSampleScenesHardShadowsKeep16) {
+TEST(BlockChoice, TheSampleScenesHardShadowsTakeSmallerBlocks) {
+    // 128 x 128 under 6 x 8 lights: at 8, 99,101 B at 39.70 dB; at 16, 108,536 B at 38.82 dB; at
+    // 32, 121,073 B at 37.90 dB (relume-cli encode --block B on the same scene).
     const DataSet d = smallSample(128, 6, 8);
     EncodeSettings s;
     s.threads = 2;
@@ -96,7 +99,12 @@ TEST(BlockChoice, TheSampleScenesHardShadowsKeep16) {
     ASSERT_TRUE(c.isOk()) << c.status().message();
     EXPECT_TRUE(c->trial);
     EXPECT_LT(c->cost16, c->cost32);
-    EXPECT_EQ(c->block, 16);
+    EXPECT_GT(c->cost8, 0.0); // 16 beat 32: 8 was tried
+    EXPECT_LT(c->cost8, c->cost16);
+    EXPECT_EQ(c->block, 8);
+    auto enc = encodeDataSet(d, s);
+    ASSERT_TRUE(enc.isOk()) << enc.status().message();
+    EXPECT_EQ(enc->model.layout.block, 8);
 }
 
 TEST(BlockChoice, AGivenBlockThePaperProfileAndSmallImagesSkipTheTrial) {

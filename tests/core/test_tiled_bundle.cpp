@@ -154,6 +154,7 @@ TEST(TiledBundle, RoundTripAndRegionReadsOnlyItsTiles) {
     // own streams' adaptation).
     EncodeSettings es = fastSettings();
     es.evaluate = true;
+    es.block = 16; // the block a tiled bundle codes under auto
     auto plainEncode = encodeDataSet(f.data, es);
     ASSERT_TRUE(plainEncode);
     double sse = 0;

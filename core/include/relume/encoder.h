@@ -65,9 +65,9 @@ struct EncodeSettings {
     // R_B (rates.eigen, --rb), R_A (rates.coeff, --ra) and the mean rate (rates.mean, --rmean):
     // what profile Paper codes, or the budget a balanced split shares out (stream_rates.h).
     StreamRates rates;
-    // 8, 16 or 32; 0 (auto): under Rd, 16 or 32, whichever codes a sample of the image at the
-    // lower cost D + lambda R at this quality (chooseBlockSize); 16 under Paper and in tiled
-    // bundles (whose bands are coded before the whole image is seen).
+    // 8, 16 or 32; 0 (auto): under Rd, the one that codes a sample of the image at the lowest
+    // cost D + lambda R at this quality (chooseBlockSize); 16 under Paper and in tiled bundles
+    // (whose bands are coded before the whole image is seen).
     int block = 0;
     ColorMode color = ColorMode::Mixed;
     PcaOptions pca;
@@ -107,16 +107,18 @@ struct TileStats {
 // What EncodeSettings::block = 0 chose, and from what.
 struct BlockChoice {
     int block = 16;
-    bool trial = false;            // chosen by the trial (else given, or the fixed default)
-    int regions = 0;               // 64 x 64 regions of the image the trial coded
-    double cost16 = 0, cost32 = 0; // the trial's D + lambda R (squared error in [0, 1] units)
+    bool trial = false; // chosen by the trial (else given, or the fixed default)
+    int regions = 0;    // 64 x 64 regions of the image the trial coded
+    // The trial's D + lambda R (squared error in [0, 1] units); cost8 0 where 8 was not tried.
+    double cost8 = 0, cost16 = 0, cost32 = 0;
     double seconds = 0;
 };
 
 // The block size an encode with these settings codes: settings.block when given; under Rd with
 // block 0, a trial: the regions blockTrialRegions picks, as one mosaic, coded at 16 and at 32
-// with the settings (quality, k, rank mode) and measured on the 8-bit view; the lower D + lambda R
-// wins (lambda the rd slope of the quality). 16 where the image has no 64 x 64 region.
+// with the settings (quality, k, rank mode) and measured on the 8-bit view, and at 8 where 16
+// wins; the lowest D + lambda R wins (lambda the rd slope of the quality). 16 where the image
+// has no 64 x 64 region.
 Result<BlockChoice> chooseBlockSize(const DataSet& data, const EncodeSettings& settings,
                                     const ProgressFn& progress = {});
 // The block where no trial runs (tiled bundles, profile paper, a stage run alone): the settings'

@@ -1,8 +1,8 @@
 // The block size of EncodeSettings::block = 0 (auto) under profile Rd: 16 and 32 are both coded
-// on a sample of the image, at the settings' quality, and the one with the lower cost
-// D + lambda R (lambda: the slope every rd decision is made at) is coded. The sample is a mosaic
-// of 64x64 regions spread over the image (both block grids align with them), about a sixteenth of
-// its area and at most 64 regions, so the trial costs a fraction of the encode.
+// on a sample of the image, at the settings' quality, and 8 too where 16 wins; the one with the
+// lowest cost D + lambda R (lambda: the slope every rd decision is made at) is coded. The sample is
+// a mosaic of 64x64 regions spread over the image (both block grids align with them), about a
+// sixteenth of its area and at most 64 regions, so the trial costs a fraction of the encode.
 #include "relume/encoder.h"
 
 #include "encode/encoder_rd.h"
@@ -17,8 +17,8 @@ namespace relume {
 
 namespace {
 
-constexpr int kRegion = 64;     // the mosaic's cell: a multiple of both block sizes tried
-constexpr int kMaxRegions = 64; // 64 cells: 512 x 512 pixels at most
+constexpr int kRegion = 64;      // the mosaic's cell: a multiple of both block sizes tried
+constexpr int kMaxRegions = 64;  // 64 cells: 512 x 512 pixels at most
 constexpr int kSampleShare = 16; // about one region in 16
 
 size_t valueBytes(SampleFormat f) {
@@ -100,26 +100,41 @@ Result<BlockChoice> chooseBlockSize(const DataSet& data, const EncodeSettings& s
     }
     const double lambda = detail::rdLambda(settings.quality);
     const double values = double(sample.stack.width) * sample.stack.height * 3 * st.count;
-    double cost[2] = {0, 0};
-    for (int t = 0; t < 2; ++t) {
+    auto costAt = [&](int block, int index) -> Result<double> {
         EncodeSettings s = settings;
-        s.block = t == 0 ? 16 : 32;
+        s.block = block;
         s.evaluate = true;
         s.packedModel = false;
         auto r = encodeDataSet(sample, s, [&](std::string_view, double f) {
-            return !progress || progress("block size", (t + f) / 2);
+            return !progress || progress("block size", (index + f) / 3);
         });
         if (!r)
             return r.status();
         // D in the coded units of the 8-bit view ([0, 1] per value), R in bits.
-        cost[t] = values * r->stats.metrics.mse / (255.0 * 255.0) +
-                  lambda * 8.0 * double(r->stats.bundleBytes);
-    }
+        return values * r->stats.metrics.mse / (255.0 * 255.0) +
+               lambda * 8.0 * double(r->stats.bundleBytes);
+    };
+    // 16 against 32; where 16 wins, 8 against 16 (the cost falls and rises once with the block
+    // size: the scenes that want smaller blocks than 16 do not want 32).
+    auto c16 = costAt(16, 0);
+    if (!c16)
+        return c16.status();
+    auto c32 = costAt(32, 1);
+    if (!c32)
+        return c32.status();
     choice.trial = true;
     choice.regions = n;
-    choice.cost16 = cost[0];
-    choice.cost32 = cost[1];
-    choice.block = cost[1] < cost[0] ? 32 : 16;
+    choice.cost16 = *c16;
+    choice.cost32 = *c32;
+    choice.block = *c32 < *c16 ? 32 : 16;
+    if (choice.block == 16) {
+        auto c8 = costAt(8, 2);
+        if (!c8)
+            return c8.status();
+        choice.cost8 = *c8;
+        if (*c8 < *c16)
+            choice.block = 8;
+    }
     choice.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
     return choice;
 }

@@ -172,9 +172,10 @@ SettingsPanel::SettingsPanel(QWidget* parent) : QWidget(parent) {
     block_->addItem(tr("Auto"), 0);
     for (int b : {8, 16, 32})
         block_->addItem(tr("%1 × %1").arg(b), b);
-    block_->setToolTip(tr("Block (tile) size: one PCA per block. Auto: under profile rd, 16 or "
-                          "32, whichever codes a sample of the image in fewer bits for its error "
-                          "(the report names the one chosen); 16 under paper"));
+    block_->setToolTip(
+        tr("Block (tile) size: one PCA per block. Auto: under profile rd, 8, 16 "
+           "or 32, whichever codes a sample of the image in fewer bits for its error "
+           "(the report names the one chosen); 16 under paper"));
     color_ = new QComboBox(controls);
     color_->setObjectName(QStringLiteral("colorBox"));
     color_->addItem(tr("Mixed colour"), int(relume::ColorMode::Mixed));
