@@ -142,7 +142,7 @@ usage:
       exactly the rates given.
       --block auto (the default): under rd, 8, 16 or 32, whichever codes a sample of the image
       (about one 64x64 region in 16) at the lowest error + lambda bits (8 is tried where 16
-      beats 32); 16 under paper and tiles.
+      beats 32, and taken at 3%% below 16); 16 under paper and tiles.
       --target-psnr finds the smallest bundle within
       0.3 dB of the target; --target-size the best PSNR within 3%% under the size; under rd
       they search the quality (and raise k when the target needs more components), under paper

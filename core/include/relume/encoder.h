@@ -117,8 +117,8 @@ struct BlockChoice {
 // The block size an encode with these settings codes: settings.block when given; under Rd with
 // block 0, a trial: the regions blockTrialRegions picks, as one mosaic, coded at 16 and at 32
 // with the settings (quality, k, rank mode) and measured on the 8-bit view, and at 8 where 16
-// wins; the lowest D + lambda R wins (lambda the rd slope of the quality). 16 where the image
-// has no 64 x 64 region.
+// wins; the lowest D + lambda R wins (lambda the rd slope of the quality), 8 only where it is at
+// least 3% below 16. 16 where the image has no 64 x 64 region.
 Result<BlockChoice> chooseBlockSize(const DataSet& data, const EncodeSettings& settings,
                                     const ProgressFn& progress = {});
 // The block where no trial runs (tiled bundles, profile paper, a stage run alone): the settings'

@@ -1,6 +1,7 @@
 // The block size of EncodeSettings::block = 0 (auto) under profile Rd: 16 and 32 are both coded
 // on a sample of the image, at the settings' quality, and 8 too where 16 wins; the one with the
-// lowest cost D + lambda R (lambda: the slope every rd decision is made at) is coded. The sample is
+// lowest cost D + lambda R (lambda: the slope every rd decision is made at) is coded, 8 only
+// with a margin. The sample is
 // a mosaic of 64x64 regions spread over the image (both block grids align with them), about a
 // sixteenth of its area and at most 64 regions, so the trial costs a fraction of the encode.
 #include "relume/encoder.h"
@@ -20,6 +21,11 @@ namespace {
 constexpr int kRegion = 64;      // the mosaic's cell: a multiple of both block sizes tried
 constexpr int kMaxRegions = 64;  // 64 cells: 512 x 512 pixels at most
 constexpr int kSampleShare = 16; // about one region in 16
+// 8 is taken only where it costs at least 3% less than 16. Four times the blocks and their side
+// information: within that margin the sample misjudges the whole image (on the captures, 8 won
+// trials by 0.1-1.5% and then coded 5-8% more bytes at the same PSNR), where the scenes that
+// want 8 win by 14-54%.
+constexpr double kSmallerBlockGain = 0.97;
 
 size_t valueBytes(SampleFormat f) {
     return f == SampleFormat::UInt8 ? 1 : f == SampleFormat::UInt16 ? 2 : 4;
@@ -132,7 +138,7 @@ Result<BlockChoice> chooseBlockSize(const DataSet& data, const EncodeSettings& s
         if (!c8)
             return c8.status();
         choice.cost8 = *c8;
-        if (*c8 < *c16)
+        if (*c8 < kSmallerBlockGain * *c16)
             choice.block = 8;
     }
     choice.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
