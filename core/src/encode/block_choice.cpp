@@ -23,8 +23,8 @@ constexpr int kMaxRegions = 64;  // 64 cells: 512 x 512 pixels at most
 constexpr int kSampleShare = 16; // about one region in 16
 // 8 is taken only where it costs at least 3% less than 16. Four times the blocks and their side
 // information: within that margin the sample misjudges the whole image (on the captures, 8 won
-// trials by 0.1-1.5% and then coded 5-8% more bytes at the same PSNR), where the scenes that
-// want 8 win by 14-54%.
+// trials by 0.1-1.5% and the image then coded 4-8% more bytes for 0-0.1 dB more), where the
+// scenes that want 8 win by 14-54%.
 constexpr double kSmallerBlockGain = 0.97;
 
 size_t valueBytes(SampleFormat f) {
