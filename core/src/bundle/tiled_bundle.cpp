@@ -3,6 +3,7 @@
 #include "relume/tiled_bundle.h"
 
 #include "bundle/stream_method.h"
+#include "io/stack_rect.h"
 
 #include "relume/bundle_format.h"
 #include "relume/color.h"
@@ -29,6 +30,9 @@
 
 namespace relume {
 
+using detail::bytesPerValue;
+using detail::copyStackRect;
+
 namespace {
 
 constexpr uint32_t kIndexRevision = 1;
@@ -49,10 +53,6 @@ double since(Clock::time_point t0) {
 
 Status formatError(const std::string& path, const std::string& what) {
     return Status::error(ErrorCode::FormatError, path + ": " + what);
-}
-
-int bytesPerValue(SampleFormat f) {
-    return f == SampleFormat::UInt8 ? 1 : f == SampleFormat::UInt16 ? 2 : 4;
 }
 
 void putU32(std::vector<uint8_t>& b, size_t at, uint32_t v) {
@@ -163,26 +163,8 @@ void accumulateOverview(const ImageStack& band, int x0, int y0, int f, const Con
 // Columns [x0, x1) and rows [y0, y1) of band (whose origin is bx, by) as a stack.
 void cropStack(const ImageStack& band, int bx, int by, int x0, int x1, int y0, int y1,
                ImageStack& out) {
-    const int w = x1 - x0, h = y1 - y0;
-    out.allocate(w, h, band.count, band.format, band.transfer);
-    const int bps = bytesPerValue(band.format);
-    for (int i = 0; i < band.count; ++i)
-        for (int y = 0; y < h; ++y) {
-            const size_t from =
-                ((size_t(i) * band.height + (y0 - by + y)) * band.width + (x0 - bx)) * 3;
-            const size_t to = ((size_t(i) * h + y) * w) * 3;
-            const size_t n = size_t(w) * 3;
-            switch (band.format) {
-            case SampleFormat::UInt8:
-                std::memcpy(out.u8.data() + to, band.u8.data() + from, n * size_t(bps));
-                break;
-            case SampleFormat::UInt16:
-                std::memcpy(out.u16.data() + to, band.u16.data() + from, n * size_t(bps));
-                break;
-            default:
-                std::memcpy(out.f32.data() + to, band.f32.data() + from, n * size_t(bps));
-            }
-        }
+    out.allocate(x1 - x0, y1 - y0, band.count, band.format, band.transfer);
+    copyStackRect(band, x0 - bx, y0 - by, x1 - x0, y1 - y0, out, 0, 0);
 }
 
 // A file written beside its target and renamed over it when complete; removed otherwise.

@@ -1,24 +1,24 @@
 // The block size of EncodeSettings::block = 0 (auto) under profile Rd: 16 and 32 are both coded
 // on a sample of the image, at the settings' quality, and 8 too where 16 wins; the one with the
 // lowest cost D + lambda R (lambda: the slope every rd decision is made at) is coded, 8 only
-// with a margin. The sample is
-// a mosaic of 64x64 regions spread over the image (both block grids align with them), about a
-// sixteenth of its area and at most 64 regions, so the trial costs a fraction of the encode.
+// with a margin. The sample is a mosaic of 64x64 regions spread over the image (every block grid
+// tried aligns with them), about a sixteenth of its area and at most 64 regions, so the trial
+// costs a fraction of the encode.
 #include "relume/encoder.h"
 
 #include "encode/encoder_rd.h"
+#include "io/stack_rect.h"
 
 #include <algorithm>
 #include <chrono>
 #include <cmath>
-#include <cstring>
 #include <set>
 
 namespace relume {
 
 namespace {
 
-constexpr int kRegion = 64;      // the mosaic's cell: a multiple of both block sizes tried
+constexpr int kRegion = 64;      // the mosaic's cell: a multiple of every block size tried
 constexpr int kMaxRegions = 64;  // 64 cells: 512 x 512 pixels at most
 constexpr int kSampleShare = 16; // about one region in 16
 // 8 is taken only where it costs at least 3% less than 16. Four times the blocks and their side
@@ -26,21 +26,6 @@ constexpr int kSampleShare = 16; // about one region in 16
 // trials by 0.1-1.5% and the image then coded 4-8% more bytes for 0-0.1 dB more), where the
 // scenes that want 8 win by 14-54%.
 constexpr double kSmallerBlockGain = 0.97;
-
-size_t valueBytes(SampleFormat f) {
-    return f == SampleFormat::UInt8 ? 1 : f == SampleFormat::UInt16 ? 2 : 4;
-}
-
-const uint8_t* imageBytes(const ImageStack& s, int i) {
-    const size_t n = size_t(s.width) * s.height * 3 * size_t(i);
-    return s.format == SampleFormat::UInt8    ? s.u8.data() + n
-           : s.format == SampleFormat::UInt16 ? reinterpret_cast<const uint8_t*>(s.u16.data() + n)
-                                              : reinterpret_cast<const uint8_t*>(s.f32.data() + n);
-}
-
-uint8_t* imageBytes(ImageStack& s, int i) {
-    return const_cast<uint8_t*>(imageBytes(static_cast<const ImageStack&>(s), i));
-}
 
 } // namespace
 
@@ -88,22 +73,10 @@ Result<BlockChoice> chooseBlockSize(const DataSet& data, const EncodeSettings& s
     sample.directions = data.directions;
     sample.grid = data.grid;
     sample.stack.allocate(cols * kRegion, rows * kRegion, st.count, st.format, st.transfer);
-    const size_t vb = valueBytes(st.format), rowBytes = size_t(kRegion) * 3 * vb;
-    for (int i = 0; i < st.count; ++i) {
-        const uint8_t* src = imageBytes(st, i);
-        uint8_t* dst = imageBytes(sample.stack, i);
-        for (int r = 0; r < n; ++r) {
-            const int cx = r % cols, cy = r / cols; // row-major over rows x cols cells
-            for (int y = 0; y < kRegion; ++y)
-                std::memcpy(
-                    dst + (size_t(cy * kRegion + y) * sample.stack.width + size_t(cx) * kRegion) *
-                              3 * vb,
-                    src + (size_t(regions[size_t(r)].second * kRegion + y) * st.width +
-                           size_t(regions[size_t(r)].first) * kRegion) *
-                              3 * vb,
-                    rowBytes);
-        }
-    }
+    for (int r = 0; r < n; ++r) // row-major over the rows x cols cells
+        detail::copyStackRect(st, regions[size_t(r)].first * kRegion,
+                              regions[size_t(r)].second * kRegion, kRegion, kRegion, sample.stack,
+                              (r % cols) * kRegion, (r / cols) * kRegion);
     const double lambda = detail::rdLambda(settings.quality);
     const double values = double(sample.stack.width) * sample.stack.height * 3 * st.count;
     auto costAt = [&](int block, int index) -> Result<double> {
