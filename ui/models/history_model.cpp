@@ -60,8 +60,8 @@ QVariant HistoryModel::data(const QModelIndex& index, int role) const {
     if (role != Qt::DisplayRole && role != Qt::UserRole)
         return {};
     const bool raw = role == Qt::UserRole;
-    if (index.column() == ColBlock && !raw && e.settings.block == 0)
-        return tr("%1 (auto)").arg(e.block);
+    if (index.column() == ColBlock && !raw)
+        return blockText(e.settings, e.block);
     if (index.column() < kSettingsColumns)
         return settingsColumnValue(e.settings, index.column(), raw);
     switch (index.column()) {

@@ -1,5 +1,7 @@
 #include "models/settings_columns.h"
 
+#include "session/session_types.h"
+
 #include <QObject>
 
 namespace relume::ui {
@@ -48,7 +50,7 @@ QVariant settingsColumnValue(const relume::EncodeSettings& s, int column, bool r
     case ColRateMean:
         return rd ? QVariant() : number(s.rates.mean, 2);
     case ColBlock:
-        return raw || s.block != 0 ? QVariant(s.block) : QVariant(QObject::tr("auto"));
+        return raw ? QVariant(s.block) : QVariant(blockText(s));
     case ColColour:
         return raw ? QVariant(int(s.color))
                    : QVariant(s.color == relume::ColorMode::Mixed ? QObject::tr("mixed")

@@ -55,10 +55,14 @@ QString pcaKey(const relume::EncodeSettings& s) {
         .arg(domainCode(s));
 }
 
+QString blockText(const relume::EncodeSettings& s, int codedBlock) {
+    return s.block != 0     ? QString::number(s.block)
+           : codedBlock > 0 ? QObject::tr("%1 (auto)").arg(codedBlock)
+                            : QObject::tr("auto");
+}
+
 QString describeSettings(const relume::EncodeSettings& s, int codedBlock) {
-    const QString block = s.block != 0     ? QString::number(s.block)
-                          : codedBlock > 0 ? QStringLiteral("%1 (auto)").arg(codedBlock)
-                                           : QStringLiteral("auto");
+    const QString block = blockText(s, codedBlock);
     const QString rank =
         s.rank == relume::RankMode::Adaptive ? QStringLiteral("adaptive") : QStringLiteral("fixed");
     const QString domain =
@@ -77,7 +81,7 @@ QString describeSettings(const relume::EncodeSettings& s, int codedBlock) {
         .arg(s.rates.eigen, 0, 'f', 2)
         .arg(s.rates.coeff, 0, 'f', 2)
         .arg(s.rates.mean, 0, 'f', 2)
-        .arg(s.block != 0 ? s.block : 16)
+        .arg(relume::fixedBlock(s))
         .arg(colourWord(s.color), rank,
              QString::fromLatin1(relume::rateSplitName(relume::effectiveSplit(s))), domain);
 }

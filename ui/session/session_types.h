@@ -177,7 +177,10 @@ QString settingsKey(const relume::EncodeSettings& s);
 // The PCA part only: what the unquantised eigenimages depend on (the coded domain too).
 QString pcaKey(const relume::EncodeSettings& s);
 // Readable one-line description ("k = 9, ..."; the profile's knobs only).
-// codedBlock: the block the encode coded, named beside "auto" (0: not known).
+// The block asked for: its size, "auto", or with codedBlock (the block the encode coded, 0: not
+// known) "32 (auto)".
+QString blockText(const relume::EncodeSettings& s, int codedBlock = 0);
+// codedBlock as for blockText.
 QString describeSettings(const relume::EncodeSettings& s, int codedBlock = 0);
 // "Rd (default)" / "Paper (as published)".
 QString profileLabel(relume::Profile p);
